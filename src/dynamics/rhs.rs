@@ -1,0 +1,233 @@
+//! One evaluation of the state derivative: kinematics from y, loads, the constraint-force
+//! solve (three-pass or stable), then u̇ and ü per link and L̇, L̈.
+
+use super::chain::{turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
+use super::loads::{add_bending, drag};
+use super::stable::{solve_stable, Tridiagonal};
+use super::three_pass::solve_three_pass;
+use crate::model::{Model, TipMode};
+use crate::scenario::SolverChoice;
+use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
+use crate::trajectory::{track_frame, Vec3};
+
+/// Reusable per-deployment storage, so an evaluation allocates nothing.
+#[derive(Debug, Default, Clone)]
+pub struct Workspace {
+    pub u: Vec<Vec3>,
+    pub w: Vec<Vec3>,
+    pub len: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub pos: Vec<Vec3>,
+    pub vel: Vec<Vec3>,
+    pub force: Vec<Vec3>,
+    pub rod: Vec<f64>,
+    pub sol: ChainSolution,
+    pub tri: Tridiagonal,
+}
+
+/// What one evaluation learned besides the derivative.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Evaluation {
+    /// T_0, the tension at Ĉ (Eq. 44); T̄ while paying out.
+    pub tension_c: f64,
+    pub lddot: f64,
+    pub solver: Option<SolverUsed>,
+    pub turning: f64,
+    pub residual: f64,
+    /// Release speed v = (v^P̄ − v^{P_N2})·n_t of Eq. 3 (0 when the tip is not on TP).
+    pub release_speed: f64,
+    /// Distance of the tip from TP and its TP parameter (tip on TP only).
+    pub tip_drift: f64,
+    pub tip_param: f64,
+    pub tip_force: Vec3,
+}
+
+/// How the tip is held at time t in this state.
+pub fn tip_mode_now(model: &Model, state: &State) -> TipModeNow {
+    match &model.tip {
+        TipMode::Track if state.p_connected => TipModeNow::Track,
+        TipMode::Track => TipModeNow::Free,
+        TipMode::Fixed(_) => TipModeNow::Prescribed,
+        TipMode::Path(_) => TipModeNow::Prescribed,
+        TipMode::Free => TipModeNow::Free,
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TipModeNow {
+    Track,
+    Prescribed,
+    Free,
+}
+
+/// Fills positions, velocities, u, u̇, lengths and masses from (t, y).
+pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) {
+    let n = state.n_links();
+    ws.u.resize(n, Vec3::zeros());
+    ws.w.resize(n, Vec3::zeros());
+    ws.len.resize(n, 0.0);
+    ws.mass.resize(n, 0.0);
+    ws.pos.resize(n, Vec3::zeros());
+    ws.vel.resize(n, Vec3::zeros());
+    let c = model.c_path.eval(t);
+    let (mut p, mut v) = (c.pos, c.d1);
+    let growing_rate = y[1];
+    for k in 0..n {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
+        let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
+        let (len, mass) = if k == 0 {
+            let frozen = state.c_mode == CMode::Disconnected;
+            (y[0], if frozen { state.links[0].mass } else { model.rho * y[0] })
+        } else {
+            (state.links[k].length, state.links[k].mass)
+        };
+        p += u * len;
+        v += w * len + if k == 0 { u * growing_rate } else { Vec3::zeros() };
+        ws.u[k] = u;
+        ws.w[k] = w;
+        ws.len[k] = len;
+        ws.mass[k] = mass;
+        ws.pos[k] = p;
+        ws.vel[k] = v;
+    }
+}
+
+/// Evaluates dy/dt at (t, y) for the discrete state `state` (its y is not read).
+pub fn evaluate(
+    model: &Model,
+    state: &State,
+    t: f64,
+    y: &[f64],
+    dy: &mut [f64],
+    ws: &mut Workspace,
+    solver: SolverChoice,
+) -> Result<Evaluation, Singular> {
+    kinematics(model, state, t, y, ws);
+    let n = state.n_links();
+    let c = model.c_path.eval(t);
+    let base = match state.c_mode {
+        CMode::Paying => Base::Growing { tension: model.tension_limit },
+        CMode::Disconnected => Base::Growing { tension: 0.0 },
+        CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
+    };
+    // loads
+    ws.force.resize(n, Vec3::zeros());
+    ws.rod.resize(n, 0.0);
+    for k in 0..n {
+        let drag_len = if k == 0 && state.c_mode != CMode::Disconnected {
+            y[0]
+        } else {
+            state.links[k].drag_length
+        };
+        ws.force[k] = model.gravity * ws.mass[k] + drag(model, &ws.u[k], drag_len, &ws.vel[k]);
+        // velocity part of (a_n − a_{n−1})·u_n (Eq. 5 along u_n): −L|u̇|²
+        ws.rod[k] = -ws.len[k] * ws.w[k].norm_squared();
+    }
+    add_bending(model, &ws.u, &ws.w, &ws.len, &mut ws.force);
+
+    // the tip
+    let mut info = Evaluation::default();
+    let tip_k = n - 1;
+    let tip = match tip_mode_now(model, state) {
+        TipModeNow::Track => {
+            let (s, dist) = model.track.project(&ws.pos[tip_k], state.tip_hint);
+            let jet = model.track.eval(s);
+            let (nt, np1, np2) = track_frame(&jet.d1);
+            let v_tip = ws.vel[tip_k];
+            let sdot = v_tip.dot(&jet.d1) / jet.d1.norm_squared();
+            // a = s̈ r' + ṡ² r'': the normal parts are known (Eqs. 24–25, A8–A9)
+            let (b1, b2) = (sdot * sdot * jet.d2.dot(&np1), sdot * sdot * jet.d2.dot(&np2));
+            let (s_rel, rate) = model.release_param(t);
+            let v_release = model.track.eval(s_rel).d1 * rate;
+            let v = (v_release - v_tip).dot(&nt);
+            ws.force[tip_k] += nt * (model.rho * v * v); // Eq. 3
+            info.release_speed = v;
+            info.tip_drift = dist;
+            info.tip_param = s;
+            Tip::Track { nt, np1, np2, b1, b2 }
+        }
+        TipModeNow::Prescribed => {
+            let accel = match &model.tip {
+                TipMode::Path(path) => path.eval(t).d2,
+                _ => Vec3::zeros(),
+            };
+            Tip::Prescribed { accel }
+        }
+        TipModeNow::Free => Tip::Free,
+    };
+
+    let problem = ChainProblem {
+        u: &ws.u,
+        mass: &ws.mass,
+        force: &ws.force,
+        rod: &ws.rod,
+        base_accel: c.d2,
+        base,
+        tip,
+    };
+    solve(&problem, solver, model.sim.three_pass_max_turning_rad, &mut ws.tri, &mut ws.sol)?;
+    let sol = &ws.sol;
+
+    // derivatives
+    let growing = matches!(base, Base::Growing { .. });
+    let (ldot, lddot) = if growing { (y[1], sol.lddot) } else { (0.0, 0.0) };
+    dy[0] = ldot;
+    dy[1] = lddot;
+    let mut a_prev = c.d2;
+    for k in 0..n {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let (u, w, len) = (ws.u[k], ws.w[k], ws.len[k]);
+        let mut rel = sol.accel[k] - a_prev;
+        if k == 0 && growing {
+            // d²(L u)/dt² = L̈ u + 2 L̇ u̇ + L ü
+            rel -= u * lddot + w * (2.0 * ldot);
+        }
+        let udd = rel / len;
+        dy[i..i + 3].copy_from_slice(w.as_slice());
+        dy[i + 3..i + 6].copy_from_slice(udd.as_slice());
+        a_prev = sol.accel[k];
+    }
+    info.tension_c = sol.tension[0];
+    info.lddot = lddot;
+    info.solver = sol.solver;
+    info.turning = sol.turning;
+    info.residual = sol.residual;
+    info.tip_force = sol.tip_force;
+    Ok(info)
+}
+
+/// Post-pass residual above which the automatic choice redoes a three-pass solve on the
+/// stable path (in f64 a well-conditioned three-pass leaves ~1e-15).
+pub const AUTO_MAX_RESIDUAL: f64 = 1e-9;
+
+/// Solves the constraint-force problem with the requested algorithm. `auto`: the three-pass
+/// while Θ ≤ theta_max and its post-pass residual ≤ AUTO_MAX_RESIDUAL, else the stable path.
+pub fn solve(
+    p: &ChainProblem,
+    choice: SolverChoice,
+    theta_max: f64,
+    tri: &mut Tridiagonal,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    match choice {
+        SolverChoice::ThreePass => solve_three_pass(p, out),
+        SolverChoice::Stable => solve_stable(p, tri, out),
+        SolverChoice::Auto => {
+            let theta = turning_angle(p.u);
+            if theta <= theta_max {
+                if let Ok(()) = solve_three_pass(p, out) {
+                    if out.residual <= AUTO_MAX_RESIDUAL {
+                        return Ok(());
+                    }
+                }
+            }
+            let (worst_residual, tried) = (out.residual, theta <= theta_max);
+            solve_stable(p, tri, out)?;
+            if tried {
+                out.residual = worst_residual;
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,19 @@
+//! cablesweep: simulation of a cable deployed from two moving platforms (the paper's order-n
+//! three-pass recursion), one deployment at a time on the CPU in f64 (the reference), and many
+//! at once on rayon or a WGSL kernel.
+//!
+//! Model/data split: [`scenario::Scenario`] → [`model::Model`] (read-only) and
+//! [`state::State`] (one deployment's data); algorithms are functions of (model, state).
+
+pub mod dynamics;
+pub mod model;
+pub mod output;
+pub mod scenario;
+pub mod simulate;
+pub mod state;
+pub mod trajectory;
+
+pub use model::Model;
+pub use output::{Run, Summary};
+pub use scenario::{Scenario, ScenarioError};
+pub use simulate::{run_scenario, simulate, RunOptions};

@@ -1,0 +1,302 @@
+//! The compiled, read-only model of one deployment: the scenario with its trajectories turned
+//! into evaluable data and its geometry checked. Algorithms are functions of (model, state).
+
+use crate::scenario::{InitialCable, Scenario, ScenarioError, Simulation, SolverChoice, TipCondition};
+use crate::trajectory::{track_frame, PathCurve, Profile, TrackCurve, Vec3};
+
+/// How the tip P_N2 is held.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TipMode {
+    /// Sliding on TP (the paper).
+    Track,
+    Fixed(Vec3),
+    Path(PathCurve),
+    Free,
+}
+
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub scenario: Scenario,
+    // cable
+    pub rho: f64,
+    pub diameter: f64,
+    pub drag_normal: f64,
+    pub drag_tangential: f64,
+    pub bending_stiffness: f64,
+    pub bending_damping: f64,
+    // environment
+    pub gravity: Vec3,
+    pub air_density: f64,
+    pub wind: Vec3,
+    // platform P
+    pub track: TrackCurve,
+    pub release_rate: Profile,
+    /// TP parameter of P̄ at t = 0.
+    pub release_s0: f64,
+    /// (count, length); the last block's count is u32::MAX (repeats).
+    pub schedule: Vec<(u32, f64)>,
+    // platform C
+    pub c_path: PathCurve,
+    pub container: f64,
+    pub split_length: f64,
+    pub tension_limit: f64,
+    // tip, events
+    pub tip: TipMode,
+    pub disconnect_p: Option<f64>,
+    pub disconnect_c: Option<f64>,
+    pub sim: Simulation,
+    pub solver: SolverChoice,
+    /// Sorted times the integrator must land on (profile breakpoints, disconnections).
+    pub breakpoints: Vec<f64>,
+    /// Initial cable: points P_{-1} = Ĉ(0), P_0, …, P_tip and their velocities.
+    pub initial_points: Vec<Vec3>,
+    pub initial_velocities: Vec<Vec3>,
+}
+
+impl Model {
+    pub fn new(scenario: &Scenario) -> Result<Model, ScenarioError> {
+        scenario.validate()?;
+        let sc = scenario.clone();
+        let track = TrackCurve::new(&sc.platform_p.track);
+        let release_rate = Profile::new(&sc.platform_p.release_rate_mps);
+        let c_path = PathCurve::new(&sc.platform_c.path);
+        let tip = match &sc.tip {
+            TipCondition::Track => TipMode::Track,
+            TipCondition::Fixed => TipMode::Fixed(Vec3::zeros()),
+            TipCondition::Path { path } => TipMode::Path(PathCurve::new(path)),
+            TipCondition::Free => TipMode::Free,
+        };
+        let schedule = sc
+            .platform_p
+            .link_schedule
+            .iter()
+            .map(|b| (b.count.unwrap_or(u32::MAX), b.length_m))
+            .collect();
+        let t_end = sc.simulation.t_end_s;
+        let mut breakpoints: Vec<f64> = release_rate.breakpoints(t_end).collect();
+        breakpoints.extend(c_path.breakpoints(t_end));
+        if let TipMode::Path(p) = &tip {
+            breakpoints.extend(p.breakpoints(t_end));
+        }
+        breakpoints.extend(sc.events.disconnect_p_s.filter(|&t| t > 0.0 && t < t_end));
+        breakpoints.extend(sc.events.disconnect_c_s.filter(|&t| t > 0.0 && t < t_end));
+        breakpoints.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        breakpoints.dedup();
+
+        let c = &sc.cable;
+        let e = &sc.environment;
+        let mut model = Model {
+            rho: c.linear_density_kg_m,
+            diameter: c.diameter_m,
+            drag_normal: c.drag_normal,
+            drag_tangential: c.drag_tangential,
+            bending_stiffness: c.bending_stiffness_n_m2,
+            bending_damping: c.bending_damping_n_m2_s,
+            gravity: Vec3::new(0.0, -e.gravity_mps2, 0.0),
+            air_density: e.air_density_kg_m3,
+            wind: Vec3::from(e.wind.velocity()),
+            track,
+            release_rate,
+            release_s0: 0.0,
+            schedule,
+            c_path,
+            container: sc.platform_c.container_m,
+            split_length: sc.platform_c.split_length_m,
+            tension_limit: sc.platform_c.tension_limit_n,
+            tip,
+            disconnect_p: sc.events.disconnect_p_s,
+            disconnect_c: sc.events.disconnect_c_s,
+            solver: sc.simulation.solver,
+            sim: sc.simulation.clone(),
+            breakpoints,
+            initial_points: vec![],
+            initial_velocities: vec![],
+            scenario: sc,
+        };
+        model.place_initial_cable()?;
+        model.check_track_covers_mission()?;
+        Ok(model)
+    }
+
+    /// P̄'s TP parameter at time t: s0 + ∫ rate.
+    pub fn release_param(&self, t: f64) -> (f64, f64) {
+        (self.release_s0 + self.release_rate.integral(t), self.release_rate.rate(t).0)
+    }
+
+    /// Length of the k-th link released from P (k = 0 is the first released).
+    pub fn scheduled_length(&self, k: u32) -> f64 {
+        let mut rest = k;
+        for &(count, len) in &self.schedule {
+            if rest < count {
+                return len;
+            }
+            rest -= count;
+        }
+        self.schedule.last().unwrap().1
+    }
+
+    fn place_initial_cable(&mut self) -> Result<(), ScenarioError> {
+        let c0 = self.c_path.eval(0.0);
+        let tip_on_track = self.tip == TipMode::Track;
+        match self.scenario.initial_cable.clone() {
+            InitialCable::SingleLink { length_m } => {
+                // P̄ ahead of the TP point nearest Ĉ(0), at chord distance length_m.
+                let (mut s, _) = self.track.project(&c0.pos, c0.pos.x);
+                let (_, s_max) = self.track.parameter_range();
+                let step = length_m / 32.0;
+                let dist = |s: f64| (self.track.eval(s).pos - c0.pos).norm();
+                let mut guard = 0;
+                while dist(s + step) < length_m {
+                    s += step;
+                    guard += 1;
+                    if s > s_max || guard > 1_000_000 {
+                        return Err(ScenarioError::new(
+                            "initial_cable.length_m",
+                            "TP never gets this far from Ĉ(0): no place for P̄",
+                        ));
+                    }
+                }
+                let (mut lo, mut hi) = (s, s + step);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if dist(mid) < length_m {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                self.release_s0 = 0.5 * (lo + hi);
+                let tip = self.track.eval(self.release_s0);
+                // Tip velocity from Eqs. 62–63 in vector form: v_tip ∥ n_t and the rod keeps
+                // its length, so v_tip = (v^Ĉ·u / n_t·u) n_t.
+                let u = (tip.pos - c0.pos).normalize();
+                let v_tip = match &self.tip {
+                    TipMode::Track => {
+                        let (nt, _, _) = track_frame(&tip.d1);
+                        let y = nt.dot(&u);
+                        if y.abs() < 1e-9 {
+                            return Err(ScenarioError::new(
+                                "initial_cable.length_m",
+                                "the initial link is perpendicular to TP: the tip velocity (Eq. 62) is undefined",
+                            ));
+                        }
+                        nt * (c0.d1.dot(&u) / y)
+                    }
+                    _ => c0.d1,
+                };
+                if let TipMode::Fixed(p) = &mut self.tip {
+                    *p = tip.pos;
+                    if c0.d1.dot(&u).abs() > 1e-12 {
+                        return Err(ScenarioError::new(
+                            "tip.condition",
+                            "a fixed tip needs Ĉ(0) to move perpendicular to the initial link",
+                        ));
+                    }
+                }
+                self.initial_points = vec![c0.pos, tip.pos];
+                self.initial_velocities = vec![c0.d1, v_tip];
+            }
+            InitialCable::Polyline {
+                points_m,
+                velocities_mps,
+            } => {
+                let pts: Vec<Vec3> = points_m.iter().map(|p| Vec3::from(*p)).collect();
+                let vels: Vec<Vec3> = match &velocities_mps {
+                    Some(v) => v.iter().map(|p| Vec3::from(*p)).collect(),
+                    None => vec![Vec3::zeros(); pts.len()],
+                };
+                let scale = pts.iter().map(|p| p.norm()).fold(1.0, f64::max);
+                if (pts[0] - c0.pos).norm() > 1e-9 * scale {
+                    return Err(ScenarioError::new(
+                        "initial_cable.points_m.0",
+                        format!("must be Ĉ(0) = {:?}", c0.pos.as_slice()),
+                    ));
+                }
+                if (vels[0] - c0.d1).norm() > 1e-9 * (1.0 + c0.d1.norm()) {
+                    return Err(ScenarioError::new(
+                        "initial_cable.velocities_mps.0",
+                        format!("must be Ĉ's velocity at t = 0, {:?}", c0.d1.as_slice()),
+                    ));
+                }
+                let vscale = vels.iter().map(|v| v.norm()).fold(1.0, f64::max);
+                for i in 1..pts.len() {
+                    let d = pts[i] - pts[i - 1];
+                    if d.norm() <= 1e-9 * scale {
+                        return Err(ScenarioError::new(
+                            format!("initial_cable.points_m.{i}"),
+                            "repeats the previous point (zero-length link)",
+                        ));
+                    }
+                    let rate = (vels[i] - vels[i - 1]).dot(&d.normalize());
+                    if rate.abs() > 1e-9 * vscale {
+                        return Err(ScenarioError::new(
+                            format!("initial_cable.velocities_mps.{i}"),
+                            format!("stretches link {} at {rate:e} m/s: rods are inextensible", i - 1),
+                        ));
+                    }
+                }
+                let tip = *pts.last().unwrap();
+                let vt = *vels.last().unwrap();
+                if tip_on_track {
+                    let (s, d) = self.track.project(&tip, tip.x);
+                    if d > 1e-9 * scale {
+                        return Err(ScenarioError::new(
+                            "initial_cable.points_m",
+                            format!("the last point is {d:e} m off TP; the tip must start on TP"),
+                        ));
+                    }
+                    self.release_s0 = s;
+                    let (nt, _, _) = track_frame(&self.track.eval(s).d1);
+                    if (vt - nt * vt.dot(&nt)).norm() > 1e-9 * vscale {
+                        return Err(ScenarioError::new(
+                            "initial_cable.velocities_mps",
+                            "the tip's velocity must be tangent to TP",
+                        ));
+                    }
+                }
+                match &mut self.tip {
+                    TipMode::Fixed(p) => {
+                        *p = tip;
+                        if vt.norm() > 1e-12 {
+                            return Err(ScenarioError::new(
+                                "initial_cable.velocities_mps",
+                                "a fixed tip must start at rest",
+                            ));
+                        }
+                    }
+                    TipMode::Path(path) => {
+                        let j = path.eval(0.0);
+                        if (j.pos - tip).norm() > 1e-9 * scale || (j.d1 - vt).norm() > 1e-9 * vscale {
+                            return Err(ScenarioError::new(
+                                "tip.path",
+                                "must start at the initial tip point with its velocity",
+                            ));
+                        }
+                    }
+                    _ => {}
+                }
+                self.initial_points = pts;
+                self.initial_velocities = vels;
+            }
+        }
+        Ok(())
+    }
+
+    fn check_track_covers_mission(&self) -> Result<(), ScenarioError> {
+        if self.tip != TipMode::Track {
+            return Ok(());
+        }
+        let (s_min, s_max) = self.track.parameter_range();
+        let t_end = self.sim.t_end_s;
+        let s_end = self.release_param(t_end).0;
+        if s_end > s_max || s_end < s_min {
+            return Err(ScenarioError::new(
+                "platform_p.track.waypoints_m",
+                format!(
+                    "TP is shorter than the mission: P̄ reaches s = {s_end:.3} m by t = {t_end} s, the spline spans [{s_min:.3}, {s_max:.3}] m"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,109 @@
+//! What one run produces, as plain records (written by the sibling modules, collected by
+//! sweeps). Field names carry units.
+
+use crate::state::Origin;
+use serde::Serialize;
+
+/// `summary.json`; also one row of a sweep's results.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// "ok" or "failed".
+    pub status: String,
+    /// Why the run failed ("" when ok).
+    pub reason: String,
+    pub t_end_s: f64,
+    pub payout_start_s: Option<f64>,
+    pub container_empty_s: Option<f64>,
+    /// Cable paid out from C beyond the initial cable.
+    pub payout_c_m: f64,
+    /// Links released from C (splits) and from P; the initial cable counts in neither.
+    pub links_c: u32,
+    pub links_p: u32,
+    pub max_tension_c_n: f64,
+    pub t_max_tension_c_s: f64,
+    /// Largest tension in any link.
+    pub max_tension_n: f64,
+    pub arrest_impulse_n_s: f64,
+    pub arrest_energy_loss_j: f64,
+    pub payout_p_m: f64,
+    /// Least distance between the cable (links not attached to that platform) and P̄ / Ĉ.
+    pub min_clearance_p_m: f64,
+    pub min_clearance_c_m: f64,
+    pub max_tip_drift_m: f64,
+    pub max_rod_drift: f64,
+    pub steps: u64,
+    pub rejected_steps: u64,
+    pub rhs_evals: u64,
+    pub three_pass_solves: u64,
+    pub stable_solves: u64,
+    /// Largest Θ = Σ 2 sin(θ_n/2) seen, rad.
+    pub max_turning_rad: f64,
+    /// Largest post-pass residual of the three-pass seen (relative).
+    pub max_three_pass_residual: f64,
+    /// Accepted steps at whose end the release speed v of Eq. 3 was negative.
+    pub negative_release_speed_steps: u64,
+    pub n_links_end: u32,
+    pub events: u32,
+    pub wall_s: f64,
+}
+
+/// `timeseries.csv`: on the output grid plus just before and after each event.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeseriesRow {
+    pub t_s: f64,
+    pub tension_c_n: f64,
+    pub payout_c_m: f64,
+    pub links_c: u32,
+    pub links_p: u32,
+    pub max_tension_n: f64,
+    pub n_links: u32,
+    pub first_link_m: f64,
+    pub first_link_rate_mps: f64,
+    pub release_speed_mps: f64,
+    pub tip_drift_m: f64,
+    /// "" on the grid; "before:<event>" / "after:<event>" around events.
+    pub event: String,
+}
+
+/// `snapshots.csv`: the cable's points at the snapshot times (point 0 is Ĉ).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SnapshotRow {
+    pub t_s: f64,
+    pub point: u32,
+    /// Id of the link ending at this point (−1 for Ĉ).
+    pub link_id: i64,
+    pub origin: String,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+}
+
+/// `links.csv`: one row per link, the per-element history a fibre-strength model needs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinkRecord {
+    pub link_id: u64,
+    pub origin: Origin,
+    pub released_s: f64,
+    pub length_m: f64,
+    pub peak_tension_n: f64,
+    pub peak_tension_s: f64,
+}
+
+/// One discrete event of the run (`events.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EventRecord {
+    pub t_s: f64,
+    pub kind: String,
+    pub n_links: u32,
+    pub tension_c_n: f64,
+}
+
+/// Everything one run produced.
+#[derive(Debug, Clone, Default)]
+pub struct Run {
+    pub summary: Summary,
+    pub timeseries: Vec<TimeseriesRow>,
+    pub snapshots: Vec<SnapshotRow>,
+    pub links: Vec<LinkRecord>,
+    pub events: Vec<EventRecord>,
+}

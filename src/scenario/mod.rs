@@ -1,0 +1,57 @@
+//! The scenario: a read-only description of one deployment (the *model* half of the
+//! model/data split). Parsed from TOML with every table strict (`deny_unknown_fields`), then
+//! validated so that every error names its dotted field path and the reason.
+//!
+//! The schema is documented in `docs/scenario.md`; sweeps address it by the same dotted paths
+//! (`--set platform_c.tension_limit_n=40`).
+
+mod error;
+mod overrides;
+mod validate;
+
+pub mod schema;
+
+pub use error::ScenarioError;
+pub use overrides::{apply_override, parse_override_value};
+pub use schema::*;
+
+/// The paper example (T̄ = 4 N), embedded so `cablesweep run` works with no file.
+pub const PAPER_EXAMPLE_TOML: &str = include_str!("../../scenarios/paper-tbar4.toml");
+
+impl Scenario {
+    /// Parses and validates a scenario from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
+        Self::from_toml_with_overrides(text, &[])
+    }
+
+    /// Parses a scenario, applies `dotted.path=value` overrides to the TOML tree (so every
+    /// field can be overridden, including ones absent from the file), then validates.
+    pub fn from_toml_with_overrides(
+        text: &str,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut tree: toml::Value = toml::from_str(text).map_err(ScenarioError::from_toml)?;
+        for (path, value) in overrides {
+            apply_override(&mut tree, path, value.clone())?;
+        }
+        Self::from_toml_value(tree)
+    }
+
+    /// Deserializes and validates an already-built TOML tree (used by sweeps).
+    pub fn from_toml_value(tree: toml::Value) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = Scenario::deserialize_tree(tree)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    fn deserialize_tree(tree: toml::Value) -> Result<Scenario, ScenarioError> {
+        // Re-serialising to text keeps toml's own error messages, which name the key.
+        let text = toml::to_string(&tree).map_err(|e| ScenarioError::new("", e.to_string()))?;
+        toml::from_str(&text).map_err(ScenarioError::from_toml)
+    }
+
+    /// The embedded paper example.
+    pub fn paper_example() -> Scenario {
+        Scenario::from_toml_str(PAPER_EXAMPLE_TOML).expect("embedded paper example is valid")
+    }
+}

@@ -1,0 +1,148 @@
+//! One deployment's mutable data (the *data* half of the model/data split): the integrated
+//! vector y, the per-link discrete data and the mode flags. Links are ordered from Ĉ (index 0,
+//! the paper's N1) to the tip (the last, N2).
+//!
+//! Layout of y: y[0] = L (length of link 0), y[1] = L̇, then per link n six reals
+//! y[2+6n..2+6n+3] = u_n (unit vector from P_{n−1} to P_n) and y[2+6n+3..2+6n+6] = u̇_n.
+
+use crate::model::Model;
+use crate::trajectory::Vec3;
+use serde::Serialize;
+
+pub const Y_HEAD: usize = 2;
+pub const Y_PER_LINK: usize = 6;
+
+/// Where a link came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Origin {
+    Initial,
+    C,
+    P,
+}
+
+/// Per-link discrete data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    /// Stable id: order of creation (the initial links first).
+    pub id: usize,
+    pub origin: Origin,
+    pub released_s: f64,
+    /// Length of the link; for link 0 the live length is y[0] (this is its nominal length).
+    pub length: f64,
+    /// Mass lumped at the link's end P_n. For link 0 while connected to C it is ρ·y[0].
+    pub mass: f64,
+    /// Length used by the drag law at P_n (frozen with the mass after disconnection from C).
+    pub drag_length: f64,
+    pub peak_tension: f64,
+    pub peak_tension_s: f64,
+}
+
+/// Platform C's container mode (§C).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CMode {
+    /// L fixed; the tension at Ĉ is a constraint force (≤ T̄).
+    Holding,
+    /// L grows with T̄ applied at Ĉ; L̈ is the affine unknown (Eq. 52).
+    Paying,
+    /// The container is empty: L fixed for good.
+    Exhausted,
+    /// Disconnected from C (comment 3): L grows freely with zero tension, point 0's mass frozen.
+    Disconnected,
+}
+
+#[derive(Debug, Clone)]
+pub struct State {
+    pub t: f64,
+    pub y: Vec<f64>,
+    pub links: Vec<Link>,
+    pub c_mode: CMode,
+    pub p_connected: bool,
+    /// Number of links released from P so far (index into the schedule).
+    pub released_p: u32,
+    /// Links split off at C so far.
+    pub released_c: u32,
+    /// Cable paid out from C in completed links and frozen growth, m (payout = this + L − nominal).
+    pub payout_committed: f64,
+    /// TP parameter of the tip, a hint for the projection (updated on accepted steps).
+    pub tip_hint: f64,
+    pub next_id: usize,
+}
+
+impl State {
+    pub fn n_links(&self) -> usize {
+        self.links.len()
+    }
+
+    pub fn u(&self, n: usize) -> Vec3 {
+        let i = Y_HEAD + Y_PER_LINK * n;
+        Vec3::new(self.y[i], self.y[i + 1], self.y[i + 2])
+    }
+
+    /// Cable paid out from C beyond the initial cable, m.
+    pub fn payout_c(&self) -> f64 {
+        self.payout_committed + (self.y[0] - self.links[0].length).max(0.0)
+    }
+
+    /// The initial state from the model's initial cable.
+    pub fn initial(model: &Model) -> State {
+        let pts = &model.initial_points;
+        let vel = &model.initial_velocities;
+        let n = pts.len() - 1;
+        let mut y = vec![0.0; Y_HEAD + Y_PER_LINK * n];
+        let mut links = Vec::with_capacity(n);
+        for k in 0..n {
+            let d = pts[k + 1] - pts[k];
+            let len = d.norm();
+            let u = d / len;
+            let dv = vel[k + 1] - vel[k];
+            let w = (dv - u * dv.dot(&u)) / len;
+            let i = Y_HEAD + Y_PER_LINK * k;
+            y[i..i + 3].copy_from_slice(u.as_slice());
+            y[i + 3..i + 6].copy_from_slice(w.as_slice());
+            links.push(Link {
+                id: k,
+                origin: Origin::Initial,
+                released_s: 0.0,
+                length: len,
+                mass: model.rho * len,
+                drag_length: len,
+                peak_tension: 0.0,
+                peak_tension_s: 0.0,
+            });
+        }
+        y[0] = links[0].length;
+        y[1] = 0.0;
+        State {
+            t: 0.0,
+            y,
+            links,
+            c_mode: CMode::Holding,
+            p_connected: true,
+            released_p: 0,
+            released_c: 0,
+            payout_committed: 0.0,
+            tip_hint: model.release_s0,
+            next_id: n,
+        }
+    }
+
+    /// Re-projects each u onto the unit sphere and u̇ onto its tangent plane (rod-length drift).
+    /// Returns the largest correction of |u| applied.
+    pub fn project_links(y: &mut [f64], n_links: usize) -> f64 {
+        let mut worst: f64 = 0.0;
+        for k in 0..n_links {
+            let i = Y_HEAD + Y_PER_LINK * k;
+            let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
+            let norm = u.norm();
+            worst = worst.max((norm - 1.0).abs());
+            let u = u / norm;
+            let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
+            let w = w - u * w.dot(&u);
+            y[i..i + 3].copy_from_slice(u.as_slice());
+            y[i + 3..i + 6].copy_from_slice(w.as_slice());
+        }
+        worst
+    }
+}

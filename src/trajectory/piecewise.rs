@@ -1,0 +1,90 @@
+use crate::scenario::PiecewiseLinear;
+
+/// A piecewise-linear rate r(t) through breakpoints, constant outside them, with its exact
+/// integral (piecewise quadratic). Used for ẋ of P̄ and α̇ of Ĉ's orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    pub t: Vec<f64>,
+    pub value: Vec<f64>,
+    /// integral of the rate from t = 0 to t[i]
+    cumulative: Vec<f64>,
+}
+
+impl Profile {
+    pub fn new(p: &PiecewiseLinear) -> Self {
+        let mut prof = Profile {
+            t: p.t_s.clone(),
+            value: p.value.clone(),
+            cumulative: vec![0.0; p.t_s.len()],
+        };
+        for i in 0..prof.t.len() {
+            prof.cumulative[i] = prof.integral_direct(prof.t[i]);
+        }
+        prof
+    }
+
+    /// Rate at time t and its time derivative.
+    pub fn rate(&self, t: f64) -> (f64, f64) {
+        let n = self.t.len();
+        if t <= self.t[0] {
+            return (self.value[0], 0.0);
+        }
+        if t >= self.t[n - 1] {
+            return (self.value[n - 1], 0.0);
+        }
+        let i = self.segment(t);
+        let slope = (self.value[i + 1] - self.value[i]) / (self.t[i + 1] - self.t[i]);
+        (self.value[i] + slope * (t - self.t[i]), slope)
+    }
+
+    /// ∫_0^t rate.
+    pub fn integral(&self, t: f64) -> f64 {
+        self.integral_direct(t)
+    }
+
+    fn integral_direct(&self, t: f64) -> f64 {
+        // Sum exact trapezoids over the pieces between 0 and t (signed when t < 0).
+        let (lo, hi, sign) = if t >= 0.0 { (0.0, t, 1.0) } else { (t, 0.0, -1.0) };
+        let mut knots = vec![lo];
+        knots.extend(self.t.iter().copied().filter(|&k| k > lo && k < hi));
+        knots.push(hi);
+        let mut acc = 0.0;
+        for w in knots.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            // the rate is linear on [a, b]: exact by the midpoint rule
+            acc += (b - a) * self.rate(0.5 * (a + b)).0;
+        }
+        sign * acc
+    }
+
+    fn segment(&self, t: f64) -> usize {
+        // index i with t[i] <= t < t[i+1]
+        match self.t.binary_search_by(|k| k.partial_cmp(&t).unwrap()) {
+            Ok(i) => i.min(self.t.len() - 2),
+            Err(i) => i - 1,
+        }
+    }
+
+    /// Breakpoints strictly inside (0, t_end): the integrator stops on them.
+    pub fn breakpoints(&self, t_end: f64) -> impl Iterator<Item = f64> + '_ {
+        self.t.iter().copied().filter(move |&k| k > 0.0 && k < t_end)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_release_profile_integral() {
+        // ẋ = 100 t for t < 1, 100 after: x(t) = 50 t² then 50 + 100 (t − 1).
+        let p = Profile::new(&PiecewiseLinear {
+            t_s: vec![0.0, 1.0],
+            value: vec![0.0, 100.0],
+        });
+        assert!((p.integral(0.5) - 12.5).abs() < 1e-12);
+        assert!((p.integral(3.0) - 250.0).abs() < 1e-12);
+        assert_eq!(p.rate(0.25), (25.0, 100.0));
+        assert_eq!(p.rate(2.0), (100.0, 0.0));
+    }
+}
