@@ -11,6 +11,7 @@ pub mod output;
 pub mod scenario;
 pub mod simulate;
 pub mod state;
+pub mod sweep;
 pub mod trajectory;
 
 pub use model::Model;

@@ -1,0 +1,111 @@
+//! Backends run batches of deployments. The CPU backend runs `cablesweep::simulate` (the
+//! runner spreads batches over a rayon pool); a GPU backend can take large batches on one
+//! worker; tests use cheap fakes where the physics is irrelevant.
+
+use crate::output::{LinkRecord, Summary};
+use crate::scenario::{Scenario, SolverChoice};
+use crate::{Model, RunOptions};
+
+/// What a sweep keeps of one deployment.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DeploymentResult {
+    /// `status` "ok" or "failed" with `reason`.
+    pub summary: Summary,
+    /// Per-link peak tensions (for the Weibull strength model).
+    pub links: Vec<LinkRecord>,
+}
+
+impl DeploymentResult {
+    /// A failed deployment (nothing simulated).
+    pub fn failed(reason: impl Into<String>) -> Self {
+        DeploymentResult {
+            summary: Summary {
+                status: "failed".into(),
+                reason: reason.into(),
+                ..Summary::default()
+            },
+            links: Vec::new(),
+        }
+    }
+}
+
+/// Runs deployments. Implementations must be deterministic per scenario: a result may depend
+/// only on the scenario, never on the batch it came in.
+pub trait Backend: Sync {
+    /// "cpu", "gpu", … (manifest.json).
+    fn name(&self) -> String;
+    /// "f64", "f32", … (manifest.json).
+    fn precision(&self) -> String {
+        "f64".into()
+    }
+    /// The solver recorded in the manifest.
+    fn solver(&self) -> String {
+        "auto".into()
+    }
+    /// Deployments per `run_batch` call.
+    fn batch_size(&self) -> usize {
+        1
+    }
+    /// Most concurrent `run_batch` calls (a GPU backend: 1).
+    fn max_workers(&self) -> usize {
+        usize::MAX
+    }
+    /// One result per scenario, in order.
+    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult>;
+}
+
+/// The reference engine, one deployment per call on the calling (rayon) thread.
+#[derive(Debug, Clone, Default)]
+pub struct CpuBackend {
+    pub solver: Option<SolverChoice>,
+}
+
+fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = e.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = e.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Runs one scenario on the CPU engine; model errors and panics become failed results.
+pub fn run_one_cpu(scenario: &Scenario, solver: Option<SolverChoice>) -> DeploymentResult {
+    let options = RunOptions {
+        solver,
+        record: false,
+        progress: false,
+    };
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Model::new(scenario).map(|model| crate::simulate(&model, &options))
+    }));
+    match outcome {
+        Ok(Ok(run)) => DeploymentResult {
+            summary: run.summary,
+            links: run.links,
+        },
+        Ok(Err(e)) => DeploymentResult::failed(format!("invalid model: {e}")),
+        Err(p) => DeploymentResult::failed(format!("panic: {}", panic_message(p.as_ref()))),
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> String {
+        "cpu".into()
+    }
+    fn solver(&self) -> String {
+        match self.solver {
+            None => "scenario".into(),
+            Some(SolverChoice::Auto) => "auto".into(),
+            Some(SolverChoice::ThreePass) => "three-pass".into(),
+            Some(SolverChoice::Stable) => "stable".into(),
+        }
+    }
+    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+        scenarios
+            .iter()
+            .map(|s| run_one_cpu(s, self.solver))
+            .collect()
+    }
+}

@@ -1,0 +1,223 @@
+//! Command-line arguments and entry points of `cablesweep sweep`, `merge`, `report` and
+//! `design`. The binary wires them in; every entry point returns a [`SweepError`] whose
+//! [`SweepError::exit_code`] is 2 for a bad sweep file or argument and 1 otherwise.
+
+use super::backend::{Backend, CpuBackend};
+use super::runner::{run_sweep, Shard, SweepOptions};
+use super::spec::SweepSpec;
+use super::SweepError;
+use crate::scenario::SolverChoice;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendChoice {
+    /// The GPU when one is available, the CPU otherwise.
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    Auto,
+    ThreePass,
+    Stable,
+}
+
+impl From<SolverArg> for SolverChoice {
+    fn from(s: SolverArg) -> SolverChoice {
+        match s {
+            SolverArg::Auto => SolverChoice::Auto,
+            SolverArg::ThreePass => SolverChoice::ThreePass,
+            SolverArg::Stable => SolverChoice::Stable,
+        }
+    }
+}
+
+/// Options shared by `sweep` and `design`.
+#[derive(Debug, Clone, Args)]
+pub struct EngineArgs {
+    /// Backend for the deployments.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Floating-point precision (the CPU backend: f64).
+    #[arg(long)]
+    pub precision: Option<String>,
+    /// Overrides the scenario's (and the sweep file's) solver.
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Use only the first N samples (quick looks, tests).
+    #[arg(long)]
+    pub samples: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `cablesweep sweep SWEEP.toml --out DIR [--backend …] [--shard K/N] [--resume]`
+#[derive(Debug, Clone, Args)]
+pub struct SweepArgs {
+    /// The sweep file.
+    pub sweep: PathBuf,
+    /// Output directory (results.csv, results.parquet, manifest.json, sweep.toml).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Run the K-th (0-based) of N disjoint slices (job arrays); merge them with `merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Continue an interrupted run in DIR (starts afresh if DIR holds none).
+    #[arg(long)]
+    pub resume: bool,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// `cablesweep merge DIR... --out DIR`
+#[derive(Debug, Clone, Args)]
+pub struct MergeArgs {
+    /// Shard directories (all N shards of one sweep).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `cablesweep report DIR`
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// A complete sweep directory (or merged shards).
+    pub dir: PathBuf,
+    /// Deterministic strengths to tabulate, N (default: the sweep file's, else quantiles).
+    #[arg(long, value_delimiter = ',')]
+    pub strength: Vec<f64>,
+}
+
+/// `cablesweep design SWEEP.toml --out DIR [--limit-n X]`
+#[derive(Debug, Clone, Args)]
+pub struct DesignArgs {
+    /// A sweep file whose samples are the design cases (typically a grid of T̄ × winds).
+    pub sweep: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Tension limit at Ĉ, N (default: the sweep's [design_search], else each case's T̄).
+    #[arg(long)]
+    pub limit_n: Option<f64>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// The backend the arguments select.
+pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Backend>, SweepError> {
+    let solver = engine.solver.map(SolverChoice::from).or(spec.solver);
+    match engine.backend {
+        BackendChoice::Gpu => {
+            return Err(SweepError::spec(
+                "--backend",
+                "the GPU backend is not available in this build",
+            ));
+        }
+        BackendChoice::Auto | BackendChoice::Cpu => {}
+    }
+    if let Some(p) = &engine.precision {
+        if p != "f64" {
+            return Err(SweepError::spec(
+                "--precision",
+                format!("the CPU backend runs in f64, not `{p}`"),
+            ));
+        }
+    }
+    Ok(Box::new(CpuBackend { solver }))
+}
+
+/// Loads the sweep file with `--samples` applied.
+pub fn load_spec(path: &std::path::Path, samples: Option<u64>) -> Result<SweepSpec, SweepError> {
+    let spec = SweepSpec::from_file(path)?;
+    match samples {
+        Some(n) => spec.with_samples(n),
+        None => Ok(spec),
+    }
+}
+
+/// `cablesweep sweep`.
+pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
+    let spec = load_spec(&args.sweep, args.engine.samples)?;
+    let backend = make_backend(&args.engine, &spec)?;
+    let shard = match &args.shard {
+        None => Shard::WHOLE,
+        Some(s) => s.parse()?,
+    };
+    let options = SweepOptions {
+        out: args.out.clone(),
+        shard,
+        resume: args.resume,
+        threads: args.engine.threads,
+        progress: !args.engine.quiet,
+        parquet: true,
+    };
+    let outcome = run_sweep(&spec, backend.as_ref(), &options)?;
+    let m = &outcome.manifest;
+    eprintln!(
+        "{}: {} rows ({} ok, {} failed, {} invalid) in {:.1} s{}",
+        outcome.dir.display(),
+        m.rows_done,
+        m.ok,
+        m.failed,
+        m.invalid,
+        m.wall_s,
+        if outcome.resumed_rows > 0 {
+            format!(", {} resumed", outcome.resumed_rows)
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}
+
+/// `cablesweep merge`.
+pub fn merge(args: &MergeArgs) -> Result<(), SweepError> {
+    let m = super::merge::merge(&args.dirs, &args.out)?;
+    eprintln!(
+        "{}: merged {} rows from {} shards",
+        args.out.display(),
+        m.rows_done,
+        args.dirs.len()
+    );
+    Ok(())
+}
+
+/// `cablesweep report`.
+pub fn report(args: &ReportArgs) -> Result<(), SweepError> {
+    let out = super::report::report(&args.dir, &args.strength)?;
+    eprintln!("{}", out.display());
+    Ok(())
+}
+
+/// `cablesweep design`.
+pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
+    let spec = load_spec(&args.sweep, args.engine.samples)?;
+    let backend = make_backend(&args.engine, &spec)?;
+    let options = super::design::DesignOptions {
+        out: args.out.clone(),
+        limit_n: args.limit_n,
+        threads: args.engine.threads,
+        progress: !args.engine.quiet,
+    };
+    let cases = super::design::run_design(&spec, backend.as_ref(), &options)?;
+    eprintln!("{}: {} design cases", args.out.display(), cases.len());
+    Ok(())
+}
+
+/// Runs an entry point and maps its error to an exit code (prints the message).
+pub fn exit_code(result: Result<(), SweepError>) -> i32 {
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    }
+}

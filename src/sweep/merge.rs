@@ -1,0 +1,147 @@
+//! `cablesweep merge DIR... --out DIR`: combines the shards of one sweep into what one
+//! unsharded run gives (the same `results.csv`, byte for byte).
+
+use super::results::{csv_to_parquet, line_sample, unix_now, Columns, Manifest};
+use super::spec::SweepSpec;
+use super::{io_err, SweepError};
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Merges complete shard directories into `out`.
+pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
+    if inputs.is_empty() {
+        return Err(SweepError::spec("DIR", "give at least one shard directory"));
+    }
+    let mut parts = Vec::new();
+    for dir in inputs {
+        let m = Manifest::read(dir)?;
+        if !m.complete {
+            return Err(SweepError::other(format!(
+                "{}: shard {} is incomplete ({}/{} rows): finish it with --resume",
+                dir.display(),
+                m.shard.as_deref().unwrap_or("0/1"),
+                m.rows_done,
+                m.rows_expected
+            )));
+        }
+        let (k, n) = match &m.shard {
+            None => (0, 1),
+            Some(s) => {
+                let sh: super::Shard = s.parse()?;
+                (sh.k, sh.n)
+            }
+        };
+        parts.push((dir.clone(), m, k, n));
+    }
+    let first = parts[0].1.clone();
+    let n = parts[0].3;
+    for (dir, m, _, pn) in &parts {
+        if m.sweep_hash != first.sweep_hash {
+            return Err(SweepError::other(format!(
+                "{}: a different sweep (hash {} ≠ {})",
+                dir.display(),
+                m.sweep_hash,
+                first.sweep_hash
+            )));
+        }
+        if *pn != n {
+            return Err(SweepError::other(format!(
+                "{}: split into {pn} shards, not {n}",
+                dir.display()
+            )));
+        }
+    }
+    parts.sort_by_key(|p| p.2);
+    for (i, p) in parts.iter().enumerate() {
+        if p.2 != i as u64 {
+            return Err(SweepError::other(format!(
+                "shards of {n}: shard {i} is missing or given twice"
+            )));
+        }
+    }
+    if parts.len() as u64 != n {
+        return Err(SweepError::other(format!(
+            "shards of {n}: got {}",
+            parts.len()
+        )));
+    }
+
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let spec_text =
+        std::fs::read_to_string(parts[0].0.join("sweep.toml")).map_err(io_err(&parts[0].0))?;
+    let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?.with_samples(first.samples)?;
+    let columns = Columns::for_spec(&spec);
+
+    let mut readers = Vec::new();
+    let mut header: Option<String> = None;
+    for (dir, ..) in &parts {
+        let path = dir.join("results.csv");
+        let mut r = BufReader::new(std::fs::File::open(&path).map_err(io_err(&path))?);
+        let mut h = String::new();
+        r.read_line(&mut h).map_err(io_err(&path))?;
+        match &header {
+            None => header = Some(h),
+            Some(h0) if *h0 != h => {
+                return Err(SweepError::other(format!(
+                    "{}: header differs from the first shard's",
+                    path.display()
+                )))
+            }
+            _ => {}
+        }
+        readers.push((path, r.lines()));
+    }
+    let out_csv = out.join("results.csv");
+    let tmp = out.join("results.csv.tmp");
+    {
+        let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
+        w.write_all(header.unwrap_or_default().as_bytes())
+            .map_err(io_err(&tmp))?;
+        for i in 0..first.samples {
+            let (path, lines) = &mut readers[(i % n) as usize];
+            let line = lines
+                .next()
+                .ok_or_else(|| {
+                    SweepError::other(format!("{}: ends before sample {i}", path.display()))
+                })?
+                .map_err(io_err(path))?;
+            if line_sample(&line) != Some(i) {
+                return Err(SweepError::other(format!(
+                    "{}: expected sample {i}",
+                    path.display()
+                )));
+            }
+            w.write_all(line.as_bytes()).map_err(io_err(&tmp))?;
+            w.write_all(b"\n").map_err(io_err(&tmp))?;
+        }
+        w.flush().map_err(io_err(&tmp))?;
+    }
+    for (path, lines) in &mut readers {
+        if lines.next().is_some() {
+            return Err(SweepError::other(format!(
+                "{}: has rows beyond the sweep",
+                path.display()
+            )));
+        }
+    }
+    std::fs::rename(&tmp, &out_csv).map_err(io_err(&out_csv))?;
+    csv_to_parquet(&out_csv, &out.join("results.parquet"), &columns)?;
+    std::fs::write(out.join("sweep.toml"), &spec_text).map_err(io_err(out))?;
+    let mut m = first.clone();
+    m.shard = None;
+    m.rows_expected = first.samples;
+    m.rows_done = first.samples;
+    m.complete = true;
+    m.ok = parts.iter().map(|p| p.1.ok).sum();
+    m.failed = parts.iter().map(|p| p.1.failed).sum();
+    m.invalid = parts.iter().map(|p| p.1.invalid).sum();
+    m.wall_s = parts.iter().map(|p| p.1.wall_s).sum();
+    m.runs = parts.iter().map(|p| p.1.runs).sum();
+    m.started_unix_s = parts
+        .iter()
+        .map(|p| p.1.started_unix_s)
+        .fold(f64::INFINITY, f64::min);
+    m.updated_unix_s = unix_now();
+    m.write(out)?;
+    Ok(m)
+}

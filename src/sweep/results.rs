@@ -1,0 +1,446 @@
+//! The results table (one row per deployment, in sample order, no wall-clock fields) as CSV,
+//! converted to Parquet once complete; and `manifest.json`.
+
+use super::spec::{Distribution, Mode, ParamKind, SweepSpec};
+use super::{io_err, SweepError};
+use crate::output::Summary;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+
+/// The type of a results column (for Parquet).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColKind {
+    U64,
+    I64,
+    F64,
+    Str,
+}
+
+/// One cell of a row.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    U64(u64),
+    F64(f64),
+    OptF64(Option<f64>),
+}
+
+trait IntoCell {
+    fn cell(&self) -> Cell;
+}
+impl IntoCell for f64 {
+    fn cell(&self) -> Cell {
+        Cell::F64(*self)
+    }
+}
+impl IntoCell for Option<f64> {
+    fn cell(&self) -> Cell {
+        Cell::OptF64(*self)
+    }
+}
+impl IntoCell for u32 {
+    fn cell(&self) -> Cell {
+        Cell::U64(*self as u64)
+    }
+}
+impl IntoCell for u64 {
+    fn cell(&self) -> Cell {
+        Cell::U64(*self)
+    }
+}
+
+macro_rules! metrics {
+    ($($name:ident : $kind:ident),* $(,)?) => {
+        /// The summary metrics of a row, in column order (every `Summary` field but
+        /// `status`, `reason` and the wall-clock `wall_s`).
+        pub const METRIC_COLUMNS: &[(&str, ColKind)] = &[$((stringify!($name), ColKind::$kind)),*];
+        fn metric_cells(s: &Summary) -> Vec<Cell> {
+            vec![$(s.$name.cell()),*]
+        }
+    };
+}
+
+metrics! {
+    max_tension_c_n: F64,
+    container_empty_s: F64,
+    payout_c_m: F64,
+    links_c: U64,
+    links_p: U64,
+    max_tension_n: F64,
+    arrest_impulse_n_s: F64,
+    min_clearance_p_m: F64,
+    min_clearance_c_m: F64,
+    t_max_tension_c_s: F64,
+    payout_start_s: F64,
+    payout_p_m: F64,
+    arrest_energy_loss_j: F64,
+    max_tip_drift_m: F64,
+    max_rod_drift: F64,
+    max_turning_rad: F64,
+    max_three_pass_residual: F64,
+    n_links_end: U64,
+    events: U64,
+    t_end_s: F64,
+    steps: U64,
+    rejected_steps: U64,
+    rhs_evals: U64,
+    three_pass_solves: U64,
+    stable_solves: U64,
+    negative_release_speed_steps: U64,
+}
+
+/// Summary fields that are not metric columns.
+pub const NON_METRIC_FIELDS: &[&str] = &["status", "reason", "wall_s"];
+
+/// The per-deployment Weibull risk of rupture Σ (L_i/L_ref)(T_i/σ₀)^m (with
+/// `[reliability.weibull]`); P_f = 1 − exp(−risk).
+pub const WEIBULL_RISK_COLUMN: &str = "weibull_risk";
+
+/// The columns of a sweep's results, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns {
+    pub names: Vec<String>,
+    pub kinds: Vec<ColKind>,
+    /// Index of the first metric column.
+    pub first_metric: usize,
+    pub weibull: bool,
+}
+
+fn value_kind(values: &[toml::Value]) -> ColKind {
+    if values.iter().all(|v| v.is_integer()) {
+        ColKind::I64
+    } else if values.iter().all(|v| v.is_integer() || v.is_float()) {
+        ColKind::F64
+    } else {
+        ColKind::Str
+    }
+}
+
+impl Columns {
+    pub fn for_spec(spec: &SweepSpec) -> Columns {
+        let mut names = vec!["sample".to_string(), "seed".to_string()];
+        let mut kinds = vec![ColKind::U64, ColKind::U64];
+        for p in &spec.parameters {
+            names.push(p.path.clone());
+            let base_int = matches!(p.base_value, Some(toml::Value::Integer(_)));
+            kinds.push(match (&p.kind, p.mode) {
+                (_, Mode::Add | Mode::Scale) if base_int => ColKind::I64,
+                (_, Mode::Add | Mode::Scale) => ColKind::F64,
+                (ParamKind::Grid(v), _) => value_kind(v),
+                (ParamKind::Dist(Distribution::Fixed(v)), _) => value_kind(std::slice::from_ref(v)),
+                (ParamKind::Dist(Distribution::Choice { values, .. }), _) => value_kind(values),
+                (ParamKind::Dist(_), _) if base_int => ColKind::I64,
+                (ParamKind::Dist(_), _) => ColKind::F64,
+            });
+        }
+        names.push("status".into());
+        kinds.push(ColKind::Str);
+        names.push("reason".into());
+        kinds.push(ColKind::Str);
+        let first_metric = names.len();
+        for (n, k) in METRIC_COLUMNS {
+            names.push(n.to_string());
+            kinds.push(*k);
+        }
+        let weibull = spec
+            .reliability
+            .as_ref()
+            .is_some_and(|r| r.weibull.is_some());
+        if weibull {
+            names.push(WEIBULL_RISK_COLUMN.into());
+            kinds.push(ColKind::F64);
+        }
+        Columns {
+            names,
+            kinds,
+            first_metric,
+            weibull,
+        }
+    }
+
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// The CSV header line (with its newline).
+    pub fn header_line(&self) -> String {
+        let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+        w.write_record(&self.names).expect("in-memory write");
+        String::from_utf8(w.into_inner().expect("in-memory write")).expect("utf-8")
+    }
+}
+
+/// Formats a float so that it parses back to the same value (shortest round trip).
+pub fn fmt_f64(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// Formats a parameter value for its column.
+pub fn fmt_value(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) => fmt_f64(*x),
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Boolean(b) => b.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// One row of the results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultRow {
+    pub sample: u64,
+    pub seed: u64,
+    /// Applied parameter values, in parameter order.
+    pub values: Vec<toml::Value>,
+    /// "ok", "failed" (the engine's reason) or "invalid" (the sampled scenario is invalid).
+    pub status: String,
+    pub reason: String,
+    /// None for invalid rows (empty metric cells).
+    pub summary: Option<Summary>,
+    pub weibull_risk: Option<f64>,
+}
+
+impl ResultRow {
+    pub fn record(&self, columns: &Columns) -> Vec<String> {
+        let mut out = Vec::with_capacity(columns.names.len());
+        out.push(self.sample.to_string());
+        out.push(self.seed.to_string());
+        out.extend(self.values.iter().map(fmt_value));
+        out.push(self.status.clone());
+        out.push(self.reason.replace(['\n', '\r'], " "));
+        match &self.summary {
+            Some(s) => out.extend(metric_cells(s).into_iter().map(|c| match c {
+                Cell::U64(u) => u.to_string(),
+                Cell::F64(x) => fmt_f64(x),
+                Cell::OptF64(x) => x.map(fmt_f64).unwrap_or_default(),
+            })),
+            None => out.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len())),
+        }
+        if columns.weibull {
+            out.push(self.weibull_risk.map(fmt_f64).unwrap_or_default());
+        }
+        out
+    }
+}
+
+/// Formats one row as a CSV line (with its newline).
+pub fn csv_line(row: &ResultRow, columns: &Columns) -> String {
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    w.write_record(row.record(columns))
+        .expect("in-memory write");
+    String::from_utf8(w.into_inner().expect("in-memory write")).expect("utf-8")
+}
+
+/// The leading sample index of a CSV line.
+pub fn line_sample(line: &str) -> Option<u64> {
+    line.split(',').next()?.trim().parse().ok()
+}
+
+/// `manifest.json`: everything about a run that is not a result (wall-clock times included).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub cablesweep_version: String,
+    pub sweep_name: String,
+    pub sweep_hash: String,
+    pub design: String,
+    pub seed: u64,
+    /// Samples of the whole sweep.
+    pub samples: u64,
+    /// "K/N", or null for the whole sweep.
+    pub shard: Option<String>,
+    /// Rows this directory holds when complete.
+    pub rows_expected: u64,
+    pub rows_done: u64,
+    pub complete: bool,
+    pub backend: String,
+    pub precision: String,
+    pub solver: String,
+    pub threads: usize,
+    pub batch_size: usize,
+    pub ok: u64,
+    pub failed: u64,
+    pub invalid: u64,
+    /// Wall time over all (resumed) runs, s.
+    pub wall_s: f64,
+    pub runs: u32,
+    pub started_unix_s: f64,
+    pub updated_unix_s: f64,
+}
+
+pub fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+impl Manifest {
+    pub fn read(dir: &Path) -> Result<Manifest, SweepError> {
+        let path = dir.join("manifest.json");
+        let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+        serde_json::from_str(&text)
+            .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))
+    }
+
+    /// Writes atomically (temporary file + rename).
+    pub fn write(&self, dir: &Path) -> Result<(), SweepError> {
+        let path = dir.join("manifest.json");
+        let tmp = dir.join("manifest.json.tmp");
+        let text = serde_json::to_string_pretty(self).expect("manifest serialises") + "\n";
+        std::fs::write(&tmp, text).map_err(io_err(&tmp))?;
+        std::fs::rename(&tmp, &path).map_err(io_err(&path))
+    }
+}
+
+fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> SweepError + '_ {
+    move |e| SweepError::other(format!("{}: {e}", path.display()))
+}
+
+/// Converts a complete `results.csv` to `results.parquet` (row groups of 8192 rows, so memory
+/// does not grow with the sample count). Empty cells are nulls.
+pub fn csv_to_parquet(
+    csv_path: &Path,
+    parquet_path: &Path,
+    columns: &Columns,
+) -> Result<(), SweepError> {
+    use parquet::basic::{LogicalType, Repetition, Type as Physical};
+    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+
+    let fields = columns
+        .names
+        .iter()
+        .zip(&columns.kinds)
+        .map(|(name, kind)| {
+            let (phys, logical) = match kind {
+                ColKind::U64 => (Physical::INT64, Some(LogicalType::integer(64, false))),
+                ColKind::I64 => (Physical::INT64, None),
+                ColKind::F64 => (Physical::DOUBLE, None),
+                ColKind::Str => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
+            };
+            Type::primitive_type_builder(name, phys)
+                .with_repetition(Repetition::OPTIONAL)
+                .with_logical_type(logical)
+                .build()
+                .map(Arc::new)
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(pq_err(parquet_path))?;
+    let schema = Arc::new(
+        Type::group_type_builder("results")
+            .with_fields(fields)
+            .build()
+            .map_err(pq_err(parquet_path))?,
+    );
+    let tmp = parquet_path.with_extension("parquet.tmp");
+    let file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    let props = Arc::new(
+        WriterProperties::builder()
+            .set_created_by("cablesweep".into())
+            .build(),
+    );
+    let mut writer =
+        SerializedFileWriter::new(file, schema, props).map_err(pq_err(parquet_path))?;
+    let mut reader = csv::Reader::from_path(csv_path)
+        .map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
+    let mut records = reader.records();
+    let ncol = columns.names.len();
+    loop {
+        let mut cols: Vec<Vec<String>> = vec![Vec::new(); ncol];
+        for rec in records.by_ref().take(8192) {
+            let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
+            for (c, field) in cols.iter_mut().zip(rec.iter()) {
+                c.push(field.to_string());
+            }
+        }
+        if cols[0].is_empty() {
+            break;
+        }
+        let mut rg = writer.next_row_group().map_err(pq_err(parquet_path))?;
+        let mut i = 0;
+        while let Some(mut col) = rg.next_column().map_err(pq_err(parquet_path))? {
+            let cells = &cols[i];
+            let kind = columns.kinds[i];
+            let bad = |s: &str| {
+                SweepError::other(format!(
+                    "{}: column {}: cannot parse `{s}`",
+                    csv_path.display(),
+                    columns.names[i]
+                ))
+            };
+            let defs: Vec<i16> = cells
+                .iter()
+                .map(|s| i16::from(!(s.is_empty() && kind != ColKind::Str)))
+                .collect();
+            let present = cells
+                .iter()
+                .filter(|s| !(s.is_empty() && kind != ColKind::Str));
+            match kind {
+                ColKind::U64 | ColKind::I64 => {
+                    let mut v = Vec::new();
+                    for s in present {
+                        let x = if kind == ColKind::U64 {
+                            s.parse::<u64>().map(|u| u as i64).map_err(|_| bad(s))?
+                        } else {
+                            s.parse::<i64>().map_err(|_| bad(s))?
+                        };
+                        v.push(x);
+                    }
+                    col.typed::<Int64Type>().write_batch(&v, Some(&defs), None)
+                }
+                ColKind::F64 => {
+                    let mut v = Vec::new();
+                    for s in present {
+                        v.push(s.parse::<f64>().map_err(|_| bad(s))?);
+                    }
+                    col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
+                }
+                ColKind::Str => {
+                    let v: Vec<ByteArray> = present.map(|s| ByteArray::from(s.as_str())).collect();
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&v, Some(&defs), None)
+                }
+            }
+            .map_err(pq_err(parquet_path))?;
+            col.close().map_err(pq_err(parquet_path))?;
+            i += 1;
+        }
+        rg.close().map_err(pq_err(parquet_path))?;
+    }
+    writer.close().map_err(pq_err(parquet_path))?;
+    std::fs::rename(&tmp, parquet_path).map_err(io_err(parquet_path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metric_columns_cover_the_summary() {
+        let v = serde_json::to_value(Summary::default()).unwrap();
+        let mut fields: Vec<String> = v
+            .as_object()
+            .unwrap()
+            .keys()
+            .filter(|k| !NON_METRIC_FIELDS.contains(&k.as_str()))
+            .cloned()
+            .collect();
+        fields.sort();
+        let mut cols: Vec<String> = METRIC_COLUMNS.iter().map(|(n, _)| n.to_string()).collect();
+        cols.sort();
+        assert_eq!(
+            fields, cols,
+            "a Summary field is missing from METRIC_COLUMNS (or vice versa)"
+        );
+    }
+
+    #[test]
+    fn floats_round_trip() {
+        for x in [0.1, 1.0 / 3.0, 4.0, 1e-300, 6.02e23, -0.0] {
+            assert_eq!(fmt_f64(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
+        }
+    }
+}

@@ -1,0 +1,1065 @@
+//! The sweep file: a base scenario, parameters (dotted paths into the scenario schema, each a
+//! distribution or a grid axis), a design, a sample count and a seed. Parsed strictly: every
+//! error names the offending field (`parameter.2.std`) and the reason.
+//!
+//! ```toml
+//! name = "reliability"
+//! design = "monte-carlo"        # grid | monte-carlo | latin-hypercube | sobol
+//! samples = 10000
+//! seed = 1
+//! [base]
+//! path = "paper-tbar4.toml"     # relative to this file; or inline = """…"""
+//! [[parameter]]
+//! path = "environment.wind.speed_mps"
+//! distribution = "weibull"
+//! scale = 12.0
+//! shape = 2.0
+//! ```
+//! See `docs/sweeps.md` for the full reference.
+
+use super::SweepError;
+use crate::scenario::{apply_override, Scenario, SolverChoice};
+use sha2::{Digest, Sha256};
+use std::path::Path;
+
+/// How sample points are placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Design {
+    Grid,
+    MonteCarlo,
+    LatinHypercube,
+    Sobol,
+}
+
+impl Design {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Design::Grid => "grid",
+            Design::MonteCarlo => "monte-carlo",
+            Design::LatinHypercube => "latin-hypercube",
+            Design::Sobol => "sobol",
+        }
+    }
+}
+
+/// A probability distribution of one parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distribution {
+    Fixed(toml::Value),
+    Uniform {
+        min: f64,
+        max: f64,
+    },
+    Normal {
+        mean: f64,
+        std: f64,
+    },
+    /// ln X ~ N(mu, sigma²).
+    LogNormal {
+        mu: f64,
+        sigma: f64,
+    },
+    /// F(x) = 1 − exp(−((x − location)/scale)^shape).
+    Weibull {
+        scale: f64,
+        shape: f64,
+        location: f64,
+    },
+    /// One of `values`, with probabilities ∝ weights (uniform by default).
+    Choice {
+        values: Vec<toml::Value>,
+        cum_weights: Vec<f64>,
+    },
+}
+
+impl Distribution {
+    /// Whether a sample of it needs a uniform variate (everything but `fixed`).
+    pub fn is_random(&self) -> bool {
+        !matches!(self, Distribution::Fixed(_))
+    }
+
+    /// The value at probability u ∈ (0, 1) (the quantile function).
+    pub fn quantile(&self, u: f64) -> toml::Value {
+        use toml::Value::Float;
+        match self {
+            Distribution::Fixed(v) => v.clone(),
+            Distribution::Uniform { min, max } => Float(min + (max - min) * u),
+            Distribution::Normal { mean, std } => Float(mean + std * super::stats::norm_ppf(u)),
+            Distribution::LogNormal { mu, sigma } => {
+                Float((mu + sigma * super::stats::norm_ppf(u)).exp())
+            }
+            Distribution::Weibull {
+                scale,
+                shape,
+                location,
+            } => Float(location + scale * (-(-u).ln_1p()).powf(1.0 / shape)),
+            Distribution::Choice {
+                values,
+                cum_weights,
+            } => {
+                let total = *cum_weights.last().unwrap();
+                let target = u * total;
+                let i = cum_weights
+                    .iter()
+                    .position(|&c| target < c)
+                    .unwrap_or(values.len() - 1);
+                values[i].clone()
+            }
+        }
+    }
+
+    /// A representative value (used to check the parameter's path against the schema).
+    pub fn representative(&self) -> toml::Value {
+        self.quantile(0.5)
+    }
+}
+
+/// How a sampled value is applied to the base scenario's value at the path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Replace it.
+    Set,
+    /// Add the sample to it (perturbations: `distribution = "normal"`, `mean = 0`).
+    Add,
+    /// Multiply it by the sample.
+    Scale,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamKind {
+    /// A grid axis (design `grid` only): the values in order.
+    Grid(Vec<toml::Value>),
+    Dist(Distribution),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Dotted path into the scenario schema; also the results column name.
+    pub path: String,
+    pub kind: ParamKind,
+    pub mode: Mode,
+    /// The base scenario's value at the path (needed by `add` / `scale`).
+    pub base_value: Option<toml::Value>,
+}
+
+/// `[reliability]`: what the report's reliability tables use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReliabilitySpec {
+    /// The results column compared with the strength (default `max_tension_n`).
+    pub metric: String,
+    /// Deterministic strengths, N.
+    pub strength_n: Vec<f64>,
+    /// Confidence level of the intervals (default 0.95).
+    pub confidence: f64,
+    pub weibull: Option<WeibullStrength>,
+}
+
+/// Weibull strength model of the fibre: P_f = 1 − exp(−Σ (L_i/L_ref)(T_i/σ₀)^m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeibullStrength {
+    pub scale_n: f64,
+    pub modulus: f64,
+    pub reference_length_m: f64,
+}
+
+/// `[design_search]`: the minimal-container search of `cablesweep design`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignSearchSpec {
+    /// Tension limit at Ĉ, N; `None`: the limit is each scenario's T̄.
+    pub limit_n: Option<f64>,
+    /// The container of the "unlimited" run, m.
+    pub unlimited_container_m: f64,
+}
+
+/// `[report]`: heatmap axes (default: the first two grid axes) and metric.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ReportSpec {
+    pub heatmap_x: Option<String>,
+    pub heatmap_y: Option<String>,
+    pub heatmap_metric: Option<String>,
+}
+
+/// A parsed, checked sweep.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    pub name: String,
+    pub design: Design,
+    /// Number of deployments (after `--samples`).
+    pub samples: u64,
+    /// Grid design: repetitions of each grid point (random parameters drawn anew).
+    pub replicates: u64,
+    pub seed: u64,
+    /// The base scenario's TOML text.
+    pub base_text: String,
+    /// The base scenario tree, with the wind's form adapted to the parameters.
+    pub base_tree: toml::Value,
+    pub parameters: Vec<Parameter>,
+    pub solver: Option<SolverChoice>,
+    pub reliability: Option<ReliabilitySpec>,
+    pub design_search: Option<DesignSearchSpec>,
+    pub report: ReportSpec,
+    /// The sweep file with the base made inline: self-contained, written to `DIR/sweep.toml`.
+    pub resolved_text: String,
+}
+
+fn err(field: impl Into<String>, reason: impl Into<String>) -> SweepError {
+    SweepError::spec(field, reason)
+}
+
+fn join(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_string()
+    } else {
+        format!("{prefix}.{key}")
+    }
+}
+
+fn check_keys(t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), SweepError> {
+    for k in t.keys() {
+        if !allowed.contains(&k.as_str()) {
+            return Err(err(
+                join(prefix, k),
+                format!("unknown key (expected one of: {})", allowed.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn as_f64(v: &toml::Value, field: &str) -> Result<f64, SweepError> {
+    let x = match v {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            return Err(err(
+                field,
+                format!("must be a number, got {}", other.type_str()),
+            ))
+        }
+    };
+    if !x.is_finite() {
+        return Err(err(field, format!("must be finite, got {x}")));
+    }
+    Ok(x)
+}
+
+fn get_f64(t: &toml::Table, prefix: &str, key: &str) -> Result<f64, SweepError> {
+    let f = join(prefix, key);
+    let v = t.get(key).ok_or_else(|| err(&f, "is required"))?;
+    as_f64(v, &f)
+}
+
+fn get_f64_or(t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, SweepError> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(v) => as_f64(v, &join(prefix, key)),
+    }
+}
+
+fn get_str<'a>(t: &'a toml::Table, prefix: &str, key: &str) -> Result<Option<&'a str>, SweepError> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) => Ok(Some(s)),
+        Some(other) => Err(err(
+            join(prefix, key),
+            format!("must be a string, got {}", other.type_str()),
+        )),
+    }
+}
+
+fn get_table<'a>(
+    t: &'a toml::Table,
+    prefix: &str,
+    key: &str,
+) -> Result<Option<&'a toml::Table>, SweepError> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Table(s)) => Ok(Some(s)),
+        Some(other) => Err(err(
+            join(prefix, key),
+            format!("must be a table, got {}", other.type_str()),
+        )),
+    }
+}
+
+fn get_count(t: &toml::Table, prefix: &str, key: &str) -> Result<Option<u64>, SweepError> {
+    let f = join(prefix, key);
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Integer(i)) if *i >= 1 => Ok(Some(*i as u64)),
+        Some(toml::Value::Integer(i)) => {
+            Err(err(f, format!("must be a positive integer, got {i}")))
+        }
+        Some(other) => Err(err(
+            f,
+            format!("must be a positive integer, got {}", other.type_str()),
+        )),
+    }
+}
+
+fn positive(x: f64, field: &str) -> Result<f64, SweepError> {
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(err(field, format!("must be > 0, got {x}")))
+    }
+}
+
+/// Looks up a dotted path in a TOML tree (numeric segments index arrays).
+pub fn lookup<'a>(tree: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    let mut node = tree;
+    for seg in path.split('.') {
+        node = match node {
+            toml::Value::Table(t) => t.get(seg)?,
+            toml::Value::Array(a) => a.get(seg.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(node)
+}
+
+fn parse_grid(v: &toml::Value, field: &str) -> Result<Vec<toml::Value>, SweepError> {
+    let values = match v {
+        toml::Value::Array(a) => a.clone(),
+        toml::Value::Table(t) => {
+            check_keys(t, field, &["start", "stop", "num", "step"])?;
+            let start = get_f64(t, field, "start")?;
+            let stop = get_f64(t, field, "stop")?;
+            match (t.get("num"), t.get("step")) {
+                (Some(_), Some(_)) => {
+                    return Err(err(
+                        join(field, "step"),
+                        "give either num or step, not both",
+                    ))
+                }
+                (Some(_), None) => {
+                    let num = get_count(t, field, "num")?.unwrap();
+                    if num == 1 {
+                        vec![toml::Value::Float(start)]
+                    } else {
+                        (0..num)
+                            .map(|i| {
+                                let x = start + (stop - start) * i as f64 / (num - 1) as f64;
+                                toml::Value::Float(if i == num - 1 { stop } else { x })
+                            })
+                            .collect()
+                    }
+                }
+                (None, Some(_)) => {
+                    let step = positive(get_f64(t, field, "step")?, &join(field, "step"))?;
+                    if stop < start {
+                        return Err(err(join(field, "stop"), "must be ≥ start"));
+                    }
+                    let n = ((stop - start) / step + 1e-9).floor() as u64 + 1;
+                    if n > 10_000_000 {
+                        return Err(err(join(field, "step"), "gives more than 10⁷ values"));
+                    }
+                    (0..n)
+                        .map(|i| toml::Value::Float(start + step * i as f64))
+                        .collect()
+                }
+                (None, None) => return Err(err(join(field, "num"), "give num or step")),
+            }
+        }
+        other => {
+            return Err(err(
+                field,
+                format!(
+                    "must be an array of values or {{ start, stop, num|step }}, got {}",
+                    other.type_str()
+                ),
+            ))
+        }
+    };
+    if values.is_empty() {
+        return Err(err(field, "is empty: a grid axis needs at least one value"));
+    }
+    Ok(values)
+}
+
+fn parse_distribution(
+    t: &toml::Table,
+    prefix: &str,
+    name: &str,
+) -> Result<Distribution, SweepError> {
+    let common = ["path", "distribution", "mode"];
+    let with = |extra: &[&'static str]| -> Vec<&str> {
+        common
+            .iter()
+            .copied()
+            .chain(extra.iter().copied())
+            .collect()
+    };
+    let dist = match name {
+        "fixed" => {
+            check_keys(t, prefix, &with(&["value"]))?;
+            let v = t
+                .get("value")
+                .ok_or_else(|| err(join(prefix, "value"), "is required"))?;
+            Distribution::Fixed(v.clone())
+        }
+        "uniform" => {
+            check_keys(t, prefix, &with(&["min", "max"]))?;
+            let min = get_f64(t, prefix, "min")?;
+            let max = get_f64(t, prefix, "max")?;
+            if max <= min {
+                return Err(err(
+                    join(prefix, "max"),
+                    format!("must be > min (empty range [{min}, {max}])"),
+                ));
+            }
+            Distribution::Uniform { min, max }
+        }
+        "normal" => {
+            check_keys(t, prefix, &with(&["mean", "std"]))?;
+            let mean = get_f64(t, prefix, "mean")?;
+            let std = positive(get_f64(t, prefix, "std")?, &join(prefix, "std"))?;
+            Distribution::Normal { mean, std }
+        }
+        "lognormal" => {
+            check_keys(t, prefix, &with(&["mu", "sigma", "median"]))?;
+            let mu = match (t.get("mu"), t.get("median")) {
+                (Some(_), Some(_)) => {
+                    return Err(err(join(prefix, "median"), "give either mu or median, not both"))
+                }
+                (Some(_), None) => get_f64(t, prefix, "mu")?,
+                (None, Some(_)) => {
+                    positive(get_f64(t, prefix, "median")?, &join(prefix, "median"))?.ln()
+                }
+                (None, None) => return Err(err(join(prefix, "mu"), "is required (or median)")),
+            };
+            let sigma = positive(get_f64(t, prefix, "sigma")?, &join(prefix, "sigma"))?;
+            Distribution::LogNormal { mu, sigma }
+        }
+        "weibull" => {
+            check_keys(t, prefix, &with(&["scale", "shape", "location"]))?;
+            let scale = positive(get_f64(t, prefix, "scale")?, &join(prefix, "scale"))?;
+            let shape = positive(get_f64(t, prefix, "shape")?, &join(prefix, "shape"))?;
+            let location = get_f64_or(t, prefix, "location", 0.0)?;
+            Distribution::Weibull {
+                scale,
+                shape,
+                location,
+            }
+        }
+        "choice" => {
+            check_keys(t, prefix, &with(&["values", "weights"]))?;
+            let f = join(prefix, "values");
+            let values = match t.get("values") {
+                Some(toml::Value::Array(a)) if !a.is_empty() => a.clone(),
+                Some(toml::Value::Array(_)) => return Err(err(f, "is empty")),
+                Some(other) => return Err(err(f, format!("must be an array, got {}", other.type_str()))),
+                None => return Err(err(f, "is required")),
+            };
+            let weights = match t.get("weights") {
+                None => vec![1.0; values.len()],
+                Some(toml::Value::Array(w)) => {
+                    let fw = join(prefix, "weights");
+                    if w.len() != values.len() {
+                        return Err(err(
+                            fw,
+                            format!("has {} entries but values has {}", w.len(), values.len()),
+                        ));
+                    }
+                    let mut out = Vec::new();
+                    for (i, x) in w.iter().enumerate() {
+                        let fi = format!("{fw}.{i}");
+                        let x = as_f64(x, &fi)?;
+                        if x < 0.0 {
+                            return Err(err(fi, format!("must be ≥ 0, got {x}")));
+                        }
+                        out.push(x);
+                    }
+                    if out.iter().sum::<f64>() <= 0.0 {
+                        return Err(err(fw, "must not all be 0"));
+                    }
+                    out
+                }
+                Some(other) => {
+                    return Err(err(
+                        join(prefix, "weights"),
+                        format!("must be an array, got {}", other.type_str()),
+                    ))
+                }
+            };
+            let mut acc = 0.0;
+            let cum_weights = weights
+                .iter()
+                .map(|w| {
+                    acc += w;
+                    acc
+                })
+                .collect();
+            Distribution::Choice {
+                values,
+                cum_weights,
+            }
+        }
+        other => {
+            return Err(err(
+                join(prefix, "distribution"),
+                format!(
+                    "unknown distribution `{other}` (expected fixed, uniform, normal, lognormal, weibull or choice)"
+                ),
+            ))
+        }
+    };
+    Ok(dist)
+}
+
+fn parse_parameter(v: &toml::Value, prefix: &str) -> Result<(String, ParamKind, Mode), SweepError> {
+    let t = v
+        .as_table()
+        .ok_or_else(|| err(prefix, "must be a table ([[parameter]])"))?;
+    let path = get_str(t, prefix, "path")?
+        .ok_or_else(|| err(join(prefix, "path"), "is required"))?
+        .to_string();
+    if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
+        return Err(err(
+            join(prefix, "path"),
+            format!("`{path}` is not a dotted path"),
+        ));
+    }
+    let mode = match get_str(t, prefix, "mode")? {
+        None | Some("set") => Mode::Set,
+        Some("add") => Mode::Add,
+        Some("scale") => Mode::Scale,
+        Some(other) => {
+            return Err(err(
+                join(prefix, "mode"),
+                format!("unknown mode `{other}` (expected set, add or scale)"),
+            ))
+        }
+    };
+    let kind = match (t.get("grid"), get_str(t, prefix, "distribution")?) {
+        (Some(_), Some(_)) => {
+            return Err(err(
+                join(prefix, "grid"),
+                "give either grid or distribution, not both",
+            ))
+        }
+        (Some(g), None) => {
+            check_keys(t, prefix, &["path", "grid", "mode"])?;
+            ParamKind::Grid(parse_grid(g, &join(prefix, "grid"))?)
+        }
+        (None, Some(name)) => ParamKind::Dist(parse_distribution(t, prefix, name)?),
+        (None, None) => {
+            return Err(err(
+                join(prefix, "distribution"),
+                "is required (or grid = [...] for a grid axis)",
+            ))
+        }
+    };
+    Ok((path, kind, mode))
+}
+
+/// Converts the base wind between its two forms when parameters address the other form, so
+/// `environment.wind.speed_mps` and `.azimuth_deg` can be swept on a base with `vector_mps`.
+fn adapt_wind(tree: &mut toml::Value, paths: &[&str]) {
+    let polar = paths.iter().any(|p| {
+        matches!(
+            *p,
+            "environment.wind.speed_mps"
+                | "environment.wind.azimuth_deg"
+                | "environment.wind.elevation_deg"
+        )
+    });
+    let vector = paths
+        .iter()
+        .any(|p| p.starts_with("environment.wind.vector_mps"));
+    let Some(wind) = tree
+        .get_mut("environment")
+        .and_then(|e| e.get_mut("wind"))
+        .and_then(|w| w.as_table_mut())
+    else {
+        return;
+    };
+    if polar {
+        if let Some(toml::Value::Array(v)) = wind.remove("vector_mps") {
+            let c: Vec<f64> = v
+                .iter()
+                .map(|x| {
+                    x.as_float()
+                        .or(x.as_integer().map(|i| i as f64))
+                        .unwrap_or(0.0)
+                })
+                .collect();
+            if c.len() == 3 {
+                let speed = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+                let az = c[2].atan2(c[0]).to_degrees();
+                let el = if speed > 0.0 {
+                    (c[1] / speed).asin().to_degrees()
+                } else {
+                    0.0
+                };
+                wind.insert("speed_mps".into(), toml::Value::Float(speed));
+                wind.insert("azimuth_deg".into(), toml::Value::Float(az));
+                wind.insert("elevation_deg".into(), toml::Value::Float(el));
+            }
+        }
+    } else if vector && !wind.contains_key("vector_mps") {
+        let speed = wind
+            .get("speed_mps")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0);
+        let az = wind
+            .get("azimuth_deg")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0)
+            .to_radians();
+        let el = wind
+            .get("elevation_deg")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0)
+            .to_radians();
+        wind.remove("speed_mps");
+        wind.remove("azimuth_deg");
+        wind.remove("elevation_deg");
+        let v = [
+            speed * el.cos() * az.cos(),
+            speed * el.sin(),
+            speed * el.cos() * az.sin(),
+        ];
+        wind.insert(
+            "vector_mps".into(),
+            toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect()),
+        );
+    }
+}
+
+/// Applies one parameter's value to a tree, honouring its mode; numeric values aimed at an
+/// integer field are rounded.
+pub fn apply_value(
+    tree: &mut toml::Value,
+    p: &Parameter,
+    value: &toml::Value,
+) -> Result<toml::Value, String> {
+    let num = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
+    let mut out = match p.mode {
+        Mode::Set => value.clone(),
+        Mode::Add | Mode::Scale => {
+            let base = p
+                .base_value
+                .as_ref()
+                .and_then(num)
+                .ok_or("no numeric base value")?;
+            let x = num(value).ok_or("a non-numeric sample")?;
+            toml::Value::Float(if p.mode == Mode::Add {
+                base + x
+            } else {
+                base * x
+            })
+        }
+    };
+    if let (Some(toml::Value::Integer(_)), toml::Value::Float(x)) = (&p.base_value, &out) {
+        out = toml::Value::Integer(x.round() as i64);
+    }
+    apply_override(tree, &p.path, out.clone()).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+impl SweepSpec {
+    /// Reads a sweep file; a relative base path is resolved against the file's folder.
+    pub fn from_file(path: &Path) -> Result<SweepSpec, SweepError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SweepError::io(path, e))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml_str(&text, dir)
+    }
+
+    /// Parses and checks a sweep from TOML text; `dir` resolves a relative `base.path`.
+    pub fn from_toml_str(text: &str, dir: &Path) -> Result<SweepSpec, SweepError> {
+        let mut root: toml::Table = toml::from_str(text).map_err(|e| {
+            let msg = e.message().trim().to_string();
+            let at = e
+                .span()
+                .map(|s| format!(" (at byte {})", s.start))
+                .unwrap_or_default();
+            err("", format!("not valid TOML: {msg}{at}"))
+        })?;
+        check_keys(
+            &root,
+            "",
+            &[
+                "name",
+                "design",
+                "samples",
+                "replicates",
+                "seed",
+                "base",
+                "parameter",
+                "solver",
+                "reliability",
+                "design_search",
+                "report",
+            ],
+        )?;
+        let name = get_str(&root, "", "name")?.unwrap_or("").to_string();
+        let design = match get_str(&root, "", "design")? {
+            Some("grid") => Design::Grid,
+            Some("monte-carlo") | None => Design::MonteCarlo,
+            Some("latin-hypercube") => Design::LatinHypercube,
+            Some("sobol") => Design::Sobol,
+            Some(other) => {
+                return Err(err(
+                    "design",
+                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube or sobol)"),
+                ))
+            }
+        };
+        let samples = get_count(&root, "", "samples")?;
+        let replicates = get_count(&root, "", "replicates")?;
+        let seed = match root.get("seed") {
+            None => 0,
+            Some(toml::Value::Integer(i)) if *i >= 0 => *i as u64,
+            Some(other) => {
+                return Err(err(
+                    "seed",
+                    format!("must be a non-negative integer, got {other}"),
+                ))
+            }
+        };
+        let solver = match get_str(&root, "", "solver")? {
+            None => None,
+            Some(s) => Some(
+                toml::Value::String(s.to_string())
+                    .try_into::<SolverChoice>()
+                    .map_err(|_| {
+                        err(
+                            "solver",
+                            format!("unknown solver `{s}` (expected three-pass, stable or auto)"),
+                        )
+                    })?,
+            ),
+        };
+
+        // Base scenario.
+        let base = get_table(&root, "", "base")?.ok_or_else(|| {
+            err(
+                "base",
+                "is required ([base] path = \"…\" or inline = \"…\")",
+            )
+        })?;
+        check_keys(base, "base", &["path", "inline"])?;
+        let base_text = match (
+            get_str(base, "base", "path")?,
+            get_str(base, "base", "inline")?,
+        ) {
+            (Some(_), Some(_)) => {
+                return Err(err("base.inline", "give either path or inline, not both"))
+            }
+            (Some(p), None) => {
+                let full = dir.join(p);
+                std::fs::read_to_string(&full)
+                    .map_err(|e| err("base.path", format!("cannot read {}: {e}", full.display())))?
+            }
+            (None, Some(t)) => t.to_string(),
+            (None, None) => return Err(err("base", "give path or inline")),
+        };
+        Scenario::from_toml_str(&base_text).map_err(|e| {
+            err(
+                join("base", &e.field),
+                format!("base scenario: {}", e.reason),
+            )
+        })?;
+        let mut base_tree: toml::Value =
+            toml::from_str(&base_text).map_err(|e| err("base", e.to_string()))?;
+
+        // Parameters.
+        let raw = match root.get("parameter") {
+            None => Vec::new(),
+            Some(toml::Value::Array(a)) => a.clone(),
+            Some(_) => {
+                return Err(err(
+                    "parameter",
+                    "must be an array of tables ([[parameter]])",
+                ))
+            }
+        };
+        let mut parsed = Vec::new();
+        for (i, v) in raw.iter().enumerate() {
+            let prefix = format!("parameter.{i}");
+            let (path, kind, mode) = parse_parameter(v, &prefix)?;
+            if parsed
+                .iter()
+                .any(|(p, _, _, _): &(String, ParamKind, Mode, String)| *p == path)
+            {
+                return Err(err(
+                    join(&prefix, "path"),
+                    format!("`{path}` is given twice"),
+                ));
+            }
+            if matches!(kind, ParamKind::Grid(_)) && design != Design::Grid {
+                return Err(err(
+                    join(&prefix, "grid"),
+                    format!(
+                        "grid axes need design = \"grid\" (this sweep is {})",
+                        design.name()
+                    ),
+                ));
+            }
+            parsed.push((path, kind, mode, prefix));
+        }
+        let paths: Vec<&str> = parsed.iter().map(|p| p.0.as_str()).collect();
+        adapt_wind(&mut base_tree, &paths);
+
+        let mut parameters = Vec::new();
+        for (path, kind, mode, prefix) in parsed {
+            let base_value = lookup(&base_tree, &path).cloned();
+            let p = Parameter {
+                path: path.clone(),
+                kind,
+                mode,
+                base_value,
+            };
+            if mode != Mode::Set
+                && !matches!(
+                    p.base_value,
+                    Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_))
+                )
+            {
+                return Err(err(
+                    join(&prefix, "mode"),
+                    format!(
+                        "mode `add`/`scale` needs a numeric value at `{path}` in the base scenario"
+                    ),
+                ));
+            }
+            // Check the path against the schema: apply a representative value and deserialise.
+            let rep = match &p.kind {
+                ParamKind::Grid(v) => v[0].clone(),
+                ParamKind::Dist(d) => d.representative(),
+            };
+            let mut tree = base_tree.clone();
+            apply_value(&mut tree, &p, &rep).map_err(|e| err(join(&prefix, "path"), e))?;
+            let text =
+                toml::to_string(&tree).map_err(|e| err(join(&prefix, "path"), e.to_string()))?;
+            if let Err(e) = toml::from_str::<Scenario>(&text) {
+                return Err(err(
+                    join(&prefix, "path"),
+                    format!(
+                        "`{path}` does not fit the scenario schema: {}",
+                        e.message().trim()
+                    ),
+                ));
+            }
+            parameters.push(p);
+        }
+
+        let grid_points: u64 = parameters
+            .iter()
+            .filter_map(|p| match &p.kind {
+                ParamKind::Grid(v) => Some(v.len() as u64),
+                _ => None,
+            })
+            .product();
+        let (samples, replicates) = match design {
+            Design::Grid => {
+                let reps = replicates.unwrap_or(1);
+                let full = grid_points.saturating_mul(reps);
+                match samples {
+                    Some(n) if n > full => {
+                        return Err(err(
+                            "samples",
+                            format!("{n} exceeds the grid's {full} points × replicates"),
+                        ))
+                    }
+                    Some(n) => (n, reps),
+                    None => (full, reps),
+                }
+            }
+            _ => {
+                if replicates.is_some() {
+                    return Err(err("replicates", "only for design = \"grid\""));
+                }
+                (samples.ok_or_else(|| err("samples", "is required"))?, 1)
+            }
+        };
+        if design == Design::Sobol {
+            let dims = parameters
+                .iter()
+                .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+                .count();
+            if dims > super::sampling::SOBOL_MAX_DIMS {
+                return Err(err(
+                    "parameter",
+                    format!(
+                        "sobol supports up to {} random parameters, got {dims}",
+                        super::sampling::SOBOL_MAX_DIMS
+                    ),
+                ));
+            }
+        }
+
+        let reliability = match get_table(&root, "", "reliability")? {
+            None => None,
+            Some(t) => Some(parse_reliability(t)?),
+        };
+        let design_search = match get_table(&root, "", "design_search")? {
+            None => None,
+            Some(t) => {
+                let pre = "design_search";
+                check_keys(t, pre, &["limit_n", "unlimited_container_m"])?;
+                let limit_n = match t.get("limit_n") {
+                    None => None,
+                    Some(toml::Value::String(s)) if s == "tension_limit" => None,
+                    Some(v) => Some(positive(
+                        as_f64(v, "design_search.limit_n")?,
+                        "design_search.limit_n",
+                    )?),
+                };
+                let unlimited = positive(
+                    get_f64_or(t, pre, "unlimited_container_m", 10_000.0)?,
+                    "design_search.unlimited_container_m",
+                )?;
+                Some(DesignSearchSpec {
+                    limit_n,
+                    unlimited_container_m: unlimited,
+                })
+            }
+        };
+        let report = match get_table(&root, "", "report")? {
+            None => ReportSpec::default(),
+            Some(t) => {
+                check_keys(t, "report", &["heatmap_x", "heatmap_y", "heatmap_metric"])?;
+                for key in ["heatmap_x", "heatmap_y"] {
+                    if let Some(p) = get_str(t, "report", key)? {
+                        if !parameters
+                            .iter()
+                            .any(|q| q.path == p && matches!(q.kind, ParamKind::Grid(_)))
+                        {
+                            return Err(err(
+                                join("report", key),
+                                format!("`{p}` is not a grid axis of this sweep"),
+                            ));
+                        }
+                    }
+                }
+                ReportSpec {
+                    heatmap_x: get_str(t, "report", "heatmap_x")?.map(String::from),
+                    heatmap_y: get_str(t, "report", "heatmap_y")?.map(String::from),
+                    heatmap_metric: get_str(t, "report", "heatmap_metric")?.map(String::from),
+                }
+            }
+        };
+
+        root.insert("base".into(), {
+            let mut b = toml::Table::new();
+            b.insert("inline".into(), toml::Value::String(base_text.clone()));
+            toml::Value::Table(b)
+        });
+        let resolved_text = toml::to_string(&root).map_err(|e| err("", e.to_string()))?;
+        Ok(SweepSpec {
+            name,
+            design,
+            samples,
+            replicates,
+            seed,
+            base_text,
+            base_tree,
+            parameters,
+            solver,
+            reliability,
+            design_search,
+            report,
+            resolved_text,
+        })
+    }
+
+    /// Sets the sample count (`--samples`): for a grid, the first N points.
+    pub fn with_samples(mut self, n: u64) -> Result<SweepSpec, SweepError> {
+        if n == 0 {
+            return Err(err("samples", "must be ≥ 1"));
+        }
+        if self.design == Design::Grid && n > self.grid_points() * self.replicates {
+            return Err(err(
+                "samples",
+                format!(
+                    "{n} exceeds the grid's {} points × replicates",
+                    self.grid_points() * self.replicates
+                ),
+            ));
+        }
+        self.samples = n;
+        Ok(self)
+    }
+
+    /// Number of grid points (1 without grid axes).
+    pub fn grid_points(&self) -> u64 {
+        self.grid_axes()
+            .iter()
+            .map(|(_, v)| v.len() as u64)
+            .product()
+    }
+
+    /// The grid axes in declaration order: (path, values).
+    pub fn grid_axes(&self) -> Vec<(&str, &[toml::Value])> {
+        self.parameters
+            .iter()
+            .filter_map(|p| match &p.kind {
+                ParamKind::Grid(v) => Some((p.path.as_str(), v.as_slice())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// SHA-256 (hex) of the resolved sweep and the sample count: what a resume or a merge
+    /// checks so that only parts of the same sweep are combined.
+    pub fn hash(&self) -> String {
+        let mut h = Sha256::new();
+        h.update(self.resolved_text.as_bytes());
+        h.update([0u8]);
+        h.update(self.samples.to_le_bytes());
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+fn parse_reliability(t: &toml::Table) -> Result<ReliabilitySpec, SweepError> {
+    let pre = "reliability";
+    check_keys(t, pre, &["metric", "strength_n", "confidence", "weibull"])?;
+    let metric = get_str(t, pre, "metric")?
+        .unwrap_or("max_tension_n")
+        .to_string();
+    let strength_n = match t.get("strength_n") {
+        None => Vec::new(),
+        Some(toml::Value::Array(a)) => {
+            let mut out = Vec::new();
+            for (i, v) in a.iter().enumerate() {
+                let f = format!("reliability.strength_n.{i}");
+                out.push(positive(as_f64(v, &f)?, &f)?);
+            }
+            out
+        }
+        Some(v) => vec![positive(
+            as_f64(v, "reliability.strength_n")?,
+            "reliability.strength_n",
+        )?],
+    };
+    let confidence = get_f64_or(t, pre, "confidence", 0.95)?;
+    if !(confidence > 0.0 && confidence < 1.0) {
+        return Err(err(
+            "reliability.confidence",
+            format!("must be in (0, 1), got {confidence}"),
+        ));
+    }
+    let weibull = match get_table(t, pre, "weibull")? {
+        None => None,
+        Some(w) => {
+            let p = "reliability.weibull";
+            check_keys(w, p, &["scale_n", "modulus", "reference_length_m"])?;
+            Some(WeibullStrength {
+                scale_n: positive(get_f64(w, p, "scale_n")?, "reliability.weibull.scale_n")?,
+                modulus: positive(get_f64(w, p, "modulus")?, "reliability.weibull.modulus")?,
+                reference_length_m: positive(
+                    get_f64(w, p, "reference_length_m")?,
+                    "reliability.weibull.reference_length_m",
+                )?,
+            })
+        }
+    };
+    Ok(ReliabilitySpec {
+        metric,
+        strength_n,
+        confidence,
+        weibull,
+    })
+}

@@ -1,0 +1,256 @@
+//! Special functions and binomial confidence intervals (hand-written, no statistics crate):
+//! the normal CDF and quantile, the regularised incomplete beta function and its inverse.
+
+/// Φ(x), the standard normal CDF.
+pub fn norm_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// Φ⁻¹(p) for p in (0, 1): Acklam's rational approximation refined by one Halley step
+/// (relative error ~1e-15). Returns ∓∞ at 0 and 1.
+#[allow(clippy::excessive_precision)]
+pub fn norm_ppf(p: f64) -> f64 {
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.383577518672690e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-03,
+        3.224671290700398e-01,
+        2.445134137142996e+00,
+        3.754408661907416e+00,
+    ];
+    let p_low = 0.02425;
+    let x = if p < p_low {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - p_low {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // One Halley step on Φ(x) − p.
+    let e = norm_cdf(x) - p;
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (x * x / 2.0).exp();
+    x - u / (1.0 + x * u / 2.0)
+}
+
+fn ln_beta(a: f64, b: f64) -> f64 {
+    libm::lgamma(a) + libm::lgamma(b) - libm::lgamma(a + b)
+}
+
+/// Continued fraction of the incomplete beta function (modified Lentz).
+fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
+    const TINY: f64 = 1e-300;
+    let qab = a + b;
+    let qap = a + 1.0;
+    let qam = a - 1.0;
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..=10_000 {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    h
+}
+
+/// I_x(a, b), the regularised incomplete beta function (the CDF of Beta(a, b)).
+pub fn beta_cdf(x: f64, a: f64, b: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let front = (a * x.ln() + b * (1.0 - x).ln() - ln_beta(a, b)).exp();
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_cf(a, b, x) / a
+    } else {
+        1.0 - front * beta_cf(b, a, 1.0 - x) / b
+    }
+}
+
+/// The p-quantile of Beta(a, b), by bisection on I_x (absolute error < 1e-15).
+pub fn beta_ppf(p: f64, a: f64, b: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if beta_cdf(mid, a, b) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-16 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A two-sided interval for a binomial proportion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Interval {
+    pub fn contains(&self, p: f64) -> bool {
+        self.lo <= p && p <= self.hi
+    }
+}
+
+/// Wilson score interval for k successes in n trials at the given confidence (e.g. 0.95).
+pub fn wilson(k: u64, n: u64, confidence: f64) -> Interval {
+    if n == 0 {
+        return Interval { lo: 0.0, hi: 1.0 };
+    }
+    let z = norm_ppf(1.0 - (1.0 - confidence) / 2.0);
+    let n_f = n as f64;
+    let p = k as f64 / n_f;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n_f;
+    let centre = (p + z2 / (2.0 * n_f)) / denom;
+    let half = z / denom * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt();
+    Interval {
+        lo: (centre - half).max(0.0),
+        hi: (centre + half).min(1.0),
+    }
+}
+
+/// Clopper–Pearson ("exact") interval for k successes in n trials.
+pub fn clopper_pearson(k: u64, n: u64, confidence: f64) -> Interval {
+    if n == 0 {
+        return Interval { lo: 0.0, hi: 1.0 };
+    }
+    let alpha = 1.0 - confidence;
+    let (kf, nf) = (k as f64, n as f64);
+    let lo = if k == 0 {
+        0.0
+    } else {
+        beta_ppf(alpha / 2.0, kf, nf - kf + 1.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        beta_ppf(1.0 - alpha / 2.0, kf + 1.0, nf - kf)
+    };
+    Interval { lo, hi }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_quantile_round_trips() {
+        for &p in &[
+            1e-10,
+            1e-4,
+            0.01,
+            0.025,
+            0.3,
+            0.5,
+            0.8,
+            0.975,
+            0.999,
+            1.0 - 1e-9,
+        ] {
+            let x = norm_ppf(p);
+            assert!((norm_cdf(x) - p).abs() < 1e-13 * p.max(1e-3), "p = {p}");
+        }
+        assert!((norm_ppf(0.975) - 1.959963984540054).abs() < 1e-12);
+    }
+
+    #[test]
+    fn incomplete_beta_known_values() {
+        // Beta(1, 1) is uniform; Beta(2, 1) has CDF x².
+        assert!((beta_cdf(0.3, 1.0, 1.0) - 0.3).abs() < 1e-14);
+        assert!((beta_cdf(0.3, 2.0, 1.0) - 0.09).abs() < 1e-14);
+        // I_x(a, b) = 1 − I_{1−x}(b, a).
+        let v = beta_cdf(0.37, 3.5, 7.25) + beta_cdf(0.63, 7.25, 3.5);
+        assert!((v - 1.0).abs() < 1e-13);
+        let q = beta_ppf(0.123, 4.0, 9.0);
+        assert!((beta_cdf(q, 4.0, 9.0) - 0.123).abs() < 1e-12);
+    }
+
+    #[test]
+    fn intervals_match_reference_values() {
+        // Reference: k = 5, n = 20, 95 %: Wilson [0.1119, 0.4687], CP [0.0866, 0.4910].
+        let w = wilson(5, 20, 0.95);
+        assert!(
+            (w.lo - 0.11186).abs() < 1e-4 && (w.hi - 0.46870).abs() < 1e-4,
+            "{w:?}"
+        );
+        let c = clopper_pearson(5, 20, 0.95);
+        assert!(
+            (c.lo - 0.08657).abs() < 1e-4 && (c.hi - 0.49105).abs() < 1e-4,
+            "{c:?}"
+        );
+        let c0 = clopper_pearson(0, 10, 0.95);
+        assert_eq!(c0.lo, 0.0);
+        assert!((c0.hi - (1.0 - 0.025f64.powf(0.1))).abs() < 1e-10);
+    }
+}
