@@ -292,7 +292,9 @@ pub fn run_design(
             .iter()
             .zip(&c.values)
             .enumerate()
-            .filter(|(i, _)| Some(*i) != tbar_param)
+            .filter(|(i, (p, _))| {
+                Some(*i) != tbar_param && matches!(p.kind, super::spec::ParamKind::Grid(_))
+            })
             .map(|(_, (p, v))| {
                 format!(
                     "{}={}",

@@ -98,9 +98,11 @@ pub fn line_plot(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
             });
-        chart
-            .draw_series(data.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(perr(path))?;
+        if data.len() <= 40 {
+            chart
+                .draw_series(data.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(perr(path))?;
+        }
     }
     if series.iter().any(|s| !s.0.is_empty()) {
         chart
@@ -190,25 +192,30 @@ pub fn heatmap(
     let (nx, ny) = (x.1.len(), y.1.len());
     let xs = x.1.to_vec();
     let ys = y.1.to_vec();
+    let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{title} (min {lo:.4}, max {hi:.4})"),
-            ("sans-serif", 20),
-        )
+        .caption(format!("{title} (min {lo:.4}, max {hi:.4})"), ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(45)
-        .y_label_area_size(75)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .y_label_area_size(30 + 8 * longest.min(30))
+        .build_cartesian_2d(
+            (0..nx.saturating_sub(1)).into_segmented(),
+            (0..ny.saturating_sub(1)).into_segmented(),
+        )
         .map_err(perr(path))?;
+    let label = |names: &[String], v: &SegmentValue<usize>| match v {
+        SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+        _ => String::new(),
+    };
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(x.0)
         .y_desc(y.0)
-        .x_labels(nx.min(20))
-        .y_labels(ny.min(20))
-        .x_label_formatter(&|v| xs.get(*v as usize).cloned().unwrap_or_default())
-        .y_label_formatter(&|v| ys.get(*v as usize).cloned().unwrap_or_default())
+        .x_labels(nx + 1)
+        .y_labels(ny + 1)
+        .x_label_formatter(&|v| label(&xs, v))
+        .y_label_formatter(&|v| label(&ys, v))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(perr(path))?;
@@ -216,7 +223,10 @@ pub fn heatmap(
     chart
         .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
             Rectangle::new(
-                [(ix as f64, iy as f64), (ix as f64 + 1.0, iy as f64 + 1.0)],
+                [
+                    (SegmentValue::Exact(ix), SegmentValue::Exact(iy)),
+                    (SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy + 1)),
+                ],
                 ramp((v - lo) / span).filled(),
             )
         }))
