@@ -6,8 +6,11 @@
 //! [`state::State`] (one deployment's data); algorithms are functions of (model, state).
 
 pub mod dynamics;
+pub mod events;
+pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod recorder;
 pub mod scenario;
 pub mod simulate;
 pub mod state;

@@ -1,7 +1,9 @@
 //! The compiled, read-only model of one deployment: the scenario with its trajectories turned
 //! into evaluable data and its geometry checked. Algorithms are functions of (model, state).
 
-use crate::scenario::{InitialCable, Scenario, ScenarioError, Simulation, SolverChoice, TipCondition};
+use crate::scenario::{
+    InitialCable, Scenario, ScenarioError, Simulation, SolverChoice, TipCondition,
+};
 use crate::trajectory::{track_frame, PathCurve, Profile, TrackCurve, Vec3};
 
 /// How the tip P_N2 is held.
@@ -120,7 +122,10 @@ impl Model {
 
     /// P̄'s TP parameter at time t: s0 + ∫ rate.
     pub fn release_param(&self, t: f64) -> (f64, f64) {
-        (self.release_s0 + self.release_rate.integral(t), self.release_rate.rate(t).0)
+        (
+            self.release_s0 + self.release_rate.integral(t),
+            self.release_rate.rate(t).0,
+        )
     }
 
     /// Length of the k-th link released from P (k = 0 is the first released).
@@ -231,7 +236,10 @@ impl Model {
                     if rate.abs() > 1e-9 * vscale {
                         return Err(ScenarioError::new(
                             format!("initial_cable.velocities_mps.{i}"),
-                            format!("stretches link {} at {rate:e} m/s: rods are inextensible", i - 1),
+                            format!(
+                                "stretches link {} at {rate:e} m/s: rods are inextensible",
+                                i - 1
+                            ),
                         ));
                     }
                 }
@@ -266,7 +274,8 @@ impl Model {
                     }
                     TipMode::Path(path) => {
                         let j = path.eval(0.0);
-                        if (j.pos - tip).norm() > 1e-9 * scale || (j.d1 - vt).norm() > 1e-9 * vscale {
+                        if (j.pos - tip).norm() > 1e-9 * scale || (j.d1 - vt).norm() > 1e-9 * vscale
+                        {
                             return Err(ScenarioError::new(
                                 "tip.path",
                                 "must start at the initial tip point with its velocity",

@@ -1,31 +1,554 @@
-//! The driver of one deployment: Kutta–Merson steps, event location and handling, health
-//! checks and recording. (Implementation in progress.)
+//! The driver of one deployment: Kutta–Merson steps with error control, every event located
+//! by root finding on the step (Illinois on exact sub-steps from the step's start), the
+//! discrete event handling, health checks and recording.
 
-use crate::model::Model;
+use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
+use crate::events::{
+    container_empty, decide_payout, disconnect_c, disconnect_p, event_function, is_active,
+    release_p, split_c, EventError, EventKind, PayoutChange,
+};
+use crate::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
+use crate::model::{Model, TipMode};
 use crate::output::Run;
+use crate::recorder::Recorder;
 use crate::scenario::{Scenario, ScenarioError, SolverChoice};
+use crate::state::{CMode, Origin, State};
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Overrides the scenario's `simulation.solver`.
     pub solver: Option<SolverChoice>,
-    /// Record the time series and snapshots (off in sweeps, which keep only the summary and
-    /// the per-link records).
+    /// Record the time series and snapshots (sweeps keep only the summary and per-link records).
     pub record: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
-}
-
-/// Simulates one deployment. Never panics on numerical failure: the run's summary then has
-/// status "failed" and a reason, with everything recorded up to the failure.
-pub fn simulate(model: &Model, options: &RunOptions) -> Run {
-    let _ = (model, options);
-    todo!("simulate")
 }
 
 /// Builds the model and simulates.
 pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<Run, ScenarioError> {
     let model = Model::new(scenario)?;
     Ok(simulate(&model, options))
+}
+
+/// Simulates one deployment. Never panics on numerical failure: the summary then has status
+/// "failed" and a reason, with everything recorded up to the failure.
+pub fn simulate(model: &Model, options: &RunOptions) -> Run {
+    let started = std::time::Instant::now();
+    let mut sim = Sim::new(model, options);
+    let outcome = sim.run();
+    let mut run = sim.finish(outcome);
+    run.summary.wall_s = started.elapsed().as_secs_f64();
+    run
+}
+
+#[derive(Default)]
+struct Counters {
+    rhs_evals: u64,
+    three_pass: u64,
+    stable: u64,
+    max_turning: f64,
+    max_residual: f64,
+}
+
+/// One evaluation, counted.
+#[allow(clippy::too_many_arguments)]
+fn eval_counted(
+    model: &Model,
+    state: &State,
+    ws: &mut Workspace,
+    solver: SolverChoice,
+    c: &mut Counters,
+    t: f64,
+    y: &[f64],
+    dy: &mut [f64],
+) -> Result<Evaluation, Singular> {
+    let e = evaluate(model, state, t, y, dy, ws, solver)?;
+    c.rhs_evals += 1;
+    match e.solver {
+        Some(SolverUsed::ThreePass) => c.three_pass += 1,
+        Some(SolverUsed::Stable) => c.stable += 1,
+        None => {}
+    }
+    c.max_turning = c.max_turning.max(e.turning);
+    c.max_residual = c.max_residual.max(e.residual);
+    if solver == SolverChoice::ThreePass && e.residual > THREE_PASS_FAIL_RESIDUAL {
+        return Err(Singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"));
+    }
+    Ok(e)
+}
+
+/// With `--solver three-pass`, a post-pass residual above this fails the run (health check).
+const THREE_PASS_FAIL_RESIDUAL: f64 = 1e-3;
+
+struct Sim<'m> {
+    model: &'m Model,
+    state: State,
+    ws: Workspace,
+    stages: Stages,
+    solver: SolverChoice,
+    counters: Counters,
+    rec: Recorder,
+    f0: Vec<f64>,
+    e0: Evaluation,
+    steps: u64,
+    rejected: u64,
+    negative_v_steps: u64,
+    max_tip_drift: f64,
+    max_rod_drift: f64,
+    payout_start: Option<f64>,
+    container_empty_at: Option<f64>,
+    arrest_impulse: f64,
+    arrest_loss: f64,
+    progress: Option<indicatif::ProgressBar>,
+}
+
+type Failure = String;
+
+impl<'m> Sim<'m> {
+    fn new(model: &'m Model, options: &RunOptions) -> Self {
+        let state = State::initial(model);
+        let progress = options.progress.then(|| {
+            let pb = indicatif::ProgressBar::new((model.sim.t_end_s * 1000.0).ceil() as u64);
+            pb.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} simulated {pos}/{len} ms [{elapsed_precise}] {msg}",
+                )
+                .unwrap(),
+            );
+            pb
+        });
+        Sim {
+            model,
+            f0: vec![0.0; state.y.len()],
+            state,
+            ws: Workspace::default(),
+            stages: Stages::default(),
+            solver: options.solver.unwrap_or(model.solver),
+            counters: Counters::default(),
+            rec: Recorder::new(model, options.record),
+            e0: Evaluation::default(),
+            steps: 0,
+            rejected: 0,
+            negative_v_steps: 0,
+            max_tip_drift: 0.0,
+            max_rod_drift: 0.0,
+            payout_start: None,
+            container_empty_at: None,
+            arrest_impulse: 0.0,
+            arrest_loss: 0.0,
+            progress,
+        }
+    }
+
+    fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Evaluation, Failure> {
+        eval_counted(
+            self.model,
+            &self.state,
+            &mut self.ws,
+            self.solver,
+            &mut self.counters,
+            t,
+            y,
+            dy,
+        )
+        .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))
+    }
+
+    /// A Merson step from (t, y, f0) of size h into (y1, err), projected onto the rods.
+    fn step(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        h: f64,
+        y1: &mut [f64],
+        err: &mut [f64],
+    ) -> Result<(), Failure> {
+        let (model, state, solver) = (self.model, &self.state, self.solver);
+        let (ws, counters) = (&mut self.ws, &mut self.counters);
+        let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
+            eval_counted(model, state, ws, solver, counters, tt, yy, dy).map(|_| ())
+        };
+        merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages)
+            .map_err(|s| format!("singular configuration near t = {t:.9} s: {}", s.0))?;
+        let drift = State::project_links(y1, self.state.n_links());
+        self.max_rod_drift = self.max_rod_drift.max(drift);
+        Ok(())
+    }
+
+    /// Records the samples of (ta, tb] from the Hermite interpolant of the step.
+    fn record_samples(
+        &mut self,
+        ta: f64,
+        ya: &[f64],
+        fa: &[f64],
+        tb: f64,
+        yb: &[f64],
+        fb: &[f64],
+    ) -> Result<(), Failure> {
+        let pending = self.rec.pending_samples(tb);
+        let mut y = vec![0.0; ya.len()];
+        let mut dy = vec![0.0; ya.len()];
+        for &(ts, snapshot) in &pending {
+            if ts >= tb {
+                y.copy_from_slice(yb);
+            } else {
+                hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
+                State::project_links(&mut y, self.state.n_links());
+            }
+            let e = self.eval(ts, &y, &mut dy)?;
+            self.rec.sample(
+                self.model,
+                &mut self.state,
+                ts,
+                &y,
+                &e,
+                &self.ws,
+                "",
+                snapshot,
+            );
+        }
+        self.rec.mark_sampled(pending.len());
+        Ok(())
+    }
+
+    /// Records the current state (an event's before/after row).
+    fn record_now(&mut self, label: &str) -> Result<Evaluation, Failure> {
+        let (t, y) = (self.state.t, self.state.y.clone());
+        let mut dy = vec![0.0; y.len()];
+        let e = self.eval(t, &y, &mut dy)?;
+        self.rec.sample(
+            self.model,
+            &mut self.state,
+            t,
+            &y,
+            &e,
+            &self.ws,
+            label,
+            false,
+        );
+        Ok(e)
+    }
+
+    /// Locates the zero of event `kind` in (t0, t1] to within the event tolerance: Illinois
+    /// iterations, each on an exact Merson sub-step from (t0, y0); returns the right end of the
+    /// final bracket (the event has happened there).
+    fn locate(
+        &mut self,
+        kind: EventKind,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        g0: f64,
+        g1: f64,
+    ) -> Result<f64, Failure> {
+        let tol = self.model.sim.event_time_tol_s;
+        let (mut ta, mut ga, mut tb, mut gb) = (t0, g0, t1, g1);
+        let mut side = 0;
+        let mut yc = vec![0.0; y0.len()];
+        let mut err = vec![0.0; y0.len()];
+        let mut dy = vec![0.0; y0.len()];
+        for iter in 0..200 {
+            if tb - ta <= tol {
+                break;
+            }
+            let mut tc = tb - gb * (tb - ta) / (gb - ga);
+            if !(tc > ta && tc < tb) || iter >= 40 {
+                tc = 0.5 * (ta + tb);
+            }
+            self.step(t0, y0, tc - t0, &mut yc, &mut err)?;
+            let ec = if kind == EventKind::PayoutStart {
+                self.eval(tc, &yc, &mut dy)?
+            } else {
+                Evaluation::default()
+            };
+            let gc = event_function(self.model, &self.state, kind, tc, &yc, &ec);
+            if gc >= 0.0 {
+                tb = tc;
+                gb = gc;
+                if side == 1 {
+                    ga *= 0.5;
+                }
+                side = 1;
+            } else {
+                ta = tc;
+                ga = gc;
+                if side == -1 {
+                    gb *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        Ok(tb)
+    }
+
+    fn run(&mut self) -> Result<(), Failure> {
+        let model = self.model;
+        let sim = &model.sim;
+        let t_end = sim.t_end_s;
+        let n = self.state.y.len();
+        // payout decision at t = 0
+        if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws)
+            .map_err(|s| format!("singular configuration at t = 0: {}", s.0))?
+        {
+            self.payout_start = Some(0.0);
+            self.rec
+                .event(0.0, "payout_start", &self.state, model.tension_limit);
+        }
+        let mut f0 = vec![0.0; n];
+        let y = self.state.y.clone();
+        self.e0 = self.eval(0.0, &y, &mut f0)?;
+        self.f0 = f0;
+        let f0 = self.f0.clone();
+        self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0)?;
+        let mut h = sim.initial_step_s.min(sim.max_step_s);
+        let mut t = 0.0;
+        let mut y1 = vec![];
+        let mut err = vec![];
+        let mut f1 = vec![];
+        while t < t_end {
+            if self.steps + self.rejected >= sim.max_steps {
+                return Err(format!(
+                    "step limit simulation.max_steps = {} reached",
+                    sim.max_steps
+                ));
+            }
+            let y = self.state.y.clone();
+            let n = y.len();
+            y1.resize(n, 0.0);
+            err.resize(n, 0.0);
+            f1.resize(n, 0.0);
+            let t_stop = model
+                .breakpoints
+                .iter()
+                .copied()
+                .find(|&b| b > t)
+                .unwrap_or(t_end)
+                .min(t_end);
+            let mut h_try = h.min(sim.max_step_s);
+            let landing = t + h_try >= t_stop - 1e-12 * (1.0 + t_stop.abs());
+            if landing {
+                h_try = t_stop - t;
+            }
+            self.step(t, &y, h_try, &mut y1, &mut err)?;
+            let en = error_norm(&err, &y, &y1, sim.rtol, sim.atol);
+            if en.is_nan() || en > 1.0 {
+                self.rejected += 1;
+                h = h_try * step_factor(en);
+                if h < sim.min_step_s {
+                    return Err(format!("step size underflow at t = {t:.9} s (h = {h:e} s)"));
+                }
+                continue;
+            }
+            let mut t1 = if landing { t_stop } else { t + h_try };
+            let mut e1 = self.eval(t1, &y1, &mut f1)?;
+            // state events in (t, t1]
+            let mut fired: Vec<(EventKind, f64)> = vec![];
+            for kind in EventKind::ALL {
+                if !is_active(model, &self.state, kind) {
+                    continue;
+                }
+                let g0 = event_function(model, &self.state, kind, t, &y, &self.e0);
+                let g1 = event_function(model, &self.state, kind, t1, &y1, &e1);
+                if g0 < 0.0 && g1 >= 0.0 {
+                    let tk = self.locate(kind, t, &y, t1, g0, g1)?;
+                    fired.push((kind, tk));
+                }
+            }
+            let mut at_breakpoint = landing;
+            if let Some(t_star) = fired.iter().map(|f| f.1).reduce(f64::min) {
+                if t_star < t1 {
+                    self.step(t, &y, t_star - t, &mut y1, &mut err)?;
+                    t1 = t_star;
+                    e1 = self.eval(t1, &y1, &mut f1)?;
+                    at_breakpoint = false;
+                }
+            }
+            let f0 = self.f0.clone();
+            self.record_samples(t, &y, &f0, t1, &y1, &f1)?;
+            // accept
+            self.steps += 1;
+            t = t1;
+            self.state.t = t;
+            self.state.y.copy_from_slice(&y1);
+            self.f0.copy_from_slice(&f1);
+            self.e0 = e1;
+            self.health(&e1)?;
+            if let Some(pb) = &self.progress {
+                pb.set_position((t * 1000.0) as u64);
+            }
+            // discrete events at t
+            let tol = sim.event_time_tol_s;
+            let t_star = t;
+            let mut due: Vec<EventKind> = fired
+                .iter()
+                .filter(|f| f.1 <= t_star + tol)
+                .map(|f| f.0)
+                .collect();
+            due.sort();
+            let mut time_events: Vec<&str> = vec![];
+            if at_breakpoint {
+                if model.disconnect_c == Some(t) && self.state.c_mode != CMode::Disconnected {
+                    time_events.push("disconnect_c");
+                }
+                if model.disconnect_p == Some(t) && self.state.p_connected {
+                    time_events.push("disconnect_p");
+                }
+            }
+            if !due.is_empty() || !time_events.is_empty() {
+                self.apply_events(&due, &time_events)?;
+            }
+            h = (h_try * step_factor(en)).max(sim.min_step_s);
+        }
+        Ok(())
+    }
+
+    fn health(&mut self, e: &Evaluation) -> Result<(), Failure> {
+        let model = self.model;
+        if self.state.y.iter().any(|v| !v.is_finite()) {
+            return Err(format!("non-finite state at t = {:.9} s", self.state.t));
+        }
+        if e.release_speed < 0.0 {
+            self.negative_v_steps += 1;
+        }
+        if model.tip == TipMode::Track && self.state.p_connected {
+            self.max_tip_drift = self.max_tip_drift.max(e.tip_drift);
+            self.state.tip_hint = e.tip_param;
+            if e.tip_drift > model.sim.max_tip_drift_m {
+                return Err(format!(
+                    "health check: the tip left TP by {:.3e} m at t = {:.9} s (limit simulation.max_tip_drift_m = {:e})",
+                    e.tip_drift, self.state.t, model.sim.max_tip_drift_m
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn apply_events(&mut self, due: &[EventKind], time_events: &[&str]) -> Result<(), Failure> {
+        let model = self.model;
+        let t = self.state.t;
+        let names: Vec<&str> = due
+            .iter()
+            .map(|k| k.name())
+            .chain(time_events.iter().copied())
+            .collect();
+        let label = names.join("+");
+        self.record_now(&format!("before:{label}"))?;
+        let fail = |e: EventError| match e {
+            EventError::Capacity(c) => {
+                format!("link capacity exceeded at t = {t:.9} s (simulation.max_links = {c})")
+            }
+            EventError::Singular(s) => format!("singular configuration at t = {t:.9} s: {s}"),
+        };
+        for name in time_events {
+            match *name {
+                "disconnect_c" => disconnect_c(model, &mut self.state),
+                _ => disconnect_p(&mut self.state),
+            }
+            self.rec.event(t, name, &self.state, self.e0.tension_c);
+        }
+        for &kind in due {
+            match kind {
+                EventKind::ReleaseP => {
+                    if is_active(model, &self.state, kind) {
+                        release_p(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                    }
+                }
+                EventKind::SplitC => {
+                    if self.state.c_mode == CMode::Paying {
+                        split_c(model, &mut self.state).map_err(fail)?;
+                    }
+                }
+                EventKind::ContainerEmpty => {
+                    if self.state.c_mode == CMode::Paying {
+                        let a =
+                            container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                        self.container_empty_at = Some(t);
+                        self.arrest_impulse += a.impulse_c;
+                        self.arrest_loss += a.dissipated;
+                    }
+                }
+                // recorded by the payout decision below
+                EventKind::PayoutStop | EventKind::PayoutStart => continue,
+            }
+            self.rec
+                .event(t, kind.name(), &self.state, self.e0.tension_c);
+        }
+        match decide_payout(model, &mut self.state, &mut self.ws)
+            .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))?
+        {
+            PayoutChange::Started => {
+                self.payout_start.get_or_insert(t);
+                self.rec
+                    .event(t, "payout_start", &self.state, model.tension_limit);
+            }
+            PayoutChange::Stopped => {
+                self.rec
+                    .event(t, "payout_freeze", &self.state, self.e0.tension_c)
+            }
+            PayoutChange::None => {}
+        }
+        // the state changed size or mode: new derivative at t
+        let e = self.record_now(&format!("after:{label}"))?;
+        let y = self.state.y.clone();
+        self.f0 = vec![0.0; y.len()];
+        let mut f0 = std::mem::take(&mut self.f0);
+        self.e0 = self.eval(t, &y, &mut f0)?;
+        self.f0 = f0;
+        let _ = e;
+        Ok(())
+    }
+
+    fn finish(mut self, outcome: Result<(), Failure>) -> Run {
+        if let Some(pb) = &self.progress {
+            pb.finish_and_clear();
+        }
+        let model = self.model;
+        self.rec.finish_links(model, &self.state);
+        let mut run = std::mem::take(&mut self.rec.run);
+        let s = &mut run.summary;
+        match outcome {
+            Ok(()) => {
+                s.status = "ok".into();
+            }
+            Err(reason) => {
+                s.status = "failed".into();
+                s.reason = reason;
+            }
+        }
+        let st = &self.state;
+        s.t_end_s = st.t;
+        s.payout_start_s = self.payout_start;
+        s.container_empty_s = self.container_empty_at;
+        s.payout_c_m = st.payout_c();
+        s.links_c = st.released_c;
+        s.links_p = st.released_p;
+        s.arrest_impulse_n_s = self.arrest_impulse;
+        s.arrest_energy_loss_j = self.arrest_loss;
+        s.payout_p_m = st
+            .links
+            .iter()
+            .filter(|l| l.origin == Origin::P)
+            .map(|l| l.length)
+            .sum();
+        s.max_tip_drift_m = self.max_tip_drift;
+        s.max_rod_drift = self.max_rod_drift;
+        s.steps = self.steps;
+        s.rejected_steps = self.rejected;
+        s.rhs_evals = self.counters.rhs_evals;
+        s.three_pass_solves = self.counters.three_pass;
+        s.stable_solves = self.counters.stable;
+        s.max_turning_rad = self.counters.max_turning;
+        s.max_three_pass_residual = self.counters.max_residual;
+        s.negative_release_speed_steps = self.negative_v_steps;
+        s.n_links_end = st.n_links() as u32;
+        if !s.min_clearance_c_m.is_finite() {
+            s.min_clearance_c_m = 0.0;
+        }
+        if !s.min_clearance_p_m.is_finite() {
+            s.min_clearance_p_m = 0.0;
+        }
+        run
+    }
 }

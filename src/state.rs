@@ -82,7 +82,10 @@ impl State {
 
     /// Cable paid out from C beyond the initial cable, m.
     pub fn payout_c(&self) -> f64 {
-        self.payout_committed + (self.y[0] - self.links[0].length).max(0.0)
+        match self.c_mode {
+            CMode::Paying => self.payout_committed + (self.y[0] - self.links[0].length).max(0.0),
+            _ => self.payout_committed,
+        }
     }
 
     /// The initial state from the model's initial cable.

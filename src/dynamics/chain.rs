@@ -31,7 +31,9 @@ pub enum Tip {
         b2: f64,
     },
     /// All three directions prescribed (fixed point: zero acceleration).
-    Prescribed { accel: Vec3 },
+    Prescribed {
+        accel: Vec3,
+    },
     Free,
 }
 
@@ -40,7 +42,13 @@ impl Tip {
     /// free directions from Newton, constrained ones prescribed. Returns (a, constraint force).
     pub fn resolve(&self, g: Vec3, m: f64) -> (Vec3, Vec3) {
         match *self {
-            Tip::Track { nt, np1, np2, b1, b2 } => {
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1,
+                b2,
+            } => {
                 let a = nt * (g.dot(&nt) / m) + np1 * b1 + np2 * b2;
                 (a, a * m - g)
             }
@@ -52,9 +60,19 @@ impl Tip {
     /// uᵀ P u and (P f)·u + m b·u pieces of the tip row: P projects onto the free directions.
     pub fn free_projection(&self, u: &Vec3, f: &Vec3) -> (f64, f64, f64) {
         match *self {
-            Tip::Track { nt, np1, np2, b1, b2 } => {
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1,
+                b2,
+            } => {
                 let ut = u.dot(&nt);
-                (ut * ut, f.dot(&nt) * ut, b1 * u.dot(&np1) + b2 * u.dot(&np2))
+                (
+                    ut * ut,
+                    f.dot(&nt) * ut,
+                    b1 * u.dot(&np1) + b2 * u.dot(&np2),
+                )
             }
             Tip::Prescribed { accel } => (0.0, 0.0, accel.dot(u)),
             Tip::Free => (1.0, f.dot(u), 0.0),

@@ -16,6 +16,10 @@ pub struct Arrest {
     pub impulse_c: f64,
     pub kinetic_energy_before: f64,
     pub kinetic_energy_after: f64,
+    /// ½ΔvᵀMΔv, the energy the perfectly inelastic impact dissipates. It equals
+    /// before − after when Ĉ is at rest; a moving Ĉ (infinite mass) also does work on the
+    /// cable during the impact, so the ground-frame kinetic energy may even rise.
+    pub dissipated: f64,
 }
 
 fn kinetic_energy(ws: &Workspace) -> f64 {
@@ -38,7 +42,13 @@ pub fn arrest(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<Ar
         TipModeNow::Track => {
             let (s, _) = model.track.project(&ws.pos[tip_k], state.tip_hint);
             let (nt, np1, np2) = track_frame(&model.track.eval(s).d1);
-            Tip::Track { nt, np1, np2, b1: -v_tip.dot(&np1), b2: -v_tip.dot(&np2) }
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1: -v_tip.dot(&np1),
+                b2: -v_tip.dot(&np2),
+            }
         }
         TipModeNow::Prescribed => {
             let v = match &model.tip {
@@ -68,6 +78,9 @@ pub fn arrest(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<Ar
     r?;
     let impulse_c = sol.tension[0];
     // new velocities, then back to u̇ per link (all links fixed now)
+    let dissipated: f64 = (0..n)
+        .map(|k| 0.5 * ws.mass[k] * sol.accel[k].norm_squared())
+        .sum();
     let c = model.c_path.eval(t);
     let mut v_prev = c.d1;
     for k in 0..n {
@@ -87,5 +100,6 @@ pub fn arrest(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<Ar
         impulse_c,
         kinetic_energy_before: before,
         kinetic_energy_after: after,
+        dissipated,
     })
 }

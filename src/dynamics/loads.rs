@@ -44,6 +44,8 @@ pub fn add_bending(model: &Model, u: &[Vec3], w: &[Vec3], len: &[f64], force: &m
 /// Bending energy (for energy checks).
 pub fn bending_energy(model: &Model, u: &[Vec3], len: &[f64]) -> f64 {
     (0..u.len().saturating_sub(1))
-        .map(|j| model.bending_stiffness / (0.5 * (len[j] + len[j + 1])) * (1.0 - u[j].dot(&u[j + 1])))
+        .map(|j| {
+            model.bending_stiffness / (0.5 * (len[j] + len[j + 1])) * (1.0 - u[j].dot(&u[j + 1]))
+        })
         .sum()
 }

@@ -21,7 +21,11 @@ pub enum Residual {
 pub fn choose_residual(tip: &Tip, u_tip: &Vec3) -> Residual {
     match tip {
         Tip::Track { nt, np1, np2, .. } => {
-            let (t, p1, p2) = (u_tip.dot(nt).abs(), u_tip.dot(np1).abs(), u_tip.dot(np2).abs());
+            let (t, p1, p2) = (
+                u_tip.dot(nt).abs(),
+                u_tip.dot(np1).abs(),
+                u_tip.dot(np2).abs(),
+            );
             if t >= p1 && t >= p2 {
                 Residual::TrackTangent
             } else if p1 >= p2 {
@@ -52,7 +56,9 @@ pub fn pass(
         let rod = p.rod[k] + if k == 0 { lddot } else { 0.0 };
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular("right-angle kink in the three-pass (u_n·u_{n+1} = 0)"));
+            return Err(Singular(
+                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            ));
         }
         // Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), k_n the known force of Eqs. 10–12.
         let t_next = (t_prev - p.force[k].dot(&u) + m * (a_prev.dot(&u) + rod)) / kink;
@@ -70,13 +76,31 @@ pub fn pass(
     out.tension[k] = t_prev;
     let g = f - u * t_prev; // force on the tip other than the constraint force
     let (a, d) = match (residual, p.tip) {
-        (Residual::TrackTangent, Tip::Track { nt, np1, np2, b1, b2 }) => {
+        (
+            Residual::TrackTangent,
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1,
+                b2,
+            },
+        ) => {
             let y = u.dot(&nt);
             let a_t = (a_prev.dot(&u) + rod - b1 * u.dot(&np1) - b2 * u.dot(&np2)) / y;
             let a = nt * a_t + np1 * b1 + np2 * b2;
             (a, m * a_t - g.dot(&nt))
         }
-        (Residual::TrackNormal1 | Residual::TrackNormal2, Tip::Track { nt, np1, np2, b1, b2 }) => {
+        (
+            Residual::TrackNormal1 | Residual::TrackNormal2,
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1,
+                b2,
+            },
+        ) => {
             // impose the other normal constraint (Eq. 28) and the rod (Eq. 27), leave this one open
             let (e_open, b_open, e_imp, b_imp) = if residual == Residual::TrackNormal1 {
                 (np1, b1, np2, b2)

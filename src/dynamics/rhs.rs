@@ -78,12 +78,24 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
         let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
         let (len, mass) = if k == 0 {
             let frozen = state.c_mode == CMode::Disconnected;
-            (y[0], if frozen { state.links[0].mass } else { model.rho * y[0] })
+            (
+                y[0],
+                if frozen {
+                    state.links[0].mass
+                } else {
+                    model.rho * y[0]
+                },
+            )
         } else {
             (state.links[k].length, state.links[k].mass)
         };
         p += u * len;
-        v += w * len + if k == 0 { u * growing_rate } else { Vec3::zeros() };
+        v += w * len
+            + if k == 0 {
+                u * growing_rate
+            } else {
+                Vec3::zeros()
+            };
         ws.u[k] = u;
         ws.w[k] = w;
         ws.len[k] = len;
@@ -107,7 +119,9 @@ pub fn evaluate(
     let n = state.n_links();
     let c = model.c_path.eval(t);
     let base = match state.c_mode {
-        CMode::Paying => Base::Growing { tension: model.tension_limit },
+        CMode::Paying => Base::Growing {
+            tension: model.tension_limit,
+        },
         CMode::Disconnected => Base::Growing { tension: 0.0 },
         CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
     };
@@ -137,7 +151,10 @@ pub fn evaluate(
             let v_tip = ws.vel[tip_k];
             let sdot = v_tip.dot(&jet.d1) / jet.d1.norm_squared();
             // a = s̈ r' + ṡ² r'': the normal parts are known (Eqs. 24–25, A8–A9)
-            let (b1, b2) = (sdot * sdot * jet.d2.dot(&np1), sdot * sdot * jet.d2.dot(&np2));
+            let (b1, b2) = (
+                sdot * sdot * jet.d2.dot(&np1),
+                sdot * sdot * jet.d2.dot(&np2),
+            );
             let (s_rel, rate) = model.release_param(t);
             let v_release = model.track.eval(s_rel).d1 * rate;
             let v = (v_release - v_tip).dot(&nt);
@@ -145,7 +162,13 @@ pub fn evaluate(
             info.release_speed = v;
             info.tip_drift = dist;
             info.tip_param = s;
-            Tip::Track { nt, np1, np2, b1, b2 }
+            Tip::Track {
+                nt,
+                np1,
+                np2,
+                b1,
+                b2,
+            }
         }
         TipModeNow::Prescribed => {
             let accel = match &model.tip {
@@ -166,12 +189,22 @@ pub fn evaluate(
         base,
         tip,
     };
-    solve(&problem, solver, model.sim.three_pass_max_turning_rad, &mut ws.tri, &mut ws.sol)?;
+    solve(
+        &problem,
+        solver,
+        model.sim.three_pass_max_turning_rad,
+        &mut ws.tri,
+        &mut ws.sol,
+    )?;
     let sol = &ws.sol;
 
     // derivatives
     let growing = matches!(base, Base::Growing { .. });
-    let (ldot, lddot) = if growing { (y[1], sol.lddot) } else { (0.0, 0.0) };
+    let (ldot, lddot) = if growing {
+        (y[1], sol.lddot)
+    } else {
+        (0.0, 0.0)
+    };
     dy[0] = ldot;
     dy[1] = lddot;
     let mut a_prev = c.d2;

@@ -70,14 +70,18 @@ pub fn solve_stable(
     for k in 1..n {
         let piv = tri.diag[k - 1];
         if piv == 0.0 {
-            return Err(Singular("zero pivot in the stable solve (constraints redundant)"));
+            return Err(Singular(
+                "zero pivot in the stable solve (constraints redundant)",
+            ));
         }
         let w = tri.sub[k] / piv;
         tri.diag[k] -= w * tri.sup[k - 1];
         tri.rhs[k] -= w * tri.rhs[k - 1];
     }
     if tri.diag[n - 1] == 0.0 {
-        return Err(Singular("zero pivot in the stable solve (constraints redundant)"));
+        return Err(Singular(
+            "zero pivot in the stable solve (constraints redundant)",
+        ));
     }
     tri.rhs[n - 1] /= tri.diag[n - 1];
     for k in (0..n - 1).rev() {

@@ -18,7 +18,9 @@ pub fn solve_three_pass(p: &ChainProblem, out: &mut ChainSolution) -> Result<(),
     let d1 = pass(p, residual, tau1, out)?;
     let d2 = pass(p, residual, tau2, out)?;
     if d2 == d1 {
-        return Err(Singular("three-pass slope α = 0 (constraint forces indeterminate)"));
+        return Err(Singular(
+            "three-pass slope α = 0 (constraint forces indeterminate)",
+        ));
     }
     // Eq. 36 / Eq. 52
     let tau = (tau1 * d2 - tau2 * d1) / (d2 - d1);

@@ -37,7 +37,11 @@ impl fmt::Display for ScenarioError {
         if self.field.is_empty() {
             write!(f, "invalid scenario: {}", self.reason)
         } else {
-            write!(f, "invalid scenario field `{}`: {}", self.field, self.reason)
+            write!(
+                f,
+                "invalid scenario field `{}`: {}",
+                self.field, self.reason
+            )
         }
     }
 }

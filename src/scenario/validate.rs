@@ -9,7 +9,10 @@ fn finite(field: &str, x: f64) -> R {
     if x.is_finite() {
         Ok(())
     } else {
-        Err(ScenarioError::new(field, format!("must be a finite number, got {x}")))
+        Err(ScenarioError::new(
+            field,
+            format!("must be a finite number, got {x}"),
+        ))
     }
 }
 
@@ -40,7 +43,10 @@ fn finite_vec(field: &str, v: &[f64]) -> R {
 
 fn piecewise(field: &str, p: &PiecewiseLinear) -> R {
     if p.t_s.is_empty() {
-        return Err(ScenarioError::new(format!("{field}.t_s"), "needs at least one breakpoint"));
+        return Err(ScenarioError::new(
+            format!("{field}.t_s"),
+            "needs at least one breakpoint",
+        ));
     }
     if p.t_s.len() != p.value.len() {
         return Err(ScenarioError::new(
@@ -51,7 +57,10 @@ fn piecewise(field: &str, p: &PiecewiseLinear) -> R {
     finite_vec(&format!("{field}.t_s"), &p.t_s)?;
     finite_vec(&format!("{field}.value"), &p.value)?;
     if p.t_s.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(ScenarioError::new(format!("{field}.t_s"), "must be strictly increasing"));
+        return Err(ScenarioError::new(
+            format!("{field}.t_s"),
+            "must be strictly increasing",
+        ));
     }
     Ok(())
 }
@@ -73,7 +82,10 @@ fn point_path(field: &str, p: &PointPath, t_end: f64) -> R {
         }
         PointPath::Spline { t_s, points_m } => {
             if t_s.len() < 2 {
-                return Err(ScenarioError::new(format!("{field}.t_s"), "needs at least 2 knots"));
+                return Err(ScenarioError::new(
+                    format!("{field}.t_s"),
+                    "needs at least 2 knots",
+                ));
             }
             if t_s.len() != points_m.len() {
                 return Err(ScenarioError::new(
@@ -86,7 +98,10 @@ fn point_path(field: &str, p: &PointPath, t_end: f64) -> R {
                 finite_vec(&format!("{field}.points_m.{i}"), q)?;
             }
             if t_s.windows(2).any(|w| w[1] <= w[0]) {
-                return Err(ScenarioError::new(format!("{field}.t_s"), "must be strictly increasing"));
+                return Err(ScenarioError::new(
+                    format!("{field}.t_s"),
+                    "must be strictly increasing",
+                ));
             }
             if t_s[0] > 0.0 || *t_s.last().unwrap() < t_end {
                 return Err(ScenarioError::new(
@@ -126,11 +141,17 @@ impl Scenario {
             (Some(v), false) => finite_vec("environment.wind.vector_mps", v)?,
             (None, true) => {
                 let s = w.speed_mps.ok_or_else(|| {
-                    ScenarioError::new("environment.wind.speed_mps", "required with azimuth/elevation")
+                    ScenarioError::new(
+                        "environment.wind.speed_mps",
+                        "required with azimuth/elevation",
+                    )
                 })?;
                 non_negative("environment.wind.speed_mps", s)?;
                 finite("environment.wind.azimuth_deg", w.azimuth_deg.unwrap_or(0.0))?;
-                finite("environment.wind.elevation_deg", w.elevation_deg.unwrap_or(0.0))?;
+                finite(
+                    "environment.wind.elevation_deg",
+                    w.elevation_deg.unwrap_or(0.0),
+                )?;
             }
             (Some(_), true) => {
                 return Err(ScenarioError::new(
@@ -155,10 +176,16 @@ impl Scenario {
         positive("simulation.initial_step_s", s.initial_step_s)?;
         positive("simulation.min_step_s", s.min_step_s)?;
         positive("simulation.max_step_s", s.max_step_s)?;
-        positive("simulation.three_pass_max_turning_rad", s.three_pass_max_turning_rad)?;
+        positive(
+            "simulation.three_pass_max_turning_rad",
+            s.three_pass_max_turning_rad,
+        )?;
         positive("simulation.max_tip_drift_m", s.max_tip_drift_m)?;
         if s.min_step_s > s.max_step_s {
-            return Err(ScenarioError::new("simulation.min_step_s", "must not exceed max_step_s"));
+            return Err(ScenarioError::new(
+                "simulation.min_step_s",
+                "must not exceed max_step_s",
+            ));
         }
         if s.max_links < 1 {
             return Err(ScenarioError::new("simulation.max_links", "must be ≥ 1"));
@@ -168,10 +195,8 @@ impl Scenario {
         }
         for (i, t) in s.snapshot_times_s.iter().enumerate() {
             let f = format!("simulation.snapshot_times_s.{i}");
+            // times after t_end_s are skipped, so shortening a run needs no other change
             non_negative(&f, *t)?;
-            if *t > s.t_end_s {
-                return Err(ScenarioError::new(f, format!("{t} s is after t_end_s = {}", s.t_end_s)));
-            }
         }
 
         let p = &self.platform_p;
@@ -212,7 +237,10 @@ impl Scenario {
         }
         piecewise("platform_p.release_rate_mps", &p.release_rate_mps)?;
         if p.link_schedule.is_empty() {
-            return Err(ScenarioError::new("platform_p.link_schedule", "needs at least one block"));
+            return Err(ScenarioError::new(
+                "platform_p.link_schedule",
+                "needs at least one block",
+            ));
         }
         for (i, b) in p.link_schedule.iter().enumerate() {
             let f = format!("platform_p.link_schedule.{i}");
@@ -257,7 +285,11 @@ impl Scenario {
                     if v.len() != points_m.len() {
                         return Err(ScenarioError::new(
                             "initial_cable.velocities_mps",
-                            format!("has {} entries but points_m has {}", v.len(), points_m.len()),
+                            format!(
+                                "has {} entries but points_m has {}",
+                                v.len(),
+                                points_m.len()
+                            ),
                         ));
                     }
                     for (i, q) in v.iter().enumerate() {
@@ -267,7 +299,11 @@ impl Scenario {
                 if points_m.len() - 1 > s.max_links {
                     return Err(ScenarioError::new(
                         "initial_cable.points_m",
-                        format!("{} links exceed simulation.max_links = {}", points_m.len() - 1, s.max_links),
+                        format!(
+                            "{} links exceed simulation.max_links = {}",
+                            points_m.len() - 1,
+                            s.max_links
+                        ),
                     ));
                 }
             }

@@ -37,14 +37,32 @@ impl Profile {
         (self.value[i] + slope * (t - self.t[i]), slope)
     }
 
-    /// ∫_0^t rate.
+    /// ∫_0^t rate (the cumulative table plus the partial piece; no allocation).
     pub fn integral(&self, t: f64) -> f64 {
-        self.integral_direct(t)
+        let n = self.t.len();
+        if t < 0.0 || self.t[0] < 0.0 && t < self.t[0] {
+            return self.integral_direct(t);
+        }
+        // the last breakpoint at or before t (the first piece is constant from 0 to t[0])
+        if t <= self.t[0] {
+            return self.value[0] * t;
+        }
+        let i = if t >= self.t[n - 1] {
+            n - 1
+        } else {
+            self.segment(t)
+        };
+        let (r, _) = self.rate(t);
+        self.cumulative[i] + 0.5 * (self.value[i] + r) * (t - self.t[i])
     }
 
     fn integral_direct(&self, t: f64) -> f64 {
         // Sum exact trapezoids over the pieces between 0 and t (signed when t < 0).
-        let (lo, hi, sign) = if t >= 0.0 { (0.0, t, 1.0) } else { (t, 0.0, -1.0) };
+        let (lo, hi, sign) = if t >= 0.0 {
+            (0.0, t, 1.0)
+        } else {
+            (t, 0.0, -1.0)
+        };
         let mut knots = vec![lo];
         knots.extend(self.t.iter().copied().filter(|&k| k > lo && k < hi));
         knots.push(hi);
@@ -67,7 +85,10 @@ impl Profile {
 
     /// Breakpoints strictly inside (0, t_end): the integrator stops on them.
     pub fn breakpoints(&self, t_end: f64) -> impl Iterator<Item = f64> + '_ {
-        self.t.iter().copied().filter(move |&k| k > 0.0 && k < t_end)
+        self.t
+            .iter()
+            .copied()
+            .filter(move |&k| k > 0.0 && k < t_end)
     }
 }
 
@@ -86,5 +107,21 @@ mod tests {
         assert!((p.integral(3.0) - 250.0).abs() < 1e-12);
         assert_eq!(p.rate(0.25), (25.0, 100.0));
         assert_eq!(p.rate(2.0), (100.0, 0.0));
+    }
+
+    #[test]
+    fn tabulated_integral_matches_piecewise_sum() {
+        let p = Profile::new(&PiecewiseLinear {
+            t_s: vec![-0.5, 0.3, 2.0, 4.0],
+            value: vec![1.0, -2.0, 2.5, 0.0],
+        });
+        for k in 0..100 {
+            let t = -1.0 + 0.061 * k as f64;
+            // both are exact for piecewise-linear rates: agreement to rounding
+            assert!(
+                (p.integral(t) - p.integral_direct(t)).abs() < 1e-12,
+                "t = {t}"
+            );
+        }
     }
 }

@@ -56,7 +56,8 @@ impl PathCurve {
                 Jet {
                     pos: origin + radius_a * (c - 1.0) + radius_b * s + climb * t,
                     d1: (radius_b * c - radius_a * s) * w + climb,
-                    d2: (radius_b * c - radius_a * s) * wdot - (radius_a * c + radius_b * s) * (w * w),
+                    d2: (radius_b * c - radius_a * s) * wdot
+                        - (radius_a * c + radius_b * s) * (w * w),
                 }
             }
             PathCurve::Spline(sp) => {
@@ -75,7 +76,12 @@ impl PathCurve {
     pub fn breakpoints(&self, t_end: f64) -> Vec<f64> {
         match self {
             PathCurve::Orbit { angular_rate, .. } => angular_rate.breakpoints(t_end).collect(),
-            PathCurve::Spline(sp) => sp.knot.iter().copied().filter(|&k| k > 0.0 && k < t_end).collect(),
+            PathCurve::Spline(sp) => sp
+                .knot
+                .iter()
+                .copied()
+                .filter(|&k| k > 0.0 && k < t_end)
+                .collect(),
             PathCurve::Fixed(_) => vec![],
         }
     }

@@ -83,7 +83,10 @@ mod tests {
     #[test]
     fn interpolates_and_reproduces_a_line() {
         let knot = vec![0.0, 1.0, 2.5, 4.0];
-        let point: Vec<Vec3> = knot.iter().map(|&x| Vec3::new(x, 2.0 * x - 1.0, -x)).collect();
+        let point: Vec<Vec3> = knot
+            .iter()
+            .map(|&x| Vec3::new(x, 2.0 * x - 1.0, -x))
+            .collect();
         let s = CubicSpline::new(knot.clone(), point.clone());
         for (k, p) in knot.iter().zip(&point) {
             assert!((s.eval(*k).0 - p).norm() < 1e-13);

@@ -30,7 +30,13 @@ impl TrackCurve {
             Track::Sines { y_terms, z_terms } => {
                 let conv = |v: &Vec<crate::scenario::SineTerm>| {
                     v.iter()
-                        .map(|t| [t.amplitude_m, 2.0 * std::f64::consts::PI / t.period_m, t.phase_rad])
+                        .map(|t| {
+                            [
+                                t.amplitude_m,
+                                2.0 * std::f64::consts::PI / t.period_m,
+                                t.phase_rad,
+                            ]
+                        })
                         .collect()
                 };
                 TrackCurve::Sines {
@@ -102,7 +108,11 @@ impl TrackCurve {
 /// (−sφ, 0, cφ)), n_p1 = n_p2 × n_t; a track along ±n_2 falls back to n_1 as reference.
 pub fn track_frame(d1: &Vec3) -> (Vec3, Vec3, Vec3) {
     let nt = d1.normalize();
-    let reference = if nt.y.abs() < 0.9 { Vec3::y() } else { Vec3::x() };
+    let reference = if nt.y.abs() < 0.9 {
+        Vec3::y()
+    } else {
+        Vec3::x()
+    };
     let np2 = nt.cross(&reference).normalize();
     let np1 = np2.cross(&nt);
     (nt, np1, np2)
@@ -129,8 +139,16 @@ mod tests {
     #[test]
     fn projection_finds_the_nearest_point() {
         let tc = TrackCurve::new(&Track::Sines {
-            y_terms: vec![SineTerm { amplitude_m: 35.0, period_m: 700.0, phase_rad: 0.0 }],
-            z_terms: vec![SineTerm { amplitude_m: 7.0, period_m: 700.0, phase_rad: 0.0 }],
+            y_terms: vec![SineTerm {
+                amplitude_m: 35.0,
+                period_m: 700.0,
+                phase_rad: 0.0,
+            }],
+            z_terms: vec![SineTerm {
+                amplitude_m: 7.0,
+                period_m: 700.0,
+                phase_rad: 0.0,
+            }],
         });
         let on = tc.eval(123.0);
         let (_, np1, _) = track_frame(&on.d1);

@@ -1,0 +1,279 @@
+//! Discrete events of a deployment: their event functions g (an event fires when g crosses
+//! zero upwards) and what each does to the state: release at P (§B), split at C (§C,
+//! Eqs. 53–59), payout start/stop (freeze), container empty (arrest), disconnections
+//! (comments 2 and 3).
+
+use crate::dynamics::impulse::{arrest, Arrest};
+use crate::dynamics::rhs::{kinematics, Evaluation};
+use crate::dynamics::{evaluate, Singular, Workspace};
+use crate::model::{Model, TipMode};
+use crate::scenario::SolverChoice;
+use crate::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
+use crate::trajectory::{track_frame, Vec3};
+
+/// The state events, in the order they are applied when several fall on one instant
+/// (a split before the arrest that coincides with it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum EventKind {
+    ReleaseP,
+    SplitC,
+    ContainerEmpty,
+    PayoutStop,
+    PayoutStart,
+}
+
+impl EventKind {
+    pub const ALL: [EventKind; 5] = [
+        EventKind::ReleaseP,
+        EventKind::SplitC,
+        EventKind::ContainerEmpty,
+        EventKind::PayoutStop,
+        EventKind::PayoutStart,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::ReleaseP => "release_p",
+            EventKind::SplitC => "split_c",
+            EventKind::ContainerEmpty => "container_empty",
+            EventKind::PayoutStop => "payout_stop",
+            EventKind::PayoutStart => "payout_start",
+        }
+    }
+}
+
+/// Tip position from (t, y): Ĉ(t) + Σ L_n u_n.
+pub fn tip_position(model: &Model, state: &State, t: f64, y: &[f64]) -> Vec3 {
+    let mut p = model.c_path.eval(t).pos;
+    for k in 0..state.n_links() {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let len = if k == 0 { y[0] } else { state.links[k].length };
+        p += Vec3::new(y[i], y[i + 1], y[i + 2]) * len;
+    }
+    p
+}
+
+/// Whether the event can happen in the current mode.
+pub fn is_active(model: &Model, state: &State, kind: EventKind) -> bool {
+    match kind {
+        EventKind::ReleaseP => model.tip == TipMode::Track && state.p_connected,
+        EventKind::SplitC | EventKind::ContainerEmpty | EventKind::PayoutStop => {
+            state.c_mode == CMode::Paying
+        }
+        EventKind::PayoutStart => {
+            state.c_mode == CMode::Holding && state.payout_c() < model.container
+        }
+    }
+}
+
+/// The event function g(t, y); `eval` is the evaluation at (t, y) (for the tension at Ĉ).
+pub fn event_function(
+    model: &Model,
+    state: &State,
+    kind: EventKind,
+    t: f64,
+    y: &[f64],
+    eval: &Evaluation,
+) -> f64 {
+    match kind {
+        // chord criterion |P̄ − P_N2| = L_next (§B)
+        EventKind::ReleaseP => {
+            let (s, _) = model.release_param(t);
+            let release = model.track.eval(s).pos;
+            (release - tip_position(model, state, t, y)).norm()
+                - model.scheduled_length(state.released_p)
+        }
+        EventKind::SplitC => y[0] - (state.links[0].length + model.split_length),
+        EventKind::ContainerEmpty => {
+            state.payout_committed + y[0] - state.links[0].length - model.container
+        }
+        EventKind::PayoutStop => -y[1],
+        EventKind::PayoutStart => eval.tension_c - model.tension_limit,
+    }
+}
+
+/// Why a discrete event could not be applied.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventError {
+    Capacity(usize),
+    Singular(String),
+}
+
+impl From<Singular> for EventError {
+    fn from(s: Singular) -> Self {
+        EventError::Singular(s.0.to_string())
+    }
+}
+
+fn new_link(state: &mut State, origin: Origin, length: f64, mass: f64) -> Link {
+    let id = state.next_id;
+    state.next_id += 1;
+    Link {
+        id,
+        origin,
+        released_s: state.t,
+        length,
+        mass,
+        drag_length: length,
+        peak_tension: 0.0,
+        peak_tension_s: state.t,
+    }
+}
+
+/// §B: a new link from the tip to P̄, its end on TP with the velocity of Eq. 40 projected on the
+/// track (Eqs. 42–43, corrected sign, in vector form): impulse-free, no other velocity changes.
+pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<(), EventError> {
+    if state.n_links() + 1 > model.sim.max_links {
+        return Err(EventError::Capacity(model.sim.max_links));
+    }
+    let y = state.y.clone();
+    kinematics(model, state, state.t, &y, ws);
+    let n = state.n_links();
+    let (tip, v_tip) = (ws.pos[n - 1], ws.vel[n - 1]);
+    let (s, _) = model.release_param(state.t);
+    let jet = model.track.eval(s);
+    let len = model.scheduled_length(state.released_p);
+    let u = (jet.pos - tip).normalize();
+    let (nt, _, _) = track_frame(&jet.d1);
+    let y_dot = nt.dot(&u);
+    if y_dot.abs() < 1e-12 {
+        return Err(EventError::Singular(
+            "released link perpendicular to TP (Eq. 42 denominator Y = 0)".into(),
+        ));
+    }
+    let v_new = nt * (v_tip.dot(&u) / y_dot);
+    let w = (v_new - v_tip) / len;
+    let link = new_link(state, Origin::P, len, model.rho * len);
+    state.links.push(link);
+    state.y.extend_from_slice(u.as_slice());
+    state.y.extend_from_slice(w.as_slice());
+    state.released_p += 1;
+    state.tip_hint = s;
+    Ok(())
+}
+
+/// §C, Eqs. 53–59: the growing first link (length L = nominal + split) splits into a new first
+/// link of the split length at Ĉ, growing at the same L̇, and the old link at its nominal
+/// length; both keep u and ω, so no velocity changes.
+pub fn split_c(model: &Model, state: &mut State) -> Result<(), EventError> {
+    if state.n_links() + 1 > model.sim.max_links {
+        return Err(EventError::Capacity(model.sim.max_links));
+    }
+    let l = state.y[0];
+    let old_len = l - model.split_length;
+    state.links[0].length = old_len;
+    state.links[0].mass = model.rho * old_len;
+    state.links[0].drag_length = old_len;
+    let link = new_link(
+        state,
+        Origin::C,
+        model.split_length,
+        model.rho * model.split_length,
+    );
+    state.links.insert(0, link);
+    let uw: Vec<f64> = state.y[Y_HEAD..Y_HEAD + Y_PER_LINK].to_vec();
+    state.y.splice(Y_HEAD..Y_HEAD, uw);
+    state.y[0] = model.split_length;
+    state.payout_committed += model.split_length;
+    state.released_c += 1;
+    Ok(())
+}
+
+/// Leaves the paying mode: the growth of the first link so far is committed and its current
+/// length becomes its nominal length.
+fn commit_growth(model: &Model, state: &mut State) {
+    let l = state.y[0];
+    state.payout_committed += l - state.links[0].length;
+    state.links[0].length = l;
+    state.links[0].mass = model.rho * l;
+    state.links[0].drag_length = l;
+}
+
+/// The tension holding L fixed would need now (L̇ taken as 0).
+pub fn holding_tension(model: &Model, state: &State, ws: &mut Workspace) -> Result<f64, Singular> {
+    let mut probe = state.clone();
+    probe.c_mode = CMode::Holding;
+    probe.y[1] = 0.0;
+    let mut dy = vec![0.0; probe.y.len()];
+    let y = probe.y.clone();
+    let e = evaluate(
+        model,
+        &probe,
+        probe.t,
+        &y,
+        &mut dy,
+        ws,
+        SolverChoice::Stable,
+    )?;
+    Ok(e.tension_c)
+}
+
+/// What a payout decision did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PayoutChange {
+    None,
+    Started,
+    Stopped,
+}
+
+/// Payout decision (re-evaluated after every event and whenever L̇ reaches 0): pay out if and
+/// only if holding L would need more than T̄.
+pub fn decide_payout(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+) -> Result<PayoutChange, Singular> {
+    let undecided = match state.c_mode {
+        CMode::Holding => true,
+        CMode::Paying => state.y[1] <= 0.0,
+        CMode::Exhausted | CMode::Disconnected => false,
+    };
+    if !undecided {
+        return Ok(PayoutChange::None);
+    }
+    let pay = holding_tension(model, state, ws)? > model.tension_limit
+        && (state.c_mode == CMode::Paying || state.payout_c() < model.container);
+    Ok(match (state.c_mode, pay) {
+        (CMode::Holding, true) => {
+            state.c_mode = CMode::Paying;
+            state.y[1] = 0.0;
+            PayoutChange::Started
+        }
+        (CMode::Paying, false) => {
+            commit_growth(model, state);
+            state.y[1] = 0.0;
+            state.c_mode = CMode::Holding;
+            PayoutChange::Stopped
+        }
+        _ => PayoutChange::None,
+    })
+}
+
+/// The container is empty while paying out: arrest (impulse projection, L̇ → 0), then L is
+/// fixed for good.
+pub fn container_empty(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+) -> Result<Arrest, EventError> {
+    let a = arrest(model, state, ws)?;
+    commit_growth(model, state);
+    state.c_mode = CMode::Exhausted;
+    Ok(a)
+}
+
+/// Comment 3: the first rod carries no force from now on; point 0's mass and drag length are
+/// frozen at their current values and L grows freely (T̄ = 0).
+pub fn disconnect_c(model: &Model, state: &mut State) {
+    if state.c_mode == CMode::Paying {
+        commit_growth(model, state);
+    }
+    state.links[0].mass = model.rho * state.y[0];
+    state.links[0].drag_length = state.y[0];
+    state.c_mode = CMode::Disconnected;
+}
+
+/// Comment 2: the tip constraints, the tip force and releases from P are removed.
+pub fn disconnect_p(state: &mut State) {
+    state.p_connected = false;
+}

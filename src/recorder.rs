@@ -1,0 +1,219 @@
+//! Sampling a run: the output grid (plus snapshot times) by Hermite interpolation between
+//! accepted steps, rows just before and after each event, and the summary's running metrics.
+//! Maxima are taken on these samples, so they do not depend on where the steps fell.
+
+use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Workspace;
+use crate::model::{Model, TipMode};
+use crate::output::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
+use crate::state::{CMode, Origin, State};
+use crate::trajectory::Vec3;
+
+pub struct Recorder {
+    pub record: bool,
+    /// Sorted sample times: the output grid and the snapshot times.
+    samples: Vec<(f64, bool)>,
+    next_sample: usize,
+    pub run: Run,
+    retired: Vec<LinkRecord>,
+}
+
+fn origin_name(o: Origin) -> &'static str {
+    match o {
+        Origin::Initial => "initial",
+        Origin::C => "c",
+        Origin::P => "p",
+    }
+}
+
+/// Least distance from point q to the segments between consecutive points of `pts`
+/// (pts[0] = Ĉ), skipping the segments whose index is in `skip`.
+fn clearance(q: &Vec3, pts: &[Vec3], skip: &[usize]) -> f64 {
+    let mut best = f64::INFINITY;
+    for k in 1..pts.len() {
+        if skip.contains(&(k - 1)) {
+            continue;
+        }
+        let (a, b) = (pts[k - 1], pts[k]);
+        let ab = b - a;
+        let s = ((q - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        best = best.min((a + ab * s - q).norm());
+    }
+    best
+}
+
+impl Recorder {
+    pub fn new(model: &Model, record: bool) -> Self {
+        let dt = model.sim.output_interval_s;
+        let t_end = model.sim.t_end_s;
+        let mut samples: Vec<(f64, bool)> = (0..)
+            .map(|k| k as f64 * dt)
+            .take_while(|&t| t <= t_end * (1.0 + 1e-12))
+            .map(|t| (t.min(t_end), false))
+            .collect();
+        for &t in model.sim.snapshot_times_s.iter().filter(|&&t| t <= t_end) {
+            if let Some(s) = samples
+                .iter_mut()
+                .find(|s| (s.0 - t).abs() <= 1e-12 * (1.0 + t))
+            {
+                s.1 = true;
+            } else {
+                samples.push((t, true));
+            }
+        }
+        samples.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+        let run = Run {
+            summary: Summary {
+                min_clearance_p_m: f64::INFINITY,
+                min_clearance_c_m: f64::INFINITY,
+                ..Summary::default()
+            },
+            ..Run::default()
+        };
+        Recorder {
+            record,
+            samples,
+            next_sample: 0,
+            run,
+            retired: vec![],
+        }
+    }
+
+    /// Sample times in (ta, tb] not yet recorded.
+    pub fn pending_samples(&self, tb: f64) -> Vec<(f64, bool)> {
+        self.samples[self.next_sample..]
+            .iter()
+            .take_while(|s| s.0 <= tb)
+            .copied()
+            .collect()
+    }
+
+    pub fn mark_sampled(&mut self, n: usize) {
+        self.next_sample += n;
+    }
+
+    /// Records one sample of the state at time t whose evaluation filled `ws` (kinematics and
+    /// tensions). `event` is "" on the grid.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample(
+        &mut self,
+        model: &Model,
+        state: &mut State,
+        t: f64,
+        y: &[f64],
+        eval: &Evaluation,
+        ws: &Workspace,
+        event: &str,
+        snapshot: bool,
+    ) {
+        let n = state.n_links();
+        let tensions = &ws.sol.tension[..n];
+        let s = &mut self.run.summary;
+        let tc = eval.tension_c;
+        if tc.is_finite() && tc > s.max_tension_c_n {
+            s.max_tension_c_n = tc;
+            s.t_max_tension_c_s = t;
+        }
+        let mut max_t = 0.0_f64;
+        for (k, &tk) in tensions.iter().enumerate() {
+            if !tk.is_finite() {
+                continue;
+            }
+            max_t = max_t.max(tk);
+            let link = &mut state.links[k];
+            if tk > link.peak_tension {
+                link.peak_tension = tk;
+                link.peak_tension_s = t;
+            }
+        }
+        s.max_tension_n = s.max_tension_n.max(max_t);
+        // clearances: the cable's segments but those attached to the platform
+        let c = model.c_path.eval(t).pos;
+        let mut pts = Vec::with_capacity(n + 1);
+        pts.push(c);
+        pts.extend_from_slice(&ws.pos[..n]);
+        let skip_c: &[usize] = if state.c_mode != CMode::Disconnected {
+            &[0]
+        } else {
+            &[]
+        };
+        s.min_clearance_c_m = s.min_clearance_c_m.min(clearance(&c, &pts, skip_c));
+        if model.tip == TipMode::Track {
+            let release = model.track.eval(model.release_param(t).0).pos;
+            let skip_p = if state.p_connected {
+                vec![n - 1]
+            } else {
+                vec![]
+            };
+            s.min_clearance_p_m = s.min_clearance_p_m.min(clearance(&release, &pts, &skip_p));
+        }
+        if !self.record {
+            return;
+        }
+        self.run.timeseries.push(TimeseriesRow {
+            t_s: t,
+            tension_c_n: tc,
+            payout_c_m: if state.c_mode == CMode::Paying {
+                state.payout_committed + y[0] - state.links[0].length
+            } else {
+                state.payout_committed
+            },
+            links_c: state.released_c,
+            links_p: state.released_p,
+            max_tension_n: max_t,
+            n_links: n as u32,
+            first_link_m: ws.len[0],
+            first_link_rate_mps: y[1],
+            release_speed_mps: eval.release_speed,
+            tip_drift_m: eval.tip_drift,
+            event: event.to_string(),
+        });
+        if snapshot {
+            for (k, p) in pts.iter().enumerate() {
+                let (link_id, origin) = if k == 0 {
+                    (-1, "c_point")
+                } else {
+                    let l = &state.links[k - 1];
+                    (l.id as i64, origin_name(l.origin))
+                };
+                self.run.snapshots.push(SnapshotRow {
+                    t_s: t,
+                    point: k as u32,
+                    link_id,
+                    origin: origin.to_string(),
+                    x_m: p.x,
+                    y_m: p.y,
+                    z_m: p.z,
+                });
+            }
+        }
+    }
+
+    pub fn event(&mut self, t: f64, kind: &str, state: &State, tension_c: f64) {
+        self.run.summary.events += 1;
+        self.run.events.push(EventRecord {
+            t_s: t,
+            kind: kind.to_string(),
+            n_links: state.n_links() as u32,
+            tension_c_n: tension_c,
+        });
+    }
+
+    /// The per-link records at the end of the run.
+    pub fn finish_links(&mut self, model: &Model, state: &State) {
+        let mut out = std::mem::take(&mut self.retired);
+        for (k, l) in state.links.iter().enumerate() {
+            out.push(LinkRecord {
+                link_id: l.id as u64,
+                origin: l.origin,
+                released_s: l.released_s,
+                length_m: if k == 0 { state.y[0] } else { l.length },
+                peak_tension_n: l.peak_tension,
+                peak_tension_s: l.peak_tension_s,
+            });
+        }
+        let _ = model;
+        out.sort_by_key(|r| r.link_id);
+        self.run.links = out;
+    }
+}
