@@ -79,6 +79,10 @@ fn eval_counted(
     Ok(e)
 }
 
+/// Health check: |u| may leave 1 by at most this in one accepted step before re-projection
+/// (the step's own error is ~rtol; a larger drift means the rods are not being held).
+const ROD_DRIFT_LIMIT: f64 = 1e-6;
+
 /// With `--solver three-pass`, a post-pass residual above this fails the run (health check).
 const THREE_PASS_FAIL_RESIDUAL: f64 = 1e-3;
 
@@ -156,7 +160,8 @@ impl<'m> Sim<'m> {
         .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))
     }
 
-    /// A Merson step from (t, y, f0) of size h into (y1, err), projected onto the rods.
+    /// A Merson step from (t, y, f0) of size h into (y1, err), projected onto the rods; the
+    /// projection's size is the rod-length drift of the step.
     fn step(
         &mut self,
         t: f64,
@@ -164,7 +169,7 @@ impl<'m> Sim<'m> {
         h: f64,
         y1: &mut [f64],
         err: &mut [f64],
-    ) -> Result<(), Failure> {
+    ) -> Result<f64, Failure> {
         let (model, state, solver) = (self.model, &self.state, self.solver);
         let (ws, counters) = (&mut self.ws, &mut self.counters);
         let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
@@ -172,9 +177,7 @@ impl<'m> Sim<'m> {
         };
         merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages)
             .map_err(|s| format!("singular configuration near t = {t:.9} s: {}", s.0))?;
-        let drift = State::project_links(y1, self.state.n_links());
-        self.max_rod_drift = self.max_rod_drift.max(drift);
-        Ok(())
+        Ok(State::project_links(y1, self.state.n_links()))
     }
 
     /// Records the samples of (ta, tb] from the Hermite interpolant of the step.
@@ -331,7 +334,7 @@ impl<'m> Sim<'m> {
             if landing {
                 h_try = t_stop - t;
             }
-            self.step(t, &y, h_try, &mut y1, &mut err)?;
+            let mut drift = self.step(t, &y, h_try, &mut y1, &mut err)?;
             let en = error_norm(&err, &y, &y1, sim.rtol, sim.atol);
             if en.is_nan() || en > 1.0 {
                 self.rejected += 1;
@@ -359,7 +362,7 @@ impl<'m> Sim<'m> {
             let mut at_breakpoint = landing;
             if let Some(t_star) = fired.iter().map(|f| f.1).reduce(f64::min) {
                 if t_star < t1 {
-                    self.step(t, &y, t_star - t, &mut y1, &mut err)?;
+                    drift = self.step(t, &y, t_star - t, &mut y1, &mut err)?;
                     t1 = t_star;
                     e1 = self.eval(t1, &y1, &mut f1)?;
                     at_breakpoint = false;
@@ -369,6 +372,12 @@ impl<'m> Sim<'m> {
             self.record_samples(t, &y, &f0, t1, &y1, &f1)?;
             // accept
             self.steps += 1;
+            self.max_rod_drift = self.max_rod_drift.max(drift);
+            if drift > ROD_DRIFT_LIMIT {
+                return Err(format!(
+                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {ROD_DRIFT_LIMIT:e})"
+                ));
+            }
             t = t1;
             self.state.t = t;
             self.state.y.copy_from_slice(&y1);

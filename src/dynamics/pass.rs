@@ -38,43 +38,45 @@ pub fn choose_residual(tip: &Tip, u_tip: &Vec3) -> Residual {
     }
 }
 
-/// Runs the pass for τ, writing tensions and accelerations into `out`; returns D(τ).
-pub fn pass(
-    p: &ChainProblem,
-    residual: Residual,
-    tau: f64,
-    out: &mut ChainSolution,
-) -> Result<f64, Singular> {
-    let n = p.len();
-    let (mut t_prev, lddot) = match p.base {
+/// The trial value τ split into the base tension T_0 and L̈ (Eq. 36 or Eq. 52).
+fn base_unknowns(base: Base, tau: f64) -> (f64, f64) {
+    match base {
         Base::TensionUnknown => (tau, 0.0),
         Base::Growing { tension } => (tension, tau),
-    };
-    let mut a_prev = p.base_accel;
-    for k in 0..n - 1 {
-        let (u, u_next, m) = (p.u[k], p.u[k + 1], p.mass[k]);
-        let rod = p.rod[k] + if k == 0 { lddot } else { 0.0 };
-        let kink = u.dot(&u_next);
-        if kink == 0.0 {
-            return Err(Singular(
-                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
-            ));
-        }
-        // Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), k_n the known force of Eqs. 10–12.
-        let t_next = (t_prev - p.force[k].dot(&u) + m * (a_prev.dot(&u) + rod)) / kink;
-        // Newton for P_n; replaces Eqs. 5, 17, 18.
-        let a = (u_next * t_next - u * t_prev + p.force[k]) / m;
-        out.tension[k] = t_prev;
-        out.accel[k] = a;
-        a_prev = a;
-        t_prev = t_next;
     }
-    // tip n = N2 (Eqs. 19–21, 24–30 in vector form)
-    let k = n - 1;
+}
+
+/// One link of the pass: from the tension T_n of link n and a_{n−1}, the tension of link n+1
+/// (Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), k_n the known force of Eqs. 10–12) and a_n
+/// by Newton (replaces Eqs. 5, 17, 18).
+#[inline(always)]
+fn link_step(
+    u: Vec3,
+    u_next: Vec3,
+    inv_kink: f64,
+    m: f64,
+    f: Vec3,
+    rod: f64,
+    t_prev: f64,
+    a_prev: Vec3,
+) -> (f64, Vec3) {
+    let t_next = (t_prev - f.dot(&u) + m * (a_prev.dot(&u) + rod)) * inv_kink;
+    let a = (u_next * t_next - u * t_prev + f) / m;
+    (t_next, a)
+}
+
+/// The tip (n = N2, Eqs. 19–21, 24–30 in vector form): given the tip link's tension `t` and
+/// a_{N2−1}, the tip's acceleration, its constraint force and the open residual D.
+fn tip_step(
+    p: &ChainProblem,
+    residual: Residual,
+    t: f64,
+    a_prev: Vec3,
+    rod: f64,
+) -> (Vec3, Vec3, f64) {
+    let k = p.len() - 1;
     let (u, m, f) = (p.u[k], p.mass[k], p.force[k]);
-    let rod = p.rod[k] + if n == 1 { lddot } else { 0.0 };
-    out.tension[k] = t_prev;
-    let g = f - u * t_prev; // force on the tip other than the constraint force
+    let g = f - u * t; // force on the tip other than the constraint force
     let (a, d) = match (residual, p.tip) {
         (
             Residual::TrackTangent,
@@ -86,19 +88,14 @@ pub fn pass(
                 b2,
             },
         ) => {
-            let y = u.dot(&nt);
-            let a_t = (a_prev.dot(&u) + rod - b1 * u.dot(&np1) - b2 * u.dot(&np2)) / y;
+            let a_t = (a_prev.dot(&u) + rod - b1 * u.dot(&np1) - b2 * u.dot(&np2)) / u.dot(&nt);
             let a = nt * a_t + np1 * b1 + np2 * b2;
             (a, m * a_t - g.dot(&nt))
         }
         (
             Residual::TrackNormal1 | Residual::TrackNormal2,
             Tip::Track {
-                nt,
-                np1,
-                np2,
-                b1,
-                b2,
+                np1, np2, b1, b2, ..
             },
         ) => {
             // impose the other normal constraint (Eq. 28) and the rod (Eq. 27), leave this one open
@@ -107,7 +104,6 @@ pub fn pass(
             } else {
                 (np2, b2, np1, b1)
             };
-            let _ = nt;
             let f_imp = m * b_imp - g.dot(&e_imp);
             let r = m * (a_prev.dot(&u) + rod) - g.dot(&u);
             let f_open = (r - f_imp * u.dot(&e_imp)) / u.dot(&e_open);
@@ -119,8 +115,92 @@ pub fn pass(
             (a, (a - a_prev).dot(&u) - rod)
         }
     };
-    out.accel[k] = a;
-    out.tip_force = a * m - g;
+    (a, a * m - g, d)
+}
+
+/// Passes 1 and 2: D(τ') and D(τ'') propagated side by side (the same equations for both
+/// guesses in one sweep, nothing stored). Also returns the turning Θ = Σ|u_{n+1} − u_n|.
+pub fn pass_pair(
+    p: &ChainProblem,
+    residual: Residual,
+    tau: [f64; 2],
+) -> Result<([f64; 2], f64), Singular> {
+    let n = p.len();
+    let (t0a, lda) = base_unknowns(p.base, tau[0]);
+    let (t0b, ldb) = base_unknowns(p.base, tau[1]);
+    let (mut ta, mut tb) = (t0a, t0b);
+    let (mut aa, mut ab) = (p.base_accel, p.base_accel);
+    let mut turning = 0.0;
+    for k in 0..n - 1 {
+        let (u, u_next) = (p.u[k], p.u[k + 1]);
+        let kink = u.dot(&u_next);
+        if kink == 0.0 {
+            return Err(Singular(
+                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            ));
+        }
+        turning += (u_next - u).norm();
+        let inv_kink = 1.0 / kink;
+        let (m, f, rod) = (p.mass[k], p.force[k], p.rod[k]);
+        let (rod_a, rod_b) = if k == 0 {
+            (rod + lda, rod + ldb)
+        } else {
+            (rod, rod)
+        };
+        (ta, aa) = link_step(u, u_next, inv_kink, m, f, rod_a, ta, aa);
+        (tb, ab) = link_step(u, u_next, inv_kink, m, f, rod_b, tb, ab);
+    }
+    let rod = p.rod[n - 1];
+    let (rod_a, rod_b) = if n == 1 {
+        (rod + lda, rod + ldb)
+    } else {
+        (rod, rod)
+    };
+    let (_, _, da) = tip_step(p, residual, ta, aa, rod_a);
+    let (_, _, db) = tip_step(p, residual, tb, ab, rod_b);
+    Ok(([da, db], turning))
+}
+
+/// The final pass for τ, writing tensions, accelerations and the tip force into `out`;
+/// returns D(τ), which vanishes in exact arithmetic at the root.
+pub fn pass(
+    p: &ChainProblem,
+    residual: Residual,
+    tau: f64,
+    out: &mut ChainSolution,
+) -> Result<f64, Singular> {
+    let n = p.len();
+    let (mut t_prev, lddot) = base_unknowns(p.base, tau);
+    let mut a_prev = p.base_accel;
+    for k in 0..n - 1 {
+        let (u, u_next) = (p.u[k], p.u[k + 1]);
+        let kink = u.dot(&u_next);
+        if kink == 0.0 {
+            return Err(Singular(
+                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            ));
+        }
+        let rod = p.rod[k] + if k == 0 { lddot } else { 0.0 };
+        let (t_next, a) = link_step(
+            u,
+            u_next,
+            1.0 / kink,
+            p.mass[k],
+            p.force[k],
+            rod,
+            t_prev,
+            a_prev,
+        );
+        out.tension[k] = t_prev;
+        out.accel[k] = a;
+        a_prev = a;
+        t_prev = t_next;
+    }
+    let rod = p.rod[n - 1] + if n == 1 { lddot } else { 0.0 };
+    let (a, force, d) = tip_step(p, residual, t_prev, a_prev, rod);
+    out.tension[n - 1] = t_prev;
+    out.accel[n - 1] = a;
+    out.tip_force = force;
     out.lddot = lddot;
     Ok(d)
 }

@@ -1,7 +1,7 @@
 //! One evaluation of the state derivative: kinematics from y, loads, the constraint-force
 //! solve (three-pass or stable), then u̇ and ü per link and L̇, L̈.
 
-use super::chain::{turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
+use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
 use super::loads::{add_bending, drag};
 use super::stable::{solve_stable, Tridiagonal};
 use super::three_pass::solve_three_pass;
@@ -247,19 +247,18 @@ pub fn solve(
         SolverChoice::ThreePass => solve_three_pass(p, out),
         SolverChoice::Stable => solve_stable(p, tri, out),
         SolverChoice::Auto => {
-            let theta = turning_angle(p.u);
-            if theta <= theta_max {
-                if let Ok(()) = solve_three_pass(p, out) {
-                    if out.residual <= AUTO_MAX_RESIDUAL {
-                        return Ok(());
-                    }
-                }
+            // the three-pass first (it also measures Θ); the stable path if it is ill conditioned
+            let three_pass = solve_three_pass(p, out);
+            if three_pass.is_ok() && out.turning <= theta_max && out.residual <= AUTO_MAX_RESIDUAL {
+                return Ok(());
             }
-            let (worst_residual, tried) = (out.residual, theta <= theta_max);
+            let worst_residual = if three_pass.is_ok() {
+                out.residual
+            } else {
+                f64::INFINITY
+            };
             solve_stable(p, tri, out)?;
-            if tried {
-                out.residual = worst_residual;
-            }
+            out.residual = worst_residual;
             Ok(())
         }
     }
