@@ -10,6 +10,9 @@
 //! the answer at O(1)). The three-pass is forward shooting whose rounding grows roughly like
 //! e^Θ; for Θ ≤ 5 that is ≤ 150 · 1e-16 · (cancellation in the secant) ≪ 1e-9.
 
+// index loops over links read like the equations
+#![allow(clippy::needless_range_loop)]
+
 mod oracle;
 
 use cablesweep::dynamics::chain::{Base, ChainProblem, ChainSolution, SolverUsed, Tip};

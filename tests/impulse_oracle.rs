@@ -14,6 +14,9 @@
 //! link on velocities of ~10 m/s). 1e-9 relative to max|Δv| (Δv is made comparable to the
 //! velocities by drawing L̇ ~ 2–20 m/s) leaves ~4 decades of margin over that rounding.
 
+// index loops over links read like the equations
+#![allow(clippy::needless_range_loop)]
+
 mod oracle;
 
 use cablesweep::dynamics::impulse::arrest;
@@ -53,7 +56,10 @@ fn track_tangent(x: f64) -> V3 {
 }
 
 fn fmt_points(p: &[V3]) -> String {
-    let inner: Vec<String> = p.iter().map(|q| format!("[{:?}, {:?}, {:?}]", q[0], q[1], q[2])).collect();
+    let inner: Vec<String> = p
+        .iter()
+        .map(|q| format!("[{:?}, {:?}, {:?}]", q[0], q[1], q[2]))
+        .collect();
     format!("[{}]", inner.join(", "))
 }
 
@@ -66,7 +72,10 @@ fn scenario(points: &[V3], tip: TipKind, base: BaseKind) -> Scenario {
     // stretches nothing (they are overwritten below anyway)
     let velocities = match base {
         BaseKind::Rest => String::new(),
-        BaseKind::Moving => format!("velocities_mps = {}", fmt_points(&vec![[0.0, -4.0, 30.0]; points.len()])),
+        BaseKind::Moving => format!(
+            "velocities_mps = {}",
+            fmt_points(&vec![[0.0, -4.0, 30.0]; points.len()])
+        ),
     };
     let tip = match tip {
         TipKind::Fixed => "fixed",
@@ -154,7 +163,11 @@ fn kin_from_y(state: &State, v_c: V3) -> Kin {
             v = add(v, scale(uk, y[1]));
         }
         u.push(uk);
-        mass.push(if k == 0 { RHO * y[0] } else { state.links[k].mass });
+        mass.push(if k == 0 {
+            RHO * y[0]
+        } else {
+            state.links[k].mass
+        });
         vel.push(v);
     }
     Kin { u, mass, vel }
@@ -181,7 +194,11 @@ fn kkt_projection(k: &Kin, v_c: V3, tip: TipKind, tip_tangent: V3) -> (Vec<V3>, 
         TipKind::Track => {
             let (e1, e2) = {
                 let t = tip_tangent;
-                let a = if t[1].abs() < 0.9 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
+                let a = if t[1].abs() < 0.9 {
+                    [0.0, 1.0, 0.0]
+                } else {
+                    [1.0, 0.0, 0.0]
+                };
                 let e1 = unit(cross(t, a));
                 (e1, cross(t, e1))
             };
@@ -215,13 +232,17 @@ fn kkt_projection(k: &Kin, v_c: V3, tip: TipKind, tip_tangent: V3) -> (Vec<V3>, 
         b[3 * n + i] = *rhs;
     }
     let x = a.full_piv_lu().solve(&b).expect("KKT singular");
-    let dv = (0..n).map(|j| [x[3 * j], x[3 * j + 1], x[3 * j + 2]]).collect();
+    let dv = (0..n)
+        .map(|j| [x[3 * j], x[3 * j + 1], x[3 * j + 2]])
+        .collect();
     let mu = (0..n).map(|j| x[3 * n + j] * m_ref).collect();
     (dv, mu)
 }
 
 fn ke(k: &Kin) -> f64 {
-    (0..k.u.len()).map(|j| 0.5 * k.mass[j] * dot(k.vel[j], k.vel[j])).sum()
+    (0..k.u.len())
+        .map(|j| 0.5 * k.mass[j] * dot(k.vel[j], k.vel[j]))
+        .sum()
 }
 
 fn run_case(rng: &mut ChaCha8Rng, tip: TipKind, base: BaseKind, n: usize) -> f64 {
@@ -259,7 +280,10 @@ fn run_case(rng: &mut ChaCha8Rng, tip: TipKind, base: BaseKind, n: usize) -> f64
     }
     let mu_max = mu.iter().map(|m| m.abs()).fold(0.0, f64::max);
     worst = worst.max((r.impulse_c - mu[0]).abs() / mu_max);
-    assert!(worst <= 1e-9, "{tip:?} {base:?} N={n}: arrest vs KKT {worst:e}");
+    assert!(
+        worst <= 1e-9,
+        "{tip:?} {base:?} N={n}: arrest vs KKT {worst:e}"
+    );
 
     // energy: KE_before − KE_after = ½ΔvᵀMΔv + μ_0 (v^Ĉ·u_0) (the last term is the platform's
     // work on the cable; it vanishes for Ĉ at rest). Tip terms vanish: a fixed tip ends at
@@ -269,7 +293,9 @@ fn run_case(rng: &mut ChaCha8Rng, tip: TipKind, base: BaseKind, n: usize) -> f64
     // engine's bookkeeping of KE equals the independent sum (1e-12: summation rounding)
     assert!((r.kinetic_energy_before - ke_b).abs() <= 1e-12 * ke_b);
     assert!((r.kinetic_energy_after - ke_a).abs() <= 1e-12 * ke_b);
-    let quad: f64 = (0..n).map(|j| 0.5 * before.mass[j] * dot(dv[j], dv[j])).sum();
+    let quad: f64 = (0..n)
+        .map(|j| 0.5 * before.mass[j] * dot(dv[j], dv[j]))
+        .sum();
     let work = mu[0] * dot(v_c, before.u[0]);
     let lost = ke_b - ke_a;
     // the identity holds exactly for the projection; the engine's KE after carries the
@@ -279,7 +305,10 @@ fn run_case(rng: &mut ChaCha8Rng, tip: TipKind, base: BaseKind, n: usize) -> f64
         "{tip:?} {base:?}: KE lost {lost:e} vs ½ΔvᵀMΔv {quad:e} + work {work:e}"
     );
     if base == BaseKind::Rest {
-        assert!(work == 0.0 && lost > 0.0, "an inelastic arrest from rest dissipates");
+        assert!(
+            work == 0.0 && lost > 0.0,
+            "an inelastic arrest from rest dissipates"
+        );
     }
     worst
 }
@@ -323,7 +352,13 @@ fn arrest_single_link_by_hand() {
     let r = arrest(&model, &mut state, &mut Workspace::default()).unwrap();
     let lost = r.kinetic_energy_before - r.kinetic_energy_after;
     // a few roundings on O(1) numbers: 1e-12 relative
-    assert!((lost - 0.5 * m * vr * vr).abs() <= 1e-12 * lost, "lost {lost}");
+    assert!(
+        (lost - 0.5 * m * vr * vr).abs() <= 1e-12 * lost,
+        "lost {lost}"
+    );
     assert!((r.impulse_c - m * vr).abs() <= 1e-12 * m * vr);
-    assert!((state.y[Y_HEAD + 4] - wt).abs() <= 1e-12 * wt, "transverse rate kept");
+    assert!(
+        (state.y[Y_HEAD + 4] - wt).abs() <= 1e-12 * wt,
+        "transverse rate kept"
+    );
 }

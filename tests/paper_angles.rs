@@ -10,6 +10,9 @@
 //! so its rounding is ≲ 1e-12 (measured worst is printed); a formula slip is O(1). The
 //! printed (uncorrected) Z is run as a mutant to show the comparison does fail on a slip.
 
+// index loops over links read like the equations
+#![allow(clippy::needless_range_loop)]
+
 mod oracle;
 
 use cablesweep::dynamics::chain::{Base, ChainProblem, ChainSolution, Tip};
@@ -53,7 +56,11 @@ fn triad(q: f64, qb: f64) -> (V3, V3, V3) {
 fn track_triad(theta: f64, phi: f64) -> (V3, V3, V3) {
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = phi.sin_cos();
-    ([ct * cp, st, ct * sp], [-st * cp, ct, -st * sp], [-sp, 0.0, cp])
+    (
+        [ct * cp, st, ct * sp],
+        [-st * cp, ct, -st * sp],
+        [-sp, 0.0, cp],
+    )
 }
 
 fn random_state(rng: &mut ChaCha8Rng, n: usize) -> AngleState {
@@ -87,7 +94,10 @@ fn random_state(rng: &mut ChaCha8Rng, n: usize) -> AngleState {
         for j in 0..k {
             let (_, c2j, c3j) = triad(q[j], qb[j]);
             let cj = q[j].cos();
-            v = add(v, scale(add(scale(c2j, qd[j]), scale(c3j, cj * qbd[j])), len[j]));
+            v = add(
+                v,
+                scale(add(scale(c2j, qd[j]), scale(c3j, cj * qbd[j])), len[j]),
+            );
         }
         let v_prev_tip = v;
         // tip link's rates from Eq. 1 (v^{P_N2}·n_pi = 0): a 2×2 solve for (q̇, c q̄̇)
@@ -215,9 +225,11 @@ fn paper_pass(st: &AngleState, a_guess: f64, z_form: ZForm) -> PassOut {
         - 2.0 * l * s * gamma * qd * qbd;
     let rv2 = st.thrust;
     let f2 = k1 * sph - k3 * cph - rho * l * z; // Eq. 28
-    let f1 = (c * (k1 * cph * gamma + k2 * t + k3 * sph * gamma + rho * l * sigma * z) + rv2 * y_) / x_; // Eq. 27
+    let f1 =
+        (c * (k1 * cph * gamma + k2 * t + k3 * sph * gamma + rho * l * sigma * z) + rv2 * y_) / x_; // Eq. 27
     let qdd = (k2 + f1 * cth + rv2 * sth) / (rho * l * l * c); // Eq. 29
-    let qbdd = (rv2 * sph * cth - f1 * sph * sth + f2 * cph + k3) / (rho * l * l * c * cb) + t * tb * qdd; // Eq. 30
+    let qbdd =
+        (rv2 * sph * cth - f1 * sph * sth + f2 * cph + k3) / (rho * l * l * c * cb) + t * tb * qdd; // Eq. 30
     let a = eq5(j, a_prev, qdd, qbdd);
     accel.push(a);
     let v1 = st.v_tip[0];
@@ -287,7 +299,9 @@ fn v3(a: V3) -> Vec3 {
 fn engine_stable(p: &OProblem) -> ChainSolution {
     let u: Vec<Vec3> = p.u.iter().map(|&a| v3(a)).collect();
     let force: Vec<Vec3> = p.force.iter().map(|&a| v3(a)).collect();
-    let OTip::Track { normals, b } = p.tip else { unreachable!() };
+    let OTip::Track { normals, b } = p.tip else {
+        unreachable!()
+    };
     let cp = ChainProblem {
         u: &u,
         mass: &p.mass,
@@ -322,7 +336,10 @@ fn tip_frame_and_triads_are_orthonormal_and_dextral() {
             for (x, y) in [(e1, e2), (e2, e3), (e1, e3)] {
                 assert!(dot(x, y).abs() < 1e-15);
             }
-            assert!(norm(sub(cross(e2, e3), e1)) < 1e-15, "e1 = e2 × e3 (dextral)");
+            assert!(
+                norm(sub(cross(e2, e3), e1)) < 1e-15,
+                "e1 = e2 × e3 (dextral)"
+            );
         }
     }
 }
@@ -342,8 +359,14 @@ fn paper_angle_equations_match_vector_form() {
         let f = [s.tip_force.x, s.tip_force.y, s.tip_force.z];
         let e_stable = rel_diff(&paper, &s.tension, &accel, f, 0.0);
         let e_oracle = against(&oracle, &paper);
-        assert!(e_stable <= 1e-9, "case {case} (N={n}): paper vs solve_stable {e_stable:e}");
-        assert!(e_oracle <= 1e-9, "case {case} (N={n}): paper vs oracle {e_oracle:e}");
+        assert!(
+            e_stable <= 1e-9,
+            "case {case} (N={n}): paper vs solve_stable {e_stable:e}"
+        );
+        assert!(
+            e_oracle <= 1e-9,
+            "case {case} (N={n}): paper vs oracle {e_oracle:e}"
+        );
         worst_stable = worst_stable.max(e_stable);
         worst_oracle = worst_oracle.max(e_oracle);
         let mutant = paper_three_pass(&st, ZForm::Printed);
@@ -353,7 +376,10 @@ fn paper_angle_equations_match_vector_form() {
         "paper's angle form vs solve_stable: worst {worst_stable:.2e}; vs oracle {worst_oracle:.2e}; printed-Z mutant {worst_mutant:.2e}"
     );
     // the comparison can fail: the printed Z (velocity at P_{N2−1}) is off at O(1)
-    assert!(worst_mutant > 1e-2, "printed Z should be detectably wrong ({worst_mutant:e})");
+    assert!(
+        worst_mutant > 1e-2,
+        "printed Z should be detectably wrong ({worst_mutant:e})"
+    );
 }
 
 /// The sheet (§3, Eq. 33): D(A) is exactly affine in A — a third guess lies on the line.
@@ -367,6 +393,9 @@ fn paper_residual_is_affine_in_a() {
         let line = d0 + 3.0 * (d1 - d0);
         // rounding of three passes with terms up to ~|D|: 1e-10 of the scale
         let scale_ = d0.abs().max(d1.abs()).max(d3.abs());
-        assert!((d3 - line).abs() <= 1e-10 * scale_, "case {case}: {d3} vs {line}");
+        assert!(
+            (d3 - line).abs() <= 1e-10 * scale_,
+            "case {case}: {d3} vs {line}"
+        );
     }
 }

@@ -6,7 +6,7 @@
 //! equations and the tip/base conditions as ONE dense linear system in maximal coordinates
 //! (every a_n, every T_n or L̈, the tip's constraint-force components) and solves it with
 //! nalgebra's full-pivot LU plus one step of iterative refinement.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
