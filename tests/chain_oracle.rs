@@ -320,7 +320,7 @@ fn arc_problem(rng: &mut ChaCha8Rng, theta: f64, base: OBase, tip: usize) -> OPr
 }
 
 /// Prints the three-pass error against the oracle as the turning grows on 172-link arcs (the
-/// stable path's error alongside; worst of 2 seeds per cell). Asserts, after printing: the
+/// stable path's error alongside; one seed per cell: a dense 690² LU each). Asserts, after printing: the
 /// stable path ≤ 1e-9 everywhere, and the three-pass ≤ 1e-9 wherever Θ ≤ 5 (the brief's claim,
 /// and what the automatic choice relies on with theta_max = 5).
 ///
@@ -336,7 +336,7 @@ fn three_pass_error_vs_turning_table() {
         0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 12.5, 15.0, 20.0, 25.0, 30.0,
     ];
     let mut violations = Vec::new();
-    eprintln!("\n172-link arcs: relative difference from the dense oracle (worst of 2 seeds)");
+    eprintln!("\n172-link arcs: relative difference from the dense oracle (one seed per cell)");
     eprintln!(
         "{:>7} {:>8} | {:>11} {:>11} {:>11} {:>11} | {:>11}",
         "Θ_arc", "Θ_sum", "3p track", "3p prescr", "3p free", "3p grow/tr", "stable max"
@@ -348,7 +348,7 @@ fn three_pass_error_vs_turning_table() {
         for (tip, growing) in [(0, false), (1, false), (2, false), (0, true)] {
             let mut worst: f64 = 0.0;
             let mut failed = false;
-            for seed in 0..2u64 {
+            for seed in 0..1u64 {
                 let mut rng =
                     ChaCha8Rng::seed_from_u64(1000 * seed + tip as u64 + 17 * growing as u64);
                 let base = random_base(&mut rng, growing);

@@ -2,7 +2,8 @@
 //! sheet, /work/shared/notes/equations.md): Eqs. 10–12 and 16–18 for the links, Eq. 5 for the
 //! point accelerations, the corrected Z of Eq. 26 and Eqs. 27–30 for the tip sliding on TP,
 //! Eq. 24 as the residual D(A) and Eq. 36 (secant) for A_{N1−1}; Eq. 44 for the tensions.
-//! Checked against the engine's vector form (`solve_stable`) and the dense oracle on random
+//! With a growing first link (N ≥ 2): Eq. 47 for its velocity, Eqs. 49–51 for k_N1, Eq. 48 for
+//! a^{P_N1}, and the secant in L̈ (Eq. 52), T̄ known. Checked against the engine's vector form (`solve_stable`) and the dense oracle on random
 //! regular states (|c_n|, |c̄_n| ≥ cos 0.7, |X|, |Y| ≥ 0.2).
 //!
 //! Tolerance 1e-9 relative (tensions to max|T|, accelerations to max|a|, tip force to
@@ -43,6 +44,8 @@ struct AngleState {
     v_tip: V3,
     /// v^{P_{N2−1}}
     v_prev_tip: V3,
+    /// Some((T̄, L̇)) when the first link grows (§4, Eqs. 47–52)
+    growing: Option<(f64, f64)>,
 }
 
 /// §0: c_1n = u_n, c_2n, c_3n from (q, q̄).
@@ -63,8 +66,9 @@ fn track_triad(theta: f64, phi: f64) -> (V3, V3, V3) {
     )
 }
 
-fn random_state(rng: &mut ChaCha8Rng, n: usize) -> AngleState {
+fn random_state(rng: &mut ChaCha8Rng, n: usize, grow: bool) -> AngleState {
     loop {
+        let growing = grow.then(|| (rng.gen_range(0.0..5.0), rng.gen_range(-5.0..20.0)));
         let rho = 2.8e-4;
         let len: Vec<f64> = (0..n).map(|_| rng.gen_range(0.5..4.0)).collect();
         let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-0.7..0.7)).collect();
@@ -128,6 +132,7 @@ fn random_state(rng: &mut ChaCha8Rng, n: usize) -> AngleState {
             thrust: 2.8e-4 * rng.gen_range(0.0f64..30.0).powi(2),
             v_tip,
             v_prev_tip,
+            growing,
         };
     }
 }
@@ -148,12 +153,20 @@ struct PassOut {
     d: f64,
 }
 
-/// One forward pass of the paper's scalar recursion for a trial A = A_{N1−1}.
-fn paper_pass(st: &AngleState, a_guess: f64, z_form: ZForm) -> PassOut {
+/// One forward pass of the paper's scalar recursion for a trial A = A_{N1−1} (Eq. 36), or a
+/// trial L̈ when the first link grows (Eq. 52; then A_{N1−1} = T̄ c c̄ is known).
+fn paper_pass(st: &AngleState, guess: f64, z_form: ZForm) -> PassOut {
     let n = st.len.len();
     let rho = st.rho;
     let mut a_prev = st.a_c;
-    let mut a_meas_prev = a_guess;
+    let mut a_meas_prev = match st.growing {
+        None => guess,
+        Some((tbar, _)) => tbar * st.q[0].cos() * st.qb[0].cos(),
+    };
+    let (ldot, lddot) = match st.growing {
+        None => (0.0, 0.0),
+        Some((_, ldot)) => (ldot, guess),
+    };
     let mut a_meas = Vec::with_capacity(n);
     let mut accel = Vec::with_capacity(n);
     // Eqs. 10–12
@@ -169,6 +182,13 @@ fn paper_pass(st: &AngleState, a_guess: f64, z_form: ZForm) -> PassOut {
         let k3 = -a_m * tb
             - rho * l * (ap[2] - l * c * sb * (qd * qd + qbd * qbd) - 2.0 * l * s * cb * qd * qbd)
             + st.d[j][2];
+        if j == 0 && st.growing.is_some() {
+            // Eqs. 49–51: the L̇ and L̈ terms of the growing link (−T̄ c c̄ = −A_{N1−1} above)
+            let k1 = k1 - rho * l * (-2.0 * (c * sb * qbd + cb * s * qd) * ldot + c * cb * lddot);
+            let k2 = k2 - rho * l * (2.0 * c * qd * ldot + s * lddot);
+            let k3 = k3 - rho * l * (-2.0 * (s * sb * qd - c * cb * qbd) * ldot + c * sb * lddot);
+            return (k1, k2, k3);
+        }
         (k1, k2, k3)
     };
     // Eq. 5
@@ -180,6 +200,12 @@ fn paper_pass(st: &AngleState, a_guess: f64, z_form: ZForm) -> PassOut {
         a = add(a, scale(c1, -l * (qd * qd + c * c * qbd * qbd)));
         a = add(a, scale(c2, l * (qdd + s * c * qbd * qbd)));
         a = add(a, scale(c3, -l * (2.0 * s * qd * qbd - c * qbdd)));
+        if j == 0 && st.growing.is_some() {
+            // Eq. 48: + L̈ c_1 + 2 q̇ L̇ c_2 + 2 c q̄̇ L̇ c_3
+            a = add(a, scale(c1, lddot));
+            a = add(a, scale(c2, 2.0 * qd * ldot));
+            a = add(a, scale(c3, 2.0 * c * qbd * ldot));
+        }
         a
     };
     for j in 0..n - 1 {
@@ -245,20 +271,27 @@ fn paper_pass(st: &AngleState, a_guess: f64, z_form: ZForm) -> PassOut {
 
 /// The paper's three-pass (Eq. 36) and the conversion to tensions (Eq. 44, and A_n = T_n c' c̄').
 fn paper_three_pass(st: &AngleState, z_form: ZForm) -> OSolution {
-    let (a1, a2) = (0.0, 1.0);
+    // Guesses: A'' = 1 N; for L̈ the scale of T̄/(ρL) for this fibre, 1e4 m/s² (a guess of
+    // 1 m/s² extrapolates the secant 10⁴-fold and was measured to lose 4 digits, 1.5e-8).
+    let (a1, a2) = (0.0, if st.growing.is_some() { 1e4 } else { 1.0 });
     let d1 = paper_pass(st, a1, z_form).d;
     let d2 = paper_pass(st, a2, z_form).d;
     let a = (a1 * d2 - a2 * d1) / (d2 - d1);
     let out = paper_pass(st, a, z_form);
-    let tension = (0..st.len.len())
+    let mut tension: Vec<f64> = (0..st.len.len())
         .map(|j| out.a_meas[j] / (st.q[j].cos() * st.qb[j].cos()))
         .collect();
+    let mut lddot = 0.0;
+    if let Some((tbar, _)) = st.growing {
+        tension[0] = tbar;
+        lddot = a;
+    }
     let (_, np1, np2) = track_triad(st.theta, st.phi);
     OSolution {
         tension,
         accel: out.accel,
         tip_force: add(scale(np1, out.f1), scale(np2, out.f2)),
-        lddot: 0.0,
+        lddot,
     }
 }
 
@@ -284,7 +317,10 @@ fn vector_problem(st: &AngleState) -> OProblem {
         force,
         rod,
         base_accel: st.a_c,
-        base: OBase::TensionUnknown,
+        base: match st.growing {
+            None => OBase::TensionUnknown,
+            Some((tension, _)) => OBase::Growing { tension },
+        },
         tip: OTip::Track {
             normals: [np1, np2],
             b: [v1 * st.theta_dot / (cth * cph), v1 * st.phi_dot / cph],
@@ -308,7 +344,10 @@ fn engine_stable(p: &OProblem) -> ChainSolution {
         force: &force,
         rod: &p.rod,
         base_accel: v3(p.base_accel),
-        base: Base::TensionUnknown,
+        base: match p.base {
+            OBase::TensionUnknown => Base::TensionUnknown,
+            OBase::Growing { tension } => Base::Growing { tension },
+        },
         tip: Tip::Track {
             nt: v3(cross(normals[0], normals[1])),
             np1: v3(normals[0]),
@@ -349,23 +388,26 @@ fn paper_angle_equations_match_vector_form() {
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let (mut worst_stable, mut worst_oracle, mut worst_mutant): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for case in 0..300 {
+        // the growing first link (Eqs. 47–52) for N ≥ 2; the paper does not cover a growing
+        // link that is also the tip (see the sheet, §2 "26 Z, growing tip link")
         let n = 1 + case % 7;
-        let st = random_state(&mut rng, n);
+        let grow = n >= 2 && case % 2 == 1;
+        let st = random_state(&mut rng, n, grow);
         let paper = paper_three_pass(&st, ZForm::Corrected);
         let p = vector_problem(&st);
         let oracle = solve_dense(&p);
         let s = engine_stable(&p);
         let accel: Vec<V3> = s.accel.iter().map(|a| [a.x, a.y, a.z]).collect();
         let f = [s.tip_force.x, s.tip_force.y, s.tip_force.z];
-        let e_stable = rel_diff(&paper, &s.tension, &accel, f, 0.0);
+        let e_stable = rel_diff(&paper, &s.tension, &accel, f, s.lddot);
         let e_oracle = against(&oracle, &paper);
         assert!(
             e_stable <= 1e-9,
-            "case {case} (N={n}): paper vs solve_stable {e_stable:e}"
+            "case {case} (N={n}, growing {grow}): paper vs solve_stable {e_stable:e}"
         );
         assert!(
             e_oracle <= 1e-9,
-            "case {case} (N={n}): paper vs oracle {e_oracle:e}"
+            "case {case} (N={n}, growing {grow}): paper vs oracle {e_oracle:e}"
         );
         worst_stable = worst_stable.max(e_stable);
         worst_oracle = worst_oracle.max(e_oracle);
@@ -387,7 +429,8 @@ fn paper_angle_equations_match_vector_form() {
 fn paper_residual_is_affine_in_a() {
     let mut rng = ChaCha8Rng::seed_from_u64(77);
     for case in 0..100 {
-        let st = random_state(&mut rng, 1 + case % 7);
+        let n = 1 + case % 7;
+        let st = random_state(&mut rng, n, n >= 2 && case % 2 == 1);
         let d = |a: f64| paper_pass(&st, a, ZForm::Corrected).d;
         let (d0, d1, d3) = (d(0.0), d(1.0), d(3.0));
         let line = d0 + 3.0 * (d1 - d0);
