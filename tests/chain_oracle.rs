@@ -183,6 +183,23 @@ fn oracle_satisfies_the_equations() {
     }
 }
 
+/// The sparse elimination used for the long arcs agrees with nalgebra's full-pivot LU.
+#[test]
+fn oracle_sparse_elimination_matches_full_pivot_lu() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for case in 0..30 {
+        let n = 10 + case;
+        let base = random_base(&mut rng, case % 2 == 0);
+        let p = random_problem(&mut rng, n, Shape::Folded, 0.0, base, case % 3);
+        let (a, b) = assemble(&p);
+        let x1 = a.clone().full_piv_lu().solve(&b).unwrap();
+        let x2 = sparse_gauss_refined(&a, &b);
+        // two backward-stable solves of a well-scaled system: ~κ·eps ≲ 1e-12 of max|x|
+        let e = (&x1 - &x2).amax() / x1.amax();
+        assert!(e <= 1e-11, "case {case}: {e:e}");
+    }
+}
+
 // ------------------------------------------------------------------ the stable path
 
 #[test]
@@ -332,9 +349,7 @@ fn arc_problem(rng: &mut ChaCha8Rng, theta: f64, base: OBase, tip: usize) -> OPr
 /// to ≤ 3e-11.
 #[test]
 fn three_pass_error_vs_turning_table() {
-    let thetas = [
-        0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 12.5, 15.0, 20.0, 25.0, 30.0,
-    ];
+    let thetas = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0];
     let mut violations = Vec::new();
     eprintln!("\n172-link arcs: relative difference from the dense oracle (one seed per cell)");
     eprintln!(

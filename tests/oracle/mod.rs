@@ -173,9 +173,11 @@ pub fn solve_dense(p: &OProblem) -> OSolution {
     let if_ = |i: usize| 4 * n + i;
     let _ = k;
     let (a, b) = assemble(p);
-    // Full pivoting for the small systems; partial pivoting (LAPACK-style, backward stable in
-    // practice and ~5x faster here) for the long arcs. One step of iterative refinement either
-    // way (cheap insurance; the system is well scaled).
+    // Full-pivot LU (nalgebra) for the small systems; for the long arcs (dim > 300) Gaussian
+    // elimination with partial pivoting that skips structural zeros (the matrix is sparse and
+    // nalgebra's dense LU of a 690² matrix costs ~0.3 s at the test opt-level). The two are
+    // compared on random problems in `tests/chain_oracle.rs`. One step of iterative refinement
+    // either way (cheap insurance; the system is well scaled).
     let x = if a.nrows() <= 300 {
         let lu = a.clone().full_piv_lu();
         let mut x = lu.solve(&b).expect("oracle: singular constraint system");
@@ -185,13 +187,7 @@ pub fn solve_dense(p: &OProblem) -> OSolution {
         }
         x
     } else {
-        let lu = a.clone().lu();
-        let mut x = lu.solve(&b).expect("oracle: singular constraint system");
-        let r = &b - &a * &x;
-        if let Some(dx) = lu.solve(&r) {
-            x += dx;
-        }
-        x
+        sparse_gauss_refined(&a, &b)
     };
     let accel = (0..n)
         .map(|j| [x[ia(j, 0)], x[ia(j, 1)], x[ia(j, 2)]])
@@ -212,6 +208,56 @@ pub fn solve_dense(p: &OProblem) -> OSolution {
         tip_force,
         lddot,
     }
+}
+
+/// Solves A x = b by Gaussian elimination with partial (row) pivoting, touching only nonzero
+/// entries of the pivot row and column, plus one step of iterative refinement.
+pub fn sparse_gauss_refined(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let solve = |rhs: &DVector<f64>| -> DVector<f64> {
+        let n = a.nrows();
+        // row-major working copy
+        let mut m: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| a[(i, j)]).collect())
+            .collect();
+        let mut r: Vec<f64> = rhs.iter().copied().collect();
+        for k in 0..n {
+            // partial pivoting: the largest |m[i][k]| for i ≥ k
+            let p = (k..n)
+                .max_by(|&i, &j| m[i][k].abs().partial_cmp(&m[j][k].abs()).unwrap())
+                .unwrap();
+            assert!(m[p][k] != 0.0, "oracle: singular constraint system");
+            m.swap(k, p);
+            r.swap(k, p);
+            let cols: Vec<usize> = (k + 1..n).filter(|&j| m[k][j] != 0.0).collect();
+            for i in k + 1..n {
+                let f = m[i][k];
+                if f == 0.0 {
+                    continue;
+                }
+                let w = f / m[k][k];
+                m[i][k] = 0.0;
+                for &j in &cols {
+                    m[i][j] -= w * m[k][j];
+                }
+                r[i] -= w * r[k];
+            }
+        }
+        let mut x = vec![0.0; n];
+        for k in (0..n).rev() {
+            let mut acc = r[k];
+            for j in k + 1..n {
+                if m[k][j] != 0.0 {
+                    acc -= m[k][j] * x[j];
+                }
+            }
+            x[k] = acc / m[k][k];
+        }
+        DVector::from_vec(x)
+    };
+    let mut x = solve(b);
+    let res = b - a * &x;
+    x += solve(&res);
+    x
 }
 
 /// The largest violation of the stated equations by `s`, written directly from the physics
