@@ -14,7 +14,7 @@
 
 use cablesweep::dynamics::{evaluate, Workspace};
 use cablesweep::scenario::SolverChoice;
-use cablesweep::state::{State, Y_HEAD, Y_PER_LINK};
+use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::{Model, Scenario};
 
 const RHO: f64 = 2.8e-4;
@@ -55,7 +55,7 @@ link_schedule = [{{ length_m = 1.0 }}]
 path = {{ kind = "fixed", point_m = [{:?}, {:?}, {:?}] }}
 container_m = 0.0
 split_length_m = 1.0
-tension_limit_n = 1000.0
+tension_limit_n = 0.01
 [initial_cable]
 kind = "polyline"
 points_m = {}
@@ -286,6 +286,54 @@ fn pendulum_tension_and_acceleration() {
                 );
                 assert!((a_sol[c] - a_expect[c]).abs() <= 1e-12 * sc_a);
             }
+        }
+    }
+}
+
+/// A single growing link (paying out at T̄ from a fixed base, free tip) through `evaluate`:
+/// Newton m a = −T̄ u + m g⃗ and a = L̈ u + 2L̇ u̇ + L ü give
+/// L̈ = a·u + L|u̇|² and ü = (a − L̈ u − 2 L̇ u̇)/L, by hand.
+#[test]
+fn growing_pendulum_through_evaluate() {
+    let gv = [0.0, -G, 0.0];
+    let tbar = 0.01; // the scenario's tension_limit_n
+    let len = 1.3;
+    let u = [0.6, 0.0, -0.8];
+    let w = [0.8 * 2.0, 1.5, 0.6 * 2.0]; // ⊥ u
+    let ldot = 4.0;
+    let pts = [[0.0; 3], [len * u[0], len * u[1], len * u[2]]];
+    let sc = scenario(&pts, None, "free", "auto");
+    let model = Model::new(&sc).unwrap();
+    let mut state = State::initial(&model);
+    state.c_mode = CMode::Paying;
+    state.y[1] = ldot;
+    state.y[Y_HEAD + 3..Y_HEAD + 6].copy_from_slice(&w);
+    let m = RHO * len;
+    let a: V3 = [0, 1, 2].map(|c| -tbar / m * u[c] + gv[c]);
+    let w2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    let lddot = a[0] * u[0] + a[1] * u[1] + a[2] * u[2] + len * w2;
+    let udd: V3 = [0, 1, 2].map(|c| (a[c] - lddot * u[c] - 2.0 * ldot * w[c]) / len);
+    for choice in [SolverChoice::Stable, SolverChoice::ThreePass] {
+        let y = state.y.clone();
+        let mut dy = vec![0.0; y.len()];
+        let mut ws = Workspace::default();
+        let ev = evaluate(&model, &state, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
+        // a handful of flops on numbers of size T̄/m ≈ 27 m/s²: 1e-12 relative
+        let sa = tbar / m + G;
+        assert!((dy[0] - ldot).abs() <= 1e-15, "dL/dt");
+        assert!(
+            (dy[1] - lddot).abs() <= 1e-12 * sa,
+            "L̈ {} vs {lddot}",
+            dy[1]
+        );
+        assert!((ev.tension_c - tbar).abs() <= 1e-15);
+        for c in 0..3 {
+            assert!((dy[Y_HEAD + c] - w[c]).abs() <= 1e-15, "du/dt");
+            assert!(
+                (dy[Y_HEAD + 3 + c] - udd[c]).abs() <= 1e-12 * sa / len,
+                "ü {:?} vs {udd:?}",
+                &dy[Y_HEAD + 3..]
+            );
         }
     }
 }
