@@ -10,10 +10,13 @@ use super::pass::{choose_residual, pass, pass_pair};
 pub fn solve_three_pass(p: &ChainProblem, out: &mut ChainSolution) -> Result<(), Singular> {
     out.resize(p.len());
     let residual = choose_residual(&p.tip, &p.u[p.len() - 1]);
-    // Guesses: 0 and a scale of the unknown (ten times the cable's weight, or 1 m/s² for L̈).
+    // Guesses: 0 and a physical scale of the answer, so the secant interpolates rather than
+    // extrapolating far beyond its interval (which would multiply the rounding of D):
+    // T̄ + Σ|f_n| bounds the tension a quasi-static cable can carry; L̈ ~ that over m_0.
+    let load: f64 = p.force.iter().map(|f| f.norm()).sum();
     let scale = match p.base {
-        Base::TensionUnknown => p.mass.iter().sum::<f64>().max(1e-12) * 10.0,
-        Base::Growing { .. } => 1.0,
+        Base::TensionUnknown => load.max(1e-12),
+        Base::Growing { tension } => ((tension.abs() + load) / p.mass[0]).max(1e-12),
     };
     let guesses = [0.0, scale];
     let ([d1, d2], turning) = pass_pair(p, residual, guesses)?;
