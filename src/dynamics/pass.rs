@@ -50,6 +50,7 @@ fn base_unknowns(base: Base, tau: f64) -> (f64, f64) {
 /// (Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), k_n the known force of Eqs. 10–12) and a_n
 /// by Newton (replaces Eqs. 5, 17, 18).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn link_step(
     u: Vec3,
     u_next: Vec3,
