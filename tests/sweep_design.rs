@@ -91,9 +91,10 @@ fn search_equals_brute_force() {
 
 #[test]
 fn search_on_the_real_engine_matches_a_scan() {
-    // A cheap real check: 0.5 s of the paper example; skipped while the engine is a stub.
+    // A cheap real check: 1.5 s of the paper example (payout starts at about 0.77 s);
+    // skipped while the engine is a stub.
     let text = BASE
-        .replace("t_end_s = 4.0", "t_end_s = 0.5")
+        .replace("t_end_s = 4.0", "t_end_s = 1.5")
         .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "");
     let s = Scenario::from_toml_str(&text).unwrap();
     let probe = std::panic::catch_unwind(|| cablesweep::run_scenario(&s, &Default::default()));
@@ -101,24 +102,25 @@ fn search_on_the_real_engine_matches_a_scan() {
         eprintln!("skipped: the engine does not run yet");
         return;
     };
-    let _ = unlimited;
+    assert_eq!(unlimited.summary.status, "ok");
     let backend = cablesweep::sweep::CpuBackend::default();
-    let limit = s.platform_c.tension_limit_n * 1.5;
+    let limit = s.platform_c.tension_limit_n * 1.1;
     let r = search_min_container(&s, Some(limit), 1000.0, &backend);
-    if r.status != "ok" {
-        eprintln!("real search: {} ({})", r.status, r.reason);
-        return;
-    }
+    assert_eq!(r.status, "ok", "{}", r.reason);
     let k = r.min_container_links.unwrap();
-    // Brute force near the answer: k is feasible and k − 1 is not.
+    eprintln!("real search: {k} links in {} runs", r.runs);
+    assert!(k > 0, "the 1.5 s mission needs a container");
+    // Brute force near the answer.
     let feasible = |k: u64| {
         let mut t = s.clone();
         t.platform_c.container_m = k as f64 * s.platform_c.split_length_m;
         let x = backend.run_batch(&[t]).pop().unwrap();
         x.summary.status == "ok" && x.summary.max_tension_c_n <= limit
     };
+    // (A full scan of 0..=k agreed when written — 25 runs, 13 s — so the test checks the
+    // boundary and the ends: k feasible, k − 1 and a small container not; here a container
+    // that empties before the end arrests the payout with a snap far above the limit.)
     assert!(feasible(k));
-    if k > 0 {
-        assert!(!feasible(k - 1));
-    }
+    assert!(!feasible(k - 1));
+    assert!(!feasible(k / 4));
 }

@@ -151,7 +151,7 @@ fn resume_after_sigkill_bin() {
         .unwrap();
     let csv = killed.join("results.csv");
     let t0 = Instant::now();
-    while rows(&csv) < 2 {
+    while rows(&csv) < 3 {
         assert!(
             t0.elapsed() < Duration::from_secs(300),
             "child made no progress"
@@ -194,6 +194,6 @@ pub fn tiny_real_sweep() -> String {
         .replace("t_end_s = 4.0", "t_end_s = 0.3")
         .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "");
     format!(
-        "samples = 8\nseed = 4\n[base]\ninline = '''\n{base}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n"
+        "samples = 30\nseed = 4\n[base]\ninline = '''\n{base}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n"
     )
 }

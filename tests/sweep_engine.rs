@@ -1,0 +1,39 @@
+//! End to end on the real engine: a few short deployments (0.3 s of the paper example with
+//! varied winds) through the CPU backend, on 1 and 2 threads, and the design search.
+
+mod sweep_common;
+use cablesweep::sweep::{run_sweep, CpuBackend, SweepOptions};
+use sweep_common::*;
+
+fn short_base() -> String {
+    BASE.replace("t_end_s = 4.0", "t_end_s = 0.3")
+        .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "")
+}
+
+fn tiny(samples: u64) -> cablesweep::sweep::SweepSpec {
+    spec(&format!(
+        "samples = {samples}\nseed = 4\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n[[parameter]]\npath = \"environment.wind.azimuth_deg\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 90.0\n[reliability]\nweibull = {{ scale_n = 10.0, modulus = 5.0, reference_length_m = 1.0 }}\n",
+        short_base()
+    ))
+}
+
+#[test]
+fn real_deployments_are_deterministic_across_threads() {
+    let t0 = std::time::Instant::now();
+    let spec = tiny(4);
+    let tmp = tempfile::tempdir().unwrap();
+    let mut a = SweepOptions::new(tmp.path().join("a"));
+    a.threads = Some(1);
+    let out = run_sweep(&spec, &CpuBackend::default(), &a).unwrap();
+    eprintln!(
+        "4 real deployments on 1 thread: {:.2} s",
+        t0.elapsed().as_secs_f64()
+    );
+    let mut b = SweepOptions::new(tmp.path().join("b"));
+    b.threads = Some(2);
+    run_sweep(&spec, &CpuBackend::default(), &b).unwrap();
+    let csv = std::fs::read_to_string(tmp.path().join("a/results.csv")).unwrap();
+    eprintln!("{csv}");
+    assert_eq!(out.manifest.ok, 4, "{csv}");
+    assert!(read(&tmp.path().join("a/results.csv")) == read(&tmp.path().join("b/results.csv")));
+}
