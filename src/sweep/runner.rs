@@ -217,11 +217,15 @@ fn existing_rows(path: &Path, header: &str, shard: Shard) -> Result<(u64, u64), 
 }
 
 /// Status counts of the rows of a results file (for the manifest after a resume).
-fn count_statuses(path: &Path, status_col: usize) -> Result<(u64, u64, u64), SweepError> {
+fn count_statuses(
+    path: &Path,
+    status_col: usize,
+    rows: u64,
+) -> Result<(u64, u64, u64), SweepError> {
     let mut reader = csv::Reader::from_path(path)
         .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))?;
     let (mut ok, mut failed, mut invalid) = (0, 0, 0);
-    for rec in reader.records() {
+    for rec in reader.records().take(rows as usize) {
         let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", path.display())))?;
         match rec.get(status_col) {
             Some("ok") => ok += 1,
@@ -293,23 +297,12 @@ pub fn run_sweep(
         None
     };
 
-    let (done, mut file) = if previous.is_some() {
-        let (rows, keep) = existing_rows(&csv_path, &header, shard)?;
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(&csv_path)
-            .map_err(io_err(&csv_path))?;
-        f.set_len(keep).map_err(io_err(&csv_path))?;
-        f.seek(std::io::SeekFrom::End(0))
-            .map_err(io_err(&csv_path))?;
-        (rows, f)
-    } else {
-        let mut f = std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?;
-        f.write_all(header.as_bytes()).map_err(io_err(&csv_path))?;
-        (0, f)
+    let (done, keep) = match previous {
+        Some(_) => existing_rows(&csv_path, &header, shard)?,
+        None => (0, 0),
     };
     let (mut ok, mut failed, mut invalid) = if done > 0 {
-        count_statuses(&csv_path, columns.first_metric - 2)?
+        count_statuses(&csv_path, columns.first_metric - 2, done)?
     } else {
         (0, 0, 0)
     };
@@ -343,6 +336,22 @@ pub fn run_sweep(
     };
     let prior_wall = manifest.wall_s;
     manifest.write(dir)?;
+    // The manifest exists before results.csv does, so a results.csv always has one.
+    let mut file = if previous.is_some() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&csv_path)
+            .map_err(io_err(&csv_path))?;
+        f.set_len(keep).map_err(io_err(&csv_path))?;
+        let mut f = f;
+        f.seek(std::io::SeekFrom::End(0))
+            .map_err(io_err(&csv_path))?;
+        f
+    } else {
+        let mut f = std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?;
+        f.write_all(header.as_bytes()).map_err(io_err(&csv_path))?;
+        f
+    };
 
     let remaining = (expected - done) as usize;
     let sampler = Sampler::new(spec);
