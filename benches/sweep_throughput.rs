@@ -7,7 +7,9 @@
 //!
 //! Not a timed test: it prints figures (recorded in docs/sweeps.md).
 
-use cablesweep::sweep::{run_sweep, CpuBackend, SweepOptions, SweepSpec};
+use cablesweep::sweep::{
+    run_sweep, Backend, CpuBackend, DeploymentResult, SweepOptions, SweepSpec,
+};
 use std::path::Path;
 use std::time::Instant;
 
@@ -37,15 +39,47 @@ fn peak_rss_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-fn rate(spec: &SweepSpec, threads: usize) -> f64 {
+/// User + system CPU seconds of this process so far.
+fn cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Sleeps instead of simulating: measures the runner's own scaling, whatever the load.
+struct Sleeper;
+impl Backend for Sleeper {
+    fn name(&self) -> String {
+        "sleep".into()
+    }
+    fn run_batch(&self, s: &[cablesweep::Scenario]) -> Vec<DeploymentResult> {
+        std::thread::sleep(std::time::Duration::from_millis(10) * s.len() as u32);
+        s.iter()
+            .map(|_| {
+                let mut r = DeploymentResult::failed("");
+                r.summary.status = "ok".into();
+                r
+            })
+            .collect()
+    }
+}
+
+/// (deployments per second, CPU seconds per wall second).
+fn rate_with(spec: &SweepSpec, threads: usize, backend: &dyn Backend) -> (f64, f64) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let mut o = SweepOptions::new(tmp.path().join("out"));
     o.threads = Some(threads);
-    let t0 = Instant::now();
-    let out = run_sweep(spec, &CpuBackend::default(), &o).expect("sweep");
+    let (t0, c0) = (Instant::now(), cpu_s());
+    let out = run_sweep(spec, backend, &o).expect("sweep");
     let dt = t0.elapsed().as_secs_f64();
     assert!(out.complete);
-    spec.samples as f64 / dt
+    (spec.samples as f64 / dt, (cpu_s() - c0) / dt)
+}
+
+fn rate(spec: &SweepSpec, threads: usize) -> f64 {
+    rate_with(spec, threads, &CpuBackend::default()).0
 }
 
 fn main() {
@@ -57,11 +91,18 @@ fn main() {
     let n: u64 = env_or("SWEEP_BENCH_N", 24);
     let s = spec(t_end, n);
     let _ = rate(&spec(t_end, 2), 1); // warm-up
-    let r1 = rate(&s, 1);
-    let r2 = rate(&s, 2);
+    let (r1, u1) = rate_with(&s, 1, &CpuBackend::default());
+    let (r2, u2) = rate_with(&s, 2, &CpuBackend::default());
     println!(
-        "throughput, {n} deployments of {t_end} s: 1 thread {r1:.2}/s, 2 threads {r2:.2}/s, scaling {:.2}x",
+        "throughput, {n} deployments of {t_end} s: 1 thread {r1:.2}/s (CPU {u1:.2}), 2 threads {r2:.2}/s (CPU {u2:.2}), scaling {:.2}x",
         r2 / r1
+    );
+    let z = spec(t_end, 200);
+    let (z1, _) = rate_with(&z, 1, &Sleeper);
+    let (z2, _) = rate_with(&z, 2, &Sleeper);
+    println!(
+        "runner alone (10 ms sleeping backend, 200 samples): 1 thread {z1:.1}/s, 2 threads {z2:.1}/s, scaling {:.2}x",
+        z2 / z1
     );
     let m: u64 = env_or("SWEEP_BENCH_MEMORY_N", 0);
     if m > 0 {

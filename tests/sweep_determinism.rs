@@ -232,3 +232,50 @@ fn an_existing_result_needs_resume_and_a_matching_sweep() {
         "a different sweep must not resume here"
     );
 }
+
+/// Sample 0 is slow: the other worker runs at most a bounded window ahead (then waits), and
+/// the rows still come out in order and identical.
+#[test]
+fn a_slow_sample_holds_back_a_bounded_window() {
+    struct SlowFirst(std::sync::atomic::AtomicU64, std::sync::atomic::AtomicU64);
+    impl cablesweep::sweep::Backend for SlowFirst {
+        fn name(&self) -> String {
+            "fake".into()
+        }
+        fn run_batch(
+            &self,
+            s: &[cablesweep::Scenario],
+        ) -> Vec<cablesweep::sweep::DeploymentResult> {
+            let r: Vec<_> = s.iter().map(fake_run).collect();
+            // The base T̄ of sample 0 is the only one of exactly 4.0 (see the grid below).
+            if s[0].platform_c.tension_limit_n == 4.0 {
+                std::thread::sleep(Duration::from_millis(400));
+                let ahead = self.0.load(std::sync::atomic::Ordering::Relaxed);
+                self.1.store(ahead, std::sync::atomic::Ordering::Relaxed);
+            } else {
+                self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            r
+        }
+    }
+    let text = sweep_text(
+        "design = \"grid\"",
+        "[[parameter]]\npath = \"platform_c.tension_limit_n\"\ngrid = { start = 4.0, stop = 400.0, num = 2000 }\n",
+    );
+    let spec = spec(&text);
+    let tmp = tempfile::tempdir().unwrap();
+    let mut o = SweepOptions::new(tmp.path().join("slow"));
+    o.threads = Some(2);
+    let backend = SlowFirst(Default::default(), Default::default());
+    let out = run_sweep(&spec, &backend, &o).unwrap();
+    assert!(out.complete);
+    // While sample 0 ran, the other worker got ahead, but by no more than the window (256).
+    let ahead = backend.1.load(std::sync::atomic::Ordering::Relaxed);
+    assert!((1..=256).contains(&ahead), "ran {ahead} samples ahead");
+    let mut o = SweepOptions::new(tmp.path().join("fast"));
+    o.threads = Some(1);
+    run_sweep(&spec, &FakeBackend::new(), &o).unwrap();
+    assert!(
+        read(&tmp.path().join("slow/results.csv")) == read(&tmp.path().join("fast/results.csv"))
+    );
+}

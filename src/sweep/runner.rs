@@ -357,6 +357,11 @@ pub fn run_sweep(
     let sampler = Sampler::new(spec);
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
+    // Positions written so far: workers claim no further than `window` ahead of it, so the
+    // reorder buffer and the channel stay bounded (memory independent of the sample count)
+    // even when one deployment is slow or the writer is the bottleneck.
+    let written_pos = AtomicUsize::new(0);
+    let window = (64 * workers * batch).max(256);
     let (tx, rx) = mpsc::channel::<(usize, Vec<ResultRow>)>();
 
     let progress = if options.progress {
@@ -392,6 +397,7 @@ pub fn run_sweep(
                         buf.push_str(&csv_line(r, &columns));
                     }
                     written += rows.len() as u64;
+                    written_pos.store(next_pos, Ordering::Release);
                 }
                 if !buf.is_empty() {
                     if let Err(e) = file.write_all(buf.as_bytes()).and_then(|_| file.flush()) {
@@ -408,7 +414,7 @@ pub fn run_sweep(
         pool.scope(|s| {
             for _ in 0..workers {
                 let tx = tx.clone();
-                let (next, stop, sampler) = (&next, &stop, &sampler);
+                let (next, stop, sampler, written_pos) = (&next, &stop, &sampler, &written_pos);
                 s.spawn(move |_| loop {
                     if stop.load(Ordering::Relaxed) {
                         break;
@@ -416,6 +422,12 @@ pub fn run_sweep(
                     let start = next.fetch_add(batch, Ordering::Relaxed);
                     if start >= remaining {
                         break;
+                    }
+                    while start >= written_pos.load(Ordering::Acquire) + window {
+                        if stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        std::thread::sleep(std::time::Duration::from_micros(200));
                     }
                     let end = (start + batch).min(remaining);
                     let indices: Vec<u64> =
