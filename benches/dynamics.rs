@@ -1,0 +1,105 @@
+//! One right-hand-side evaluation vs the number of links (the cost must grow linearly), the
+//! three-pass vs the stable path, and the dense Lagrange-multiplier oracle vs the three-pass
+//! at the paper's 172 links.
+
+use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
+use cablesweep::dynamics::three_pass::solve_three_pass;
+use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
+use cablesweep::scenario::{parse_override_value, SolverChoice};
+use cablesweep::state::State;
+use cablesweep::trajectory::Vec3;
+use cablesweep::{Model, Scenario};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+#[path = "../tests/oracle/mod.rs"]
+#[allow(dead_code)]
+mod oracle;
+
+/// A gently sagging cable of n 1-m links hanging from a fixed Ĉ, free tip, with wind.
+fn cable_model(n: usize) -> (Model, State) {
+    let points: Vec<String> = (0..=n)
+        .map(|k| {
+            let x = k as f64;
+            format!("[{x}, {}, {}]", -0.002 * x * x, 0.001 * x)
+        })
+        .collect();
+    let toml = format!(
+        "{}\n[initial_cable]\nkind = \"polyline\"\npoints_m = [{}]\n",
+        cablesweep::scenario::PAPER_EXAMPLE_TOML.replace(
+            "[initial_cable]\nkind = \"single_link\"\nlength_m = 1.0\n",
+            ""
+        ),
+        points.join(", ")
+    );
+    let overrides = [
+        ("platform_c.path", "{ kind = \"fixed\", point_m = [0.0, 0.0, 0.0] }"),
+        ("tip", "{ condition = \"free\" }"),
+        ("simulation.max_links", "1024"),
+    ]
+    .map(|(k, v)| (k.to_string(), parse_override_value(v)));
+    let sc = Scenario::from_toml_with_overrides(&toml, &overrides).expect("bench scenario");
+    let model = Model::new(&sc).expect("bench model");
+    let state = State::initial(&model);
+    (model, state)
+}
+
+fn rhs_vs_links(c: &mut Criterion) {
+    let mut g = c.benchmark_group("rhs_eval");
+    for &n in &[64usize, 128, 256, 512] {
+        let (model, state) = cable_model(n);
+        let mut ws = Workspace::default();
+        let mut dy = vec![0.0; state.y.len()];
+        g.throughput(Throughput::Elements(n as u64));
+        for (name, solver) in [("three_pass", SolverChoice::ThreePass), ("stable", SolverChoice::Stable)] {
+            g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
+                b.iter(|| evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+fn dense_vs_three_pass(c: &mut Criterion) {
+    let n = 172;
+    let u: Vec<Vec3> = oracle::arc_directions(n, 2.0, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+        .into_iter()
+        .map(Vec3::from)
+        .collect();
+    let mass = vec![2.8e-4; n];
+    let force: Vec<Vec3> = (0..n).map(|k| Vec3::new(0.01, -0.0027, 0.003 * (k % 3) as f64)).collect();
+    let rod = vec![-0.1; n];
+    let p = ChainProblem {
+        u: &u,
+        mass: &mass,
+        force: &force,
+        rod: &rod,
+        base_accel: Vec3::zeros(),
+        base: Base::TensionUnknown,
+        tip: Tip::Free,
+    };
+    let op = oracle::OProblem {
+        u: u.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        mass: mass.clone(),
+        force: force.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        rod: rod.clone(),
+        base_accel: [0.0; 3],
+        base: oracle::OBase::TensionUnknown,
+        tip: oracle::OTip::Free,
+    };
+    let mut g = c.benchmark_group("constraint_solve_172_links");
+    let mut sol = ChainSolution::default();
+    let mut tri = Tridiagonal::default();
+    g.bench_function("three_pass", |b| b.iter(|| solve_three_pass(&p, &mut sol).unwrap()));
+    g.bench_function("stable", |b| b.iter(|| solve_stable(&p, &mut tri, &mut sol).unwrap()));
+    g.sample_size(10);
+    g.bench_function("dense_kkt_lu", |b| {
+        b.iter(|| {
+            let (a, rhs) = oracle::assemble(&op);
+            a.lu().solve(&rhs).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, rhs_vs_links, dense_vs_three_pass);
+criterion_main!(benches);
