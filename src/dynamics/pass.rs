@@ -62,7 +62,7 @@ fn link_step(
     a_prev: Vec3,
 ) -> (f64, Vec3) {
     let t_next = (t_prev - f.dot(&u) + m * (a_prev.dot(&u) + rod)) * inv_kink;
-    let a = (u_next * t_next - u * t_prev + f) / m;
+    let a = (u_next * t_next - u * t_prev + f) * (1.0 / m);
     (t_next, a)
 }
 

@@ -8,7 +8,7 @@ use super::three_pass::solve_three_pass;
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
-use crate::trajectory::{track_frame, Vec3};
+use crate::trajectory::{track_frame, Jet, Vec3};
 
 /// Reusable per-deployment storage, so an evaluation allocates nothing.
 #[derive(Debug, Default, Clone)]
@@ -60,8 +60,8 @@ pub enum TipModeNow {
     Free,
 }
 
-/// Fills positions, velocities, u, u̇, lengths and masses from (t, y).
-pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) {
+/// Fills positions, velocities, u, u̇, lengths and masses from (t, y); returns Ĉ's jet.
+pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) -> Jet {
     let n = state.n_links();
     ws.u.resize(n, Vec3::zeros());
     ws.w.resize(n, Vec3::zeros());
@@ -103,6 +103,7 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
         ws.pos[k] = p;
         ws.vel[k] = v;
     }
+    c
 }
 
 /// Evaluates dy/dt at (t, y) for the discrete state `state` (its y is not read).
@@ -115,9 +116,8 @@ pub fn evaluate(
     ws: &mut Workspace,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
-    kinematics(model, state, t, y, ws);
+    let c = kinematics(model, state, t, y, ws);
     let n = state.n_links();
-    let c = model.c_path.eval(t);
     let base = match state.c_mode {
         CMode::Paying => Base::Growing {
             tension: model.tension_limit,

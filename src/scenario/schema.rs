@@ -273,10 +273,10 @@ fn default_output_interval() -> f64 {
     0.005
 }
 fn default_rtol() -> f64 {
-    1e-7
+    1e-6
 }
 fn default_atol() -> f64 {
-    1e-9
+    1e-8
 }
 fn default_event_tol() -> f64 {
     1e-9
