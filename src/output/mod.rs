@@ -1,5 +1,78 @@
 //! Outputs of a run: records, and their files (summary.json, CSVs, plots).
 
+pub mod json;
+pub mod plots;
 pub mod records;
+pub mod tables;
 
 pub use records::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
+
+use crate::model::Model;
+use std::path::{Path, PathBuf};
+
+/// The files [`write_run_outputs`] writes into its directory.
+pub const RUN_FILES: &[&str] = &[
+    "summary.json",
+    "timeseries.csv",
+    "snapshots.csv",
+    "links.csv",
+    "events.csv",
+    "tension.png",
+    "snapshots.png",
+];
+
+/// Writing a run's outputs failed: which file and why.
+#[derive(Debug)]
+pub struct OutputError {
+    pub path: PathBuf,
+    pub reason: String,
+}
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write {}: {}", self.path.display(), self.reason)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+fn io_at(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
+    move |e| OutputError {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
+}
+
+/// Writes every file of [`RUN_FILES`] into `dir` (created if missing, with its parents):
+/// the summary, the four tables and the two figures (`tension.png` with this run alone).
+pub fn write_run_outputs(dir: &Path, model: &Model, run: &Run) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    let p = |name: &str| dir.join(name);
+    let path = p("summary.json");
+    json::write_summary(&path, &run.summary).map_err(io_at(&path))?;
+    let path = p("timeseries.csv");
+    tables::write_timeseries(&path, &run.timeseries).map_err(io_at(&path))?;
+    let path = p("snapshots.csv");
+    tables::write_snapshots(&path, &run.snapshots).map_err(io_at(&path))?;
+    let path = p("links.csv");
+    tables::write_links(&path, &run.links).map_err(io_at(&path))?;
+    let path = p("events.csv");
+    tables::write_events(&path, &run.events).map_err(io_at(&path))?;
+    let label = tension_label(model);
+    let path = p("tension.png");
+    plots::tension_plot(&path, &[(label.as_str(), run)]).map_err(|e| OutputError {
+        path: path.clone(),
+        reason: e.0,
+    })?;
+    let path = p("snapshots.png");
+    plots::snapshots_plot(&path, model, run).map_err(|e| OutputError {
+        path: path.clone(),
+        reason: e.0,
+    })?;
+    Ok(())
+}
+
+/// The legend label of a run on the tension plot: "T̄ = 4 N".
+pub fn tension_label(model: &Model) -> String {
+    format!("T̄ = {} N", model.tension_limit)
+}

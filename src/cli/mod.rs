@@ -1,0 +1,444 @@
+//! The `cablesweep` command line (the binary is a thin wrapper around [`main`]).
+//!
+//! `cablesweep run [SCENARIO.toml] [--out DIR] [--set dotted.key=value ...] [--solver ...]
+//! [--backend ...] [--precision ...] [--quiet]`
+//!
+//! Exit codes ([`ExitCode`]): 0 the run finished with status "ok"; 1 an I/O error (or the
+//! requested backend is unavailable); 2 an invalid scenario or command line (nothing is
+//! written); 3 the run failed numerically (its outputs are written, with status "failed" and
+//! the reason in `summary.json`).
+
+use crate::model::Model;
+use crate::output::{write_run_outputs, Run, Summary};
+use crate::scenario::{
+    apply_override, parse_override_value, Scenario, ScenarioError, SolverChoice, PAPER_EXAMPLE_TOML,
+};
+use crate::simulate::{simulate, RunOptions};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::{Path, PathBuf};
+
+/// The process exit codes of `cablesweep`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExitCode {
+    Ok = 0,
+    Io = 1,
+    Invalid = 2,
+    RunFailed = 3,
+}
+
+impl From<ExitCode> for std::process::ExitCode {
+    fn from(c: ExitCode) -> Self {
+        std::process::ExitCode::from(c as u8)
+    }
+}
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "cablesweep",
+    version,
+    about = "Simulates a cable deployed from two moving platforms (order-n three-pass recursion)"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one deployment and write its summary, tables and figures.
+    Run(RunArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML). Without it, the embedded paper example (T̄ = 4 N) runs.
+    pub scenario: Option<PathBuf>,
+    /// Output directory (created; existing files of the same names are replaced).
+    #[arg(long, default_value = "cablesweep-out")]
+    pub out: PathBuf,
+    /// Override a scenario field: dotted.key=value, the value parsed as TOML
+    /// (e.g. platform_c.tension_limit_n=40, environment.wind.vector_mps=[10,0,0]).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Chain solver (overrides simulation.solver).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// Compute backend.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Floating-point precision (GPU only; the CPU runs in f64).
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
+    pub precision: Precision,
+    /// No progress bar and no summary on stdout (errors still go to stderr).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    ThreePass,
+    Stable,
+    Auto,
+}
+
+impl From<SolverArg> for SolverChoice {
+    fn from(s: SolverArg) -> Self {
+        match s {
+            SolverArg::ThreePass => SolverChoice::ThreePass,
+            SolverArg::Stable => SolverChoice::Stable,
+            SolverArg::Auto => SolverChoice::Auto,
+        }
+    }
+}
+
+/// Where a run is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The CPU for now (the GPU once it is wired for single runs).
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Precision {
+    F32,
+    F64,
+    Auto,
+}
+
+/// A command-line failure: the message (printed after `error: `) and the exit code.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CliError {
+    pub code: ExitCode,
+    pub message: String,
+}
+
+impl CliError {
+    pub fn invalid(message: impl Into<String>) -> Self {
+        CliError {
+            code: ExitCode::Invalid,
+            message: message.into(),
+        }
+    }
+    pub fn io(message: impl Into<String>) -> Self {
+        CliError {
+            code: ExitCode::Io,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ScenarioError> for CliError {
+    fn from(e: ScenarioError) -> Self {
+        CliError::invalid(e.to_string())
+    }
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// Splits `--set` arguments `dotted.key=value` into (path, TOML value).
+pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, toml::Value)>, CliError> {
+    sets.iter()
+        .map(|s| {
+            let (key, value) = s.split_once('=').ok_or_else(|| {
+                CliError::invalid(format!("invalid --set `{s}`: expected dotted.key=value"))
+            })?;
+            let key = key.trim();
+            if key.is_empty() {
+                return Err(CliError::invalid(format!(
+                    "invalid --set `{s}`: empty key before `=`"
+                )));
+            }
+            Ok((key.to_string(), parse_override_value(value.trim())))
+        })
+        .collect()
+}
+
+/// 1-based (line, column) of byte `offset` in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..text.floor_char_boundary_compat(offset)];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+trait FloorBoundary {
+    fn floor_char_boundary_compat(&self, i: usize) -> usize;
+}
+
+impl FloorBoundary for str {
+    fn floor_char_boundary_compat(&self, mut i: usize) -> usize {
+        while i > 0 && !self.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    }
+}
+
+/// The dotted path of the key on whose line byte `offset` of `text` lies, for text written by
+/// `toml::to_string` (one `key = value` per line under `[table]` / `[[array]]` headers).
+fn dotted_path_at(text: &str, offset: usize) -> Option<String> {
+    let offset = text.floor_char_boundary_compat(offset.min(text.len()));
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let line = text[line_start..line_end].trim();
+    let unquote = |k: &str| k.trim().trim_matches('"').to_string();
+    // The enclosing header, and for [[x]] the index of this element.
+    let mut header: Option<String> = None;
+    let mut header_line = "";
+    for l in text[..line_start].lines().rev() {
+        let l = l.trim();
+        if l.starts_with('[') {
+            header_line = l;
+            break;
+        }
+    }
+    if !header_line.is_empty() {
+        let array = header_line.starts_with("[[");
+        let name = header_line.trim_matches(|c| c == '[' || c == ']').trim();
+        let name: String = name.split('.').map(unquote).collect::<Vec<_>>().join(".");
+        if array {
+            let tag = header_line.to_string();
+            let idx = text[..line_start]
+                .lines()
+                .filter(|l| l.trim() == tag)
+                .count()
+                .saturating_sub(1);
+            header = Some(format!("{name}.{idx}"));
+        } else {
+            header = Some(name);
+        }
+    }
+    if line.starts_with('[') {
+        let name = line.trim_matches(|c| c == '[' || c == ']');
+        return Some(name.split('.').map(unquote).collect::<Vec<_>>().join("."));
+    }
+    let key = line.split_once('=').map(|(k, _)| unquote(k));
+    match (header, key) {
+        (Some(h), Some(k)) => Some(format!("{h}.{k}")),
+        (None, k) => k,
+        (h, None) => h,
+    }
+}
+
+/// Parses, overrides, deserialises and validates a scenario, every error naming the full
+/// dotted field path where it can be found. `source` names the text in syntax errors.
+pub fn load_scenario(
+    text: &str,
+    source: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<Scenario, ScenarioError> {
+    let mut tree: toml::Value = toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let (l, c) = line_col(text, s.start);
+                format!(" ({source}, line {l}, column {c})")
+            })
+            .unwrap_or_default();
+        let field = e.span().and_then(|s| dotted_path_at(text, s.start));
+        ScenarioError::new(
+            field.unwrap_or_default(),
+            format!("{}{at}", e.message().trim()),
+        )
+    })?;
+    for (path, value) in overrides {
+        apply_override(&mut tree, path, value.clone())
+            .map_err(|e| ScenarioError::new(e.field, format!("{} (in --set {path})", e.reason)))?;
+    }
+    // Deserialise from the canonical text so that a span maps back to a dotted path.
+    let canonical = toml::to_string(&tree).map_err(|e| ScenarioError::new("", e.to_string()))?;
+    let scenario: Scenario = toml::from_str(&canonical).map_err(|e| {
+        let msg = e.message().trim().to_string();
+        let named = msg
+            .split('`')
+            .nth(1)
+            .filter(|_| msg.contains("field"))
+            .map(str::to_string);
+        let path = e.span().and_then(|s| dotted_path_at(&canonical, s.start));
+        // An unknown or missing key: its table's path plus the key.
+        let field = match (path, named) {
+            (Some(p), Some(k)) if p.ends_with(&k) || p.ends_with(&format!(".{k}")) => p,
+            (Some(p), Some(k)) if msg.starts_with("missing field") => format!("{p}.{k}"),
+            (Some(p), Some(k)) if msg.starts_with("unknown field") => {
+                let table = p.rsplit_once('.').map(|(t, _)| t.to_string());
+                table.map_or(k.clone(), |t| format!("{t}.{k}"))
+            }
+            (Some(p), _) => p,
+            (None, Some(k)) => k,
+            (None, None) => String::new(),
+        };
+        ScenarioError::new(field, msg)
+    })?;
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+/// Everything `run` checks before it writes anything: the scenario (file or embedded
+/// default, with the overrides), the model built from it (geometry), and the options.
+pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions), CliError> {
+    let overrides = parse_sets(&args.set)?;
+    let (text, source) = match &args.scenario {
+        Some(path) => (
+            std::fs::read_to_string(path)
+                .map_err(|e| CliError::io(format!("cannot read {}: {e}", path.display())))?,
+            path.display().to_string(),
+        ),
+        None => (
+            PAPER_EXAMPLE_TOML.to_string(),
+            "embedded paper example".to_string(),
+        ),
+    };
+    let scenario = load_scenario(&text, &source, &overrides)?;
+    let model = Model::new(&scenario)?;
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(CliError::io(format!(
+            "--out {} exists and is not a directory",
+            args.out.display()
+        )));
+    }
+    match args.backend {
+        Backend::Gpu => {
+            return Err(CliError::io(
+                "GPU backend not available yet for single runs; use --backend cpu",
+            ))
+        }
+        Backend::Auto if !args.quiet => eprintln!("backend: auto → cpu (f64)"),
+        _ => {}
+    }
+    if args.precision == Precision::F32 && !args.quiet {
+        eprintln!("note: the CPU backend runs in f64; --precision f32 is ignored");
+    }
+    let options = RunOptions {
+        solver: args.solver.map(SolverChoice::from),
+        record: true,
+        progress: !args.quiet,
+    };
+    Ok((model, options))
+}
+
+/// `cablesweep run`: prepares, simulates, writes the outputs into `args.out`, and returns the
+/// run with its exit code (Ok, or RunFailed when the summary's status is not "ok").
+pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
+    let (model, options) = prepare(args)?;
+    let run = simulate(&model, &options);
+    write_run_outputs(&args.out, &model, &run).map_err(|e| CliError::io(e.to_string()))?;
+    let code = if run.summary.status == "ok" {
+        ExitCode::Ok
+    } else {
+        ExitCode::RunFailed
+    };
+    if !args.quiet {
+        print!("{}", human_summary(&model, &run.summary, &args.out));
+    }
+    if code == ExitCode::RunFailed {
+        eprintln!("error: run failed: {}", run.summary.reason);
+    }
+    Ok((run, code))
+}
+
+fn opt_s(x: Option<f64>) -> String {
+    x.map_or("never".to_string(), |t| format!("{t:.4} s"))
+}
+
+/// The few lines printed on stdout after a run.
+pub fn human_summary(model: &Model, s: &Summary, out: &Path) -> String {
+    let name = if model.scenario.name.is_empty() {
+        "(unnamed scenario)"
+    } else {
+        model.scenario.name.as_str()
+    };
+    let mut t = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(t, "scenario: {name}");
+    let _ = writeln!(
+        t,
+        "status: {}{}",
+        s.status,
+        if s.reason.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", s.reason)
+        }
+    );
+    let _ = writeln!(
+        t,
+        "t_end: {:.4} s   links: {} at end ({} from C, {} from P)",
+        s.t_end_s, s.n_links_end, s.links_c, s.links_p
+    );
+    let _ = writeln!(
+        t,
+        "payout from C: {:.3} m, starts {}, container empty {}",
+        s.payout_c_m,
+        opt_s(s.payout_start_s),
+        opt_s(s.container_empty_s)
+    );
+    let _ = writeln!(
+        t,
+        "max tension at Ĉ: {:.4} N at {:.4} s   max tension (any link): {:.4} N",
+        s.max_tension_c_n, s.t_max_tension_c_s, s.max_tension_n
+    );
+    if s.arrest_impulse_n_s != 0.0 {
+        let _ = writeln!(
+            t,
+            "arrest: impulse {:.4e} N·s, kinetic energy lost {:.4e} J",
+            s.arrest_impulse_n_s, s.arrest_energy_loss_j
+        );
+    }
+    let _ = writeln!(
+        t,
+        "min clearance: P̄ {:.3} m, Ĉ {:.3} m   max tip drift: {:.2e} m",
+        s.min_clearance_p_m, s.min_clearance_c_m, s.max_tip_drift_m
+    );
+    let _ = writeln!(
+        t,
+        "steps: {} ({} rejected), rhs evals: {}, solves: {} three-pass / {} stable, wall: {:.3} s",
+        s.steps, s.rejected_steps, s.rhs_evals, s.three_pass_solves, s.stable_solves, s.wall_s
+    );
+    let _ = writeln!(t, "outputs: {}", out.display());
+    t
+}
+
+/// Entry point of the binary: parses the command line, runs, prints errors as one line
+/// `error: …` on stderr, and returns the exit code.
+pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(args) => run_command(args).map(|(_, code)| code),
+    };
+    match result {
+        Ok(code) => code.into(),
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            e.code.into()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dotted_paths_from_canonical_text() {
+        let text = "name = \"x\"\n[cable]\ndiameter_m = 1.0\n[[p.link_schedule]]\nlength_m = 1\n[[p.link_schedule]]\nlength_m = -4\n";
+        let at = |s: &str| dotted_path_at(text, text.find(s).unwrap());
+        assert_eq!(at("\"x\"").as_deref(), Some("name"));
+        assert_eq!(at("1.0").as_deref(), Some("cable.diameter_m"));
+        assert_eq!(at("-4").as_deref(), Some("p.link_schedule.1.length_m"));
+    }
+
+    #[test]
+    fn sets_need_an_equals_sign() {
+        assert!(parse_sets(&["a.b".into()]).is_err());
+        let v = parse_sets(&["a.b = [1, 2]".into()]).unwrap();
+        assert_eq!(v[0].0, "a.b");
+        assert!(v[0].1.is_array());
+    }
+}

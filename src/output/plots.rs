@@ -1,0 +1,455 @@
+//! The run's figures as PNG: `tension.png` (the paper's Fig. 4, tension at Ĉ against time,
+//! several runs on one figure) and `snapshots.png` (Fig. 3, the cable at the snapshot times
+//! with TP dashed and TC dotted, in a side view x–y and a plan view x–z).
+//!
+//! The font (DejaVu Sans) is embedded and registered with plotters' ab_glyph backend, so the
+//! plots render on a machine without system fonts.
+
+use super::records::{Run, SnapshotRow};
+use crate::model::Model;
+use crate::trajectory::Vec3;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+/// A plotting failure (message from plotters, with the file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotError(pub String);
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError(format!("{e:?}"))
+}
+
+/// Registers the embedded font once (idempotent).
+pub fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            if register_font(FAMILY, style, FONT).is_err() {
+                panic!("embedded DejaVu Sans is not a valid font");
+            }
+        }
+    });
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(200, 30, 30),
+    RGBColor(30, 90, 200),
+    RGBColor(20, 140, 60),
+    RGBColor(180, 100, 0),
+    RGBColor(130, 40, 160),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Events worth a marker on the tension plot: payout start, container empty, disconnections.
+fn tension_markers(run: &Run) -> Vec<(f64, String)> {
+    let s = &run.summary;
+    let mut out = vec![];
+    if let Some(t) = s.payout_start_s {
+        out.push((t, "payout starts".to_string()));
+    }
+    if let Some(t) = s.container_empty_s {
+        out.push((t, "container empty".to_string()));
+    }
+    for e in &run.events {
+        if e.kind.contains("disconnect") {
+            out.push((e.t_s, e.kind.replace('_', " ")));
+        }
+    }
+    out
+}
+
+/// The paper's Fig. 4: tension at Ĉ against time, one curve per run (the first solid, the
+/// others dashed), with vertical dashed markers at payout start, container empty and
+/// disconnections. Non-finite tensions (an arrest impulse) are skipped.
+pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError> {
+    register_fonts();
+    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr)?;
+
+    let curves: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|(_, r)| {
+            r.timeseries
+                .iter()
+                .filter(|row| row.t_s.is_finite() && row.tension_c_n.is_finite())
+                .map(|row| (row.t_s, row.tension_c_n))
+                .collect()
+        })
+        .collect();
+    let t_max = runs
+        .iter()
+        .map(|(_, r)| r.summary.t_end_s)
+        .chain(curves.iter().flatten().map(|p| p.0))
+        .filter(|t| t.is_finite())
+        .fold(0.0_f64, f64::max);
+    let t_max = if t_max > 0.0 { t_max } else { 1.0 };
+    let y_max = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
+    let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
+    let y_hi = if y_max > 0.0 { y_max * 1.08 } else { 1.0 };
+    let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
+
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Cable tension at Ĉ", (FAMILY, 28))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_max, y_lo..y_hi)
+        .map_err(perr)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("tension at Ĉ (N)")
+        .label_style((FAMILY, 18))
+        .axis_desc_style((FAMILY, 20))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(perr)?;
+
+    for (i, ((label, run), pts)) in runs.iter().zip(&curves).enumerate() {
+        let c = color(i);
+        let style = ShapeStyle {
+            color: c.to_rgba(),
+            filled: false,
+            stroke_width: 2,
+        };
+        let anno = if i == 0 {
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), style))
+                .map_err(perr)?
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 6, style))
+                .map_err(perr)?
+        };
+        anno.label(label.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+
+        for (k, (t, what)) in tension_markers(run).into_iter().enumerate() {
+            if !t.is_finite() {
+                continue;
+            }
+            let thin = ShapeStyle {
+                color: c.mix(0.6),
+                filled: false,
+                stroke_width: 1,
+            };
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(t, y_lo), (t, y_hi)],
+                    4,
+                    4,
+                    thin,
+                ))
+                .map_err(perr)?;
+            let y_text = y_hi - (y_hi - y_lo) * (0.04 + 0.05 * (k + 3 * i) as f64);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!(" {what} ({t:.3} s)"),
+                    (t, y_text),
+                    (FAMILY, 15).into_font().color(&c),
+                )))
+                .map_err(perr)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FAMILY, 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(perr)?;
+    root.present().map_err(perr)?;
+    Ok(())
+}
+
+/// The snapshots of `run` grouped by time, each sorted by point index.
+pub fn snapshot_groups(rows: &[SnapshotRow]) -> Vec<(f64, Vec<&SnapshotRow>)> {
+    let mut groups: Vec<(f64, Vec<&SnapshotRow>)> = vec![];
+    for r in rows {
+        match groups.last_mut() {
+            Some((t, g)) if *t == r.t_s => g.push(r),
+            _ => groups.push((r.t_s, vec![r])),
+        }
+    }
+    for (_, g) in &mut groups {
+        g.sort_by_key(|r| r.point);
+    }
+    groups
+}
+
+/// Stroke width of a link by origin: from C heavy, from P light, the initial cable between.
+fn origin_width(origin: &str) -> u32 {
+    match origin {
+        "c" | "C" => 4,
+        "p" | "P" => 1,
+        _ => 2,
+    }
+}
+
+/// The paper's Fig. 3: the cable at each snapshot time (one colour per time; links from C
+/// heavy, from P light), TP dashed, TC dotted, P̄ as a star and Ĉ as a circle at each snapshot
+/// time. Top panel: side view (n1 across, n2 up); bottom: plan view (n1 across, n3 up).
+pub fn snapshots_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotError> {
+    register_fonts();
+    let root = BitMapBackend::new(path, (1400, 1100)).into_drawing_area();
+    root.fill(&WHITE).map_err(perr)?;
+    let root = root
+        .titled("Snapshots of the cable", (FAMILY, 28))
+        .map_err(perr)?;
+    let panels = root.split_evenly((2, 1));
+
+    // Curves in 3D.
+    let t_end = if run.summary.t_end_s > 0.0 {
+        run.summary.t_end_s
+    } else {
+        model.sim.t_end_s
+    };
+    let n = 600;
+    let (s0, _) = model.release_param(0.0);
+    let (s1, _) = model.release_param(t_end.max(model.sim.t_end_s));
+    let (lo, hi) = model.track.parameter_range();
+    let (s0, s1) = (s0.max(lo), s1.min(hi));
+    let tp: Vec<Vec3> = (0..=n)
+        .map(|i| model.track.eval(s0 + (s1 - s0) * i as f64 / n as f64).pos)
+        .collect();
+    let tc: Vec<Vec3> = (0..=n)
+        .map(|i| {
+            model
+                .c_path
+                .eval(model.sim.t_end_s * i as f64 / n as f64)
+                .pos
+        })
+        .collect();
+    let groups = snapshot_groups(&run.snapshots);
+    let cable: Vec<(f64, Vec<(Vec3, &str)>)> = groups
+        .iter()
+        .map(|(t, g)| {
+            (
+                *t,
+                g.iter()
+                    .map(|r| (Vec3::new(r.x_m, r.y_m, r.z_m), r.origin.as_str()))
+                    .collect(),
+            )
+        })
+        .collect();
+    let markers: Vec<(f64, Vec3, Vec3)> = groups
+        .iter()
+        .map(|(t, _)| {
+            (
+                *t,
+                model.track.eval(model.release_param(*t).0).pos,
+                model.c_path.eval(*t).pos,
+            )
+        })
+        .collect();
+
+    for (panel, (axis, name)) in panels
+        .iter()
+        .zip([(1usize, "y (m), n2 up"), (2, "z (m), n3")])
+    {
+        let view = |p: &Vec3| (p.x, p[axis]);
+        draw_view(
+            panel,
+            name,
+            axis == 1,
+            &tp.iter().map(view).collect::<Vec<_>>(),
+            &tc.iter().map(view).collect::<Vec<_>>(),
+            &cable
+                .iter()
+                .map(|(t, pts)| (*t, pts.iter().map(|(p, o)| (view(p), *o)).collect()))
+                .collect::<Vec<_>>(),
+            &markers
+                .iter()
+                .map(|(t, p, c)| (*t, view(p), view(c)))
+                .collect::<Vec<_>>(),
+        )?;
+    }
+    root.present().map_err(perr)?;
+    Ok(())
+}
+
+type Pt = (f64, f64);
+
+#[allow(clippy::too_many_arguments)]
+fn draw_view(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    y_name: &str,
+    legend: bool,
+    tp: &[Pt],
+    tc: &[Pt],
+    cable: &[(f64, Vec<(Pt, &str)>)],
+    markers: &[(f64, Pt, Pt)],
+) -> Result<(), PlotError> {
+    let all = tp
+        .iter()
+        .chain(tc)
+        .chain(cable.iter().flat_map(|(_, v)| v.iter().map(|(p, _)| p)))
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in all {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
+    let pad = |a: f64, b: f64| {
+        let d = (b - a).max(1e-6) * 0.05;
+        (a - d, b + d)
+    };
+    let (x0, x1) = pad(x0, x1);
+    let (y0, y1) = pad(y0, y1);
+
+    let mut chart = ChartBuilder::on(area)
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(perr)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc(y_name)
+        .label_style((FAMILY, 16))
+        .axis_desc_style((FAMILY, 18))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(perr)?;
+
+    let grey = ShapeStyle {
+        color: RGBColor(90, 90, 90).to_rgba(),
+        filled: false,
+        stroke_width: 1,
+    };
+    chart
+        .draw_series(DashedLineSeries::new(tp.iter().copied(), 8, 6, grey))
+        .map_err(perr)?
+        .label("TP (dashed)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y)], grey));
+    chart
+        .draw_series(DottedLineSeries::new(tc.iter().copied(), 0, 5, |c| {
+            Circle::new(c, 1, RGBColor(90, 90, 90).filled())
+        }))
+        .map_err(perr)?
+        .label("TC (dotted)")
+        .legend(|(x, y)| Circle::new((x + 6, y), 1, RGBColor(90, 90, 90).filled()));
+
+    for (i, (t, pts)) in cable.iter().enumerate() {
+        let c = color(i);
+        // Runs of consecutive links with the same origin, drawn as one polyline each.
+        let mut k = 1;
+        let mut first = true;
+        while k < pts.len() {
+            let origin = pts[k].1;
+            let mut line = vec![pts[k - 1].0, pts[k].0];
+            k += 1;
+            while k < pts.len() && pts[k].1 == origin {
+                line.push(pts[k].0);
+                k += 1;
+            }
+            let style = ShapeStyle {
+                color: c.to_rgba(),
+                filled: false,
+                stroke_width: origin_width(origin),
+            };
+            let anno = chart
+                .draw_series(LineSeries::new(line, style))
+                .map_err(perr)?;
+            if first {
+                let s2 = ShapeStyle {
+                    stroke_width: 2,
+                    ..style
+                };
+                anno.label(format!("t = {t} s"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], s2));
+                first = false;
+            }
+        }
+    }
+    for (i, (_, p_bar, c_hat)) in markers.iter().enumerate() {
+        let c = color(i);
+        let s = ShapeStyle {
+            color: c.to_rgba(),
+            filled: false,
+            stroke_width: 2,
+        };
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at(*p_bar)
+                    + PathElement::new(vec![(-7, 0), (7, 0)], s)
+                    + PathElement::new(vec![(0, -7), (0, 7)], s)
+                    + PathElement::new(vec![(-5, -5), (5, 5)], s)
+                    + PathElement::new(vec![(-5, 5), (5, -5)], s),
+            ))
+            .map_err(perr)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(*c_hat, 6, s)))
+            .map_err(perr)?;
+    }
+    if legend {
+        let heavy = ShapeStyle {
+            color: BLACK.to_rgba(),
+            filled: false,
+            stroke_width: 4,
+        };
+        let light = ShapeStyle {
+            stroke_width: 1,
+            ..heavy
+        };
+        // Legend-only entries (drawn outside the plotted range).
+        chart
+            .draw_series(std::iter::empty::<Circle<Pt, i32>>())
+            .map_err(perr)?
+            .label("from C (heavy) / from P (light)")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, -3), (12, -3)], heavy)
+                    + PathElement::new(vec![(0, 4), (12, 4)], light)
+            });
+        let s = ShapeStyle {
+            color: BLACK.to_rgba(),
+            filled: false,
+            stroke_width: 2,
+        };
+        chart
+            .draw_series(std::iter::empty::<Circle<Pt, i32>>())
+            .map_err(perr)?
+            .label("P̄ (star), Ĉ (circle)")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 6, y))
+                    + PathElement::new(vec![(-5, 0), (5, 0)], s)
+                    + PathElement::new(vec![(0, -5), (0, 5)], s)
+                    + Circle::new((16, 0), 4, s)
+            });
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font((FAMILY, 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(perr)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,259 @@
+//! Bad scenarios given to `cablesweep run`: each exits with code 2, prints one line
+//! `error: invalid scenario field `<field>`: <reason>` on stderr (no panic, no backtrace), and
+//! writes nothing (the output directory is not created). None of these needs `simulate`:
+//! the CLI validates the scenario and builds the model before it creates the directory.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cablesweep");
+
+fn paper_toml() -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-tbar4.toml");
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// Runs `cablesweep run --out <tmp>/out <args>` and returns (exit code, stderr, out dir).
+fn run(dir: &Path, args: &[&str]) -> (Option<i32>, String, PathBuf) {
+    let out = dir.join("out");
+    let o = Command::new(BIN)
+        .arg("run")
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
+}
+
+/// Asserts exit code 2, one clear line naming `field`, no panic, nothing written.
+fn assert_rejected(args: &[&str], field: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, out) = run(dir.path(), args);
+    assert_eq!(code, Some(2), "args {args:?}: stderr: {stderr}");
+    let expected = format!("error: invalid scenario field `{field}`: ");
+    assert!(
+        stderr.starts_with(&expected),
+        "args {args:?}: expected {expected:?}…, got {stderr:?}"
+    );
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr:?}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.contains("backtrace"), "{stderr}");
+    assert!(!out.exists(), "args {args:?}: the output dir was created");
+}
+
+/// The paper example with one line replaced, written to a file; rejected naming `field`.
+fn assert_file_rejected(from: &str, to: &str, field: &str) {
+    let text = paper_toml();
+    assert!(text.contains(from), "the paper example has no {from:?}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    assert_rejected(&[path.to_str().unwrap()], field);
+}
+
+#[test]
+fn negative_and_zero_lengths() {
+    assert_rejected(&["--set", "cable.diameter_m=0"], "cable.diameter_m");
+    assert_rejected(
+        &["--set", "initial_cable.length_m=0"],
+        "initial_cable.length_m",
+    );
+    assert_rejected(
+        &["--set", "initial_cable.length_m=-1"],
+        "initial_cable.length_m",
+    );
+    assert_rejected(
+        &["--set", "platform_p.link_schedule.1.length_m=-4"],
+        "platform_p.link_schedule.1.length_m",
+    );
+    assert_rejected(
+        &["--set", "platform_c.split_length_m=0"],
+        "platform_c.split_length_m",
+    );
+    assert_rejected(
+        &["--set", "platform_c.container_m=-60"],
+        "platform_c.container_m",
+    );
+    assert_rejected(&["--set", "simulation.t_end_s=0"], "simulation.t_end_s");
+    assert_file_rejected(
+        "linear_density_kg_m = 2.8e-4",
+        "linear_density_kg_m = -2.8e-4",
+        "cable.linear_density_kg_m",
+    );
+}
+
+#[test]
+fn nan_and_infinite_values() {
+    assert_rejected(&["--set", "cable.diameter_m=nan"], "cable.diameter_m");
+    assert_rejected(&["--set", "cable.drag_normal=inf"], "cable.drag_normal");
+    assert_rejected(
+        &["--set", "environment.wind.vector_mps=[20, nan, 20]"],
+        "environment.wind.vector_mps.1",
+    );
+    assert_rejected(
+        &["--set", "platform_c.tension_limit_n=-inf"],
+        "platform_c.tension_limit_n",
+    );
+    assert_file_rejected(
+        "gravity_mps2 = 9.81",
+        "gravity_mps2 = nan",
+        "environment.gravity_mps2",
+    );
+    assert_file_rejected("t_end_s = 4.0", "t_end_s = inf", "simulation.t_end_s");
+}
+
+#[test]
+fn unknown_keys() {
+    assert_file_rejected(
+        "drag_normal = 1.2",
+        "drag_normal = 1.2\ncolour = \"red\"",
+        "cable.colour",
+    );
+    assert_file_rejected("[tip]", "[tpi]", "tpi");
+    assert_rejected(
+        &["--set", "platform_c.tension_limit=40"],
+        "platform_c.tension_limit",
+    );
+    assert_rejected(
+        &["--set", "platform_p.link_schedule.0.lenght_m=1"],
+        "platform_p.link_schedule.0.lenght_m",
+    );
+    assert_rejected(&["--set", "tip.condition=sideways"], "tip.condition");
+}
+
+#[test]
+fn bad_set_paths_and_values() {
+    assert_rejected(
+        &["--set", "platform_p.link_schedule.7.length_m=1"],
+        "platform_p.link_schedule.7",
+    );
+    assert_rejected(
+        &["--set", "platform_p.link_schedule.first.length_m=1"],
+        "platform_p.link_schedule.first",
+    );
+    assert_rejected(&["--set", "cable.diameter_m=thick"], "cable.diameter_m");
+    assert_rejected(&["--set", "cable.diameter_m.x=1"], "cable.diameter_m.x");
+}
+
+#[test]
+fn set_without_equals_is_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, out) = run(dir.path(), &["--set", "cable.diameter_m"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.starts_with("error: invalid --set"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn tension_limit_not_positive() {
+    assert_rejected(
+        &["--set", "platform_c.tension_limit_n=0"],
+        "platform_c.tension_limit_n",
+    );
+    assert_rejected(
+        &["--set", "platform_c.tension_limit_n=-4"],
+        "platform_c.tension_limit_n",
+    );
+}
+
+#[test]
+fn inconsistent_initial_geometry() {
+    // The polyline's first point must be Ĉ(0) = (0, 0, 0) on the paper's orbit.
+    assert_rejected(
+        &[
+            "--set",
+            "initial_cable={ kind = \"polyline\", points_m = [[1, 0, 0], [2, 0, 0]] }",
+        ],
+        "initial_cable.points_m.0",
+    );
+    // The tip (last point) must start on TP when it slides on TP.
+    assert_rejected(
+        &[
+            "--set",
+            "initial_cable={ kind = \"polyline\", points_m = [[0, 0, 0], [0, 5, 0]], velocities_mps = [[0, -4, 0], [0, -4, 0]] }",
+        ],
+        "initial_cable.points_m",
+    );
+    // Rods are inextensible: the velocities may not stretch a link.
+    assert_rejected(
+        &[
+            "--set",
+            "initial_cable={ kind = \"polyline\", points_m = [[0, 0, 0], [0, 0, 1]], velocities_mps = [[0, -4, 0], [0, -4, 5]] }",
+            "--set",
+            "tip.condition=\"free\"",
+        ],
+        "initial_cable.velocities_mps.1",
+    );
+}
+
+#[test]
+fn spline_shorter_than_the_mission() {
+    // TP as a spline 20 m long, while P̄ travels 350 m in 4 s.
+    assert_rejected(
+        &[
+            "--set",
+            "platform_p.track={ kind = \"spline\", waypoints_m = [[0, 0, 0], [10, 0, 0], [20, 1, 0]] }",
+        ],
+        "platform_p.track.waypoints_m",
+    );
+    // Ĉ's path as a spline in time covering 1 s of the 4 s mission.
+    assert_rejected(
+        &[
+            "--set",
+            "platform_c.path={ kind = \"spline\", t_s = [0, 1], points_m = [[0, 0, 0], [1, 0, 0]] }",
+        ],
+        "platform_c.path.t_s",
+    );
+}
+
+#[test]
+fn syntax_error_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(
+        &path,
+        paper_toml().replacen("diameter_m = 5.0e-4", "diameter_m = 5.0e-4 +", 1),
+    )
+    .unwrap();
+    let (code, stderr, out) = run(dir.path(), &[path.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: invalid scenario field `cable.diameter_m`"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("line "), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn missing_scenario_file_is_an_io_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.toml");
+    let (code, stderr, out) = run(dir.path(), &[missing.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: cannot read"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn gpu_backend_not_available_yet() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, out) = run(dir.path(), &["--backend", "gpu"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("GPU backend not available yet"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn bad_flag_values_are_usage_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, out) = run(dir.path(), &["--solver", "fast"]);
+    assert_eq!(code, Some(2));
+    assert!(!out.exists());
+}

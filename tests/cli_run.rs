@@ -1,0 +1,108 @@
+//! `cablesweep run` on the embedded paper example, cut short at 0.3 s: exit code 0, every
+//! output file with its columns, summary.json with the keys at top level.
+
+use cablesweep::output::{tables, RUN_FILES};
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cablesweep");
+
+fn header(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().next().unwrap_or("").to_string()
+}
+
+#[test]
+fn default_scenario_writes_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.t_end_s=0.3"])
+        .args(["--set", "simulation.snapshot_times_s=[0.1, 0.3]"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    for f in RUN_FILES {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    for (f, cols) in [
+        ("timeseries.csv", tables::TIMESERIES_COLUMNS),
+        ("snapshots.csv", tables::SNAPSHOT_COLUMNS),
+        ("links.csv", tables::LINK_COLUMNS),
+        ("events.csv", tables::EVENT_COLUMNS),
+    ] {
+        assert_eq!(header(&out.join(f)), cols.join(","), "{f}");
+    }
+    for c in [
+        "t_s",
+        "tension_c_n",
+        "payout_c_m",
+        "links_c",
+        "links_p",
+        "max_tension_n",
+    ] {
+        assert!(tables::TIMESERIES_COLUMNS.contains(&c), "{c}");
+    }
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    // 0.3 s at an output interval of 5 ms: at least 61 grid rows.
+    assert!(ts.lines().count() > 61, "{} rows", ts.lines().count());
+    let snaps = std::fs::read_to_string(out.join("snapshots.csv")).unwrap();
+    assert!(snaps.lines().count() > 2 * 2, "two snapshots of ≥ 2 points");
+
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "status",
+        "reason",
+        "t_end_s",
+        "payout_start_s",
+        "container_empty_s",
+        "payout_c_m",
+        "links_c",
+        "links_p",
+        "max_tension_c_n",
+        "t_max_tension_c_s",
+        "max_tension_n",
+        "arrest_impulse_n_s",
+        "arrest_energy_loss_j",
+        "payout_p_m",
+        "min_clearance_p_m",
+        "min_clearance_c_m",
+        "max_tip_drift_m",
+        "steps",
+        "rhs_evals",
+        "wall_s",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["status"], "ok", "{s}");
+    assert!((s["t_end_s"].as_f64().unwrap() - 0.3).abs() < 1e-9, "{s}");
+    for png in ["tension.png", "snapshots.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+    }
+}
+
+#[test]
+fn human_summary_on_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.t_end_s=0.1", "--backend", "cpu"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("status: ok"), "{stdout}");
+    assert!(stdout.contains(&out.display().to_string()), "{stdout}");
+}
