@@ -257,3 +257,44 @@ fn bad_flag_values_are_usage_errors() {
     assert_eq!(code, Some(2));
     assert!(!out.exists());
 }
+
+/// The `--set` examples of docs/scenario.md and the shipped scenarios are valid (`--check`
+/// validates and builds the model without writing anything).
+#[test]
+fn documented_examples_are_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    let sets: &[&[&str]] = &[
+        &["--set", "platform_c.tension_limit_n=40"],
+        &["--set", "environment.wind.vector_mps=[20,0,0]"],
+        &[
+            "--set",
+            "environment.wind={ speed_mps = 28.28, azimuth_deg = 45, elevation_deg = 0 }",
+        ],
+        &[
+            "--set",
+            "events.disconnect_p_s=3",
+            "--set",
+            "events.disconnect_c_s=3",
+        ],
+        &[
+            "--set",
+            "platform_c.container_m=77",
+            "--set",
+            "simulation.solver=stable",
+        ],
+        &["--set", "platform_p.link_schedule.1.length_m=2"],
+    ];
+    for args in sets {
+        let mut a = vec!["--check"];
+        a.extend_from_slice(args);
+        let (code, stderr, out) = run(dir.path(), &a);
+        assert_eq!(code, Some(0), "{args:?}: {stderr}");
+        assert!(!out.exists());
+    }
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for entry in std::fs::read_dir(scenarios).unwrap() {
+        let path = entry.unwrap().path();
+        let (code, stderr, _) = run(dir.path(), &["--check", path.to_str().unwrap()]);
+        assert_eq!(code, Some(0), "{}: {stderr}", path.display());
+    }
+}

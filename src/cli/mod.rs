@@ -1,7 +1,7 @@
 //! The `cablesweep` command line (the binary is a thin wrapper around [`main`]).
 //!
 //! `cablesweep run [SCENARIO.toml] [--out DIR] [--set dotted.key=value ...] [--solver ...]
-//! [--backend ...] [--precision ...] [--quiet]`
+//! [--backend ...] [--precision ...] [--quiet] [--check]`
 //!
 //! Exit codes ([`ExitCode`]): 0 the run finished with status "ok"; 1 an I/O error (or the
 //! requested backend is unavailable); 2 an invalid scenario or command line (nothing is
@@ -72,6 +72,9 @@ pub struct RunArgs {
     /// No progress bar and no summary on stdout (errors still go to stderr).
     #[arg(long)]
     pub quiet: bool,
+    /// Only validate the scenario (with the overrides) and build the model; write nothing.
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -327,6 +330,17 @@ pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions), CliError> {
 /// run with its exit code (Ok, or RunFailed when the summary's status is not "ok").
 pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
     let (model, options) = prepare(args)?;
+    if args.check {
+        if !args.quiet {
+            println!(
+                "scenario ok: {} ({} initial link(s), t_end {} s)",
+                model.scenario.name,
+                model.initial_points.len() - 1,
+                model.sim.t_end_s
+            );
+        }
+        return Ok((Run::default(), ExitCode::Ok));
+    }
     let run = simulate(&model, &options);
     write_run_outputs(&args.out, &model, &run).map_err(|e| CliError::io(e.to_string()))?;
     let code = if run.summary.status == "ok" {
