@@ -7,8 +7,11 @@
 
 pub mod cli;
 pub mod dynamics;
+pub mod events;
+pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod recorder;
 pub mod scenario;
 pub mod simulate;
 pub mod state;
