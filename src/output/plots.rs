@@ -101,7 +101,14 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         .filter(|t| t.is_finite())
         .fold(0.0_f64, f64::max);
     let t_max = if t_max > 0.0 { t_max } else { 1.0 };
-    let y_max = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
+    let y_peak = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
+    // An arrest makes a spike of a few samples that would flatten every other feature: clip
+    // the axis at twice the 99th percentile when the peak is far above it, and say so.
+    let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
+    sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let q99 = sorted.get((sorted.len() as f64 * 0.99) as usize).copied().unwrap_or(0.0);
+    let clipped = q99 > 0.0 && y_peak > 4.0 * q99;
+    let y_max = if clipped { 2.0 * q99 } else { y_peak };
     let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
     let y_hi = if y_max > 0.0 { y_max * 1.08 } else { 1.0 };
     let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
@@ -168,6 +175,20 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
                 )))
                 .map_err(perr)?;
         }
+    }
+    if clipped {
+        let (t_peak, _) = curves
+            .iter()
+            .flatten()
+            .copied()
+            .fold((0.0, f64::MIN), |a, p| if p.1 > a.1 { p } else { a });
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!(" ↑ off scale: peak {y_peak:.1} N at {t_peak:.3} s"),
+                (t_peak, y_hi * 0.97),
+                (FAMILY, 16).into_font().color(&BLACK),
+            )))
+            .map_err(perr)?;
     }
     chart
         .configure_series_labels()
