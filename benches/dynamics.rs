@@ -32,7 +32,10 @@ fn cable_model(n: usize) -> (Model, State) {
         points.join(", ")
     );
     let overrides = [
-        ("platform_c.path", "{ kind = \"fixed\", point_m = [0.0, 0.0, 0.0] }"),
+        (
+            "platform_c.path",
+            "{ kind = \"fixed\", point_m = [0.0, 0.0, 0.0] }",
+        ),
         ("tip", "{ condition = \"free\" }"),
         ("simulation.max_links", "1024"),
     ]
@@ -50,9 +53,14 @@ fn rhs_vs_links(c: &mut Criterion) {
         let mut ws = Workspace::default();
         let mut dy = vec![0.0; state.y.len()];
         g.throughput(Throughput::Elements(n as u64));
-        for (name, solver) in [("three_pass", SolverChoice::ThreePass), ("stable", SolverChoice::Stable)] {
+        for (name, solver) in [
+            ("three_pass", SolverChoice::ThreePass),
+            ("stable", SolverChoice::Stable),
+        ] {
             g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
-                b.iter(|| evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap())
+                b.iter(|| {
+                    evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap()
+                })
             });
         }
     }
@@ -66,7 +74,9 @@ fn dense_vs_three_pass(c: &mut Criterion) {
         .map(Vec3::from)
         .collect();
     let mass = vec![2.8e-4; n];
-    let force: Vec<Vec3> = (0..n).map(|k| Vec3::new(0.01, -0.0027, 0.003 * (k % 3) as f64)).collect();
+    let force: Vec<Vec3> = (0..n)
+        .map(|k| Vec3::new(0.01, -0.0027, 0.003 * (k % 3) as f64))
+        .collect();
     let rod = vec![-0.1; n];
     let p = ChainProblem {
         u: &u,
@@ -89,8 +99,12 @@ fn dense_vs_three_pass(c: &mut Criterion) {
     let mut g = c.benchmark_group("constraint_solve_172_links");
     let mut sol = ChainSolution::default();
     let mut tri = Tridiagonal::default();
-    g.bench_function("three_pass", |b| b.iter(|| solve_three_pass(&p, &mut sol).unwrap()));
-    g.bench_function("stable", |b| b.iter(|| solve_stable(&p, &mut tri, &mut sol).unwrap()));
+    g.bench_function("three_pass", |b| {
+        b.iter(|| solve_three_pass(&p, &mut sol).unwrap())
+    });
+    g.bench_function("stable", |b| {
+        b.iter(|| solve_stable(&p, &mut tri, &mut sol).unwrap())
+    });
     g.sample_size(10);
     g.bench_function("dense_kkt_lu", |b| {
         b.iter(|| {

@@ -16,7 +16,9 @@ fn paper_example(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("paper_example");
     g.sample_size(10);
-    g.bench_function("tbar4_4s", |b| b.iter(|| simulate(&model, &RunOptions::default())));
+    g.bench_function("tbar4_4s", |b| {
+        b.iter(|| simulate(&model, &RunOptions::default()))
+    });
     g.finish();
 }
 

@@ -47,6 +47,14 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one deployment and write its summary, tables and figures.
     Run(RunArgs),
+    /// Run a sweep of deployments (results.csv/parquet, resumable, shardable).
+    Sweep(crate::sweep::cli::SweepArgs),
+    /// Merge shard directories into what one unsharded sweep gives.
+    Merge(crate::sweep::cli::MergeArgs),
+    /// Write report.md with tables and plots for a finished sweep.
+    Report(crate::sweep::cli::ReportArgs),
+    /// Find the minimal container capacity over a grid of T̄ and environments.
+    Design(crate::sweep::cli::DesignArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -419,12 +427,28 @@ pub fn human_summary(model: &Model, s: &Summary, out: &Path) -> String {
     t
 }
 
+fn exit(code: i32) -> std::process::ExitCode {
+    std::process::ExitCode::from(code.clamp(0, 255) as u8)
+}
+
 /// Entry point of the binary: parses the command line, runs, prints errors as one line
 /// `error: …` on stderr, and returns the exit code.
 pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run_command(args).map(|(_, code)| code),
+        Command::Sweep(a) => {
+            return exit(crate::sweep::cli::exit_code(crate::sweep::cli::sweep(a)))
+        }
+        Command::Merge(a) => {
+            return exit(crate::sweep::cli::exit_code(crate::sweep::cli::merge(a)))
+        }
+        Command::Report(a) => {
+            return exit(crate::sweep::cli::exit_code(crate::sweep::cli::report(a)))
+        }
+        Command::Design(a) => {
+            return exit(crate::sweep::cli::exit_code(crate::sweep::cli::design(a)))
+        }
     };
     match result {
         Ok(code) => code.into(),

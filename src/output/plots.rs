@@ -106,7 +106,10 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
     // the axis at twice the 99th percentile when the peak is far above it, and say so.
     let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
     sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let q99 = sorted.get((sorted.len() as f64 * 0.99) as usize).copied().unwrap_or(0.0);
+    let q99 = sorted
+        .get((sorted.len() as f64 * 0.99) as usize)
+        .copied()
+        .unwrap_or(0.0);
     let clipped = q99 > 0.0 && y_peak > 4.0 * q99;
     let y_max = if clipped { 2.0 * q99 } else { y_peak };
     let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);

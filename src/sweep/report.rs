@@ -194,7 +194,10 @@ pub fn heatmap(
     let ys = y.1.to_vec();
     let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{title} (min {lo:.4}, max {hi:.4})"), ("sans-serif", 20))
+        .caption(
+            format!("{title} (min {lo:.4}, max {hi:.4})"),
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(30 + 8 * longest.min(30))
