@@ -5,6 +5,7 @@
 //! Model/data split: [`scenario::Scenario`] → [`model::Model`] (read-only) and
 //! [`state::State`] (one deployment's data); algorithms are functions of (model, state).
 
+pub mod backend;
 pub mod dynamics;
 pub mod model;
 pub mod output;

@@ -1,0 +1,38 @@
+// prelude.wgsl: the scalar type and the small vector helpers shared by every stage.
+//
+// Every stage is written over `Real`. The loader (src/backend/gpu/shader.rs) rewrites the
+// alias below to f64 for f64 builds, and replaces any line that ends in a `// f64: <line>`
+// comment by <line>. Write literals as `Real(…)` (or next to a `Real` operand) so that they
+// become f64 in the f64 build; a bare `let h = 0.5;` would stay f32.
+//
+// Only arithmetic, comparisons, `select`, `abs`, `sqrt` and conversions are used on Real:
+// the f64 built-in transcendentals return garbage on some drivers (lavapipe), silently.
+
+alias Real = f32;
+
+alias Vec3 = vec3<Real>;
+
+fn v3_dot(a: Vec3, b: Vec3) -> Real {
+    // the order of nalgebra's dot: x·x + y·y + z·z, left to right
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+fn v3_norm_squared(a: Vec3) -> Real {
+    return v3_dot(a, a);
+}
+
+fn v3_norm(a: Vec3) -> Real {
+    return sqrt(v3_dot(a, a));
+}
+
+fn v3_normalize(a: Vec3) -> Vec3 {
+    return a / v3_norm(a);
+}
+
+fn v3_cross(a: Vec3, b: Vec3) -> Vec3 {
+    return Vec3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+
+fn v3_zero() -> Vec3 {
+    return Vec3(Real(0.0), Real(0.0), Real(0.0));
+}

@@ -1,0 +1,343 @@
+//! Instance, adapter and device for the WGSL kernels, with a report of what the adapter is
+//! (a real GPU, or a CPU implementation such as Mesa's lavapipe), and small helpers to create
+//! storage buffers, build compute pipelines (validation errors captured, never a panic) and
+//! run one dispatch.
+
+use std::sync::OnceLock;
+
+use super::shader::{compose, Precision, Stage};
+
+/// Everything that can go wrong on the GPU path. No GPU call in this crate panics.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GpuError {
+    #[error(
+        "no GPU adapter found ({0}); install mesa-vulkan-drivers libvulkan1 for a software one"
+    )]
+    NoAdapter(String),
+    #[error("the adapter refused the device: {0}")]
+    RequestDevice(String),
+    #[error("the adapter `{0}` has no SHADER_F64: f64 kernels cannot run on it")]
+    NoF64(String),
+    #[error("shader `{label}` is invalid: {message}")]
+    Shader { label: String, message: String },
+    #[error("GPU error in {stage}: {message}")]
+    Device { stage: String, message: String },
+    #[error("packing: {0}")]
+    Layout(String),
+}
+
+/// What the adapter is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdapterReport {
+    pub name: String,
+    pub device_type: wgpu::DeviceType,
+    pub backend: wgpu::Backend,
+    pub driver: String,
+    pub driver_info: String,
+    /// A CPU implementation (lavapipe/llvmpipe: `DeviceType::Cpu`).
+    pub is_cpu: bool,
+    /// `Features::SHADER_F64` was offered and requested.
+    pub shader_f64: bool,
+}
+
+impl std::fmt::Display for AdapterReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({:?}, {:?}, driver {} {}; f64 {})",
+            self.name,
+            self.device_type,
+            self.backend,
+            self.driver,
+            self.driver_info,
+            if self.shader_f64 { "yes" } else { "no" }
+        )
+    }
+}
+
+/// An opened device.
+#[derive(Debug, Clone)]
+pub struct GpuContext {
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub report: AdapterReport,
+}
+
+/// libwayland prints harmless errors when `XDG_RUNTIME_DIR` is unset: point it at a private
+/// 0700 directory (only when unset; once per process).
+pub fn ensure_xdg_runtime_dir() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+            return;
+        }
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        let uid = std::fs::metadata("/proc/self")
+            .map(|m| m.uid())
+            .unwrap_or(0);
+        let dir = std::env::temp_dir().join(format!("cablesweep-xdg-{uid}"));
+        if std::fs::create_dir_all(&dir).is_ok()
+            && std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    });
+}
+
+impl GpuContext {
+    /// Opens the preferred adapter (`WGPU_BACKEND` honoured), requesting `SHADER_F64` when it
+    /// is offered and the adapter's own limits.
+    pub fn new() -> Result<GpuContext, GpuError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    pub async fn new_async() -> Result<GpuContext, GpuError> {
+        ensure_xdg_runtime_dir();
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let shader_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
+        let required_features = if shader_f64 {
+            wgpu::Features::SHADER_F64
+        } else {
+            wgpu::Features::empty()
+        };
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("cablesweep"),
+                required_features,
+                required_limits: adapter.limits(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| GpuError::RequestDevice(e.to_string()))?;
+        let report = AdapterReport {
+            name: info.name.clone(),
+            device_type: info.device_type,
+            backend: info.backend,
+            driver: info.driver.clone(),
+            driver_info: info.driver_info.clone(),
+            is_cpu: info.device_type == wgpu::DeviceType::Cpu,
+            shader_f64,
+        };
+        Ok(GpuContext {
+            adapter,
+            device,
+            queue,
+            report,
+        })
+    }
+
+    /// A shared context for the whole process (tests, sweeps): opened once.
+    pub fn shared() -> Result<&'static GpuContext, GpuError> {
+        static SHARED: OnceLock<Result<GpuContext, GpuError>> = OnceLock::new();
+        SHARED
+            .get_or_init(GpuContext::new)
+            .as_ref()
+            .map_err(|e| e.clone())
+    }
+
+    /// A discrete or integrated GPU (not a CPU implementation, not a virtual one).
+    pub fn is_real_gpu(&self) -> bool {
+        matches!(
+            self.report.device_type,
+            wgpu::DeviceType::DiscreteGpu | wgpu::DeviceType::IntegratedGpu
+        )
+    }
+
+    pub fn supports(&self, precision: Precision) -> bool {
+        precision == Precision::F32 || self.report.shader_f64
+    }
+
+    /// Composes `stages` for `precision`, validates the module with naga, then creates the
+    /// shader module and the compute pipeline for `entry` inside a validation error scope.
+    pub fn compute_pipeline(
+        &self,
+        label: &str,
+        stages: &[Stage],
+        precision: Precision,
+        entry: &str,
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
+        if !self.supports(precision) {
+            return Err(GpuError::NoF64(self.report.name.clone()));
+        }
+        let source = compose(stages, precision);
+        super::shader::validate(label, &source, precision)?;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Shader {
+                label: label.to_string(),
+                message: err.to_string(),
+            });
+        }
+        Ok(pipeline)
+    }
+
+    /// A storage buffer holding `bytes` (at least 4 bytes: empty pools are padded).
+    pub fn storage_buffer(&self, label: &str, bytes: &[u8], copy_src: bool) -> wgpu::Buffer {
+        use wgpu::util::DeviceExt;
+        let mut usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        if copy_src {
+            usage |= wgpu::BufferUsages::COPY_SRC;
+        }
+        let padded;
+        let contents = if bytes.len() < 16 {
+            padded = {
+                let mut v = bytes.to_vec();
+                v.resize(16, 0);
+                v
+            };
+            &padded[..]
+        } else {
+            bytes
+        };
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+    }
+
+    /// A zeroed output storage buffer of `size` bytes.
+    pub fn output_buffer(&self, label: &str, size: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// One dispatch of `pipeline` with bind group `g` holding `groups[g]` at bindings 0, 1, …,
+    /// then a copy of `output` back to the host.
+    pub fn dispatch_and_read(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        groups: &[&[&wgpu::Buffer]],
+        workgroups: u32,
+        output: &wgpu::Buffer,
+    ) -> Result<Vec<u8>, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let bind_groups: Vec<wgpu::BindGroup> = groups
+            .iter()
+            .enumerate()
+            .map(|(g, buffers)| {
+                let entries: Vec<wgpu::BindGroupEntry> = buffers
+                    .iter()
+                    .enumerate()
+                    .map(|(b, buf)| wgpu::BindGroupEntry {
+                        binding: b as u32,
+                        resource: buf.as_entire_binding(),
+                    })
+                    .collect();
+                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: None,
+                    layout: &pipeline.get_bind_group_layout(g as u32),
+                    entries: &entries,
+                })
+            })
+            .collect();
+        let size = output.size();
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipeline);
+            for (g, bg) in bind_groups.iter().enumerate() {
+                pass.set_bind_group(g as u32, bg, &[]);
+            }
+            pass.dispatch_workgroups(workgroups.max(1), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(output, 0, &staging, 0, size);
+        self.queue.submit([encoder.finish()]);
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Device {
+                stage: "dispatch".into(),
+                message: err.to_string(),
+            });
+        }
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Device {
+                stage: "poll".into(),
+                message: e.to_string(),
+            })?;
+        let mapped = rx.recv().map_err(|e| GpuError::Device {
+            stage: "map".into(),
+            message: e.to_string(),
+        })?;
+        mapped.map_err(|e| GpuError::Device {
+            stage: "map".into(),
+            message: e.to_string(),
+        })?;
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Device {
+                stage: "map".into(),
+                message: e.to_string(),
+            })?
+            .to_vec();
+        staging.unmap();
+        Ok(bytes)
+    }
+}
+
+/// Environment variable that turns "no adapter" from a skip into a test failure.
+pub const REQUIRE_GPU_ENV: &str = "CABLESWEEP_REQUIRE_GPU";
+
+/// For GPU tests: the shared context, or `None` (after printing why) when there is no adapter
+/// and `CABLESWEEP_REQUIRE_GPU` is not `1`. With `CABLESWEEP_REQUIRE_GPU=1` a missing adapter
+/// panics, failing the test.
+pub fn gpu_or_skip() -> Option<&'static GpuContext> {
+    match GpuContext::shared() {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            if std::env::var(REQUIRE_GPU_ENV).as_deref() == Ok("1") {
+                panic!("{REQUIRE_GPU_ENV}=1 but no usable GPU adapter: {e}");
+            }
+            eprintln!(
+                "skipping: no GPU adapter; install mesa-vulkan-drivers libvulkan1 (or set {REQUIRE_GPU_ENV}=1 to make this an error) [{e}]"
+            );
+            None
+        }
+    }
+}

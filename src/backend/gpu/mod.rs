@@ -1,0 +1,13 @@
+//! The GPU backend: device plumbing ([`device`]), shader composition and validation
+//! ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
+//! drivers of the test kernels ([`kernels`]).
+
+pub mod device;
+pub mod kernels;
+pub mod layout;
+pub mod shader;
+
+pub use device::{
+    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,
+};
+pub use shader::{compose, validate, Precision, Stage};

@@ -1,0 +1,3 @@
+//! Compute backends besides the CPU reference: the WGSL kernels run through `wgpu`.
+
+pub mod gpu;
