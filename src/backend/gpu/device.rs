@@ -237,6 +237,17 @@ impl GpuContext {
         })
     }
 
+    /// A uniform buffer holding `bytes`.
+    pub fn uniform_buffer(&self, label: &str, bytes: &[u8]) -> wgpu::Buffer {
+        use wgpu::util::DeviceExt;
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            })
+    }
+
     /// One dispatch of `pipeline` with bind group `g` holding `groups[g]` at bindings 0, 1, …,
     /// then a copy of `output` back to the host.
     pub fn dispatch_and_read(
@@ -246,6 +257,23 @@ impl GpuContext {
         workgroups: u32,
         output: &wgpu::Buffer,
     ) -> Result<Vec<u8>, GpuError> {
+        Ok(self
+            .dispatch_and_read_many(pipeline, groups, workgroups, &[output])?
+            .remove(0))
+    }
+
+    /// [`GpuContext::dispatch_and_read`] reading back several buffers.
+    pub fn dispatch_and_read_many(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        groups: &[&[&wgpu::Buffer]],
+        workgroups: u32,
+        outputs: &[&wgpu::Buffer],
+    ) -> Result<Vec<Vec<u8>>, GpuError> {
+        let dev_err = |stage: &str, message: String| GpuError::Device {
+            stage: stage.to_string(),
+            message,
+        };
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let bind_groups: Vec<wgpu::BindGroup> = groups
             .iter()
@@ -266,13 +294,17 @@ impl GpuContext {
                 })
             })
             .collect();
-        let size = output.size();
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let staging: Vec<wgpu::Buffer> = outputs
+            .iter()
+            .map(|o| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: o.size(),
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -282,42 +314,38 @@ impl GpuContext {
             }
             pass.dispatch_workgroups(workgroups.max(1), 1, 1);
         }
-        encoder.copy_buffer_to_buffer(output, 0, &staging, 0, size);
+        for (o, s) in outputs.iter().zip(&staging) {
+            encoder.copy_buffer_to_buffer(o, 0, s, 0, o.size());
+        }
         self.queue.submit([encoder.finish()]);
         if let Some(err) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Device {
-                stage: "dispatch".into(),
-                message: err.to_string(),
-            });
+            return Err(dev_err("dispatch", err.to_string()));
         }
-        let slice = staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
+        let mut receivers = vec![];
+        for s in &staging {
+            let (tx, rx) = std::sync::mpsc::channel();
+            s.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+            receivers.push(rx);
+        }
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Device {
-                stage: "poll".into(),
-                message: e.to_string(),
-            })?;
-        let mapped = rx.recv().map_err(|e| GpuError::Device {
-            stage: "map".into(),
-            message: e.to_string(),
-        })?;
-        mapped.map_err(|e| GpuError::Device {
-            stage: "map".into(),
-            message: e.to_string(),
-        })?;
-        let bytes = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Device {
-                stage: "map".into(),
-                message: e.to_string(),
-            })?
-            .to_vec();
-        staging.unmap();
-        Ok(bytes)
+            .map_err(|e| dev_err("poll", e.to_string()))?;
+        let mut out = vec![];
+        for (s, rx) in staging.iter().zip(receivers) {
+            rx.recv()
+                .map_err(|e| dev_err("map", e.to_string()))?
+                .map_err(|e| dev_err("map", e.to_string()))?;
+            let bytes = s
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| dev_err("map", e.to_string()))?
+                .to_vec();
+            s.unmap();
+            out.push(bytes);
+        }
+        Ok(out)
     }
 }
 

@@ -352,3 +352,131 @@ impl TrajectoryPool {
         ]
     }
 }
+
+/// `DeploymentCoeffs::tip_kind` (model::TipMode)
+pub const TIP_TRACK: u32 = 0;
+pub const TIP_FIXED: u32 = 1;
+pub const TIP_PATH: u32 = 2;
+pub const TIP_FREE: u32 = 3;
+
+/// WGSL `DeploymentCoeffs` (dynamics.wgsl): one deployment's model parameters, pool indices
+/// of its trajectories, its discrete state and its time.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeploymentCoeffs<R> {
+    pub c_path: u32,
+    pub track: u32,
+    pub release_rate: u32,
+    pub tip_kind: u32,
+    pub tip_path: u32,
+    /// 0 three-pass, 1 stable, 2 auto
+    pub solver: u32,
+    pub n_links: u32,
+    /// 0 holding, 1 paying, 2 exhausted, 3 disconnected
+    pub c_mode: u32,
+    pub p_connected: u32,
+    pub pad: [u32; 3],
+    pub t: R,
+    pub tip_hint: R,
+    pub rho: R,
+    pub diameter: R,
+    pub drag_normal: R,
+    pub drag_tangential: R,
+    pub bending_stiffness: R,
+    pub bending_damping: R,
+    pub gravity: [R; 3],
+    pub air_density: R,
+    pub wind: [R; 3],
+    pub release_s0: R,
+    pub tension_limit: R,
+    pub three_pass_max_turning: R,
+}
+
+/// WGSL `EvalInfo` (dynamics.wgsl): rhs::Evaluation of one deployment and the solve status.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalInfo<R> {
+    /// 0 ok, 1 right-angle kink, 2 three-pass slope 0, 3 non-finite base force, 4 zero pivot
+    pub status: u32,
+    /// 0 none, 1 three-pass, 2 stable
+    pub solver: u32,
+    pub pad: [u32; 2],
+    pub tension_c: R,
+    pub lddot: R,
+    pub turning: R,
+    pub residual: R,
+    pub release_speed: R,
+    pub tip_drift: R,
+    pub tip_param: R,
+    pub tip_force: [R; 3],
+}
+
+/// WGSL `Dims` (dynamics.wgsl, a uniform).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Dims {
+    pub n_deployments: u32,
+    pub max_links: u32,
+    pub pad: [u32; 2],
+}
+
+// SAFETY: as above: 48 (or 16) bytes of u32 then reals; 18 and 10 reals, even counts.
+pod!(DeploymentCoeffs, EvalInfo);
+
+const _: () = {
+    use std::mem::size_of;
+    assert!(size_of::<DeploymentCoeffs<f64>>() == 48 + 8 * 18);
+    assert!(size_of::<DeploymentCoeffs<f32>>() == 48 + 4 * 18);
+    assert!(size_of::<EvalInfo<f64>>() == 16 + 8 * 10);
+    assert!(size_of::<EvalInfo<f32>>() == 16 + 4 * 10);
+};
+
+impl DeploymentCoeffs<f64> {
+    pub fn cast<S: GpuReal>(&self) -> DeploymentCoeffs<S> {
+        let c = |x: f64| S::from_f64(x);
+        DeploymentCoeffs {
+            c_path: self.c_path,
+            track: self.track,
+            release_rate: self.release_rate,
+            tip_kind: self.tip_kind,
+            tip_path: self.tip_path,
+            solver: self.solver,
+            n_links: self.n_links,
+            c_mode: self.c_mode,
+            p_connected: self.p_connected,
+            pad: self.pad,
+            t: c(self.t),
+            tip_hint: c(self.tip_hint),
+            rho: c(self.rho),
+            diameter: c(self.diameter),
+            drag_normal: c(self.drag_normal),
+            drag_tangential: c(self.drag_tangential),
+            bending_stiffness: c(self.bending_stiffness),
+            bending_damping: c(self.bending_damping),
+            gravity: cast_array(&self.gravity),
+            air_density: c(self.air_density),
+            wind: cast_array(&self.wind),
+            release_s0: c(self.release_s0),
+            tension_limit: c(self.tension_limit),
+            three_pass_max_turning: c(self.three_pass_max_turning),
+        }
+    }
+}
+
+impl<R: GpuReal> EvalInfo<R> {
+    pub fn to_f64(&self) -> EvalInfo<f64> {
+        EvalInfo {
+            status: self.status,
+            solver: self.solver,
+            pad: self.pad,
+            tension_c: self.tension_c.to_f64(),
+            lddot: self.lddot.to_f64(),
+            turning: self.turning.to_f64(),
+            residual: self.residual.to_f64(),
+            release_speed: self.release_speed.to_f64(),
+            tip_drift: self.tip_drift.to_f64(),
+            tip_param: self.tip_param.to_f64(),
+            tip_force: self.tip_force.map(|x| x.to_f64()),
+        }
+    }
+}

@@ -3,6 +3,7 @@
 //! drivers of the test kernels ([`kernels`]).
 
 pub mod device;
+pub mod dynamics;
 pub mod kernels;
 pub mod layout;
 pub mod shader;

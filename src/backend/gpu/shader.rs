@@ -36,6 +36,10 @@ pub enum Stage {
     KernelMath,
     /// Test kernel: trajectory queries over a buffer.
     KernelTrajectory,
+    /// Mirrors `src/dynamics/`: loads, the chain solvers, `kinematics`, `evaluate`.
+    Dynamics,
+    /// The state-derivative kernel: `evaluate` for every deployment of a batch.
+    KernelDynamics,
 }
 
 impl Stage {
@@ -46,6 +50,8 @@ impl Stage {
             Stage::Trajectory => "trajectory.wgsl",
             Stage::KernelMath => "kernel_math.wgsl",
             Stage::KernelTrajectory => "kernel_trajectory.wgsl",
+            Stage::Dynamics => "dynamics.wgsl",
+            Stage::KernelDynamics => "kernel_dynamics.wgsl",
         }
     }
 
@@ -56,6 +62,8 @@ impl Stage {
             Stage::Trajectory => include_str!("../../../shaders/trajectory.wgsl"),
             Stage::KernelMath => include_str!("../../../shaders/kernel_math.wgsl"),
             Stage::KernelTrajectory => include_str!("../../../shaders/kernel_trajectory.wgsl"),
+            Stage::Dynamics => include_str!("../../../shaders/dynamics.wgsl"),
+            Stage::KernelDynamics => include_str!("../../../shaders/kernel_dynamics.wgsl"),
         }
     }
 }
@@ -70,10 +78,20 @@ pub const TRAJECTORY_KERNEL: &[Stage] = &[
     Stage::KernelTrajectory,
 ];
 
+/// The stages of the state-derivative kernel.
+pub const DYNAMICS_KERNEL: &[Stage] = &[
+    Stage::Prelude,
+    Stage::Math,
+    Stage::Trajectory,
+    Stage::Dynamics,
+    Stage::KernelDynamics,
+];
+
 /// Every kernel this crate builds (validated by `tests/gpu_shader_validate.rs`).
 pub const ALL_KERNELS: &[(&str, &[Stage], &str)] = &[
     ("math", MATH_KERNEL, "main"),
     ("trajectory", TRAJECTORY_KERNEL, "main"),
+    ("dynamics", DYNAMICS_KERNEL, "main"),
 ];
 
 const ALIAS_F32: &str = "alias Real = f32;";
