@@ -15,7 +15,6 @@ pub struct Recorder {
     samples: Vec<(f64, bool)>,
     next_sample: usize,
     pub run: Run,
-    retired: Vec<LinkRecord>,
 }
 
 fn origin_name(o: Origin) -> &'static str {
@@ -75,7 +74,6 @@ impl Recorder {
             samples,
             next_sample: 0,
             run,
-            retired: vec![],
         }
     }
 
@@ -200,8 +198,8 @@ impl Recorder {
     }
 
     /// The per-link records at the end of the run.
-    pub fn finish_links(&mut self, model: &Model, state: &State) {
-        let mut out = std::mem::take(&mut self.retired);
+    pub fn finish_links(&mut self, state: &State) {
+        let mut out = Vec::with_capacity(state.n_links());
         for (k, l) in state.links.iter().enumerate() {
             out.push(LinkRecord {
                 link_id: l.id as u64,
@@ -212,7 +210,6 @@ impl Recorder {
                 peak_tension_s: l.peak_tension_s,
             });
         }
-        let _ = model;
         out.sort_by_key(|r| r.link_id);
         self.run.links = out;
     }

@@ -499,13 +499,11 @@ impl<'m> Sim<'m> {
             PayoutChange::None => {}
         }
         // the state changed size or mode: new derivative at t
-        let e = self.record_now(&format!("after:{label}"))?;
+        self.record_now(&format!("after:{label}"))?;
         let y = self.state.y.clone();
-        self.f0 = vec![0.0; y.len()];
-        let mut f0 = std::mem::take(&mut self.f0);
+        let mut f0 = vec![0.0; y.len()];
         self.e0 = self.eval(t, &y, &mut f0)?;
         self.f0 = f0;
-        let _ = e;
         Ok(())
     }
 
@@ -514,7 +512,7 @@ impl<'m> Sim<'m> {
             pb.finish_and_clear();
         }
         let model = self.model;
-        self.rec.finish_links(model, &self.state);
+        self.rec.finish_links(&self.state);
         let mut run = std::mem::take(&mut self.rec.run);
         let s = &mut run.summary;
         match outcome {
