@@ -106,3 +106,27 @@ fn human_summary_on_stdout() {
     assert!(stdout.contains("status: ok"), "{stdout}");
     assert!(stdout.contains(&out.display().to_string()), "{stdout}");
 }
+
+/// A run that fails numerically (here: the link capacity is exceeded) still writes all its
+/// outputs, with status "failed" and the reason, and exits with code 3.
+#[test]
+fn failed_run_writes_outputs_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.max_links=5"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "stderr: {stderr}");
+    assert!(stderr.starts_with("error: run failed: "), "{stderr}");
+    for f in RUN_FILES {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed", "{s}");
+    assert!(s["reason"].as_str().unwrap().contains("max_links"), "{s}");
+}

@@ -78,7 +78,8 @@ fn tension_markers(run: &Run) -> Vec<(f64, String)> {
 
 /// The paper's Fig. 4: tension at Ĉ against time, one curve per run (the first solid, the
 /// others dashed), with vertical dashed markers at payout start, container empty and
-/// disconnections. Non-finite tensions (an arrest impulse) are skipped.
+/// disconnections. Non-finite tensions (an arrest impulse) are skipped; an isolated spike is
+/// cut off the axis and its value written on the figure.
 pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError> {
     register_fonts();
     let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
@@ -103,8 +104,28 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
     let t_max = if t_max > 0.0 { t_max } else { 1.0 };
     let y_max = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
     let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
-    let y_hi = if y_max > 0.0 { y_max * 1.08 } else { 1.0 };
+    // An isolated spike (the arrest when the container empties) would flatten the rest of
+    // the curve: above 3× the 98th percentile the axis is cut at 1.5× it, and the peak is
+    // written on the figure instead.
+    let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
+    sorted.sort_by(f64::total_cmp);
+    let p98 = sorted
+        .get((sorted.len().saturating_sub(1) as f64 * 0.98) as usize)
+        .copied()
+        .unwrap_or(0.0);
+    let clipped = p98 > 0.0 && y_max > 3.0 * p98;
+    let y_hi = if clipped {
+        1.5 * p98
+    } else if y_max > 0.0 {
+        y_max * 1.08
+    } else {
+        1.0
+    };
     let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
+    let curves: Vec<Vec<(f64, f64)>> = curves
+        .into_iter()
+        .map(|c| c.into_iter().map(|(t, y)| (t, y.min(y_hi))).collect())
+        .collect();
 
     let mut chart = ChartBuilder::on(&root)
         .caption("Cable tension at Ĉ", (FAMILY, 28))
@@ -167,6 +188,24 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
                     (FAMILY, 15).into_font().color(&c),
                 )))
                 .map_err(perr)?;
+        }
+    }
+    if clipped {
+        for (i, (_, run)) in runs.iter().enumerate() {
+            let peak = run
+                .timeseries
+                .iter()
+                .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
+                .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
+            if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s),
+                        (r.t_s, y_hi - (y_hi - y_lo) * (0.20 + 0.05 * i as f64)),
+                        (FAMILY, 15).into_font().color(&color(i)),
+                    )))
+                    .map_err(perr)?;
+            }
         }
     }
     chart
