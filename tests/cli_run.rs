@@ -130,3 +130,45 @@ fn failed_run_writes_outputs_and_exits_3() {
     assert_eq!(s["status"], "failed", "{s}");
     assert!(s["reason"].as_str().unwrap().contains("max_links"), "{s}");
 }
+
+/// `cablesweep compare` runs each scenario into its own sub-directory and draws one
+/// tension figure; an invalid scenario among them stops it before anything is written.
+#[test]
+fn compare_writes_one_figure_and_each_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&out)
+        .arg(root.join("paper-tbar4.toml"))
+        .arg(root.join("paper-tbar40.toml"))
+        .args(["--set", "simulation.t_end_s=0.2"])
+        .args(["--set", "simulation.snapshot_times_s=[0.2]"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.join("tension.png").is_file());
+    for stem in ["paper-tbar4", "paper-tbar40"] {
+        for f in RUN_FILES {
+            assert!(out.join(stem).join(f).is_file(), "{stem}/{f} missing");
+        }
+    }
+
+    let bad = dir.path().join("bad");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&bad)
+        .arg(root.join("paper-tbar4.toml"))
+        .arg(root.join("paper-tbar40.toml"))
+        .args(["--set", "platform_c.tension_limit_n=0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+}

@@ -47,6 +47,28 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one deployment and write its summary, tables and figures.
     Run(RunArgs),
+    /// Simulate several scenarios and draw their tensions at Ĉ on one figure (the paper's
+    /// Fig. 4 with T̄ = 4 N and 40 N); each run's outputs go to DIR/<scenario file stem>/.
+    Compare(CompareArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    /// Scenario files (TOML), at least one; the first is drawn solid, the others dashed.
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Output directory: tension.png with every run, one sub-directory per run.
+    #[arg(long, default_value = "cablesweep-compare")]
+    pub out: PathBuf,
+    /// Override a field in every scenario: dotted.key=value (value parsed as TOML).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Chain solver (overrides simulation.solver).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// No progress bars and no summaries on stdout.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -357,6 +379,65 @@ pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
     Ok((run, code))
 }
 
+/// `cablesweep compare`: validates every scenario first (nothing is written if one is
+/// invalid), then runs each into `out/<file stem>/` and draws `out/tension.png` with all of
+/// them. Returns RunFailed if any run failed.
+pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
+    let mut jobs = vec![];
+    for (i, path) in args.scenarios.iter().enumerate() {
+        let run_args = RunArgs {
+            scenario: Some(path.clone()),
+            out: PathBuf::new(),
+            set: args.set.clone(),
+            solver: args.solver,
+            backend: Backend::Cpu,
+            precision: Precision::Auto,
+            quiet: args.quiet,
+            check: false,
+        };
+        let (model, options) = prepare(&run_args)?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| format!("run{i}"), |s| s.to_string_lossy().into_owned());
+        let label = if model.scenario.name.is_empty() {
+            stem.clone()
+        } else {
+            model.scenario.name.clone()
+        };
+        jobs.push((model, options, stem, label));
+    }
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(CliError::io(format!(
+            "--out {} exists and is not a directory",
+            args.out.display()
+        )));
+    }
+    let mut runs = vec![];
+    let mut code = ExitCode::Ok;
+    for (model, options, stem, label) in &jobs {
+        let run = simulate(model, options);
+        let dir = args.out.join(stem);
+        write_run_outputs(&dir, model, &run).map_err(|e| CliError::io(e.to_string()))?;
+        if !args.quiet {
+            print!("{}", human_summary(model, &run.summary, &dir));
+            println!();
+        }
+        if run.summary.status != "ok" {
+            eprintln!("error: run {stem} failed: {}", run.summary.reason);
+            code = ExitCode::RunFailed;
+        }
+        runs.push((label.as_str(), run));
+    }
+    let path = args.out.join("tension.png");
+    let pairs: Vec<(&str, &Run)> = runs.iter().map(|(l, r)| (*l, r)).collect();
+    crate::output::plots::tension_plot(&path, &pairs)
+        .map_err(|e| CliError::io(format!("cannot write {}: {e}", path.display())))?;
+    if !args.quiet {
+        println!("comparison: {}", path.display());
+    }
+    Ok(code)
+}
+
 fn opt_s(x: Option<f64>) -> String {
     x.map_or("never".to_string(), |t| format!("{t:.4} s"))
 }
@@ -425,6 +506,7 @@ pub fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run_command(args).map(|(_, code)| code),
+        Command::Compare(args) => compare_command(args),
     };
     match result {
         Ok(code) => code.into(),

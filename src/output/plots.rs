@@ -69,8 +69,11 @@ fn tension_markers(run: &Run) -> Vec<(f64, String)> {
         out.push((t, "container empty".to_string()));
     }
     for e in &run.events {
-        if e.kind.contains("disconnect") {
-            out.push((e.t_s, e.kind.replace('_', " ")));
+        match e.kind.as_str() {
+            "disconnect_c" => out.push((e.t_s, "disconnection from C".to_string())),
+            "disconnect_p" => out.push((e.t_s, "disconnection from P".to_string())),
+            k if k.contains("disconnect") => out.push((e.t_s, k.replace('_', " "))),
+            _ => {}
         }
     }
     out
@@ -115,9 +118,9 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         .unwrap_or(0.0);
     let clipped = p98 > 0.0 && y_max > 3.0 * p98;
     let y_hi = if clipped {
-        1.5 * p98
+        1.8 * p98
     } else if y_max > 0.0 {
-        y_max * 1.08
+        y_max * 1.3
     } else {
         1.0
     };
@@ -127,6 +130,8 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         .map(|c| c.into_iter().map(|(t, y)| (t, y.min(y_hi))).collect())
         .collect();
 
+    // Event labels start below the legend (one line per run).
+    let base = 0.05 * (runs.len() + 1) as f64;
     let mut chart = ChartBuilder::on(&root)
         .caption("Cable tension at Ĉ", (FAMILY, 28))
         .margin(20)
@@ -144,6 +149,8 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         .draw()
         .map_err(perr)?;
 
+    // (time, text, run, with a vertical line)
+    let mut notes: Vec<(f64, String, usize, bool)> = vec![];
     for (i, ((label, run), pts)) in runs.iter().zip(&curves).enumerate() {
         let c = color(i);
         let style = ShapeStyle {
@@ -163,10 +170,32 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         anno.label(label.to_string())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
 
-        for (k, (t, what)) in tension_markers(run).into_iter().enumerate() {
-            if !t.is_finite() {
-                continue;
+        for (t, what) in tension_markers(run) {
+            if t.is_finite() {
+                notes.push((t, format!(" {what} ({t:.3} s)"), i, true));
             }
+        }
+        if clipped {
+            let peak = run
+                .timeseries
+                .iter()
+                .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
+                .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
+            if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
+                let text = format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s);
+                notes.push((r.t_s, text, i, false));
+            }
+        }
+    }
+    // Each note once (the same event in several runs is labelled by the first), stacked in
+    // rows below the legend; notes far apart in time share a row.
+    let mut placed: Vec<(f64, String, usize)> = vec![];
+    for (t, text, i, line) in notes {
+        if placed.iter().any(|(_, p, _)| *p == text) {
+            continue;
+        }
+        let c = color(i);
+        if line {
             let thin = ShapeStyle {
                 color: c.mix(0.6),
                 filled: false,
@@ -180,33 +209,23 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
                     thin,
                 ))
                 .map_err(perr)?;
-            let y_text = y_hi - (y_hi - y_lo) * (0.04 + 0.05 * (k + 3 * i) as f64);
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!(" {what} ({t:.3} s)"),
-                    (t, y_text),
-                    (FAMILY, 15).into_font().color(&c),
-                )))
-                .map_err(perr)?;
         }
-    }
-    if clipped {
-        for (i, (_, run)) in runs.iter().enumerate() {
-            let peak = run
-                .timeseries
-                .iter()
-                .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
-                .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
-            if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s),
-                        (r.t_s, y_hi - (y_hi - y_lo) * (0.20 + 0.05 * i as f64)),
-                        (FAMILY, 15).into_font().color(&color(i)),
-                    )))
-                    .map_err(perr)?;
-            }
+        let mut row = 0;
+        while placed
+            .iter()
+            .any(|(pt, _, r)| *r == row && (pt - t).abs() < 0.3 * t_max)
+        {
+            row += 1;
         }
+        let y_text = y_hi - (y_hi - y_lo) * (base + 0.05 * row as f64);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                text.clone(),
+                (t, y_text),
+                (FAMILY, 15).into_font().color(&c),
+            )))
+            .map_err(perr)?;
+        placed.push((t, text, row));
     }
     chart
         .configure_series_labels()
