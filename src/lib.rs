@@ -15,6 +15,7 @@ pub mod recorder;
 pub mod scenario;
 pub mod simulate;
 pub mod state;
+pub mod sweep;
 pub mod trajectory;
 
 pub use model::Model;
