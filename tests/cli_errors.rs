@@ -294,6 +294,11 @@ fn documented_examples_are_valid() {
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for entry in std::fs::read_dir(scenarios).unwrap() {
         let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // Sweep specs (`*.sweep.toml`) live beside the scenarios but are not scenarios.
+        if !name.ends_with(".toml") || name.ends_with(".sweep.toml") {
+            continue;
+        }
         let (code, stderr, _) = run(dir.path(), &["--check", path.to_str().unwrap()]);
         assert_eq!(code, Some(0), "{}: {stderr}", path.display());
     }
