@@ -47,9 +47,19 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one deployment and write its summary, tables and figures.
     Run(RunArgs),
-    /// Simulate several scenarios and draw their tensions at Ĉ on one figure (the paper's
-    /// Fig. 4 with T̄ = 4 N and 40 N); each run's outputs go to DIR/<scenario file stem>/.
+    /// Simulate several scenarios and draw their tensions at Ĉ on one figure.
+    ///
+    /// The paper's Fig. 4 with T̄ = 4 N and 40 N; each run's outputs go to
+    /// DIR/<scenario file stem>/.
     Compare(CompareArgs),
+    /// Run a sweep of many deployments (see `src/sweep/`).
+    Sweep(crate::sweep::cli::SweepArgs),
+    /// Merge the shard directories of one sweep.
+    Merge(crate::sweep::cli::MergeArgs),
+    /// Write the report of a complete sweep directory.
+    Report(crate::sweep::cli::ReportArgs),
+    /// Search the design cases of a sweep file (e.g. minimal container against tension).
+    Design(crate::sweep::cli::DesignArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -500,6 +510,10 @@ pub fn human_summary(model: &Model, s: &Summary, out: &Path) -> String {
     t
 }
 
+fn sweep_exit(result: Result<(), crate::sweep::SweepError>) -> std::process::ExitCode {
+    std::process::ExitCode::from(crate::sweep::cli::exit_code(result) as u8)
+}
+
 /// Entry point of the binary: parses the command line, runs, prints errors as one line
 /// `error: …` on stderr, and returns the exit code.
 pub fn main() -> std::process::ExitCode {
@@ -507,6 +521,10 @@ pub fn main() -> std::process::ExitCode {
     let result = match &cli.command {
         Command::Run(args) => run_command(args).map(|(_, code)| code),
         Command::Compare(args) => compare_command(args),
+        Command::Sweep(args) => return sweep_exit(crate::sweep::cli::sweep(args)),
+        Command::Merge(args) => return sweep_exit(crate::sweep::cli::merge(args)),
+        Command::Report(args) => return sweep_exit(crate::sweep::cli::report(args)),
+        Command::Design(args) => return sweep_exit(crate::sweep::cli::design(args)),
     };
     match result {
         Ok(code) => code.into(),
