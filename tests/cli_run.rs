@@ -106,3 +106,69 @@ fn human_summary_on_stdout() {
     assert!(stdout.contains("status: ok"), "{stdout}");
     assert!(stdout.contains(&out.display().to_string()), "{stdout}");
 }
+
+/// A run that fails numerically (here: the link capacity is exceeded) still writes all its
+/// outputs, with status "failed" and the reason, and exits with code 3.
+#[test]
+fn failed_run_writes_outputs_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.max_links=5"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "stderr: {stderr}");
+    assert!(stderr.starts_with("error: run failed: "), "{stderr}");
+    for f in RUN_FILES {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed", "{s}");
+    assert!(s["reason"].as_str().unwrap().contains("max_links"), "{s}");
+}
+
+/// `cablesweep compare` runs each scenario into its own sub-directory and draws one
+/// tension figure; an invalid scenario among them stops it before anything is written.
+#[test]
+fn compare_writes_one_figure_and_each_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&out)
+        .arg(root.join("paper-tbar4.toml"))
+        .arg(root.join("paper-tbar40.toml"))
+        .args(["--set", "simulation.t_end_s=0.2"])
+        .args(["--set", "simulation.snapshot_times_s=[0.2]"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.join("tension.png").is_file());
+    for stem in ["paper-tbar4", "paper-tbar40"] {
+        for f in RUN_FILES {
+            assert!(out.join(stem).join(f).is_file(), "{stem}/{f} missing");
+        }
+    }
+
+    let bad = dir.path().join("bad");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&bad)
+        .arg(root.join("paper-tbar4.toml"))
+        .arg(root.join("paper-tbar40.toml"))
+        .args(["--set", "platform_c.tension_limit_n=0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+}

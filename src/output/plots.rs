@@ -69,8 +69,11 @@ fn tension_markers(run: &Run) -> Vec<(f64, String)> {
         out.push((t, "container empty".to_string()));
     }
     for e in &run.events {
-        if e.kind.contains("disconnect") {
-            out.push((e.t_s, e.kind.replace('_', " ")));
+        match e.kind.as_str() {
+            "disconnect_c" => out.push((e.t_s, "disconnection from C".to_string())),
+            "disconnect_p" => out.push((e.t_s, "disconnection from P".to_string())),
+            k if k.contains("disconnect") => out.push((e.t_s, k.replace('_', " "))),
+            _ => {}
         }
     }
     out
@@ -78,7 +81,8 @@ fn tension_markers(run: &Run) -> Vec<(f64, String)> {
 
 /// The paper's Fig. 4: tension at Ĉ against time, one curve per run (the first solid, the
 /// others dashed), with vertical dashed markers at payout start, container empty and
-/// disconnections. Non-finite tensions (an arrest impulse) are skipped.
+/// disconnections. Non-finite tensions (an arrest impulse) are skipped; an isolated spike is
+/// cut off the axis and its value written on the figure.
 pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError> {
     register_fonts();
     let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
@@ -113,9 +117,31 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
     let clipped = q99 > 0.0 && y_peak > 4.0 * q99;
     let y_max = if clipped { 2.0 * q99 } else { y_peak };
     let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
-    let y_hi = if y_max > 0.0 { y_max * 1.08 } else { 1.0 };
+    // An isolated spike (the arrest when the container empties) would flatten the rest of
+    // the curve: above 3× the 98th percentile the axis is cut at 1.5× it, and the peak is
+    // written on the figure instead.
+    let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
+    sorted.sort_by(f64::total_cmp);
+    let p98 = sorted
+        .get((sorted.len().saturating_sub(1) as f64 * 0.98) as usize)
+        .copied()
+        .unwrap_or(0.0);
+    let clipped = p98 > 0.0 && y_max > 3.0 * p98;
+    let y_hi = if clipped {
+        1.8 * p98
+    } else if y_max > 0.0 {
+        y_max * 1.3
+    } else {
+        1.0
+    };
     let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
+    let curves: Vec<Vec<(f64, f64)>> = curves
+        .into_iter()
+        .map(|c| c.into_iter().map(|(t, y)| (t, y.min(y_hi))).collect())
+        .collect();
 
+    // Event labels start below the legend (one line per run).
+    let base = 0.05 * (runs.len() + 1) as f64;
     let mut chart = ChartBuilder::on(&root)
         .caption("Cable tension at Ĉ", (FAMILY, 28))
         .margin(20)
@@ -133,6 +159,8 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         .draw()
         .map_err(perr)?;
 
+    // (time, text, run, with a vertical line)
+    let mut notes: Vec<(f64, String, usize, bool)> = vec![];
     for (i, ((label, run), pts)) in runs.iter().zip(&curves).enumerate() {
         let c = color(i);
         let style = ShapeStyle {
@@ -152,10 +180,32 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
         anno.label(label.to_string())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
 
-        for (k, (t, what)) in tension_markers(run).into_iter().enumerate() {
-            if !t.is_finite() {
-                continue;
+        for (t, what) in tension_markers(run) {
+            if t.is_finite() {
+                notes.push((t, format!(" {what} ({t:.3} s)"), i, true));
             }
+        }
+        if clipped {
+            let peak = run
+                .timeseries
+                .iter()
+                .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
+                .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
+            if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
+                let text = format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s);
+                notes.push((r.t_s, text, i, false));
+            }
+        }
+    }
+    // Each note once (the same event in several runs is labelled by the first), stacked in
+    // rows below the legend; notes far apart in time share a row.
+    let mut placed: Vec<(f64, String, usize)> = vec![];
+    for (t, text, i, line) in notes {
+        if placed.iter().any(|(_, p, _)| *p == text) {
+            continue;
+        }
+        let c = color(i);
+        if line {
             let thin = ShapeStyle {
                 color: c.mix(0.6),
                 filled: false,
@@ -169,15 +219,23 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
                     thin,
                 ))
                 .map_err(perr)?;
-            let y_text = y_hi - (y_hi - y_lo) * (0.04 + 0.05 * (k + 3 * i) as f64);
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!(" {what} ({t:.3} s)"),
-                    (t, y_text),
-                    (FAMILY, 15).into_font().color(&c),
-                )))
-                .map_err(perr)?;
         }
+        let mut row = 0;
+        while placed
+            .iter()
+            .any(|(pt, _, r)| *r == row && (pt - t).abs() < 0.3 * t_max)
+        {
+            row += 1;
+        }
+        let y_text = y_hi - (y_hi - y_lo) * (base + 0.05 * row as f64);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                text.clone(),
+                (t, y_text),
+                (FAMILY, 15).into_font().color(&c),
+            )))
+            .map_err(perr)?;
+        placed.push((t, text, row));
     }
     if clipped {
         let (t_peak, _) = curves
