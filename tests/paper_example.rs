@@ -1,0 +1,368 @@
+//! Whole runs of the paper example (`scenarios/paper-*.toml`): the tip stays on TP, the payout
+//! logic at C (tension capped at T̄ while paying, never above it before the container is empty,
+//! no payout at T̄ = 40 N), consistent link and length bookkeeping, the planar case stays in
+//! its plane, and disconnection.
+
+use cablesweep::output::{Run, TimeseriesRow};
+use cablesweep::state::Origin;
+use cablesweep::{scenario, simulate, Model, RunOptions, Scenario};
+use std::sync::OnceLock;
+
+fn run_with(file: &str, overrides: &[(&str, &str)]) -> (Model, Run) {
+    let text = std::fs::read_to_string(format!("{}/scenarios/{file}", env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+    let ov: Vec<(String, toml::Value)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), scenario::parse_override_value(v)))
+        .collect();
+    let sc = Scenario::from_toml_with_overrides(&text, &ov).unwrap();
+    let model = Model::new(&sc).unwrap();
+    let run = simulate(
+        &model,
+        &RunOptions {
+            record: true,
+            ..Default::default()
+        },
+    );
+    assert_eq!(run.summary.status, "ok", "{file}: {}", run.summary.reason);
+    (model, run)
+}
+
+/// The full paper example, T̄ = 4 N, 0–4 s (about 1 s of wall time in release).
+fn tbar4() -> &'static (Model, Run) {
+    static RUN: OnceLock<(Model, Run)> = OnceLock::new();
+    RUN.get_or_init(|| run_with("paper-tbar4.toml", &[]))
+}
+
+fn count(run: &Run, kind: &str) -> usize {
+    run.events.iter().filter(|e| e.kind == kind).count()
+}
+
+/// A relative slack for "equals T̄": the paying mode imposes T̄ as the base force, so only
+/// round-off separates the two.
+const ROUND: f64 = 1e-12;
+
+#[test]
+fn tip_stays_on_tp() {
+    let (_, run) = tbar4();
+    // The bound. The tip is integrated, not projected: only integration error
+    // (rtol 1e−7 on ~300 m of cable) and the releases (new tip = P̄ up to |ġ|·1e−9 s ≈ 1e−7 m)
+    // move it off TP.
+    assert!(
+        run.summary.max_tip_drift_m <= 1e-6,
+        "{}",
+        run.summary.max_tip_drift_m
+    );
+    for r in &run.timeseries {
+        assert!(r.tip_drift_m <= 1e-6, "t = {}: {}", r.t_s, r.tip_drift_m);
+    }
+}
+
+/// Mode of C at each row, reconstructed from the event list: rows strictly between events
+/// are unambiguous; at an event time the before-row has the old mode, the after-row the new.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    Holding,
+    Paying,
+    Empty,
+}
+
+fn modes(run: &Run) -> Vec<Mode> {
+    let changes: Vec<(f64, Mode)> = run
+        .events
+        .iter()
+        .filter_map(|e| match e.kind.as_str() {
+            "payout_start" => Some((e.t_s, Mode::Paying)),
+            "payout_freeze" => Some((e.t_s, Mode::Holding)),
+            "container_empty" => Some((e.t_s, Mode::Empty)),
+            _ => None,
+        })
+        .collect();
+    run.timeseries
+        .iter()
+        .map(|r: &TimeseriesRow| {
+            let mut m = Mode::Holding;
+            for &(t, to) in &changes {
+                let applied = r.t_s > t || (r.t_s == t && !r.event.starts_with("before:"));
+                if applied {
+                    m = to;
+                }
+            }
+            m
+        })
+        .collect()
+}
+
+#[test]
+fn payout_caps_the_tension_at_tbar() {
+    let (model, run) = tbar4();
+    let tbar = model.tension_limit;
+    let s = &run.summary;
+    let t_start = s.payout_start_s.expect("payout from C starts at T̄ = 4 N");
+    let t_empty = s.container_empty_s.expect("the container empties by 4 s");
+    assert!(t_start < t_empty);
+    let modes = modes(run);
+    let mut paying_rows = 0;
+    for (r, &m) in run.timeseries.iter().zip(&modes) {
+        match m {
+            // holding: the tension is a constraint force, and payout starts as soon as it
+            // would exceed T̄ (located to 1e−9 s; |dT/dt| < 1e3 N/s here gives < 1e−6 N)
+            Mode::Holding => assert!(
+                r.tension_c_n <= tbar + 1e-6,
+                "t = {} {}: holding at {} N > T̄",
+                r.t_s,
+                r.event,
+                r.tension_c_n
+            ),
+            Mode::Paying => {
+                paying_rows += 1;
+                assert!(
+                    (r.tension_c_n - tbar).abs() <= ROUND * tbar,
+                    "t = {} {}: paying at {} N ≠ T̄",
+                    r.t_s,
+                    r.event,
+                    r.tension_c_n
+                );
+            }
+            Mode::Empty => {
+                // L fixed for good: no growth, no more payout or splits
+                assert_eq!(r.first_link_rate_mps, 0.0, "t = {}", r.t_s);
+                assert_eq!(r.links_c, s.links_c);
+                assert!((r.payout_c_m - model.container).abs() <= 1e-9);
+            }
+        }
+        if r.t_s < t_start {
+            assert_eq!(r.payout_c_m, 0.0);
+            assert_eq!(r.links_c, 0);
+        }
+    }
+    assert!(paying_rows > 100, "only {paying_rows} rows while paying");
+    // the arrest makes the tension jump above T̄ (the paper's "jump in tension")
+    let after = run
+        .timeseries
+        .iter()
+        .find(|r| r.t_s == t_empty && r.event.starts_with("after:"))
+        .unwrap();
+    assert!(after.tension_c_n > tbar, "{}", after.tension_c_n);
+    assert!(s.arrest_impulse_n_s > 0.0);
+    assert!(s.arrest_energy_loss_j >= 0.0);
+    assert!(s.max_tension_c_n >= after.tension_c_n);
+}
+
+#[test]
+fn link_and_length_bookkeeping() {
+    let (model, run) = tbar4();
+    let s = &run.summary;
+    let split = model.split_length;
+    // links_c counts the splits, links_p the releases; the initial link is in neither
+    assert_eq!(s.links_c as usize, count(run, "split_c"));
+    assert_eq!(s.links_p as usize, count(run, "release_p"));
+    assert_eq!(s.n_links_end, 1 + s.links_c + s.links_p);
+    // 60 m container, 1 m splits: it empties exactly at the 60th split
+    assert!((s.payout_c_m - model.container).abs() <= 1e-9);
+    assert_eq!(s.links_c as f64, model.container / split);
+    // per row: every split is preceded by one split length of growth; the growth after the
+    // last split is less than one split length (no freeze in this run)
+    assert_eq!(count(run, "payout_freeze"), 0);
+    for w in run.timeseries.windows(2) {
+        // 1e−6 m: a split located to 1e−9 s at L̇ < 1e3 m/s (the exact accounting is
+        // `cable_length_is_accounted_exactly`)
+        assert!(w[1].payout_c_m >= w[0].payout_c_m - 1e-6, "payout shrank");
+        assert!(w[1].links_c >= w[0].links_c && w[1].links_p >= w[0].links_p);
+    }
+    for r in &run.timeseries {
+        let extra = r.payout_c_m - r.links_c as f64 * split;
+        // the split is located to 1e−9 s at L̇ < 1e3 m/s: the split link may be 1e−6 m short
+        assert!(
+            (-1e-6..split + 1e-6).contains(&extra),
+            "t = {} {}: payout {} with {} links from C",
+            r.t_s,
+            r.event,
+            r.payout_c_m,
+            r.links_c
+        );
+    }
+    // lengths: 50 × 1 m then 4 m from P; all links from C are one split length (± the event
+    // location, as above)
+    let n_p = s.links_p as f64;
+    assert!((s.payout_p_m - (50.0 + 4.0 * (n_p - 50.0))).abs() <= 1e-9);
+    for l in run.links.iter().filter(|l| l.origin == Origin::C) {
+        assert!((l.length_m - split).abs() <= 1e-6, "{l:?}");
+    }
+    // conservation of cable, to the event tolerance: Σ lengths = 1 m + from C + from P
+    let total: f64 = run.links.iter().map(|l| l.length_m).sum();
+    let (c, p) = (s.payout_c_m, s.payout_p_m);
+    assert!(
+        (total - (1.0 + c + p)).abs() <= 1e-6 * s.links_c as f64,
+        "Σ L = {total}, 1 + {c} + {p}"
+    );
+}
+
+#[test]
+fn cable_length_is_accounted_exactly() {
+    // An identity, independent of where the events were located: the cable in the links is
+    // the initial 1 m plus what C paid out plus what P released, and C's payout never
+    // decreases. 1e−9 m on ~440 m is 2e−12 relative: round-off only.
+    let (_, run) = tbar4();
+    let s = &run.summary;
+    let total: f64 = run.links.iter().map(|l| l.length_m).sum();
+    let (c, p) = (s.payout_c_m, s.payout_p_m);
+    assert!(
+        (total - (1.0 + c + p)).abs() <= 1e-9,
+        "Σ L − (1 + payout_c + payout_p) = {:e} m",
+        total - (1.0 + c + p)
+    );
+    for w in run.timeseries.windows(2) {
+        assert!(
+            w[1].payout_c_m >= w[0].payout_c_m - 1e-12,
+            "t = {} {} → {}: payout_c_m {} → {}",
+            w[0].t_s,
+            w[0].event,
+            w[1].event,
+            w[0].payout_c_m,
+            w[1].payout_c_m
+        );
+    }
+}
+
+#[test]
+fn exhaustion_coincides_with_the_last_split_which_comes_first() {
+    let (_, run) = tbar4();
+    let t_empty = run.summary.container_empty_s.unwrap();
+    let i_empty = run
+        .events
+        .iter()
+        .position(|e| e.kind == "container_empty")
+        .unwrap();
+    let i_split = run
+        .events
+        .iter()
+        .rposition(|e| e.kind == "split_c")
+        .unwrap();
+    assert!(i_split < i_empty, "split must come first");
+    assert_eq!(
+        run.events[i_split].t_s, t_empty,
+        "the last split is at exhaustion"
+    );
+}
+
+#[test]
+fn no_payout_at_tbar_40_and_payout_starts_where_4_n_is_crossed() {
+    let (_, r40) = run_with("paper-tbar40.toml", &[("simulation.t_end_s", "2.5")]);
+    let (m4, r4) = tbar4();
+    assert_eq!(r40.summary.payout_start_s, None);
+    assert_eq!(r40.summary.links_c, 0);
+    assert_eq!(r40.summary.payout_c_m, 0.0);
+    assert_eq!(count(&r40, "payout_start"), 0);
+    for r in &r40.timeseries {
+        assert!(
+            r.tension_c_n <= 40.0 + 1e-6,
+            "t = {}: {}",
+            r.t_s,
+            r.tension_c_n
+        );
+    }
+    // Before payout starts the two runs are the same motion: their grid rows agree (1e−9
+    // relative: identical steps, so in practice bit for bit). The 40 N run's tension crosses
+    // 4 N between the grid rows that bracket the 4 N run's payout start.
+    let t_start = r4.summary.payout_start_s.unwrap();
+    let grid = |run: &'static Run| run.timeseries.iter().filter(|r| r.event.is_empty());
+    let r40: &'static Run = Box::leak(Box::new(r40));
+    for (a, b) in grid(r40).zip(grid(r4)).take_while(|(a, _)| a.t_s < t_start) {
+        assert_eq!(a.t_s, b.t_s);
+        assert!((a.tension_c_n - b.tension_c_n).abs() <= 1e-9 * (1e-3 + b.tension_c_n.abs()));
+    }
+    let before = grid(r40).filter(|r| r.t_s < t_start).last().unwrap();
+    let after = grid(r40).find(|r| r.t_s > t_start).unwrap();
+    let tbar = m4.tension_limit;
+    assert!(
+        before.tension_c_n < tbar && after.tension_c_n > tbar,
+        "{} N at {} s, {} N at {} s",
+        before.tension_c_n,
+        before.t_s,
+        after.tension_c_n,
+        after.t_s
+    );
+}
+
+#[test]
+fn planar_case_stays_in_its_plane() {
+    let snaps: Vec<String> = (1..=8).map(|k| format!("{}", k as f64 * 0.25)).collect();
+    let snaps = format!("[{}]", snaps.join(", "));
+    let (_, run) = run_with(
+        "paper-planar.toml",
+        &[
+            ("simulation.t_end_s", "2.0"),
+            ("simulation.snapshot_times_s", &snaps),
+        ],
+    );
+    assert!(run.summary.payout_start_s.is_some(), "payout exercised too");
+    assert!(run.summary.links_c > 0);
+    assert_eq!(
+        run.snapshots.iter().filter(|r| r.point == 0).count(),
+        8,
+        "8 snapshots"
+    );
+    // Nothing acts along n3 (no side wind, TP and Ĉ in the n1–n2 plane) and the initial
+    // cable lies in that plane, so q̄ ≡ 0: every z is 0 up to round-off (exactly 0 in
+    // practice, since every z term is a product with a zero). 1e−12 m.
+    for r in &run.snapshots {
+        assert!(
+            r.z_m.abs() <= 1e-12,
+            "t = {} point {}: z = {}",
+            r.t_s,
+            r.point,
+            r.z_m
+        );
+    }
+}
+
+#[test]
+fn disconnection_at_3_s() {
+    let (model, run) = run_with("paper-disconnect.toml", &[("simulation.t_end_s", "3.5")]);
+    check_disconnection(&model, &run, 3.0);
+}
+
+#[test]
+fn disconnection_while_paying_out() {
+    // the same at 1 s, while C is paying out (the growth so far must be kept)
+    let (model, run) = run_with(
+        "paper-disconnect.toml",
+        &[
+            ("simulation.t_end_s", "1.5"),
+            ("events.disconnect_p_s", "1.0"),
+            ("events.disconnect_c_s", "1.0"),
+        ],
+    );
+    let s = &run.summary;
+    assert!(s.payout_start_s.unwrap() < 1.0 && s.container_empty_s.is_none());
+    check_disconnection(&model, &run, 1.0);
+}
+
+fn check_disconnection(model: &Model, run: &Run, t_d: f64) {
+    assert_eq!(count(run, "disconnect_c"), 1);
+    assert_eq!(count(run, "disconnect_p"), 1);
+    let at = |r: &TimeseriesRow| r.t_s > t_d || (r.t_s == t_d && r.event.starts_with("after:"));
+    let last_before = run.timeseries.iter().rev().find(|r| !at(r)).unwrap();
+    let mut n_after = 0;
+    for r in run.timeseries.iter().filter(|r| at(r)) {
+        n_after += 1;
+        // comment 3: the first rod carries no force after t_Ĉ
+        assert_eq!(r.tension_c_n, 0.0, "t = {}", r.t_s);
+        // comment 2: no more releases from P; and nothing more from C
+        assert_eq!(r.links_p, last_before.links_p, "t = {}", r.t_s);
+        assert_eq!(r.links_c, last_before.links_c, "t = {}", r.t_s);
+        assert!(
+            (r.payout_c_m - last_before.payout_c_m).abs() <= 1e-9,
+            "t = {}: payout {} after {}",
+            r.t_s,
+            r.payout_c_m,
+            last_before.payout_c_m
+        );
+        // the cable still moves under its loads: finite tensions everywhere
+        assert!(r.max_tension_n.is_finite());
+    }
+    assert!(n_after > 50, "rows after the disconnection: {n_after}");
+    assert_eq!(run.summary.links_p, last_before.links_p);
+    assert!(model.disconnect_c == Some(t_d));
+}
