@@ -5,6 +5,7 @@
 //! Model/data split: [`scenario::Scenario`] → [`model::Model`] (read-only) and
 //! [`state::State`] (one deployment's data); algorithms are functions of (model, state).
 
+pub mod cli;
 pub mod dynamics;
 pub mod events;
 pub mod integrate;
@@ -14,6 +15,7 @@ pub mod recorder;
 pub mod scenario;
 pub mod simulate;
 pub mod state;
+pub mod sweep;
 pub mod trajectory;
 
 pub use model::Model;
