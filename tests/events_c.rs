@@ -217,9 +217,8 @@ fn exhaustion_at_a_split_splits_first() {
     assert_eq!(s.links_c, 5);
     assert_eq!(r.events.iter().filter(|e| e.kind == "split_c").count(), 5);
     assert!((s.payout_c_m - 5.0).abs() <= 1e-9);
-    // the new first link keeps exactly the split length, and nothing grows afterwards
-    let first = r.links.iter().max_by_key(|l| l.link_id).unwrap();
-    let _ = first;
+    // the new first link keeps the split length (up to the split's location error, 1e−9 s
+    // at L̇ < 1e3 m/s: 1e−6 m), and nothing grows afterwards
     for row in r
         .timeseries
         .iter()
@@ -227,7 +226,7 @@ fn exhaustion_at_a_split_splits_first() {
     {
         assert_eq!(row.first_link_rate_mps, 0.0);
         assert!(
-            (row.first_link_m - 1.0).abs() <= 1e-12,
+            (row.first_link_m - 1.0).abs() <= 1e-6,
             "{}",
             row.first_link_m
         );
