@@ -207,6 +207,35 @@ fn bending_damping_only_dissipates() {
     assert!(lost > 1e-3, "damping removed only {lost:e} m g ℓ");
 }
 
+#[test]
+fn chain_with_both_ends_fixed_conserves_energy() {
+    // The same chain with its tip held fixed (end condition "fixed": all three tip directions
+    // prescribed): the tip's constraint force does no work either. The point before the tip
+    // gets a velocity meeting both its rods: v·u_{N−1} = v_{N−2}·u_{N−1}, v·u_N = 0 (v_N = 0).
+    let (pts, mut vels) = bent_chain();
+    let n = pts.len() - 1;
+    let (ua, ub) = (
+        (pts[n - 1] - pts[n - 2]).normalize(),
+        (pts[n] - pts[n - 1]).normalize(),
+    );
+    let target = vels[n - 2].dot(&ua);
+    // x = α ua + β ub + γ ua×ub with x·ua = target, x·ub = 0
+    let c = ua.dot(&ub);
+    let det = 1.0 - c * c;
+    let (alpha, beta) = (target / det, -c * target / det);
+    vels[n - 1] = ua * alpha + ub * beta + ua.cross(&ub) * 1.3;
+    vels[n] = Vec3::zeros();
+    let mut sc = conservative_scenario(&pts, &vels);
+    sc.tip = TipCondition::Fixed;
+    let model = Model::new(&sc).unwrap();
+    for solver in [SolverChoice::Stable, SolverChoice::ThreePass] {
+        let (drift, ke_swing, _) = energy_drift(&model, solver);
+        // held at both ends the chain swings less, but still 1e6 × the tolerance
+        assert!(ke_swing > 0.005, "{solver:?}: KE swing only {ke_swing}");
+        assert!(drift <= ENERGY_TOL, "{solver:?}: |ΔE| = {drift:e} m g ℓ");
+    }
+}
+
 /// Complete elliptic integral of the first kind K(k) by the arithmetic–geometric mean.
 fn ellip_k(k: f64) -> f64 {
     let (mut a, mut b) = (1.0_f64, (1.0 - k * k).sqrt());

@@ -369,3 +369,77 @@ fn check_disconnection(model: &Model, run: &Run, t_d: f64) {
     assert_eq!(run.summary.links_p, last_before.links_p);
     assert!(model.disconnect_c == Some(t_d));
 }
+
+#[test]
+fn after_both_disconnections_the_free_cable_falls_at_g() {
+    // Disconnected from P and C at 1 s, without air: no force reaches the cable but gravity
+    // (the first rod carries none, the tip has no constraint or thrust), so its centre of
+    // mass falls at exactly g. Mass of link k at its end point: ρ L_k, the first link's
+    // frozen at ρ L(t_Ĉ). The second difference of the centre of mass over equal intervals
+    // of a parabola is exact: c(t+h) − 2c(t) + c(t−h) = g h².
+    let h = 0.1;
+    let times = [1.1, 1.2, 1.3, 1.4];
+    let snaps = format!("{:?}", times);
+    let (model, run) = run_with(
+        "paper-disconnect.toml",
+        &[
+            ("simulation.t_end_s", "1.45"),
+            ("events.disconnect_p_s", "1.0"),
+            ("events.disconnect_c_s", "1.0"),
+            ("environment.air_density_kg_m3", "0.0"),
+            ("simulation.rtol", "1e-10"),
+            ("simulation.atol", "1e-12"),
+            ("simulation.snapshot_times_s", &snaps),
+        ],
+    );
+    let l0 = run
+        .timeseries
+        .iter()
+        .find(|r| r.t_s == 1.0 && r.event.starts_with("after:"))
+        .unwrap()
+        .first_link_m;
+    // the link ending at snapshot point 1 is the first (at Ĉ): its mass is frozen
+    let first_id = run.snapshots.iter().find(|r| r.point == 1).unwrap().link_id;
+    let len_of = |id: i64| {
+        let l = run.links.iter().find(|l| l.link_id as i64 == id).unwrap();
+        if id == first_id {
+            l0
+        } else {
+            l.length_m
+        }
+    };
+    let com: Vec<[f64; 3]> = times
+        .iter()
+        .map(|&t| {
+            let pts: Vec<_> = run
+                .snapshots
+                .iter()
+                .filter(|r| (r.t_s - t).abs() < 1e-9 && r.point > 0)
+                .collect();
+            assert!(pts.len() > 50);
+            let mut c = [0.0; 3];
+            let mut m = 0.0;
+            for p in pts {
+                let mk = model.rho * len_of(p.link_id);
+                m += mk;
+                c[0] += mk * p.x_m;
+                c[1] += mk * p.y_m;
+                c[2] += mk * p.z_m;
+            }
+            c.map(|x| x / m)
+        })
+        .collect();
+    let g = 9.81;
+    for i in 1..times.len() - 1 {
+        for (axis, expect) in [(0, 0.0), (1, -g * h * h), (2, 0.0)] {
+            let d2 = com[i + 1][axis] - 2.0 * com[i][axis] + com[i - 1][axis];
+            // Positions are good to ≲1e−8 m at rtol 1e−10 on ~150 m of cable (seen: 1e−12 m).
+            // A spurious force of 1e−7 of the cable's weight would already show as 1e−8 m.
+            assert!(
+                (d2 - expect).abs() <= 1e-8,
+                "axis {axis} at {}: second difference {d2}, expected {expect}",
+                times[i]
+            );
+        }
+    }
+}
