@@ -622,3 +622,113 @@ fn pendulum_pays_out_at_tbar_and_freezes() {
     }
     assert!(r.summary.payout_c_m > 0.0);
 }
+
+/// RK4 on the paying-out pendulum in polar form (θ from −n2 towards n1), tip mass ρL at the
+/// end of the growing link pulled back by T̄:
+///   L̈ = L θ̇² + g cos θ − T̄/(ρL),   L θ̈ + 2 L̇ θ̇ = −g sin θ.
+fn paying_pendulum(mut s: [f64; 4], tbar_over_rho: f64, t: f64, h: f64) -> [f64; 4] {
+    let f = |s: [f64; 4]| {
+        let [l, ld, th, thd] = s;
+        [
+            ld,
+            l * thd * thd + G * th.cos() - tbar_over_rho / l,
+            thd,
+            (-G * th.sin() - 2.0 * ld * thd) / l,
+        ]
+    };
+    let n = (t / h).round() as usize;
+    let h = t / n as f64;
+    let add = |a: [f64; 4], b: [f64; 4], c: f64| [0, 1, 2, 3].map(|i| a[i] + c * b[i]);
+    for _ in 0..n {
+        let k1 = f(s);
+        let k2 = f(add(s, k1, h / 2.0));
+        let k3 = f(add(s, k2, h / 2.0));
+        let k4 = f(add(s, k3, h));
+        s = [0, 1, 2, 3].map(|i| s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    s
+}
+
+#[test]
+fn paying_out_pendulum_follows_its_equations_until_the_freeze() {
+    // The pendulum of `pendulum_pays_out_at_tbar_and_freezes`: from the payout start (where
+    // θ̇² = 2g/L (cos θ − cos θ0), L̇ = 0) the tip follows the polar equations above; L̇
+    // returns to 0 at the freeze.
+    let (len, th0, f) = (2.0_f64, 1.5_f64, 2.5_f64);
+    let pts = [
+        Vec3::zeros(),
+        Vec3::new(len * th0.sin(), -len * th0.cos(), 0.0),
+    ];
+    let mut sc = polyline(
+        &pts,
+        TipCondition::Free,
+        PointPath::Fixed { point_m: [0.0; 3] },
+    );
+    sc.environment.air_density_kg_m3 = 0.0;
+    let rho = sc.cable.linear_density_kg_m;
+    let tbar = f * rho * len * G;
+    sc.platform_c.tension_limit_n = tbar;
+    sc.platform_c.container_m = 50.0;
+    sc.platform_c.split_length_m = 20.0;
+    sc.simulation.t_end_s = 1.3;
+    sc.simulation.rtol = 1e-11;
+    sc.simulation.atol = 1e-13;
+    let snaps = [0.75, 0.85, 0.95, 1.05];
+    sc.simulation.snapshot_times_s = snaps.to_vec();
+    let r = run(&sc);
+    let t1 = r
+        .events
+        .iter()
+        .find(|e| e.kind == "payout_start")
+        .unwrap()
+        .t_s;
+    let t_f = r
+        .events
+        .iter()
+        .find(|e| e.kind == "payout_freeze")
+        .unwrap()
+        .t_s;
+    let th1 = ((f + 2.0 * th0.cos()) / 3.0).acos();
+    let thd1 = -(2.0 * G / len * (th1.cos() - th0.cos())).sqrt(); // swinging down towards 0
+    let s1 = [len, 0.0, th1, thd1];
+    // RK4 at h = 1e−5 s: global error ~1e−15; the run is at rtol 1e−11, so 1e−8 m / m/s
+    for &ts in &snaps {
+        let [l, ld, th, _] = paying_pendulum(s1, tbar / rho, ts - t1, 1e-5);
+        let p = r
+            .snapshots
+            .iter()
+            .find(|x| (x.t_s - ts).abs() < 1e-9 && x.point == 1)
+            .unwrap();
+        let expect = Vec3::new(l * th.sin(), -l * th.cos(), 0.0);
+        let got = Vec3::new(p.x_m, p.y_m, p.z_m);
+        assert!(
+            (got - expect).norm() <= 1e-8,
+            "t = {ts}: tip {got:?}, polar ODE {expect:?}"
+        );
+        let row = r.timeseries.iter().find(|x| x.t_s == p.t_s).unwrap();
+        assert!((row.first_link_m - l).abs() <= 1e-8);
+        assert!(
+            (row.first_link_rate_mps - ld).abs() <= 1e-8,
+            "L̇ {} vs {ld}",
+            row.first_link_rate_mps
+        );
+        assert!((row.tension_c_n - tbar).abs() <= 1e-12 * tbar);
+    }
+    // the freeze: L̇(t_f) = 0 on the ODE's trajectory; |L̈| ≈ 5 m/s² there, so 1e−8 m/s of
+    // L̇ error is 2e−9 s: assert 1e−7 s
+    let ld_at = |t: f64| paying_pendulum(s1, tbar / rho, t - t1, 1e-5)[1];
+    let (mut a, mut b) = (t_f - 0.05, t_f + 0.05);
+    assert!(ld_at(a) > 0.0 && ld_at(b) < 0.0);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if ld_at(m) > 0.0 {
+            a = m
+        } else {
+            b = m
+        }
+    }
+    assert!(
+        (t_f - a).abs() <= 1e-7,
+        "freeze at {t_f} s, ODE L̇ = 0 at {a} s"
+    );
+}
