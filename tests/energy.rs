@@ -9,9 +9,11 @@ use cablesweep::dynamics::loads::bending_energy;
 use cablesweep::dynamics::rhs::kinematics;
 use cablesweep::dynamics::{evaluate, Workspace};
 use cablesweep::integrate::{error_norm, merson_step, step_factor, Stages};
+use cablesweep::model::TipMode;
 use cablesweep::scenario::{InitialCable, PointPath, SolverChoice, TipCondition};
 use cablesweep::state::State;
 use cablesweep::trajectory::Vec3;
+use cablesweep::trajectory::{track_frame, TrackCurve};
 use cablesweep::{simulate, Model, RunOptions, Scenario};
 
 const G: f64 = 9.81;
@@ -76,7 +78,9 @@ fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace)
 
 /// Integrates the model's equations with the engine's Merson step and rod projection (the
 /// driver's scheme) from the initial state to t_end, calling `each` after every accepted step.
-/// (The driver's `simulate` does not expose velocities, which energy needs.)
+/// (The driver's `simulate` does not expose velocities, which energy needs.) The state is
+/// augmented by one last entry, W = ∫ T·v_tip dt, the work of the tip's thrust T = ρv²n_t
+/// (zero unless the tip is on TP), integrated by the same steps.
 fn integrate(
     model: &Model,
     solver: SolverChoice,
@@ -89,19 +93,29 @@ fn integrate(
     let mut ws = Workspace::default();
     let mut ws_f = Workspace::default();
     let n = state.y.len();
+    let on_track = model.tip == TipMode::Track;
+    let mut rhs = |tt: f64, yy: &[f64], dy: &mut [f64]| {
+        let e = evaluate(model, &state, tt, &yy[..n], &mut dy[..n], &mut ws_f, solver)?;
+        dy[n] = if on_track {
+            let nt = model.track.eval(e.tip_param).d1.normalize();
+            let v_tip = ws_f.vel[state.n_links() - 1];
+            model.rho * e.release_speed * e.release_speed * nt.dot(&v_tip)
+        } else {
+            0.0
+        };
+        Ok::<(), cablesweep::dynamics::Singular>(())
+    };
     let mut y = state.y.clone();
-    let mut f0 = vec![0.0; n];
-    evaluate(model, &state, 0.0, &y, &mut f0, &mut ws_f, solver).unwrap();
-    let (mut y1, mut err, mut f1) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    y.push(0.0);
+    let mut f0 = vec![0.0; n + 1];
+    rhs(0.0, &y, &mut f0).unwrap();
+    let (mut y1, mut err, mut f1) = (vec![0.0; n + 1], vec![0.0; n + 1], vec![0.0; n + 1]);
     let mut stages = Stages::default();
     let (mut t, mut h, mut steps) = (0.0_f64, 1e-4_f64, 0usize);
     each(0.0, &y, &state, &mut ws);
     while t < t_end {
         let h_try = h.min(t_end - t).min(0.01);
-        let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
-            evaluate(model, &state, tt, yy, dy, &mut ws_f, solver).map(|_| ())
-        };
-        merson_step(&mut f, t, &y, &f0, h_try, &mut y1, &mut err, &mut stages).unwrap();
+        merson_step(&mut rhs, t, &y, &f0, h_try, &mut y1, &mut err, &mut stages).unwrap();
         State::project_links(&mut y1, state.n_links());
         let en = error_norm(&err, &y, &y1, rtol, atol);
         h = h_try * step_factor(en);
@@ -110,7 +124,7 @@ fn integrate(
         }
         t = if h_try == t_end - t { t_end } else { t + h_try };
         y.copy_from_slice(&y1);
-        evaluate(model, &state, t, &y, &mut f1, &mut ws_f, solver).unwrap();
+        rhs(t, &y, &mut f1).unwrap();
         f0.copy_from_slice(&f1);
         steps += 1;
         each(t, &y, &state, &mut ws);
@@ -131,7 +145,7 @@ fn energy_drift(model: &Model, solver: SolverChoice) -> (f64, f64, Vec<f64>) {
     let mut series = vec![];
     integrate(model, solver, 1e-11, 1e-13, 2.0, |t, y, st, ws| {
         let [ke, pe, eb] = energies(model, st, t, y, ws);
-        let e = ke + pe + eb;
+        let e = ke + pe + eb - y[y.len() - 1]; // minus the thrust's work (tip on TP only)
         let e0 = *e0.get_or_insert(e);
         worst = worst.max((e - e0).abs() / mgl);
         ke_min = ke_min.min(ke);
@@ -369,6 +383,83 @@ fn conical_pendulum_tension_and_rate() {
         assert!(
             (got - expect).norm() <= 1e-8,
             "t = {ts}: tip at {got:?} expected {expect:?}"
+        );
+    }
+}
+
+#[test]
+fn tip_sliding_on_a_fixed_track_exchanges_energy_only_with_the_thrust() {
+    // Ĉ fixed, P̄ at rest (release rate 0), no air, a sagging 6-link cable whose tip slides on
+    // the curved TP of the paper. TP does not move, so its normal forces F1 n_p1 + F2 n_p2 do
+    // no work; the only power is the thrust's, T·v_tip = ρ v² n_t·v_tip (Eq. 3). So
+    // E − ∫ T·v_tip dt is constant. Wrong curvature terms b1, b2 (Eqs. 24–25, the sheet's
+    // corrected Z) make the normal forces work, and the tip leaves TP.
+    let mut sc = Scenario::paper_example();
+    let track = TrackCurve::new(&sc.platform_p.track);
+    let c = Vec3::new(0.0, -2.0, 1.0);
+    let jet = track.eval(8.0);
+    let (nt, _, _) = track_frame(&jet.d1);
+    let mut pts = vec![c];
+    let mut vels = vec![Vec3::zeros()];
+    let n = 6;
+    for k in 1..=n {
+        let f = k as f64 / n as f64;
+        let p = if k == n {
+            jet.pos
+        } else {
+            c + (jet.pos - c) * f
+                + Vec3::new(
+                    0.0,
+                    -1.2 * (std::f64::consts::PI * f).sin(),
+                    0.6 * (2.0 * f).sin(),
+                )
+        };
+        let d = p - pts[k - 1];
+        let v = if k == n {
+            let u = d.normalize();
+            nt * (vels[k - 1].dot(&u) / nt.dot(&u))
+        } else {
+            vels[k - 1] + Vec3::new(1.0 + k as f64 * 0.3, -0.5, 0.8).cross(&d)
+        };
+        pts.push(p);
+        vels.push(v);
+    }
+    sc = {
+        let mut s2 = conservative_scenario(&pts, &vels);
+        s2.platform_p = sc.platform_p.clone();
+        s2
+    };
+    sc.tip = TipCondition::Track;
+    sc.platform_p.release_rate_mps.t_s = vec![0.0];
+    sc.platform_p.release_rate_mps.value = vec![0.0];
+    let model = Model::new(&sc).unwrap();
+    let mut max_drift: f64 = 0.0;
+    let mut w_end = 0.0;
+    let ell: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let mgl = model.rho * ell * G * ell;
+    integrate(
+        &model,
+        SolverChoice::Stable,
+        1e-11,
+        1e-13,
+        2.0,
+        |t, y, st, ws| {
+            kinematics(&model, st, t, y, ws);
+            let tip = ws.pos[st.n_links() - 1];
+            max_drift = max_drift.max(model.track.project(&tip, tip.x).1);
+            w_end = y[y.len() - 1];
+        },
+    );
+    // the thrust really works (else the test would only repeat the free-tip case)
+    assert!(w_end.abs() > 1e-4 * mgl, "thrust work only {w_end:e} J");
+    // the tip is integrated, not projected: 1e−9 m is integration error at rtol 1e−11
+    assert!(max_drift <= 1e-9, "tip left TP by {max_drift:e} m");
+    for solver in [SolverChoice::Stable, SolverChoice::ThreePass] {
+        let (drift, ke_swing, _) = energy_drift(&model, solver);
+        assert!(ke_swing > 0.005, "{solver:?}: KE swing only {ke_swing}");
+        assert!(
+            drift <= ENERGY_TOL,
+            "{solver:?}: |Δ(E − W)| = {drift:e} m g ℓ"
         );
     }
 }
