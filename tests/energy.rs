@@ -79,8 +79,10 @@ fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace)
 /// Integrates the model's equations with the engine's Merson step and rod projection (the
 /// driver's scheme) from the initial state to t_end, calling `each` after every accepted step.
 /// (The driver's `simulate` does not expose velocities, which energy needs.) The state is
-/// augmented by one last entry, W = ∫ T·v_tip dt, the work of the tip's thrust T = ρv²n_t
-/// (zero unless the tip is on TP), integrated by the same steps.
+/// augmented by one last entry, W = ∫ P dt, the work of the forces from outside the cable,
+/// integrated by the same steps: P = T·v_tip (the tip's thrust T = ρv²n_t, tip on TP only)
+/// + F·v_tip (the tip's constraint force) − T_0 u_0·v_Ĉ (the platform's pull through the
+/// first rod; a massless rigid rod passes it on to P_0 unchanged since (v_0 − v_Ĉ)·u_0 = 0).
 fn integrate(
     model: &Model,
     solver: SolverChoice,
@@ -96,13 +98,15 @@ fn integrate(
     let on_track = model.tip == TipMode::Track;
     let mut rhs = |tt: f64, yy: &[f64], dy: &mut [f64]| {
         let e = evaluate(model, &state, tt, &yy[..n], &mut dy[..n], &mut ws_f, solver)?;
-        dy[n] = if on_track {
+        let v_tip = ws_f.vel[state.n_links() - 1];
+        let thrust = if on_track {
             let nt = model.track.eval(e.tip_param).d1.normalize();
-            let v_tip = ws_f.vel[state.n_links() - 1];
             model.rho * e.release_speed * e.release_speed * nt.dot(&v_tip)
         } else {
             0.0
         };
+        let v_c = model.c_path.eval(tt).d1;
+        dy[n] = thrust + e.tip_force.dot(&v_tip) - e.tension_c * ws_f.u[0].dot(&v_c);
         Ok::<(), cablesweep::dynamics::Singular>(())
     };
     let mut y = state.y.clone();
@@ -145,7 +149,7 @@ fn energy_drift(model: &Model, solver: SolverChoice) -> (f64, f64, Vec<f64>) {
     let mut series = vec![];
     integrate(model, solver, 1e-11, 1e-13, 2.0, |t, y, st, ws| {
         let [ke, pe, eb] = energies(model, st, t, y, ws);
-        let e = ke + pe + eb - y[y.len() - 1]; // minus the thrust's work (tip on TP only)
+        let e = ke + pe + eb - y[y.len() - 1]; // minus the work from outside
         let e0 = *e0.get_or_insert(e);
         worst = worst.max((e - e0).abs() / mgl);
         ke_min = ke_min.min(ke);
@@ -462,4 +466,49 @@ fn tip_sliding_on_a_fixed_track_exchanges_energy_only_with_the_thrust() {
             "{solver:?}: |Δ(E − W)| = {drift:e} m g ℓ"
         );
     }
+}
+
+#[test]
+fn moving_c_does_the_work_of_the_first_rod() {
+    // Ĉ on the paper's orbit (30 m radius, accelerating α̇ = 0.5πt) drags the bent chain with
+    // a free tip: E − ∫ (−T_0 u_0·v_Ĉ) dt is constant. A wrong a^Ĉ term in the recursion,
+    // or a tension at Ĉ off its rod's, breaks this balance. The work is large here, so the
+    // bound is ENERGY_TOL relative to max(m g ℓ, the largest |E|) (same integrator argument).
+    let (pts, vels) = bent_chain();
+    let base = Scenario::paper_example();
+    let v_c = cablesweep::trajectory::PathCurve::new(&base.platform_c.path)
+        .eval(0.0)
+        .d1;
+    let vels: Vec<Vec3> = vels.iter().map(|v| v + v_c).collect(); // + a translation
+    let mut sc = conservative_scenario(&pts, &vels);
+    sc.platform_c.path = base.platform_c.path.clone();
+    let model = Model::new(&sc).unwrap();
+    let ell: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let mgl = model.rho * ell * G * ell;
+    let (mut e_max, mut w_max, mut e0) = (0.0_f64, 0.0_f64, None);
+    let mut worst = 0.0_f64;
+    integrate(
+        &model,
+        SolverChoice::Stable,
+        1e-11,
+        1e-13,
+        2.0,
+        |t, y, st, ws| {
+            let [ke, pe, eb] = energies(&model, st, t, y, ws);
+            let w = y[y.len() - 1];
+            let e = ke + pe + eb;
+            let bal = e - w;
+            let e0 = *e0.get_or_insert(bal);
+            e_max = e_max.max(e.abs());
+            w_max = w_max.max(w.abs());
+            worst = worst.max((bal - e0).abs());
+        },
+    );
+    assert!(w_max > 10.0 * mgl, "Ĉ did little work: {w_max:e} J");
+    let scale = mgl.max(e_max);
+    assert!(
+        worst <= ENERGY_TOL * scale,
+        "|Δ(E − W)| = {:e} of max(m g ℓ, |E|)",
+        worst / scale
+    );
 }
