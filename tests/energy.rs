@@ -81,8 +81,8 @@ fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace)
 /// (The driver's `simulate` does not expose velocities, which energy needs.) The state is
 /// augmented by one last entry, W = ∫ P dt, the work of the forces from outside the cable,
 /// integrated by the same steps: P = T·v_tip (the tip's thrust T = ρv²n_t, tip on TP only)
-/// + F·v_tip (the tip's constraint force) − T_0 u_0·v_Ĉ (the platform's pull through the
-/// first rod; a massless rigid rod passes it on to P_0 unchanged since (v_0 − v_Ĉ)·u_0 = 0).
+/// plus F·v_tip (the tip's constraint force) minus T_0 u_0·v_Ĉ (the platform's pull through
+/// the first rod; a massless rigid rod passes it on to P_0 unchanged as (v_0 − v_Ĉ)·u_0 = 0).
 fn integrate(
     model: &Model,
     solver: SolverChoice,
