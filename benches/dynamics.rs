@@ -12,7 +12,6 @@ use cablesweep::{Model, Scenario};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 #[path = "../tests/oracle/mod.rs"]
-#[allow(dead_code)]
 mod oracle;
 
 /// A gently sagging cable of n 1-m links hanging from a fixed Ĉ, free tip, with wind.

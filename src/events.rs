@@ -160,6 +160,8 @@ pub fn split_c(model: &Model, state: &mut State) -> Result<(), EventError> {
         return Err(EventError::Capacity(model.sim.max_links));
     }
     let l = state.y[0];
+    // the growth actually paid out since the nominal length (the split fires ≤ L̇·tol late)
+    let paid = l - state.links[0].length;
     let old_len = l - model.split_length;
     state.links[0].length = old_len;
     state.links[0].mass = model.rho * old_len;
@@ -174,7 +176,7 @@ pub fn split_c(model: &Model, state: &mut State) -> Result<(), EventError> {
     let uw: Vec<f64> = state.y[Y_HEAD..Y_HEAD + Y_PER_LINK].to_vec();
     state.y.splice(Y_HEAD..Y_HEAD, uw);
     state.y[0] = model.split_length;
-    state.payout_committed += model.split_length;
+    state.payout_committed += paid;
     state.released_c += 1;
     Ok(())
 }

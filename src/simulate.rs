@@ -511,7 +511,6 @@ impl<'m> Sim<'m> {
         if let Some(pb) = &self.progress {
             pb.finish_and_clear();
         }
-        let model = self.model;
         self.rec.finish_links(&self.state);
         let mut run = std::mem::take(&mut self.rec.run);
         let s = &mut run.summary;

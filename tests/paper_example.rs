@@ -199,9 +199,6 @@ fn link_and_length_bookkeeping() {
 }
 
 #[test]
-#[ignore = "engine bug: events::split_c adds split_length_m to payout_committed although the \
-            old link keeps l − split, so the overshoot l − (nominal + split) of each located \
-            split (~L̇·event_tol) is missing from payout_c_m (Σ ≈ 3e−8 m here)"]
 fn cable_length_is_accounted_exactly() {
     // An identity, independent of where the events were located: the cable in the links is
     // the initial 1 m plus what C paid out plus what P released, and C's payout never
