@@ -161,8 +161,10 @@ fn resume_after_sigkill_bin() {
         }
         std::thread::sleep(Duration::from_millis(2));
     }
-    let _ = child.kill();
+    let _ = child.kill(); // SIGKILL
     child.wait().unwrap();
+    let partial = rows(&csv);
+    assert!(partial < 30, "the child finished before it was killed");
     let status = Command::new(bin)
         .arg("sweep")
         .arg(&sweep)
@@ -188,10 +190,10 @@ fn resume_after_sigkill_bin() {
     );
 }
 
-/// A few short real deployments (0.3 s of the paper example, winds varied).
+/// A few short real deployments (1 s of the paper example, winds varied).
 pub fn tiny_real_sweep() -> String {
     let base = BASE
-        .replace("t_end_s = 4.0", "t_end_s = 0.3")
+        .replace("t_end_s = 4.0", "t_end_s = 1.0")
         .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "");
     format!(
         "samples = 30\nseed = 4\n[base]\ninline = '''\n{base}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n"
