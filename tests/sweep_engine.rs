@@ -37,3 +37,65 @@ fn real_deployments_are_deterministic_across_threads() {
     assert_eq!(out.manifest.ok, 4, "{csv}");
     assert!(read(&tmp.path().join("a/results.csv")) == read(&tmp.path().join("b/results.csv")));
 }
+
+/// Through the binary: shards 0/3, 1/3, 2/3 merged equal one unsharded run; report works.
+#[test]
+fn cli_shards_merge_and_report() {
+    let bin = env!("CARGO_BIN_EXE_cablesweep");
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = tmp.path().join("tiny.sweep.toml");
+    let text = format!(
+        "samples = 7\nseed = 9\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n",
+        short_base()
+    );
+    std::fs::write(&sweep, text).unwrap();
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let s = sweep.to_str().unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_str().unwrap().to_string();
+    run(&[
+        "sweep",
+        s,
+        "--out",
+        &dir("whole"),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
+    for k in 0..3 {
+        run(&[
+            "sweep",
+            s,
+            "--out",
+            &dir(&format!("s{k}")),
+            "--shard",
+            &format!("{k}/3"),
+            "--quiet",
+        ]);
+    }
+    run(&[
+        "merge",
+        &dir("s2"),
+        &dir("s0"),
+        &dir("s1"),
+        "--out",
+        &dir("merged"),
+    ]);
+    assert!(
+        read(&tmp.path().join("whole/results.csv")) == read(&tmp.path().join("merged/results.csv"))
+    );
+    run(&["report", &dir("merged")]);
+    assert!(tmp.path().join("merged/report.md").exists());
+    // An incomplete set of shards is refused.
+    let out = std::process::Command::new(bin)
+        .args(["merge", &dir("s0"), &dir("s1"), "--out", &dir("bad")])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+}

@@ -313,8 +313,8 @@ pub fn run_design(
         s.1.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
     let title = match limit {
-        None => "minimal container for tension at C <= T̄".to_string(),
-        Some(l) => format!("minimal container for tension at C <= {l} N"),
+        None => "minimal container for tension at Ĉ <= T̄".to_string(),
+        Some(l) => format!("minimal container for tension at Ĉ <= {l} N"),
     };
     super::report::line_plot(
         &out.join("design.png"),
