@@ -137,7 +137,10 @@ pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Bac
 pub fn load_spec(path: &std::path::Path, samples: Option<u64>) -> Result<SweepSpec, SweepError> {
     let spec = SweepSpec::from_file(path)?;
     match samples {
-        Some(n) => spec.with_samples(n),
+        Some(n) => spec.with_samples(n).map_err(|e| match e {
+            SweepError::Spec { reason, .. } => SweepError::spec("--samples", reason),
+            other => other,
+        }),
         None => Ok(spec),
     }
 }
