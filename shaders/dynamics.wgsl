@@ -427,14 +427,18 @@ fn solve_three_pass(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> S
     var sol: Solution;
     sol.solver = USED_NONE;
     let residual = choose_residual(tip, y_u(d, n - 1u));
-    var scale = Real(1.0);
-    if base.kind == BASE_TENSION_UNKNOWN {
-        var total = Real(0.0);
-        for (var k = 0u; k < n; k++) {
-            total += link_mass(d, k);
-        }
-        scale = select(total, Real(1e-12), total < Real(1e-12)) * Real(10.0);
+    // Guesses: 0 and a physical scale of the answer (three_pass.rs): T̄ + Σ|f_n|₁, over m_0
+    // for L̈, so the secant interpolates rather than extrapolating.
+    var load = Real(0.0);
+    for (var k = 0u; k < n; k++) {
+        let f = ws_force(d, k);
+        load += abs(f.x) + abs(f.y) + abs(f.z);
     }
+    var scale = load;
+    if base.kind != BASE_TENSION_UNKNOWN {
+        scale = (abs(base.tension) + load) / link_mass(d, 0u);
+    }
+    scale = select(scale, Real(1e-12), scale < Real(1e-12));
     let tau1 = Real(0.0);
     let tau2 = scale;
     let p1 = chain_pass(d, n, base, base_accel, tip, residual, tau1, false);
@@ -589,7 +593,11 @@ fn solve(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip, turning: Real) 
     if choice == SOLVER_STABLE {
         return solve_stable(d, n, base, base_accel, tip);
     }
-    let tried = turning <= deployments[d].three_pass_max_turning;
+    // Θ first: a long folded cable costs one (stable) solve
+    if turning > deployments[d].three_pass_max_turning {
+        return solve_stable(d, n, base, base_accel, tip);
+    }
+    let tried = true;
     var worst_residual = Real(0.0);
     if tried {
         let s = solve_three_pass(d, n, base, base_accel, tip);

@@ -216,7 +216,13 @@ fn exhaustion_at_a_split_splits_first() {
     assert_eq!(kinds, ["split_c", "container_empty"], "at t = {t_empty}");
     assert_eq!(s.links_c, 5);
     assert_eq!(r.events.iter().filter(|e| e.kind == "split_c").count(), 5);
-    assert!((s.payout_c_m - 5.0).abs() <= 1e-9);
+    // the empty event is located to 1e−9 s and fires once crossed: the payout overshoots the
+    // capacity by at most L̇·1e−9 s (L̇ < 1e3 m/s: 1e−6 m)
+    assert!(
+        s.payout_c_m >= 5.0 - 1e-12 && s.payout_c_m - 5.0 <= 1e-6,
+        "{}",
+        s.payout_c_m
+    );
     // the new first link keeps the split length (up to the split's location error, 1e−9 s
     // at L̇ < 1e3 m/s: 1e−6 m), and nothing grows afterwards
     for row in r

@@ -8,11 +8,12 @@ use crate::trajectory::Vec3;
 /// w = V_wind − v split along u; D = ½ ρ_air d L (C_n |w_n| w_n + π C_t |w_t| w_t).
 pub fn drag(model: &Model, u: &Vec3, len: f64, v: &Vec3) -> Vec3 {
     let w = model.wind - v;
-    let w_t = u * w.dot(u);
+    let along = w.dot(u); // |w_t| = |w·u| since |u| = 1
+    let w_t = u * along;
     let w_n = w - w_t;
     let q = 0.5 * model.air_density * model.diameter * len;
     (w_n * (model.drag_normal * w_n.norm())
-        + w_t * (std::f64::consts::PI * model.drag_tangential * w_t.norm()))
+        + w_t * (std::f64::consts::PI * model.drag_tangential * along.abs()))
         * q
 }
 

@@ -247,15 +247,21 @@ pub fn solve(
         SolverChoice::ThreePass => solve_three_pass(p, out),
         SolverChoice::Stable => solve_stable(p, tri, out),
         SolverChoice::Auto => {
-            // the three-pass first (it also measures Θ); the stable path if it is ill conditioned
+            // the three-pass while Θ is small and its post-pass residual confirms it; else the
+            // stable path (Θ first, a sqrt per link, so a long folded cable costs one solve)
+            if super::chain::turning_angle(p.u) > theta_max {
+                solve_stable(p, tri, out)?;
+                return Ok(());
+            }
             let three_pass = solve_three_pass(p, out);
             if three_pass.is_ok() && out.turning <= theta_max && out.residual <= AUTO_MAX_RESIDUAL {
                 return Ok(());
             }
+            // a failed three-pass has no residual to report
             let worst_residual = if three_pass.is_ok() {
                 out.residual
             } else {
-                f64::INFINITY
+                0.0
             };
             solve_stable(p, tri, out)?;
             out.residual = worst_residual;

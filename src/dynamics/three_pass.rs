@@ -12,8 +12,12 @@ pub fn solve_three_pass(p: &ChainProblem, out: &mut ChainSolution) -> Result<(),
     let residual = choose_residual(&p.tip, &p.u[p.len() - 1]);
     // Guesses: 0 and a physical scale of the answer, so the secant interpolates rather than
     // extrapolating far beyond its interval (which would multiply the rounding of D):
-    // T̄ + Σ|f_n| bounds the tension a quasi-static cable can carry; L̈ ~ that over m_0.
-    let load: f64 = p.force.iter().map(|f| f.norm()).sum();
+    // T̄ + Σ|f_n|₁ bounds the tension a quasi-static cable can carry; L̈ ~ that over m_0.
+    let load: f64 = p
+        .force
+        .iter()
+        .map(|f| f.x.abs() + f.y.abs() + f.z.abs())
+        .sum();
     let scale = match p.base {
         Base::TensionUnknown => load.max(1e-12),
         Base::Growing { tension } => ((tension.abs() + load) / p.mass[0]).max(1e-12),
