@@ -336,3 +336,23 @@ fn rhs_f64_matches_cpu_evaluate_to_1e_10() {
 fn rhs_f32_matches_cpu_evaluate_loosely() {
     check(Precision::F32);
 }
+
+#[test]
+fn deployments_sharing_a_model_share_its_trajectories() {
+    let model = Model::new(&Scenario::paper_example()).unwrap();
+    let state = State::initial(&model);
+    let inputs: Vec<DeploymentInput> = (0..10)
+        .map(|_| DeploymentInput {
+            model: &model,
+            state: &state,
+            t: 0.0,
+            y: &state.y,
+        })
+        .collect();
+    let batch = RhsBatch::pack(&inputs, 4).unwrap();
+    assert_eq!(batch.n_deployments(), 10);
+    assert_eq!(batch.pool.paths.len(), 1);
+    assert_eq!(batch.pool.tracks.len(), 1);
+    // the orbit's angular rate and the release rate
+    assert_eq!(batch.pool.profiles.len(), 2);
+}

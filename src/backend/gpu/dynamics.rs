@@ -112,7 +112,8 @@ impl RhsBatch {
         self.deployments.len()
     }
 
-    /// Packs `inputs`, every one with at most `max_links` links.
+    /// Packs `inputs`, every one with at most `max_links` links. Deployments that share a
+    /// `&Model` share its trajectories in the pool.
     pub fn pack(inputs: &[DeploymentInput], max_links: usize) -> Result<RhsBatch, GpuError> {
         let n = inputs.len();
         let mut b = RhsBatch {
@@ -121,6 +122,7 @@ impl RhsBatch {
             y: vec![0.0; y_slots(max_links) * n],
             ..Default::default()
         };
+        let mut packed: Vec<(*const Model, [u32; 5])> = vec![];
         for (d, inp) in inputs.iter().enumerate() {
             let (m, st) = (inp.model, inp.state);
             let links = st.n_links();
@@ -132,15 +134,25 @@ impl RhsBatch {
             if inp.y.len() < Y_HEAD + Y_PER_LINK * links {
                 return Err(GpuError::Layout(format!("deployment {d}: y is too short")));
             }
-            let c_path = b.pool.push_path(&m.c_path)?;
-            let track = b.pool.push_track(&m.track)?;
-            let release_rate = b.pool.push_profile(&m.release_rate)?;
-            let (tip_kind, tip_path) = match &m.tip {
-                TipMode::Track => (TIP_TRACK, 0),
-                TipMode::Fixed(_) => (TIP_FIXED, 0),
-                TipMode::Path(p) => (TIP_PATH, b.pool.push_path(p)?),
-                TipMode::Free => (TIP_FREE, 0),
+            let key = m as *const Model;
+            let ix = match packed.iter().find(|(k, _)| *k == key) {
+                Some((_, ix)) => *ix,
+                None => {
+                    let c_path = b.pool.push_path(&m.c_path)?;
+                    let track = b.pool.push_track(&m.track)?;
+                    let release_rate = b.pool.push_profile(&m.release_rate)?;
+                    let (tip_kind, tip_path) = match &m.tip {
+                        TipMode::Track => (TIP_TRACK, 0),
+                        TipMode::Fixed(_) => (TIP_FIXED, 0),
+                        TipMode::Path(p) => (TIP_PATH, b.pool.push_path(p)?),
+                        TipMode::Free => (TIP_FREE, 0),
+                    };
+                    let ix = [c_path, track, release_rate, tip_kind, tip_path];
+                    packed.push((key, ix));
+                    ix
+                }
             };
+            let [c_path, track, release_rate, tip_kind, tip_path] = ix;
             b.deployments.push(DeploymentCoeffs {
                 c_path,
                 track,
