@@ -25,20 +25,16 @@ fn origin_name(o: Origin) -> &'static str {
     }
 }
 
-/// Least distance from point q to the segments between consecutive points of `pts`
-/// (pts[0] = Ĉ), skipping the segments whose index is in `skip`.
-fn clearance(q: &Vec3, pts: &[Vec3], skip: &[usize]) -> f64 {
-    let mut best = f64::INFINITY;
-    for k in 1..pts.len() {
-        if skip.contains(&(k - 1)) {
-            continue;
-        }
-        let (a, b) = (pts[k - 1], pts[k]);
-        let ab = b - a;
-        let s = ((q - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-        best = best.min((a + ab * s - q).norm());
-    }
-    best
+/// Distance from point q to the segment [a, b].
+fn segment_distance(q: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let s = if len2 > 0.0 {
+        ((q - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * s - q).norm()
 }
 
 impl Recorder {
@@ -90,6 +86,75 @@ impl Recorder {
         self.next_sample += n;
     }
 
+    /// Updates the summary's maxima, the per-link peak tensions and the clearances from an
+    /// evaluation at time t that filled `ws` (kinematics and tensions). Called on every
+    /// accepted step and every sample.
+    pub fn observe(
+        &mut self,
+        model: &Model,
+        state: &mut State,
+        t: f64,
+        eval: &Evaluation,
+        ws: &Workspace,
+    ) {
+        let n = state.n_links();
+        let s = &mut self.run.summary;
+        let tc = eval.tension_c;
+        if tc.is_finite() && tc > s.max_tension_c_n {
+            s.max_tension_c_n = tc;
+            s.t_max_tension_c_s = t;
+        }
+        for (k, &tk) in ws.sol.tension[..n].iter().enumerate() {
+            if !tk.is_finite() {
+                continue;
+            }
+            s.max_tension_n = s.max_tension_n.max(tk);
+            let link = &mut state.links[k];
+            if tk > link.peak_tension {
+                link.peak_tension = tk;
+                link.peak_tension_s = t;
+            }
+        }
+        // Clearances: the cable more than `clearance_near_field_m` of arc length away from
+        // each platform's attachment (the links at the attachment are trivially close). After
+        // disconnection from C the force-free rod Ĉ→P_0 is not cable.
+        let near = model.sim.clearance_near_field_m;
+        let c = model.c_path.eval(t).pos;
+        let detached_c = state.c_mode == CMode::Disconnected;
+        // segments k (from P_{k−1}, or Ĉ, to P_k) kept for C: past the near field of Ĉ
+        let mut first = usize::from(detached_c);
+        if !detached_c {
+            let mut arc = 0.0;
+            while first < n && arc < near {
+                arc += ws.len[first];
+                first += 1;
+            }
+        }
+        // … and for P: those with at least the near field of cable between them and the tip
+        let mut end = n;
+        if state.p_connected {
+            let mut arc = 0.0;
+            while end > 0 && arc < near {
+                end -= 1;
+                arc += ws.len[end];
+            }
+        }
+        let seg = |k: usize| (if k == 0 { c } else { ws.pos[k - 1] }, ws.pos[k]);
+        let dist = |q: &Vec3, ks: std::ops::Range<usize>| {
+            ks.map(|k| {
+                let (a, b) = seg(k);
+                segment_distance(q, &a, &b)
+            })
+            .fold(f64::INFINITY, f64::min)
+        };
+        s.min_clearance_c_m = s.min_clearance_c_m.min(dist(&c, first..n));
+        if model.tip == TipMode::Track {
+            let release = model.track.eval(model.release_param(t).0).pos;
+            let from = usize::from(detached_c);
+            s.min_clearance_p_m = s.min_clearance_p_m.min(dist(&release, from..end.max(from)));
+        }
+    }
+
     /// Records one sample of the state at time t whose evaluation filled `ws` (kinematics and
     /// tensions). `event` is "" on the grid.
     #[allow(clippy::too_many_arguments)]
@@ -104,47 +169,18 @@ impl Recorder {
         event: &str,
         snapshot: bool,
     ) {
+        self.observe(model, state, t, eval, ws);
         let n = state.n_links();
-        let tensions = &ws.sol.tension[..n];
-        let s = &mut self.run.summary;
         let tc = eval.tension_c;
-        if tc.is_finite() && tc > s.max_tension_c_n {
-            s.max_tension_c_n = tc;
-            s.t_max_tension_c_s = t;
-        }
-        let mut max_t = 0.0_f64;
-        for (k, &tk) in tensions.iter().enumerate() {
-            if !tk.is_finite() {
-                continue;
-            }
-            max_t = max_t.max(tk);
-            let link = &mut state.links[k];
-            if tk > link.peak_tension {
-                link.peak_tension = tk;
-                link.peak_tension_s = t;
-            }
-        }
-        s.max_tension_n = s.max_tension_n.max(max_t);
-        // clearances: the cable's segments but those attached to the platform
+        let max_t = ws.sol.tension[..n]
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .fold(0.0_f64, f64::max);
         let c = model.c_path.eval(t).pos;
         let mut pts = Vec::with_capacity(n + 1);
         pts.push(c);
         pts.extend_from_slice(&ws.pos[..n]);
-        let skip_c: &[usize] = if state.c_mode != CMode::Disconnected {
-            &[0]
-        } else {
-            &[]
-        };
-        s.min_clearance_c_m = s.min_clearance_c_m.min(clearance(&c, &pts, skip_c));
-        if model.tip == TipMode::Track {
-            let release = model.track.eval(model.release_param(t).0).pos;
-            let skip_p = if state.p_connected {
-                vec![n - 1]
-            } else {
-                vec![]
-            };
-            s.min_clearance_p_m = s.min_clearance_p_m.min(clearance(&release, &pts, &skip_p));
-        }
         if !self.record {
             return;
         }
@@ -167,7 +203,12 @@ impl Recorder {
             event: event.to_string(),
         });
         if snapshot {
+            let detached = state.c_mode == CMode::Disconnected;
             for (k, p) in pts.iter().enumerate() {
+                // after disconnection from C the rod Ĉ→P_0 is no cable: the cable starts at P_0
+                if detached && k == 0 {
+                    continue;
+                }
                 let (link_id, origin) = if k == 0 {
                     (-1, "c_point")
                 } else {
@@ -205,7 +246,11 @@ impl Recorder {
                 link_id: l.id as u64,
                 origin: l.origin,
                 released_s: l.released_s,
-                length_m: if k == 0 { state.y[0] } else { l.length },
+                length_m: if k == 0 && state.c_mode != CMode::Disconnected {
+                    state.y[0]
+                } else {
+                    l.length
+                },
                 peak_tension_n: l.peak_tension,
                 peak_tension_s: l.peak_tension_s,
             });

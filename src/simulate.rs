@@ -83,6 +83,10 @@ fn eval_counted(
 /// (the step's own error is ~rtol; a larger drift means the rods are not being held).
 const ROD_DRIFT_LIMIT: f64 = 1e-6;
 
+/// A container that empties within this much cable of a split splits first (a remainder
+/// shorter than a micrometre is no link).
+const SPLIT_SLACK_M: f64 = 1e-6;
+
 /// With `--solver three-pass`, a post-pass residual above this fails the run (health check).
 const THREE_PASS_FAIL_RESIDUAL: f64 = 1e-3;
 
@@ -106,6 +110,9 @@ struct Sim<'m> {
     arrest_impulse: f64,
     arrest_loss: f64,
     progress: Option<indicatif::ProgressBar>,
+    /// Stages of a step that lands on a breakpoint are evaluated at most here, just left of
+    /// it, so the step sees the piece it belongs to (profiles jump in slope at breakpoints).
+    stage_cap: f64,
 }
 
 type Failure = String;
@@ -143,6 +150,7 @@ impl<'m> Sim<'m> {
             arrest_impulse: 0.0,
             arrest_loss: 0.0,
             progress,
+            stage_cap: f64::INFINITY,
         }
     }
 
@@ -170,10 +178,10 @@ impl<'m> Sim<'m> {
         y1: &mut [f64],
         err: &mut [f64],
     ) -> Result<f64, Failure> {
-        let (model, state, solver) = (self.model, &self.state, self.solver);
+        let (model, state, solver, cap) = (self.model, &self.state, self.solver, self.stage_cap);
         let (ws, counters) = (&mut self.ws, &mut self.counters);
         let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
-            eval_counted(model, state, ws, solver, counters, tt, yy, dy).map(|_| ())
+            eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|_| ())
         };
         merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages)
             .map_err(|s| format!("singular configuration near t = {t:.9} s: {}", s.0))?;
@@ -290,7 +298,15 @@ impl<'m> Sim<'m> {
         let model = self.model;
         let sim = &model.sim;
         let t_end = sim.t_end_s;
-        let n = self.state.y.len();
+        // disconnections scheduled at t = 0 happen before anything moves
+        if model.disconnect_c == Some(0.0) {
+            disconnect_c(model, &mut self.state);
+            self.rec.event(0.0, "disconnect_c", &self.state, 0.0);
+        }
+        if model.disconnect_p == Some(0.0) {
+            disconnect_p(&mut self.state);
+            self.rec.event(0.0, "disconnect_p", &self.state, 0.0);
+        }
         // payout decision at t = 0
         if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws)
             .map_err(|s| format!("singular configuration at t = 0: {}", s.0))?
@@ -299,7 +315,7 @@ impl<'m> Sim<'m> {
             self.rec
                 .event(0.0, "payout_start", &self.state, model.tension_limit);
         }
-        let mut f0 = vec![0.0; n];
+        let mut f0 = vec![0.0; self.state.y.len()];
         let y = self.state.y.clone();
         self.e0 = self.eval(0.0, &y, &mut f0)?;
         self.f0 = f0;
@@ -333,19 +349,41 @@ impl<'m> Sim<'m> {
             let landing = t + h_try >= t_stop - 1e-12 * (1.0 + t_stop.abs());
             if landing {
                 h_try = t_stop - t;
+                self.stage_cap = t_stop - t_stop.abs() * 4.0 * f64::EPSILON;
             }
-            let mut drift = self.step(t, &y, h_try, &mut y1, &mut err)?;
-            let en = error_norm(&err, &y, &y1, sim.rtol, sim.atol);
+            // a trial step whose stages hit a singular configuration is rejected like an
+            // inaccurate one; the run fails only if the step size underflows
+            let trial = self.step(t, &y, h_try, &mut y1, &mut err);
+            self.stage_cap = f64::INFINITY;
+            let (mut drift, en) = match trial {
+                Ok(d) => (d, error_norm(&err, &y, &y1, sim.rtol, sim.atol)),
+                Err(reason) if h_try * 0.25 < sim.min_step_s => return Err(reason),
+                Err(_) => (0.0, f64::NAN),
+            };
             if en.is_nan() || en > 1.0 {
                 self.rejected += 1;
-                h = h_try * step_factor(en);
+                h = if en.is_nan() {
+                    h_try * 0.25
+                } else {
+                    h_try * step_factor(en)
+                };
                 if h < sim.min_step_s {
                     return Err(format!("step size underflow at t = {t:.9} s (h = {h:e} s)"));
                 }
                 continue;
             }
             let mut t1 = if landing { t_stop } else { t + h_try };
-            let mut e1 = self.eval(t1, &y1, &mut f1)?;
+            let mut e1 = match self.eval(t1, &y1, &mut f1) {
+                Ok(e) => e,
+                Err(reason) => {
+                    self.rejected += 1;
+                    h = h_try * 0.25;
+                    if h < sim.min_step_s {
+                        return Err(reason);
+                    }
+                    continue;
+                }
+            };
             // state events in (t, t1]
             let mut fired: Vec<(EventKind, f64)> = vec![];
             for kind in EventKind::ALL {
@@ -368,6 +406,8 @@ impl<'m> Sim<'m> {
                     at_breakpoint = false;
                 }
             }
+            // ws holds the accepted end state: its tensions and geometry feed the maxima
+            self.rec.observe(model, &mut self.state, t1, &e1, &self.ws);
             let f0 = self.f0.clone();
             self.record_samples(t, &y, &f0, t1, &y1, &f1)?;
             // accept
@@ -405,10 +445,21 @@ impl<'m> Sim<'m> {
                     time_events.push("disconnect_p");
                 }
             }
-            if !due.is_empty() || !time_events.is_empty() {
+            // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
+            // edge-triggered event missed by rounding, or a jump at an event) decides now
+            let above = self.state.c_mode == CMode::Holding
+                && self.e0.tension_c > model.tension_limit * (1.0 + 1e-9)
+                && self.state.payout_c() < model.container;
+            if !due.is_empty() || !time_events.is_empty() || above {
                 self.apply_events(&due, &time_events)?;
             }
-            h = (h_try * step_factor(en)).max(sim.min_step_s);
+            let h_next = (h_try * step_factor(en)).max(sim.min_step_s);
+            // a step shortened to land on a breakpoint says nothing about the step size after it
+            h = if landing {
+                h_next.max(h.min(sim.max_step_s))
+            } else {
+                h_next
+            };
         }
         Ok(())
     }
@@ -442,7 +493,11 @@ impl<'m> Sim<'m> {
             .map(|k| k.name())
             .chain(time_events.iter().copied())
             .collect();
-        let label = names.join("+");
+        let label = if names.is_empty() {
+            "payout_check".to_string()
+        } else {
+            names.join("+")
+        };
         self.record_now(&format!("before:{label}"))?;
         let fail = |e: EventError| match e {
             EventError::Capacity(c) => {
@@ -457,32 +512,44 @@ impl<'m> Sim<'m> {
             }
             self.rec.event(t, name, &self.state, self.e0.tension_c);
         }
+        let mut split_done = false;
         for &kind in due {
-            match kind {
-                EventKind::ReleaseP => {
-                    if is_active(model, &self.state, kind) {
-                        release_p(model, &mut self.state, &mut self.ws).map_err(fail)?;
-                    }
+            // only what is applied is recorded (a release due at the instant of disconnection
+            // from P, say, is not)
+            let applied = match kind {
+                EventKind::ReleaseP if is_active(model, &self.state, kind) => {
+                    release_p(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                    true
                 }
-                EventKind::SplitC => {
-                    if self.state.c_mode == CMode::Paying {
+                EventKind::SplitC if self.state.c_mode == CMode::Paying => {
+                    split_c(model, &mut self.state).map_err(fail)?;
+                    split_done = true;
+                    true
+                }
+                EventKind::ContainerEmpty if self.state.c_mode == CMode::Paying => {
+                    // exhaustion coinciding with a split: split first, then arrest, even when
+                    // the two roots fall apart (each located split overshoots by ≤ L̇·tol, which
+                    // the payout counts: ~1e−9 m per split), up to a micrometre of cable
+                    let due_split = self.state.y[0]
+                        >= self.state.links[0].length + model.split_length - SPLIT_SLACK_M;
+                    if !split_done && due_split {
                         split_c(model, &mut self.state).map_err(fail)?;
+                        self.rec
+                            .event(t, EventKind::SplitC.name(), &self.state, self.e0.tension_c);
                     }
+                    let a = container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                    self.container_empty_at = Some(t);
+                    self.arrest_impulse += a.impulse_c;
+                    self.arrest_loss += a.dissipated;
+                    true
                 }
-                EventKind::ContainerEmpty => {
-                    if self.state.c_mode == CMode::Paying {
-                        let a =
-                            container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
-                        self.container_empty_at = Some(t);
-                        self.arrest_impulse += a.impulse_c;
-                        self.arrest_loss += a.dissipated;
-                    }
-                }
-                // recorded by the payout decision below
-                EventKind::PayoutStop | EventKind::PayoutStart => continue,
+                // PayoutStop / PayoutStart: recorded by the payout decision below
+                _ => false,
+            };
+            if applied {
+                self.rec
+                    .event(t, kind.name(), &self.state, self.e0.tension_c);
             }
-            self.rec
-                .event(t, kind.name(), &self.state, self.e0.tension_c);
         }
         match decide_payout(model, &mut self.state, &mut self.ws)
             .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))?
@@ -549,11 +616,12 @@ impl<'m> Sim<'m> {
         s.max_three_pass_residual = self.counters.max_residual;
         s.negative_release_speed_steps = self.negative_v_steps;
         s.n_links_end = st.n_links() as u32;
+        // no cable beyond the near field ever (or no P̄): not applicable, null in summary.json
         if !s.min_clearance_c_m.is_finite() {
-            s.min_clearance_c_m = 0.0;
+            s.min_clearance_c_m = f64::NAN;
         }
         if !s.min_clearance_p_m.is_finite() {
-            s.min_clearance_p_m = 0.0;
+            s.min_clearance_p_m = f64::NAN;
         }
         run
     }

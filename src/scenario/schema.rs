@@ -267,6 +267,10 @@ pub struct Simulation {
     pub max_tip_drift_m: f64,
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
+    /// The clearances between the cable and each platform's release point ignore the cable
+    /// within this arc length of that platform's attachment (trivially close), m.
+    #[serde(default = "default_clearance_near_field")]
+    pub clearance_near_field_m: f64,
 }
 
 fn default_output_interval() -> f64 {
@@ -298,6 +302,9 @@ fn default_theta_max() -> f64 {
 }
 fn default_tip_drift_limit() -> f64 {
     1e-3
+}
+fn default_clearance_near_field() -> f64 {
+    5.0
 }
 fn default_max_steps() -> u64 {
     2_000_000

@@ -181,6 +181,10 @@ impl Scenario {
             s.three_pass_max_turning_rad,
         )?;
         positive("simulation.max_tip_drift_m", s.max_tip_drift_m)?;
+        non_negative(
+            "simulation.clearance_near_field_m",
+            s.clearance_near_field_m,
+        )?;
         if s.min_step_s > s.max_step_s {
             return Err(ScenarioError::new(
                 "simulation.min_step_s",
