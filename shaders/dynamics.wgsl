@@ -200,7 +200,9 @@ fn add_bending(d: u32, n: u32) {
     if ei == Real(0.0) && damping == Real(0.0) {
         return;
     }
-    for (var j = 0u; j + 1u < n; j++) {
+    // no couple at the joint of the fictitious rod Ĉ→P_0 after disconnection (loads.rs)
+    let first_joint = select(0u, 1u, deployments[d].c_mode == C_DISCONNECTED);
+    for (var j = first_joint; j + 1u < n; j++) {
         let ua = y_u(d, j);
         let ub = y_u(d, j + 1u);
         let len_a = link_len(d, j);
@@ -636,7 +638,12 @@ fn kinematics(d: u32, n: u32, t: Real) -> Kinematics {
         let len = link_len(d, k);
         p += u * len;
         v += w * len + select(v3_zero(), u * growing_rate, k == 0u);
-        set_ws_force(d, k, gravity * link_mass(d, k) + drag(d, u, link_drag_len(d, k), v));
+        // after disconnection from C the free end's drag is split along link 1 (rhs.rs)
+        var along = u;
+        if k == 0u && dep.c_mode == C_DISCONNECTED && n > 1u {
+            along = y_u(d, 1u);
+        }
+        set_ws_force(d, k, gravity * link_mass(d, k) + drag(d, along, link_drag_len(d, k), v));
     }
     return Kinematics(c, p, v);
 }

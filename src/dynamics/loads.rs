@@ -20,12 +20,19 @@ pub fn drag(model: &Model, u: &Vec3, len: f64, v: &Vec3) -> Vec3 {
 /// Adds the bending forces: energy Σ_j (EI/ℓ_j)(1 − u_j·u_{j+1}), ℓ_j the mean length of the
 /// two links, plus a Rayleigh damping ½(c/ℓ_j)(d/dt u_j·u_{j+1})². Each rod's transverse
 /// generalized force g⊥ becomes +g⊥/L on its end and −g⊥/L on its start (the start of link 0
-/// is Ĉ, whose share the platform absorbs).
-pub fn add_bending(model: &Model, u: &[Vec3], w: &[Vec3], len: &[f64], force: &mut [Vec3]) {
+/// is Ĉ, whose share the platform absorbs). Joints before `first_joint` carry no couple.
+pub fn add_bending(
+    model: &Model,
+    u: &[Vec3],
+    w: &[Vec3],
+    len: &[f64],
+    first_joint: usize,
+    force: &mut [Vec3],
+) {
     if model.bending_stiffness == 0.0 && model.bending_damping == 0.0 {
         return;
     }
-    for j in 0..u.len().saturating_sub(1) {
+    for j in first_joint..u.len().saturating_sub(1) {
         let (ua, ub) = (u[j], u[j + 1]);
         let ell = 0.5 * (len[j] + len[j + 1]);
         let cos = ua.dot(&ub);

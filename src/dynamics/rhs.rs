@@ -126,6 +126,7 @@ pub fn evaluate(
         CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
     };
     // loads
+    let detached = state.c_mode == CMode::Disconnected;
     ws.force.resize(n, Vec3::zeros());
     ws.rod.resize(n, 0.0);
     for k in 0..n {
@@ -134,11 +135,26 @@ pub fn evaluate(
         } else {
             state.links[k].drag_length
         };
-        ws.force[k] = model.gravity * ws.mass[k] + drag(model, &ws.u[k], drag_len, &ws.vel[k]);
+        // After disconnection from C the rod Ĉ→P_0 is fictitious: the free end's drag is split
+        // along the cable's direction there, link 1's.
+        let along = if k == 0 && detached && n > 1 {
+            ws.u[1]
+        } else {
+            ws.u[k]
+        };
+        ws.force[k] = model.gravity * ws.mass[k] + drag(model, &along, drag_len, &ws.vel[k]);
         // velocity part of (a_n − a_{n−1})·u_n (Eq. 5 along u_n): −L|u̇|²
         ws.rod[k] = -ws.len[k] * ws.w[k].norm_squared();
     }
-    add_bending(model, &ws.u, &ws.w, &ws.len, &mut ws.force);
+    // (no bending couple between the fictitious rod Ĉ→P_0 and the cable after disconnection)
+    add_bending(
+        model,
+        &ws.u,
+        &ws.w,
+        &ws.len,
+        usize::from(detached),
+        &mut ws.force,
+    );
 
     // the tip
     let mut info = Evaluation::default();
