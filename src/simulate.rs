@@ -291,6 +291,12 @@ impl<'m> Sim<'m> {
                 side = -1;
             }
         }
+        if tb - ta > tol {
+            return Err(format!(
+                "event {} not located to {tol:e} s within [{ta:.12}, {tb:.12}] s",
+                kind.name()
+            ));
+        }
         Ok(tb)
     }
 
