@@ -132,22 +132,18 @@ pub fn pass_pair(
     let (mut ta, mut tb) = (t0a, t0b);
     let (mut aa, mut ab) = (p.base_accel, p.base_accel);
     let mut turning = 0.0;
+    // slices of length n: the loop's indexing needs no bounds checks
+    let (us, mass, force, rods) = (&p.u[..n], &p.mass[..n], &p.force[..n], &p.rod[..n]);
     for k in 0..n - 1 {
-        let (u, u_next) = (p.u[k], p.u[k + 1]);
+        let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular(
-                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
-            ));
+            return Err(Singular("right-angle kink in the three-pass (u_n·u_{n+1} = 0)"));
         }
         turning += (u_next - u).norm();
         let inv_kink = 1.0 / kink;
-        let (m, f, rod) = (p.mass[k], p.force[k], p.rod[k]);
-        let (rod_a, rod_b) = if k == 0 {
-            (rod + lda, rod + ldb)
-        } else {
-            (rod, rod)
-        };
+        let (m, f, rod) = (mass[k], force[k], rods[k]);
+        let (rod_a, rod_b) = if k == 0 { (rod + lda, rod + ldb) } else { (rod, rod) };
         (ta, aa) = link_step(u, u_next, inv_kink, m, f, rod_a, ta, aa);
         (tb, ab) = link_step(u, u_next, inv_kink, m, f, rod_b, tb, ab);
     }
@@ -173,27 +169,18 @@ pub fn pass(
     let n = p.len();
     let (mut t_prev, lddot) = base_unknowns(p.base, tau);
     let mut a_prev = p.base_accel;
+    let (us, mass, force, rods) = (&p.u[..n], &p.mass[..n], &p.force[..n], &p.rod[..n]);
+    let (tension, accel) = (&mut out.tension[..n], &mut out.accel[..n]);
     for k in 0..n - 1 {
-        let (u, u_next) = (p.u[k], p.u[k + 1]);
+        let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular(
-                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
-            ));
+            return Err(Singular("right-angle kink in the three-pass (u_n·u_{n+1} = 0)"));
         }
-        let rod = p.rod[k] + if k == 0 { lddot } else { 0.0 };
-        let (t_next, a) = link_step(
-            u,
-            u_next,
-            1.0 / kink,
-            p.mass[k],
-            p.force[k],
-            rod,
-            t_prev,
-            a_prev,
-        );
-        out.tension[k] = t_prev;
-        out.accel[k] = a;
+        let rod = rods[k] + if k == 0 { lddot } else { 0.0 };
+        let (t_next, a) = link_step(u, u_next, 1.0 / kink, mass[k], force[k], rod, t_prev, a_prev);
+        tension[k] = t_prev;
+        accel[k] = a;
         a_prev = a;
         t_prev = t_next;
     }
