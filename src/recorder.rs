@@ -87,8 +87,8 @@ impl Recorder {
     }
 
     /// Updates the summary's maxima, the per-link peak tensions and the clearances from an
-    /// evaluation at time t that filled `ws` (kinematics and tensions). Called on every
-    /// accepted step and every sample.
+    /// evaluation at time t that filled `ws` (kinematics and tensions). Called on every sample
+    /// (the output grid and the rows around events).
     pub fn observe(
         &mut self,
         model: &Model,

@@ -412,8 +412,8 @@ impl<'m> Sim<'m> {
                     at_breakpoint = false;
                 }
             }
-            // ws holds the accepted end state: its tensions and geometry feed the maxima
-            self.rec.observe(model, &mut self.state, t1, &e1, &self.ws);
+            // (maxima are taken on the output grid and at events, as issue 3 specifies, so that
+            // they do not depend on where the accepted steps fell)
             let f0 = self.f0.clone();
             self.record_samples(t, &y, &f0, t1, &y1, &f1)?;
             // accept
