@@ -7,6 +7,7 @@ pub mod dynamics;
 pub mod kernels;
 pub mod layout;
 pub mod shader;
+pub mod simulate;
 
 pub use device::{
     ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,

@@ -40,6 +40,15 @@ pub enum Stage {
     Dynamics,
     /// The state-derivative kernel: `evaluate` for every deployment of a batch.
     KernelDynamics,
+    /// `dynamics.wgsl` as the simulate kernel composes it (bindings read_write, y/dy accessors
+    /// on banks, link tensions noted): see `simulate::dynamics_for_simulate`.
+    SimDynamics,
+    /// Mirrors `src/integrate.rs` on the simulate kernel's banks.
+    Integrate,
+    /// Mirrors `src/events.rs` (and the arrest of `src/dynamics/impulse.rs`).
+    Events,
+    /// The simulate kernel: mirrors `src/simulate.rs` and the recorder's summary.
+    Simulate,
 }
 
 impl Stage {
@@ -52,6 +61,10 @@ impl Stage {
             Stage::KernelTrajectory => "kernel_trajectory.wgsl",
             Stage::Dynamics => "dynamics.wgsl",
             Stage::KernelDynamics => "kernel_dynamics.wgsl",
+            Stage::SimDynamics => "dynamics.wgsl (simulate)",
+            Stage::Integrate => "integrate.wgsl",
+            Stage::Events => "events.wgsl",
+            Stage::Simulate => "simulate.wgsl",
         }
     }
 
@@ -64,6 +77,10 @@ impl Stage {
             Stage::KernelTrajectory => include_str!("../../../shaders/kernel_trajectory.wgsl"),
             Stage::Dynamics => include_str!("../../../shaders/dynamics.wgsl"),
             Stage::KernelDynamics => include_str!("../../../shaders/kernel_dynamics.wgsl"),
+            Stage::SimDynamics => super::simulate::dynamics_for_simulate(),
+            Stage::Integrate => include_str!("../../../shaders/integrate.wgsl"),
+            Stage::Events => include_str!("../../../shaders/events.wgsl"),
+            Stage::Simulate => include_str!("../../../shaders/simulate.wgsl"),
         }
     }
 }
@@ -87,11 +104,23 @@ pub const DYNAMICS_KERNEL: &[Stage] = &[
     Stage::KernelDynamics,
 ];
 
+/// The stages of the simulate kernel (whole deployments, `src/backend/gpu/simulate.rs`).
+pub const SIMULATE_KERNEL: &[Stage] = &[
+    Stage::Prelude,
+    Stage::Math,
+    Stage::Trajectory,
+    Stage::SimDynamics,
+    Stage::Integrate,
+    Stage::Events,
+    Stage::Simulate,
+];
+
 /// Every kernel this crate builds (validated by `tests/gpu_shader_validate.rs`).
 pub const ALL_KERNELS: &[(&str, &[Stage], &str)] = &[
     ("math", MATH_KERNEL, "main"),
     ("trajectory", TRAJECTORY_KERNEL, "main"),
     ("dynamics", DYNAMICS_KERNEL, "main"),
+    ("simulate", SIMULATE_KERNEL, "main"),
 ];
 
 const ALIAS_F32: &str = "alias Real = f32;";

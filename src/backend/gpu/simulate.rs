@@ -1,0 +1,827 @@
+//! Host side of the simulate kernel (`shaders/{integrate,events,simulate}.wgsl`): whole
+//! deployments, one GPU invocation each, mirroring [`crate::simulate::simulate`].
+//!
+//! Buffers (every per-deployment array structure-of-arrays, slot s of deployment d at
+//! `[s * n + d]`):
+//! - group 0: the trajectory pools (`layout::TrajectoryPool`);
+//! - group 1 (dynamics.wgsl): `Dims`, the `DeploymentCoeffs` (model parameters and the discrete
+//!   state: n_links, c_mode, p_connected, tip_hint, t), the link data (length, mass, drag length
+//!   per link), the y store (4 banks: y, stage argument, y1, located trial), the dy store (5
+//!   banks: k1 = f0, k2/k5, k3, k4, f1), the solver scratch and the evaluation info;
+//! - group 2 (simulate.wgsl): `SimConstants` (uniform, shared), `SimParams` (per deployment:
+//!   container, split length, disconnections, link schedule, breakpoints, link capacity), the
+//!   output grid, the real and u32 driver state (time, step, counters, summary maxima, status
+//!   and failure reason) and the event log.
+//!
+//! The host loops: each dispatch advances every unfinished deployment by at most
+//! `steps_per_dispatch` step attempts; the driver's whole state stays in the buffers, so the
+//! result does not depend on the chunking. Batches are sized to the adapter's binding limits.
+//!
+//! Links are stored in order from Ĉ; a split at C shifts the links by one slot (O(n), like one
+//! evaluation, once per split) instead of a ring buffer, because dynamics.wgsl indexes links
+//! directly.
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use bytemuck::{Pod, Zeroable};
+
+use super::device::{GpuContext, GpuError};
+use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
+use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, GpuReal};
+use super::shader::{Precision, Stage, SIMULATE_KERNEL};
+use crate::model::Model;
+use crate::output::Summary;
+use crate::state::{State, Y_HEAD, Y_PER_LINK};
+
+/// Banks of the y store and of the dy store (integrate.wgsl).
+pub const N_YBANKS: usize = 4;
+pub const N_FBANKS: usize = 5;
+/// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
+pub const N_SREAL: usize = 19;
+pub const N_SUINT: usize = 13;
+/// Per-deployment table sizes (simulate.wgsl).
+pub const MAX_SCHEDULE: usize = 4;
+pub const MAX_BREAKPOINTS: usize = 16;
+
+const WORKGROUP: usize = 64;
+
+// simulate.wgsl slot numbers the host reads
+const SR_T: usize = 0;
+const SR_PAYOUT_COMMITTED: usize = 2;
+const SR_MAX_TIP_DRIFT: usize = 4;
+const SR_MAX_ROD_DRIFT: usize = 5;
+const SR_PAYOUT_START: usize = 6;
+const SR_CONTAINER_EMPTY: usize = 7;
+const SR_ARREST_IMPULSE: usize = 8;
+const SR_ARREST_LOSS: usize = 9;
+const SR_MAX_TENSION_C: usize = 10;
+const SR_T_MAX_TENSION_C: usize = 11;
+const SR_MAX_TENSION: usize = 12;
+const SR_MIN_CLEAR_C: usize = 13;
+const SR_MIN_CLEAR_P: usize = 14;
+const SR_MAX_TURNING: usize = 15;
+const SR_MAX_RESIDUAL: usize = 16;
+const SR_FAIL_T: usize = 17;
+const SR_FAIL_X: usize = 18;
+const SU_STATUS: usize = 0;
+const SU_REASON: usize = 1;
+const SU_STEPS: usize = 2;
+const SU_REJECTED: usize = 3;
+const SU_RHS_EVALS: usize = 4;
+const SU_THREE_PASS: usize = 5;
+const SU_STABLE: usize = 6;
+const SU_NEGATIVE_V: usize = 7;
+const SU_RELEASED_P: usize = 8;
+const SU_RELEASED_C: usize = 9;
+const SU_EVENTS: usize = 11;
+const SU_FAIL_DETAIL: usize = 12;
+const ST_OK: u32 = 2;
+const ST_FAILED: u32 = 3;
+
+/// Names of the recorded event kinds (events.wgsl `EV_*`, `REC_*`), as the CPU records them.
+pub const EVENT_NAMES: [&str; 8] = [
+    "release_p",
+    "split_c",
+    "container_empty",
+    "payout_stop",
+    "payout_start",
+    "payout_freeze",
+    "disconnect_c",
+    "disconnect_p",
+];
+
+/// `dynamics.wgsl` as the simulate kernel needs it: its group-1 bindings read_write (the
+/// driver updates the discrete state, the link data and y between evaluations), its y and dy
+/// accessors offset by the private bank offsets `y_bank` / `dy_bank` (integrate.wgsl), and
+/// every link tension of the final solve noted by `sim_note_tension` (the recorder's max_t).
+/// Each rewrite must match exactly once; otherwise the returned source carries a line naming
+/// the missing pattern, which fails naga validation (tests/gpu_shader_validate.rs).
+pub fn dynamics_for_simulate() -> &'static str {
+    static SOURCE: OnceLock<String> = OnceLock::new();
+    SOURCE.get_or_init(|| {
+        let mut s = Stage::Dynamics.source().to_string();
+        let rewrites: [(&str, &str); 8] = [
+            (
+                "var<storage, read> deployments:",
+                "var<storage, read_write> deployments:",
+            ),
+            (
+                "var<storage, read> link_data:",
+                "var<storage, read_write> link_data:",
+            ),
+            ("var<storage, read> y_in:", "var<storage, read_write> y_in:"),
+            (
+                "return y_in[soa(slot, d)];",
+                "return y_in[soa(y_bank + slot, d)];",
+            ),
+            (
+                "dy_out[soa(slot, d)] = v;",
+                "dy_out[soa(dy_bank + slot, d)] = v;",
+            ),
+            (
+                "        t_prev = t_next;\n",
+                "        t_prev = t_next;\n        if write {\n            sim_note_tension(t_next);\n        }\n",
+            ),
+            (
+                "        t_k = t_next;\n",
+                "        t_k = t_next;\n        sim_note_tension(t_next);\n",
+            ),
+            (
+                "fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {\n",
+                "fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {\n    sim_max_t = Real(0.0);\n",
+            ),
+        ];
+        for (from, to) in rewrites {
+            if s.matches(from).count() != 1 {
+                return format!(
+                    "simulate kernel: dynamics.wgsl no longer has exactly one `{}` to rewrite (src/backend/gpu/simulate.rs)\n",
+                    from.trim()
+                );
+            }
+            s = s.replacen(from, to, 1);
+        }
+        s
+    })
+}
+
+/// WGSL `SimConstants` (uniform): shared by every deployment of a batch.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConstants<R> {
+    pub n_samples: u32,
+    pub max_events: u32,
+    pub steps_per_dispatch: u32,
+    pub max_steps: u32,
+    pub rtol: R,
+    pub atol: R,
+    pub event_tol: R,
+    pub initial_step: R,
+    pub min_step: R,
+    pub max_step: R,
+    pub t_end: R,
+    pub max_tip_drift: R,
+}
+
+/// WGSL `SimParams`: the per-deployment model data `DeploymentCoeffs` does not carry.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimParams<R> {
+    pub max_links: u32,
+    pub n_schedule: u32,
+    pub n_breakpoints: u32,
+    pub flags: u32,
+    pub container: R,
+    pub split_length: R,
+    pub disconnect_c: R,
+    pub disconnect_p: R,
+    pub schedule: [R; 2 * MAX_SCHEDULE],
+    pub breakpoints: [R; MAX_BREAKPOINTS],
+}
+
+// SAFETY: repr(C), 16 bytes of u32 then an even number of reals: no padding in either
+// precision (sizes asserted below).
+unsafe impl<R: GpuReal> Zeroable for SimConstants<R> {}
+unsafe impl<R: GpuReal> Pod for SimConstants<R> {}
+unsafe impl<R: GpuReal> Zeroable for SimParams<R> {}
+unsafe impl<R: GpuReal> Pod for SimParams<R> {}
+
+const _: () = {
+    use std::mem::size_of;
+    assert!(size_of::<SimConstants<f64>>() == 16 + 8 * 8);
+    assert!(size_of::<SimConstants<f32>>() == 16 + 4 * 8);
+    assert!(size_of::<SimParams<f64>>() == 16 + 8 * 28);
+    assert!(size_of::<SimParams<f32>>() == 16 + 4 * 28);
+};
+
+fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
+    let r = S::from_f64;
+    SimConstants {
+        n_samples: c.n_samples,
+        max_events: c.max_events,
+        steps_per_dispatch: c.steps_per_dispatch,
+        max_steps: c.max_steps,
+        rtol: r(c.rtol),
+        atol: r(c.atol),
+        event_tol: r(c.event_tol),
+        initial_step: r(c.initial_step),
+        min_step: r(c.min_step),
+        max_step: r(c.max_step),
+        t_end: r(c.t_end),
+        max_tip_drift: r(c.max_tip_drift),
+    }
+}
+
+fn cast_params<S: GpuReal>(p: &SimParams<f64>) -> SimParams<S> {
+    let r = S::from_f64;
+    SimParams {
+        max_links: p.max_links,
+        n_schedule: p.n_schedule,
+        n_breakpoints: p.n_breakpoints,
+        flags: p.flags,
+        container: r(p.container),
+        split_length: r(p.split_length),
+        disconnect_c: r(p.disconnect_c),
+        disconnect_p: r(p.disconnect_p),
+        schedule: p.schedule.map(r),
+        breakpoints: p.breakpoints.map(r),
+    }
+}
+
+/// Options of a GPU batch.
+#[derive(Debug, Clone)]
+pub struct GpuSimOptions {
+    pub precision: Precision,
+    /// Step attempts per deployment per dispatch (bounds a dispatch's duration).
+    pub steps_per_dispatch: u32,
+    /// Link capacity of the buffers; `None`: the largest `simulation.max_links` of the batch.
+    /// A deployment needing more fails with "link capacity exceeded".
+    pub link_capacity: Option<usize>,
+    /// Events kept per deployment (all are counted).
+    pub max_events: usize,
+    /// Deployments per batch at most (`None`: as many as the binding limits allow).
+    pub max_batch: Option<usize>,
+    pub progress: bool,
+}
+
+impl Default for GpuSimOptions {
+    fn default() -> Self {
+        GpuSimOptions {
+            precision: Precision::F64,
+            steps_per_dispatch: 64,
+            link_capacity: None,
+            max_events: 512,
+            max_batch: None,
+            progress: false,
+        }
+    }
+}
+
+/// One recorded event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpuEvent {
+    pub t_s: f64,
+    pub kind: &'static str,
+}
+
+/// What the kernel produced for one deployment.
+#[derive(Debug, Clone, Default)]
+pub struct GpuRun {
+    /// The CPU's `Summary` fields; `wall_s` is the batch's wall time shared equally.
+    pub summary: Summary,
+    /// The first `max_events` events (`summary.events` counts all of them).
+    pub events: Vec<GpuEvent>,
+    /// Dispatches of the batch this deployment ran in.
+    pub dispatches: u32,
+}
+
+/// Bytes of device memory per deployment for a link capacity (all buffers of a batch but the
+/// shared trajectory pools and output grid).
+pub fn memory_per_deployment(
+    precision: Precision,
+    link_capacity: usize,
+    max_events: usize,
+) -> usize {
+    let r = precision.bytes();
+    let ys = Y_HEAD + Y_PER_LINK * link_capacity;
+    let reals =
+        (N_YBANKS + N_FBANKS) * ys + (3 + WS_PER_LINK) * link_capacity + N_SREAL + 2 * max_events;
+    let fixed = match precision {
+        Precision::F64 => {
+            std::mem::size_of::<DeploymentCoeffs<f64>>()
+                + std::mem::size_of::<EvalInfo<f64>>()
+                + std::mem::size_of::<SimParams<f64>>()
+        }
+        Precision::F32 => {
+            std::mem::size_of::<DeploymentCoeffs<f32>>()
+                + std::mem::size_of::<EvalInfo<f32>>()
+                + std::mem::size_of::<SimParams<f32>>()
+        }
+    };
+    reals * r + 4 * N_SUINT + fixed
+}
+
+fn layout_err(msg: String) -> GpuError {
+    GpuError::Layout(msg)
+}
+
+/// The output grid and snapshot times, as `Recorder::new` builds them.
+pub fn sample_times(model: &Model) -> Vec<f64> {
+    let dt = model.sim.output_interval_s;
+    let t_end = model.sim.t_end_s;
+    let mut samples: Vec<f64> = (0..)
+        .map(|k| k as f64 * dt)
+        .take_while(|&t| t <= t_end * (1.0 + 1e-12))
+        .map(|t| t.min(t_end))
+        .collect();
+    for &t in model.sim.snapshot_times_s.iter().filter(|&&t| t <= t_end) {
+        if !samples.iter().any(|&s| (s - t).abs() <= 1e-12 * (1.0 + t)) {
+            samples.push(t);
+        }
+    }
+    samples.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    samples
+}
+
+fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConstants<f64> {
+    let s = &model.sim;
+    SimConstants {
+        n_samples: n_samples as u32,
+        max_events: opts.max_events as u32,
+        steps_per_dispatch: opts.steps_per_dispatch.max(1),
+        max_steps: s.max_steps.min(u32::MAX as u64) as u32,
+        rtol: s.rtol,
+        atol: s.atol,
+        event_tol: s.event_time_tol_s,
+        initial_step: s.initial_step_s,
+        min_step: s.min_step_s,
+        max_step: s.max_step_s,
+        t_end: s.t_end_s,
+        max_tip_drift: s.max_tip_drift_m,
+    }
+}
+
+fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError> {
+    if model.schedule.is_empty() || model.schedule.len() > MAX_SCHEDULE {
+        return Err(layout_err(format!(
+            "deployment {d}: a link schedule of {} entries; the kernel takes 1 to {MAX_SCHEDULE}",
+            model.schedule.len()
+        )));
+    }
+    if model.breakpoints.len() > MAX_BREAKPOINTS {
+        return Err(layout_err(format!(
+            "deployment {d}: {} breakpoints; the kernel takes at most {MAX_BREAKPOINTS}",
+            model.breakpoints.len()
+        )));
+    }
+    let mut p = SimParams::<f64>::zeroed();
+    p.max_links = model.sim.max_links.min(u32::MAX as usize) as u32;
+    p.n_schedule = model.schedule.len() as u32;
+    p.n_breakpoints = model.breakpoints.len() as u32;
+    p.container = model.container;
+    p.split_length = model.split_length;
+    if let Some(t) = model.disconnect_c {
+        p.flags |= 1;
+        p.disconnect_c = t;
+    }
+    if let Some(t) = model.disconnect_p {
+        p.flags |= 2;
+        p.disconnect_p = t;
+    }
+    for (i, &(count, len)) in model.schedule.iter().enumerate() {
+        p.schedule[2 * i] = count as f64;
+        p.schedule[2 * i + 1] = len;
+    }
+    p.breakpoints[..model.breakpoints.len()].copy_from_slice(&model.breakpoints);
+    Ok(p)
+}
+
+/// The settings every deployment of one kernel batch must share (the uniform).
+fn same_settings(a: &Model, b: &Model) -> bool {
+    let (x, y) = (&a.sim, &b.sim);
+    x.t_end_s == y.t_end_s
+        && x.output_interval_s == y.output_interval_s
+        && x.snapshot_times_s == y.snapshot_times_s
+        && x.rtol == y.rtol
+        && x.atol == y.atol
+        && x.event_time_tol_s == y.event_time_tol_s
+        && x.initial_step_s == y.initial_step_s
+        && x.min_step_s == y.min_step_s
+        && x.max_step_s == y.max_step_s
+        && x.max_tip_drift_m == y.max_tip_drift_m
+        && x.max_steps == y.max_steps
+}
+
+fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
+    bytemuck::cast_slice(v).to_vec()
+}
+
+/// Simulates every model on the device; the runs come back in order. Deployments that fail
+/// in the kernel have status "failed" and a reason, as on the CPU; a packing or device error
+/// fails the whole call.
+pub fn simulate_batch(
+    ctx: &GpuContext,
+    models: &[&Model],
+    opts: &GpuSimOptions,
+) -> Result<Vec<GpuRun>, GpuError> {
+    if models.is_empty() {
+        return Ok(vec![]);
+    }
+    if let Some(m) = models.iter().find(|m| !same_settings(models[0], m)) {
+        return Err(layout_err(format!(
+            "the deployments of one GPU batch must share the [simulation] settings but max_links and solver ({} differs)",
+            m.scenario.name
+        )));
+    }
+    let capacity = opts
+        .link_capacity
+        .unwrap_or_else(|| models.iter().map(|m| m.sim.max_links).max().unwrap_or(1))
+        .max(1);
+    let limits = ctx.device.limits();
+    let real = opts.precision.bytes() as u64;
+    let ys = (Y_HEAD + Y_PER_LINK * capacity) as u64;
+    // the largest per-deployment buffer is the dy store
+    let largest = N_FBANKS as u64 * ys * real;
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let by_limits = (binding / largest).max(1) as usize;
+    let by_dispatch = limits.max_compute_workgroups_per_dimension as usize * WORKGROUP;
+    let batch = by_limits
+        .min(by_dispatch)
+        .min(opts.max_batch.unwrap_or(usize::MAX))
+        .max(1);
+    if largest > binding {
+        return Err(layout_err(format!(
+            "one deployment at link capacity {capacity} needs {largest} bytes in one binding; the adapter allows {binding}"
+        )));
+    }
+    let pipeline = ctx.compute_pipeline("simulate", SIMULATE_KERNEL, opts.precision, "main")?;
+    let mut out = Vec::with_capacity(models.len());
+    for chunk in models.chunks(batch) {
+        out.extend(run_chunk(ctx, &pipeline, chunk, capacity, opts)?);
+    }
+    Ok(out)
+}
+
+fn run_chunk(
+    ctx: &GpuContext,
+    pipeline: &wgpu::ComputePipeline,
+    models: &[&Model],
+    capacity: usize,
+    opts: &GpuSimOptions,
+) -> Result<Vec<GpuRun>, GpuError> {
+    let started = Instant::now();
+    let precision = opts.precision;
+    let n = models.len();
+    let states: Vec<State> = models.iter().map(|m| State::initial(m)).collect();
+    for (d, s) in states.iter().enumerate() {
+        if s.n_links() > capacity {
+            return Err(layout_err(format!(
+                "deployment {d} starts with {} links, above the link capacity {capacity}",
+                s.n_links()
+            )));
+        }
+    }
+    let inputs: Vec<DeploymentInput> = models
+        .iter()
+        .zip(&states)
+        .map(|(m, s)| DeploymentInput {
+            model: m,
+            state: s,
+            t: 0.0,
+            y: &s.y,
+        })
+        .collect();
+    let packed = RhsBatch::pack(&inputs, capacity)?;
+    let samples = sample_times(models[0]);
+    let consts = constants(models[0], samples.len(), opts);
+    let params: Vec<SimParams<f64>> = models
+        .iter()
+        .enumerate()
+        .map(|(d, m)| params(m, d))
+        .collect::<Result<_, _>>()?;
+    let (dep_bytes, consts_bytes, params_bytes) = match precision {
+        Precision::F64 => (
+            bytes_of_pods(&packed.deployments),
+            bytemuck::bytes_of(&consts).to_vec(),
+            bytes_of_pods(&params),
+        ),
+        Precision::F32 => (
+            bytes_of_pods(
+                &packed
+                    .deployments
+                    .iter()
+                    .map(|c| c.cast::<f32>())
+                    .collect::<Vec<_>>(),
+            ),
+            bytemuck::bytes_of(&cast_constants::<f32>(&consts)).to_vec(),
+            bytes_of_pods(&params.iter().map(cast_params::<f32>).collect::<Vec<_>>()),
+        ),
+    };
+    let real = precision.bytes() as u64;
+    let ys = Y_HEAD + Y_PER_LINK * capacity;
+    let nn = n as u64;
+    // the y store: bank 0 is the packed initial y (same SoA layout), the others zero
+    let mut y_store = packed.y.clone();
+    y_store.resize(N_YBANKS * ys * n, 0.0);
+    let pool_bytes = packed.pool.to_bytes(precision);
+    let pool: Vec<wgpu::Buffer> = pool_bytes
+        .iter()
+        .zip(["profiles", "splines", "paths", "tracks"])
+        .map(|(b, l)| ctx.storage_buffer(l, b, false))
+        .collect();
+    let dims = Dims {
+        n_deployments: n as u32,
+        max_links: capacity as u32,
+        pad: [0; 2],
+    };
+    let info_size = match precision {
+        Precision::F64 => std::mem::size_of::<EvalInfo<f64>>(),
+        Precision::F32 => std::mem::size_of::<EvalInfo<f32>>(),
+    } as u64;
+    let dims_buf = ctx.uniform_buffer("dims", bytemuck::bytes_of(&dims));
+    let dep_buf = ctx.storage_buffer("deployments", &dep_bytes, true);
+    let link_buf = ctx.storage_buffer(
+        "link_data",
+        &reals_to_bytes(precision, &packed.link_data),
+        true,
+    );
+    let y_buf = ctx.storage_buffer("y_store", &reals_to_bytes(precision, &y_store), true);
+    drop(y_store);
+    let dy_buf = ctx.output_buffer("dy_store", (N_FBANKS * ys) as u64 * nn * real);
+    let ws_buf = ctx.output_buffer("ws", (WS_PER_LINK * capacity) as u64 * nn * real);
+    let info_buf = ctx.output_buffer("info", info_size * nn);
+    let consts_buf = ctx.uniform_buffer("sim_constants", &consts_bytes);
+    let params_buf = ctx.storage_buffer("sim_params", &params_bytes, false);
+    let samples_buf =
+        ctx.storage_buffer("sample_times", &reals_to_bytes(precision, &samples), false);
+    let sreal_buf = ctx.output_buffer("sreal", N_SREAL as u64 * nn * real);
+    let suint_buf = ctx.output_buffer("suint", N_SUINT as u64 * nn * 4);
+    let events_buf =
+        ctx.output_buffer("event_log", (2 * opts.max_events.max(1)) as u64 * nn * real);
+
+    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
+    let groups: [&[&wgpu::Buffer]; 3] = [
+        &pool_refs,
+        &[
+            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+        ],
+        &[
+            &consts_buf,
+            &params_buf,
+            &samples_buf,
+            &sreal_buf,
+            &suint_buf,
+            &events_buf,
+        ],
+    ];
+    let bind_groups: Vec<wgpu::BindGroup> = groups
+        .iter()
+        .enumerate()
+        .map(|(g, buffers)| {
+            let entries: Vec<wgpu::BindGroupEntry> = buffers
+                .iter()
+                .enumerate()
+                .map(|(b, buf)| wgpu::BindGroupEntry {
+                    binding: b as u32,
+                    resource: buf.as_entire_binding(),
+                })
+                .collect();
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("simulate"),
+                layout: &pipeline.get_bind_group_layout(g as u32),
+                entries: &entries,
+            })
+        })
+        .collect();
+    let workgroups = n.div_ceil(WORKGROUP) as u32;
+    let progress = opts.progress.then(|| {
+        let pb = indicatif::ProgressBar::new(n as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} GPU: {pos}/{len} deployments done [{elapsed_precise}] {msg}",
+            )
+            .unwrap(),
+        );
+        pb
+    });
+    // every dispatch makes ≥ 1 step attempt for each running deployment
+    let max_dispatches = consts.max_steps as u64 / consts.steps_per_dispatch as u64 + 2;
+    let mut dispatches = 0u32;
+    loop {
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipeline);
+            for (g, bg) in bind_groups.iter().enumerate() {
+                pass.set_bind_group(g as u32, bg, &[]);
+            }
+            pass.dispatch_workgroups(workgroups, 1, 1);
+        }
+        ctx.queue.submit([encoder.finish()]);
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Device {
+                stage: "simulate dispatch".into(),
+                message: err.to_string(),
+            });
+        }
+        dispatches += 1;
+        // SU_STATUS is slot 0: the first n words
+        let status = read_buffer(ctx, &suint_buf, 0, 4 * nn)?;
+        let status: Vec<u32> = bytemuck::pod_collect_to_vec(&status);
+        let done = status
+            .iter()
+            .filter(|&&s| s == ST_OK || s == ST_FAILED)
+            .count();
+        if let Some(pb) = &progress {
+            pb.set_position(done as u64);
+            pb.set_message(format!("{dispatches} dispatches"));
+        }
+        if done == n {
+            break;
+        }
+        if dispatches as u64 > max_dispatches {
+            return Err(GpuError::Device {
+                stage: "simulate".into(),
+                message: format!(
+                    "{} deployments still running after {dispatches} dispatches",
+                    n - done
+                ),
+            });
+        }
+    }
+    if let Some(pb) = &progress {
+        pb.finish_and_clear();
+    }
+    let sreal = reals_from_bytes(
+        precision,
+        &read_buffer(ctx, &sreal_buf, 0, sreal_buf.size())?,
+    );
+    let suint: Vec<u32> =
+        bytemuck::pod_collect_to_vec(&read_buffer(ctx, &suint_buf, 0, suint_buf.size())?);
+    let log = reals_from_bytes(
+        precision,
+        &read_buffer(ctx, &events_buf, 0, events_buf.size())?,
+    );
+    // the final discrete state: n_links, c_mode; link 0's nominal length; y[0]
+    let deps = read_deployments(ctx, &dep_buf, precision, n)?;
+    let link0 = reals_from_bytes(precision, &read_buffer(ctx, &link_buf, 0, nn * real)?);
+    let y0 = reals_from_bytes(precision, &read_buffer(ctx, &y_buf, 0, nn * real)?);
+    let wall = started.elapsed().as_secs_f64() / n as f64;
+    let mut runs = Vec::with_capacity(n);
+    for d in 0..n {
+        let r = |s: usize| sreal[s * n + d];
+        let u = |s: usize| suint[s * n + d];
+        let model = models[d];
+        let mut s = Summary::default();
+        let status = u(SU_STATUS);
+        if status == ST_OK {
+            s.status = "ok".into();
+        } else {
+            s.status = "failed".into();
+            s.reason = failure_reason(
+                u(SU_REASON),
+                u(SU_FAIL_DETAIL),
+                r(SR_FAIL_T),
+                r(SR_FAIL_X),
+                model,
+                capacity,
+            );
+        }
+        s.t_end_s = r(SR_T);
+        s.payout_start_s = (r(SR_PAYOUT_START) >= 0.0).then(|| r(SR_PAYOUT_START));
+        s.container_empty_s = (r(SR_CONTAINER_EMPTY) >= 0.0).then(|| r(SR_CONTAINER_EMPTY));
+        let (n_links, c_mode) = deps[d];
+        s.payout_c_m = if c_mode == 1 {
+            r(SR_PAYOUT_COMMITTED) + (y0[d] - link0[d]).max(0.0)
+        } else {
+            r(SR_PAYOUT_COMMITTED)
+        };
+        s.links_c = u(SU_RELEASED_C);
+        s.links_p = u(SU_RELEASED_P);
+        s.max_tension_c_n = r(SR_MAX_TENSION_C);
+        s.t_max_tension_c_s = r(SR_T_MAX_TENSION_C);
+        s.max_tension_n = r(SR_MAX_TENSION);
+        s.arrest_impulse_n_s = r(SR_ARREST_IMPULSE);
+        s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
+        s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
+        let clear = |v: f64| if v.is_finite() && v < 1e38 { v } else { 0.0 };
+        s.min_clearance_p_m = clear(r(SR_MIN_CLEAR_P));
+        s.min_clearance_c_m = clear(r(SR_MIN_CLEAR_C));
+        s.max_tip_drift_m = r(SR_MAX_TIP_DRIFT);
+        s.max_rod_drift = r(SR_MAX_ROD_DRIFT);
+        s.steps = u(SU_STEPS) as u64;
+        s.rejected_steps = u(SU_REJECTED) as u64;
+        s.rhs_evals = u(SU_RHS_EVALS) as u64;
+        s.three_pass_solves = u(SU_THREE_PASS) as u64;
+        s.stable_solves = u(SU_STABLE) as u64;
+        s.max_turning_rad = r(SR_MAX_TURNING);
+        s.max_three_pass_residual = r(SR_MAX_RESIDUAL);
+        s.negative_release_speed_steps = u(SU_NEGATIVE_V) as u64;
+        s.n_links_end = n_links;
+        s.events = u(SU_EVENTS);
+        s.wall_s = wall;
+        let kept = (s.events as usize).min(opts.max_events);
+        let events = (0..kept)
+            .map(|k| GpuEvent {
+                kind: EVENT_NAMES
+                    .get(log[(2 * k) * n + d] as usize)
+                    .copied()
+                    .unwrap_or("unknown"),
+                t_s: log[(2 * k + 1) * n + d],
+            })
+            .collect();
+        runs.push(GpuRun {
+            summary: s,
+            events,
+            dispatches,
+        });
+    }
+    Ok(runs)
+}
+
+fn failure_reason(
+    code: u32,
+    detail: u32,
+    t: f64,
+    x: f64,
+    model: &Model,
+    capacity: usize,
+) -> String {
+    let singular = |what: &str| format!("singular configuration at t = {t:.9} s: {what}");
+    match code {
+        1 => singular(match detail {
+            1 => "right-angle kink (u_n·u_{n+1} = 0) in the three-pass",
+            2 => "three-pass slope D(τ2) = D(τ1)",
+            3 => "three-pass produced a non-finite base force",
+            4 => "zero pivot in the stable solve (constraints redundant)",
+            100 => "released link perpendicular to TP (Eq. 42 denominator Y = 0)",
+            _ => "unknown",
+        }),
+        2 => format!(
+            "link capacity exceeded at t = {t:.9} s (simulation.max_links = {})",
+            model.sim.max_links.min(capacity)
+        ),
+        3 => format!("step size underflow at t = {t:.9} s (h = {x:e} s)"),
+        4 => format!(
+            "step limit simulation.max_steps = {} reached",
+            model.sim.max_steps
+        ),
+        5 => format!("non-finite state at t = {t:.9} s"),
+        6 => format!(
+            "health check: rod-length drift {x:.3e} in one step at t = {t:.9} s (limit 1e-6)"
+        ),
+        7 => format!(
+            "health check: the tip left TP by {x:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {:e})",
+            model.sim.max_tip_drift_m
+        ),
+        8 => singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"),
+        _ => format!("the GPU kernel stopped with reason code {code}"),
+    }
+}
+
+/// (n_links, c_mode) per deployment from the deployments buffer.
+fn read_deployments(
+    ctx: &GpuContext,
+    buf: &wgpu::Buffer,
+    precision: Precision,
+    n: usize,
+) -> Result<Vec<(u32, u32)>, GpuError> {
+    let bytes = read_buffer(ctx, buf, 0, buf.size())?;
+    Ok(match precision {
+        Precision::F64 => bytemuck::pod_collect_to_vec::<u8, DeploymentCoeffs<f64>>(
+            &bytes[..n * std::mem::size_of::<DeploymentCoeffs<f64>>()],
+        )
+        .iter()
+        .map(|c| (c.n_links, c.c_mode))
+        .collect(),
+        Precision::F32 => bytemuck::pod_collect_to_vec::<u8, DeploymentCoeffs<f32>>(
+            &bytes[..n * std::mem::size_of::<DeploymentCoeffs<f32>>()],
+        )
+        .iter()
+        .map(|c| (c.n_links, c.c_mode))
+        .collect(),
+    })
+}
+
+/// Copies `size` bytes of `buf` from `offset` back to the host.
+fn read_buffer(
+    ctx: &GpuContext,
+    buf: &wgpu::Buffer,
+    offset: u64,
+    size: u64,
+) -> Result<Vec<u8>, GpuError> {
+    let dev_err = |message: String| GpuError::Device {
+        stage: "simulate readback".into(),
+        message,
+    };
+    let size = size.div_ceil(4) * 4;
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("simulate readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buf, offset, &staging, 0, size);
+    ctx.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| dev_err(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| dev_err(e.to_string()))?
+        .map_err(|e| dev_err(e.to_string()))?;
+    let bytes = staging
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|e| dev_err(e.to_string()))?
+        .to_vec();
+    staging.unmap();
+    Ok(bytes)
+}

@@ -1,0 +1,204 @@
+//! The simulate kernel (`shaders/simulate.wgsl`, whole deployments one per invocation) against
+//! the CPU reference `cablesweep::simulate::simulate` on the same inputs.
+//!
+//! f64 tolerances: the kernel and the CPU run the same algorithm, but lavapipe computes
+//! `fma`-free and the math functions are our own (≤ 4 ulp), so accepted steps differ in the
+//! last bits and event times move within the event tolerance. Hence: the same event sequence
+//! and counts, event times within 100 × `event_time_tol_s`, summary metrics within 100 × rtol
+//! relative (with an absolute floor of 100 × atol for values near zero). Maxima are taken on
+//! the output grid on both sides, so they do not depend on where the steps fell.
+
+use cablesweep::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
+use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision};
+use cablesweep::model::Model;
+use cablesweep::output::Run;
+use cablesweep::scenario::Scenario;
+use cablesweep::simulate::{simulate, RunOptions};
+
+#[derive(Clone, Copy)]
+struct Variant {
+    t_end: f64,
+    wind: [f64; 3],
+    tension_limit: f64,
+    container: f64,
+    disconnect_c: Option<f64>,
+    disconnect_p: Option<f64>,
+    max_links: usize,
+}
+
+const BASE: Variant = Variant {
+    t_end: 0.25,
+    wind: [20.0, 0.0, 20.0],
+    tension_limit: 40.0,
+    container: 60.0,
+    disconnect_c: None,
+    disconnect_p: None,
+    max_links: 512,
+};
+
+fn model(v: Variant) -> Model {
+    let mut sc = Scenario::paper_example();
+    sc.simulation.t_end_s = v.t_end;
+    sc.simulation.snapshot_times_s.clear();
+    sc.simulation.max_links = v.max_links;
+    sc.environment.wind.vector_mps = Some(v.wind);
+    sc.platform_c.tension_limit_n = v.tension_limit;
+    sc.platform_c.container_m = v.container;
+    sc.events.disconnect_c_s = v.disconnect_c;
+    sc.events.disconnect_p_s = v.disconnect_p;
+    Model::new(&sc).expect("model")
+}
+
+fn gpu(ctx: &GpuContext, models: &[Model], steps_per_dispatch: u32) -> Vec<GpuRun> {
+    let refs: Vec<&Model> = models.iter().collect();
+    let opts = GpuSimOptions {
+        precision: Precision::F64,
+        steps_per_dispatch,
+        ..Default::default()
+    };
+    simulate_batch(ctx, &refs, &opts).expect("simulate_batch")
+}
+
+fn cpu(m: &Model) -> Run {
+    simulate(m, &RunOptions::default())
+}
+
+/// Compares one deployment; returns the worst relative metric error and event-time error.
+fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
+    let (cs, gs) = (&c.summary, &g.summary);
+    assert_eq!(
+        cs.status, gs.status,
+        "{label}: status ({} / {})",
+        cs.reason, gs.reason
+    );
+    let cpu_events: Vec<&str> = c.events.iter().map(|e| e.kind.as_str()).collect();
+    let gpu_events: Vec<&str> = g.events.iter().map(|e| e.kind).collect();
+    assert_eq!(cpu_events, gpu_events, "{label}: event sequence");
+    assert_eq!(cs.events, gs.events, "{label}: events");
+    assert_eq!(cs.links_c, gs.links_c, "{label}: links_c");
+    assert_eq!(cs.links_p, gs.links_p, "{label}: links_p");
+    assert_eq!(cs.n_links_end, gs.n_links_end, "{label}: n_links_end");
+    let tol_t = 100.0 * m.sim.event_time_tol_s;
+    let mut worst_t: f64 = 0.0;
+    for (a, b) in c.events.iter().zip(&g.events) {
+        let dt = (a.t_s - b.t_s).abs();
+        worst_t = worst_t.max(dt);
+        assert!(
+            dt <= tol_t,
+            "{label}: {} at {} vs {} (tol {tol_t})",
+            a.kind,
+            a.t_s,
+            b.t_s
+        );
+    }
+    let rtol = 100.0 * m.sim.rtol;
+    let floor = 100.0 * m.sim.atol;
+    let mut worst: f64 = 0.0;
+    let mut check = |name: &str, a: f64, b: f64| {
+        let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+        worst = worst.max(err);
+        assert!(
+            err <= rtol,
+            "{label}: {name}: cpu {a} gpu {b} (rel {err:e}, tol {rtol:e})"
+        );
+    };
+    check("t_end_s", cs.t_end_s, gs.t_end_s);
+    check("payout_c_m", cs.payout_c_m, gs.payout_c_m);
+    check("payout_p_m", cs.payout_p_m, gs.payout_p_m);
+    check("max_tension_c_n", cs.max_tension_c_n, gs.max_tension_c_n);
+    check("max_tension_n", cs.max_tension_n, gs.max_tension_n);
+    check(
+        "arrest_impulse_n_s",
+        cs.arrest_impulse_n_s,
+        gs.arrest_impulse_n_s,
+    );
+    check(
+        "arrest_energy_loss_j",
+        cs.arrest_energy_loss_j,
+        gs.arrest_energy_loss_j,
+    );
+    check(
+        "min_clearance_p_m",
+        cs.min_clearance_p_m,
+        gs.min_clearance_p_m,
+    );
+    check(
+        "min_clearance_c_m",
+        cs.min_clearance_c_m,
+        gs.min_clearance_c_m,
+    );
+    check("max_turning_rad", cs.max_turning_rad, gs.max_turning_rad);
+    for (name, a, b) in [
+        ("payout_start_s", cs.payout_start_s, gs.payout_start_s),
+        (
+            "container_empty_s",
+            cs.container_empty_s,
+            gs.container_empty_s,
+        ),
+    ] {
+        assert_eq!(a.is_some(), b.is_some(), "{label}: {name}");
+        if let (Some(a), Some(b)) = (a, b) {
+            assert!((a - b).abs() <= tol_t, "{label}: {name} {a} vs {b}");
+        }
+    }
+    // the step sequence is the same up to last-bit differences
+    let steps = (cs.steps as f64 - gs.steps as f64).abs() / cs.steps as f64;
+    assert!(
+        steps <= 0.05,
+        "{label}: steps cpu {} gpu {}",
+        cs.steps,
+        gs.steps
+    );
+    (worst, worst_t)
+}
+
+#[test]
+fn f64_kernel_matches_cpu_on_varied_deployments() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    if !ctx.report.shader_f64 {
+        eprintln!("skipping: the adapter has no SHADER_F64");
+        return;
+    }
+    let variants = [
+        BASE,
+        Variant {
+            wind: [10.0, 0.0, 25.0],
+            tension_limit: 4.0,
+            ..BASE
+        },
+        Variant {
+            wind: [25.0, 2.0, 10.0],
+            tension_limit: 10.0,
+            container: 2.0,
+            ..BASE
+        },
+        Variant {
+            tension_limit: 4.0,
+            disconnect_c: Some(0.15),
+            ..BASE
+        },
+    ];
+    let models: Vec<Model> = variants.iter().map(|&v| model(v)).collect();
+    let started = std::time::Instant::now();
+    let g = gpu(ctx, &models, 64);
+    eprintln!(
+        "gpu: {:.2} s for {} deployments",
+        started.elapsed().as_secs_f64(),
+        models.len()
+    );
+    for (i, m) in models.iter().enumerate() {
+        let c = cpu(m);
+        eprintln!(
+            "deployment {i}: cpu {:?} {} events, steps {} / gpu {} events, steps {} ({} / {})",
+            c.summary.status,
+            c.summary.events,
+            c.summary.steps,
+            g[i].summary.events,
+            g[i].summary.steps,
+            c.summary.reason,
+            g[i].summary.reason
+        );
+        let (worst, worst_t) = compare(&format!("deployment {i}"), m, &c, &g[i]);
+        eprintln!("deployment {i}: worst metric rel err {worst:.2e}, worst event time err {worst_t:.2e} s");
+    }
+}
