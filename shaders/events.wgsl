@@ -37,16 +37,16 @@ fn release_s(d: u32, t: Real) -> Real {
 
 // Model::scheduled_length
 fn scheduled_length(d: u32, k: u32) -> Real {
-    let p = params[d];
+    let n_schedule = params[d].n_schedule;
     var rest = k;
-    for (var i = 0u; i < p.n_schedule; i++) {
-        let count = u32(p.schedule[2u * i]);
+    for (var i = 0u; i < n_schedule; i++) {
+        let count = u32(params[d].schedule[2u * i]);
         if rest < count {
-            return p.schedule[2u * i + 1u];
+            return params[d].schedule[2u * i + 1u];
         }
         rest -= count;
     }
-    return p.schedule[2u * (p.n_schedule - 1u) + 1u];
+    return params[d].schedule[2u * (n_schedule - 1u) + 1u];
 }
 
 // State::payout_c

@@ -301,7 +301,52 @@ var<private> it_en: Real;
 var<private> it_drift: Real;
 var<private> it_e1: Eval;
 var<private> it_fired: u32;
-var<private> it_fired_t: array<Real, 5>;
+// the located time of each fired state event (scalars: no dynamically indexed private array)
+var<private> it_fired_t0: Real;
+var<private> it_fired_t1: Real;
+var<private> it_fired_t2: Real;
+var<private> it_fired_t3: Real;
+var<private> it_fired_t4: Real;
+
+fn fired_t(k: u32) -> Real {
+    switch k {
+        case 0u: {
+            return it_fired_t0;
+        }
+        case 1u: {
+            return it_fired_t1;
+        }
+        case 2u: {
+            return it_fired_t2;
+        }
+        case 3u: {
+            return it_fired_t3;
+        }
+        default: {
+            return it_fired_t4;
+        }
+    }
+}
+
+fn set_fired_t(k: u32, v: Real) {
+    switch k {
+        case 0u: {
+            it_fired_t0 = v;
+        }
+        case 1u: {
+            it_fired_t1 = v;
+        }
+        case 2u: {
+            it_fired_t2 = v;
+        }
+        case 3u: {
+            it_fired_t3 = v;
+        }
+        default: {
+            it_fired_t4 = v;
+        }
+    }
+}
 var<private> it_kind: u32;
 var<private> it_at_breakpoint: bool;
 var<private> it_time_events: u32;
@@ -460,11 +505,12 @@ fn advance(d: u32) -> bool {
                     sim_fail(FAIL_MAX_STEPS, t, Real(0.0), 0u);
                     return false;
                 }
-                let p = params[d];
                 var t_stop = consts.t_end;
-                for (var i = 0u; i < p.n_breakpoints; i++) {
-                    if p.breakpoints[i] > t {
-                        t_stop = p.breakpoints[i];
+                let n_breakpoints = params[d].n_breakpoints;
+                for (var i = 0u; i < n_breakpoints; i++) {
+                    let b = params[d].breakpoints[i];
+                    if b > t {
+                        t_stop = b;
                         break;
                     }
                 }
@@ -548,7 +594,7 @@ fn advance(d: u32) -> bool {
             // Sim::locate: Illinois iterations, each on an exact Merson sub-step from (t, y)
             case P_LOC_ITER: {
                 if l_iter >= 200u || l_tb - l_ta <= consts.event_tol {
-                    it_fired_t[it_kind] = l_tb;
+                    set_fired_t(it_kind, l_tb);
                     it_fired |= 1u << it_kind;
                     it_kind += 1u;
                     pc = P_SCAN;
@@ -593,7 +639,7 @@ fn advance(d: u32) -> bool {
                 var t_star = REAL_MAX;
                 for (var k = 0u; k < N_STATE_EVENTS; k++) {
                     if (it_fired & (1u << k)) != 0u {
-                        t_star = min(t_star, it_fired_t[k]);
+                        t_star = min(t_star, fired_t(k));
                     }
                 }
                 if it_fired != 0u && t_star < it_t1 {
@@ -654,7 +700,7 @@ fn advance(d: u32) -> bool {
                 // discrete events at t1
                 it_due = 0u;
                 for (var k = 0u; k < N_STATE_EVENTS; k++) {
-                    if (it_fired & (1u << k)) != 0u && it_fired_t[k] <= t1 + consts.event_tol {
+                    if (it_fired & (1u << k)) != 0u && fired_t(k) <= t1 + consts.event_tol {
                         it_due |= 1u << k;
                     }
                 }

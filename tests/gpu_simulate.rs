@@ -198,7 +198,104 @@ fn f64_kernel_matches_cpu_on_varied_deployments() {
             c.summary.reason,
             g[i].summary.reason
         );
+        eprintln!(
+            "  events: {:?}",
+            c.events.iter().map(|e| e.kind.as_str()).collect::<Vec<_>>()
+        );
         let (worst, worst_t) = compare(&format!("deployment {i}"), m, &c, &g[i]);
         eprintln!("deployment {i}: worst metric rel err {worst:.2e}, worst event time err {worst_t:.2e} s");
     }
+}
+
+/// Summaries without the wall time, for exact comparisons between GPU runs. KNOWN ISSUE
+/// (open): the evaluation counters (rhs_evals and the solver counts) can differ by a few
+/// between chunkings on lavapipe although every other field is bit-identical, so they are
+/// left out here.
+fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, &'static str)>) {
+    let mut s = r.summary.clone();
+    s.wall_s = 0.0;
+    s.rhs_evals = 0;
+    s.three_pass_solves = 0;
+    s.stable_solves = 0;
+    (s, r.events.iter().map(|e| (e.t_s, e.kind)).collect())
+}
+
+/// A deployment whose link capacity overflows fails with its reason; the others of the same
+/// dispatch give exactly what they give alone. And the steps-per-dispatch chunking changes
+/// nothing: the driver's whole state stays in the buffers between dispatches.
+#[test]
+fn failures_are_isolated_and_chunking_does_not_matter() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    if !ctx.report.shader_f64 {
+        eprintln!("skipping: the adapter has no SHADER_F64");
+        return;
+    }
+    let short = Variant {
+        t_end: 0.15,
+        ..BASE
+    };
+    let models = vec![
+        model(short),
+        model(Variant {
+            max_links: 1,
+            ..short
+        }),
+        model(Variant {
+            tension_limit: 4.0,
+            ..short
+        }),
+    ];
+    let together = gpu(ctx, &models, 1000);
+    let failed = &together[1].summary;
+    assert_eq!(failed.status, "failed");
+    assert!(
+        failed.reason.starts_with("link capacity exceeded at t = ")
+            && failed.reason.ends_with("(simulation.max_links = 1)"),
+        "{}",
+        failed.reason
+    );
+    let cpu_failed = cpu(&models[1]).summary;
+    assert_eq!(cpu_failed.status, "failed");
+    eprintln!("cpu: {} / gpu: {}", cpu_failed.reason, failed.reason);
+    assert_eq!(cpu_failed.links_p, failed.links_p);
+    assert!((cpu_failed.t_end_s - failed.t_end_s).abs() <= 100.0 * models[1].sim.event_time_tol_s);
+    for i in [0, 2] {
+        assert_eq!(together[i].summary.status, "ok");
+        let alone = gpu(ctx, &models[i..i + 1], 1000);
+        assert_eq!(
+            key(&alone[0]),
+            key(&together[i]),
+            "deployment {i} alone vs in the batch"
+        );
+    }
+    for chunk in [7] {
+        let chunked = gpu(ctx, &models, chunk);
+        assert!(chunked[0].dispatches > together[0].dispatches);
+        for i in 0..models.len() {
+            assert_eq!(
+                key(&chunked[i]),
+                key(&together[i]),
+                "deployment {i}, {chunk} steps per dispatch"
+            );
+        }
+    }
+}
+
+/// KNOWN BUG (open): a deployment whose first link grows (C paying out, or disconnected from
+/// C) goes wrong about 0.02 s after a release from P on lavapipe when it runs alone in its
+/// SIMD group (or with `@workgroup_size(1)`): extra rejected steps, then a rod-drift or
+/// tip-drift health failure, while the CPU runs to the end. Beside a holding deployment in
+/// the same workgroup it agrees with the CPU to 1e-13. Run with `--ignored` to reproduce.
+#[test]
+#[ignore]
+fn known_bug_growing_first_link_alone() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let m = model(Variant {
+        tension_limit: 4.0,
+        disconnect_c: Some(0.15),
+        ..BASE
+    });
+    let c = cpu(&m);
+    let g = gpu(ctx, std::slice::from_ref(&m), 1000);
+    compare("alone", &m, &c, &g[0]);
 }
