@@ -3,7 +3,8 @@
 //!
 //! Sizes: `CABLESWEEP_BENCH_SIZES` (comma-separated, default "8"; lavapipe is only meaningful
 //! at small sizes, see scripts/gpu-bench.sh for 1k/10k/100k on a real GPU) and the simulated
-//! time `CABLESWEEP_BENCH_T_END` (default 0.25 s; the paper example runs 4 s).
+//! time `CABLESWEEP_BENCH_T_END` (default 0.25 s; the paper example runs 4 s). Timings include
+//! the pipeline build (one per `simulate_batch` call, about 2 s on lavapipe).
 
 use cablesweep::backend::gpu::simulate::{memory_per_deployment, simulate_batch, GpuSimOptions};
 use cablesweep::backend::gpu::{GpuContext, Precision};
@@ -32,6 +33,20 @@ fn env_sizes() -> Vec<usize> {
         .unwrap_or_else(|_| "8".into())
         .split(',')
         .filter_map(|s| s.trim().parse().ok())
+        .collect()
+}
+
+/// `CABLESWEEP_BENCH_PRECISIONS`: "f64" (default), "f32" or "f64,f32". The f32 kernel is not
+/// validated yet (see tests/gpu_simulate.rs) and can take very long on lavapipe.
+fn env_precisions() -> Vec<Precision> {
+    std::env::var("CABLESWEEP_BENCH_PRECISIONS")
+        .unwrap_or_else(|_| "f64".into())
+        .split(',')
+        .filter_map(|s| match s.trim() {
+            "f64" => Some(Precision::F64),
+            "f32" => Some(Precision::F32),
+            _ => None,
+        })
         .collect()
 }
 
@@ -70,7 +85,7 @@ fn bench(c: &mut Criterion) {
             link_steps / cpu_s
         );
         if let Some(ctx) = ctx {
-            for precision in [Precision::F64, Precision::F32] {
+            for precision in env_precisions() {
                 if !ctx.supports(precision) {
                     continue;
                 }

@@ -101,10 +101,7 @@ fn error_norm(d: u32, h: Real, y1: u32) -> Real {
         let err = h * (Real(2.0) * fget(FB_F0, i, d) - Real(9.0) * fget(FB_K3, i, d) + Real(8.0) * fget(FB_K4, i, d) - fget(FB_K5, i, d)) / Real(30.0);
         let scale = consts.atol + consts.rtol * max(abs(yget(YB_Y, i, d)), abs(yget(y1, i, d)));
         let r = abs(err) / scale;
-        // NaN → reject. Mesa folds `r == r` to true (inexact SPIR-V comparisons), so test
-        // the bits of the rounded-to-f32 ratio as well (a NaN stays a NaN, exponent all ones)
-        let bits = bitcast<u32>(f32(r)) & 0x7f800000u;
-        if !(r == r) || bits == 0x7f800000u {
+        if !(r == r) {
             return REAL_MAX;
         }
         worst = max(worst, r);

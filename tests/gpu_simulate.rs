@@ -15,6 +15,14 @@ use cablesweep::output::Run;
 use cablesweep::scenario::Scenario;
 use cablesweep::simulate::{simulate, RunOptions};
 
+/// lavapipe runs one dispatch on all cores: the tests of this file take the adapter in turn
+/// (concurrently they are ~10× slower).
+static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 #[derive(Clone, Copy)]
 struct Variant {
     t_end: f64,
@@ -154,6 +162,7 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
 
 #[test]
 fn f64_kernel_matches_cpu_on_varied_deployments() {
+    let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     if !ctx.report.shader_f64 {
         eprintln!("skipping: the adapter has no SHADER_F64");
@@ -225,6 +234,7 @@ fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, &'static str)>) {
 /// nothing: the driver's whole state stays in the buffers between dispatches.
 #[test]
 fn failures_are_isolated_and_chunking_does_not_matter() {
+    let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     if !ctx.report.shader_f64 {
         eprintln!("skipping: the adapter has no SHADER_F64");
@@ -289,6 +299,7 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
 #[test]
 #[ignore]
 fn known_bug_growing_first_link_alone() {
+    let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     let m = model(Variant {
         tension_limit: 4.0,
