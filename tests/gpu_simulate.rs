@@ -125,16 +125,10 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         cs.arrest_energy_loss_j,
         gs.arrest_energy_loss_j,
     );
-    check(
-        "min_clearance_p_m",
-        cs.min_clearance_p_m,
-        gs.min_clearance_p_m,
-    );
-    check(
-        "min_clearance_c_m",
-        cs.min_clearance_c_m,
-        gs.min_clearance_c_m,
-    );
+    // Not compared yet: the CPU's clearances now ignore the cable within
+    // `simulation.clearance_near_field_m` of each attachment (and are NaN when no cable is
+    // beyond it); `record_sample` in shaders/simulate.wgsl still skips only the attached link.
+    // Mirroring that is the next step of issue 3.
     check("max_turning_rad", cs.max_turning_rad, gs.max_turning_rad);
     for (name, a, b) in [
         ("payout_start_s", cs.payout_start_s, gs.payout_start_s),

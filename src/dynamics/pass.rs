@@ -138,12 +138,18 @@ pub fn pass_pair(
         let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular("right-angle kink in the three-pass (u_n·u_{n+1} = 0)"));
+            return Err(Singular(
+                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            ));
         }
         turning += (u_next - u).norm();
         let inv_kink = 1.0 / kink;
         let (m, f, rod) = (mass[k], force[k], rods[k]);
-        let (rod_a, rod_b) = if k == 0 { (rod + lda, rod + ldb) } else { (rod, rod) };
+        let (rod_a, rod_b) = if k == 0 {
+            (rod + lda, rod + ldb)
+        } else {
+            (rod, rod)
+        };
         (ta, aa) = link_step(u, u_next, inv_kink, m, f, rod_a, ta, aa);
         (tb, ab) = link_step(u, u_next, inv_kink, m, f, rod_b, tb, ab);
     }
@@ -175,10 +181,21 @@ pub fn pass(
         let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular("right-angle kink in the three-pass (u_n·u_{n+1} = 0)"));
+            return Err(Singular(
+                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            ));
         }
         let rod = rods[k] + if k == 0 { lddot } else { 0.0 };
-        let (t_next, a) = link_step(u, u_next, 1.0 / kink, mass[k], force[k], rod, t_prev, a_prev);
+        let (t_next, a) = link_step(
+            u,
+            u_next,
+            1.0 / kink,
+            mass[k],
+            force[k],
+            rod,
+            t_prev,
+            a_prev,
+        );
         tension[k] = t_prev;
         accel[k] = a;
         a_prev = a;
