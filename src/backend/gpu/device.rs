@@ -262,6 +262,35 @@ impl GpuContext {
             .remove(0))
     }
 
+    /// One bind group per entry of `groups`, binding i of group g being `groups[g][i]`
+    /// (the layout the kernels declare: `@group(g) @binding(i)`).
+    pub fn bind_groups(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        groups: &[&[&wgpu::Buffer]],
+        label: Option<&str>,
+    ) -> Vec<wgpu::BindGroup> {
+        groups
+            .iter()
+            .enumerate()
+            .map(|(g, buffers)| {
+                let entries: Vec<wgpu::BindGroupEntry> = buffers
+                    .iter()
+                    .enumerate()
+                    .map(|(b, buf)| wgpu::BindGroupEntry {
+                        binding: b as u32,
+                        resource: buf.as_entire_binding(),
+                    })
+                    .collect();
+                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label,
+                    layout: &pipeline.get_bind_group_layout(g as u32),
+                    entries: &entries,
+                })
+            })
+            .collect()
+    }
+
     /// [`GpuContext::dispatch_and_read`] reading back several buffers.
     pub fn dispatch_and_read_many(
         &self,
@@ -275,25 +304,7 @@ impl GpuContext {
             message,
         };
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let bind_groups: Vec<wgpu::BindGroup> = groups
-            .iter()
-            .enumerate()
-            .map(|(g, buffers)| {
-                let entries: Vec<wgpu::BindGroupEntry> = buffers
-                    .iter()
-                    .enumerate()
-                    .map(|(b, buf)| wgpu::BindGroupEntry {
-                        binding: b as u32,
-                        resource: buf.as_entire_binding(),
-                    })
-                    .collect();
-                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: None,
-                    layout: &pipeline.get_bind_group_layout(g as u32),
-                    entries: &entries,
-                })
-            })
-            .collect();
+        let bind_groups = self.bind_groups(pipeline, groups, None);
         let staging: Vec<wgpu::Buffer> = outputs
             .iter()
             .map(|o| {

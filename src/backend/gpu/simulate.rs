@@ -556,25 +556,7 @@ fn run_chunk(
             &events_buf,
         ],
     ];
-    let bind_groups: Vec<wgpu::BindGroup> = groups
-        .iter()
-        .enumerate()
-        .map(|(g, buffers)| {
-            let entries: Vec<wgpu::BindGroupEntry> = buffers
-                .iter()
-                .enumerate()
-                .map(|(b, buf)| wgpu::BindGroupEntry {
-                    binding: b as u32,
-                    resource: buf.as_entire_binding(),
-                })
-                .collect();
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("simulate"),
-                layout: &pipeline.get_bind_group_layout(g as u32),
-                entries: &entries,
-            })
-        })
-        .collect();
+    let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
     let workgroups = n.div_ceil(WORKGROUP) as u32;
     let progress = opts.progress.then(|| {
         let pb = indicatif::ProgressBar::new(n as u64);
