@@ -31,7 +31,7 @@ use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, GpuReal};
 use super::shader::{Precision, Stage, SIMULATE_KERNEL};
 use crate::model::Model;
-use crate::output::Summary;
+use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::state::{State, Y_HEAD, Y_PER_LINK};
 
 /// Banks of the y store and of the dy store (integrate.wgsl).
@@ -242,6 +242,10 @@ pub struct GpuSimOptions {
     /// Deployments per batch at most (`None`: as many as the binding limits allow).
     pub max_batch: Option<usize>,
     pub progress: bool,
+    /// Record, for every deployment of the batch, the output-grid time series
+    /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
+    /// Sweeps keep the per-link records (Weibull strength model); the series are for `run`.
+    pub record_series: bool,
 }
 
 impl Default for GpuSimOptions {
@@ -253,6 +257,7 @@ impl Default for GpuSimOptions {
             max_events: 512,
             max_batch: None,
             progress: false,
+            record_series: false,
         }
     }
 }
@@ -262,6 +267,10 @@ impl Default for GpuSimOptions {
 pub struct GpuEvent {
     pub t_s: f64,
     pub kind: &'static str,
+    /// Links after the event.
+    pub n_links: u32,
+    /// The tension at Ĉ recorded with the event (as the CPU's `EventRecord`).
+    pub tension_c_n: f64,
 }
 
 /// What the kernel produced for one deployment.
@@ -273,6 +282,33 @@ pub struct GpuRun {
     pub events: Vec<GpuEvent>,
     /// Dispatches of the batch this deployment ran in.
     pub dispatches: u32,
+    /// With `record_series`: the output-grid samples (no event rows; fields the kernel does
+    /// not track are NaN), else empty.
+    pub timeseries: Vec<TimeseriesRow>,
+    /// Per-link records (peak tension and its time) as in `links.csv`.
+    pub links: Vec<LinkRecord>,
+}
+
+impl GpuRun {
+    /// As the CPU's [`Run`] (no snapshots: the kernel keeps no positions).
+    pub fn into_run(self) -> Run {
+        Run {
+            summary: self.summary,
+            timeseries: self.timeseries,
+            snapshots: Vec::new(),
+            links: self.links,
+            events: self
+                .events
+                .into_iter()
+                .map(|e| EventRecord {
+                    t_s: e.t_s,
+                    kind: e.kind.to_string(),
+                    n_links: e.n_links,
+                    tension_c_n: e.tension_c_n,
+                })
+                .collect(),
+        }
+    }
 }
 
 /// Bytes of device memory per deployment for a link capacity (all buffers of a batch but the
@@ -693,12 +729,16 @@ fn run_chunk(
                     .copied()
                     .unwrap_or("unknown"),
                 t_s: log[(2 * k + 1) * n + d],
+                n_links: 0,
+                tension_c_n: f64::NAN,
             })
             .collect();
         runs.push(GpuRun {
             summary: s,
             events,
             dispatches,
+            timeseries: Vec::new(),
+            links: Vec::new(),
         });
     }
     Ok(runs)
