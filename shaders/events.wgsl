@@ -158,6 +158,7 @@ fn release_p(d: u32) {
     let w = (v_new - kin.vel) / len;
     let n = deployments[d].n_links;
     set_link(d, n, len, deployments[d].rho * len, len);
+    new_link_record(d, n, ORIGIN_P, t);
     let i = Y_HEAD + Y_PER_LINK * n;
     yset3(YB_Y, i, d, u);
     yset3(YB_Y, i + 3u, d, w);
@@ -187,6 +188,8 @@ fn split_c(d: u32) {
         }
     }
     set_link(d, 0u, p.split_length, rho * p.split_length, p.split_length);
+    shift_link_records(d, n);
+    new_link_record(d, 0u, ORIGIN_C, sget(d, SR_T));
     yset(YB_Y, 0u, d, p.split_length);
     deployments[d].n_links = n + 1u;
     sset(d, SR_PAYOUT_COMMITTED, sget(d, SR_PAYOUT_COMMITTED) + paid);

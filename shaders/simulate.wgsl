@@ -11,6 +11,11 @@ struct SimConstants {
     max_events: u32,
     steps_per_dispatch: u32,
     max_steps: u32,
+    // 1: record the output-grid series of every deployment (`series`)
+    record_series: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
     rtol: Real,
     atol: Real,
     event_tol: Real,
@@ -19,6 +24,8 @@ struct SimConstants {
     max_step: Real,
     t_end: Real,
     max_tip_drift: Real,
+    clearance_near_field: Real,
+    pad_r: Real,
 }
 
 const MAX_SCHEDULE: u32 = 4u;
@@ -46,6 +53,25 @@ struct SimParams {
 @group(2) @binding(3) var<storage, read_write> sreal: array<Real>;
 @group(2) @binding(4) var<storage, read_write> suint: array<u32>;
 @group(2) @binding(5) var<storage, read_write> event_log: array<Real>;
+// per link (moved with the links at a split): LR_* slots, as the CPU's `Link` fields
+@group(2) @binding(6) var<storage, read_write> link_records: array<Real>;
+// with consts.record_series: SERIES_FIELDS per output-grid sample
+@group(2) @binding(7) var<storage, read_write> series: array<Real>;
+
+// event log entries: (kind, t, links after, tension at Ĉ)
+const EVENT_FIELDS: u32 = 4u;
+// link_records slots of link k: [soa(N_LR * k + slot, d)]
+const LR_PEAK: u32 = 0u;
+const LR_PEAK_S: u32 = 1u;
+const LR_RELEASED_S: u32 = 2u;
+const LR_ID: u32 = 3u;
+const LR_ORIGIN: u32 = 4u; // 0 initial, 1 C, 2 P (state.rs Origin)
+const LR_TENSION: u32 = 5u; // the link's tension in the last sample evaluation
+const N_LR: u32 = 6u;
+const ORIGIN_C: u32 = 1u;
+const ORIGIN_P: u32 = 2u;
+// series fields of one sample (TimeseriesRow without the event label)
+const SERIES_FIELDS: u32 = 11u;
 
 // real state slots (SoA: [slot * n + d])
 const SR_T: u32 = 0u;
@@ -82,7 +108,8 @@ const SU_RELEASED_C: u32 = 9u;
 const SU_NEXT_SAMPLE: u32 = 10u;
 const SU_EVENTS: u32 = 11u;
 const SU_FAIL_DETAIL: u32 = 12u;
-const N_SUINT: u32 = 13u;
+const SU_NEXT_ID: u32 = 13u;
+const N_SUINT: u32 = 14u;
 
 // SU_STATUS
 const ST_NEW: u32 = 0u;
@@ -99,10 +126,13 @@ const FAIL_NONFINITE: u32 = 5u;
 const FAIL_ROD_DRIFT: u32 = 6u; // x: drift
 const FAIL_TIP_DRIFT: u32 = 7u; // x: drift
 const FAIL_THREE_PASS: u32 = 8u;
+const FAIL_LOCATE: u32 = 9u; // detail: the event kind; t, x: the final bracket
 const SING_PERPENDICULAR: u32 = 100u;
 
 // simulate.rs constants
 const ROD_DRIFT_LIMIT: Real = 1e-6;
+const SPLIT_SLACK_M: Real = 1e-6;
+const REAL_EPSILON: Real = 1.1920928955078125e-07; // f64: const REAL_EPSILON: Real = 2.220446049250313e-16;
 const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
 
 // bank offsets of evaluate()'s y / dy accessors, and the largest link tension it noted
@@ -110,10 +140,20 @@ var<private> y_bank: u32;
 var<private> dy_bank: u32;
 var<private> sim_max_t: Real;
 var<private> fail_code: u32;
+// a sample evaluation: the link tensions go to LR_TENSION
+var<private> sim_sampling: bool;
 
 fn sim_note_tension(t: Real) {
     if is_finite(t) {
         sim_max_t = max(sim_max_t, t);
+    }
+}
+
+// the final solve's tension in link j ≥ 1 (dynamics.wgsl calls it, see simulate.rs)
+fn sim_note_link_tension(d: u32, j: u32, t: Real) {
+    sim_note_tension(t);
+    if sim_sampling && j < deployments[d].n_links {
+        link_records[soa(N_LR * j + LR_TENSION, d)] = t;
     }
 }
 
@@ -168,53 +208,126 @@ struct Eval {
     max_t: Real,
 }
 
-fn log_event(d: u32, kind: u32, t: Real) {
+// Recorder::event: the kind, its time, the links after it and the tension at Ĉ given
+fn log_event(d: u32, kind: u32, t: Real, tension_c: Real) {
     let k = su_get(d, SU_EVENTS);
     if k < consts.max_events {
-        event_log[soa(2u * k, d)] = Real(kind);
-        event_log[soa(2u * k + 1u, d)] = t;
+        event_log[soa(EVENT_FIELDS * k, d)] = Real(kind);
+        event_log[soa(EVENT_FIELDS * k + 1u, d)] = t;
+        event_log[soa(EVENT_FIELDS * k + 2u, d)] = Real(deployments[d].n_links);
+        event_log[soa(EVENT_FIELDS * k + 3u, d)] = tension_c;
     }
     su_set(d, SU_EVENTS, k + 1u);
 }
 
+// a new link's record (events.rs new_link)
+fn new_link_record(d: u32, k: u32, origin: u32, t: Real) {
+    let id = su_get(d, SU_NEXT_ID);
+    su_set(d, SU_NEXT_ID, id + 1u);
+    link_records[soa(N_LR * k + LR_PEAK, d)] = Real(0.0);
+    link_records[soa(N_LR * k + LR_PEAK_S, d)] = t;
+    link_records[soa(N_LR * k + LR_RELEASED_S, d)] = t;
+    link_records[soa(N_LR * k + LR_ID, d)] = Real(id);
+    link_records[soa(N_LR * k + LR_ORIGIN, d)] = Real(origin);
+    link_records[soa(N_LR * k + LR_TENSION, d)] = Real(0.0);
+}
+
+// split_c: the records of links 0…n−1 move up one slot
+fn shift_link_records(d: u32, n: u32) {
+    for (var j = 0u; j < n; j++) {
+        let k = n - j;
+        for (var s = 0u; s < N_LR; s++) {
+            link_records[soa(N_LR * k + s, d)] = link_records[soa(N_LR * (k - 1u) + s, d)];
+        }
+    }
+}
+
 // ---- recorder.rs: the summary's running metrics of one sample ----
 
-// Recorder::sample at (t, bank b) whose evaluation is e
-fn record_sample(d: u32, t: Real, b: u32, e: Eval) {
+// distance from q to the segment [a, b] (recorder.rs segment_distance)
+fn segment_distance(q: Vec3, a: Vec3, b: Vec3) -> Real {
+    let ab = b - a;
+    let len2 = v3_norm_squared(ab);
+    var s = Real(0.0);
+    if len2 > Real(0.0) {
+        s = clamp(v3_dot(q - a, ab) / len2, Real(0.0), Real(1.0));
+    }
+    return v3_norm(a + ab * s - q);
+}
+
+// the length of link k in bank b (link 0: L from y)
+fn bank_link_length(d: u32, b: u32, k: u32) -> Real {
+    if k == 0u {
+        return yget(b, 0u, d);
+    }
+    return link_length(d, k);
+}
+
+// Recorder::sample (observe, and the series row on the output grid) at (t, bank b) whose
+// evaluation e was made with sim_sampling (the link tensions are in LR_TENSION)
+fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
+    let dep = deployments[d];
+    let n = dep.n_links;
     let tc = e.tension_c;
     if is_finite(tc) && tc > sget(d, SR_MAX_TENSION_C) {
         sset(d, SR_MAX_TENSION_C, tc);
         sset(d, SR_T_MAX_TENSION_C, t);
     }
-    sset(d, SR_MAX_TENSION, max(sget(d, SR_MAX_TENSION), e.max_t));
-    // clearances: least distance from Ĉ / P̄ to the segments not attached to that platform
-    let dep = deployments[d];
-    let n = dep.n_links;
+    // the per-link peaks (link 0's tension is the tension at Ĉ)
+    for (var k = 0u; k < n; k++) {
+        var tk = tc;
+        if k > 0u {
+            tk = link_records[soa(N_LR * k + LR_TENSION, d)];
+        }
+        if !is_finite(tk) {
+            continue;
+        }
+        sset(d, SR_MAX_TENSION, max(sget(d, SR_MAX_TENSION), tk));
+        if tk > link_records[soa(N_LR * k + LR_PEAK, d)] {
+            link_records[soa(N_LR * k + LR_PEAK, d)] = tk;
+            link_records[soa(N_LR * k + LR_PEAK_S, d)] = t;
+        }
+    }
+    // Clearances: the cable more than `clearance_near_field` of arc length away from each
+    // platform's attachment; after disconnection from C the rod Ĉ→P_0 is not cable.
+    let near = consts.clearance_near_field;
     let c = path_eval(dep.c_path, t).pos;
+    let detached_c = dep.c_mode == C_DISCONNECTED;
+    // segments k ≥ first for C …
+    var first = select(0u, 1u, detached_c);
+    if !detached_c {
+        var arc = Real(0.0);
+        while first < n && arc < near {
+            arc += bank_link_length(d, b, first);
+            first += 1u;
+        }
+    }
+    // … and k < end for P
+    var end = n;
+    if dep.p_connected != 0u {
+        var arc = Real(0.0);
+        while end > 0u && arc < near {
+            end -= 1u;
+            arc += bank_link_length(d, b, end);
+        }
+    }
     let track_tip = dep.tip_kind == TIP_TRACK;
     var release = v3_zero();
     if track_tip {
         release = track_eval(dep.track, release_s(d, t)).pos;
     }
+    let from_p = select(0u, 1u, detached_c);
     var best_c = REAL_MAX;
     var best_p = REAL_MAX;
     var a = c;
     for (var k = 0u; k < n; k++) {
         let i = Y_HEAD + Y_PER_LINK * k;
-        var len = link_length(d, k);
-        if k == 0u {
-            len = yget(b, 0u, d);
+        let bp = a + yget3(b, i, d) * bank_link_length(d, b, k);
+        if k >= first {
+            best_c = min(best_c, segment_distance(c, a, bp));
         }
-        let bp = a + yget3(b, i, d) * len;
-        let ab = bp - a;
-        let ab2 = v3_norm_squared(ab);
-        if !(k == 0u && dep.c_mode != C_DISCONNECTED) {
-            let s = clamp(v3_dot(c - a, ab) / ab2, Real(0.0), Real(1.0));
-            best_c = min(best_c, v3_norm(a + ab * s - c));
-        }
-        if track_tip && !(k + 1u == n && dep.p_connected != 0u) {
-            let s = clamp(v3_dot(release - a, ab) / ab2, Real(0.0), Real(1.0));
-            best_p = min(best_p, v3_norm(a + ab * s - release));
+        if track_tip && k >= from_p && k < end {
+            best_p = min(best_p, segment_distance(release, a, bp));
         }
         a = bp;
     }
@@ -222,6 +335,27 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval) {
     if track_tip {
         sset(d, SR_MIN_CLEAR_P, min(sget(d, SR_MIN_CLEAR_P), best_p));
     }
+    if !(grid && consts.record_series != 0u) {
+        return;
+    }
+    // the TimeseriesRow of this grid sample
+    let row = SERIES_FIELDS * su_get(d, SU_NEXT_SAMPLE);
+    let l0 = yget(b, 0u, d);
+    var payout = sget(d, SR_PAYOUT_COMMITTED);
+    if dep.c_mode == C_PAYING {
+        payout += l0 - link_length(d, 0u);
+    }
+    series[soa(row, d)] = t;
+    series[soa(row + 1u, d)] = tc;
+    series[soa(row + 2u, d)] = payout;
+    series[soa(row + 3u, d)] = Real(su_get(d, SU_RELEASED_C));
+    series[soa(row + 4u, d)] = Real(su_get(d, SU_RELEASED_P));
+    series[soa(row + 5u, d)] = e.max_t;
+    series[soa(row + 6u, d)] = Real(n);
+    series[soa(row + 7u, d)] = l0;
+    series[soa(row + 8u, d)] = yget(b, 1u, d);
+    series[soa(row + 9u, d)] = e.release_speed;
+    series[soa(row + 10u, d)] = e.tip_drift;
 }
 
 // ---- simulate.rs ----
@@ -290,6 +424,10 @@ var<private> rq_t: Real;
 var<private> rq_yb: u32;
 var<private> rq_fb: u32;
 var<private> rq_counted: bool;
+// a soft request (the stages and end of a trial step): a failure rejects the step instead of
+// failing the run (Sim::run); its (code, detail) lands in rq_fail
+var<private> rq_soft: bool;
+var<private> rq_fail: vec2<u32>;
 var<private> ev: Eval;
 // one pass of the loop (Sim::run's locals)
 var<private> it_t: Real;
@@ -357,6 +495,10 @@ var<private> m_out: u32;
 var<private> m_ret: u32;
 var<private> m_stage: u32;
 var<private> m_result: StepOut;
+// Sim::stage_cap: stages of a breakpoint-landing step are evaluated at most here
+var<private> m_cap: Real;
+// a stage of the step failed (soft): m_result is not set
+var<private> m_failed: bool;
 // locate (Illinois)
 var<private> l_ta: Real;
 var<private> l_ga: Real;
@@ -380,7 +522,15 @@ fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
     rq_yb = yb;
     rq_fb = fb;
     rq_counted = counted;
+    rq_soft = false;
     pc = next;
+    return true;
+}
+
+fn request_soft(t: Real, yb: u32, fb: u32, next: u32) -> bool {
+    request(t, yb, fb, true, next);
+    rq_soft = true;
+    rq_fail = vec2<u32>(FAIL_NONE, 0u);
     return true;
 }
 
@@ -390,6 +540,7 @@ fn evaluate_request(d: u32) {
     dy_bank = rq_fb * bank_slots();
     deployments[d].t = rq_t;
     sim_max_t = Real(0.0);
+    sim_sampling = pc == P_SAMPLE_GOT || pc == P_APPLY_BEFORE || pc == P_APPLY_AFTER;
     evaluate(d);
     let i = info_out[d];
     ev.status = i.status;
@@ -405,27 +556,45 @@ fn evaluate_request(d: u32) {
     if !rq_counted {
         return;
     }
+    // eval_counted
+    var fail = vec2<u32>(FAIL_NONE, 0u);
     if ev.status != STATUS_OK {
-        sim_fail(FAIL_SINGULAR, rq_t, Real(0.0), ev.status);
+        fail = vec2<u32>(FAIL_SINGULAR, ev.status);
+    } else {
+        su_inc(d, SU_RHS_EVALS);
+        if ev.solver == USED_THREE_PASS {
+            su_inc(d, SU_THREE_PASS);
+        } else if ev.solver == USED_STABLE {
+            su_inc(d, SU_STABLE);
+        }
+        sset(d, SR_MAX_TURNING, max(sget(d, SR_MAX_TURNING), ev.turning));
+        sset(d, SR_MAX_RESIDUAL, max(sget(d, SR_MAX_RESIDUAL), ev.residual));
+        if deployments[d].solver == SOLVER_THREE_PASS && ev.residual > THREE_PASS_FAIL_RESIDUAL {
+            fail = vec2<u32>(FAIL_THREE_PASS, 0u);
+        }
+    }
+    if fail.x == FAIL_NONE {
         return;
     }
-    su_inc(d, SU_RHS_EVALS);
-    if ev.solver == USED_THREE_PASS {
-        su_inc(d, SU_THREE_PASS);
-    } else if ev.solver == USED_STABLE {
-        su_inc(d, SU_STABLE);
-    }
-    sset(d, SR_MAX_TURNING, max(sget(d, SR_MAX_TURNING), ev.turning));
-    sset(d, SR_MAX_RESIDUAL, max(sget(d, SR_MAX_RESIDUAL), ev.residual));
-    if deployments[d].solver == SOLVER_THREE_PASS && ev.residual > THREE_PASS_FAIL_RESIDUAL {
-        sim_fail(FAIL_THREE_PASS, rq_t, ev.residual, 0u);
+    if rq_soft {
+        rq_fail = fail;
+    } else {
+        sim_fail(fail.x, rq_t, ev.residual, fail.y);
     }
 }
 
-fn start_merson(h: Real, out: u32, ret: u32) {
+// a soft failure that fails the run after all (the step size would underflow)
+fn fail_soft(t: Real) {
+    sim_fail(rq_fail.x, t, ev.residual, rq_fail.y);
+}
+
+// a Merson step of size h into bank `out`, then phase `ret`; its stages at most at time cap
+fn start_merson(h: Real, out: u32, ret: u32, cap: Real) {
     m_h = h;
     m_out = out;
     m_ret = ret;
+    m_cap = cap;
+    m_failed = false;
     m_stage = 2u;
     pc = P_MERSON;
 }
@@ -443,15 +612,29 @@ fn log_payout_change(d: u32, change: u32, t: Real) {
         if sget(d, SR_PAYOUT_START) < Real(0.0) {
             sset(d, SR_PAYOUT_START, t);
         }
-        log_event(d, EV_PAYOUT_START, t);
+        log_event(d, EV_PAYOUT_START, t, deployments[d].tension_limit);
     } else if change == PAYOUT_STOPPED {
-        log_event(d, REC_PAYOUT_FREEZE, t);
+        log_event(d, REC_PAYOUT_FREEZE, t, sget(d, SR_E0_TENSION_C));
     }
 }
 
-// the end of a pass: the next step size (Sim::run's last line)
+// the end of a pass: the next step size (Sim::run's last lines); a step shortened to land on
+// a breakpoint says nothing about the step size after it
 fn end_of_pass(d: u32) -> bool {
-    sset(d, SR_H, max(it_h_try * step_factor(it_en), consts.min_step));
+    let h_next = max(it_h_try * step_factor(it_en), consts.min_step);
+    if it_landing {
+        sset(d, SR_H, max(h_next, min(sget(d, SR_H), consts.max_step)));
+    } else {
+        sset(d, SR_H, h_next);
+    }
+    pc = P_TOP;
+    return false;
+}
+
+// Sim::run's rejection of a trial step with the new step size h_new
+fn reject(d: u32, h_new: Real) -> bool {
+    su_inc(d, SU_REJECTED);
+    sset(d, SR_H, h_new);
     pc = P_TOP;
     return false;
 }
@@ -471,6 +654,16 @@ fn advance(d: u32) -> bool {
                 sset(d, SR_CONTAINER_EMPTY, Real(-1.0));
                 sset(d, SR_MIN_CLEAR_C, REAL_MAX);
                 sset(d, SR_MIN_CLEAR_P, REAL_MAX);
+                // disconnections scheduled at t = 0 happen before anything moves
+                let p = params[d];
+                if (p.flags & 1u) != 0u && p.disconnect_c == Real(0.0) {
+                    disconnect_c(d);
+                    log_event(d, REC_DISCONNECT_C, Real(0.0), Real(0.0));
+                }
+                if (p.flags & 2u) != 0u && p.disconnect_p == Real(0.0) {
+                    disconnect_p(d);
+                    log_event(d, REC_DISCONNECT_P, Real(0.0), Real(0.0));
+                }
                 if payout_undecided(d) {
                     hold_saved = holding_probe(d);
                     return request(Real(0.0), YB_YC, FB_FS, false, P_INIT_HOLD);
@@ -518,17 +711,28 @@ fn advance(d: u32) -> bool {
                 it_t_stop = t_stop;
                 it_h_try = min(sget(d, SR_H), consts.max_step);
                 it_landing = t + it_h_try >= t_stop - Real(1e-12) * (Real(1.0) + abs(t_stop));
+                var cap = REAL_MAX;
                 if it_landing {
                     it_h_try = t_stop - t;
+                    cap = t_stop - abs(t_stop) * Real(4.0) * REAL_EPSILON;
                 }
-                start_merson(it_h_try, YB_Y1, P_MAIN_STEP);
+                start_merson(it_h_try, YB_Y1, P_MAIN_STEP, cap);
             }
             case P_MERSON: {
                 merson_stage_arg(d, m_h, m_stage);
-                return request(it_t + merson_stage_dt(m_h, m_stage), YB_TMP, merson_stage_bank(m_stage), true, P_MERSON_GOT);
+                let ts = min(it_t + merson_stage_dt(m_h, m_stage), m_cap);
+                let bank = merson_stage_bank(m_stage);
+                // only the trial step's stages are soft (Sim::run); located sub-steps are not
+                if m_ret == P_MAIN_STEP {
+                    return request_soft(ts, YB_TMP, bank, P_MERSON_GOT);
+                }
+                return request(ts, YB_TMP, bank, true, P_MERSON_GOT);
             }
             case P_MERSON_GOT: {
-                if m_stage < 5u {
+                if rq_soft && rq_fail.x != FAIL_NONE {
+                    m_failed = true;
+                    pc = m_ret;
+                } else if m_stage < 5u {
                     m_stage += 1u;
                     pc = P_MERSON;
                 } else {
@@ -537,26 +741,39 @@ fn advance(d: u32) -> bool {
                 }
             }
             case P_MAIN_STEP: {
+                // a trial step whose stages hit a singular configuration is rejected like an
+                // inaccurate one; the run fails only if the step size underflows
+                if m_failed {
+                    if it_h_try * Real(0.25) < consts.min_step {
+                        fail_soft(it_t);
+                        return false;
+                    }
+                    return reject(d, it_h_try * Real(0.25));
+                }
                 it_en = m_result.en;
                 it_drift = m_result.drift;
                 let en = it_en;
-                if !(en == en) || en > Real(1.0) {
-                    su_inc(d, SU_REJECTED);
+                if en > Real(1.0) {
                     let h_new = it_h_try * step_factor(en);
-                    sset(d, SR_H, h_new);
                     if h_new < consts.min_step {
                         sim_fail(FAIL_UNDERFLOW, it_t, h_new, 0u);
                     }
-                    pc = P_TOP;
-                    return false;
+                    return reject(d, h_new);
                 }
                 it_t1 = it_t + it_h_try;
                 if it_landing {
                     it_t1 = it_t_stop;
                 }
-                return request(it_t1, YB_Y1, FB_F1, true, P_MAIN_E1);
+                return request_soft(it_t1, YB_Y1, FB_F1, P_MAIN_E1);
             }
             case P_MAIN_E1: {
+                if rq_fail.x != FAIL_NONE {
+                    if it_h_try * Real(0.25) < consts.min_step {
+                        fail_soft(it_t1);
+                        return false;
+                    }
+                    return reject(d, it_h_try * Real(0.25));
+                }
                 it_e1 = ev;
                 it_fired = 0u;
                 it_kind = 0u;
@@ -594,6 +811,10 @@ fn advance(d: u32) -> bool {
             // Sim::locate: Illinois iterations, each on an exact Merson sub-step from (t, y)
             case P_LOC_ITER: {
                 if l_iter >= 200u || l_tb - l_ta <= consts.event_tol {
+                    if l_tb - l_ta > consts.event_tol {
+                        sim_fail(FAIL_LOCATE, l_ta, l_tb, it_kind);
+                        return false;
+                    }
                     set_fired_t(it_kind, l_tb);
                     it_fired |= 1u << it_kind;
                     it_kind += 1u;
@@ -604,7 +825,7 @@ fn advance(d: u32) -> bool {
                         tc = Real(0.5) * (l_ta + l_tb);
                     }
                     l_tc = tc;
-                    start_merson(tc - it_t, YB_YC, P_LOC_STEP);
+                    start_merson(tc - it_t, YB_YC, P_LOC_STEP, REAL_MAX);
                 }
             }
             case P_LOC_STEP: {
@@ -644,7 +865,7 @@ fn advance(d: u32) -> bool {
                 }
                 if it_fired != 0u && t_star < it_t1 {
                     it_t1 = t_star;
-                    start_merson(t_star - it_t, YB_Y1, P_STAR_STEP);
+                    start_merson(t_star - it_t, YB_Y1, P_STAR_STEP, REAL_MAX);
                 } else {
                     start_samples(it_t, it_t1, YB_Y1, P_ACCEPT);
                 }
@@ -675,7 +896,7 @@ fn advance(d: u32) -> bool {
                 }
             }
             case P_SAMPLE_GOT: {
-                record_sample(d, s_ts, s_b, ev);
+                record_sample(d, s_ts, s_b, ev, true);
                 su_inc(d, SU_NEXT_SAMPLE);
                 pc = P_SAMPLE;
             }
@@ -714,7 +935,11 @@ fn advance(d: u32) -> bool {
                         it_time_events |= 2u;
                     }
                 }
-                if it_due == 0u && it_time_events == 0u {
+                // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
+                // edge-triggered event missed by rounding, or a jump at an event) decides now
+                let dep = deployments[d];
+                let above = dep.c_mode == C_HOLDING && it_e1.tension_c > dep.tension_limit * (Real(1.0) + Real(1e-9)) && payout_c(d) < params[d].container;
+                if it_due == 0u && it_time_events == 0u && !above {
                     return end_of_pass(d);
                 }
                 // Sim::apply_events: the "before" row
@@ -722,44 +947,53 @@ fn advance(d: u32) -> bool {
             }
             case P_APPLY_BEFORE: {
                 let t = it_t1;
-                record_sample(d, t, YB_Y, ev);
+                record_sample(d, t, YB_Y, ev, false);
+                let e0_tc = sget(d, SR_E0_TENSION_C);
                 if (it_time_events & 1u) != 0u {
                     disconnect_c(d);
-                    log_event(d, REC_DISCONNECT_C, t);
+                    log_event(d, REC_DISCONNECT_C, t, e0_tc);
                 }
                 if (it_time_events & 2u) != 0u {
                     disconnect_p(d);
-                    log_event(d, REC_DISCONNECT_P, t);
+                    log_event(d, REC_DISCONNECT_P, t, e0_tc);
                 }
-                if (it_due & (1u << EV_RELEASE_P)) != 0u {
-                    if is_active(d, EV_RELEASE_P) {
-                        release_p(d);
-                        if sim_failed() {
-                            return false;
-                        }
+                // only what is applied is recorded (a release due at the instant of
+                // disconnection from P, say, is not)
+                if (it_due & (1u << EV_RELEASE_P)) != 0u && is_active(d, EV_RELEASE_P) {
+                    release_p(d);
+                    if sim_failed() {
+                        return false;
                     }
-                    log_event(d, EV_RELEASE_P, t);
+                    log_event(d, EV_RELEASE_P, t, e0_tc);
                 }
-                if (it_due & (1u << EV_SPLIT_C)) != 0u {
-                    if deployments[d].c_mode == C_PAYING {
+                var split_done = false;
+                if (it_due & (1u << EV_SPLIT_C)) != 0u && deployments[d].c_mode == C_PAYING {
+                    split_c(d);
+                    if sim_failed() {
+                        return false;
+                    }
+                    split_done = true;
+                    log_event(d, EV_SPLIT_C, t, e0_tc);
+                }
+                if (it_due & (1u << EV_CONTAINER_EMPTY)) != 0u && deployments[d].c_mode == C_PAYING {
+                    // exhaustion coinciding with a split: split first, then arrest, up to a
+                    // micrometre of cable (simulate.rs)
+                    let due_split = yget(YB_Y, 0u, d) >= link_length(d, 0u) + params[d].split_length - SPLIT_SLACK_M;
+                    if !split_done && due_split {
                         split_c(d);
                         if sim_failed() {
                             return false;
                         }
+                        log_event(d, EV_SPLIT_C, t, e0_tc);
                     }
-                    log_event(d, EV_SPLIT_C, t);
-                }
-                if (it_due & (1u << EV_CONTAINER_EMPTY)) != 0u {
-                    if deployments[d].c_mode == C_PAYING {
-                        let a = container_empty(d);
-                        if sim_failed() {
-                            return false;
-                        }
-                        sset(d, SR_CONTAINER_EMPTY, t);
-                        sset(d, SR_ARREST_IMPULSE, sget(d, SR_ARREST_IMPULSE) + a.impulse_c);
-                        sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
+                    let a = container_empty(d);
+                    if sim_failed() {
+                        return false;
                     }
-                    log_event(d, EV_CONTAINER_EMPTY, t);
+                    sset(d, SR_CONTAINER_EMPTY, t);
+                    sset(d, SR_ARREST_IMPULSE, sget(d, SR_ARREST_IMPULSE) + a.impulse_c);
+                    sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
+                    log_event(d, EV_CONTAINER_EMPTY, t, e0_tc);
                 }
                 if payout_undecided(d) {
                     hold_saved = holding_probe(d);
@@ -781,7 +1015,7 @@ fn advance(d: u32) -> bool {
                 return request(it_t1, YB_Y, FB_FS, true, P_APPLY_AFTER);
             }
             case P_APPLY_AFTER: {
-                record_sample(d, it_t1, YB_Y, ev);
+                record_sample(d, it_t1, YB_Y, ev, false);
                 // the state changed size or mode: new derivative at t
                 return request(it_t1, YB_Y, FB_F0, true, P_APPLY_F0);
             }

@@ -125,11 +125,29 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         cs.arrest_energy_loss_j,
         gs.arrest_energy_loss_j,
     );
-    // Not compared yet: the CPU's clearances now ignore the cable within
-    // `simulation.clearance_near_field_m` of each attachment (and are NaN when no cable is
-    // beyond it); `record_sample` in shaders/simulate.wgsl still skips only the attached link.
-    // Mirroring that is the next step of issue 3.
     check("max_turning_rad", cs.max_turning_rad, gs.max_turning_rad);
+    // clearances: NaN (not applicable) on both sides or within tolerance
+    for (name, a, b) in [
+        ("min_clearance_c_m", cs.min_clearance_c_m, gs.min_clearance_c_m),
+        ("min_clearance_p_m", cs.min_clearance_p_m, gs.min_clearance_p_m),
+    ] {
+        assert_eq!(a.is_nan(), b.is_nan(), "{label}: {name} cpu {a} gpu {b}");
+        if !a.is_nan() {
+            check(name, a, b);
+        }
+    }
+    // per-link records (links.csv): same links, peaks within tolerance
+    assert_eq!(c.links.len(), g.links.len(), "{label}: links.csv rows");
+    for (a, b) in c.links.iter().zip(&g.links) {
+        assert_eq!(
+            (a.link_id, a.origin),
+            (b.link_id, b.origin),
+            "{label}: link ids"
+        );
+        check("link released_s", a.released_s, b.released_s);
+        check("link length_m", a.length_m, b.length_m);
+        check("link peak_tension_n", a.peak_tension_n, b.peak_tension_n);
+    }
     for (name, a, b) in [
         ("payout_start_s", cs.payout_start_s, gs.payout_start_s),
         (

@@ -32,14 +32,18 @@ use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, Ev
 use super::shader::{Precision, Stage, SIMULATE_KERNEL};
 use crate::model::Model;
 use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
-use crate::state::{State, Y_HEAD, Y_PER_LINK};
+use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 
 /// Banks of the y store and of the dy store (integrate.wgsl).
 pub const N_YBANKS: usize = 4;
 pub const N_FBANKS: usize = 5;
 /// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
 pub const N_SREAL: usize = 19;
-pub const N_SUINT: usize = 13;
+pub const N_SUINT: usize = 14;
+/// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
+pub const N_LR: usize = 6;
+pub const EVENT_FIELDS: usize = 4;
+pub const SERIES_FIELDS: usize = 11;
 /// Per-deployment table sizes (simulate.wgsl).
 pub const MAX_SCHEDULE: usize = 4;
 pub const MAX_BREAKPOINTS: usize = 16;
@@ -76,6 +80,7 @@ const SU_RELEASED_P: usize = 8;
 const SU_RELEASED_C: usize = 9;
 const SU_EVENTS: usize = 11;
 const SU_FAIL_DETAIL: usize = 12;
+const SU_NEXT_ID: usize = 13;
 const ST_OK: u32 = 2;
 const ST_FAILED: u32 = 3;
 
@@ -94,7 +99,8 @@ pub const EVENT_NAMES: [&str; 8] = [
 /// `dynamics.wgsl` as the simulate kernel needs it: its group-1 bindings read_write (the
 /// driver updates the discrete state, the link data and y between evaluations), its y and dy
 /// accessors offset by the private bank offsets `y_bank` / `dy_bank` (integrate.wgsl), and
-/// every link tension of the final solve noted by `sim_note_tension` (the recorder's max_t).
+/// every link tension of the final solve noted by `sim_note_link_tension` (the recorder's
+/// max_t and, in sample evaluations, the per-link peaks).
 /// Each rewrite must match exactly once; otherwise the returned source carries a line naming
 /// the missing pattern, which fails naga validation (tests/gpu_shader_validate.rs).
 pub fn dynamics_for_simulate() -> &'static str {
@@ -121,11 +127,11 @@ pub fn dynamics_for_simulate() -> &'static str {
             ),
             (
                 "        t_prev = t_next;\n",
-                "        t_prev = t_next;\n        if write {\n            sim_note_tension(t_next);\n        }\n",
+                "        t_prev = t_next;\n        if write {\n            sim_note_link_tension(d, k + 1u, t_next);\n        }\n",
             ),
             (
                 "        t_k = t_next;\n",
-                "        t_k = t_next;\n        sim_note_tension(t_next);\n",
+                "        t_k = t_next;\n        sim_note_link_tension(d, k + 1u, t_next);\n",
             ),
             (
                 "fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {\n",
@@ -153,6 +159,8 @@ pub struct SimConstants<R> {
     pub max_events: u32,
     pub steps_per_dispatch: u32,
     pub max_steps: u32,
+    pub record_series: u32,
+    pub pad: [u32; 3],
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -161,6 +169,8 @@ pub struct SimConstants<R> {
     pub max_step: R,
     pub t_end: R,
     pub max_tip_drift: R,
+    pub clearance_near_field: R,
+    pub pad_r: R,
 }
 
 /// WGSL `SimParams`: the per-deployment model data `DeploymentCoeffs` does not carry.
@@ -179,7 +189,7 @@ pub struct SimParams<R> {
     pub breakpoints: [R; MAX_BREAKPOINTS],
 }
 
-// SAFETY: repr(C), 16 bytes of u32 then an even number of reals: no padding in either
+// SAFETY: repr(C), 16 or 32 bytes of u32 then an even number of reals: no padding in either
 // precision (sizes asserted below).
 unsafe impl<R: GpuReal> Zeroable for SimConstants<R> {}
 unsafe impl<R: GpuReal> Pod for SimConstants<R> {}
@@ -188,8 +198,8 @@ unsafe impl<R: GpuReal> Pod for SimParams<R> {}
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<SimConstants<f64>>() == 16 + 8 * 8);
-    assert!(size_of::<SimConstants<f32>>() == 16 + 4 * 8);
+    assert!(size_of::<SimConstants<f64>>() == 32 + 8 * 10);
+    assert!(size_of::<SimConstants<f32>>() == 32 + 4 * 10);
     assert!(size_of::<SimParams<f64>>() == 16 + 8 * 28);
     assert!(size_of::<SimParams<f32>>() == 16 + 4 * 28);
 };
@@ -201,6 +211,8 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         max_events: c.max_events,
         steps_per_dispatch: c.steps_per_dispatch,
         max_steps: c.max_steps,
+        record_series: c.record_series,
+        pad: [0; 3],
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -209,6 +221,8 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         max_step: r(c.max_step),
         t_end: r(c.t_end),
         max_tip_drift: r(c.max_tip_drift),
+        clearance_near_field: r(c.clearance_near_field),
+        pad_r: r(0.0),
     }
 }
 
@@ -312,7 +326,8 @@ impl GpuRun {
 }
 
 /// Bytes of device memory per deployment for a link capacity (all buffers of a batch but the
-/// shared trajectory pools and output grid).
+/// shared trajectory pools and output grid, and the optional series: `SERIES_FIELDS` reals
+/// per output sample).
 pub fn memory_per_deployment(
     precision: Precision,
     link_capacity: usize,
@@ -320,8 +335,10 @@ pub fn memory_per_deployment(
 ) -> usize {
     let r = precision.bytes();
     let ys = Y_HEAD + Y_PER_LINK * link_capacity;
-    let reals =
-        (N_YBANKS + N_FBANKS) * ys + (3 + WS_PER_LINK) * link_capacity + N_SREAL + 2 * max_events;
+    let reals = (N_YBANKS + N_FBANKS) * ys
+        + (3 + WS_PER_LINK + N_LR) * link_capacity
+        + N_SREAL
+        + EVENT_FIELDS * max_events;
     let fixed = match precision {
         Precision::F64 => {
             std::mem::size_of::<DeploymentCoeffs<f64>>()
@@ -366,6 +383,8 @@ fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConsta
         max_events: opts.max_events as u32,
         steps_per_dispatch: opts.steps_per_dispatch.max(1),
         max_steps: s.max_steps.min(u32::MAX as u64) as u32,
+        record_series: u32::from(opts.record_series),
+        pad: [0; 3],
         rtol: s.rtol,
         atol: s.atol,
         event_tol: s.event_time_tol_s,
@@ -374,6 +393,8 @@ fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConsta
         max_step: s.max_step_s,
         t_end: s.t_end_s,
         max_tip_drift: s.max_tip_drift_m,
+        clearance_near_field: s.clearance_near_field_m,
+        pad_r: 0.0,
     }
 }
 
@@ -426,6 +447,7 @@ fn same_settings(a: &Model, b: &Model) -> bool {
         && x.max_step_s == y.max_step_s
         && x.max_tip_drift_m == y.max_tip_drift_m
         && x.max_steps == y.max_steps
+        && x.clearance_near_field_m == y.clearance_near_field_m
 }
 
 fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
@@ -573,9 +595,39 @@ fn run_chunk(
     let samples_buf =
         ctx.storage_buffer("sample_times", &reals_to_bytes(precision, &samples), false);
     let sreal_buf = ctx.output_buffer("sreal", N_SREAL as u64 * nn * real);
-    let suint_buf = ctx.output_buffer("suint", N_SUINT as u64 * nn * 4);
-    let events_buf =
-        ctx.output_buffer("event_log", (2 * opts.max_events.max(1)) as u64 * nn * real);
+    let mut suint = vec![0u32; N_SUINT * n];
+    for (d, s) in states.iter().enumerate() {
+        suint[SU_NEXT_ID * n + d] = s.next_id as u32;
+    }
+    let suint_buf = ctx.storage_buffer("suint", bytemuck::cast_slice(&suint), true);
+    let events_buf = ctx.output_buffer(
+        "event_log",
+        (EVENT_FIELDS * opts.max_events.max(1)) as u64 * nn * real,
+    );
+    // the per-link records: [ (N_LR k + slot) n + d ]
+    let mut records = vec![0.0; N_LR * capacity * n];
+    for (d, s) in states.iter().enumerate() {
+        for (k, l) in s.links.iter().enumerate() {
+            let mut set = |slot: usize, v: f64| records[(N_LR * k + slot) * n + d] = v;
+            set(LR_PEAK, l.peak_tension);
+            set(LR_PEAK_S, l.peak_tension_s);
+            set(LR_RELEASED_S, l.released_s);
+            set(LR_ID, l.id as f64);
+            set(LR_ORIGIN, origin_code(l.origin));
+        }
+    }
+    let records_buf = ctx.storage_buffer(
+        "link_records",
+        &reals_to_bytes(precision, &records),
+        true,
+    );
+    drop(records);
+    let series_reals = if opts.record_series {
+        SERIES_FIELDS * samples.len().max(1)
+    } else {
+        1
+    };
+    let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
 
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let groups: [&[&wgpu::Buffer]; 3] = [
@@ -590,6 +642,8 @@ fn run_chunk(
             &sreal_buf,
             &suint_buf,
             &events_buf,
+            &records_buf,
+            &series_buf,
         ],
     ];
     let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
@@ -663,9 +717,26 @@ fn run_chunk(
         precision,
         &read_buffer(ctx, &events_buf, 0, events_buf.size())?,
     );
+    let records = reals_from_bytes(
+        precision,
+        &read_buffer(ctx, &records_buf, 0, records_buf.size())?,
+    );
+    let series = if opts.record_series {
+        reals_from_bytes(
+            precision,
+            &read_buffer(ctx, &series_buf, 0, series_buf.size())?,
+        )
+    } else {
+        vec![]
+    };
     // the final discrete state: n_links, c_mode; link 0's nominal length; y[0]
     let deps = read_deployments(ctx, &dep_buf, precision, n)?;
-    let link0 = reals_from_bytes(precision, &read_buffer(ctx, &link_buf, 0, nn * real)?);
+    // link data: [(3k + slot) n + d], slot 0 the nominal length
+    let link_data = reals_from_bytes(
+        precision,
+        &read_buffer(ctx, &link_buf, 0, link_buf.size())?,
+    );
+    let link0 = &link_data[..n];
     let y0 = reals_from_bytes(precision, &read_buffer(ctx, &y_buf, 0, nn * real)?);
     let wall = started.elapsed().as_secs_f64() / n as f64;
     let mut runs = Vec::with_capacity(n);
@@ -705,7 +776,8 @@ fn run_chunk(
         s.arrest_impulse_n_s = r(SR_ARREST_IMPULSE);
         s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
         s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
-        let clear = |v: f64| if v.is_finite() && v < 1e38 { v } else { 0.0 };
+        // no cable beyond the near field ever (or no P̄): not applicable, as on the CPU
+        let clear = |v: f64| if v.is_finite() && v < 1e38 { v } else { f64::NAN };
         s.min_clearance_p_m = clear(r(SR_MIN_CLEAR_P));
         s.min_clearance_c_m = clear(r(SR_MIN_CLEAR_C));
         s.max_tip_drift_m = r(SR_MAX_TIP_DRIFT);
@@ -722,26 +794,104 @@ fn run_chunk(
         s.events = u(SU_EVENTS);
         s.wall_s = wall;
         let kept = (s.events as usize).min(opts.max_events);
+        let ev = |k: usize, f: usize| log[(EVENT_FIELDS * k + f) * n + d];
         let events = (0..kept)
             .map(|k| GpuEvent {
                 kind: EVENT_NAMES
-                    .get(log[(2 * k) * n + d] as usize)
+                    .get(ev(k, 0) as usize)
                     .copied()
                     .unwrap_or("unknown"),
-                t_s: log[(2 * k + 1) * n + d],
-                n_links: 0,
-                tension_c_n: f64::NAN,
+                t_s: ev(k, 1),
+                n_links: ev(k, 2) as u32,
+                tension_c_n: ev(k, 3),
             })
             .collect();
+        let links = link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode);
+        let timeseries = if opts.record_series {
+            series_of(&series, n, d, samples.len())
+        } else {
+            vec![]
+        };
         runs.push(GpuRun {
             summary: s,
             events,
             dispatches,
-            timeseries: Vec::new(),
-            links: Vec::new(),
+            timeseries,
+            links,
         });
     }
     Ok(runs)
+}
+
+// link_records slots (simulate.wgsl LR_*)
+const LR_PEAK: usize = 0;
+const LR_PEAK_S: usize = 1;
+const LR_RELEASED_S: usize = 2;
+const LR_ID: usize = 3;
+const LR_ORIGIN: usize = 4;
+
+fn origin_code(o: Origin) -> f64 {
+    match o {
+        Origin::Initial => 0.0,
+        Origin::C => 1.0,
+        Origin::P => 2.0,
+    }
+}
+
+/// The `links.csv` records of deployment d (as `Recorder::finish_links`: link 0's length is
+/// L while C holds or pays, sorted by id).
+fn link_records_of(
+    records: &[f64],
+    link_data: &[f64],
+    n: usize,
+    d: usize,
+    n_links: usize,
+    y0: f64,
+    c_mode: u32,
+) -> Vec<LinkRecord> {
+    const C_DISCONNECTED: u32 = 3;
+    let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
+    let mut out: Vec<LinkRecord> = (0..n_links)
+        .map(|k| LinkRecord {
+            link_id: rec(k, LR_ID) as u64,
+            origin: match rec(k, LR_ORIGIN) as u32 {
+                1 => Origin::C,
+                2 => Origin::P,
+                _ => Origin::Initial,
+            },
+            released_s: rec(k, LR_RELEASED_S),
+            length_m: if k == 0 && c_mode != C_DISCONNECTED {
+                y0
+            } else {
+                link_data[3 * k * n + d]
+            },
+            peak_tension_n: rec(k, LR_PEAK),
+            peak_tension_s: rec(k, LR_PEAK_S),
+        })
+        .collect();
+    out.sort_by_key(|r| r.link_id);
+    out
+}
+
+/// The output-grid series of deployment d (`record_series`).
+fn series_of(series: &[f64], n: usize, d: usize, n_samples: usize) -> Vec<TimeseriesRow> {
+    let v = |k: usize, f: usize| series[(SERIES_FIELDS * k + f) * n + d];
+    (0..n_samples)
+        .map(|k| TimeseriesRow {
+            t_s: v(k, 0),
+            tension_c_n: v(k, 1),
+            payout_c_m: v(k, 2),
+            links_c: v(k, 3) as u32,
+            links_p: v(k, 4) as u32,
+            max_tension_n: v(k, 5),
+            n_links: v(k, 6) as u32,
+            first_link_m: v(k, 7),
+            first_link_rate_mps: v(k, 8),
+            release_speed_mps: v(k, 9),
+            tip_drift_m: v(k, 10),
+            event: String::new(),
+        })
+        .collect()
 }
 
 fn failure_reason(
@@ -780,6 +930,11 @@ fn failure_reason(
             model.sim.max_tip_drift_m
         ),
         8 => singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"),
+        9 => format!(
+            "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
+            EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
+            model.sim.event_time_tol_s
+        ),
         _ => format!("the GPU kernel stopped with reason code {code}"),
     }
 }
