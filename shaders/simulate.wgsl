@@ -517,6 +517,21 @@ var<private> s_b: u32;
 // holding_tension's saved (c_mode, solver)
 var<private> hold_saved: vec2<u32>;
 
+// it_e1 = ev, field by field: llvmpipe miscompiles a whole-struct copy between private
+// variables in divergent control flow (it stores into the inactive lanes too; measured:
+// deployments that ran alone agreed with the CPU, the same ones side by side did not)
+fn keep_e1() {
+    it_e1.status = ev.status;
+    it_e1.solver = ev.solver;
+    it_e1.tension_c = ev.tension_c;
+    it_e1.turning = ev.turning;
+    it_e1.residual = ev.residual;
+    it_e1.release_speed = ev.release_speed;
+    it_e1.tip_drift = ev.tip_drift;
+    it_e1.tip_param = ev.tip_param;
+    it_e1.max_t = ev.max_t;
+}
+
 fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
     rq_t = t;
     rq_yb = yb;
@@ -736,7 +751,9 @@ fn advance(d: u32) -> bool {
                     m_stage += 1u;
                     pc = P_MERSON;
                 } else {
-                    m_result = merson_finish(d, m_h, m_out);
+                    let r = merson_finish(d, m_h, m_out);
+                    m_result.en = r.en;
+                    m_result.drift = r.drift;
                     pc = m_ret;
                 }
             }
@@ -774,7 +791,7 @@ fn advance(d: u32) -> bool {
                     }
                     return reject(d, it_h_try * Real(0.25));
                 }
-                it_e1 = ev;
+                keep_e1();
                 it_fired = 0u;
                 it_kind = 0u;
                 pc = P_SCAN;
@@ -875,7 +892,7 @@ fn advance(d: u32) -> bool {
                 return request(it_t1, YB_Y1, FB_F1, true, P_STAR_E1);
             }
             case P_STAR_E1: {
-                it_e1 = ev;
+                keep_e1();
                 it_at_breakpoint = false;
                 start_samples(it_t, it_t1, YB_Y1, P_ACCEPT);
             }
@@ -1031,7 +1048,10 @@ fn advance(d: u32) -> bool {
     return false;
 }
 
-@compute @workgroup_size(64)
+// 64 on a GPU, 1 on a CPU adapter (src/backend/gpu/simulate.rs GPU_WORKGROUP)
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d = gid.x;
     if d >= dims.n_deployments {

@@ -168,6 +168,18 @@ impl GpuContext {
         precision: Precision,
         entry: &str,
     ) -> Result<wgpu::ComputePipeline, GpuError> {
+        self.compute_pipeline_with(label, stages, precision, entry, &[])
+    }
+
+    /// As [`Self::compute_pipeline`], with values for the shader's `override` constants.
+    pub fn compute_pipeline_with(
+        &self,
+        label: &str,
+        stages: &[Stage],
+        precision: Precision,
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
         if !self.supports(precision) {
             return Err(GpuError::NoF64(self.report.name.clone()));
         }
@@ -187,7 +199,10 @@ impl GpuContext {
                 layout: None,
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             });
         if let Some(err) = pollster::block_on(scope.pop()) {

@@ -48,7 +48,23 @@ pub const SERIES_FIELDS: usize = 11;
 pub const MAX_SCHEDULE: usize = 4;
 pub const MAX_BREAKPOINTS: usize = 16;
 
-const WORKGROUP: usize = 64;
+/// Invocations per workgroup (simulate.wgsl `WORKGROUP_SIZE`) on a GPU. On a CPU adapter
+/// (lavapipe) it is 1: llvmpipe runs a workgroup's invocations as SIMD lanes, and there
+/// deployments in different phases of the driver side by side gave wrong results
+/// (measured: tip-drift failures that depend on which neighbours share the SIMD group and
+/// vanish with one invocation per workgroup, while no invocation touches another's data —
+/// every access is checked to stay in its own slots). tests/gpu_simulate.rs
+/// `results_do_not_depend_on_the_neighbours` guards it.
+const GPU_WORKGROUP: usize = 64;
+
+/// The workgroup size used on this adapter.
+pub fn workgroup_size(ctx: &GpuContext) -> usize {
+    if ctx.report.is_cpu {
+        1
+    } else {
+        GPU_WORKGROUP
+    }
+}
 
 // simulate.wgsl slot numbers the host reads
 const SR_T: usize = 0;
@@ -484,7 +500,8 @@ pub fn simulate_batch(
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
     let by_limits = (binding / largest).max(1) as usize;
-    let by_dispatch = limits.max_compute_workgroups_per_dimension as usize * WORKGROUP;
+    let workgroup = workgroup_size(ctx);
+    let by_dispatch = limits.max_compute_workgroups_per_dimension as usize * workgroup;
     let batch = by_limits
         .min(by_dispatch)
         .min(opts.max_batch.unwrap_or(usize::MAX))
@@ -494,7 +511,13 @@ pub fn simulate_batch(
             "one deployment at link capacity {capacity} needs {largest} bytes in one binding; the adapter allows {binding}"
         )));
     }
-    let pipeline = ctx.compute_pipeline("simulate", SIMULATE_KERNEL, opts.precision, "main")?;
+    let pipeline = ctx.compute_pipeline_with(
+        "simulate",
+        SIMULATE_KERNEL,
+        opts.precision,
+        "main",
+        &[("WORKGROUP_SIZE", workgroup as f64)],
+    )?;
     let mut out = Vec::with_capacity(models.len());
     for chunk in models.chunks(batch) {
         out.extend(run_chunk(ctx, &pipeline, chunk, capacity, opts)?);
@@ -647,7 +670,7 @@ fn run_chunk(
         ],
     ];
     let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
-    let workgroups = n.div_ceil(WORKGROUP) as u32;
+    let workgroups = n.div_ceil(workgroup_size(ctx)) as u32;
     let progress = opts.progress.then(|| {
         let pb = indicatif::ProgressBar::new(n as u64);
         pb.set_style(
