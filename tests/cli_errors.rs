@@ -241,21 +241,42 @@ fn missing_scenario_file_is_an_io_error() {
     assert!(!out.exists());
 }
 
+/// `--backend gpu` without an adapter (this build has only the Vulkan backend of wgpu, so
+/// `WGPU_BACKEND=gl` leaves none): exit code 1, one line naming the fix, nothing written.
 #[test]
-fn gpu_backend_not_available_yet() {
+fn gpu_backend_without_an_adapter() {
     let dir = tempfile::tempdir().unwrap();
-    let (code, stderr, out) = run(dir.path(), &["--backend", "gpu"]);
-    assert_eq!(code, Some(1), "{stderr}");
-    assert!(stderr.contains("GPU backend not available yet"), "{stderr}");
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--backend", "gpu", "--out"])
+        .arg(&out)
+        .env("WGPU_BACKEND", "gl")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.starts_with("error: --backend gpu: no GPU adapter"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(stderr.contains("--backend cpu"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!out.exists());
 }
 
 #[test]
 fn bad_flag_values_are_usage_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let (code, _, out) = run(dir.path(), &["--solver", "fast"]);
-    assert_eq!(code, Some(2));
-    assert!(!out.exists());
+    for args in [
+        &["--solver", "fast"][..],
+        &["--backend", "tpu"],
+        &["--precision", "f16"],
+    ] {
+        let (code, _, out) = run(dir.path(), args);
+        assert_eq!(code, Some(2), "{args:?}");
+        assert!(!out.exists());
+    }
 }
 
 /// The `--set` examples of docs/scenario.md and the shipped scenarios are valid (`--check`

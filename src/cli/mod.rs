@@ -3,18 +3,24 @@
 //! `cablesweep run [SCENARIO.toml] [--out DIR] [--set dotted.key=value ...] [--solver ...]
 //! [--backend ...] [--precision ...] [--quiet] [--check]`
 //!
+//! `--backend auto|cpu|gpu` and `--precision auto|f32|f64` are decided in
+//! [`crate::backend::choice`] (shared with the sweeps).
+//!
 //! Exit codes ([`ExitCode`]): 0 the run finished with status "ok"; 1 an I/O error (or the
 //! requested backend is unavailable); 2 an invalid scenario or command line (nothing is
 //! written); 3 the run failed numerically (its outputs are written, with status "failed" and
 //! the reason in `summary.json`).
 
+use crate::backend::choice::{choose, ChoiceError, Chosen};
+pub use crate::backend::choice::{BackendArg, PrecisionArg, SolverArg};
+use crate::backend::gpu::simulate::{simulate_batch, GpuSimOptions};
 use crate::model::Model;
-use crate::output::{write_run_outputs, Run, Summary};
+use crate::output::{write_run_outputs, write_run_outputs_by, Engine, Run, Summary};
 use crate::scenario::{
     apply_override, parse_override_value, Scenario, ScenarioError, SolverChoice, PAPER_EXAMPLE_TOML,
 };
 use crate::simulate::{simulate, RunOptions};
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
 /// The process exit codes of `cablesweep`.
@@ -95,51 +101,20 @@ pub struct RunArgs {
     /// Chain solver (overrides simulation.solver).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
-    /// Compute backend.
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
-    pub backend: Backend,
-    /// Floating-point precision (GPU only; the CPU runs in f64).
-    #[arg(long, value_enum, default_value_t = Precision::Auto)]
-    pub precision: Precision,
+    /// Compute backend: auto (a real GPU if present, else the CPU; the choice is said on
+    /// stderr), cpu, or gpu (any adapter, lavapipe included).
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// Floating-point precision of the GPU kernel (auto: f64 where the adapter has
+    /// SHADER_F64, else f32). The CPU runs in f64 (f32 is then ignored, with a note).
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Auto)]
+    pub precision: PrecisionArg,
     /// No progress bar and no summary on stdout (errors still go to stderr).
     #[arg(long)]
     pub quiet: bool,
     /// Only validate the scenario (with the overrides) and build the model; write nothing.
     #[arg(long)]
     pub check: bool,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SolverArg {
-    ThreePass,
-    Stable,
-    Auto,
-}
-
-impl From<SolverArg> for SolverChoice {
-    fn from(s: SolverArg) -> Self {
-        match s {
-            SolverArg::ThreePass => SolverChoice::ThreePass,
-            SolverArg::Stable => SolverChoice::Stable,
-            SolverArg::Auto => SolverChoice::Auto,
-        }
-    }
-}
-
-/// Where a run is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Backend {
-    /// The CPU for now (the GPU once it is wired for single runs).
-    Auto,
-    Cpu,
-    Gpu,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Precision {
-    F32,
-    F64,
-    Auto,
 }
 
 /// A command-line failure: the message (printed after `error: `) and the exit code.
@@ -160,6 +135,19 @@ impl CliError {
         CliError {
             code: ExitCode::Io,
             message: message.into(),
+        }
+    }
+}
+
+impl From<ChoiceError> for CliError {
+    fn from(e: ChoiceError) -> Self {
+        CliError {
+            code: if e.exit_code() == 2 {
+                ExitCode::Invalid
+            } else {
+                ExitCode::Io
+            },
+            message: e.to_string(),
         }
     }
 }
@@ -316,8 +304,9 @@ pub fn load_scenario(
 }
 
 /// Everything `run` checks before it writes anything: the scenario (file or embedded
-/// default, with the overrides), the model built from it (geometry), and the options.
-pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions), CliError> {
+/// default, with the overrides), the model built from it (geometry), the options, and the
+/// engine (`--backend`, `--precision`: `crate::backend::choice`, said on stderr).
+pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions, Chosen), CliError> {
     let overrides = parse_sets(&args.set)?;
     let (text, source) = match &args.scenario {
         Some(path) => (
@@ -338,30 +327,53 @@ pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions), CliError> {
             args.out.display()
         )));
     }
-    match args.backend {
-        Backend::Gpu => {
-            return Err(CliError::io(
-                "GPU backend not available yet for single runs; use --backend cpu",
-            ))
+    let chosen = match choose(args.backend, args.precision, args.quiet) {
+        Err(ChoiceError::CpuRunsF64) => {
+            if !args.quiet {
+                eprintln!("note: the CPU backend runs in f64; --precision f32 is ignored");
+            }
+            choose(args.backend, PrecisionArg::F64, args.quiet)?
         }
-        Backend::Auto if !args.quiet => eprintln!("backend: auto → cpu (f64)"),
-        _ => {}
-    }
-    if args.precision == Precision::F32 && !args.quiet {
-        eprintln!("note: the CPU backend runs in f64; --precision f32 is ignored");
-    }
+        other => other?,
+    };
     let options = RunOptions {
         solver: args.solver.map(SolverChoice::from),
         record: true,
         progress: !args.quiet,
     };
-    Ok((model, options))
+    Ok((model, options, chosen))
+}
+
+/// Simulates the one deployment on the GPU (`simulate_batch` with the series recorded), the
+/// model's solver overridden by `options.solver`.
+pub fn simulate_gpu(
+    ctx: &crate::backend::gpu::GpuContext,
+    precision: crate::backend::gpu::Precision,
+    model: &Model,
+    options: &RunOptions,
+) -> Result<Run, CliError> {
+    let mut model = model.clone();
+    if let Some(solver) = options.solver {
+        model.solver = solver;
+    }
+    let opts = GpuSimOptions {
+        precision,
+        progress: options.progress,
+        record_series: true,
+        ..GpuSimOptions::default()
+    };
+    let mut runs = simulate_batch(ctx, &[&model], &opts)
+        .map_err(|e| CliError::io(format!("GPU backend: {e}")))?;
+    match runs.pop() {
+        Some(run) if runs.is_empty() => Ok(run.into_run()),
+        _ => Err(CliError::io("GPU backend: not one run for one deployment")),
+    }
 }
 
 /// `cablesweep run`: prepares, simulates, writes the outputs into `args.out`, and returns the
 /// run with its exit code (Ok, or RunFailed when the summary's status is not "ok").
 pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
-    let (model, options) = prepare(args)?;
+    let (model, options, chosen) = prepare(args)?;
     if args.check {
         if !args.quiet {
             println!(
@@ -373,8 +385,16 @@ pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
         }
         return Ok((Run::default(), ExitCode::Ok));
     }
-    let run = simulate(&model, &options);
-    write_run_outputs(&args.out, &model, &run).map_err(|e| CliError::io(e.to_string()))?;
+    let run = match chosen {
+        Chosen::Cpu => simulate(&model, &options),
+        Chosen::Gpu { ctx, precision } => simulate_gpu(ctx, precision, &model, &options)?,
+    };
+    let engine = Engine {
+        backend: chosen.backend_name().into(),
+        precision: chosen.precision_name().into(),
+    };
+    write_run_outputs_by(&args.out, &model, &run, &engine)
+        .map_err(|e| CliError::io(e.to_string()))?;
     let code = if run.summary.status == "ok" {
         ExitCode::Ok
     } else {
@@ -400,12 +420,12 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
             out: PathBuf::new(),
             set: args.set.clone(),
             solver: args.solver,
-            backend: Backend::Cpu,
-            precision: Precision::Auto,
+            backend: BackendArg::Cpu,
+            precision: PrecisionArg::Auto,
             quiet: args.quiet,
             check: false,
         };
-        let (model, options) = prepare(&run_args)?;
+        let (model, options, _) = prepare(&run_args)?;
         let stem = path
             .file_stem()
             .map_or_else(|| format!("run{i}"), |s| s.to_string_lossy().into_owned());

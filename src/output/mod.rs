@@ -5,6 +5,7 @@ pub mod plots;
 pub mod records;
 pub mod tables;
 
+pub use json::Engine;
 pub use records::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
 
 use crate::model::Model;
@@ -44,12 +45,25 @@ fn io_at(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
 }
 
 /// Writes every file of [`RUN_FILES`] into `dir` (created if missing, with its parents):
-/// the summary, the four tables and the two figures (`tension.png` with this run alone).
+/// the summary, the four tables and the two figures (`tension.png` with this run alone), for
+/// a run of the CPU engine.
 pub fn write_run_outputs(dir: &Path, model: &Model, run: &Run) -> Result<(), OutputError> {
+    write_run_outputs_by(dir, model, run, &Engine::cpu())
+}
+
+/// [`write_run_outputs`] for a run computed by `engine` (recorded in `summary.json`). A GPU
+/// run has no snapshots (empty `snapshots.csv`, the tracks alone in `snapshots.png`) and may
+/// have NaN in the fields the kernel does not track.
+pub fn write_run_outputs_by(
+    dir: &Path,
+    model: &Model,
+    run: &Run,
+    engine: &Engine,
+) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(io_at(dir))?;
     let p = |name: &str| dir.join(name);
     let path = p("summary.json");
-    json::write_summary(&path, &run.summary).map_err(io_at(&path))?;
+    json::write_summary_by(&path, &run.summary, engine).map_err(io_at(&path))?;
     let path = p("timeseries.csv");
     tables::write_timeseries(&path, &run.timeseries).map_err(io_at(&path))?;
     let path = p("snapshots.csv");

@@ -1,6 +1,6 @@
 //! Backends run batches of deployments. The CPU backend runs `cablesweep::simulate` (the
-//! runner spreads batches over a rayon pool); a GPU backend can take large batches on one
-//! worker; tests use cheap fakes where the physics is irrelevant.
+//! runner spreads batches over a rayon pool); the GPU backend (`super::gpu_backend`) takes
+//! large batches on one worker; tests use cheap fakes where the physics is irrelevant.
 
 use crate::output::{LinkRecord, Summary};
 use crate::scenario::{Scenario, SolverChoice};
@@ -60,13 +60,23 @@ pub struct CpuBackend {
     pub solver: Option<SolverChoice>,
 }
 
-fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = e.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = e.downcast_ref::<String>() {
         s.clone()
     } else {
         "unknown panic".into()
+    }
+}
+
+/// The solver as the manifest records it ("scenario" when the scenarios' own solvers run).
+pub fn solver_label(solver: Option<SolverChoice>) -> String {
+    match solver {
+        None => "scenario".into(),
+        Some(SolverChoice::Auto) => "auto".into(),
+        Some(SolverChoice::ThreePass) => "three-pass".into(),
+        Some(SolverChoice::Stable) => "stable".into(),
     }
 }
 
@@ -95,12 +105,7 @@ impl Backend for CpuBackend {
         "cpu".into()
     }
     fn solver(&self) -> String {
-        match self.solver {
-            None => "scenario".into(),
-            Some(SolverChoice::Auto) => "auto".into(),
-            Some(SolverChoice::ThreePass) => "three-pass".into(),
-            Some(SolverChoice::Stable) => "stable".into(),
-        }
+        solver_label(self.solver)
     }
     fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
         scenarios

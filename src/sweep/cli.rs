@@ -3,47 +3,27 @@
 //! [`SweepError::exit_code`] is 2 for a bad sweep file or argument and 1 otherwise.
 
 use super::backend::{Backend, CpuBackend};
+use super::gpu_backend::GpuBackend;
 use super::runner::{run_sweep, Shard, SweepOptions};
 use super::spec::SweepSpec;
 use super::SweepError;
+use crate::backend::choice::{choose, ChoiceError, Chosen};
+pub use crate::backend::choice::{BackendArg, PrecisionArg, SolverArg};
 use crate::scenario::SolverChoice;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::path::PathBuf;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BackendChoice {
-    /// The GPU when one is available, the CPU otherwise.
-    Auto,
-    Cpu,
-    Gpu,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SolverArg {
-    Auto,
-    ThreePass,
-    Stable,
-}
-
-impl From<SolverArg> for SolverChoice {
-    fn from(s: SolverArg) -> SolverChoice {
-        match s {
-            SolverArg::Auto => SolverChoice::Auto,
-            SolverArg::ThreePass => SolverChoice::ThreePass,
-            SolverArg::Stable => SolverChoice::Stable,
-        }
-    }
-}
 
 /// Options shared by `sweep` and `design`.
 #[derive(Debug, Clone, Args)]
 pub struct EngineArgs {
-    /// Backend for the deployments.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
-    /// Floating-point precision (the CPU backend: f64).
-    #[arg(long)]
-    pub precision: Option<String>,
+    /// Backend for the deployments: auto (a real GPU if present, else the CPU), cpu or gpu
+    /// (any adapter, lavapipe included).
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// Floating-point precision of the GPU kernels (auto: f64 where the adapter has
+    /// SHADER_F64, else f32). The CPU backend runs in f64 only.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Auto)]
+    pub precision: PrecisionArg,
     /// Overrides the scenario's (and the sweep file's) solver.
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
@@ -110,27 +90,17 @@ pub struct DesignArgs {
     pub engine: EngineArgs,
 }
 
-/// The backend the arguments select.
+/// The backend the arguments select (`crate::backend::choice`): the CPU engine on the rayon
+/// pool, or the GPU backend on the adapter. `--precision f32` where the CPU runs is a usage
+/// error (exit code 2); an unavailable GPU exits with 1.
 pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Backend>, SweepError> {
     let solver = engine.solver.map(SolverChoice::from).or(spec.solver);
-    match engine.backend {
-        BackendChoice::Gpu => {
-            return Err(SweepError::spec(
-                "--backend",
-                "the GPU backend is not available in this build",
-            ));
-        }
-        BackendChoice::Auto | BackendChoice::Cpu => {}
+    match choose(engine.backend, engine.precision, engine.quiet) {
+        Ok(Chosen::Cpu) => Ok(Box::new(CpuBackend { solver })),
+        Ok(Chosen::Gpu { ctx, precision }) => Ok(Box::new(GpuBackend::new(ctx, precision, solver))),
+        Err(e @ ChoiceError::CpuRunsF64) => Err(SweepError::spec("--precision", e.to_string())),
+        Err(e) => Err(SweepError::other(e.to_string())),
     }
-    if let Some(p) = &engine.precision {
-        if p != "f64" {
-            return Err(SweepError::spec(
-                "--precision",
-                format!("the CPU backend runs in f64, not `{p}`"),
-            ));
-        }
-    }
-    Ok(Box::new(CpuBackend { solver }))
 }
 
 /// Loads the sweep file with `--samples` applied.

@@ -179,8 +179,14 @@ pub fn run_design(
     let sampler = Sampler::new(spec);
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = options.threads {
-            b = b.num_threads(t.max(1));
+        // at most the backend's concurrent calls (the GPU backend: one)
+        let cap = backend.max_workers().max(1);
+        let threads = match options.threads {
+            Some(t) => Some(t.max(1).min(cap)),
+            None => (cap < usize::MAX).then_some(cap),
+        };
+        if let Some(t) = threads {
+            b = b.num_threads(t);
         }
         b.build()
             .map_err(|e| SweepError::other(format!("thread pool: {e}")))?

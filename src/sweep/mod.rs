@@ -9,6 +9,7 @@
 pub mod backend;
 pub mod cli;
 pub mod design;
+pub mod gpu_backend;
 pub mod merge;
 pub mod reliability;
 pub mod report;
@@ -19,6 +20,7 @@ pub mod spec;
 pub mod stats;
 
 pub use backend::{Backend, CpuBackend, DeploymentResult};
+pub use gpu_backend::GpuBackend;
 pub use runner::{run_sweep, Shard, SweepOptions, SweepOutcome};
 pub use spec::SweepSpec;
 

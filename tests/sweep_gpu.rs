@@ -1,0 +1,198 @@
+//! The GPU sweep backend against the CPU one: a small sweep (0.15 s of the paper example,
+//! wind and T̄ varied) through `cablesweep sweep --backend gpu --precision f64` and
+//! `--backend cpu` gives the same rows, and the manifest records the backend; results do not
+//! depend on the batch a deployment came in.
+//!
+//! Skips without an adapter (`CABLESWEEP_REQUIRE_GPU=1` makes that a failure).
+
+mod sweep_common;
+
+use cablesweep::backend::gpu::{gpu_or_skip, Precision};
+use cablesweep::sweep::results::{ColKind, METRIC_COLUMNS};
+use cablesweep::sweep::{Backend, GpuBackend};
+use std::collections::HashMap;
+use std::path::Path;
+use sweep_common::*;
+
+/// lavapipe runs a dispatch on all cores: the tests of this file take the adapter in turn.
+static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn short_base() -> String {
+    BASE.replace("t_end_s = 4.0", "t_end_s = 0.15")
+        .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "")
+}
+
+fn sweep_file(samples: u64) -> String {
+    format!(
+        "samples = {samples}\nseed = 11\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n[[parameter]]\npath = \"platform_c.tension_limit_n\"\ndistribution = \"uniform\"\nmin = 4.0\nmax = 40.0\n",
+        short_base()
+    )
+}
+
+/// Columns that legitimately differ between the engines: the step bookkeeping (the last-bit
+/// differences move accepted steps, so the counts differ by a few) and the clearances (the
+/// kernel does not apply `simulation.clearance_near_field_m` yet; see tests/gpu_simulate.rs).
+/// `wall_s` is not a column (results.csv holds no wall-clock field).
+const DIFFERING: &[&str] = &[
+    "steps",
+    "rejected_steps",
+    "rhs_evals",
+    "three_pass_solves",
+    "stable_solves",
+    "negative_release_speed_steps",
+    "min_clearance_p_m",
+    "min_clearance_c_m",
+];
+
+type Rows = Vec<HashMap<String, String>>;
+
+fn read_rows(path: &Path) -> Rows {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let names: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            names
+                .iter()
+                .cloned()
+                .zip(rec.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn cablesweep(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_cablesweep"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn gpu_sweep_matches_the_cpu_sweep() {
+    let _turn = serial();
+    if gpu_or_skip().is_none() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = tmp.path().join("short.sweep.toml");
+    std::fs::write(&sweep, sweep_file(6)).unwrap();
+    let s = sweep.to_str().unwrap();
+    let dir = |n: &str| tmp.path().join(n).to_str().unwrap().to_string();
+    let t0 = std::time::Instant::now();
+    let g = cablesweep(&[
+        "sweep",
+        s,
+        "--out",
+        &dir("gpu"),
+        "--quiet",
+        "--backend",
+        "gpu",
+        "--precision",
+        "f64",
+    ]);
+    eprintln!(
+        "6 deployments on the GPU: {:.2} s",
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let c = cablesweep(&[
+        "sweep",
+        s,
+        "--out",
+        &dir("cpu"),
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(tmp.path().join("gpu/manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(manifest["backend"], "gpu");
+    assert_eq!(manifest["precision"], "f64");
+    assert_eq!(manifest["threads"], 1, "the GPU backend runs on one worker");
+    assert_eq!(manifest["ok"], 6, "{manifest}");
+
+    let gpu = read_rows(&tmp.path().join("gpu/results.csv"));
+    let cpu = read_rows(&tmp.path().join("cpu/results.csv"));
+    assert_eq!(gpu.len(), 6);
+    assert_eq!(cpu.len(), 6);
+    // The kernel and the CPU run the same algorithm in f64 and differ in the last bits, which
+    // moves accepted steps: real metrics agree to 100 × rtol relative (rtol = 1e-6, the
+    // scenario's simulation.rtol). Values near zero (payout before it starts, the arrest of a
+    // deployment without one, the rounding-level drifts and residuals) are compared against
+    // the floor 100 × atol (atol = 1e-8) instead, as tests/gpu_simulate.rs does.
+    let (rtol, floor) = (100.0 * 1e-6, 100.0 * 1e-8);
+    let kind: HashMap<&str, ColKind> = METRIC_COLUMNS.iter().copied().collect();
+    for (c, g) in cpu.iter().zip(&gpu) {
+        let sample = &c["sample"];
+        for (name, cv) in c {
+            let gv = &g[name];
+            if DIFFERING.contains(&name.as_str()) {
+                continue;
+            }
+            match kind.get(name.as_str()) {
+                Some(ColKind::F64) if !cv.is_empty() && !gv.is_empty() => {
+                    let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
+                    if a.is_nan() || b.is_nan() {
+                        assert!(
+                            a.is_nan() && b.is_nan(),
+                            "sample {sample} {name}: {a} vs {b}"
+                        );
+                        continue;
+                    }
+                    let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+                    assert!(
+                        err <= rtol,
+                        "sample {sample} {name}: cpu {a} gpu {b} (rel {err:e})"
+                    );
+                }
+                // sample, seed, parameters, status, reason, the integer counts (links, events),
+                // and optional times present on one side only
+                _ => assert_eq!(cv, gv, "sample {sample} column {name}"),
+            }
+        }
+    }
+}
+
+/// A deployment's result does not depend on its batch: alone, or with others (and with a
+/// deployment of other `[simulation]` settings, which goes to another kernel call).
+#[test]
+fn results_do_not_depend_on_the_batch() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    let base: cablesweep::Scenario = toml::from_str(&short_base()).unwrap();
+    let mut a = base.clone();
+    a.simulation.t_end_s = 0.1;
+    let mut b = a.clone();
+    b.platform_c.tension_limit_n = 20.0;
+    let mut other = a.clone();
+    other.simulation.t_end_s = 0.05;
+    let gpu = GpuBackend::new(ctx, Precision::F64, None);
+    assert_eq!(gpu.name(), "gpu");
+    assert_eq!(gpu.precision(), "f64");
+    assert_eq!(gpu.max_workers(), 1);
+    assert!(gpu.batch_size() >= 256);
+    let together = gpu.run_batch(&[a.clone(), other.clone(), b.clone()]);
+    let alone = gpu.run_batch(std::slice::from_ref(&b));
+    assert_eq!(together.len(), 3);
+    let strip = |r: &cablesweep::sweep::DeploymentResult| {
+        let mut s = r.summary.clone();
+        s.wall_s = 0.0;
+        (s, r.links.clone())
+    };
+    assert_eq!(strip(&together[2]), strip(&alone[0]));
+    assert_eq!(
+        together[0].summary.status, "ok",
+        "{}",
+        together[0].summary.reason
+    );
+    assert!((together[1].summary.t_end_s - 0.05).abs() < 1e-9);
+}
