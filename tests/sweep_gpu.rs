@@ -8,7 +8,7 @@
 mod sweep_common;
 
 use cablesweep::backend::gpu::{gpu_or_skip, Precision};
-use cablesweep::sweep::results::{ColKind, METRIC_COLUMNS};
+use cablesweep::sweep::results::{ColKind, METRIC_COLUMNS, WEIBULL_RISK_COLUMN};
 use cablesweep::sweep::{Backend, GpuBackend};
 use std::collections::HashMap;
 use std::path::Path;
@@ -28,7 +28,7 @@ fn short_base() -> String {
 
 fn sweep_file(samples: u64) -> String {
     format!(
-        "samples = {samples}\nseed = 11\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n[[parameter]]\npath = \"platform_c.tension_limit_n\"\ndistribution = \"uniform\"\nmin = 4.0\nmax = 40.0\n",
+        "samples = {samples}\nseed = 11\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"environment.wind.speed_mps\"\ndistribution = \"uniform\"\nmin = 0.0\nmax = 30.0\n[[parameter]]\npath = \"platform_c.tension_limit_n\"\ndistribution = \"uniform\"\nmin = 4.0\nmax = 40.0\n[reliability]\nweibull = {{ scale_n = 10.0, modulus = 5.0, reference_length_m = 1.0 }}\n",
         short_base()
     )
 }
@@ -124,6 +124,7 @@ fn gpu_sweep_matches_the_cpu_sweep() {
     let cpu = read_rows(&tmp.path().join("cpu/results.csv"));
     assert_eq!(gpu.len(), 6);
     assert_eq!(cpu.len(), 6);
+    assert!(cpu.iter().all(|r| !r[WEIBULL_RISK_COLUMN].is_empty()));
     // The kernel and the CPU run the same algorithm in f64 and differ in the last bits, which
     // moves accepted steps: real metrics agree to 100 × rtol relative (rtol = 1e-6, the
     // scenario's simulation.rtol). Values near zero (payout before it starts, the arrest of a
@@ -136,6 +137,16 @@ fn gpu_sweep_matches_the_cpu_sweep() {
         for (name, cv) in c {
             let gv = &g[name];
             if DIFFERING.contains(&name.as_str()) {
+                continue;
+            }
+            if name == WEIBULL_RISK_COLUMN {
+                // Σ (L/L_ref)(T/σ₀)^m: relative errors of the peak tensions times m (= 5).
+                // Empty on the GPU while the kernel does not fill the per-link records.
+                if !gv.is_empty() {
+                    let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
+                    let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+                    assert!(err <= 5.0 * rtol, "sample {sample} risk: cpu {a} gpu {b}");
+                }
                 continue;
             }
             match kind.get(name.as_str()) {

@@ -117,10 +117,15 @@ fn make_row(
 ) -> ResultRow {
     match result {
         Ok(r) => {
+            // A deployment that ran has at least its initial link: an ok row without link
+            // records is one whose backend did not record them (the GPU kernel before it
+            // fills them), its risk unknown (an empty cell), not 0.
+            let unrecorded = r.summary.status == "ok" && r.links.is_empty();
             let weibull = spec
                 .reliability
                 .as_ref()
                 .and_then(|rel| rel.weibull)
+                .filter(|_| !unrecorded)
                 .map(|w| weibull_risk(&r.links, &w));
             ResultRow {
                 sample: index,
