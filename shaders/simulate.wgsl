@@ -25,7 +25,8 @@ struct SimConstants {
     t_end: Real,
     max_tip_drift: Real,
     clearance_near_field: Real,
-    pad_r: Real,
+    // ROD_DRIFT_LIMIT or rtol, the larger (simulate.rs)
+    rod_drift_limit: Real,
 }
 
 const MAX_SCHEDULE: u32 = 4u;
@@ -130,7 +131,6 @@ const FAIL_LOCATE: u32 = 9u; // detail: the event kind; t, x: the final bracket
 const SING_PERPENDICULAR: u32 = 100u;
 
 // simulate.rs constants
-const ROD_DRIFT_LIMIT: Real = 1e-6;
 const SPLIT_SLACK_M: Real = 1e-6;
 const REAL_EPSILON: Real = 1.1920928955078125e-07; // f64: const REAL_EPSILON: Real = 2.220446049250313e-16;
 const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
@@ -922,7 +922,7 @@ fn advance(d: u32) -> bool {
                 su_inc(d, SU_STEPS);
                 let t1 = it_t1;
                 sset(d, SR_MAX_ROD_DRIFT, max(sget(d, SR_MAX_ROD_DRIFT), it_drift));
-                if it_drift > ROD_DRIFT_LIMIT {
+                if it_drift > consts.rod_drift_limit {
                     sim_fail(FAIL_ROD_DRIFT, t1, it_drift, 0u);
                     return false;
                 }

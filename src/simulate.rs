@@ -79,9 +79,10 @@ fn eval_counted(
     Ok(e)
 }
 
-/// Health check: |u| may leave 1 by at most this in one accepted step before re-projection
-/// (the step's own error is ~rtol; a larger drift means the rods are not being held).
-const ROD_DRIFT_LIMIT: f64 = 1e-6;
+/// Health check: |u| may leave 1 by at most this (or rtol, if larger) in one accepted step
+/// before re-projection (the step's own error is ~rtol; a larger drift means the rods are not
+/// being held).
+pub const ROD_DRIFT_LIMIT: f64 = 1e-6;
 
 /// A container that empties within this much cable of a split splits first (a remainder
 /// shorter than a micrometre is no link).
@@ -419,9 +420,10 @@ impl<'m> Sim<'m> {
             // accept
             self.steps += 1;
             self.max_rod_drift = self.max_rod_drift.max(drift);
-            if drift > ROD_DRIFT_LIMIT {
+            let rod_limit = ROD_DRIFT_LIMIT.max(sim.rtol);
+            if drift > rod_limit {
                 return Err(format!(
-                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {ROD_DRIFT_LIMIT:e})"
+                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
                 ));
             }
             t = t1;

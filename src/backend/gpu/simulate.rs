@@ -186,7 +186,7 @@ pub struct SimConstants<R> {
     pub t_end: R,
     pub max_tip_drift: R,
     pub clearance_near_field: R,
-    pub pad_r: R,
+    pub rod_drift_limit: R,
 }
 
 /// WGSL `SimParams`: the per-deployment model data `DeploymentCoeffs` does not carry.
@@ -238,7 +238,7 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         t_end: r(c.t_end),
         max_tip_drift: r(c.max_tip_drift),
         clearance_near_field: r(c.clearance_near_field),
-        pad_r: r(0.0),
+        rod_drift_limit: r(c.rod_drift_limit),
     }
 }
 
@@ -392,8 +392,35 @@ pub fn sample_times(model: &Model) -> Vec<f64> {
     samples
 }
 
+/// The integration tolerances a precision can honour: (rtol, atol, event time tolerance,
+/// minimum step). f64 takes the scenario's. f32 rounds at ε = 1.2e−7, so its error estimates
+/// are noise below rtol ≈ 1e−4 (the f64 default 1e−6 would shrink the steps without end),
+/// components near zero round at ~1e−7 of the O(1) terms (atol ≥ 1e−5), and t itself is
+/// resolved only to ε·t_end (event tolerance ≥ 16 ε t_end, minimum step ≥ 2 ε t_end).
+pub fn effective_tolerances(model: &Model, precision: Precision) -> (f64, f64, f64, f64) {
+    let s = &model.sim;
+    match precision {
+        Precision::F64 => (s.rtol, s.atol, s.event_time_tol_s, s.min_step_s),
+        Precision::F32 => {
+            let eps = f32::EPSILON as f64;
+            let t_scale = s.t_end_s.max(1.0);
+            (
+                s.rtol.max(F32_RTOL_FLOOR),
+                s.atol.max(F32_ATOL_FLOOR),
+                s.event_time_tol_s.max(16.0 * eps * t_scale),
+                s.min_step_s.max(2.0 * eps * t_scale),
+            )
+        }
+    }
+}
+
+/// f32 tolerance floors (see [`effective_tolerances`]).
+pub const F32_RTOL_FLOOR: f64 = 1e-4;
+pub const F32_ATOL_FLOOR: f64 = 1e-5;
+
 fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConstants<f64> {
     let s = &model.sim;
+    let (rtol, atol, event_tol, min_step) = effective_tolerances(model, opts.precision);
     SimConstants {
         n_samples: n_samples as u32,
         max_events: opts.max_events as u32,
@@ -401,16 +428,16 @@ fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConsta
         max_steps: s.max_steps.min(u32::MAX as u64) as u32,
         record_series: u32::from(opts.record_series),
         pad: [0; 3],
-        rtol: s.rtol,
-        atol: s.atol,
-        event_tol: s.event_time_tol_s,
+        rtol,
+        atol,
+        event_tol,
         initial_step: s.initial_step_s,
-        min_step: s.min_step_s,
+        min_step,
         max_step: s.max_step_s,
         t_end: s.t_end_s,
         max_tip_drift: s.max_tip_drift_m,
         clearance_near_field: s.clearance_near_field_m,
-        pad_r: 0.0,
+        rod_drift_limit: crate::simulate::ROD_DRIFT_LIMIT.max(rtol),
     }
 }
 
@@ -639,11 +666,8 @@ fn run_chunk(
             set(LR_ORIGIN, origin_code(l.origin));
         }
     }
-    let records_buf = ctx.storage_buffer(
-        "link_records",
-        &reals_to_bytes(precision, &records),
-        true,
-    );
+    let records_buf =
+        ctx.storage_buffer("link_records", &reals_to_bytes(precision, &records), true);
     drop(records);
     let series_reals = if opts.record_series {
         SERIES_FIELDS * samples.len().max(1)
@@ -755,10 +779,7 @@ fn run_chunk(
     // the final discrete state: n_links, c_mode; link 0's nominal length; y[0]
     let deps = read_deployments(ctx, &dep_buf, precision, n)?;
     // link data: [(3k + slot) n + d], slot 0 the nominal length
-    let link_data = reals_from_bytes(
-        precision,
-        &read_buffer(ctx, &link_buf, 0, link_buf.size())?,
-    );
+    let link_data = reals_from_bytes(precision, &read_buffer(ctx, &link_buf, 0, link_buf.size())?);
     let link0 = &link_data[..n];
     let y0 = reals_from_bytes(precision, &read_buffer(ctx, &y_buf, 0, nn * real)?);
     let wall = started.elapsed().as_secs_f64() / n as f64;
@@ -780,6 +801,7 @@ fn run_chunk(
                 r(SR_FAIL_X),
                 model,
                 capacity,
+                &consts,
             );
         }
         s.t_end_s = r(SR_T);
@@ -800,7 +822,13 @@ fn run_chunk(
         s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
         s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
         // no cable beyond the near field ever (or no P̄): not applicable, as on the CPU
-        let clear = |v: f64| if v.is_finite() && v < 1e38 { v } else { f64::NAN };
+        let clear = |v: f64| {
+            if v.is_finite() && v < 1e38 {
+                v
+            } else {
+                f64::NAN
+            }
+        };
         s.min_clearance_p_m = clear(r(SR_MIN_CLEAR_P));
         s.min_clearance_c_m = clear(r(SR_MIN_CLEAR_C));
         s.max_tip_drift_m = r(SR_MAX_TIP_DRIFT);
@@ -924,6 +952,7 @@ fn failure_reason(
     x: f64,
     model: &Model,
     capacity: usize,
+    consts: &SimConstants<f64>,
 ) -> String {
     let singular = |what: &str| format!("singular configuration at t = {t:.9} s: {what}");
     match code {
@@ -946,7 +975,8 @@ fn failure_reason(
         ),
         5 => format!("non-finite state at t = {t:.9} s"),
         6 => format!(
-            "health check: rod-length drift {x:.3e} in one step at t = {t:.9} s (limit 1e-6)"
+            "health check: rod-length drift {x:.3e} in one step at t = {t:.9} s (limit {:e})",
+            consts.rod_drift_limit
         ),
         7 => format!(
             "health check: the tip left TP by {x:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {:e})",
@@ -956,7 +986,7 @@ fn failure_reason(
         9 => format!(
             "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
             EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
-            model.sim.event_time_tol_s
+            consts.event_tol
         ),
         _ => format!("the GPU kernel stopped with reason code {code}"),
     }
