@@ -197,6 +197,9 @@ fn results_do_not_depend_on_the_batch() {
     let strip = |r: &cablesweep::sweep::DeploymentResult| {
         let mut s = r.summary.clone();
         s.wall_s = 0.0;
+        // NaN (a clearance not applicable) compares unequal to itself
+        s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
+        s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
         (s, r.links.clone())
     };
     assert_eq!(strip(&together[2]), strip(&alone[0]));
