@@ -9,7 +9,7 @@
 
 use super::backend::{panic_message, Backend, DeploymentResult};
 use crate::backend::choice::precision_name;
-use crate::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
+use crate::backend::gpu::simulate::{same_settings, simulate_batch, GpuRun, GpuSimOptions};
 use crate::backend::gpu::{GpuContext, GpuError, Precision};
 use crate::model::Model;
 use crate::scenario::{Scenario, SolverChoice};
@@ -98,24 +98,6 @@ fn gpu_reason(e: &GpuError) -> String {
     format!("GPU: {e}")
 }
 
-/// Whether two models may share one kernel call: the `[simulation]` settings the kernel's
-/// uniform holds (as `simulate_batch` checks; should that check grow, a refused group is
-/// retried one deployment at a time, so this is an optimisation, not a correctness matter).
-fn shares_settings(a: &Model, b: &Model) -> bool {
-    let (x, y) = (&a.sim, &b.sim);
-    x.t_end_s == y.t_end_s
-        && x.output_interval_s == y.output_interval_s
-        && x.snapshot_times_s == y.snapshot_times_s
-        && x.rtol == y.rtol
-        && x.atol == y.atol
-        && x.event_time_tol_s == y.event_time_tol_s
-        && x.initial_step_s == y.initial_step_s
-        && x.min_step_s == y.min_step_s
-        && x.max_step_s == y.max_step_s
-        && x.max_tip_drift_m == y.max_tip_drift_m
-        && x.max_steps == y.max_steps
-}
-
 impl Backend for GpuBackend {
     fn name(&self) -> String {
         "gpu".into()
@@ -160,7 +142,7 @@ impl Backend for GpuBackend {
         for (k, (_, m)) in models.iter().enumerate() {
             match groups
                 .iter_mut()
-                .find(|g| shares_settings(&models[g[0]].1, m))
+                .find(|g| same_settings(&models[g[0]].1, m))
             {
                 Some(g) => g.push(k),
                 None => groups.push(vec![k]),

@@ -476,8 +476,9 @@ fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError> {
     Ok(p)
 }
 
-/// The settings every deployment of one kernel batch must share (the uniform).
-fn same_settings(a: &Model, b: &Model) -> bool {
+/// Whether two models may share one kernel batch: the `[simulation]` settings its uniform
+/// holds (sweeps group their batches by it).
+pub fn same_settings(a: &Model, b: &Model) -> bool {
     let (x, y) = (&a.sim, &b.sim);
     x.t_end_s == y.t_end_s
         && x.output_interval_s == y.output_interval_s
