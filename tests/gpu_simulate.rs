@@ -278,6 +278,12 @@ fn f64_kernel_matches_cpu_on_32_paying_deployments() {
 /// health check fails the run at 0.564 s; the CPU runs to the end (and does so for rtol
 /// perturbed by ±10 %). The kernel also rejects more steps than the CPU from ~0.3 s on
 /// (127 vs 112 by 0.52 s), so its step control departs from the CPU's somewhere.
+/// Lead (measured with `simulation.solver = stable`, so not the three-pass): the first step
+/// after the 6th release at P (t = 0.307451 s) is rejected on the kernel with factor 0.2 again
+/// and again down to h ≈ 1e-10 s, its error norm then shrinking ∝ h — the derivative k1 just
+/// after the release disagrees with f a moment later (a jump of O(10³) in some component) —
+/// while the CPU rejects once and goes on. The accepted steps agree until then (the
+/// rejection lists match to 5 digits); from there the kernel takes ~11 % more steps.
 #[test]
 #[ignore]
 fn f64_kernel_matches_cpu_on_the_full_paper_example() {
