@@ -283,7 +283,8 @@ fn f64_kernel_matches_cpu_on_32_paying_deployments() {
 /// and again down to h ≈ 1e-10 s, its error norm then shrinking ∝ h — the derivative k1 just
 /// after the release disagrees with f a moment later (a jump of O(10³) in some component) —
 /// while the CPU rejects once and goes on. The accepted steps agree until then (the
-/// rejection lists match to 5 digits); from there the kernel takes ~11 % more steps.
+/// rejection lists match to 5 digits); from there the kernel takes ~11 % more steps. (Seen in
+/// one instrumented run; a later run with other logging did not show the collapse there.)
 #[test]
 #[ignore]
 fn f64_kernel_matches_cpu_on_the_full_paper_example() {
