@@ -13,9 +13,13 @@ struct SimConstants {
     max_steps: u32,
     // 1: record the output-grid series of every deployment (`series`)
     record_series: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
+    // loop iterations one dispatch may spend (estimated): llvmpipe ends every loop of an
+    // invocation after 65 535 iterations in all, so on a CPU adapter a dispatch stops at an
+    // evaluation boundary before that (the driver's locals are saved, see save_driver)
+    loop_budget: u32,
+    // the estimated loop iterations of one evaluation: loop_cost_fixed + loop_cost_per_link · n
+    loop_cost_fixed: u32,
+    loop_cost_per_link: u32,
     rtol: Real,
     atol: Real,
     event_tol: Real,
@@ -94,7 +98,10 @@ const SR_MAX_TURNING: u32 = 15u;
 const SR_MAX_RESIDUAL: u32 = 16u;
 const SR_FAIL_T: u32 = 17u;
 const SR_FAIL_X: u32 = 18u;
-const N_SREAL: u32 = 19u;
+// the driver's locals between dispatches (save_driver / restore_driver)
+const SR_DRIVER: u32 = 19u;
+const N_SR_DRIVER: u32 = 37u;
+const N_SREAL: u32 = 56u;
 // u32 state slots
 const SU_STATUS: u32 = 0u;
 const SU_REASON: u32 = 1u;
@@ -110,7 +117,11 @@ const SU_NEXT_SAMPLE: u32 = 10u;
 const SU_EVENTS: u32 = 11u;
 const SU_FAIL_DETAIL: u32 = 12u;
 const SU_NEXT_ID: u32 = 13u;
-const N_SUINT: u32 = 14u;
+// 1: the dispatch stopped inside a pass; the driver's locals are saved
+const SU_RESUME: u32 = 14u;
+const SU_DRIVER: u32 = 15u;
+const N_SU_DRIVER: u32 = 25u;
+const N_SUINT: u32 = 40u;
 
 // SU_STATUS
 const ST_NEW: u32 = 0u;
@@ -128,6 +139,7 @@ const FAIL_ROD_DRIFT: u32 = 6u; // x: drift
 const FAIL_TIP_DRIFT: u32 = 7u; // x: drift
 const FAIL_THREE_PASS: u32 = 8u;
 const FAIL_LOCATE: u32 = 9u; // detail: the event kind; t, x: the final bracket
+const FAIL_LOOP_LIMIT: u32 = 10u; // the driver's loop was ended by the implementation
 const SING_PERPENDICULAR: u32 = 100u;
 
 // simulate.rs constants
@@ -1048,6 +1060,165 @@ fn advance(d: u32) -> bool {
     return false;
 }
 
+// ---- the driver's locals between dispatches ----
+//
+// A dispatch may stop at any evaluation boundary (loop_budget); these are all the locals an
+// unfinished pass needs, saved at the end of main and restored at the start of the next.
+
+var<private> dr_r: u32;
+var<private> dr_u: u32;
+
+fn put_r(d: u32, v: Real) {
+    sset(d, SR_DRIVER + dr_r, v);
+    dr_r += 1u;
+}
+
+fn get_r(d: u32) -> Real {
+    let v = sget(d, SR_DRIVER + dr_r);
+    dr_r += 1u;
+    return v;
+}
+
+fn put_u(d: u32, v: u32) {
+    su_set(d, SU_DRIVER + dr_u, v);
+    dr_u += 1u;
+}
+
+fn get_u(d: u32) -> u32 {
+    let v = su_get(d, SU_DRIVER + dr_u);
+    dr_u += 1u;
+    return v;
+}
+
+fn put_eval(d: u32, e: Eval) {
+    put_u(d, e.status);
+    put_u(d, e.solver);
+    put_r(d, e.tension_c);
+    put_r(d, e.turning);
+    put_r(d, e.residual);
+    put_r(d, e.release_speed);
+    put_r(d, e.tip_drift);
+    put_r(d, e.tip_param);
+    put_r(d, e.max_t);
+}
+
+fn get_eval(d: u32) -> Eval {
+    var e: Eval;
+    e.status = get_u(d);
+    e.solver = get_u(d);
+    e.tension_c = get_r(d);
+    e.turning = get_r(d);
+    e.residual = get_r(d);
+    e.release_speed = get_r(d);
+    e.tip_drift = get_r(d);
+    e.tip_param = get_r(d);
+    e.max_t = get_r(d);
+    return e;
+}
+
+// the same order in both
+fn save_driver(d: u32) {
+    dr_r = 0u;
+    dr_u = 0u;
+    put_u(d, pc);
+    put_eval(d, ev);
+    put_eval(d, it_e1);
+    put_u(d, select(0u, 1u, rq_soft));
+    put_u(d, rq_fail.x);
+    put_u(d, rq_fail.y);
+    put_r(d, it_t);
+    put_r(d, it_t_stop);
+    put_r(d, it_h_try);
+    put_u(d, select(0u, 1u, it_landing));
+    put_r(d, it_t1);
+    put_r(d, it_en);
+    put_r(d, it_drift);
+    put_u(d, it_fired);
+    put_r(d, it_fired_t0);
+    put_r(d, it_fired_t1);
+    put_r(d, it_fired_t2);
+    put_r(d, it_fired_t3);
+    put_r(d, it_fired_t4);
+    put_u(d, it_kind);
+    put_u(d, select(0u, 1u, it_at_breakpoint));
+    put_u(d, it_time_events);
+    put_u(d, it_due);
+    put_r(d, m_h);
+    put_u(d, m_out);
+    put_u(d, m_ret);
+    put_u(d, m_stage);
+    put_r(d, m_result.en);
+    put_r(d, m_result.drift);
+    put_r(d, m_cap);
+    put_u(d, select(0u, 1u, m_failed));
+    put_r(d, l_ta);
+    put_r(d, l_ga);
+    put_r(d, l_tb);
+    put_r(d, l_gb);
+    put_r(d, l_tc);
+    put_u(d, bitcast<u32>(l_side));
+    put_u(d, l_iter);
+    put_r(d, s_ta);
+    put_r(d, s_tb);
+    put_u(d, s_yb);
+    put_u(d, s_ret);
+    put_r(d, s_ts);
+    put_u(d, s_b);
+    put_u(d, hold_saved.x);
+    put_u(d, hold_saved.y);
+}
+
+fn restore_driver(d: u32) {
+    dr_r = 0u;
+    dr_u = 0u;
+    pc = get_u(d);
+    ev = get_eval(d);
+    it_e1 = get_eval(d);
+    rq_soft = get_u(d) != 0u;
+    rq_fail.x = get_u(d);
+    rq_fail.y = get_u(d);
+    it_t = get_r(d);
+    it_t_stop = get_r(d);
+    it_h_try = get_r(d);
+    it_landing = get_u(d) != 0u;
+    it_t1 = get_r(d);
+    it_en = get_r(d);
+    it_drift = get_r(d);
+    it_fired = get_u(d);
+    it_fired_t0 = get_r(d);
+    it_fired_t1 = get_r(d);
+    it_fired_t2 = get_r(d);
+    it_fired_t3 = get_r(d);
+    it_fired_t4 = get_r(d);
+    it_kind = get_u(d);
+    it_at_breakpoint = get_u(d) != 0u;
+    it_time_events = get_u(d);
+    it_due = get_u(d);
+    m_h = get_r(d);
+    m_out = get_u(d);
+    m_ret = get_u(d);
+    m_stage = get_u(d);
+    m_result.en = get_r(d);
+    m_result.drift = get_r(d);
+    m_cap = get_r(d);
+    m_failed = get_u(d) != 0u;
+    l_ta = get_r(d);
+    l_ga = get_r(d);
+    l_tb = get_r(d);
+    l_gb = get_r(d);
+    l_tc = get_r(d);
+    l_side = bitcast<i32>(get_u(d));
+    l_iter = get_u(d);
+    s_ta = get_r(d);
+    s_tb = get_r(d);
+    s_yb = get_u(d);
+    s_ret = get_u(d);
+    s_ts = get_r(d);
+    s_b = get_u(d);
+    hold_saved.x = get_u(d);
+    hold_saved.y = get_u(d);
+}
+
 // 64 on a GPU, 1 on a CPU adapter (src/backend/gpu/simulate.rs GPU_WORKGROUP)
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -1064,27 +1235,50 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     pc = P_TOP;
-    if status == ST_NEW {
+    if su_get(d, SU_RESUME) != 0u {
+        restore_driver(d);
+    } else if status == ST_NEW {
         pc = P_INIT;
     }
+    // Passes (step attempts) are bounded by steps_per_dispatch; the estimated loop iterations
+    // by loop_budget. `clean`: the loop ended by one of its own breaks, not by the
+    // implementation.
     var passes = 0u;
+    var spent = 0u;
+    var clean = false;
     loop {
         if pc == P_TOP && (passes >= consts.steps_per_dispatch || !(sget(d, SR_T) < consts.t_end)) {
+            clean = true;
             break;
         }
         let need = advance(d);
         if sim_failed() {
+            clean = true;
             break;
         }
         if need {
             evaluate_request(d);
+            let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * deployments[d].n_links;
+            spent += cost;
+            if spent + cost > consts.loop_budget {
+                clean = true;
+                break;
+            }
         } else {
             passes += 1u;
         }
     }
+    if !clean {
+        sim_fail(FAIL_LOOP_LIMIT, sget(d, SR_T), Real(0.0), pc);
+    }
+    su_set(d, SU_RESUME, 0u);
     if sim_failed() {
         su_set(d, SU_STATUS, ST_FAILED);
+    } else if pc != P_TOP {
+        save_driver(d);
+        su_set(d, SU_RESUME, 1u);
     } else if !(sget(d, SR_T) < consts.t_end) {
         su_set(d, SU_STATUS, ST_OK);
     }
+
 }

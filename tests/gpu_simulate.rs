@@ -126,17 +126,23 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         gs.arrest_energy_loss_j,
     );
     check("max_turning_rad", cs.max_turning_rad, gs.max_turning_rad);
-    // clearances: NaN (not applicable) on both sides or within tolerance. KNOWN BUG (open):
-    // the kernel's P clearance can be finite where the CPU's is NaN (no cable beyond the near
-    // field of P̄), see `known_bug_p_clearance_near_field`; it is compared there only.
-    let (a, b) = (cs.min_clearance_c_m, gs.min_clearance_c_m);
-    assert_eq!(
-        a.is_nan(),
-        b.is_nan(),
-        "{label}: min_clearance_c_m cpu {a} gpu {b}"
-    );
-    if !a.is_nan() {
-        check("min_clearance_c_m", a, b);
+    // clearances: NaN (not applicable) on both sides or within tolerance
+    for (name, a, b) in [
+        (
+            "min_clearance_c_m",
+            cs.min_clearance_c_m,
+            gs.min_clearance_c_m,
+        ),
+        (
+            "min_clearance_p_m",
+            cs.min_clearance_p_m,
+            gs.min_clearance_p_m,
+        ),
+    ] {
+        assert_eq!(a.is_nan(), b.is_nan(), "{label}: {name} cpu {a} gpu {b}");
+        if !a.is_nan() {
+            check(name, a, b);
+        }
     }
     // per-link records (links.csv): same links, peaks within tolerance
     assert_eq!(c.links.len(), g.links.len(), "{label}: links.csv rows");
@@ -184,12 +190,9 @@ fn skip_without_f64(ctx: &GpuContext) -> bool {
 
 /// 32 varied deployments of a short scenario (0.25 s): four winds × four tension limits,
 /// a small container (2 m) every third, disconnection from C (0.15 s) or from P (0.2 s)
-/// every fifth. Every deployment must agree with the CPU (see `compare`), but those that
-/// fail in the kernel with the tip leaving TP while the CPU runs to the end (KNOWN BUG,
-/// open: the paper-example one) are listed and counted: the count may not exceed
-/// `known_tip_failures`. The CPU's events over the set must include `required` kinds, so
-/// the comparison does cover them.
-fn varied_deployments_agree(limits: [f64; 4], required: &[&str], known_tip_failures: usize) {
+/// every fifth. Every deployment must agree with the CPU (see `compare`), and the CPU's events
+/// over the set must include `required` kinds, so the comparison does cover them.
+fn varied_deployments_agree(limits: [f64; 4], required: &[&str]) {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     if skip_without_f64(ctx) {
@@ -219,27 +222,16 @@ fn varied_deployments_agree(limits: [f64; 4], required: &[&str], known_tip_failu
         started.elapsed().as_secs_f64(),
         models.len()
     );
-    let mut tip_failures = vec![];
     let mut kinds = std::collections::BTreeSet::new();
     let (mut worst, mut worst_t) = (0.0f64, 0.0f64);
     for (i, m) in models.iter().enumerate() {
         let c = cpu(m);
         kinds.extend(c.events.iter().map(|e| e.kind.clone()));
-        let gs = &g[i].summary;
-        if c.summary.status == "ok" && gs.reason.starts_with("health check: the tip left TP") {
-            eprintln!("KNOWN BUG: deployment {i}: {}", gs.reason);
-            tip_failures.push(i);
-            continue;
-        }
         let (w, wt) = compare(&format!("deployment {i}"), m, &c, &g[i]);
         worst = worst.max(w);
         worst_t = worst_t.max(wt);
     }
     eprintln!("worst metric rel err {worst:.2e}, worst event time err {worst_t:.2e} s; events seen: {kinds:?}");
-    assert!(
-        tip_failures.len() <= known_tip_failures,
-        "tip-drift failures in the kernel: {tip_failures:?}"
-    );
     for kind in required {
         assert!(
             kinds.contains(*kind),
@@ -255,38 +247,26 @@ fn f64_kernel_matches_cpu_on_32_varied_deployments() {
     varied_deployments_agree(
         [40.0, 4.0, 10.0, 2.0],
         &["release_p", "disconnect_c", "disconnect_p"],
-        2,
     );
 }
 
 /// Paying out (T̄ of 0.15 to 0.5 N): payout start, splits at C, exhaustion with the arrest.
-/// KNOWN BUG (open): five of the 32 fail in the kernel with the tip leaving TP, and a
-/// payout start comes 1.3 ms earlier than on the CPU (deployment 13: 0.16195 vs 0.16322 s).
+/// KNOWN BUG (open): deployments 0–12 agree, then deployment 13 (wind (10, 0, 25) m/s,
+/// T̄ = 0.5 N, disconnection from P at 0.2 s) starts paying out 1.3 ms earlier in the kernel
+/// than on the CPU (0.16195 vs 0.16322 s) with the same event sequence. 190 s on lavapipe.
 #[test]
 #[ignore]
 fn f64_kernel_matches_cpu_on_32_paying_deployments() {
     varied_deployments_agree(
         [40.0, 0.3, 0.15, 0.5],
         &["release_p", "payout_start", "split_c", "container_empty"],
-        5,
     );
 }
 
-/// The full paper example (0–4 s): hundreds of releases and splits, payout, exhaustion.
-/// KNOWN BUG (open): the kernel agrees with the CPU to ~1e-9 up to t = 0.560 s (16 releases,
-/// event times within 1e-9 s), then one accepted step puts the tip 1.3 cm off TP and the
-/// health check fails the run at 0.564 s; the CPU runs to the end (and does so for rtol
-/// perturbed by ±10 %). The kernel also rejects more steps than the CPU from ~0.3 s on
-/// (127 vs 112 by 0.52 s), so its step control departs from the CPU's somewhere.
-/// Lead (measured with `simulation.solver = stable`, so not the three-pass): the first step
-/// after the 6th release at P (t = 0.307451 s) is rejected on the kernel with factor 0.2 again
-/// and again down to h ≈ 1e-10 s, its error norm then shrinking ∝ h — the derivative k1 just
-/// after the release disagrees with f a moment later (a jump of O(10³) in some component) —
-/// while the CPU rejects once and goes on. The accepted steps agree until then (the
-/// rejection lists match to 5 digits); from there the kernel takes ~11 % more steps. (Seen in
-/// one instrumented run; a later run with other logging did not show the collapse there.)
+/// The full paper example (0–4 s): 194 events (releases, splits, payout, exhaustion and the
+/// arrest), 5 857 steps. ≈ 30 s on lavapipe. (It failed at 0.564 s until the dispatches kept
+/// within llvmpipe's loop guard: see `LLVMPIPE_LOOP_BUDGET` in src/backend/gpu/simulate.rs.)
 #[test]
-#[ignore]
 fn f64_kernel_matches_cpu_on_the_full_paper_example() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
@@ -312,9 +292,7 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
 /// error, ~rtol × the time scale of the payout (~1 s) ≈ 0.1 ms ≪ the 5 ms asked; a link count
 /// can flip by one when a release or split falls near the end; peak tension and payout length
 /// are integrals/maxima of the solution, within ~100 × rtol = 1 % of the f64 values.
-/// KNOWN BUG (open): fails like the f64 paper example (tip off TP at 0.49 s at T̄ = 4 N).
 #[test]
-#[ignore]
 fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
@@ -511,12 +489,11 @@ fn results_do_not_depend_on_the_neighbours() {
     }
 }
 
-/// KNOWN BUG (open): at T̄ = 40 N with wind (25, 2, 10) m/s, 0.25 s, the CPU's P clearance is
-/// NaN (5 links of 1 m: no cable beyond the 5 m near field of P̄) and the kernel's is 2.65 m,
-/// while links, lengths, events and every other metric agree.
+/// At T̄ = 40 N with wind (25, 2, 10) m/s over 0.25 s no cable lies beyond the 5 m near field
+/// of P̄ (5 links of 1 m): the P clearance is not applicable (NaN) on both. (The kernel gave
+/// 2.65 m while llvmpipe's loop guard cut its dispatches.)
 #[test]
-#[ignore]
-fn known_bug_p_clearance_near_field() {
+fn p_clearance_near_field() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     let m = model(Variant {

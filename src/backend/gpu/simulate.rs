@@ -38,8 +38,8 @@ use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 pub const N_YBANKS: usize = 4;
 pub const N_FBANKS: usize = 5;
 /// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
-pub const N_SREAL: usize = 19;
-pub const N_SUINT: usize = 14;
+pub const N_SREAL: usize = 56;
+pub const N_SUINT: usize = 40;
 /// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
 pub const N_LR: usize = 6;
 pub const EVENT_FIELDS: usize = 4;
@@ -49,13 +49,25 @@ pub const MAX_SCHEDULE: usize = 4;
 pub const MAX_BREAKPOINTS: usize = 16;
 
 /// Invocations per workgroup (simulate.wgsl `WORKGROUP_SIZE`) on a GPU. On a CPU adapter
-/// (lavapipe) it is 1: llvmpipe runs a workgroup's invocations as SIMD lanes, and there
-/// deployments in different phases of the driver side by side gave wrong results
-/// (measured: tip-drift failures that depend on which neighbours share the SIMD group and
-/// vanish with one invocation per workgroup, while no invocation touches another's data —
-/// every access is checked to stay in its own slots). tests/gpu_simulate.rs
-/// `results_do_not_depend_on_the_neighbours` guards it.
+/// (lavapipe) it is 1: llvmpipe runs a workgroup's invocations as the lanes of SIMD loops
+/// whose 65 535-iteration guard (see [`LLVMPIPE_LOOP_BUDGET`]) counts the whole group, so
+/// deployments out of phase side by side would exhaust it unpredictably — which is what made
+/// results depend on the neighbours before the budget was understood.
+/// tests/gpu_simulate.rs `results_do_not_depend_on_the_neighbours` guards it.
 const GPU_WORKGROUP: usize = 64;
+
+/// llvmpipe (lavapipe) ends every loop of a shader invocation once 65 535 loop iterations
+/// have run in all (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, a hang guard shared by every loop),
+/// silently: the driver's loop would stop mid-step with garbage in the step being taken. On a
+/// CPU adapter a dispatch therefore stops at an evaluation boundary well before that (the
+/// kernel estimates an evaluation with its driver work at `LOOP_COST_FIXED` +
+/// `LOOP_COST_PER_LINK` · n iterations) and the next one resumes there; should the estimate
+/// fall short, the deployment fails with a reason rather than going on with garbage.
+pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
+/// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
+/// iterations each: trajectories, projections, the fifth root); per link a few tens.
+pub const LOOP_COST_FIXED: u32 = 1_000;
+pub const LOOP_COST_PER_LINK: u32 = 64;
 
 /// The workgroup size used on this adapter.
 pub fn workgroup_size(ctx: &GpuContext) -> usize {
@@ -176,7 +188,11 @@ pub struct SimConstants<R> {
     pub steps_per_dispatch: u32,
     pub max_steps: u32,
     pub record_series: u32,
-    pub pad: [u32; 3],
+    /// Loop iterations one dispatch may spend (simulate.wgsl `loop_budget`).
+    pub loop_budget: u32,
+    /// The estimated loop iterations of one evaluation: fixed + per link · n.
+    pub loop_cost_fixed: u32,
+    pub loop_cost_per_link: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -228,7 +244,9 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         steps_per_dispatch: c.steps_per_dispatch,
         max_steps: c.max_steps,
         record_series: c.record_series,
-        pad: [0; 3],
+        loop_budget: c.loop_budget,
+        loop_cost_fixed: c.loop_cost_fixed,
+        loop_cost_per_link: c.loop_cost_per_link,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -427,7 +445,9 @@ fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConsta
         steps_per_dispatch: opts.steps_per_dispatch.max(1),
         max_steps: s.max_steps.min(u32::MAX as u64) as u32,
         record_series: u32::from(opts.record_series),
-        pad: [0; 3],
+        loop_budget: u32::MAX,
+        loop_cost_fixed: LOOP_COST_FIXED,
+        loop_cost_per_link: LOOP_COST_PER_LINK,
         rtol,
         atol,
         event_tol,
@@ -584,7 +604,10 @@ fn run_chunk(
         .collect();
     let packed = RhsBatch::pack(&inputs, capacity)?;
     let samples = sample_times(models[0]);
-    let consts = constants(models[0], samples.len(), opts);
+    let mut consts = constants(models[0], samples.len(), opts);
+    if ctx.report.is_cpu {
+        consts.loop_budget = LLVMPIPE_LOOP_BUDGET;
+    }
     let params: Vec<SimParams<f64>> = models
         .iter()
         .enumerate()
@@ -706,8 +729,10 @@ fn run_chunk(
         );
         pb
     });
-    // every dispatch makes ≥ 1 step attempt for each running deployment
-    let max_dispatches = consts.max_steps as u64 / consts.steps_per_dispatch as u64 + 2;
+    // every dispatch makes ≥ 1 evaluation for each running deployment, and a step attempt
+    // takes at most 5 (Merson) + 2 (f1, events) + 200 × 6 (event location) + samples
+    let per_attempt = 1300 + samples.len() as u64;
+    let max_dispatches = consts.max_steps as u64 * per_attempt + 2;
     let mut dispatches = 0u32;
     loop {
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -984,6 +1009,9 @@ fn failure_reason(
             model.sim.max_tip_drift_m
         ),
         8 => singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"),
+        10 => format!(
+            "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {detail}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
+        ),
         9 => format!(
             "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
             EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
