@@ -251,9 +251,16 @@ fn f64_kernel_matches_cpu_on_32_varied_deployments() {
 }
 
 /// Paying out (T̄ of 0.15 to 0.5 N): payout start, splits at C, exhaustion with the arrest.
-/// KNOWN BUG (open): deployments 0–12 agree, then deployment 13 (wind (10, 0, 25) m/s,
-/// T̄ = 0.5 N, disconnection from P at 0.2 s) starts paying out 1.3 ms earlier in the kernel
-/// than on the CPU (0.16195 vs 0.16322 s) with the same event sequence. 190 s on lavapipe.
+/// KNOWN BUG (open, in the payout decision of both backends): deployments 0–12 agree, then
+/// deployment 13 (wind (10, 0, 25) m/s, T̄ = 0.5 N, disconnection from P at 0.2 s) starts
+/// paying out at 0.16195 s in the kernel and 0.16322 s on the CPU. The CPU's own time series
+/// has T_C crossing T̄ at 0.16195 s and staying above it (0.5007, 0.5084, 0.5158 N) while
+/// holding: the located crossing (T ≥ T̄ with the auto solver) meets a payout decision made
+/// on the stable-solver probe (`holding_tension`), which rounds to just below T̄, so payout
+/// does not start; the event cannot fire again (g₀ ≥ 0) and the level check starts it only
+/// at the end of the next, 1.3 ms step. The kernel's rounding went the other way. A fix is a
+/// decision consistent with the located crossing (same solver, or a tolerance that cannot
+/// chatter with the payout-stop event), on both backends. 190 s on lavapipe.
 #[test]
 #[ignore]
 fn f64_kernel_matches_cpu_on_32_paying_deployments() {
