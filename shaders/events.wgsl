@@ -231,10 +231,17 @@ fn holding_restore(d: u32, saved: vec2<u32>) {
     deployments[d].solver = saved.y;
 }
 
-// pay out if and only if holding L would need more than T̄ (`ht`)
-fn decide_payout(d: u32, ht: Real) -> u32 {
+// pay out if and only if holding L would need more than T̄ (`ht`); more than
+// T̄(1 − CROSSING_MARGIN) when the payout-start crossing was just located (events.rs)
+const CROSSING_MARGIN: Real = 1e-9;
+
+fn decide_payout(d: u32, ht: Real, crossing: bool) -> u32 {
     let mode = deployments[d].c_mode;
-    let pay = ht > deployments[d].tension_limit && (mode == C_PAYING || payout_c(d) < params[d].container);
+    var limit = deployments[d].tension_limit;
+    if crossing {
+        limit = limit * (Real(1.0) - CROSSING_MARGIN);
+    }
+    let pay = ht > limit && (mode == C_PAYING || payout_c(d) < params[d].container);
     if mode == C_HOLDING && pay {
         deployments[d].c_mode = C_PAYING;
         yset(YB_Y, 1u, d, Real(0.0));

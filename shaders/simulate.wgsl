@@ -703,7 +703,7 @@ fn advance(d: u32) -> bool {
                     sim_fail(FAIL_SINGULAR, Real(0.0), Real(0.0), ev.status);
                     return false;
                 }
-                log_payout_change(d, decide_payout(d, ev.tension_c), Real(0.0));
+                log_payout_change(d, decide_payout(d, ev.tension_c, false), Real(0.0));
                 return request(Real(0.0), YB_Y, FB_F0, true, P_INIT_F0);
             }
             case P_INIT_F0: {
@@ -1036,7 +1036,8 @@ fn advance(d: u32) -> bool {
                     sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
                     return false;
                 }
-                log_payout_change(d, decide_payout(d, ev.tension_c), it_t1);
+                let crossing = (it_due & (1u << EV_PAYOUT_START)) != 0u;
+                log_payout_change(d, decide_payout(d, ev.tension_c, crossing), it_t1);
                 pc = P_APPLY_DECIDED;
             }
             case P_APPLY_DECIDED: {

@@ -218,12 +218,20 @@ pub enum PayoutChange {
     Stopped,
 }
 
+/// A located upward crossing of T̄ by the tension at Ĉ (the payout-start event) lands where
+/// T_C − T̄ is zero to rounding, and the decision's probe (stable solver) can round just
+/// below it: within this relative margin the crossing decides, or payout would start only at
+/// the next level check, a step later (the tension is rising there, so no chatter).
+pub const CROSSING_MARGIN: f64 = 1e-9;
+
 /// Payout decision (re-evaluated after every event and whenever L̇ reaches 0): pay out if and
-/// only if holding L would need more than T̄.
+/// only if holding L would need more than T̄ (more than T̄(1 − `CROSSING_MARGIN`) when the
+/// payout-start crossing was just located: `crossing`).
 pub fn decide_payout(
     model: &Model,
     state: &mut State,
     ws: &mut Workspace,
+    crossing: bool,
 ) -> Result<PayoutChange, Singular> {
     let undecided = match state.c_mode {
         CMode::Holding => true,
@@ -233,7 +241,12 @@ pub fn decide_payout(
     if !undecided {
         return Ok(PayoutChange::None);
     }
-    let pay = holding_tension(model, state, ws)? > model.tension_limit
+    let limit = if crossing {
+        model.tension_limit * (1.0 - CROSSING_MARGIN)
+    } else {
+        model.tension_limit
+    };
+    let pay = holding_tension(model, state, ws)? > limit
         && (state.c_mode == CMode::Paying || state.payout_c() < model.container);
     Ok(match (state.c_mode, pay) {
         (CMode::Holding, true) => {

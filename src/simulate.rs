@@ -315,7 +315,7 @@ impl<'m> Sim<'m> {
             self.rec.event(0.0, "disconnect_p", &self.state, 0.0);
         }
         // payout decision at t = 0
-        if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws)
+        if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws, false)
             .map_err(|s| format!("singular configuration at t = 0: {}", s.0))?
         {
             self.payout_start = Some(0.0);
@@ -559,7 +559,8 @@ impl<'m> Sim<'m> {
                     .event(t, kind.name(), &self.state, self.e0.tension_c);
             }
         }
-        match decide_payout(model, &mut self.state, &mut self.ws)
+        let crossing = due.contains(&EventKind::PayoutStart);
+        match decide_payout(model, &mut self.state, &mut self.ws, crossing)
             .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))?
         {
             PayoutChange::Started => {

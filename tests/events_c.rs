@@ -476,21 +476,21 @@ fn payout_starts_iff_holding_needs_more_than_tbar() {
         let hold = hanging(1.0, v, 10.0).2;
         let (model, mut st, _) = hanging(hold * (1.0 - 1e-6), v, 10.0);
         assert_eq!(
-            decide_payout(&model, &mut st, &mut ws).unwrap(),
+            decide_payout(&model, &mut st, &mut ws, false).unwrap(),
             PayoutChange::Started
         );
         assert_eq!(st.c_mode, CMode::Paying);
         assert_eq!(st.y[1], 0.0);
         let (model, mut st, _) = hanging(hold * (1.0 + 1e-6), v, 10.0);
         assert_eq!(
-            decide_payout(&model, &mut st, &mut ws).unwrap(),
+            decide_payout(&model, &mut st, &mut ws, false).unwrap(),
             PayoutChange::None
         );
         assert_eq!(st.c_mode, CMode::Holding);
         // an empty container never starts
         let (model, mut st, _) = hanging(hold * 0.5, v, 0.0);
         assert_eq!(
-            decide_payout(&model, &mut st, &mut ws).unwrap(),
+            decide_payout(&model, &mut st, &mut ws, false).unwrap(),
             PayoutChange::None
         );
         // paying with L̇ = 0: freeze iff holding needs at most T̄
@@ -502,7 +502,7 @@ fn payout_starts_iff_holding_needs_more_than_tbar() {
             st.c_mode = CMode::Paying;
             st.links[0].length = st.y[0] - 0.2;
             assert_eq!(
-                decide_payout(&model, &mut st, &mut ws).unwrap(),
+                decide_payout(&model, &mut st, &mut ws, false).unwrap(),
                 expect,
                 "v {v} factor {factor}"
             );

@@ -250,23 +250,16 @@ fn f64_kernel_matches_cpu_on_32_varied_deployments() {
     );
 }
 
-/// Paying out (T̄ of 0.15 to 0.5 N): payout start, splits at C, exhaustion with the arrest.
-/// KNOWN BUG (open, in the payout decision of both backends): deployments 0–12 agree, then
-/// deployment 13 (wind (10, 0, 25) m/s, T̄ = 0.5 N, disconnection from P at 0.2 s) starts
-/// paying out at 0.16195 s in the kernel and 0.16322 s on the CPU. The CPU's own time series
-/// has T_C crossing T̄ at 0.16195 s and staying above it (0.5007, 0.5084, 0.5158 N) while
-/// holding: the located crossing (T ≥ T̄ with the auto solver) meets a payout decision made
-/// on the stable-solver probe (`holding_tension`), which rounds to just below T̄, so payout
-/// does not start; the event cannot fire again (g₀ ≥ 0) and the level check starts it only
-/// at the end of the next, 1.3 ms step. The kernel's rounding went the other way. A fix is a
-/// decision consistent with the located crossing (same solver, or a tolerance that cannot
-/// chatter with the payout-stop event), on both backends. 190 s on lavapipe.
+/// Paying out (T̄ of 0.15 to 0.5 N): payout starts and freezes (0.25 s pays out less than a
+/// split length; splits and exhaustion are compared on the full paper example).
+/// Deployment 13 here (wind (10, 0, 25) m/s, T̄ = 0.5 N) found a decision that rounded
+/// against the located crossing of T̄ (see `CROSSING_MARGIN` in src/events.rs): the CPU
+/// started paying out 1.3 ms late. ≈ 190 s on lavapipe.
 #[test]
-#[ignore]
 fn f64_kernel_matches_cpu_on_32_paying_deployments() {
     varied_deployments_agree(
         [40.0, 0.3, 0.15, 0.5],
-        &["release_p", "payout_start", "split_c", "container_empty"],
+        &["release_p", "payout_start", "payout_freeze", "disconnect_p"],
     );
 }
 
