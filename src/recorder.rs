@@ -14,6 +14,8 @@ pub struct Recorder {
     /// Sorted sample times: the output grid and the snapshot times.
     samples: Vec<(f64, bool)>,
     next_sample: usize,
+    /// The container has emptied: peaks from now on count as after the emptying.
+    emptied: bool,
     pub run: Run,
 }
 
@@ -69,6 +71,7 @@ impl Recorder {
             record,
             samples,
             next_sample: 0,
+            emptied: false,
             run,
         }
     }
@@ -109,6 +112,12 @@ impl Recorder {
                 continue;
             }
             s.max_tension_n = s.max_tension_n.max(tk);
+            if self.emptied {
+                s.max_tension_after_empty_n =
+                    Some(s.max_tension_after_empty_n.unwrap_or(0.0).max(tk));
+            } else {
+                s.max_tension_before_empty_n = s.max_tension_before_empty_n.max(tk);
+            }
             let link = &mut state.links[k];
             if tk > link.peak_tension {
                 link.peak_tension = tk;
@@ -229,6 +238,11 @@ impl Recorder {
     }
 
     pub fn event(&mut self, t: f64, kind: &str, state: &State, tension_c: f64) {
+        if kind == "container_empty" {
+            // the emptying's own rows: "before:" counted before, "after:" from here on
+            self.emptied = true;
+            self.run.summary.container_emptied = true;
+        }
         self.run.summary.events += 1;
         self.run.events.push(EventRecord {
             t_s: t,

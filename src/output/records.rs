@@ -23,6 +23,14 @@ pub struct Summary {
     pub t_max_tension_c_s: f64,
     /// Largest tension in any link.
     pub max_tension_n: f64,
+    /// Whether the container emptied while paying out (the arrest).
+    pub container_emptied: bool,
+    /// Largest tension in any link before the container emptied (the whole run when it never
+    /// empties): the tension the deployment itself sets, apart from the arrest.
+    pub max_tension_before_empty_n: f64,
+    /// Largest tension in any link from the emptying on (the arrest and after); None when the
+    /// container never empties.
+    pub max_tension_after_empty_n: Option<f64>,
     pub arrest_impulse_n_s: f64,
     pub arrest_energy_loss_j: f64,
     pub payout_p_m: f64,

@@ -15,6 +15,8 @@ pub enum ColKind {
     I64,
     F64,
     Str,
+    /// `true` / `false` in CSV, BOOLEAN in Parquet.
+    Bool,
 }
 
 /// One cell of a row.
@@ -23,6 +25,7 @@ pub enum Cell {
     U64(u64),
     F64(f64),
     OptF64(Option<f64>),
+    Bool(bool),
 }
 
 trait IntoCell {
@@ -31,6 +34,11 @@ trait IntoCell {
 impl IntoCell for f64 {
     fn cell(&self) -> Cell {
         Cell::F64(*self)
+    }
+}
+impl IntoCell for bool {
+    fn cell(&self) -> Cell {
+        Cell::Bool(*self)
     }
 }
 impl IntoCell for Option<f64> {
@@ -67,6 +75,9 @@ metrics! {
     links_c: U64,
     links_p: U64,
     max_tension_n: F64,
+    container_emptied: Bool,
+    max_tension_before_empty_n: F64,
+    max_tension_after_empty_n: F64,
     arrest_impulse_n_s: F64,
     min_clearance_p_m: F64,
     min_clearance_c_m: F64,
@@ -214,6 +225,7 @@ impl ResultRow {
                 Cell::U64(u) => u.to_string(),
                 Cell::F64(x) => fmt_f64(x),
                 Cell::OptF64(x) => x.map(fmt_f64).unwrap_or_default(),
+                Cell::Bool(b) => b.to_string(),
             })),
             None => out.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len())),
         }
@@ -305,7 +317,7 @@ pub fn csv_to_parquet(
     columns: &Columns,
 ) -> Result<(), SweepError> {
     use parquet::basic::{LogicalType, Repetition, Type as Physical};
-    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
     use parquet::file::properties::WriterProperties;
     use parquet::file::writer::SerializedFileWriter;
     use parquet::schema::types::Type;
@@ -320,6 +332,7 @@ pub fn csv_to_parquet(
                 ColKind::I64 => (Physical::INT64, None),
                 ColKind::F64 => (Physical::DOUBLE, None),
                 ColKind::Str => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
+                ColKind::Bool => (Physical::BOOLEAN, None),
             };
             Type::primitive_type_builder(name, phys)
                 .with_repetition(Repetition::OPTIONAL)
@@ -397,6 +410,13 @@ pub fn csv_to_parquet(
                         v.push(s.parse::<f64>().map_err(|_| bad(s))?);
                     }
                     col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
+                }
+                ColKind::Bool => {
+                    let mut v = Vec::new();
+                    for s in present {
+                        v.push(s.parse::<bool>().map_err(|_| bad(s))?);
+                    }
+                    col.typed::<BoolType>().write_batch(&v, Some(&defs), None)
                 }
                 ColKind::Str => {
                     let v: Vec<ByteArray> = present.map(|s| ByteArray::from(s.as_str())).collect();

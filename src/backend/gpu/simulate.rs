@@ -844,6 +844,14 @@ fn run_chunk(
         s.max_tension_c_n = r(SR_MAX_TENSION_C);
         s.t_max_tension_c_s = r(SR_T_MAX_TENSION_C);
         s.max_tension_n = r(SR_MAX_TENSION);
+        // FIXME(elastic-arrest mirror): the kernel does not yet keep the two peaks apart
+        s.container_emptied = s.container_empty_s.is_some();
+        s.max_tension_before_empty_n = if s.container_emptied {
+            f64::NAN
+        } else {
+            s.max_tension_n
+        };
+        s.max_tension_after_empty_n = s.container_emptied.then_some(s.max_tension_n);
         s.arrest_impulse_n_s = r(SR_ARREST_IMPULSE);
         s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
         s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
