@@ -3,9 +3,9 @@
 //! Eqs. 53–59), payout start/stop (freeze), container empty (arrest), disconnections
 //! (comments 2 and 3).
 
-use crate::dynamics::impulse::{arrest, Arrest};
-use crate::dynamics::rhs::{kinematics, Evaluation};
-use crate::dynamics::{evaluate, Singular, Workspace};
+use crate::dynamics::impulse::{arrest, kinetic_energy, Arrest};
+use crate::dynamics::rhs::{evaluate_with_base, kinematics, Evaluation};
+use crate::dynamics::{evaluate, Base, Singular, Workspace};
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
@@ -236,7 +236,7 @@ pub fn decide_payout(
     let undecided = match state.c_mode {
         CMode::Holding => true,
         CMode::Paying => state.y[1] <= 0.0,
-        CMode::Exhausted | CMode::Disconnected => false,
+        CMode::Exhausted | CMode::Disconnected | CMode::Elastic => false,
     };
     if !undecided {
         return Ok(PayoutChange::None);
@@ -264,17 +264,83 @@ pub fn decide_payout(
     })
 }
 
-/// The container is empty while paying out: arrest (impulse projection, L̇ → 0), then L is
-/// fixed for good.
+/// The container is empty while paying out. Without EA: the rigid arrest (impulse
+/// projection, L̇ → 0), then L is fixed for good. With EA: the elastic arrest.
 pub fn container_empty(
     model: &Model,
     state: &mut State,
     ws: &mut Workspace,
 ) -> Result<Arrest, EventError> {
-    let a = arrest(model, state, ws)?;
+    let Some(ea) = model.axial_stiffness_n else {
+        let a = arrest(model, state, ws)?;
+        commit_growth(model, state);
+        state.c_mode = CMode::Exhausted;
+        return Ok(a);
+    };
+    elastic_arrest(model, state, ws, ea)
+}
+
+/// The chain's effective inertia against L at Ĉ: in the paying-mode solve L̈ is affine in
+/// the base tension, L̈(T) = L̈(T̄) − (T − T̄)/M_eff; two solves (stable path) measure it.
+pub fn effective_inertia(
+    model: &Model,
+    state: &State,
+    ws: &mut Workspace,
+) -> Result<f64, EventError> {
+    let mut probe = state.clone();
+    probe.c_mode = CMode::Paying;
+    let y = probe.y.clone();
+    let mut dy = vec![0.0; y.len()];
+    let t_bar = model.tension_limit;
+    // exactly affine: δ only sets the rounding
+    let delta = t_bar.max(1.0);
+    let mut lddot = |tension: f64, ws: &mut Workspace| {
+        evaluate_with_base(
+            model,
+            &probe,
+            probe.t,
+            &y,
+            &mut dy,
+            ws,
+            SolverChoice::Stable,
+            Base::Growing { tension },
+        )
+        .map(|e| e.lddot)
+    };
+    let a0 = lddot(t_bar, ws)?;
+    let a1 = lddot(t_bar + delta, ws)?;
+    let m_eff = -delta / (a1 - a0);
+    if !(m_eff.is_finite() && m_eff > 0.0) {
+        return Err(EventError::Singular(format!(
+            "the chain's effective inertia at the elastic arrest is M_eff = {m_eff:e} kg (must be finite and > 0)"
+        )));
+    }
+    Ok(m_eff)
+}
+
+/// The elastic arrest (docs/physics.md): no impulse; link 0 becomes an elastic end element of
+/// rest length L_e = L (mass and drag length frozen) and stiffness k = EA·ρ/M_eff, so that a
+/// spring k stopping the effective inertia M_eff at Δv peaks at Δv·√(EA·ρ), the wave result.
+fn elastic_arrest(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+    ea: f64,
+) -> Result<Arrest, EventError> {
+    let m_eff = effective_inertia(model, state, ws)?;
+    let y = state.y.clone();
+    kinematics(model, state, state.t, &y, ws);
+    let kinetic = kinetic_energy(ws);
     commit_growth(model, state);
-    state.c_mode = CMode::Exhausted;
-    Ok(a)
+    state.elastic_rest_length_m = state.y[0];
+    state.elastic_stiffness_n_per_m = ea * model.rho / m_eff;
+    state.c_mode = CMode::Elastic;
+    Ok(Arrest {
+        impulse_c: 0.0,
+        kinetic_energy_before: kinetic,
+        kinetic_energy_after: kinetic,
+        dissipated: 0.0,
+    })
 }
 
 /// Comment 3: the first rod carries no force from now on; point 0's mass and drag length are

@@ -26,6 +26,8 @@ pub struct Model {
     pub drag_tangential: f64,
     pub bending_stiffness: f64,
     pub bending_damping: f64,
+    /// EA (N): Some selects the elastic arrest at the emptying, None the rigid one.
+    pub axial_stiffness_n: Option<f64>,
     // environment
     pub gravity: Vec3,
     pub air_density: f64,
@@ -94,6 +96,7 @@ impl Model {
             drag_tangential: c.drag_tangential,
             bending_stiffness: c.bending_stiffness_n_m2,
             bending_damping: c.bending_damping_n_m2_s,
+            axial_stiffness_n: c.axial_stiffness_n,
             gravity: Vec3::new(0.0, -e.gravity_mps2, 0.0),
             air_density: e.air_density_kg_m3,
             wind: Vec3::from(e.wind.velocity()),

@@ -477,6 +477,15 @@ impl<'m> Sim<'m> {
         if self.state.y.iter().any(|v| !v.is_finite()) {
             return Err(format!("non-finite state at t = {:.9} s", self.state.t));
         }
+        if self.state.c_mode == CMode::Elastic
+            && self.state.y[0] < 1e-3 * self.state.elastic_rest_length_m
+        {
+            // slackened by more than its own length: points pass through Ĉ
+            return Err(format!(
+                "elastic end element collapsed at t = {:.9} s",
+                self.state.t
+            ));
+        }
         if e.release_speed < 0.0 {
             self.negative_v_steps += 1;
         }

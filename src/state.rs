@@ -50,6 +50,10 @@ pub enum CMode {
     Exhausted,
     /// Disconnected from C (comment 3): L grows freely with zero tension, point 0's mass frozen.
     Disconnected,
+    /// The container emptied with EA given (docs/physics.md): link 0 is an elastic element of
+    /// rest length L_e, its mass and drag length frozen; L stays free with the base tension
+    /// T_C = k·max(0, L − L_e) (tension only).
+    Elastic,
 }
 
 #[derive(Debug, Clone)]
@@ -68,6 +72,10 @@ pub struct State {
     /// TP parameter of the tip, a hint for the projection (updated on accepted steps).
     pub tip_hint: f64,
     pub next_id: usize,
+    /// L_e, the end element's unstretched length, set at an elastic arrest (0 before).
+    pub elastic_rest_length_m: f64,
+    /// k = EA·ρ/M_eff, the end element's stiffness, set at an elastic arrest (0 before).
+    pub elastic_stiffness_n_per_m: f64,
 }
 
 impl State {
@@ -78,6 +86,12 @@ impl State {
     pub fn u(&self, n: usize) -> Vec3 {
         let i = Y_HEAD + Y_PER_LINK * n;
         Vec3::new(self.y[i], self.y[i + 1], self.y[i + 2])
+    }
+
+    /// The tension the elastic end element carries at length L: k·max(0, L − L_e) (a slack
+    /// fibre carries nothing, never compression).
+    pub fn elastic_tension(&self, l: f64) -> f64 {
+        self.elastic_stiffness_n_per_m * (l - self.elastic_rest_length_m).max(0.0)
     }
 
     /// Cable paid out from C beyond the initial cable, m.
@@ -128,6 +142,8 @@ impl State {
             payout_committed: 0.0,
             tip_hint: model.release_s0,
             next_id: n,
+            elastic_rest_length_m: 0.0,
+            elastic_stiffness_n_per_m: 0.0,
         }
     }
 

@@ -99,6 +99,8 @@ fn chain_state(
         payout_committed: 0.0,
         tip_hint: s_tip + rng.gen_range(-1.0..1.0),
         next_id: n,
+        elastic_rest_length_m: 0.0,
+        elastic_stiffness_n_per_m: 0.0,
     };
     (state, y)
 }

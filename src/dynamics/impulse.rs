@@ -22,7 +22,8 @@ pub struct Arrest {
     pub dissipated: f64,
 }
 
-fn kinetic_energy(ws: &Workspace) -> f64 {
+/// Σ ½ m_n |v_n|² from the kinematics in `ws`.
+pub fn kinetic_energy(ws: &Workspace) -> f64 {
     (0..ws.mass.len())
         .map(|k| 0.5 * ws.mass[k] * ws.vel[k].norm_squared())
         .sum()

@@ -77,7 +77,8 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
         let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
         let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
         let (len, mass) = if k == 0 {
-            let frozen = state.c_mode == CMode::Disconnected;
+            // disconnected, or the elastic end element: it stretches, it gains no cable
+            let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
             (
                 y[0],
                 if frozen {
@@ -106,6 +107,20 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
     c
 }
 
+/// What is unknown at Ĉ in this mode, with the known base tension where L is free.
+pub fn base_of(model: &Model, state: &State, y: &[f64]) -> Base {
+    match state.c_mode {
+        CMode::Paying => Base::Growing {
+            tension: model.tension_limit,
+        },
+        CMode::Disconnected => Base::Growing { tension: 0.0 },
+        CMode::Elastic => Base::Growing {
+            tension: state.elastic_tension(y[0]),
+        },
+        CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
+    }
+}
+
 /// Evaluates dy/dt at (t, y) for the discrete state `state` (its y is not read).
 pub fn evaluate(
     model: &Model,
@@ -116,21 +131,32 @@ pub fn evaluate(
     ws: &mut Workspace,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
+    let base = base_of(model, state, y);
+    evaluate_with_base(model, state, t, y, dy, ws, solver, base)
+}
+
+/// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
+/// at two base tensions to measure the chain's effective inertia).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_with_base(
+    model: &Model,
+    state: &State,
+    t: f64,
+    y: &[f64],
+    dy: &mut [f64],
+    ws: &mut Workspace,
+    solver: SolverChoice,
+    base: Base,
+) -> Result<Evaluation, Singular> {
     let c = kinematics(model, state, t, y, ws);
     let n = state.n_links();
-    let base = match state.c_mode {
-        CMode::Paying => Base::Growing {
-            tension: model.tension_limit,
-        },
-        CMode::Disconnected => Base::Growing { tension: 0.0 },
-        CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
-    };
     // loads
     let detached = state.c_mode == CMode::Disconnected;
     ws.force.resize(n, Vec3::zeros());
     ws.rod.resize(n, 0.0);
     for k in 0..n {
-        let drag_len = if k == 0 && state.c_mode != CMode::Disconnected {
+        let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
+        let drag_len = if k == 0 && !frozen {
             y[0]
         } else {
             state.links[k].drag_length

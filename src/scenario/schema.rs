@@ -41,6 +41,10 @@ pub struct Cable {
     /// Bending damping coefficient (couple per rate of bending); 0 disables.
     #[serde(default)]
     pub bending_damping_n_m2_s: f64,
+    /// EA, the axial stiffness (N). Absent: the paper's rigid arrest when the container
+    /// empties; present: the elastic arrest (docs/physics.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness_n: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

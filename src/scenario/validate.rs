@@ -131,6 +131,9 @@ impl Scenario {
         non_negative("cable.drag_tangential", c.drag_tangential)?;
         non_negative("cable.bending_stiffness_n_m2", c.bending_stiffness_n_m2)?;
         non_negative("cable.bending_damping_n_m2_s", c.bending_damping_n_m2_s)?;
+        if let Some(ea) = c.axial_stiffness_n {
+            positive("cable.axial_stiffness_n", ea)?;
+        }
 
         let e = &self.environment;
         non_negative("environment.gravity_mps2", e.gravity_mps2)?;

@@ -170,6 +170,7 @@ impl RhsBatch {
                     CMode::Paying => 1,
                     CMode::Exhausted => 2,
                     CMode::Disconnected => 3,
+                    CMode::Elastic => 4,
                 },
                 p_connected: st.p_connected as u32,
                 pad: [0; 3],
