@@ -324,3 +324,17 @@ fn documented_examples_are_valid() {
         assert_eq!(code, Some(0), "{}: {stderr}", path.display());
     }
 }
+
+#[test]
+fn bad_axial_stiffness() {
+    // EA is optional; present, it must be finite and > 0
+    for bad in ["0", "-900", "nan", "inf", "-inf"] {
+        let arg = format!("cable.axial_stiffness_n={bad}");
+        assert_rejected(&["--set", &arg], "cable.axial_stiffness_n");
+    }
+    assert_file_rejected(
+        "drag_tangential = 0.01",
+        "drag_tangential = 0.01\naxial_stiffness_n = -1.0",
+        "cable.axial_stiffness_n",
+    );
+}
