@@ -216,6 +216,17 @@ fn rigid_and_elastic_agree_until_the_emptying() {
     let s = &rigid.summary;
     // round-off of the impulse solve: 1e−9 relative
     assert!((s.arrest_impulse_n_s - m * dv).abs() <= 1e-9 * m * dv);
+    // … and then hangs at rest: the tension at Ĉ is the whole weight (a wrong mass or base
+    // condition in the exhausted mode breaks it); rounding of the solve: 1e−12 relative
+    let w = m * G;
+    for r in &rigid.timeseries[n + 1..] {
+        assert!(
+            (r.tension_c_n - w).abs() <= 1e-12 * w,
+            "t = {}: T_C = {} N, weight {w} N",
+            r.t_s,
+            r.tension_c_n
+        );
+    }
     for r in &rigid.timeseries[n + 1..] {
         // L is held exactly; the grid rows are Hermite interpolants whose weights sum to 1
         // only to rounding: 4 ulp
