@@ -372,3 +372,24 @@ fn paper_example_peaks_kept_apart() {
     eprintln!("rigid {rigid_after} N, elastic {after} N, Δv = {dv} m/s, Δv√(EAρ) = {wave} N");
     assert!(after >= wave && after < 0.1 * rigid_after);
 }
+
+#[test]
+fn a_collapsing_end_element_fails_the_run() {
+    // Splits every 0.5 m leave an end element L_e < 0.5 m at the emptying, while the rebound
+    // lifts the cable by about the container's 5 m: L falls below 1e−3·L_e and the run fails
+    // with its reason, after the impact (the spring phase lasts π·ℓ/c ≈ 26 ms)
+    let mut sc = hanging(Some(900.0));
+    sc.platform_c.split_length_m = 0.5;
+    let r = run(&sc);
+    let s = &r.summary;
+    assert_eq!(s.status, "failed");
+    assert!(
+        s.reason
+            .starts_with("elastic end element collapsed at t = "),
+        "{}",
+        s.reason
+    );
+    let t_empty = s.container_empty_s.unwrap();
+    assert!(s.t_end_s > t_empty + 0.026, "{} vs {t_empty}", s.t_end_s);
+    assert!(s.links_c > 0);
+}
