@@ -76,16 +76,35 @@ pub struct ReportArgs {
     pub strength: Vec<f64>,
 }
 
-/// `cablesweep design SWEEP.toml --out DIR [--limit-n X]`
+/// `cablesweep design SWEEP.toml --out DIR [--limit-n X] [--metric NAME] [--resolution-m R]
+/// [--scan-points N] [--shard K/N] [--resume]`
 #[derive(Debug, Clone, Args)]
 pub struct DesignArgs {
     /// A sweep file whose samples are the design cases (typically a grid of T̄ × winds).
     pub sweep: PathBuf,
+    /// Output directory (design.csv, design.json, design.png, sweep.toml).
     #[arg(long)]
     pub out: PathBuf,
-    /// Tension limit at Ĉ, N (default: the sweep's [design_search], else each case's T̄).
+    /// Tension limit, N (default: the sweep's [design_search], else each case's T̄).
     #[arg(long)]
     pub limit_n: Option<f64>,
+    /// The tension metric held to the limit: max_tension_n (any link; the default with a
+    /// limit in N), max_tension_c_n (the winch; the default for T̄),
+    /// max_tension_before_empty_n or max_tension_after_empty_n.
+    #[arg(long)]
+    pub metric: Option<String>,
+    /// Grid step of the answer, m.
+    #[arg(long, default_value_t = super::design::DEFAULT_RESOLUTION_M)]
+    pub resolution_m: f64,
+    /// Intervals of the coarse scan from 0 to the payout needed.
+    #[arg(long, default_value_t = super::design::DEFAULT_SCAN_POINTS)]
+    pub scan_points: u32,
+    /// Search the K-th (0-based) of N disjoint slices of the cases (job arrays).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Continue an interrupted design in DIR (starts afresh if DIR holds none).
+    #[arg(long)]
+    pub resume: bool,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -172,15 +191,35 @@ pub fn report(args: &ReportArgs) -> Result<(), SweepError> {
 /// `cablesweep design`.
 pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     let spec = load_spec(&args.sweep, args.engine.samples)?;
-    let backend = make_backend(&args.engine, &spec)?;
+    let shard = match &args.shard {
+        None => Shard::WHOLE,
+        Some(s) => s.parse()?,
+    };
     let options = super::design::DesignOptions {
         out: args.out.clone(),
         limit_n: args.limit_n,
+        metric: args.metric.clone(),
+        resolution_m: args.resolution_m,
+        scan_points: args.scan_points,
+        shard,
+        resume: args.resume,
         threads: args.engine.threads,
         progress: !args.engine.quiet,
     };
-    let cases = super::design::run_design(&spec, backend.as_ref(), &options)?;
-    eprintln!("{}: {} design cases", args.out.display(), cases.len());
+    // The arguments are checked before a backend is chosen (a GPU can take seconds to open).
+    super::design::check_options(&spec, &options)?;
+    let backend = make_backend(&args.engine, &spec)?;
+    let outcome = super::design::run_design(&spec, backend.as_ref(), &options)?;
+    eprintln!(
+        "{}: {} design cases{}",
+        args.out.display(),
+        outcome.resumed_cases + outcome.cases.len() as u64,
+        if outcome.resumed_cases > 0 {
+            format!(", {} resumed", outcome.resumed_cases)
+        } else {
+            String::new()
+        }
+    );
     Ok(())
 }
 

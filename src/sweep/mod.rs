@@ -9,6 +9,8 @@
 pub mod backend;
 pub mod cli;
 pub mod design;
+pub mod design_plot;
+pub mod design_search;
 pub mod gpu_backend;
 pub mod merge;
 pub mod reliability;

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 static FONT: std::sync::Once = std::sync::Once::new();
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
