@@ -130,7 +130,8 @@ pub fn band_plot(
         y0 = y0.min(lo);
         y1 = y1.max(hi);
     }
-    if !(x0 < x1) {
+    if x0 >= x1 || !x0.is_finite() {
+        // one abscissa (or none): a unit window around it
         (x0, x1) = if x0.is_finite() {
             (x0 - 1.0, x0 + 1.0)
         } else {
