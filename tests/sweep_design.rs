@@ -466,3 +466,70 @@ fn real_design_of_max_tension_n_matches_a_brute_force_scan() {
         assert!(engine_metric(&s, c - 0.01, metric) > tol);
     }
 }
+
+/// A backend whose metric is `peak(container)`, with a payout needed of `payout_m`.
+struct CurveBackend<F: Fn(f64) -> f64 + Sync> {
+    payout_m: f64,
+    peak: F,
+}
+
+impl<F: Fn(f64) -> f64 + Sync> Backend for CurveBackend<F> {
+    fn name(&self) -> String {
+        "curve".into()
+    }
+    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+        scenarios
+            .iter()
+            .map(|s| {
+                let c = s.platform_c.container_m;
+                let peak = (self.peak)(c);
+                DeploymentResult {
+                    summary: Summary {
+                        status: "ok".into(),
+                        payout_c_m: c.min(self.payout_m),
+                        container_emptied: c < self.payout_m,
+                        max_tension_c_n: peak,
+                        max_tension_n: peak,
+                        ..Summary::default()
+                    },
+                    links: Vec::new(),
+                }
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn whole_links_step_past_a_violating_window() {
+    // Holds from 49.3 m on, except a notch at exactly 50 m (as the engine's T̄ = 3 N side-wind
+    // case: 105.98 m holds, 106 m does not); the payout needed is 50.5 m.
+    let backend = CurveBackend {
+        payout_m: 50.5,
+        peak: |c: f64| {
+            if (c - 50.0).abs() < 0.005 || c < 49.3 {
+                100.0
+            } else {
+                4.0
+            }
+        },
+    };
+    let s = Scenario::from_toml_str(BASE).unwrap();
+    assert_eq!(s.platform_c.split_length_m, 1.0);
+    let p = SearchParams {
+        limit_n: 4.0,
+        metric: DesignMetric::MaxTensionC,
+        resolution_m: 0.01,
+        scan_intervals: 16,
+        unlimited_container_m: 1000.0,
+    };
+    let r = search_min_container(&s, &p, &backend);
+    assert_eq!(r.status, "ok", "{}", r.reason);
+    // 49.3 m is 4930 grid steps exactly (the grid point is 4930/100, not 4930 × 0.01).
+    assert_eq!(r.min_container_m, Some(49.3));
+    // 50 links (50 m) violate; 51 links hold the payout needed, so never empty.
+    assert_eq!(r.min_container_links, Some(51));
+    assert_eq!(r.peak_at_links_n, Some(4.0));
+    assert!(r.note.contains("50 whole links"), "{}", r.note);
+    // The scan never landed on the notch: the feasible set looks like an interval.
+    assert_eq!(r.feasible_interval, Some(true));
+}

@@ -107,7 +107,8 @@ pub struct SearchResult {
     pub reason: String,
     /// The smallest container of the last feasible interval, on the resolution grid, m.
     pub min_container_m: Option<f64>,
-    /// Whole links of `split_length_m` holding at least `min_container_m`.
+    /// The fewest whole links of `split_length_m`, at least `min_container_m`, that hold the
+    /// limit (checked by a run).
     pub min_container_links: Option<u64>,
     /// Cable paid out with the unlimited container, m.
     pub unlimited_payout_c_m: f64,
@@ -171,7 +172,14 @@ struct Runs<'a> {
 
 impl Runs<'_> {
     fn container(&self, k: u64) -> f64 {
-        k as f64 * self.params.resolution_m
+        // k / (1/R) where 1/R is a whole number (1 cm: 5623 / 100 = 56.23, not the
+        // 56.230000000000004 of 5623 × 0.01)
+        let inv = 1.0 / self.params.resolution_m;
+        if (inv - inv.round()).abs() < 1e-9 * inv {
+            k as f64 / inv.round()
+        } else {
+            k as f64 * self.params.resolution_m
+        }
     }
 
     fn probe(&self, r: &DeploymentResult, container_m: f64) -> Probe {
@@ -247,7 +255,7 @@ pub fn search_min_container(
             fmt_f64(params.limit_n)
         );
     } else {
-        search_grid(&mut runs, u.summary.payout_c_m, split, &mut out);
+        search_grid(&mut runs, u.summary.payout_c_m, up.value_n, split, &mut out);
     }
     if !runs.failures.is_empty() {
         let n = runs.failures.len();
@@ -275,7 +283,13 @@ fn push_note(note: &mut String, s: &str) {
 }
 
 /// Steps 2 and 3 once the unlimited run holds the limit.
-fn search_grid(runs: &mut Runs, payout_m: f64, split: f64, out: &mut SearchResult) {
+fn search_grid(
+    runs: &mut Runs,
+    payout_m: f64,
+    unlimited_value_n: Option<f64>,
+    split: f64,
+    out: &mut SearchResult,
+) {
     let res = runs.params.resolution_m;
     // The first grid point at or above the payout needed (a container that never empties).
     let top = (payout_m / res - 1e-9).ceil().max(0.0) as u64;
@@ -333,24 +347,39 @@ fn search_grid(runs: &mut Runs, payout_m: f64, split: f64, out: &mut SearchResul
     if answer > 0 {
         out.peak_below_min_n = runs.get(answer - 1).value_n;
     }
-    // Whole links holding the answer, run to check (it may land in a violating window).
-    let links = (c / split - 1e-9).ceil().max(0.0) as u64;
-    let links_m = links as f64 * split;
-    let p = if (links_m - c).abs() <= 1e-9 * split {
-        runs.get(answer).clone()
-    } else {
-        let r = run_all(runs.backend, runs.base, &[links_m]).remove(0);
-        runs.count += 1;
-        runs.probe(&r, links_m)
+    // Whole links: the first count of `split` at or above the answer that holds, each run (one
+    // may land in a violating window the scan did not see); a count holding the payout
+    // needed never empties, so it is the unlimited run.
+    let first = (c / split - 1e-9).ceil().max(0.0) as u64;
+    let mut links = first;
+    let p = loop {
+        let links_m = links as f64 * split;
+        let p = if (links_m - c).abs() <= 1e-9 * split {
+            runs.get(answer).clone()
+        } else if links_m >= payout_m {
+            Probe {
+                container_m: links_m,
+                value_n: unlimited_value_n,
+                holds: true,
+            }
+        } else {
+            let r = run_all(runs.backend, runs.base, &[links_m]).remove(0);
+            runs.count += 1;
+            runs.probe(&r, links_m)
+        };
+        if p.holds {
+            break p;
+        }
+        links += 1;
     };
     out.min_container_links = Some(links);
     out.peak_at_links_n = p.value_n;
-    if !p.holds {
+    if links > first {
         push_note(
             &mut out.note,
             &format!(
-                "{links} whole links ({} m) do not hold the limit",
-                fmt_f64(links_m)
+                "{first} whole links ({} m) do not hold the limit, {links} do",
+                fmt_f64(first as f64 * split)
             ),
         );
     }
