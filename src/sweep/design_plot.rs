@@ -103,10 +103,24 @@ pub fn plot_design(
     }
     let curves: Vec<(String, Band)> = series.iter().map(|(l, p)| (l.clone(), bands(p))).collect();
     let title = match limit {
-        None => format!("minimal container for {} ≤ T̄", metric.name()),
+        None => format!(
+            "minimal container for {} ≤ the tension limit",
+            metric.name()
+        ),
         Some(l) => format!("minimal container for {} ≤ {l} N", metric.name()),
     };
-    band_plot(png, &title, "T̄ (N)", "minimal container (m)", &curves)
+    // (the plot font draws T̄'s combining macron beside the T, so the axis is named in words)
+    band_plot(
+        png,
+        &title,
+        "tension limit platform_c.tension_limit_n (N)",
+        if curves.iter().any(|c| c.1.iter().any(|b| b.3 > b.2)) {
+            "minimal container (m): median, band min–max"
+        } else {
+            "minimal container (m)"
+        },
+        &curves,
+    )
 }
 
 fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> SweepError + '_ {
