@@ -397,7 +397,7 @@ pub fn run_design(
             return Err(SweepError::spec(
                 field,
                 format!(
-                    "{} holds a design with {was}, not {now}; cannot resume",
+                    "{} holds a design with {field} = {was}, not {now}; cannot resume",
                     out.display()
                 ),
             ));
