@@ -33,6 +33,29 @@ fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
     PlotError(format!("{e:?}"))
 }
 
+/// `s` reordered so that plotters' ab_glyph path draws its combining marks over their base
+/// letters (T̄, P̄). That path puts every glyph's bitmap at the pen position, ignoring the
+/// glyph's own left bearing; a combining mark (zero advance, drawn to the left of its origin)
+/// therefore lands after its base letter, over the next character. Placed before its base
+/// letter, the mark is drawn at the base's pen position, over it, and the width is unchanged.
+pub fn plot_text(s: &str) -> String {
+    let mut out: Vec<char> = Vec::with_capacity(s.len());
+    let mut base = 0; // index in `out` of the last base character
+    for c in s.chars() {
+        if is_combining(c) && !out.is_empty() {
+            out.insert(base, c);
+        } else {
+            base = out.len();
+            out.push(c);
+        }
+    }
+    out.into_iter().collect()
+}
+
+fn is_combining(c: char) -> bool {
+    matches!(c, '\u{0300}'..='\u{036F}' | '\u{20D0}'..='\u{20FF}')
+}
+
 /// Registers the embedded font once (idempotent).
 pub fn register_fonts() {
     static ONCE: Once = Once::new();
@@ -177,7 +200,7 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
                 .draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 6, style))
                 .map_err(perr)?
         };
-        anno.label(label.to_string())
+        anno.label(plot_text(label))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
 
         for (t, what) in tension_markers(run) {
@@ -517,7 +540,7 @@ fn draw_view(
         chart
             .draw_series(std::iter::empty::<Circle<Pt, i32>>())
             .map_err(perr)?
-            .label("P̄ (star), Ĉ (circle)")
+            .label(plot_text("P̄ (star), Ĉ (circle)"))
             .legend(move |(x, y)| {
                 EmptyElement::at((x + 6, y))
                     + PathElement::new(vec![(-5, 0), (5, 0)], s)

@@ -66,14 +66,19 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
-/// `cablesweep report DIR`
+/// `cablesweep report DIR [--strength 5,6,8] [--weibull scale_n=…,modulus=…,reference_length_m=…]`
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
     /// A complete sweep directory (or merged shards).
     pub dir: PathBuf,
-    /// Deterministic strengths to tabulate, N (default: the sweep file's, else quantiles).
-    #[arg(long, value_delimiter = ',')]
+    /// Deterministic strengths to tabulate, N, each ≥ 0 (default: the sweep file's, else
+    /// quantiles). Recomputed from the stored results; nothing is re-run.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub strength: Vec<f64>,
+    /// The Weibull strength model, `scale_n=…,modulus=…,reference_length_m=…` (each > 0;
+    /// default: the sweep file's), recomputed from the stored per-link peaks (links.csv).
+    #[arg(long, value_name = "scale_n=…,modulus=…,reference_length_m=…")]
+    pub weibull: Option<String>,
 }
 
 /// `cablesweep design SWEEP.toml --out DIR [--limit-n X]`
@@ -164,7 +169,15 @@ pub fn merge(args: &MergeArgs) -> Result<(), SweepError> {
 
 /// `cablesweep report`.
 pub fn report(args: &ReportArgs) -> Result<(), SweepError> {
-    let out = super::report::report(&args.dir, &args.strength)?;
+    let options = super::report::ReportOptions {
+        strengths: args.strength.clone(),
+        weibull: args
+            .weibull
+            .as_deref()
+            .map(super::report::parse_weibull)
+            .transpose()?,
+    };
+    let out = super::report::report_with(&args.dir, &options)?;
     eprintln!("{}", out.display());
     Ok(())
 }

@@ -12,11 +12,13 @@ use crate::output::LinkRecord;
 pub fn weibull_risk(links: &[LinkRecord], w: &WeibullStrength) -> f64 {
     links
         .iter()
-        .map(|l| {
-            (l.length_m / w.reference_length_m)
-                * (l.peak_tension_n.max(0.0) / w.scale_n).powf(w.modulus)
-        })
+        .map(|l| link_risk(l.length_m, l.peak_tension_n, w))
         .sum()
+}
+
+/// One link's term (L/L_ref)(T/σ₀)^m of the Weibull risk (a slack link, T ≤ 0, adds nothing).
+pub fn link_risk(length_m: f64, peak_tension_n: f64, w: &WeibullStrength) -> f64 {
+    (length_m / w.reference_length_m) * (peak_tension_n.max(0.0) / w.scale_n).powf(w.modulus)
 }
 
 /// P_f of one deployment from its risk.

@@ -210,6 +210,8 @@ pub struct ResultRow {
     /// None for invalid rows (empty metric cells).
     pub summary: Option<Summary>,
     pub weibull_risk: Option<f64>,
+    /// The deployment's per-link peak tensions (for `links.csv`; not a results column).
+    pub links: Vec<crate::output::LinkRecord>,
 }
 
 impl ResultRow {

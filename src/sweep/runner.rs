@@ -135,6 +135,7 @@ fn make_row(
                 reason: r.summary.reason.clone(),
                 summary: Some(r.summary),
                 weibull_risk: weibull,
+                links: r.links,
             }
         }
         Err(reason) => ResultRow {
@@ -145,6 +146,7 @@ fn make_row(
             reason,
             summary: None,
             weibull_risk: None,
+            links: Vec::new(),
         },
     }
 }
@@ -357,6 +359,7 @@ pub fn run_sweep(
         f.write_all(header.as_bytes()).map_err(io_err(&csv_path))?;
         f
     };
+    let mut links = super::links::LinksLog::open(dir, shard, done)?;
 
     let remaining = (expected - done) as usize;
     let sampler = Sampler::new(spec);
@@ -393,6 +396,7 @@ pub fn run_sweep(
                 let mut buf = String::new();
                 while let Some(rows) = pending.remove(&next_pos) {
                     next_pos += rows.len();
+                    links.push(&rows);
                     for r in &rows {
                         match r.status.as_str() {
                             "ok" => ok += 1,
@@ -405,6 +409,11 @@ pub fn run_sweep(
                     written_pos.store(next_pos, Ordering::Release);
                 }
                 if !buf.is_empty() {
+                    // The links first: a kept results row always has its links.
+                    if let Err(e) = links.flush() {
+                        stop.store(true, Ordering::Relaxed);
+                        return Err(e);
+                    }
                     if let Err(e) = file.write_all(buf.as_bytes()).and_then(|_| file.flush()) {
                         stop.store(true, Ordering::Relaxed);
                         return Err(SweepError::io(&csv_path, e));
@@ -457,6 +466,7 @@ pub fn run_sweep(
     manifest.invalid = invalid;
     if manifest.complete && options.parquet {
         csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
+        super::links::to_parquet(dir)?;
     }
     manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
     manifest.updated_unix_s = unix_now();
