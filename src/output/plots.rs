@@ -558,3 +558,51 @@ fn draw_view(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The inked pixels (dark enough) of `text` drawn at 40 px into a 100 × 70 bitmap.
+    fn ink(text: &str) -> Vec<(u32, u32)> {
+        register_fonts();
+        let (w, h) = (100u32, 70u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.draw_text(text, &(FAMILY, 40).into_font().color(&BLACK), (20, 15))
+                .unwrap();
+            root.present().unwrap();
+        }
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| buf[((y * w + x) * 3) as usize] < 128)
+            .collect()
+    }
+
+    #[test]
+    fn a_combining_macron_is_drawn_over_its_letter() {
+        assert_eq!(plot_text("T̄ (N)"), "\u{304}T (N)");
+        assert_eq!(plot_text("Ĉ, P̄"), "Ĉ, \u{304}P");
+        let t = ink("T");
+        let tbar = ink(&plot_text("T\u{304}"));
+        let (x0, x1) = (
+            t.iter().map(|p| p.0).min().unwrap(),
+            t.iter().map(|p| p.0).max().unwrap(),
+        );
+        let top = t.iter().map(|p| p.1).min().unwrap();
+        // The macron: the ink of T̄ above the T's own top row.
+        let bar: Vec<_> = tbar.iter().filter(|p| p.1 < top).collect();
+        assert!(bar.len() > 10, "no macron drawn: {} pixels", bar.len());
+        // Within the T's horizontal extent (±1 px of anti-aliasing): before the fix it was
+        // drawn after the T, over the next character.
+        let (b0, b1) = (
+            bar.iter().map(|p| p.0).min().unwrap(),
+            bar.iter().map(|p| p.0).max().unwrap(),
+        );
+        assert!(
+            b0 + 1 >= x0 && b1 <= x1 + 1,
+            "macron {b0}..{b1}, T {x0}..{x1}"
+        );
+    }
+}

@@ -175,9 +175,11 @@ pub fn read_links(dir: &Path) -> Result<Option<BTreeMap<u64, Vec<LinkPeak>>>, Sw
     for (i, rec) in reader.records().enumerate() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
         let f = |j: usize| rec.get(j).and_then(|s| s.parse::<f64>().ok());
-        let (Some(s), Some(length_m), Some(peak_tension_n)) =
-            (rec.get(is).and_then(|s| s.parse::<u64>().ok()), f(il), f(it))
-        else {
+        let (Some(s), Some(length_m), Some(peak_tension_n)) = (
+            rec.get(is).and_then(|s| s.parse::<u64>().ok()),
+            f(il),
+            f(it),
+        ) else {
             return Err(bad(format!("line {}: cannot parse", i + 2)));
         };
         out.entry(s).or_default().push(LinkPeak {
@@ -244,15 +246,18 @@ pub fn to_parquet(dir: &Path) -> Result<(), SweepError> {
         let mut origin: Vec<ByteArray> = Vec::new();
         let mut floats: [Vec<f64>; 4] = Default::default();
         for rec in records.by_ref().take(65536) {
-            let rec =
-                rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
+            let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
             let bad = || SweepError::other(format!("{}: cannot parse a row", csv_path.display()));
             for (j, v) in ints.iter_mut().enumerate() {
                 v.push(rec.get(j).and_then(|s| s.parse().ok()).ok_or_else(bad)?);
             }
             origin.push(ByteArray::from(rec.get(2).ok_or_else(bad)?));
             for (j, v) in floats.iter_mut().enumerate() {
-                v.push(rec.get(3 + j).and_then(|s| s.parse().ok()).ok_or_else(bad)?);
+                v.push(
+                    rec.get(3 + j)
+                        .and_then(|s| s.parse().ok())
+                        .ok_or_else(bad)?,
+                );
             }
         }
         if origin.is_empty() {

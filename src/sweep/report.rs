@@ -4,8 +4,8 @@
 //! written; the report's earlier files are removed first, so no figure computed under other
 //! parameters than the ones the report states stays beside it.
 
-use super::report_data::{compute, Report};
 pub use super::report_data::ReportOptions;
+use super::report_data::{compute, Report};
 use super::report_md::markdown;
 pub use super::report_plots::line_plot;
 use super::report_plots::{exceedance_plot, heatmap, tension_histogram, ExceedanceCurve};
@@ -44,7 +44,9 @@ pub fn parse_weibull(text: &str) -> Result<WeibullStrength, SweepError> {
         let (key, value) = part.split_once('=').ok_or_else(|| {
             SweepError::spec(
                 "--weibull",
-                format!("`{part}` is not KEY=VALUE (expected scale_n=…,modulus=…,reference_length_m=…)"),
+                format!(
+                    "`{part}` is not KEY=VALUE (expected scale_n=…,modulus=…,reference_length_m=…)"
+                ),
             )
         })?;
         let key = key.trim();
@@ -204,12 +206,27 @@ mod tests {
     #[test]
     fn weibull_argument_parts_are_named() {
         let w = parse_weibull("scale_n=12, modulus=8,reference_length_m=0.5").unwrap();
-        assert_eq!((w.scale_n, w.modulus, w.reference_length_m), (12.0, 8.0, 0.5));
+        assert_eq!(
+            (w.scale_n, w.modulus, w.reference_length_m),
+            (12.0, 8.0, 0.5)
+        );
         let field = |t: &str| parse_weibull(t).unwrap_err().field().unwrap().to_string();
-        assert_eq!(field("scale_n=12,modulus=8"), "--weibull.reference_length_m");
-        assert_eq!(field("scale_n=0,modulus=8,reference_length_m=1"), "--weibull.scale_n");
-        assert_eq!(field("scale_n=1,modulus=NaN,reference_length_m=1"), "--weibull.modulus");
-        assert_eq!(field("scale_n=1,modulus=-2,reference_length_m=1"), "--weibull.modulus");
+        assert_eq!(
+            field("scale_n=12,modulus=8"),
+            "--weibull.reference_length_m"
+        );
+        assert_eq!(
+            field("scale_n=0,modulus=8,reference_length_m=1"),
+            "--weibull.scale_n"
+        );
+        assert_eq!(
+            field("scale_n=1,modulus=NaN,reference_length_m=1"),
+            "--weibull.modulus"
+        );
+        assert_eq!(
+            field("scale_n=1,modulus=-2,reference_length_m=1"),
+            "--weibull.modulus"
+        );
         assert_eq!(field("scale=1"), "--weibull");
         assert_eq!(field(""), "--weibull.scale_n");
         assert!(check_strengths(&[0.0, 5.0]).is_ok());

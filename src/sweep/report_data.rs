@@ -57,7 +57,11 @@ impl Proportion {
         Proportion {
             k,
             n,
-            estimate: if n == 0 { f64::NAN } else { k as f64 / n as f64 },
+            estimate: if n == 0 {
+                f64::NAN
+            } else {
+                k as f64 / n as f64
+            },
             wilson: [w.lo, w.hi],
             clopper_pearson: [c.lo, c.hi],
         }
@@ -115,8 +119,8 @@ impl DistributionStats {
         }
         let n = sorted.len() as f64;
         let mean = sorted.iter().sum::<f64>() / n;
-        let sd = (sorted.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0))
-            .sqrt();
+        let sd =
+            (sorted.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
         let q = |p| quantile_sorted(sorted, p);
         Some(DistributionStats {
             n: sorted.len() as u64,
@@ -278,7 +282,8 @@ struct Row {
 }
 
 fn parse_f64(s: Option<&str>) -> Option<f64> {
-    s.and_then(|s| s.parse::<f64>().ok()).filter(|v| v.is_finite())
+    s.and_then(|s| s.parse::<f64>().ok())
+        .filter(|v| v.is_finite())
 }
 
 /// The EA the sweep gives its deployments.
@@ -314,7 +319,10 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     let col = |name: &str| head.iter().position(|h| h == name);
     let need = |name: &str, field: &str| {
         col(name).ok_or_else(|| {
-            SweepError::spec(field, format!("`{name}` is not a column of {}", csv_path.display()))
+            SweepError::spec(
+                field,
+                format!("`{name}` is not a column of {}", csv_path.display()),
+            )
         })
     };
     let mut metric_order: Vec<String> = TENSION_METRICS
@@ -360,9 +368,15 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     };
     let heat = match (&hx, &hy) {
         (Some(x), Some(y)) if x != y => match (axis_values(x), axis_values(y), col(x), col(y)) {
-            (Some(ax), Some(ay), Some(ix), Some(iy)) => {
-                Some((x.clone(), y.clone(), ax, ay, ix, iy, need(&hmetric, "report.heatmap_metric")?))
-            }
+            (Some(ax), Some(ay), Some(ix), Some(iy)) => Some((
+                x.clone(),
+                y.clone(),
+                ax,
+                ay,
+                ix,
+                iy,
+                need(&hmetric, "report.heatmap_metric")?,
+            )),
             _ => None,
         },
         _ => None,
@@ -385,13 +399,23 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         let sample = rec
             .get(i_sample)
             .and_then(|s| s.parse().ok())
-            .ok_or_else(|| SweepError::other(format!("{}: row {n_rows}: no sample index", csv_path.display())))?;
+            .ok_or_else(|| {
+                SweepError::other(format!(
+                    "{}: row {n_rows}: no sample index",
+                    csv_path.display()
+                ))
+            })?;
         rows.push(Row {
             sample,
-            emptied: i_emptied.and_then(|i| rec.get(i)).and_then(|s| s.parse().ok()),
+            emptied: i_emptied
+                .and_then(|i| rec.get(i))
+                .and_then(|s| s.parse().ok()),
             metrics: i_metrics.iter().map(|&i| parse_f64(rec.get(i))).collect(),
             risk: i_risk.and_then(|i| parse_f64(rec.get(i))),
-            grid: i_axes.iter().map(|&i| rec.get(i).unwrap_or("").to_string()).collect(),
+            grid: i_axes
+                .iter()
+                .map(|&i| rec.get(i).unwrap_or("").to_string())
+                .collect(),
             heat: heat.as_ref().map(|h| {
                 (
                     rec.get(h.4).unwrap_or("").to_string(),
@@ -436,8 +460,12 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     let with_flag = rows.iter().filter(|r| r.emptied.is_some()).count() as u64;
     let p_container_empty = Proportion::new(emptied, with_flag, confidence);
     let ea = axial_stiffness(&spec);
-    let i_before = metric_order.iter().position(|m| m == "max_tension_before_empty_n");
-    let i_after = metric_order.iter().position(|m| m == "max_tension_after_empty_n");
+    let i_before = metric_order
+        .iter()
+        .position(|m| m == "max_tension_before_empty_n");
+    let i_after = metric_order
+        .iter()
+        .position(|m| m == "max_tension_after_empty_n");
     let above = match (i_before, i_after) {
         (Some(b), Some(a)) => rows
             .iter()
@@ -475,16 +503,20 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
                 })
                 .collect()
         });
-        let meaning = TENSION_METRICS
-            .iter()
-            .find(|m| m.0 == name)
-            .map_or_else(|| "the sweep's `[reliability] metric`".to_string(), |m| m.1.to_string());
+        let meaning = TENSION_METRICS.iter().find(|m| m.0 == name).map_or_else(
+            || "the sweep's `[reliability] metric`".to_string(),
+            |m| m.1.to_string(),
+        );
         metrics.insert(
             name.clone(),
             MetricReport {
                 meaning,
                 n_values: sorted.len() as u64,
-                distribution: if is_grid { None } else { DistributionStats::of(&sorted) },
+                distribution: if is_grid {
+                    None
+                } else {
+                    DistributionStats::of(&sorted)
+                },
                 exceedance: exceed,
                 sorted,
             },
@@ -493,7 +525,11 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
 
     // The Weibull strength model: recomputed from the stored per-link peaks; the runner's
     // weibull_risk column only where no links are stored and the parameters are its own.
-    let links = if weibull.is_some() { read_links(dir)? } else { None };
+    let links = if weibull.is_some() {
+        read_links(dir)?
+    } else {
+        None
+    };
     let mut risks: BTreeMap<u64, f64> = BTreeMap::new();
     let weibull_report = match weibull {
         None => None,
@@ -508,9 +544,11 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             let mut missing = 0u64;
             for r in &rows {
                 let risk = match &links {
-                    Some(l) => l
-                        .get(&r.sample)
-                        .map(|ls| ls.iter().map(|x| link_risk(x.length_m, x.peak_tension_n, &w)).sum()),
+                    Some(l) => l.get(&r.sample).map(|ls| {
+                        ls.iter()
+                            .map(|x| link_risk(x.length_m, x.peak_tension_n, &w))
+                            .sum()
+                    }),
                     None => r.risk,
                 };
                 match risk {
@@ -546,9 +584,10 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         let mut cells: BTreeMap<(usize, usize), (f64, u64)> = BTreeMap::new();
         for r in &rows {
             if let Some((xv, yv, Some(m))) = &r.heat {
-                if let (Some(px), Some(py)) =
-                    (ax.iter().position(|a| a == xv), ay.iter().position(|a| a == yv))
-                {
+                if let (Some(px), Some(py)) = (
+                    ax.iter().position(|a| a == xv),
+                    ay.iter().position(|a| a == yv),
+                ) {
                     let c = cells.entry((px, py)).or_insert((0.0, 0));
                     c.0 += m;
                     c.1 += 1;

@@ -176,27 +176,60 @@ fn with_tension_chart<F>(
 where
     F: FnOnce(&mut dyn FnMut(TensionDraw) -> Result<(), SweepError>) -> Result<(), SweepError>,
 {
+    let counts = y_label == "deployments";
     macro_rules! body {
-        ($chart:expr) => {{
+        ($chart:expr, $log:expr) => {{
             let mut chart = $chart;
             chart
                 .configure_mesh()
                 .x_desc("tension (N)")
                 .y_desc(y_label)
+                // plotters labels a log axis at the powers of ten only: 1-2-5 ticks below.
+                .x_label_formatter(&|v: &f64| if $log { String::new() } else { nice(*v) })
+                .y_label_formatter(&|v: &f64| {
+                    // Counts are whole deployments.
+                    if counts && v.fract() != 0.0 {
+                        String::new()
+                    } else {
+                        nice(*v)
+                    }
+                })
                 .label_style((FAMILY, 14))
                 .draw()
                 .map_err(perr(path))?;
+            if $log {
+                let ticks = log_ticks(x.lo, x.hi);
+                let grid = RGBColor(200, 200, 200);
+                chart
+                    .draw_series(
+                        ticks.iter().map(|&t| {
+                            PathElement::new(vec![(t, y.0), (t, y.1)], grid.stroke_width(1))
+                        }),
+                    )
+                    .map_err(perr(path))?;
+                let font = (FAMILY, 14).into_font().color(&BLACK);
+                for &t in &ticks {
+                    let (px, py) = chart.backend_coord(&(t, y.0));
+                    let label = format!("{t}");
+                    let (w, _) = root.estimate_text_size(&label, &font).map_err(perr(path))?;
+                    root.draw(&Text::new(label, (px - w as i32 / 2, py + 6), font.clone()))
+                        .map_err(perr(path))?;
+                }
+            }
             let mut legend = false;
             draw(&mut |d: TensionDraw| {
                 match d {
-                    TensionDraw::Line(pts, color, label) => {
+                    TensionDraw::Line(pts, color, label, width) => {
                         let s = chart
-                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                            .draw_series(LineSeries::new(pts, color.stroke_width(width)))
                             .map_err(perr(path))?;
                         if let Some(label) = label {
                             legend = true;
                             s.label(plot_text(&label)).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                                PathElement::new(
+                                    vec![(x, y), (x + 18, y)],
+                                    color.stroke_width(width),
+                                )
                             });
                         }
                     }
@@ -256,20 +289,59 @@ where
         .x_label_area_size(45)
         .y_label_area_size(65);
     if x.log {
-        body!(b
-            .build_cartesian_2d((x.lo..x.hi).log_scale(), y.0..y.1)
-            .map_err(perr(path))?)
+        body!(
+            b.build_cartesian_2d((x.lo..x.hi).log_scale(), y.0..y.1)
+                .map_err(perr(path))?,
+            true
+        )
     } else {
-        body!(b
-            .build_cartesian_2d(x.lo..x.hi, y.0..y.1)
-            .map_err(perr(path))?)
+        body!(
+            b.build_cartesian_2d(x.lo..x.hi, y.0..y.1)
+                .map_err(perr(path))?,
+            false
+        )
     }
     Ok(())
 }
 
+/// Stroke widths: the first curve (max_tension_n, the others' maximum) wide, so that it
+/// still shows where another curve runs on it.
+fn width(i: usize) -> u32 {
+    if i == 0 {
+        5
+    } else {
+        2
+    }
+}
+
+/// A tick label: at most 6 decimals, no float noise.
+fn nice(v: f64) -> String {
+    format!("{}", (v * 1e6).round() / 1e6)
+}
+
+/// The 1-2-5 ticks (×10^k) inside [lo, hi] (lo > 0).
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powf(lo.log10().floor());
+    while decade <= hi {
+        for m in [1.0, 2.0, 5.0] {
+            // Rounded to the decade's digits, so labels print as 0.2, not 0.20000000000000001.
+            let t = format!("{:.12e}", m * decade)
+                .parse::<f64>()
+                .unwrap_or(m * decade);
+            if t >= lo && t <= hi {
+                out.push(t);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
 /// One drawing command on a tension chart.
 pub enum TensionDraw {
-    Line(Vec<(f64, f64)>, RGBColor, Option<String>),
+    /// A curve, its legend label and its stroke width (px).
+    Line(Vec<(f64, f64)>, RGBColor, Option<String>, u32),
     Band(Vec<(f64, f64)>, RGBColor),
     /// (from, to, height) bars.
     Bars(Vec<(f64, f64, f64)>, RGBColor),
@@ -327,7 +399,12 @@ pub fn tension_histogram(
                 step.push((edges[b + 1], h));
             }
             step.push((edges[edges.len() - 1], 0.0));
-            d(TensionDraw::Line(step, color, Some(label.clone())))?;
+            d(TensionDraw::Line(
+                step,
+                color,
+                Some(label.clone()),
+                width(i),
+            ))?;
         }
         for &s in strengths {
             d(TensionDraw::Strength(s))?;
@@ -381,7 +458,12 @@ pub fn exceedance_plot(
                 }
                 let band: Vec<(f64, f64)> = hi.into_iter().chain(lo.into_iter().rev()).collect();
                 d(TensionDraw::Band(band, color))?;
-                d(TensionDraw::Line(est, color, Some(c.label.clone())))?;
+                d(TensionDraw::Line(
+                    est,
+                    color,
+                    Some(c.label.clone()),
+                    width(i),
+                ))?;
                 let dots = c
                     .at_strengths
                     .iter()
