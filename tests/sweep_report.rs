@@ -28,7 +28,7 @@ fn arrest_run(s: &Scenario) -> DeploymentResult {
     let c = s.platform_c.container_m;
     let emptied = c < 5.0;
     let before = tbar + 0.5;
-    let after = emptied.then(|| 20.0 + 40.0 * (5.0 - c));
+    let after = emptied.then_some(20.0 + 40.0 * (5.0 - c));
     let link = |id: u64, origin, length_m: f64, peak: f64| LinkRecord {
         link_id: id,
         origin,

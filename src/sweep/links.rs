@@ -140,7 +140,7 @@ fn kept_length(path: &Path, shard: Shard, done: u64) -> Result<Option<u64>, Swee
         }
         let sample: Option<u64> = lineb.split(',').next().and_then(|s| s.parse().ok());
         match sample {
-            Some(s) if s <= last && s >= shard.k && (s - shard.k) % shard.n == 0 => {
+            Some(s) if s <= last && s >= shard.k && (s - shard.k).is_multiple_of(shard.n) => {
                 keep += n as u64
             }
             _ => break,

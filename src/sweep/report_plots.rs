@@ -1,11 +1,11 @@
 //! The report's figures (PNG, plotters): a line plot (also `design.png`), the peak-tension
 //! histogram and the exceedance curves (log tension axis where the values span decades, the
-//! strengths marked), and a heatmap with its colour bar. Every string goes through
-//! `plot_text`, so T̄ renders as T̄.
+//! strengths marked), and a heatmap with its colour bar. Every figure is drawn
+//! through `Marked`, so T̄ renders as T̄.
 
 use super::stats::wilson;
 use super::SweepError;
-use crate::output::plots::{plot_text, register_fonts};
+use crate::output::plots::{register_fonts, Marked};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -64,10 +64,10 @@ pub fn line_plot(
     }
     let (x0, x1) = padded(x0, x1);
     let (y0, y1) = padded(y0, y1);
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
     root.fill(&WHITE).map_err(perr(path))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(plot_text(title), (FAMILY, 22))
+        .caption(title, (FAMILY, 22))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(65)
@@ -75,8 +75,8 @@ pub fn line_plot(
         .map_err(perr(path))?;
     chart
         .configure_mesh()
-        .x_desc(plot_text(x_label))
-        .y_desc(plot_text(y_label))
+        .x_desc(x_label)
+        .y_desc(y_label)
         .label_style((FAMILY, 14))
         .draw()
         .map_err(perr(path))?;
@@ -85,7 +85,7 @@ pub fn line_plot(
         chart
             .draw_series(LineSeries::new(data.iter().copied(), color.stroke_width(2)))
             .map_err(perr(path))?
-            .label(plot_text(label))
+            .label(label.clone())
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
             });
@@ -127,7 +127,7 @@ impl TensionAxis {
                 lo_pos = lo_pos.min(v);
             }
         }
-        if !(hi > lo) {
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             let (lo, hi) = padded(lo, hi);
             return TensionAxis { lo, hi, log: false };
         }
@@ -165,7 +165,7 @@ impl TensionAxis {
 
 /// Draws `draw` on a chart with the tension axis `x` (linear or log) and y in `y`.
 fn with_tension_chart<F>(
-    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    root: &DrawingArea<Marked<BitMapBackend<'_>>, Shift>,
     path: &Path,
     title: &str,
     x: TensionAxis,
@@ -225,7 +225,7 @@ where
                             .map_err(perr(path))?;
                         if let Some(label) = label {
                             legend = true;
-                            s.label(plot_text(&label)).legend(move |(x, y)| {
+                            s.label(label).legend(move |(x, y)| {
                                 PathElement::new(
                                     vec![(x, y), (x + 18, y)],
                                     color.stroke_width(width),
@@ -284,7 +284,7 @@ where
         }};
     }
     let mut b = ChartBuilder::on(root);
-    b.caption(plot_text(title), (FAMILY, 20))
+    b.caption(title, (FAMILY, 20))
         .margin(14)
         .x_label_area_size(45)
         .y_label_area_size(65);
@@ -380,7 +380,7 @@ pub fn tension_histogram(
         .fold(1.0, f64::max)
         .max(1.0)
         * 1.12;
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
     root.fill(&WHITE).map_err(perr(path))?;
     with_tension_chart(&root, path, title, axis, (0.0, top), "deployments", |d| {
         for (i, ((label, _), c)) in series.iter().zip(&counts).enumerate() {
@@ -436,7 +436,7 @@ pub fn exceedance_plot(
     register_fonts();
     let axis = TensionAxis::new(curves.iter().flat_map(|c| c.sorted.iter()), strengths);
     let ts = axis.points(240);
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
     root.fill(&WHITE).map_err(perr(path))?;
     with_tension_chart(
         &root,
@@ -505,7 +505,7 @@ pub fn heatmap(
     let lo = cells.values().copied().fold(f64::INFINITY, f64::min);
     let hi = cells.values().copied().fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if hi > lo { (lo, hi) } else { padded(lo, hi) };
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    let root = Marked(BitMapBackend::new(path, (1000, 600))).into_drawing_area();
     root.fill(&WHITE).map_err(perr(path))?;
     let (main, bar) = root.split_horizontally(860);
     let (nx, ny) = (x.1.len(), y.1.len());
@@ -513,7 +513,7 @@ pub fn heatmap(
     let ys = y.1.to_vec();
     let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
     let mut chart = ChartBuilder::on(&main)
-        .caption(plot_text(title), (FAMILY, 20))
+        .caption(title, (FAMILY, 20))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(30 + 8 * longest.min(30))
@@ -529,8 +529,8 @@ pub fn heatmap(
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc(plot_text(x.0))
-        .y_desc(plot_text(y.0))
+        .x_desc(x.0)
+        .y_desc(y.0)
         .x_labels(nx + 1)
         .y_labels(ny + 1)
         .x_label_formatter(&|v| label(&xs, v))
@@ -561,7 +561,7 @@ pub fn heatmap(
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_desc(plot_text(metric))
+        .y_desc(metric)
         .label_style((FAMILY, 12))
         .draw()
         .map_err(perr(path))?;
