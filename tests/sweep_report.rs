@@ -600,3 +600,26 @@ fn a_resumed_sweep_writes_the_same_links() {
         read(&whole.join("links.parquet"))
     );
 }
+
+#[test]
+fn merged_shards_give_the_links_of_one_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = mc_sweep(13);
+    let whole = tmp.path().join("whole");
+    run_into(&whole, &spec);
+    let mut shards = Vec::new();
+    for k in 0..3 {
+        let d = tmp.path().join(format!("shard-{k}"));
+        let mut o = SweepOptions::new(&d);
+        o.shard = cablesweep::sweep::Shard { k, n: 3 };
+        run_sweep(&spec, &ArrestFake, &o).unwrap();
+        shards.push(d);
+    }
+    // Given out of order: merge sorts them by shard.
+    shards.reverse();
+    let all = tmp.path().join("all");
+    cablesweep::sweep::merge::merge(&shards, &all).unwrap();
+    for f in ["links.csv", "links.parquet"] {
+        assert_eq!(read(&all.join(f)), read(&whole.join(f)), "{f}");
+    }
+}

@@ -190,6 +190,61 @@ pub fn read_links(dir: &Path) -> Result<Option<BTreeMap<u64, Vec<LinkPeak>>>, Sw
     Ok(Some(out))
 }
 
+/// Merges the links of the N shards of a sweep (`dirs[k]` is shard k/N) into `out`, in
+/// sample order (what one unsharded run writes); nothing when a shard has no links file.
+pub fn merge(dirs: &[PathBuf], samples: u64, out: &Path) -> Result<(), SweepError> {
+    if dirs.iter().any(|d| !d.join(LINKS_CSV).exists()) {
+        return Ok(());
+    }
+    let mut readers = Vec::new();
+    for d in dirs {
+        let path = d.join(LINKS_CSV);
+        let mut r = BufReader::new(std::fs::File::open(&path).map_err(io_err(&path))?);
+        let mut h = String::new();
+        r.read_line(&mut h).map_err(io_err(&path))?;
+        if h != header() {
+            return Err(SweepError::other(format!(
+                "{}: not a links file of this version",
+                path.display()
+            )));
+        }
+        readers.push((path, r.lines().peekable()));
+    }
+    let tmp = out.join("links.csv.tmp");
+    {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
+        w.write_all(header().as_bytes()).map_err(io_err(&tmp))?;
+        for i in 0..samples {
+            let (path, lines) = &mut readers[(i % dirs.len() as u64) as usize];
+            while let Some(Ok(line)) = lines.peek() {
+                if line.split(',').next().and_then(|s| s.parse::<u64>().ok()) != Some(i) {
+                    break;
+                }
+                w.write_all(line.as_bytes())
+                    .and_then(|_| w.write_all(b"\n"))
+                    .map_err(io_err(&tmp))?;
+                lines.next();
+            }
+            if let Some(Err(_)) = lines.peek() {
+                let e = lines.next().unwrap().unwrap_err();
+                return Err(SweepError::io(path, e));
+            }
+        }
+        w.flush().map_err(io_err(&tmp))?;
+    }
+    for (path, lines) in &mut readers {
+        if lines.next().is_some() {
+            return Err(SweepError::other(format!(
+                "{}: links of samples beyond the shard's rows",
+                path.display()
+            )));
+        }
+    }
+    let csv = out.join(LINKS_CSV);
+    std::fs::rename(&tmp, &csv).map_err(io_err(&csv))?;
+    to_parquet(out)
+}
+
 fn pq_err(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> SweepError + '_ {
     move |e| SweepError::other(format!("{}: {e}", path.display()))
 }

@@ -126,6 +126,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     }
     std::fs::rename(&tmp, &out_csv).map_err(io_err(&out_csv))?;
     csv_to_parquet(&out_csv, &out.join("results.parquet"), &columns)?;
+    let dirs: Vec<PathBuf> = parts.iter().map(|p| p.0.clone()).collect();
+    super::links::merge(&dirs, first.samples, out)?;
     std::fs::write(out.join("sweep.toml"), &spec_text).map_err(io_err(out))?;
     let mut m = first.clone();
     m.shard = None;
