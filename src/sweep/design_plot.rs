@@ -135,7 +135,7 @@ pub fn band_plot(
     y_label: &str,
     curves: &[(String, Band)],
 ) -> Result<(), SweepError> {
-    super::report::ensure_font();
+    crate::output::plots::register_fonts();
     let all = curves.iter().flat_map(|c| c.1.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 1.0f64);
     for &(x, _, lo, hi) in all {
