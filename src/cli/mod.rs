@@ -271,6 +271,9 @@ pub fn load_scenario(
             format!("{}{at}", e.message().trim()),
         )
     })?;
+    // The wind takes the form the paths address, as in a sweep (the same code).
+    let paths: Vec<&str> = overrides.iter().map(|(p, _)| p.as_str()).collect();
+    crate::scenario::overrides::adapt_wind(&mut tree, &paths);
     for (path, value) in overrides {
         apply_override(&mut tree, path, value.clone())
             .map_err(|e| ScenarioError::new(e.field, format!("{} (in --set {path})", e.reason)))?;

@@ -6,13 +6,13 @@
 //! (`--set platform_c.tension_limit_n=40`).
 
 mod error;
-mod overrides;
+pub mod overrides;
 mod validate;
 
 pub mod schema;
 
 pub use error::ScenarioError;
-pub use overrides::{apply_override, parse_override_value};
+pub use overrides::{apply_override, apply_overrides, parse_override_value};
 pub use schema::*;
 
 /// The paper example (T̄ = 4 N), embedded so `cablesweep run` works with no file.
@@ -31,9 +31,7 @@ impl Scenario {
         overrides: &[(String, toml::Value)],
     ) -> Result<Scenario, ScenarioError> {
         let mut tree: toml::Value = toml::from_str(text).map_err(ScenarioError::from_toml)?;
-        for (path, value) in overrides {
-            apply_override(&mut tree, path, value.clone())?;
-        }
+        apply_overrides(&mut tree, overrides)?;
         Self::from_toml_value(tree)
     }
 

@@ -64,3 +64,92 @@ pub fn apply_override(
     }
     Ok(())
 }
+
+/// Applies `--set` overrides the way a sweep applies its parameters: the base wind first takes
+/// the form (polar or vector) the paths address, so `environment.wind.speed_mps=2` works on a
+/// scenario whose wind is given as `vector_mps`.
+pub fn apply_overrides(
+    tree: &mut toml::Value,
+    overrides: &[(String, toml::Value)],
+) -> Result<(), ScenarioError> {
+    let paths: Vec<&str> = overrides.iter().map(|(p, _)| p.as_str()).collect();
+    adapt_wind(tree, &paths);
+    for (path, value) in overrides {
+        apply_override(tree, path, value.clone())?;
+    }
+    Ok(())
+}
+
+/// Converts the base wind between its two forms when parameters address the other form, so
+/// `environment.wind.speed_mps` and `.azimuth_deg` can be swept on a base with `vector_mps`.
+pub fn adapt_wind(tree: &mut toml::Value, paths: &[&str]) {
+    let polar = paths.iter().any(|p| {
+        matches!(
+            *p,
+            "environment.wind.speed_mps"
+                | "environment.wind.azimuth_deg"
+                | "environment.wind.elevation_deg"
+        )
+    });
+    let vector = paths
+        .iter()
+        .any(|p| p.starts_with("environment.wind.vector_mps"));
+    let Some(wind) = tree
+        .get_mut("environment")
+        .and_then(|e| e.get_mut("wind"))
+        .and_then(|w| w.as_table_mut())
+    else {
+        return;
+    };
+    if polar {
+        if let Some(toml::Value::Array(v)) = wind.remove("vector_mps") {
+            let c: Vec<f64> = v
+                .iter()
+                .map(|x| {
+                    x.as_float()
+                        .or(x.as_integer().map(|i| i as f64))
+                        .unwrap_or(0.0)
+                })
+                .collect();
+            if c.len() == 3 {
+                let speed = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+                let az = c[2].atan2(c[0]).to_degrees();
+                let el = if speed > 0.0 {
+                    (c[1] / speed).asin().to_degrees()
+                } else {
+                    0.0
+                };
+                wind.insert("speed_mps".into(), toml::Value::Float(speed));
+                wind.insert("azimuth_deg".into(), toml::Value::Float(az));
+                wind.insert("elevation_deg".into(), toml::Value::Float(el));
+            }
+        }
+    } else if vector && !wind.contains_key("vector_mps") {
+        let speed = wind
+            .get("speed_mps")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0);
+        let az = wind
+            .get("azimuth_deg")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0)
+            .to_radians();
+        let el = wind
+            .get("elevation_deg")
+            .and_then(|x| x.as_float())
+            .unwrap_or(0.0)
+            .to_radians();
+        wind.remove("speed_mps");
+        wind.remove("azimuth_deg");
+        wind.remove("elevation_deg");
+        let v = [
+            speed * el.cos() * az.cos(),
+            speed * el.sin(),
+            speed * el.cos() * az.sin(),
+        ];
+        wind.insert(
+            "vector_mps".into(),
+            toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect()),
+        );
+    }
+}

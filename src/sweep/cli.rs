@@ -27,8 +27,8 @@ pub struct EngineArgs {
     /// Overrides the scenario's (and the sweep file's) solver.
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads (default: all cores; at least 1).
+    #[arg(long, value_parser = parse_threads)]
     pub threads: Option<usize>,
     /// Use only the first N samples (quick looks, tests).
     #[arg(long)]
@@ -47,7 +47,9 @@ pub struct SweepArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Run the K-th (0-based) of N disjoint slices (job arrays); merge them with `merge`.
-    #[arg(long, value_name = "K/N")]
+    /// `auto`: K/N from SLURM_ARRAY_TASK_ID/COUNT (or MIN/MAX), or from a Kubernetes
+    /// Indexed Job's JOB_COMPLETION_INDEX with CABLESWEEP_SHARDS = its completions.
+    #[arg(long, value_name = "K/N|auto")]
     pub shard: Option<String>,
     /// Continue an interrupted run in DIR (starts afresh if DIR holds none).
     #[arg(long)]
@@ -103,6 +105,14 @@ pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Bac
     }
 }
 
+fn parse_threads(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be ≥ 1 (0 threads cannot run anything)".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not a positive integer")),
+    }
+}
+
 /// Loads the sweep file with `--samples` applied.
 pub fn load_spec(path: &std::path::Path, samples: Option<u64>) -> Result<SweepSpec, SweepError> {
     let spec = SweepSpec::from_file(path)?;
@@ -117,12 +127,19 @@ pub fn load_spec(path: &std::path::Path, samples: Option<u64>) -> Result<SweepSp
 
 /// `cablesweep sweep`.
 pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
-    let spec = load_spec(&args.sweep, args.engine.samples)?;
-    let backend = make_backend(&args.engine, &spec)?;
-    let shard = match &args.shard {
+    let shard = match args.shard.as_deref() {
         None => Shard::WHOLE,
+        Some("auto") => {
+            let (shard, from) = Shard::from_env(|v| std::env::var(v).ok())?;
+            if !args.engine.quiet {
+                eprintln!("shard: auto → {}/{} ({from})", shard.k, shard.n);
+            }
+            shard
+        }
         Some(s) => s.parse()?,
     };
+    let spec = load_spec(&args.sweep, args.engine.samples)?;
+    let backend = make_backend(&args.engine, &spec)?;
     let options = SweepOptions {
         out: args.out.clone(),
         shard,

@@ -1,7 +1,10 @@
 //! `cablesweep merge DIR... --out DIR`: combines the shards of one sweep into what one
 //! unsharded run gives (the same `results.csv`, byte for byte).
 
-use super::results::{csv_to_parquet, line_sample, unix_now, Columns, Manifest};
+use super::lock::Lock;
+use super::results::{
+    csv_to_parquet, line_sample, unix_now, Columns, Manifest, TempFile, TEMP_FILES,
+};
 use super::spec::SweepSpec;
 use super::{io_err, SweepError};
 use std::io::{BufRead, BufReader, BufWriter, Write};
@@ -36,67 +39,102 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     let first = parts[0].1.clone();
     let n = parts[0].3;
     for (dir, m, _, pn) in &parts {
-        if m.sweep_hash != first.sweep_hash {
-            return Err(SweepError::other(format!(
-                "{}: a different sweep (hash {} ≠ {})",
-                dir.display(),
-                m.sweep_hash,
-                first.sweep_hash
-            )));
+        if let Some((field, a, b)) = first.identity_difference(m) {
+            return Err(SweepError::spec(
+                field,
+                format!(
+                    "shard {} has {field} {b}, shard {} has {a}: shards of different runs cannot be merged",
+                    dir.display(),
+                    parts[0].0.display()
+                ),
+            ));
         }
         if *pn != n {
-            return Err(SweepError::other(format!(
-                "{}: split into {pn} shards, not {n}",
-                dir.display()
-            )));
+            return Err(SweepError::spec(
+                "DIR",
+                format!(
+                    "{} is split into {pn} shards, {} into {n}",
+                    dir.display(),
+                    parts[0].0.display()
+                ),
+            ));
         }
+    }
+    let mut by_k: Vec<Option<&PathBuf>> = vec![None; n as usize];
+    for (dir, _, k, _) in &parts {
+        if let Some(other) = by_k[*k as usize] {
+            return Err(SweepError::spec(
+                "DIR",
+                format!(
+                    "shard {k}/{n} is given twice: {} and {}",
+                    other.display(),
+                    dir.display()
+                ),
+            ));
+        }
+        by_k[*k as usize] = Some(dir);
+    }
+    if by_k.iter().any(Option::is_none) {
+        let missing: Vec<String> = by_k
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.is_none())
+            .map(|(i, _)| format!("{i}/{n}"))
+            .collect();
+        return Err(SweepError::spec(
+            "DIR",
+            format!("shards missing: {} (of {n})", missing.join(", ")),
+        ));
     }
     parts.sort_by_key(|p| p.2);
-    for (i, p) in parts.iter().enumerate() {
-        if p.2 != i as u64 {
-            return Err(SweepError::other(format!(
-                "shards of {n}: shard {i} is missing or given twice"
-            )));
+    // Merging onto an input would overwrite a shard's results while reading them.
+    if let Ok(o) = out.canonicalize() {
+        for (dir, ..) in &parts {
+            if dir.canonicalize().is_ok_and(|d| d == o) {
+                return Err(SweepError::spec(
+                    "--out",
+                    format!(
+                        "{} is one of the shards: merge into another directory",
+                        out.display()
+                    ),
+                ));
+            }
         }
     }
-    if parts.len() as u64 != n {
-        return Err(SweepError::other(format!(
-            "shards of {n}: got {}",
-            parts.len()
-        )));
-    }
 
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
     let spec_text =
         std::fs::read_to_string(parts[0].0.join("sweep.toml")).map_err(io_err(&parts[0].0))?;
     let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?.with_samples(first.samples)?;
     let columns = Columns::for_spec(&spec);
 
     let mut readers = Vec::new();
-    let mut header: Option<String> = None;
+    let header = columns.header_line();
     for (dir, ..) in &parts {
         let path = dir.join("results.csv");
         let mut r = BufReader::new(std::fs::File::open(&path).map_err(io_err(&path))?);
         let mut h = String::new();
         r.read_line(&mut h).map_err(io_err(&path))?;
-        match &header {
-            None => header = Some(h),
-            Some(h0) if *h0 != h => {
-                return Err(SweepError::other(format!(
-                    "{}: header differs from the first shard's",
-                    path.display()
-                )))
-            }
-            _ => {}
+        if h != header {
+            return Err(SweepError::other(format!(
+                "{}: its header is not this sweep's columns",
+                path.display()
+            )));
         }
         readers.push((path, r.lines()));
     }
+
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let _lock = Lock::acquire(out, "merge")?;
+    // Until the merged manifest is written, `out` must not look like a finished table.
+    for t in TEMP_FILES.iter().chain(&["manifest.json"]) {
+        let _ = std::fs::remove_file(out.join(t));
+    }
     let out_csv = out.join("results.csv");
-    let tmp = out.join("results.csv.tmp");
+    let tmp_file = TempFile::new(out.join("results.csv.tmp"));
+    let tmp = tmp_file.path().to_path_buf();
     {
         let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
-        w.write_all(header.unwrap_or_default().as_bytes())
-            .map_err(io_err(&tmp))?;
+        w.write_all(header.as_bytes()).map_err(io_err(&tmp))?;
         for i in 0..first.samples {
             let (path, lines) = &mut readers[(i % n) as usize];
             let line = lines
@@ -124,7 +162,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
             )));
         }
     }
-    std::fs::rename(&tmp, &out_csv).map_err(io_err(&out_csv))?;
+    tmp_file.commit(&out_csv)?;
     csv_to_parquet(&out_csv, &out.join("results.parquet"), &columns)?;
     std::fs::write(out.join("sweep.toml"), &spec_text).map_err(io_err(out))?;
     let mut m = first.clone();

@@ -238,9 +238,13 @@ impl ResultRow {
 
 /// Formats one row as a CSV line (with its newline).
 pub fn csv_line(row: &ResultRow, columns: &Columns) -> String {
+    csv_line_of(&row.record(columns))
+}
+
+/// Formats fields as one CSV line (with its newline), quoted as the results file is.
+pub fn csv_line_of<S: AsRef<[u8]>>(fields: &[S]) -> String {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(row.record(columns))
-        .expect("in-memory write");
+    w.write_record(fields).expect("in-memory write");
     String::from_utf8(w.into_inner().expect("in-memory write")).expect("utf-8")
 }
 
@@ -295,15 +299,77 @@ impl Manifest {
             .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))
     }
 
-    /// Writes atomically (temporary file + rename).
+    /// Writes atomically (temporary file + rename; the temporary removed on failure).
     pub fn write(&self, dir: &Path) -> Result<(), SweepError> {
         let path = dir.join("manifest.json");
-        let tmp = dir.join("manifest.json.tmp");
+        let tmp = TempFile::new(dir.join("manifest.json.tmp"));
         let text = serde_json::to_string_pretty(self).expect("manifest serialises") + "\n";
-        std::fs::write(&tmp, text).map_err(io_err(&tmp))?;
-        std::fs::rename(&tmp, &path).map_err(io_err(&path))
+        std::fs::write(tmp.path(), text).map_err(io_err(tmp.path()))?;
+        tmp.commit(&path)
+    }
+
+    /// Everything besides the sweep file that changes a row: rows differing in any of these
+    /// must not share one results table. (field named in messages, value).
+    pub fn identity(&self) -> [(&'static str, &str); 5] {
+        [
+            ("sweep file", &self.sweep_hash),
+            ("--solver", &self.solver),
+            ("--backend", &self.backend),
+            ("--precision", &self.precision),
+            ("cablesweep_version", &self.cablesweep_version),
+        ]
+    }
+
+    /// The first identity field in which `other` differs: (field, self's value, other's).
+    pub fn identity_difference(&self, other: &Manifest) -> Option<(&'static str, String, String)> {
+        self.identity()
+            .into_iter()
+            .zip(other.identity())
+            .find(|((_, a), (_, b))| a != b)
+            .map(|((f, a), (_, b))| (f, a.to_string(), b.to_string()))
     }
 }
+
+/// A file written under a temporary name and renamed into place; removed if dropped before
+/// [`TempFile::commit`] (an error on any path), so no `*.tmp` outlives a failed run. (A
+/// SIGKILL leaves it: the next run of the directory removes it under the lock.)
+#[derive(Debug)]
+pub struct TempFile {
+    path: std::path::PathBuf,
+    done: bool,
+}
+
+impl TempFile {
+    pub fn new(path: std::path::PathBuf) -> TempFile {
+        TempFile { path, done: false }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Renames it to `to`.
+    pub fn commit(mut self, to: &Path) -> Result<(), SweepError> {
+        std::fs::rename(&self.path, to).map_err(io_err(to))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The temporary files of a results directory (removed when a run takes it over).
+pub const TEMP_FILES: &[&str] = &[
+    "manifest.json.tmp",
+    "results.parquet.tmp",
+    "results.csv.tmp",
+];
 
 fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> SweepError + '_ {
     move |e| SweepError::other(format!("{}: {e}", path.display()))
@@ -348,8 +414,8 @@ pub fn csv_to_parquet(
             .build()
             .map_err(pq_err(parquet_path))?,
     );
-    let tmp = parquet_path.with_extension("parquet.tmp");
-    let file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    let tmp = TempFile::new(parquet_path.with_extension("parquet.tmp"));
+    let file = std::fs::File::create(tmp.path()).map_err(io_err(tmp.path()))?;
     let props = Arc::new(
         WriterProperties::builder()
             .set_created_by("cablesweep".into())
@@ -431,7 +497,7 @@ pub fn csv_to_parquet(
         rg.close().map_err(pq_err(parquet_path))?;
     }
     writer.close().map_err(pq_err(parquet_path))?;
-    std::fs::rename(&tmp, parquet_path).map_err(io_err(parquet_path))
+    tmp.commit(parquet_path)
 }
 
 #[cfg(test)]

@@ -4,10 +4,12 @@
 //! `--resume` finishes it with a byte-identical file.
 
 use super::backend::{Backend, DeploymentResult};
+use super::lock::Lock;
 use super::reliability::weibull_risk;
 use super::results::{
-    csv_line, csv_to_parquet, line_sample, unix_now, Columns, Manifest, ResultRow,
+    csv_line, csv_to_parquet, unix_now, Columns, Manifest, ResultRow, TEMP_FILES,
 };
+use super::resume::{read_kept, Kept};
 use super::sampling::{build_scenario, Sampler};
 use super::spec::SweepSpec;
 use super::{io_err, SweepError};
@@ -64,6 +66,82 @@ impl FromStr for Shard {
             return Err(bad());
         }
         Ok(Shard { k, n })
+    }
+}
+
+/// The variable that states the shard count of a Kubernetes Indexed Job (its
+/// `completions`, which Kubernetes does not put in the environment itself).
+pub const SHARDS_ENV: &str = "CABLESWEEP_SHARDS";
+
+impl Shard {
+    /// `--shard auto`: K/N from a Slurm job array (`SLURM_ARRAY_TASK_ID` with
+    /// `SLURM_ARRAY_TASK_COUNT`, or `_MIN`/`_MAX`; the array must be contiguous with step 1)
+    /// or a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with [`SHARDS_ENV`]). Returns the
+    /// shard and where it came from.
+    pub fn from_env(var: impl Fn(&str) -> Option<String>) -> Result<(Shard, String), SweepError> {
+        let bad = |r: String| SweepError::spec("--shard", format!("auto: {r}"));
+        let num = |name: &str| -> Result<Option<u64>, SweepError> {
+            match var(name) {
+                None => Ok(None),
+                Some(v) => v
+                    .trim()
+                    .parse::<u64>()
+                    .map(Some)
+                    .map_err(|_| bad(format!("{name}=`{v}` is not a non-negative integer"))),
+            }
+        };
+        let shard = |k: u64, n: u64, from: String| {
+            if n == 0 || k >= n {
+                Err(bad(format!("{from} gives shard {k}/{n}, outside 0..{n}")))
+            } else {
+                Ok((Shard { k, n }, from))
+            }
+        };
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let (min, max, count) = (
+                num("SLURM_ARRAY_TASK_MIN")?,
+                num("SLURM_ARRAY_TASK_MAX")?,
+                num("SLURM_ARRAY_TASK_COUNT")?,
+            );
+            if let Some(step) = num("SLURM_ARRAY_TASK_STEP")? {
+                if step != 1 {
+                    return Err(bad(format!("SLURM_ARRAY_TASK_STEP={step}: the array must be contiguous (--array=0-N, step 1)")));
+                }
+            }
+            let min = min.unwrap_or(0);
+            let n = match (count, max) {
+                (Some(c), Some(mx)) if mx + 1 != min + c => {
+                    return Err(bad(format!(
+                        "SLURM_ARRAY_TASK_COUNT={c} but MIN..MAX = {min}..{mx}: the array must be contiguous (--array={min}-{})",
+                        min + c - 1
+                    )))
+                }
+                (Some(c), _) => c,
+                (None, Some(mx)) if mx >= min => mx - min + 1,
+                _ => {
+                    return Err(bad(
+                        "SLURM_ARRAY_TASK_ID without SLURM_ARRAY_TASK_COUNT or SLURM_ARRAY_TASK_MAX".into(),
+                    ))
+                }
+            };
+            let k = id.checked_sub(min).ok_or_else(|| {
+                bad(format!(
+                    "SLURM_ARRAY_TASK_ID={id} < SLURM_ARRAY_TASK_MIN={min}"
+                ))
+            })?;
+            return shard(k, n, format!("SLURM_ARRAY_TASK_ID={id} of {n} from {min}"));
+        }
+        if let Some(k) = num("JOB_COMPLETION_INDEX")? {
+            let n = num(SHARDS_ENV)?.ok_or_else(|| {
+                bad(format!(
+                    "JOB_COMPLETION_INDEX is set but {SHARDS_ENV} is not: set it to the Job's completions"
+                ))
+            })?;
+            return shard(k, n, format!("JOB_COMPLETION_INDEX={k}, {SHARDS_ENV}={n}"));
+        }
+        Err(bad(
+            "neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set".into(),
+        ))
     }
 }
 
@@ -189,165 +267,176 @@ pub fn compute_rows(
         .collect()
 }
 
-/// Reads the rows already in `results.csv` for a resume: checks the header and that the rows
-/// are this shard's first ones, drops a partial last line. Returns (rows, byte length kept).
-fn existing_rows(path: &Path, header: &str, shard: Shard) -> Result<(u64, u64), SweepError> {
-    let data = std::fs::read(path).map_err(io_err(path))?;
-    let text = String::from_utf8_lossy(&data);
-    if !text.starts_with(header) {
-        return Err(SweepError::other(format!(
-            "{}: its header differs from this sweep's columns; cannot resume",
-            path.display()
-        )));
+/// The manifest of this run before any row (what a resume's directory must match).
+fn fresh_manifest(
+    spec: &SweepSpec,
+    backend: &dyn Backend,
+    shard: Shard,
+    workers: usize,
+    batch: usize,
+) -> Manifest {
+    let now = unix_now();
+    Manifest {
+        cablesweep_version: env!("CARGO_PKG_VERSION").to_string(),
+        sweep_name: spec.name.clone(),
+        sweep_hash: spec.hash(),
+        design: spec.design.name().to_string(),
+        seed: spec.seed,
+        samples: spec.samples,
+        shard: shard.label(),
+        rows_expected: shard.len(spec.samples),
+        rows_done: 0,
+        complete: false,
+        backend: backend.name(),
+        precision: backend.precision(),
+        solver: backend.solver(),
+        threads: workers,
+        batch_size: batch,
+        ok: 0,
+        failed: 0,
+        invalid: 0,
+        wall_s: 0.0,
+        runs: 1,
+        started_unix_s: now,
+        updated_unix_s: now,
     }
-    let mut keep = header.len() as u64;
-    let mut rows = 0u64;
-    let body = &text[header.len()..];
-    let mut offset = 0;
-    while let Some(nl) = body[offset..].find('\n') {
-        let line = &body[offset..offset + nl];
-        let expected = shard.index(rows);
-        if line_sample(line) != Some(expected) {
-            return Err(SweepError::other(format!(
-                "{}: row {} is not sample {expected}; cannot resume",
-                path.display(),
-                rows + 1
-            )));
-        }
-        rows += 1;
-        offset += nl + 1;
-        keep = (header.len() + offset) as u64;
-    }
-    Ok((rows, keep))
 }
 
-/// Status counts of the rows of a results file (for the manifest after a resume).
-fn count_statuses(
-    path: &Path,
-    status_col: usize,
-    rows: u64,
-) -> Result<(u64, u64, u64), SweepError> {
-    let mut reader = csv::Reader::from_path(path)
-        .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))?;
-    let (mut ok, mut failed, mut invalid) = (0, 0, 0);
-    for rec in reader.records().take(rows as usize) {
-        let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", path.display())))?;
-        match rec.get(status_col) {
-            Some("ok") => ok += 1,
-            Some("invalid") => invalid += 1,
-            _ => failed += 1,
-        }
+fn shard_name(label: &Option<String>) -> String {
+    match label {
+        Some(s) => format!("shard {s}"),
+        None => "the whole sweep".into(),
     }
-    Ok((ok, failed, invalid))
+}
+
+/// Why the earlier run in `dir` (its manifest `old`) cannot be continued by this one.
+fn check_resumable(dir: &Path, old: &Manifest, new: &Manifest) -> Result<(), SweepError> {
+    if let Some((field, was, now)) = old.identity_difference(new) {
+        let reason = if field == "sweep file" {
+            format!(
+                "{} holds another sweep (its sweep file, base scenario or sample count differ: hash {was} ≠ {now})",
+                dir.display()
+            )
+        } else {
+            format!(
+                "{} holds rows computed with {field} {was}, this run would use {now}: their rows cannot share a table (rerun with {field} {was}, or choose another --out)",
+                dir.display()
+            )
+        };
+        return Err(SweepError::spec(field, reason));
+    }
+    if old.shard != new.shard {
+        return Err(SweepError::spec(
+            "--shard",
+            format!(
+                "{} holds {}, not {}",
+                dir.display(),
+                shard_name(&old.shard),
+                shard_name(&new.shard)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs `spec` (the shard of `options`) on `backend` into `options.out`.
+///
+/// Refusals (exit code 2) leave the directory as it was. Under the directory's lock, stale
+/// temporaries of a killed run are removed, kept rows checked ([`super::resume`]), and the
+/// manifest rewritten as rows land (rows done, counts, wall time summed over runs).
 pub fn run_sweep(
     spec: &SweepSpec,
     backend: &dyn Backend,
     options: &SweepOptions,
 ) -> Result<SweepOutcome, SweepError> {
     let t0 = std::time::Instant::now();
+    if options.threads == Some(0) {
+        return Err(SweepError::spec(
+            "--threads",
+            "must be ≥ 1 (0 threads cannot run a sweep)",
+        ));
+    }
     let dir = &options.out;
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let csv_path = dir.join("results.csv");
     let columns = Columns::for_spec(spec);
     let header = columns.header_line();
     let shard = options.shard;
     let expected = shard.len(spec.samples);
-    let hash = spec.hash();
 
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = options.threads {
-            b = b.num_threads(t.max(1));
+            b = b.num_threads(t);
         }
         b.build()
             .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
     };
     let workers = pool.current_num_threads().min(backend.max_workers()).max(1);
     let batch = backend.batch_size().max(1);
+    let mut manifest = fresh_manifest(spec, backend, shard, workers, batch);
 
+    if csv_path.exists() && !options.resume {
+        return Err(SweepError::spec(
+            "--out",
+            format!(
+                "{} already holds results: pass --resume to continue it, or choose another --out",
+                dir.display()
+            ),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let _lock = Lock::acquire(dir, "sweep")?;
     let previous = if csv_path.exists() {
-        if !options.resume {
-            return Err(SweepError::spec(
-                "--out",
-                format!("{} already holds results: pass --resume to continue it, or choose another --out", dir.display()),
-            ));
-        }
         let m = Manifest::read(dir)?;
-        if m.sweep_hash != hash {
-            return Err(SweepError::spec(
-                "--resume",
-                format!(
-                    "{} holds a different sweep (hash {} ≠ {hash})",
-                    dir.display(),
-                    m.sweep_hash
-                ),
-            ));
-        }
-        if m.shard != shard.label() {
-            return Err(SweepError::spec(
-                "--shard",
-                format!(
-                    "{} holds shard {:?}, not {:?}",
-                    dir.display(),
-                    m.shard,
-                    shard.label()
-                ),
-            ));
-        }
+        check_resumable(dir, &m, &manifest)?;
         Some(m)
     } else {
         None
     };
+    for t in TEMP_FILES {
+        let _ = std::fs::remove_file(dir.join(t));
+    }
 
-    let (done, keep) = match previous {
-        Some(_) => existing_rows(&csv_path, &header, shard)?,
-        None => (0, 0),
+    let sampler = Sampler::new(spec);
+    let kept = match previous {
+        Some(_) => read_kept(
+            &csv_path,
+            &columns,
+            spec,
+            &sampler,
+            shard,
+            expected as usize,
+        )?,
+        None => Kept::default(),
     };
-    let (mut ok, mut failed, mut invalid) = if done > 0 {
-        count_statuses(&csv_path, columns.first_metric - 2, done)?
-    } else {
-        (0, 0, 0)
-    };
+    for (i, note) in kept.notes.iter().enumerate() {
+        if i == 10 {
+            eprintln!("note: … and {} more rows recomputed", kept.notes.len() - 10);
+            break;
+        }
+        eprintln!("note: {note}");
+    }
+    let done = kept.prefix as u64 + kept.tail.len() as u64;
+    if let Some(m) = &previous {
+        manifest.wall_s = m.wall_s;
+        manifest.runs = m.runs + 1;
+        manifest.started_unix_s = m.started_unix_s;
+    }
+    manifest.rows_done = kept.prefix as u64;
+    let mut counts = kept.counts;
+    (manifest.ok, manifest.failed, manifest.invalid) = (counts.ok, counts.failed, counts.invalid);
+    let prior_wall = manifest.wall_s;
 
     let sweep_toml = dir.join("sweep.toml");
     std::fs::write(&sweep_toml, &spec.resolved_text).map_err(io_err(&sweep_toml))?;
-    let now = unix_now();
-    let mut manifest = Manifest {
-        cablesweep_version: env!("CARGO_PKG_VERSION").to_string(),
-        sweep_name: spec.name.clone(),
-        sweep_hash: hash,
-        design: spec.design.name().to_string(),
-        seed: spec.seed,
-        samples: spec.samples,
-        shard: shard.label(),
-        rows_expected: expected,
-        rows_done: done,
-        complete: done == expected,
-        backend: backend.name(),
-        precision: backend.precision(),
-        solver: backend.solver(),
-        threads: workers,
-        batch_size: batch,
-        ok,
-        failed,
-        invalid,
-        wall_s: previous.as_ref().map_or(0.0, |m| m.wall_s),
-        runs: previous.as_ref().map_or(0, |m| m.runs) + 1,
-        started_unix_s: previous.as_ref().map_or(now, |m| m.started_unix_s),
-        updated_unix_s: now,
-    };
-    let prior_wall = manifest.wall_s;
     manifest.write(dir)?;
     // The manifest exists before results.csv does, so a results.csv always has one.
-    let mut file = if previous.is_some() {
+    let mut file = if previous.is_some() && kept.keep_bytes > 0 {
         let f = std::fs::OpenOptions::new()
             .write(true)
             .open(&csv_path)
             .map_err(io_err(&csv_path))?;
-        f.set_len(keep).map_err(io_err(&csv_path))?;
+        f.set_len(kept.keep_bytes).map_err(io_err(&csv_path))?;
         let mut f = f;
         f.seek(std::io::SeekFrom::End(0))
             .map_err(io_err(&csv_path))?;
@@ -358,14 +447,17 @@ pub fn run_sweep(
         f
     };
 
-    let remaining = (expected - done) as usize;
-    let sampler = Sampler::new(spec);
+    // Positions still to compute: after the kept prefix, less the checked rows kept beyond it.
+    let todo: Vec<usize> = (kept.prefix..expected as usize)
+        .filter(|p| !kept.tail.contains_key(p))
+        .collect();
+    let mut tail = kept.tail;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
-    // Positions written so far: workers claim no further than `window` ahead of it, so the
-    // reorder buffer and the channel stay bounded (memory independent of the sample count)
-    // even when one deployment is slow or the writer is the bottleneck.
-    let written_pos = AtomicUsize::new(0);
+    // Entries of `todo` written so far: workers claim no further than `window` ahead of it,
+    // so the reorder buffer and the channel stay bounded (memory independent of the sample
+    // count) even when one deployment is slow or the writer is the bottleneck.
+    let written_t = AtomicUsize::new(0);
     let window = (64 * workers * batch).max(256);
     let (tx, rx) = mpsc::channel::<(usize, Vec<ResultRow>)>();
 
@@ -385,32 +477,61 @@ pub fn run_sweep(
 
     let write_result: Result<u64, SweepError> = std::thread::scope(|ts| {
         let writer = ts.spawn(|| -> Result<u64, SweepError> {
-            let mut pending: BTreeMap<usize, Vec<ResultRow>> = BTreeMap::new();
-            let mut next_pos = 0usize;
+            let mut pending: BTreeMap<usize, ResultRow> = BTreeMap::new();
+            let mut next_t = 0usize;
+            let mut next_pos = kept.prefix;
             let mut written = 0u64;
-            for (pos, rows) in rx {
-                pending.insert(pos, rows);
+            let mut last_manifest = std::time::Instant::now();
+            let mut rx = rx.into_iter();
+            loop {
+                // Rows in position order: kept ones from `tail`, computed ones from `pending`.
                 let mut buf = String::new();
-                while let Some(rows) = pending.remove(&next_pos) {
-                    next_pos += rows.len();
-                    for r in &rows {
-                        match r.status.as_str() {
-                            "ok" => ok += 1,
-                            "invalid" => invalid += 1,
-                            _ => failed += 1,
-                        }
-                        buf.push_str(&csv_line(r, &columns));
+                while next_pos < expected as usize {
+                    if let Some((line, status)) = tail.remove(&next_pos) {
+                        counts.add(&status);
+                        buf.push_str(&line);
+                    } else if let Some(r) = pending.remove(&next_t) {
+                        debug_assert_eq!(todo[next_t], next_pos);
+                        counts.add(&r.status);
+                        buf.push_str(&csv_line(&r, &columns));
+                        next_t += 1;
+                        written += 1;
+                    } else {
+                        break;
                     }
-                    written += rows.len() as u64;
-                    written_pos.store(next_pos, Ordering::Release);
+                    next_pos += 1;
                 }
+                written_t.store(next_t, Ordering::Release);
                 if !buf.is_empty() {
                     if let Err(e) = file.write_all(buf.as_bytes()).and_then(|_| file.flush()) {
                         stop.store(true, Ordering::Relaxed);
                         return Err(SweepError::io(&csv_path, e));
                     }
-                    progress.set_position(done + written);
-                    progress.set_message(format!("{failed} failed, {invalid} invalid"));
+                    progress.set_position(next_pos as u64);
+                    progress.set_message(format!(
+                        "{} failed, {} invalid",
+                        counts.failed, counts.invalid
+                    ));
+                    if last_manifest.elapsed().as_secs_f64() >= MANIFEST_EVERY_S {
+                        last_manifest = std::time::Instant::now();
+                        let mut m = manifest.clone();
+                        m.rows_done = next_pos as u64;
+                        (m.ok, m.failed, m.invalid) = (counts.ok, counts.failed, counts.invalid);
+                        m.wall_s = prior_wall + t0.elapsed().as_secs_f64();
+                        m.updated_unix_s = unix_now();
+                        if let Err(e) = m.write(dir) {
+                            stop.store(true, Ordering::Relaxed);
+                            return Err(e);
+                        }
+                    }
+                }
+                match rx.next() {
+                    Some((t, rows)) => {
+                        for (j, r) in rows.into_iter().enumerate() {
+                            pending.insert(t + j, r);
+                        }
+                    }
+                    None => break,
                 }
             }
             file.sync_all().map_err(io_err(&csv_path))?;
@@ -419,24 +540,27 @@ pub fn run_sweep(
         pool.scope(|s| {
             for _ in 0..workers {
                 let tx = tx.clone();
-                let (next, stop, sampler, written_pos) = (&next, &stop, &sampler, &written_pos);
+                let (next, stop, sampler, written_t, todo) =
+                    (&next, &stop, &sampler, &written_t, &todo);
                 s.spawn(move |_| loop {
                     if stop.load(Ordering::Relaxed) {
                         break;
                     }
                     let start = next.fetch_add(batch, Ordering::Relaxed);
-                    if start >= remaining {
+                    if start >= todo.len() {
                         break;
                     }
-                    while start >= written_pos.load(Ordering::Acquire) + window {
+                    while start >= written_t.load(Ordering::Acquire) + window {
                         if stop.load(Ordering::Relaxed) {
                             return;
                         }
                         std::thread::sleep(std::time::Duration::from_micros(200));
                     }
-                    let end = (start + batch).min(remaining);
-                    let indices: Vec<u64> =
-                        (start..end).map(|p| shard.index(done + p as u64)).collect();
+                    let end = (start + batch).min(todo.len());
+                    let indices: Vec<u64> = todo[start..end]
+                        .iter()
+                        .map(|&p| shard.index(p as u64))
+                        .collect();
                     let rows = compute_rows(spec, sampler, backend, &indices);
                     if tx.send((start, rows)).is_err() {
                         break;
@@ -450,17 +574,29 @@ pub fn run_sweep(
     progress.finish_and_clear();
     let new_rows = write_result?;
 
-    manifest.rows_done = done + new_rows;
-    manifest.complete = manifest.rows_done == expected;
-    manifest.ok = ok;
-    manifest.failed = failed;
-    manifest.invalid = invalid;
-    if manifest.complete && options.parquet {
+    manifest.rows_done = expected;
+    (manifest.ok, manifest.failed, manifest.invalid) = (counts.ok, counts.failed, counts.invalid);
+    if options.parquet {
         csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
     }
+    manifest.complete = true;
     manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
     manifest.updated_unix_s = unix_now();
     manifest.write(dir)?;
+    if expected > 0 && manifest.invalid == expected {
+        let first = first_reason(&csv_path, &columns).unwrap_or_default();
+        let what = if shard.n > 1 { "of this shard " } else { "" };
+        if shard.n == 1 {
+            return Err(SweepError::spec(
+                "parameter",
+                format!(
+                    "all {expected} rows {what}are invalid scenarios (the first: {first}); see {}",
+                    csv_path.display()
+                ),
+            ));
+        }
+        eprintln!("warning: all {expected} rows {what}are invalid scenarios (the first: {first})");
+    }
     Ok(SweepOutcome {
         dir: dir.clone(),
         resumed_rows: done,
@@ -468,4 +604,15 @@ pub fn run_sweep(
         complete: manifest.complete,
         manifest,
     })
+}
+
+/// How often the manifest is rewritten while rows land, s.
+const MANIFEST_EVERY_S: f64 = 0.5;
+
+/// The reason of the first row of a results file.
+fn first_reason(path: &Path, columns: &Columns) -> Option<String> {
+    let i = columns.index("reason")?;
+    let mut r = csv::Reader::from_path(path).ok()?;
+    let rec = r.records().next()?.ok()?;
+    rec.get(i).map(str::to_string)
 }

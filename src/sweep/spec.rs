@@ -18,6 +18,7 @@
 //! See `docs/sweeps.md` for the full reference.
 
 use super::SweepError;
+use crate::scenario::overrides::adapt_wind;
 use crate::scenario::{apply_override, Scenario, SolverChoice};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -553,80 +554,6 @@ fn parse_parameter(v: &toml::Value, prefix: &str) -> Result<(String, ParamKind, 
     Ok((path, kind, mode))
 }
 
-/// Converts the base wind between its two forms when parameters address the other form, so
-/// `environment.wind.speed_mps` and `.azimuth_deg` can be swept on a base with `vector_mps`.
-fn adapt_wind(tree: &mut toml::Value, paths: &[&str]) {
-    let polar = paths.iter().any(|p| {
-        matches!(
-            *p,
-            "environment.wind.speed_mps"
-                | "environment.wind.azimuth_deg"
-                | "environment.wind.elevation_deg"
-        )
-    });
-    let vector = paths
-        .iter()
-        .any(|p| p.starts_with("environment.wind.vector_mps"));
-    let Some(wind) = tree
-        .get_mut("environment")
-        .and_then(|e| e.get_mut("wind"))
-        .and_then(|w| w.as_table_mut())
-    else {
-        return;
-    };
-    if polar {
-        if let Some(toml::Value::Array(v)) = wind.remove("vector_mps") {
-            let c: Vec<f64> = v
-                .iter()
-                .map(|x| {
-                    x.as_float()
-                        .or(x.as_integer().map(|i| i as f64))
-                        .unwrap_or(0.0)
-                })
-                .collect();
-            if c.len() == 3 {
-                let speed = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-                let az = c[2].atan2(c[0]).to_degrees();
-                let el = if speed > 0.0 {
-                    (c[1] / speed).asin().to_degrees()
-                } else {
-                    0.0
-                };
-                wind.insert("speed_mps".into(), toml::Value::Float(speed));
-                wind.insert("azimuth_deg".into(), toml::Value::Float(az));
-                wind.insert("elevation_deg".into(), toml::Value::Float(el));
-            }
-        }
-    } else if vector && !wind.contains_key("vector_mps") {
-        let speed = wind
-            .get("speed_mps")
-            .and_then(|x| x.as_float())
-            .unwrap_or(0.0);
-        let az = wind
-            .get("azimuth_deg")
-            .and_then(|x| x.as_float())
-            .unwrap_or(0.0)
-            .to_radians();
-        let el = wind
-            .get("elevation_deg")
-            .and_then(|x| x.as_float())
-            .unwrap_or(0.0)
-            .to_radians();
-        wind.remove("speed_mps");
-        wind.remove("azimuth_deg");
-        wind.remove("elevation_deg");
-        let v = [
-            speed * el.cos() * az.cos(),
-            speed * el.sin(),
-            speed * el.cos() * az.sin(),
-        ];
-        wind.insert(
-            "vector_mps".into(),
-            toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect()),
-        );
-    }
-}
-
 /// Applies one parameter's value to a tree, honouring its mode; numeric values aimed at an
 /// integer field are rounded.
 pub fn apply_value(
@@ -634,6 +561,14 @@ pub fn apply_value(
     p: &Parameter,
     value: &toml::Value,
 ) -> Result<toml::Value, String> {
+    let out = applied_value(p, value)?;
+    apply_override(tree, &p.path, out.clone()).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// The value a parameter's sample puts at its path (after `mode`, rounded for an integer
+/// field): the results column's value, computed without the scenario tree.
+pub fn applied_value(p: &Parameter, value: &toml::Value) -> Result<toml::Value, String> {
     let num = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
     let mut out = match p.mode {
         Mode::Set => value.clone(),
@@ -654,7 +589,6 @@ pub fn apply_value(
     if let (Some(toml::Value::Integer(_)), toml::Value::Float(x)) = (&p.base_value, &out) {
         out = toml::Value::Integer(x.round() as i64);
     }
-    apply_override(tree, &p.path, out.clone()).map_err(|e| e.to_string())?;
     Ok(out)
 }
 
@@ -948,7 +882,7 @@ impl SweepSpec {
             toml::Value::Table(b)
         });
         let resolved_text = toml::to_string(&root).map_err(|e| err("", e.to_string()))?;
-        Ok(SweepSpec {
+        let spec = SweepSpec {
             name,
             design,
             samples,
@@ -962,20 +896,77 @@ impl SweepSpec {
             design_search,
             report,
             resolved_text,
-        })
+        };
+        spec.check_report_columns()?;
+        Ok(spec)
     }
 
-    /// Sets the sample count (`--samples`): for a grid, the first N points.
+    /// The report's settings name results columns: checked when the sweep is read (before
+    /// any deployment runs), not only by `report` afterwards.
+    fn check_report_columns(&self) -> Result<(), SweepError> {
+        let columns = super::results::Columns::for_spec(self);
+        let numeric = |name: &str| {
+            columns.index(name).is_some_and(|i| {
+                matches!(
+                    columns.kinds[i],
+                    super::results::ColKind::F64
+                        | super::results::ColKind::I64
+                        | super::results::ColKind::U64
+                )
+            }) && name != "sample"
+                && name != "seed"
+        };
+        let check = |field: &str, name: &str| {
+            if numeric(name) {
+                Ok(())
+            } else {
+                let metrics: Vec<&str> = columns.names[columns.first_metric..]
+                    .iter()
+                    .map(String::as_str)
+                    .collect();
+                Err(err(
+                    field,
+                    format!(
+                        "`{name}` is not a numeric results column (metrics: {})",
+                        metrics.join(", ")
+                    ),
+                ))
+            }
+        };
+        if let Some(r) = &self.reliability {
+            check("reliability.metric", &r.metric)?;
+        }
+        if let Some(m) = &self.report.heatmap_metric {
+            check("report.heatmap_metric", m)?;
+        }
+        Ok(())
+    }
+
+    /// Keeps the first `n` rows of the design (`--samples`): the same rows, value for value,
+    /// as the first `n` of the full run. A Latin hypercube cannot be cut (its strata depend
+    /// on the sample count), so there `n` must be the file's count.
     pub fn with_samples(mut self, n: u64) -> Result<SweepSpec, SweepError> {
         if n == 0 {
             return Err(err("samples", "must be ≥ 1"));
         }
-        if self.design == Design::Grid && n > self.grid_points() * self.replicates {
+        let full = match self.design {
+            Design::Grid => self.grid_points() * self.replicates,
+            _ => self.samples,
+        };
+        if n > full {
+            let what = match self.design {
+                Design::Grid => format!("the grid's {full} points × replicates"),
+                _ => format!("the sweep file's samples = {full} (it takes the first N rows)"),
+            };
+            return Err(err("samples", format!("{n} exceeds {what}")));
+        }
+        if self.design == Design::LatinHypercube && n != full {
             return Err(err(
                 "samples",
                 format!(
-                    "{n} exceeds the grid's {} points × replicates",
-                    self.grid_points() * self.replicates
+                    "a Latin hypercube of {full} samples cannot be cut to {n}: its strata depend \
+                     on the count, so its first {n} rows are not a Latin hypercube (set samples = {n} \
+                     in the file)"
                 ),
             ));
         }
