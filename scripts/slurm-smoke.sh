@@ -46,7 +46,7 @@ dd if=/dev/urandom of="$WORK/munge/munge.key" bs=1024 count=1 status=none
 chmod 400 "$WORK/munge/munge.key"
 munged --foreground --force --key-file="$WORK/munge/munge.key" \
   --socket="$WORK/munge/munge.sock" --pid-file="$WORK/munge/munged.pid" \
-  --log-file="$WORK/munged.log" --seed-file="$WORK/munge/munge.seed" &
+  --log-file="$WORK/munged.log" --seed-file="$WORK/munge/munge.seed" >"$WORK/munged.out" 2>&1 &
 PIDS+=($!)
 
 HOST=$(hostname -s)

@@ -923,6 +923,7 @@ impl SweepSpec {
                 let metrics: Vec<&str> = columns.names[columns.first_metric..]
                     .iter()
                     .map(String::as_str)
+                    .filter(|n| numeric(n))
                     .collect();
                 Err(err(
                     field,
