@@ -214,9 +214,14 @@ fn a_second_sweep_is_refused_while_the_first_runs_then_resumes_after_a_kill() {
     let dir = tmp.path().join("d");
     let mut child = spawn("sweep", &dir, &[("KILL_DELAY_US", "2000".into())]);
     let lock = dir.join("sweep.lock");
-    let csv = dir.join("results.csv");
     let t0 = Instant::now();
-    while !(lock.exists() && len(&csv) > 2000) {
+    // Until the manifest shows progress (it is rewritten every 0.5 s while rows land).
+    let progress = || {
+        cablesweep::sweep::results::Manifest::read(&dir)
+            .map(|m| (m.rows_done, m.wall_s))
+            .unwrap_or((0, 0.0))
+    };
+    while !(lock.exists() && progress().0 > 0) {
         assert!(child.try_wait().unwrap().is_none(), "the child ended early");
         assert!(
             t0.elapsed() < Duration::from_secs(120),
@@ -235,9 +240,20 @@ fn a_second_sweep_is_refused_while_the_first_runs_then_resumes_after_a_kill() {
     );
     let _ = child.kill();
     child.wait().unwrap();
-    // The dead child's lock is taken over.
+    let (_, wall_killed) = progress();
+    assert!(
+        wall_killed >= 0.4,
+        "the killed run's manifest shows {wall_killed} s"
+    );
+    // The dead child's lock is taken over; the killed run's time stays in the total.
     let r = run_sweep(&the_spec(), &FakeBackend::new(), &o).unwrap();
     assert!(r.complete && r.resumed_rows > 0);
+    assert!(
+        r.manifest.wall_s >= wall_killed,
+        "{} < {wall_killed}",
+        r.manifest.wall_s
+    );
+    assert_eq!(r.manifest.runs, 2);
     let clean = tmp.path().join("clean");
     run_sweep(&the_spec(), &FakeBackend::new(), &opts(&clean)).unwrap();
     assert_same_tables(&dir, &clean, "after the refused second sweep");

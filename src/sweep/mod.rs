@@ -12,6 +12,7 @@ pub mod design;
 pub mod gpu_backend;
 pub mod lock;
 pub mod merge;
+pub mod parquet_out;
 pub mod reliability;
 pub mod report;
 pub mod results;

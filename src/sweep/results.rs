@@ -6,7 +6,6 @@ use super::{io_err, SweepError};
 use crate::output::Summary;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::Arc;
 
 /// The type of a results column (for Parquet).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,6 +16,8 @@ pub enum ColKind {
     Str,
     /// `true` / `false` in CSV, BOOLEAN in Parquet.
     Bool,
+    /// An array parameter: TOML (`[20.0, 0.0, 20.0]`) in CSV, list<double> in Parquet.
+    ListF64,
 }
 
 /// One cell of a row.
@@ -118,7 +119,13 @@ pub struct Columns {
 }
 
 fn value_kind(values: &[toml::Value]) -> ColKind {
-    if values.iter().all(|v| v.is_integer()) {
+    let number = |v: &toml::Value| v.is_integer() || v.is_float();
+    if values
+        .iter()
+        .all(|v| v.as_array().is_some_and(|a| a.iter().all(number)))
+    {
+        ColKind::ListF64
+    } else if values.iter().all(|v| v.is_integer()) {
         ColKind::I64
     } else if values.iter().all(|v| v.is_integer() || v.is_float()) {
         ColKind::F64
@@ -371,134 +378,7 @@ pub const TEMP_FILES: &[&str] = &[
     "results.csv.tmp",
 ];
 
-fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> SweepError + '_ {
-    move |e| SweepError::other(format!("{}: {e}", path.display()))
-}
-
-/// Converts a complete `results.csv` to `results.parquet` (row groups of 8192 rows, so memory
-/// does not grow with the sample count). Empty cells are nulls.
-pub fn csv_to_parquet(
-    csv_path: &Path,
-    parquet_path: &Path,
-    columns: &Columns,
-) -> Result<(), SweepError> {
-    use parquet::basic::{LogicalType, Repetition, Type as Physical};
-    use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
-    use parquet::file::properties::WriterProperties;
-    use parquet::file::writer::SerializedFileWriter;
-    use parquet::schema::types::Type;
-
-    let fields = columns
-        .names
-        .iter()
-        .zip(&columns.kinds)
-        .map(|(name, kind)| {
-            let (phys, logical) = match kind {
-                ColKind::U64 => (Physical::INT64, Some(LogicalType::integer(64, false))),
-                ColKind::I64 => (Physical::INT64, None),
-                ColKind::F64 => (Physical::DOUBLE, None),
-                ColKind::Str => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
-                ColKind::Bool => (Physical::BOOLEAN, None),
-            };
-            Type::primitive_type_builder(name, phys)
-                .with_repetition(Repetition::OPTIONAL)
-                .with_logical_type(logical)
-                .build()
-                .map(Arc::new)
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(pq_err(parquet_path))?;
-    let schema = Arc::new(
-        Type::group_type_builder("results")
-            .with_fields(fields)
-            .build()
-            .map_err(pq_err(parquet_path))?,
-    );
-    let tmp = TempFile::new(parquet_path.with_extension("parquet.tmp"));
-    let file = std::fs::File::create(tmp.path()).map_err(io_err(tmp.path()))?;
-    let props = Arc::new(
-        WriterProperties::builder()
-            .set_created_by("cablesweep".into())
-            .build(),
-    );
-    let mut writer =
-        SerializedFileWriter::new(file, schema, props).map_err(pq_err(parquet_path))?;
-    let mut reader = csv::Reader::from_path(csv_path)
-        .map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
-    let mut records = reader.records();
-    let ncol = columns.names.len();
-    loop {
-        let mut cols: Vec<Vec<String>> = vec![Vec::new(); ncol];
-        for rec in records.by_ref().take(8192) {
-            let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
-            for (c, field) in cols.iter_mut().zip(rec.iter()) {
-                c.push(field.to_string());
-            }
-        }
-        if cols[0].is_empty() {
-            break;
-        }
-        let mut rg = writer.next_row_group().map_err(pq_err(parquet_path))?;
-        let mut i = 0;
-        while let Some(mut col) = rg.next_column().map_err(pq_err(parquet_path))? {
-            let cells = &cols[i];
-            let kind = columns.kinds[i];
-            let bad = |s: &str| {
-                SweepError::other(format!(
-                    "{}: column {}: cannot parse `{s}`",
-                    csv_path.display(),
-                    columns.names[i]
-                ))
-            };
-            let defs: Vec<i16> = cells
-                .iter()
-                .map(|s| i16::from(!(s.is_empty() && kind != ColKind::Str)))
-                .collect();
-            let present = cells
-                .iter()
-                .filter(|s| !(s.is_empty() && kind != ColKind::Str));
-            match kind {
-                ColKind::U64 | ColKind::I64 => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        let x = if kind == ColKind::U64 {
-                            s.parse::<u64>().map(|u| u as i64).map_err(|_| bad(s))?
-                        } else {
-                            s.parse::<i64>().map_err(|_| bad(s))?
-                        };
-                        v.push(x);
-                    }
-                    col.typed::<Int64Type>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::F64 => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        v.push(s.parse::<f64>().map_err(|_| bad(s))?);
-                    }
-                    col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::Bool => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        v.push(s.parse::<bool>().map_err(|_| bad(s))?);
-                    }
-                    col.typed::<BoolType>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::Str => {
-                    let v: Vec<ByteArray> = present.map(|s| ByteArray::from(s.as_str())).collect();
-                    col.typed::<ByteArrayType>()
-                        .write_batch(&v, Some(&defs), None)
-                }
-            }
-            .map_err(pq_err(parquet_path))?;
-            col.close().map_err(pq_err(parquet_path))?;
-            i += 1;
-        }
-        rg.close().map_err(pq_err(parquet_path))?;
-    }
-    writer.close().map_err(pq_err(parquet_path))?;
-    tmp.commit(parquet_path)
-}
+pub use super::parquet_out::csv_to_parquet;
 
 #[cfg(test)]
 mod tests {

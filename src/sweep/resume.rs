@@ -115,7 +115,7 @@ fn check_line(
             ColKind::I64 => s.parse::<i64>().ok().map(|u| u.to_string()),
             ColKind::F64 => s.parse::<f64>().ok().map(fmt_f64),
             ColKind::Bool => s.parse::<bool>().ok().map(|b| b.to_string()),
-            ColKind::Str => Some(s.to_string()),
+            ColKind::Str | ColKind::ListF64 => Some(s.to_string()),
         };
         if canonical.as_deref() != Some(s) {
             return Err(format!(
