@@ -12,9 +12,9 @@ max = 30.0'
 mk() { f=$W/$1.toml; { hdr "$2"; printf '%s\n' "$3"; } > $f; echo $f; }
 row() { # description, command...
   local d=$1; shift
-  local err; err=$("$@" 2>&1 >/dev/null | grep -v '^$' | grep -v "For more information" | grep -v '^Usage' | head -1)
-  local rc=${PIPESTATUS[0]}
-  "$@" >/dev/null 2>&1; rc=$?
+  local err rc; rm -rf "$W/o1"
+  "$@" >/dev/null 2>"$W/stderr"; rc=$?
+  err=$(grep -v '^$' "$W/stderr" | grep -v "For more information" | grep -v '^Usage' | head -1)
   err=${err//|/\\|}; err=${err//$W\//}
   echo "| $d | $rc | \`${err}\` |"
 }
