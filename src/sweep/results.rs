@@ -6,7 +6,6 @@ use super::{io_err, SweepError};
 use crate::output::Summary;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::Arc;
 
 /// The type of a results column (for Parquet).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,6 +16,8 @@ pub enum ColKind {
     Str,
     /// `true` / `false` in CSV, BOOLEAN in Parquet.
     Bool,
+    /// An array parameter: TOML (`[20.0, 0.0, 20.0]`) in CSV, list<double> in Parquet.
+    ListF64,
 }
 
 /// One cell of a row.
@@ -118,7 +119,13 @@ pub struct Columns {
 }
 
 fn value_kind(values: &[toml::Value]) -> ColKind {
-    if values.iter().all(|v| v.is_integer()) {
+    let number = |v: &toml::Value| v.is_integer() || v.is_float();
+    if values
+        .iter()
+        .all(|v| v.as_array().is_some_and(|a| a.iter().all(number)))
+    {
+        ColKind::ListF64
+    } else if values.iter().all(|v| v.is_integer()) {
         ColKind::I64
     } else if values.iter().all(|v| v.is_integer() || v.is_float()) {
         ColKind::F64
@@ -240,9 +247,13 @@ impl ResultRow {
 
 /// Formats one row as a CSV line (with its newline).
 pub fn csv_line(row: &ResultRow, columns: &Columns) -> String {
+    csv_line_of(&row.record(columns))
+}
+
+/// Formats fields as one CSV line (with its newline), quoted as the results file is.
+pub fn csv_line_of<S: AsRef<[u8]>>(fields: &[S]) -> String {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(row.record(columns))
-        .expect("in-memory write");
+    w.write_record(fields).expect("in-memory write");
     String::from_utf8(w.into_inner().expect("in-memory write")).expect("utf-8")
 }
 
@@ -297,144 +308,79 @@ impl Manifest {
             .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))
     }
 
-    /// Writes atomically (temporary file + rename).
+    /// Writes atomically (temporary file + rename; the temporary removed on failure).
     pub fn write(&self, dir: &Path) -> Result<(), SweepError> {
         let path = dir.join("manifest.json");
-        let tmp = dir.join("manifest.json.tmp");
+        let tmp = TempFile::new(dir.join("manifest.json.tmp"));
         let text = serde_json::to_string_pretty(self).expect("manifest serialises") + "\n";
-        std::fs::write(&tmp, text).map_err(io_err(&tmp))?;
-        std::fs::rename(&tmp, &path).map_err(io_err(&path))
+        std::fs::write(tmp.path(), text).map_err(io_err(tmp.path()))?;
+        tmp.commit(&path)
+    }
+
+    /// Everything besides the sweep file that changes a row: rows differing in any of these
+    /// must not share one results table. (field named in messages, value).
+    pub fn identity(&self) -> [(&'static str, &str); 5] {
+        [
+            ("sweep file", &self.sweep_hash),
+            ("--solver", &self.solver),
+            ("--backend", &self.backend),
+            ("--precision", &self.precision),
+            ("cablesweep_version", &self.cablesweep_version),
+        ]
+    }
+
+    /// The first identity field in which `other` differs: (field, self's value, other's).
+    pub fn identity_difference(&self, other: &Manifest) -> Option<(&'static str, String, String)> {
+        self.identity()
+            .into_iter()
+            .zip(other.identity())
+            .find(|((_, a), (_, b))| a != b)
+            .map(|((f, a), (_, b))| (f, a.to_string(), b.to_string()))
     }
 }
 
-fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> SweepError + '_ {
-    move |e| SweepError::other(format!("{}: {e}", path.display()))
+/// A file written under a temporary name and renamed into place; removed if dropped before
+/// [`TempFile::commit`] (an error on any path), so no `*.tmp` outlives a failed run. (A
+/// SIGKILL leaves it: the next run of the directory removes it under the lock.)
+#[derive(Debug)]
+pub struct TempFile {
+    path: std::path::PathBuf,
+    done: bool,
 }
 
-/// Converts a complete `results.csv` to `results.parquet` (row groups of 8192 rows, so memory
-/// does not grow with the sample count). Empty cells are nulls.
-pub fn csv_to_parquet(
-    csv_path: &Path,
-    parquet_path: &Path,
-    columns: &Columns,
-) -> Result<(), SweepError> {
-    use parquet::basic::{LogicalType, Repetition, Type as Physical};
-    use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
-    use parquet::file::properties::WriterProperties;
-    use parquet::file::writer::SerializedFileWriter;
-    use parquet::schema::types::Type;
-
-    let fields = columns
-        .names
-        .iter()
-        .zip(&columns.kinds)
-        .map(|(name, kind)| {
-            let (phys, logical) = match kind {
-                ColKind::U64 => (Physical::INT64, Some(LogicalType::integer(64, false))),
-                ColKind::I64 => (Physical::INT64, None),
-                ColKind::F64 => (Physical::DOUBLE, None),
-                ColKind::Str => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
-                ColKind::Bool => (Physical::BOOLEAN, None),
-            };
-            Type::primitive_type_builder(name, phys)
-                .with_repetition(Repetition::OPTIONAL)
-                .with_logical_type(logical)
-                .build()
-                .map(Arc::new)
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(pq_err(parquet_path))?;
-    let schema = Arc::new(
-        Type::group_type_builder("results")
-            .with_fields(fields)
-            .build()
-            .map_err(pq_err(parquet_path))?,
-    );
-    let tmp = parquet_path.with_extension("parquet.tmp");
-    let file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
-    let props = Arc::new(
-        WriterProperties::builder()
-            .set_created_by("cablesweep".into())
-            .build(),
-    );
-    let mut writer =
-        SerializedFileWriter::new(file, schema, props).map_err(pq_err(parquet_path))?;
-    let mut reader = csv::Reader::from_path(csv_path)
-        .map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
-    let mut records = reader.records();
-    let ncol = columns.names.len();
-    loop {
-        let mut cols: Vec<Vec<String>> = vec![Vec::new(); ncol];
-        for rec in records.by_ref().take(8192) {
-            let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
-            for (c, field) in cols.iter_mut().zip(rec.iter()) {
-                c.push(field.to_string());
-            }
-        }
-        if cols[0].is_empty() {
-            break;
-        }
-        let mut rg = writer.next_row_group().map_err(pq_err(parquet_path))?;
-        let mut i = 0;
-        while let Some(mut col) = rg.next_column().map_err(pq_err(parquet_path))? {
-            let cells = &cols[i];
-            let kind = columns.kinds[i];
-            let bad = |s: &str| {
-                SweepError::other(format!(
-                    "{}: column {}: cannot parse `{s}`",
-                    csv_path.display(),
-                    columns.names[i]
-                ))
-            };
-            let defs: Vec<i16> = cells
-                .iter()
-                .map(|s| i16::from(!(s.is_empty() && kind != ColKind::Str)))
-                .collect();
-            let present = cells
-                .iter()
-                .filter(|s| !(s.is_empty() && kind != ColKind::Str));
-            match kind {
-                ColKind::U64 | ColKind::I64 => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        let x = if kind == ColKind::U64 {
-                            s.parse::<u64>().map(|u| u as i64).map_err(|_| bad(s))?
-                        } else {
-                            s.parse::<i64>().map_err(|_| bad(s))?
-                        };
-                        v.push(x);
-                    }
-                    col.typed::<Int64Type>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::F64 => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        v.push(s.parse::<f64>().map_err(|_| bad(s))?);
-                    }
-                    col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::Bool => {
-                    let mut v = Vec::new();
-                    for s in present {
-                        v.push(s.parse::<bool>().map_err(|_| bad(s))?);
-                    }
-                    col.typed::<BoolType>().write_batch(&v, Some(&defs), None)
-                }
-                ColKind::Str => {
-                    let v: Vec<ByteArray> = present.map(|s| ByteArray::from(s.as_str())).collect();
-                    col.typed::<ByteArrayType>()
-                        .write_batch(&v, Some(&defs), None)
-                }
-            }
-            .map_err(pq_err(parquet_path))?;
-            col.close().map_err(pq_err(parquet_path))?;
-            i += 1;
-        }
-        rg.close().map_err(pq_err(parquet_path))?;
+impl TempFile {
+    pub fn new(path: std::path::PathBuf) -> TempFile {
+        TempFile { path, done: false }
     }
-    writer.close().map_err(pq_err(parquet_path))?;
-    std::fs::rename(&tmp, parquet_path).map_err(io_err(parquet_path))
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Renames it to `to`.
+    pub fn commit(mut self, to: &Path) -> Result<(), SweepError> {
+        std::fs::rename(&self.path, to).map_err(io_err(to))?;
+        self.done = true;
+        Ok(())
+    }
 }
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The temporary files of a results directory (removed when a run takes it over).
+pub const TEMP_FILES: &[&str] = &[
+    "manifest.json.tmp",
+    "results.parquet.tmp",
+    "results.csv.tmp",
+];
+
+pub use super::parquet_out::csv_to_parquet;
 
 #[cfg(test)]
 mod tests {
