@@ -78,7 +78,7 @@ fn a3(a: array<Real, 3>) -> Vec3 {
 
 // ---- Profile (piecewise.rs) ----
 
-// index i with t[i] <= t < t[i+1], for t strictly inside (t[0], t[n-1])
+// index i with t[i] <= t < t[i+1], for t in [t[0], t[n-1])
 fn profile_segment(p: u32, t: Real) -> u32 {
     let n = profiles[p].n;
     var i = 0u;
@@ -91,10 +91,10 @@ fn profile_segment(p: u32, t: Real) -> u32 {
     return i;
 }
 
-// Profile::rate: (rate, d rate/dt)
+// Profile::rate: (rate, d rate/dt); the right-hand slope at every breakpoint, the first included
 fn profile_rate(p: u32, t: Real) -> vec2<Real> {
     let n = profiles[p].n;
-    if t <= profiles[p].t[0] {
+    if t < profiles[p].t[0] {
         return vec2<Real>(profiles[p].value[0], Real(0.0));
     }
     if t >= profiles[p].t[n - 1u] {

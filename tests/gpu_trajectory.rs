@@ -257,11 +257,24 @@ fn check(precision: Precision, tol: f64, floor: f64) {
     let mut worst = [0.0f64; 5];
     let names = ["profile", "path", "track", "frame", "project"];
     let mut worst_at: [Option<TrajectoryQuery>; 5] = [None; 5];
+    let mut first_slopes = 0;
     for ((i, q), o) in queries.iter().zip(&out) {
         let o: &[f64; QUERY_OUT] = o;
         let (kind, e) = match *q {
             TrajectoryQuery::Profile { t, .. } => {
                 let p = &fx.profiles[*i];
+                if t == p.t[0] && p.t.len() >= 2 {
+                    // issue 11 item 5: the first breakpoint takes the first segment's slope,
+                    // computed here from the breakpoints, not from the CPU Profile (same
+                    // tolerance as the comparison with the CPU below)
+                    let want = (p.value[1] - p.value[0]) / (p.t[1] - p.t[0]);
+                    assert!(
+                        err1(o[1], want, floor) <= tol,
+                        "{precision:?} profile {i}: slope {} at its first breakpoint, want {want}",
+                        o[1]
+                    );
+                    first_slopes += 1;
+                }
                 let (rate, slope) = p.rate(t);
                 let e = err1(o[0], rate, floor)
                     .max(err1(o[1], slope, floor))
@@ -307,6 +320,8 @@ fn check(precision: Precision, tol: f64, floor: f64) {
             worst_at[kind] = Some(*q);
         }
     }
+    // the paper's release and orbit rates and the 16-breakpoint profile
+    assert_eq!(first_slopes, 3);
     eprintln!("adapter: {}", ctx.report);
     for k in 0..5 {
         eprintln!(

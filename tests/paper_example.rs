@@ -440,3 +440,20 @@ fn after_both_disconnections_the_free_cable_falls_at_g() {
         }
     }
 }
+
+/// Issue 11 item 5: at t = 0 the profiles take their right-hand slope (ẍ of P̄ = 100 m/s², α̈
+/// of Ĉ = π/2 rad/s²), so the first trial step sees the same smooth right-hand side as its
+/// stages and is accepted. With slope 0 at t = 0 the FSAL derivative at t = 0 disagreed with
+/// the stages and the run began with a cascade of rejections (13 in the paper run). A run
+/// stopped at the end of the first trial step (t_end = initial_step_s, before any breakpoint)
+/// counts exactly that step.
+#[test]
+fn the_first_step_is_accepted() {
+    let (model, run) = run_with("paper-tbar4.toml", &[("simulation.t_end_s", "1e-4")]);
+    assert_eq!(model.sim.initial_step_s, 1e-4, "the default initial step");
+    assert_eq!(
+        run.summary.rejected_steps, 0,
+        "rejections before the first accepted step"
+    );
+    assert_eq!(run.summary.steps, 1);
+}

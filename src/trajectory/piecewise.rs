@@ -23,10 +23,12 @@ impl Profile {
         prof
     }
 
-    /// Rate at time t and its time derivative.
+    /// Rate at time t and its time derivative. At a breakpoint the derivative is the
+    /// right-hand one, the first breakpoint included (the run starts there: a slope 0 at
+    /// t = 0 would give the first step a right-hand side its stages do not share).
     pub fn rate(&self, t: f64) -> (f64, f64) {
         let n = self.t.len();
-        if t <= self.t[0] {
+        if t < self.t[0] {
             return (self.value[0], 0.0);
         }
         if t >= self.t[n - 1] {
@@ -107,6 +109,29 @@ mod tests {
         assert!((p.integral(3.0) - 250.0).abs() < 1e-12);
         assert_eq!(p.rate(0.25), (25.0, 100.0));
         assert_eq!(p.rate(2.0), (100.0, 0.0));
+    }
+
+    #[test]
+    fn breakpoints_take_the_right_hand_slope() {
+        let p = Profile::new(&PiecewiseLinear {
+            t_s: vec![0.0, 2.0, 4.0],
+            value: vec![0.0, 3.0, 1.0],
+        });
+        // exact: the slopes are ratios of small integers, the values are the breakpoints'
+        assert_eq!(p.rate(0.0), (0.0, 1.5), "first breakpoint");
+        assert_eq!(p.rate(2.0), (3.0, -1.0), "inner breakpoint");
+        assert_eq!(
+            p.rate(4.0),
+            (1.0, 0.0),
+            "last breakpoint: constant after it"
+        );
+        assert_eq!(p.rate(-1.0), (0.0, 0.0), "constant before the first");
+        // a single breakpoint is a constant
+        let c = Profile::new(&PiecewiseLinear {
+            t_s: vec![0.0],
+            value: vec![2.5],
+        });
+        assert_eq!(c.rate(0.0), (2.5, 0.0));
     }
 
     #[test]
