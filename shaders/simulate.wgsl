@@ -101,7 +101,11 @@ const SR_FAIL_X: u32 = 18u;
 // the driver's locals between dispatches (save_driver / restore_driver)
 const SR_DRIVER: u32 = 19u;
 const N_SR_DRIVER: u32 = 37u;
-const N_SREAL: u32 = 56u;
+// recorder.rs: the largest link tension before the emptying (the whole run when it never
+// empties) and from it on (< 0: none recorded yet, the CPU's None)
+const SR_MAX_TENSION_BEFORE_EMPTY: u32 = 56u;
+const SR_MAX_TENSION_AFTER_EMPTY: u32 = 57u;
+const N_SREAL: u32 = 58u;
 // u32 state slots
 const SU_STATUS: u32 = 0u;
 const SU_REASON: u32 = 1u;
@@ -285,7 +289,10 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
         sset(d, SR_MAX_TENSION_C, tc);
         sset(d, SR_T_MAX_TENSION_C, t);
     }
-    // the per-link peaks (link 0's tension is the tension at Ĉ)
+    // the per-link peaks (link 0's tension is the tension at Ĉ); the emptying's own rows: the
+    // "before" row is recorded before SR_CONTAINER_EMPTY is set, the "after" row after it, as
+    // the CPU's Recorder::event sets `emptied` between them
+    let emptied = sget(d, SR_CONTAINER_EMPTY) >= Real(0.0);
     for (var k = 0u; k < n; k++) {
         var tk = tc;
         if k > 0u {
@@ -295,6 +302,11 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
             continue;
         }
         sset(d, SR_MAX_TENSION, max(sget(d, SR_MAX_TENSION), tk));
+        if emptied {
+            sset(d, SR_MAX_TENSION_AFTER_EMPTY, max(max(sget(d, SR_MAX_TENSION_AFTER_EMPTY), Real(0.0)), tk));
+        } else {
+            sset(d, SR_MAX_TENSION_BEFORE_EMPTY, max(sget(d, SR_MAX_TENSION_BEFORE_EMPTY), tk));
+        }
         if tk > link_records[soa(N_LR * k + LR_PEAK, d)] {
             link_records[soa(N_LR * k + LR_PEAK, d)] = tk;
             link_records[soa(N_LR * k + LR_PEAK_S, d)] = t;
@@ -679,6 +691,7 @@ fn advance(d: u32) -> bool {
                 sset(d, SR_T, Real(0.0));
                 sset(d, SR_PAYOUT_START, Real(-1.0));
                 sset(d, SR_CONTAINER_EMPTY, Real(-1.0));
+                sset(d, SR_MAX_TENSION_AFTER_EMPTY, Real(-1.0));
                 sset(d, SR_MIN_CLEAR_C, REAL_MAX);
                 sset(d, SR_MIN_CLEAR_P, REAL_MAX);
                 // disconnections scheduled at t = 0 happen before anything moves

@@ -115,6 +115,24 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     check("payout_p_m", cs.payout_p_m, gs.payout_p_m);
     check("max_tension_c_n", cs.max_tension_c_n, gs.max_tension_c_n);
     check("max_tension_n", cs.max_tension_n, gs.max_tension_n);
+    // the peaks kept apart (issue 11 item 2): the emptying's "before" row counts before it
+    assert_eq!(
+        cs.container_emptied, gs.container_emptied,
+        "{label}: container_emptied"
+    );
+    check(
+        "max_tension_before_empty_n",
+        cs.max_tension_before_empty_n,
+        gs.max_tension_before_empty_n,
+    );
+    assert_eq!(
+        cs.max_tension_after_empty_n.is_some(),
+        gs.max_tension_after_empty_n.is_some(),
+        "{label}: max_tension_after_empty_n"
+    );
+    if let (Some(a), Some(b)) = (cs.max_tension_after_empty_n, gs.max_tension_after_empty_n) {
+        check("max_tension_after_empty_n", a, b);
+    }
     check(
         "arrest_impulse_n_s",
         cs.arrest_impulse_n_s,
@@ -279,6 +297,8 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
     eprintln!("gpu: {:.2} s", started.elapsed().as_secs_f64());
     let c = cpu(&m);
     assert!(c.summary.events > 100, "{} events", c.summary.events);
+    // the after-emptying peak is compared too
+    assert!(c.summary.container_emptied);
     let (w, wt) = compare("paper example", &m, &c, &g[0]);
     eprintln!(
         "paper example: {} events, {} steps; worst metric rel err {w:.2e}, worst event time err {wt:.2e} s",

@@ -38,7 +38,7 @@ use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 pub const N_YBANKS: usize = 4;
 pub const N_FBANKS: usize = 5;
 /// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
-pub const N_SREAL: usize = 56;
+pub const N_SREAL: usize = 58;
 pub const N_SUINT: usize = 40;
 /// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
 pub const N_LR: usize = 6;
@@ -96,6 +96,8 @@ const SR_MAX_TURNING: usize = 15;
 const SR_MAX_RESIDUAL: usize = 16;
 const SR_FAIL_T: usize = 17;
 const SR_FAIL_X: usize = 18;
+const SR_MAX_TENSION_BEFORE_EMPTY: usize = 56;
+const SR_MAX_TENSION_AFTER_EMPTY: usize = 57;
 const SU_STATUS: usize = 0;
 const SU_REASON: usize = 1;
 const SU_STEPS: usize = 2;
@@ -844,14 +846,12 @@ fn run_chunk(
         s.max_tension_c_n = r(SR_MAX_TENSION_C);
         s.t_max_tension_c_s = r(SR_T_MAX_TENSION_C);
         s.max_tension_n = r(SR_MAX_TENSION);
-        // FIXME(elastic-arrest mirror): the kernel does not yet keep the two peaks apart
+        // the recorder's `emptied` flag is set with the container_empty event, as is
+        // SR_CONTAINER_EMPTY
         s.container_emptied = s.container_empty_s.is_some();
-        s.max_tension_before_empty_n = if s.container_emptied {
-            f64::NAN
-        } else {
-            s.max_tension_n
-        };
-        s.max_tension_after_empty_n = s.container_emptied.then_some(s.max_tension_n);
+        s.max_tension_before_empty_n = r(SR_MAX_TENSION_BEFORE_EMPTY);
+        let after = r(SR_MAX_TENSION_AFTER_EMPTY);
+        s.max_tension_after_empty_n = (after >= 0.0).then_some(after);
         s.arrest_impulse_n_s = r(SR_ARREST_IMPULSE);
         s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
         s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
