@@ -28,6 +28,8 @@ const C_HOLDING: u32 = 0u;
 const C_PAYING: u32 = 1u;
 const C_EXHAUSTED: u32 = 2u;
 const C_DISCONNECTED: u32 = 3u;
+// the container emptied with EA given: link 0 is the elastic end element (state.rs Elastic)
+const C_ELASTIC: u32 = 4u;
 // EvalInfo.status (chain::Singular reasons)
 const STATUS_OK: u32 = 0u;
 const STATUS_KINK: u32 = 1u;
@@ -71,6 +73,12 @@ struct DeploymentCoeffs {
     release_s0: Real,
     tension_limit: Real,
     three_pass_max_turning: Real,
+    // EA (N); 0: absent, the rigid arrest (EA given is > 0)
+    axial_stiffness_n: Real,
+    // the elastic end element, set at the emptying (state.rs)
+    elastic_rest_length_m: Real,
+    elastic_stiffness_n_per_m: Real,
+    pad_r: Real,
 }
 
 // rhs::Evaluation, plus the status of the solve
@@ -133,6 +141,19 @@ fn set_dy3(d: u32, slot: u32, v: Vec3) {
     set_dy(d, slot + 2u, v.z);
 }
 
+// link 0's mass and drag length are frozen: disconnected, or the elastic end element (it
+// stretches, it gains no cable)
+fn link0_frozen(d: u32) -> bool {
+    let mode = deployments[d].c_mode;
+    return mode == C_DISCONNECTED || mode == C_ELASTIC;
+}
+
+// State::elastic_tension: k·max(0, L − L_e), a slack fibre carries nothing
+fn elastic_tension(d: u32, l: Real) -> Real {
+    let dep = deployments[d];
+    return dep.elastic_stiffness_n_per_m * max(l - dep.elastic_rest_length_m, Real(0.0));
+}
+
 // kinematics(): length and mass of link k (link 0: the live length y[0])
 fn link_len(d: u32, k: u32) -> Real {
     if k == 0u {
@@ -142,14 +163,14 @@ fn link_len(d: u32, k: u32) -> Real {
 }
 
 fn link_mass(d: u32, k: u32) -> Real {
-    if k == 0u && deployments[d].c_mode != C_DISCONNECTED {
+    if k == 0u && !link0_frozen(d) {
         return deployments[d].rho * y_at(d, 0u);
     }
     return link_data[soa(3u * k + 1u, d)];
 }
 
 fn link_drag_len(d: u32, k: u32) -> Real {
-    if k == 0u && deployments[d].c_mode != C_DISCONNECTED {
+    if k == 0u && !link0_frozen(d) {
         return y_at(d, 0u);
     }
     return link_data[soa(3u * k + 2u, d)];
@@ -659,6 +680,8 @@ fn evaluate(d: u32) {
         base = Base(BASE_GROWING, dep.tension_limit);
     } else if dep.c_mode == C_DISCONNECTED {
         base = Base(BASE_GROWING, Real(0.0));
+    } else if dep.c_mode == C_ELASTIC {
+        base = Base(BASE_GROWING, elastic_tension(d, y_at(d, 0u)));
     }
     add_bending(d, n);
 

@@ -1,6 +1,7 @@
 // events.wgsl: mirrors src/events.rs (event_function, is_active, release_p, split_c,
 // commit_growth, holding_tension, decide_payout, container_empty with
-// src/dynamics/impulse.rs::arrest, disconnect_c, disconnect_p) on bank YB_Y of a deployment.
+// src/dynamics/impulse.rs::arrest or the elastic arrest, disconnect_c, disconnect_p) on bank
+// YB_Y of a deployment.
 
 // EventKind, in the order they are applied when several fall on one instant
 const EV_RELEASE_P: u32 = 0u;
@@ -339,6 +340,7 @@ fn arrest(d: u32) -> ArrestOut {
     return out;
 }
 
+// the rigid arrest (no EA)
 fn container_empty(d: u32) -> ArrestOut {
     let a = arrest(d);
     if sim_failed() {
@@ -347,6 +349,48 @@ fn container_empty(d: u32) -> ArrestOut {
     commit_growth(d);
     deployments[d].c_mode = C_EXHAUSTED;
     return a;
+}
+
+// ---- the elastic arrest (events.rs elastic_arrest, effective_inertia) ----
+//
+// M_eff from two paying-mode solves (the stable path) at T̄ and T̄ + δ: L̈ is affine in the
+// base tension, L̈(T) = L̈(T̄) − (T − T̄)/M_eff. The driver makes the two evaluations
+// (simulate.wgsl P_ARREST_*) between elastic_probe and elastic_probe_restore; T̄ waits in
+// SR_ELASTIC_PROBE_TBAR, L̈(T̄) in SR_ELASTIC_PROBE_LDDOT.
+
+// δ: exactly affine, so δ only sets the rounding
+fn elastic_probe_delta(t_bar: Real) -> Real {
+    return max(t_bar, Real(1.0));
+}
+
+// the first probe (C pays out, as at the emptying): the stable solver; returns the
+// (c_mode, solver) to restore
+fn elastic_probe(d: u32) -> vec2<u32> {
+    let saved = vec2<u32>(deployments[d].c_mode, deployments[d].solver);
+    sset(d, SR_ELASTIC_PROBE_TBAR, deployments[d].tension_limit);
+    deployments[d].c_mode = C_PAYING;
+    deployments[d].solver = SOLVER_STABLE;
+    return saved;
+}
+
+fn elastic_probe_restore(d: u32, saved: vec2<u32>) {
+    deployments[d].c_mode = saved.x;
+    deployments[d].solver = saved.y;
+    deployments[d].tension_limit = sget(d, SR_ELASTIC_PROBE_TBAR);
+}
+
+// no impulse; link 0 becomes the elastic end element of rest length L_e = L (mass and drag
+// length frozen by commit_growth) and stiffness k = EA·ρ/M_eff
+fn elastic_arrest(d: u32, m_eff: Real, t: Real) {
+    if !(is_finite(m_eff) && m_eff > Real(0.0)) {
+        sim_fail(FAIL_ELASTIC_INERTIA, t, m_eff, 0u);
+        return;
+    }
+    commit_growth(d);
+    let dep = deployments[d];
+    deployments[d].elastic_rest_length_m = yget(YB_Y, 0u, d);
+    deployments[d].elastic_stiffness_n_per_m = dep.axial_stiffness_n * dep.rho / m_eff;
+    deployments[d].c_mode = C_ELASTIC;
 }
 
 fn disconnect_c(d: u32) {

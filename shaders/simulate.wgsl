@@ -105,7 +105,10 @@ const N_SR_DRIVER: u32 = 37u;
 // empties) and from it on (< 0: none recorded yet, the CPU's None)
 const SR_MAX_TENSION_BEFORE_EMPTY: u32 = 56u;
 const SR_MAX_TENSION_AFTER_EMPTY: u32 = 57u;
-const N_SREAL: u32 = 58u;
+// the elastic arrest's probes (events.wgsl elastic_probe): T̄, and L̈ at T̄
+const SR_ELASTIC_PROBE_TBAR: u32 = 58u;
+const SR_ELASTIC_PROBE_LDDOT: u32 = 59u;
+const N_SREAL: u32 = 60u;
 // u32 state slots
 const SU_STATUS: u32 = 0u;
 const SU_REASON: u32 = 1u;
@@ -144,6 +147,8 @@ const FAIL_TIP_DRIFT: u32 = 7u; // x: drift
 const FAIL_THREE_PASS: u32 = 8u;
 const FAIL_LOCATE: u32 = 9u; // detail: the event kind; t, x: the final bracket
 const FAIL_LOOP_LIMIT: u32 = 10u; // the driver's loop was ended by the implementation
+const FAIL_ELASTIC_INERTIA: u32 = 11u; // x: M_eff
+const FAIL_ELASTIC_COLLAPSE: u32 = 12u;
 const SING_PERPENDICULAR: u32 = 100u;
 
 // simulate.rs constants
@@ -394,6 +399,11 @@ fn health(d: u32, e: Eval) {
             return;
         }
     }
+    // the elastic end element slackened by more than its own length: points pass through Ĉ
+    if deployments[d].c_mode == C_ELASTIC && yget(YB_Y, 0u, d) < Real(1e-3) * deployments[d].elastic_rest_length_m {
+        sim_fail(FAIL_ELASTIC_COLLAPSE, t, Real(0.0), 0u);
+        return;
+    }
     if e.release_speed < Real(0.0) {
         su_inc(d, SU_NEGATIVE_V);
     }
@@ -441,6 +451,9 @@ const P_APPLY_HOLD: u32 = 20u;
 const P_APPLY_DECIDED: u32 = 21u;
 const P_APPLY_AFTER: u32 = 22u;
 const P_APPLY_F0: u32 = 23u;
+const P_ARREST_PROBE0: u32 = 24u; // the elastic arrest: L̈ at T̄ came back
+const P_ARREST_PROBE1: u32 = 25u; // … and at T̄ + δ
+const P_APPLY_PAYOUT: u32 = 26u;
 
 var<private> pc: u32;
 // the evaluation request and its result
@@ -538,7 +551,7 @@ var<private> s_yb: u32;
 var<private> s_ret: u32;
 var<private> s_ts: Real;
 var<private> s_b: u32;
-// holding_tension's saved (c_mode, solver)
+// holding_tension's (or the elastic probes') saved (c_mode, solver)
 var<private> hold_saved: vec2<u32>;
 
 // it_e1 = ev, field by field: llvmpipe miscompiles a whole-struct copy between private
@@ -1028,6 +1041,11 @@ fn advance(d: u32) -> bool {
                         }
                         log_event(d, EV_SPLIT_C, t, e0_tc);
                     }
+                    if deployments[d].axial_stiffness_n > Real(0.0) {
+                        // the elastic arrest: the two probes of M_eff first
+                        hold_saved = elastic_probe(d);
+                        return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0);
+                    }
                     let a = container_empty(d);
                     if sim_failed() {
                         return false;
@@ -1037,6 +1055,38 @@ fn advance(d: u32) -> bool {
                     sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
                     log_event(d, EV_CONTAINER_EMPTY, t, e0_tc);
                 }
+                pc = P_APPLY_PAYOUT;
+            }
+            case P_ARREST_PROBE0: {
+                if ev.status != STATUS_OK {
+                    elastic_probe_restore(d, hold_saved);
+                    sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
+                    return false;
+                }
+                let t_bar = sget(d, SR_ELASTIC_PROBE_TBAR);
+                sset(d, SR_ELASTIC_PROBE_LDDOT, info_out[d].lddot);
+                deployments[d].tension_limit = t_bar + elastic_probe_delta(t_bar);
+                return request(it_t1, YB_Y, FB_FS, false, P_ARREST_PROBE1);
+            }
+            case P_ARREST_PROBE1: {
+                elastic_probe_restore(d, hold_saved);
+                if ev.status != STATUS_OK {
+                    sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
+                    return false;
+                }
+                let delta = elastic_probe_delta(deployments[d].tension_limit);
+                let m_eff = -delta / (info_out[d].lddot - sget(d, SR_ELASTIC_PROBE_LDDOT));
+                elastic_arrest(d, m_eff, it_t1);
+                if sim_failed() {
+                    return false;
+                }
+                // no impulse, nothing dissipated: the arrest sums stay as they are
+                sset(d, SR_CONTAINER_EMPTY, it_t1);
+                log_event(d, EV_CONTAINER_EMPTY, it_t1, sget(d, SR_E0_TENSION_C));
+                pc = P_APPLY_PAYOUT;
+            }
+            case P_APPLY_PAYOUT: {
+                let t = it_t1;
                 if payout_undecided(d) {
                     hold_saved = holding_probe(d);
                     return request(t, YB_YC, FB_FS, false, P_APPLY_HOLD);

@@ -172,6 +172,31 @@ fn cases() -> Vec<Case> {
             }
         }
     }
+    // The elastic end element (issue 11): each paying case again in CMode::Elastic, stretched
+    // (L > L_e: base tension k(L − L_e)) or slack (L < L_e: none), link 0's mass and drag
+    // length frozen. A separate generator, so the cases above stay as they were.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let paying: Vec<usize> = (0..out.len())
+        .filter(|&i| out[i].state.c_mode == CMode::Paying)
+        .collect();
+    for (j, i) in paying.into_iter().enumerate() {
+        let mut case = Case {
+            model: out[i].model.clone(),
+            state: out[i].state.clone(),
+            t: out[i].t,
+            y: out[i].y.clone(),
+            label: String::new(),
+        };
+        case.model.axial_stiffness_n = Some(900.0);
+        case.state.c_mode = CMode::Elastic;
+        let stretch = if j % 2 == 0 { 0.95 } else { 1.05 };
+        case.state.elastic_rest_length_m = case.y[0] * stretch;
+        case.state.elastic_stiffness_n_per_m = rng.gen_range(50.0..2000.0);
+        case.label = out[i]
+            .label
+            .replace("c=Paying", &format!("c=Elastic L_e/L={stretch}"));
+        out.push(case);
+    }
     out
 }
 

@@ -187,13 +187,21 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
             assert!((a - b).abs() <= tol_t, "{label}: {name} {a} vs {b}");
         }
     }
-    // the step sequence is the same up to last-bit differences
+    // the step sequence is the same up to last-bit differences, and so the evaluations
+    // (Merson's five per attempt, plus the samples' and events')
     let steps = (cs.steps as f64 - gs.steps as f64).abs() / cs.steps as f64;
     assert!(
         steps <= 0.05,
         "{label}: steps cpu {} gpu {}",
         cs.steps,
         gs.steps
+    );
+    let evals = (cs.rhs_evals as f64 - gs.rhs_evals as f64).abs() / cs.rhs_evals as f64;
+    assert!(
+        evals <= 0.05,
+        "{label}: rhs_evals cpu {} gpu {}",
+        cs.rhs_evals,
+        gs.rhs_evals
     );
     (worst, worst_t)
 }
@@ -304,6 +312,75 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
         "paper example: {} events, {} steps; worst metric rel err {w:.2e}, worst event time err {wt:.2e} s",
         c.summary.events, c.summary.steps
     );
+}
+
+/// A straight cable hanging from a fixed Ĉ, paid out along its axis under its weight until its
+/// 5 m container empties at ≈ 1.0 s (tests/elastic_arrest.rs `hanging`, with a coarser output
+/// grid: both sides take their maxima on the same grid).
+fn hanging(ea: f64) -> Model {
+    use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
+    let mut sc = Scenario::paper_example();
+    sc.cable.axial_stiffness_n = Some(ea);
+    sc.environment.air_density_kg_m3 = 0.0;
+    sc.environment.wind.vector_mps = Some([0.0; 3]);
+    sc.platform_c.path = PointPath::Fixed { point_m: [0.0; 3] };
+    sc.platform_c.container_m = 5.0;
+    sc.platform_c.split_length_m = 100.0;
+    sc.platform_c.tension_limit_n = 1e-3;
+    sc.tip = TipCondition::Free;
+    let pts: Vec<[f64; 3]> = (0..=10).map(|k| [0.0, -(k as f64), 0.0]).collect();
+    sc.initial_cable = InitialCable::Polyline {
+        velocities_mps: Some(vec![[0.0; 3]; pts.len()]),
+        points_m: pts,
+    };
+    sc.simulation.t_end_s = 1.1;
+    sc.simulation.output_interval_s = 1e-3;
+    sc.simulation.snapshot_times_s.clear();
+    Model::new(&sc).expect("model")
+}
+
+/// The elastic arrest (issue 11) in the kernel against the CPU, within `compare`'s
+/// tolerances (the same algorithm, last-bit differences): the paper example with EA = 900 N
+/// to 2.1 s (it empties at 1.994 s while paying out and peaks at 2.065 s, 52 N on the CPU)
+/// and the hanging cable at EA = 3 kN. Each must empty, with no impulse, and peak after
+/// the emptying above everything before it, so the comparison covers the impact.
+#[test]
+fn f64_kernel_matches_cpu_on_the_elastic_arrest() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let mut sc = Scenario::paper_example();
+    sc.cable.axial_stiffness_n = Some(900.0);
+    sc.simulation.t_end_s = 2.1;
+    sc.simulation.snapshot_times_s.clear();
+    let paper = Model::new(&sc).expect("model");
+    for (label, m) in [
+        ("paper example, EA = 900 N", paper),
+        ("hanging, EA = 3 kN", hanging(3e3)),
+    ] {
+        let started = std::time::Instant::now();
+        let g = gpu(ctx, std::slice::from_ref(&m), 4096);
+        eprintln!("{label}: gpu {:.2} s", started.elapsed().as_secs_f64());
+        let c = cpu(&m);
+        let cs = &c.summary;
+        assert!(cs.container_emptied, "{label}: {}", cs.reason);
+        assert!(
+            cs.max_tension_after_empty_n.unwrap() > cs.max_tension_before_empty_n,
+            "{label}: no impact peak"
+        );
+        let (w, wt) = compare(label, &m, &c, &g[0]);
+        assert_eq!(g[0].summary.arrest_impulse_n_s, 0.0, "{label}");
+        eprintln!(
+            "{label}: {} steps, {} rhs evals (gpu {}); peak after {:?} N (gpu {:?}); worst metric rel err {w:.2e}, event time err {wt:.2e} s",
+            cs.steps,
+            cs.rhs_evals,
+            g[0].summary.rhs_evals,
+            cs.max_tension_after_empty_n,
+            g[0].summary.max_tension_after_empty_n
+        );
+    }
 }
 
 /// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N.

@@ -188,6 +188,10 @@ impl RhsBatch {
                 release_s0: m.release_s0,
                 tension_limit: m.tension_limit,
                 three_pass_max_turning: m.sim.three_pass_max_turning_rad,
+                axial_stiffness_n: m.axial_stiffness_n.unwrap_or(0.0),
+                elastic_rest_length_m: st.elastic_rest_length_m,
+                elastic_stiffness_n_per_m: st.elastic_stiffness_n_per_m,
+                pad_r: 0.0,
             });
             for (k, l) in st.links.iter().enumerate() {
                 b.link_data[(3 * k) * n + d] = l.length;

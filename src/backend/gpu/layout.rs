@@ -372,7 +372,7 @@ pub struct DeploymentCoeffs<R> {
     /// 0 three-pass, 1 stable, 2 auto
     pub solver: u32,
     pub n_links: u32,
-    /// 0 holding, 1 paying, 2 exhausted, 3 disconnected
+    /// 0 holding, 1 paying, 2 exhausted, 3 disconnected, 4 elastic
     pub c_mode: u32,
     pub p_connected: u32,
     pub pad: [u32; 3],
@@ -390,6 +390,12 @@ pub struct DeploymentCoeffs<R> {
     pub release_s0: R,
     pub tension_limit: R,
     pub three_pass_max_turning: R,
+    /// EA (N); 0 when absent (the rigid arrest): a given EA is > 0.
+    pub axial_stiffness_n: R,
+    /// The elastic end element (`State`), set at the emptying.
+    pub elastic_rest_length_m: R,
+    pub elastic_stiffness_n_per_m: R,
+    pub pad_r: R,
 }
 
 /// WGSL `EvalInfo` (dynamics.wgsl): rhs::Evaluation of one deployment and the solve status.
@@ -420,13 +426,13 @@ pub struct Dims {
     pub pad: [u32; 2],
 }
 
-// SAFETY: as above: 48 (or 16) bytes of u32 then reals; 18 and 10 reals, even counts.
+// SAFETY: as above: 48 (or 16) bytes of u32 then reals; 22 and 10 reals, even counts.
 pod!(DeploymentCoeffs, EvalInfo);
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<DeploymentCoeffs<f64>>() == 48 + 8 * 18);
-    assert!(size_of::<DeploymentCoeffs<f32>>() == 48 + 4 * 18);
+    assert!(size_of::<DeploymentCoeffs<f64>>() == 48 + 8 * 22);
+    assert!(size_of::<DeploymentCoeffs<f32>>() == 48 + 4 * 22);
     assert!(size_of::<EvalInfo<f64>>() == 16 + 8 * 10);
     assert!(size_of::<EvalInfo<f32>>() == 16 + 4 * 10);
 };
@@ -459,6 +465,10 @@ impl DeploymentCoeffs<f64> {
             release_s0: c(self.release_s0),
             tension_limit: c(self.tension_limit),
             three_pass_max_turning: c(self.three_pass_max_turning),
+            axial_stiffness_n: c(self.axial_stiffness_n),
+            elastic_rest_length_m: c(self.elastic_rest_length_m),
+            elastic_stiffness_n_per_m: c(self.elastic_stiffness_n_per_m),
+            pad_r: c(self.pad_r),
         }
     }
 }

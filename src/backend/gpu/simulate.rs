@@ -38,7 +38,7 @@ use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 pub const N_YBANKS: usize = 4;
 pub const N_FBANKS: usize = 5;
 /// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
-pub const N_SREAL: usize = 58;
+pub const N_SREAL: usize = 60;
 pub const N_SUINT: usize = 40;
 /// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
 pub const N_LR: usize = 6;
@@ -1020,6 +1020,10 @@ fn failure_reason(
         10 => format!(
             "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {detail}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
         ),
+        11 => singular(&format!(
+            "the chain's effective inertia at the elastic arrest is M_eff = {x:e} kg (must be finite and > 0)"
+        )),
+        12 => format!("elastic end element collapsed at t = {t:.9} s"),
         9 => format!(
             "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
             EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
