@@ -210,3 +210,64 @@ fn results_do_not_depend_on_the_batch() {
     );
     assert!((together[1].summary.t_end_s - 0.05).abs() < 1e-9);
 }
+
+/// The peaks kept apart through the sweep backends (issue 11): a straight cable hanging from a
+/// fixed Ĉ, paid out along its axis until its 5 m container empties at ≈ 1.0 s (as in
+/// tests/elastic_arrest.rs), rigid and with EA = 900 N and 14 kN, in one GPU batch: the
+/// summary fields behind `container_emptied`, `max_tension_before_empty_n` and
+/// `max_tension_after_empty_n` agree with the CPU backend's to 100 × rtol (as above).
+#[test]
+fn the_peaks_kept_apart_agree_on_emptying_deployments() {
+    use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    let hanging = |ea: Option<f64>| {
+        let mut sc = cablesweep::Scenario::paper_example();
+        sc.cable.axial_stiffness_n = ea;
+        sc.environment.air_density_kg_m3 = 0.0;
+        sc.environment.wind.vector_mps = Some([0.0; 3]);
+        sc.platform_c.path = PointPath::Fixed { point_m: [0.0; 3] };
+        sc.platform_c.container_m = 5.0;
+        sc.platform_c.split_length_m = 100.0;
+        sc.platform_c.tension_limit_n = 1e-3;
+        sc.tip = TipCondition::Free;
+        let pts: Vec<[f64; 3]> = (0..=10).map(|k| [0.0, -(k as f64), 0.0]).collect();
+        sc.initial_cable = InitialCable::Polyline {
+            velocities_mps: Some(vec![[0.0; 3]; pts.len()]),
+            points_m: pts,
+        };
+        sc.simulation.t_end_s = 1.1;
+        sc.simulation.output_interval_s = 1e-3;
+        sc.simulation.snapshot_times_s.clear();
+        sc
+    };
+    let scenarios = [hanging(None), hanging(Some(900.0)), hanging(Some(14e3))];
+    let gpu = GpuBackend::new(ctx, Precision::F64, None).run_batch(&scenarios);
+    let cpu = cablesweep::sweep::CpuBackend::default().run_batch(&scenarios);
+    let (rtol, floor) = (100.0 * 1e-6, 100.0 * 1e-8);
+    let close = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol) <= rtol;
+    for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        let (c, g) = (&c.summary, &g.summary);
+        assert_eq!(c.status, "ok", "{i}: {}", c.reason);
+        assert_eq!(g.status, "ok", "{i}: {}", g.reason);
+        assert!(c.container_emptied && g.container_emptied, "{i}");
+        assert!(
+            close(c.max_tension_before_empty_n, g.max_tension_before_empty_n),
+            "{i}: before {} vs {}",
+            c.max_tension_before_empty_n,
+            g.max_tension_before_empty_n
+        );
+        let (a, b) = (
+            c.max_tension_after_empty_n.unwrap(),
+            g.max_tension_after_empty_n.unwrap(),
+        );
+        assert!(close(a, b), "{i}: after {a} vs {b}");
+        // after the emptying the cable hangs from Ĉ (rigid: its weight, 0.04 N) or is struck
+        // (elastic: the wave peak): far above the paying-out tension T̄ = 1 mN before it
+        assert!(a > 10.0 * c.max_tension_before_empty_n, "{i}: {a}");
+        eprintln!(
+            "{i}: before {} / {} N, after {a} / {b} N",
+            c.max_tension_before_empty_n, g.max_tension_before_empty_n
+        );
+    }
+}
