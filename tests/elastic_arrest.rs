@@ -216,6 +216,17 @@ fn rigid_and_elastic_agree_until_the_emptying() {
     let s = &rigid.summary;
     // round-off of the impulse solve: 1e−9 relative
     assert!((s.arrest_impulse_n_s - m * dv).abs() <= 1e-9 * m * dv);
+    // … and then hangs at rest: the tension at Ĉ is the whole weight (a wrong mass or base
+    // condition in the exhausted mode breaks it); rounding of the solve: 1e−12 relative
+    let w = m * G;
+    for r in &rigid.timeseries[n + 1..] {
+        assert!(
+            (r.tension_c_n - w).abs() <= 1e-12 * w,
+            "t = {}: T_C = {} N, weight {w} N",
+            r.t_s,
+            r.tension_c_n
+        );
+    }
     for r in &rigid.timeseries[n + 1..] {
         // L is held exactly; the grid rows are Hermite interpolants whose weights sum to 1
         // only to rounding: 4 ulp
@@ -360,4 +371,25 @@ fn paper_example_peaks_kept_apart() {
     let after = e.max_tension_after_empty_n.unwrap();
     eprintln!("rigid {rigid_after} N, elastic {after} N, Δv = {dv} m/s, Δv√(EAρ) = {wave} N");
     assert!(after >= wave && after < 0.1 * rigid_after);
+}
+
+#[test]
+fn a_collapsing_end_element_fails_the_run() {
+    // Splits every 0.5 m leave an end element L_e < 0.5 m at the emptying, while the rebound
+    // lifts the cable by about the container's 5 m: L falls below 1e−3·L_e and the run fails
+    // with its reason, after the impact (the spring phase lasts π·ℓ/c ≈ 26 ms)
+    let mut sc = hanging(Some(900.0));
+    sc.platform_c.split_length_m = 0.5;
+    let r = run(&sc);
+    let s = &r.summary;
+    assert_eq!(s.status, "failed");
+    assert!(
+        s.reason
+            .starts_with("elastic end element collapsed at t = "),
+        "{}",
+        s.reason
+    );
+    let t_empty = s.container_empty_s.unwrap();
+    assert!(s.t_end_s > t_empty + 0.026, "{} vs {t_empty}", s.t_end_s);
+    assert!(s.links_c > 0);
 }
