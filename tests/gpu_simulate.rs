@@ -318,6 +318,10 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
 /// 5 m container empties at ≈ 1.0 s (tests/elastic_arrest.rs `hanging`, with a coarser output
 /// grid: both sides take their maxima on the same grid).
 fn hanging(ea: f64) -> Model {
+    Model::new(&hanging_scenario(ea)).expect("model")
+}
+
+fn hanging_scenario(ea: f64) -> Scenario {
     use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
     let mut sc = Scenario::paper_example();
     sc.cable.axial_stiffness_n = Some(ea);
@@ -336,7 +340,7 @@ fn hanging(ea: f64) -> Model {
     sc.simulation.t_end_s = 1.1;
     sc.simulation.output_interval_s = 1e-3;
     sc.simulation.snapshot_times_s.clear();
-    Model::new(&sc).expect("model")
+    sc
 }
 
 /// The elastic arrest (issue 11) in the kernel against the CPU, within `compare`'s
@@ -381,6 +385,34 @@ fn f64_kernel_matches_cpu_on_the_elastic_arrest() {
             g[0].summary.max_tension_after_empty_n
         );
     }
+}
+
+/// The collapse health check in the kernel (tests/elastic_arrest.rs
+/// `a_collapsing_end_element_fails_the_run`): splits every 0.5 m leave an end element
+/// L_e < 0.5 m at the emptying, the rebound lifts the cable by about the container's 5 m, and
+/// the run fails with the CPU's reason at the CPU's time (within `compare`'s tolerances).
+#[test]
+fn f64_kernel_fails_a_collapsing_end_element_as_the_cpu_does() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let mut sc = hanging_scenario(900.0);
+    sc.platform_c.split_length_m = 0.5;
+    // as in tests/elastic_arrest.rs: the collapse comes after 1.1 s
+    sc.simulation.t_end_s = 1.2;
+    let m = Model::new(&sc).expect("model");
+    let g = gpu(ctx, std::slice::from_ref(&m), 4096);
+    let c = cpu(&m);
+    let prefix = "elastic end element collapsed at t = ";
+    assert!(c.summary.reason.starts_with(prefix), "{}", c.summary.reason);
+    assert!(
+        g[0].summary.reason.starts_with(prefix),
+        "{}",
+        g[0].summary.reason
+    );
+    compare("collapsing end element", &m, &c, &g[0]);
 }
 
 /// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N.
