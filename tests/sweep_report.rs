@@ -623,3 +623,36 @@ fn merged_shards_give_the_links_of_one_run() {
         assert_eq!(read(&all.join(f)), read(&whole.join(f)), "{f}");
     }
 }
+
+/// With `cable.axial_stiffness_n` in the sweep (as the shipped reliability study sets it), the
+/// report does not call the after-emptying peaks an artefact: it names the EA and the elastic
+/// arrest instead. Fails if the EA is not found among the parameters (sets_peaks would be true).
+#[test]
+fn with_ea_the_report_calls_the_arrest_elastic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let params = format!(
+        "{PARAMS}\n[[parameter]]\npath = \"cable.axial_stiffness_n\"\ndistribution = \"fixed\"\nvalue = 900.0\n"
+    );
+    let s = spec(&sweep_text(
+        "name = \"report test, EA\"\nsamples = 40\nseed = 11\n[reliability]\nstrength_n = [5.0, 30.0]",
+        &params,
+    ));
+    run_into(&dir, &s);
+    let out = report_cli(&dir, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j = json(&dir);
+    assert_eq!(f(&j["axial_stiffness_n"]), 900.0);
+    assert_eq!(j["rigid_arrest"]["sets_peaks"], Value::Bool(false));
+    // the fake empties whenever container < 5 m, drawn uniform on [0, 10]: some of 40 do
+    assert!(j["rigid_arrest"]["emptied"].as_u64().unwrap() > 0);
+    let md = String::from_utf8(read(&dir.join("report.md"))).unwrap();
+    assert!(
+        md.contains("the arrest is elastic") && !md.contains("artefact of the rigid model"),
+        "{md}"
+    );
+}
