@@ -120,4 +120,6 @@ mkdir -p "$WORK/bin" && ln -s "$BIN" "$WORK/bin/cablesweep"
 "$BIN" sweep "$WORK/small.sweep.toml" --out "$WORK/whole" --backend cpu --quiet
 cmp "$WORK/merged/results.csv" "$WORK/whole/results.csv"
 cmp "$WORK/merged/results.parquet" "$WORK/whole/results.parquet"
+cmp "$WORK/merged/links.csv" "$WORK/whole/links.csv"
+cmp "$WORK/merged/links.parquet" "$WORK/whole/links.parquet"
 echo "slurm-smoke: ok: $SHARDS array tasks merged = the unsharded run, byte for byte ($(($(date +%s) - T0)) s)"

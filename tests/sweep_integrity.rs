@@ -218,6 +218,12 @@ fn corrupted_kept_rows_are_recomputed_and_the_table_is_byte_identical() {
         read(&dir.join("results.parquet")) == read(&clean.join("results.parquet")),
         "results.parquet differs"
     );
+    // The rows kept beyond the first recomputed one keep their per-link records, in order
+    // (the fake records one link per deployment, so a lost or misplaced one shows).
+    assert!(
+        read(&dir.join("links.csv")) == read(&clean.join("links.csv")),
+        "links.csv differs"
+    );
     let m = Manifest::read(&dir).unwrap();
     let c = Manifest::read(&clean).unwrap();
     assert_eq!(

@@ -66,7 +66,24 @@ impl LinksLog {
     /// file when `done` is 0, else the existing one cut after the links of those rows (a
     /// chunk whose results rows were lost to a kill is dropped; a torn last line too).
     pub fn open(dir: &Path, shard: Shard, done: u64) -> Result<LinksLog, SweepError> {
+        Ok(Self::open_keeping(dir, shard, done, &[])?.0)
+    }
+
+    /// [`LinksLog::open`], also returning the links (CSV lines) that the existing file holds
+    /// for `later` samples beyond the first `done`: rows a resume keeps after a recomputed one,
+    /// whose links are written again, in sample order, with [`LinksLog::push_lines`].
+    pub fn open_keeping(
+        dir: &Path,
+        shard: Shard,
+        done: u64,
+        later: &[u64],
+    ) -> Result<(LinksLog, BTreeMap<u64, String>), SweepError> {
         let path = dir.join(LINKS_CSV);
+        let saved = if later.is_empty() || !path.exists() {
+            BTreeMap::new()
+        } else {
+            lines_of(&path, later)?
+        };
         let keep = if done > 0 && path.exists() {
             kept_length(&path, shard, done)?
         } else {
@@ -91,11 +108,17 @@ impl LinksLog {
         };
         file.seek(std::io::SeekFrom::End(0))
             .map_err(io_err(&path))?;
-        Ok(LinksLog {
+        let log = LinksLog {
             path,
             file,
             buf: String::new(),
-        })
+        };
+        Ok((log, saved))
+    }
+
+    /// Queues links lines saved by [`LinksLog::open_keeping`] (a kept row's).
+    pub fn push_lines(&mut self, lines: &str) {
+        self.buf.push_str(lines);
     }
 
     /// Queues the links of rows about to be written (in sample order).
@@ -118,6 +141,32 @@ impl LinksLog {
         }
         Ok(())
     }
+}
+
+/// The complete lines of `links.csv` (our header) whose sample is one of `samples`, by sample.
+fn lines_of(path: &Path, samples: &[u64]) -> Result<BTreeMap<u64, String>, SweepError> {
+    let wanted: std::collections::BTreeSet<u64> = samples.iter().copied().collect();
+    let f = std::fs::File::open(path).map_err(io_err(path))?;
+    let mut r = BufReader::new(f);
+    let mut lineb = String::new();
+    let mut out: BTreeMap<u64, String> = BTreeMap::new();
+    r.read_line(&mut lineb).map_err(io_err(path))?;
+    if lineb != header() {
+        return Ok(out);
+    }
+    loop {
+        lineb.clear();
+        let n = r.read_line(&mut lineb).map_err(io_err(path))?;
+        if n == 0 || !lineb.ends_with('\n') {
+            break;
+        }
+        if let Some(s) = lineb.split(',').next().and_then(|s| s.parse::<u64>().ok()) {
+            if wanted.contains(&s) {
+                out.entry(s).or_default().push_str(&lineb);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The byte length of `links.csv` holding exactly the links of the first `done` samples of

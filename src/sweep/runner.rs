@@ -400,7 +400,7 @@ pub fn run_sweep(
     }
 
     let sampler = Sampler::new(spec);
-    let mut kept = match previous {
+    let kept = match previous {
         Some(_) => read_kept(
             &csv_path,
             &columns,
@@ -411,16 +411,6 @@ pub fn run_sweep(
         )?,
         None => Kept::default(),
     };
-    // `links.csv` holds the per-link records in sample order, cut back to the kept prefix: rows
-    // checked good beyond a bad one are recomputed too, so that their links are rewritten in
-    // order (a corrupted row is rare; the results stay byte-identical either way).
-    if !kept.tail.is_empty() {
-        kept.notes.push(format!(
-            "{} checked rows after the first bad one: recomputed, so that links.csv stays in sample order",
-            kept.tail.len()
-        ));
-        kept.tail.clear();
-    }
     for (i, note) in kept.notes.iter().enumerate() {
         if i == 10 {
             eprintln!("note: … and {} more rows recomputed", kept.notes.len() - 10);
@@ -458,7 +448,11 @@ pub fn run_sweep(
         f.write_all(header.as_bytes()).map_err(io_err(&csv_path))?;
         f
     };
-    let mut links = super::links::LinksLog::open(dir, shard, kept.prefix as u64)?;
+    // links.csv is cut back to the kept prefix; the links of the rows kept beyond it (after a
+    // recomputed one) are read first and written again in sample order with their rows.
+    let later: Vec<u64> = kept.tail.keys().map(|&p| shard.index(p as u64)).collect();
+    let (mut links, mut kept_links) =
+        super::links::LinksLog::open_keeping(dir, shard, kept.prefix as u64, &later)?;
 
     // Positions still to compute: after the kept prefix, less the checked rows kept beyond it.
     let todo: Vec<usize> = (kept.prefix..expected as usize)
@@ -501,6 +495,9 @@ pub fn run_sweep(
                 let mut buf = String::new();
                 while next_pos < expected as usize {
                     if let Some((line, status)) = tail.remove(&next_pos) {
+                        if let Some(l) = kept_links.remove(&shard.index(next_pos as u64)) {
+                            links.push_lines(&l);
+                        }
                         counts.add(&status);
                         buf.push_str(&line);
                     } else if let Some(r) = pending.remove(&next_t) {
