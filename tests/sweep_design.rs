@@ -533,3 +533,32 @@ fn whole_links_step_past_a_violating_window() {
     // The scan never landed on the notch: the feasible set looks like an interval.
     assert_eq!(r.feasible_interval, Some(true));
 }
+
+/// `design --shard auto` takes its shard from the Slurm / Kubernetes variables as `sweep` does
+/// (the old code parsed "auto" as K/N and refused it). Without those variables it is a usage
+/// error naming `--shard` and the variables, before any run (nothing written).
+#[test]
+fn design_shard_auto_reads_the_scheduler_variables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d");
+    let o = Command::new(env!("CARGO_BIN_EXE_cablesweep"))
+        .args([
+            "design",
+            "scenarios/container-vs-tension.sweep.toml",
+            "--shard",
+            "auto",
+            "--out",
+        ])
+        .arg(&out)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("JOB_COMPLETION_INDEX")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--shard") && err.contains("SLURM_ARRAY_TASK_ID"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

@@ -149,19 +149,25 @@ pub fn load_spec(path: &std::path::Path, samples: Option<u64>) -> Result<SweepSp
     }
 }
 
-/// `cablesweep sweep`.
-pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
-    let shard = match args.shard.as_deref() {
+/// `--shard K/N` or `--shard auto` (from the Slurm array or Kubernetes Indexed Job
+/// variables), for `sweep` and `design` alike.
+fn shard_arg(arg: Option<&str>, quiet: bool) -> Result<Shard, SweepError> {
+    Ok(match arg {
         None => Shard::WHOLE,
         Some("auto") => {
             let (shard, from) = Shard::from_env(|v| std::env::var(v).ok())?;
-            if !args.engine.quiet {
+            if !quiet {
                 eprintln!("shard: auto → {}/{} ({from})", shard.k, shard.n);
             }
             shard
         }
         Some(s) => s.parse()?,
-    };
+    })
+}
+
+/// `cablesweep sweep`.
+pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
+    let shard = shard_arg(args.shard.as_deref(), args.engine.quiet)?;
     let spec = load_spec(&args.sweep, args.engine.samples)?;
     let backend = make_backend(&args.engine, &spec)?;
     let options = SweepOptions {
@@ -221,10 +227,7 @@ pub fn report(args: &ReportArgs) -> Result<(), SweepError> {
 /// `cablesweep design`.
 pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     let spec = load_spec(&args.sweep, args.engine.samples)?;
-    let shard = match &args.shard {
-        None => Shard::WHOLE,
-        Some(s) => s.parse()?,
-    };
+    let shard = shard_arg(args.shard.as_deref(), args.engine.quiet)?;
     let options = super::design::DesignOptions {
         out: args.out.clone(),
         limit_n: args.limit_n,

@@ -5,7 +5,7 @@
 use super::links::read_links;
 use super::reliability::{failure_probability, link_risk, mean_probability, quantile_sorted};
 use super::results::{fmt_value, Manifest, WEIBULL_RISK_COLUMN};
-use super::spec::{lookup, Design, SweepSpec, WeibullStrength};
+use super::spec::{lookup, Design, Distribution, Mode, ParamKind, SweepSpec, WeibullStrength};
 use super::stats::{clopper_pearson, wilson};
 use super::SweepError;
 use serde::Serialize;
@@ -286,17 +286,24 @@ fn parse_f64(s: Option<&str>) -> Option<f64> {
         .filter(|v| v.is_finite())
 }
 
-/// The EA the sweep gives its deployments.
+/// The EA the sweep gives its deployments: its value (from the base scenario, or a parameter
+/// fixed to it, as the shipped reliability study does), "swept" when a parameter varies it,
+/// null when absent (the rigid arrest).
 fn axial_stiffness(spec: &SweepSpec) -> serde_json::Value {
-    if spec.parameters.iter().any(|p| p.path == EA_PATH) {
-        return "swept".into();
+    let value = |v: &toml::Value| -> serde_json::Value {
+        match v {
+            toml::Value::Float(x) => (*x).into(),
+            toml::Value::Integer(i) => (*i).into(),
+            other => other.to_string().into(),
+        }
+    };
+    if let Some(p) = spec.parameters.iter().find(|p| p.path == EA_PATH) {
+        return match (&p.kind, p.mode) {
+            (ParamKind::Dist(Distribution::Fixed(v)), Mode::Set) => value(v),
+            _ => "swept".into(),
+        };
     }
-    match lookup(&spec.base_tree, EA_PATH) {
-        Some(toml::Value::Float(x)) => (*x).into(),
-        Some(toml::Value::Integer(i)) => (*i).into(),
-        Some(other) => other.to_string().into(),
-        None => serde_json::Value::Null,
-    }
+    lookup(&spec.base_tree, EA_PATH).map_or(serde_json::Value::Null, value)
 }
 
 /// Computes the report of a sweep directory under `options`.
