@@ -656,3 +656,34 @@ fn with_ea_the_report_calls_the_arrest_elastic() {
         "{md}"
     );
 }
+
+/// Old code: `report` on a directory whose ok row had a metric that does not parse exited 0
+/// and silently left the row out of every figure. Now it refuses, naming the row and column,
+/// and writes no report.
+#[test]
+fn a_damaged_ok_row_is_refused_not_dropped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    run_into(&dir, &mc_sweep(10));
+    let csv = dir.join("results.csv");
+    let text = String::from_utf8(read(&csv)).unwrap();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = head.iter().position(|h| *h == "max_tension_n").unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[3].split(',').map(String::from).collect();
+    assert_eq!(
+        cells[head.iter().position(|h| *h == "status").unwrap()],
+        "ok"
+    );
+    cells[col] = "4.5x".into();
+    lines[3] = cells.join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let out = report_cli(&dir, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("row 3") && err.contains("max_tension_n") && err.contains("4.5x"),
+        "{err}"
+    );
+    assert!(!dir.join("report.md").exists() && !dir.join("report.json").exists());
+}

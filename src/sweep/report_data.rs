@@ -286,6 +286,27 @@ fn parse_f64(s: Option<&str>) -> Option<f64> {
         .filter(|v| v.is_finite())
 }
 
+/// A numeric cell of an ok row: empty (absent: e.g. the after-emptying peak of a run that
+/// never empties) or a number; anything else is a damaged row, which the report refuses
+/// rather than silently dropping (`sweep --resume` recomputes such a row).
+fn checked_cell(
+    rec: &csv::StringRecord,
+    i: usize,
+    names: &csv::StringRecord,
+    csv_path: &Path,
+    row: u64,
+) -> Result<(), SweepError> {
+    match rec.get(i) {
+        None | Some("") => Ok(()),
+        Some(s) if s.parse::<f64>().is_ok() => Ok(()),
+        Some(s) => Err(SweepError::other(format!(
+            "{}: row {row} (an ok row), column `{}`: `{s}` is not a number: the results are damaged; `cablesweep sweep … --resume` recomputes such rows",
+            csv_path.display(),
+            names.get(i).unwrap_or("?")
+        ))),
+    }
+}
+
 /// The EA the sweep gives its deployments: its value (from the base scenario, or a parameter
 /// fixed to it, as the shipped reliability study does), "swept" when a parameter varies it,
 /// null when absent (the rigid arrest).
@@ -412,6 +433,9 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
                     csv_path.display()
                 ))
             })?;
+        for &i in i_metrics.iter().chain(i_risk.iter()) {
+            checked_cell(&rec, i, &head, &csv_path, n_rows)?;
+        }
         rows.push(Row {
             sample,
             emptied: i_emptied
