@@ -58,7 +58,7 @@ impl Backend for Sleeper {
         std::thread::sleep(std::time::Duration::from_millis(10) * s.len() as u32);
         s.iter()
             .map(|_| {
-                let mut r = DeploymentResult::failed("");
+                let mut r = DeploymentResult::failed(cablesweep::failure::FailKind::Unknown, "");
                 r.summary.status = "ok".into();
                 r
             })

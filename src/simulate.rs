@@ -116,7 +116,7 @@ struct Sim<'m> {
     stage_cap: f64,
 }
 
-type Failure = String;
+use crate::failure::{FailKind, Failure};
 
 impl<'m> Sim<'m> {
     fn new(model: &'m Model, options: &RunOptions) -> Self {
@@ -166,7 +166,13 @@ impl<'m> Sim<'m> {
             y,
             dy,
         )
-        .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))
+        .map_err(|s| {
+            Failure::new(
+                FailKind::Singular,
+                t,
+                format!("singular configuration at t = {t:.9} s: {}", s.0),
+            )
+        })
     }
 
     /// A Merson step from (t, y, f0) of size h into (y1, err), projected onto the rods; the
@@ -184,8 +190,13 @@ impl<'m> Sim<'m> {
         let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
             eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|_| ())
         };
-        merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages)
-            .map_err(|s| format!("singular configuration near t = {t:.9} s: {}", s.0))?;
+        merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(|s| {
+            Failure::new(
+                FailKind::Singular,
+                t,
+                format!("singular configuration near t = {t:.9} s: {}", s.0),
+            )
+        })?;
         Ok(State::project_links(y1, self.state.n_links()))
     }
 
@@ -293,9 +304,13 @@ impl<'m> Sim<'m> {
             }
         }
         if tb - ta > tol {
-            return Err(format!(
-                "event {} not located to {tol:e} s within [{ta:.12}, {tb:.12}] s",
-                kind.name()
+            return Err(Failure::new(
+                FailKind::EventLocation,
+                ta,
+                format!(
+                    "event {} not located to {tol:e} s within [{ta:.12}, {tb:.12}] s",
+                    kind.name()
+                ),
             ));
         }
         Ok(tb)
@@ -316,7 +331,13 @@ impl<'m> Sim<'m> {
         }
         // payout decision at t = 0
         if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws, false)
-            .map_err(|s| format!("singular configuration at t = 0: {}", s.0))?
+            .map_err(|s| {
+                Failure::new(
+                    FailKind::Singular,
+                    0.0,
+                    format!("singular configuration at t = 0: {}", s.0),
+                )
+            })?
         {
             self.payout_start = Some(0.0);
             self.rec
@@ -335,9 +356,13 @@ impl<'m> Sim<'m> {
         let mut f1 = vec![];
         while t < t_end {
             if self.steps + self.rejected >= sim.max_steps {
-                return Err(format!(
-                    "step limit simulation.max_steps = {} reached",
-                    sim.max_steps
+                return Err(Failure::new(
+                    FailKind::StepLimit,
+                    t,
+                    format!(
+                        "step limit simulation.max_steps = {} reached",
+                        sim.max_steps
+                    ),
                 ));
             }
             let y = self.state.y.clone();
@@ -375,7 +400,11 @@ impl<'m> Sim<'m> {
                     h_try * step_factor(en)
                 };
                 if h < sim.min_step_s {
-                    return Err(format!("step size underflow at t = {t:.9} s (h = {h:e} s)"));
+                    return Err(Failure::new(
+                        FailKind::StepUnderflow,
+                        t,
+                        format!("step size underflow at t = {t:.9} s (h = {h:e} s)"),
+                    ));
                 }
                 continue;
             }
@@ -422,8 +451,12 @@ impl<'m> Sim<'m> {
             self.max_rod_drift = self.max_rod_drift.max(drift);
             let rod_limit = ROD_DRIFT_LIMIT.max(sim.rtol);
             if drift > rod_limit {
-                return Err(format!(
-                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
+                return Err(Failure::new(
+                    FailKind::RodDrift,
+                    t1,
+                    format!(
+                        "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
+                    ),
                 ));
             }
             t = t1;
@@ -475,15 +508,20 @@ impl<'m> Sim<'m> {
     fn health(&mut self, e: &Evaluation) -> Result<(), Failure> {
         let model = self.model;
         if self.state.y.iter().any(|v| !v.is_finite()) {
-            return Err(format!("non-finite state at t = {:.9} s", self.state.t));
+            return Err(Failure::new(
+                FailKind::NonFinite,
+                self.state.t,
+                format!("non-finite state at t = {:.9} s", self.state.t),
+            ));
         }
         if self.state.c_mode == CMode::Elastic
             && self.state.y[0] < 1e-3 * self.state.elastic_rest_length_m
         {
             // slackened by more than its own length: points pass through Ĉ
-            return Err(format!(
-                "elastic end element collapsed at t = {:.9} s",
-                self.state.t
+            return Err(Failure::new(
+                FailKind::ElasticCollapse,
+                self.state.t,
+                format!("elastic end element collapsed at t = {:.9} s", self.state.t),
             ));
         }
         if e.release_speed < 0.0 {
@@ -493,9 +531,13 @@ impl<'m> Sim<'m> {
             self.max_tip_drift = self.max_tip_drift.max(e.tip_drift);
             self.state.tip_hint = e.tip_param;
             if e.tip_drift > model.sim.max_tip_drift_m {
-                return Err(format!(
-                    "health check: the tip left TP by {:.3e} m at t = {:.9} s (limit simulation.max_tip_drift_m = {:e})",
-                    e.tip_drift, self.state.t, model.sim.max_tip_drift_m
+                return Err(Failure::new(
+                    FailKind::TipDrift,
+                    self.state.t,
+                    format!(
+                        "health check: the tip left TP by {:.3e} m at t = {:.9} s (limit simulation.max_tip_drift_m = {:e})",
+                        e.tip_drift, self.state.t, model.sim.max_tip_drift_m
+                    ),
                 ));
             }
         }
@@ -517,10 +559,16 @@ impl<'m> Sim<'m> {
         };
         self.record_now(&format!("before:{label}"))?;
         let fail = |e: EventError| match e {
-            EventError::Capacity(c) => {
-                format!("link capacity exceeded at t = {t:.9} s (simulation.max_links = {c})")
-            }
-            EventError::Singular(s) => format!("singular configuration at t = {t:.9} s: {s}"),
+            EventError::Capacity(c) => Failure::new(
+                FailKind::LinkCapacity,
+                t,
+                format!("link capacity exceeded at t = {t:.9} s (simulation.max_links = {c})"),
+            ),
+            EventError::Singular(s) => Failure::new(
+                FailKind::Singular,
+                t,
+                format!("singular configuration at t = {t:.9} s: {s}"),
+            ),
         };
         for name in time_events {
             match *name {
@@ -569,9 +617,13 @@ impl<'m> Sim<'m> {
             }
         }
         let crossing = due.contains(&EventKind::PayoutStart);
-        match decide_payout(model, &mut self.state, &mut self.ws, crossing)
-            .map_err(|s| format!("singular configuration at t = {t:.9} s: {}", s.0))?
-        {
+        match decide_payout(model, &mut self.state, &mut self.ws, crossing).map_err(|s| {
+            Failure::new(
+                FailKind::Singular,
+                t,
+                format!("singular configuration at t = {t:.9} s: {}", s.0),
+            )
+        })? {
             PayoutChange::Started => {
                 self.payout_start.get_or_insert(t);
                 self.rec
@@ -603,9 +655,11 @@ impl<'m> Sim<'m> {
             Ok(()) => {
                 s.status = "ok".into();
             }
-            Err(reason) => {
+            Err(f) => {
                 s.status = "failed".into();
-                s.reason = reason;
+                s.fail_kind = f.kind.name().into();
+                s.fail_t_s = f.t_s;
+                s.reason = f.message;
             }
         }
         let st = &self.state;

@@ -549,6 +549,15 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
     eprintln!("cpu: {} / gpu: {}", cpu_failed.reason, failed.reason);
     assert_eq!(cpu_failed.links_p, failed.links_p);
     assert!((cpu_failed.t_end_s - failed.t_end_s).abs() <= 100.0 * models[1].sim.event_time_tol_s);
+    // The typed failure, the same on both backends: kind and time (within the event tolerance
+    // the event times agree to, as t_end above).
+    assert_eq!(failed.fail_kind, "link_capacity");
+    assert_eq!(cpu_failed.fail_kind, "link_capacity");
+    let (ft_c, ft_g) = (cpu_failed.fail_t_s.unwrap(), failed.fail_t_s.unwrap());
+    assert!(
+        (ft_c - ft_g).abs() <= 100.0 * models[1].sim.event_time_tol_s,
+        "{ft_c} / {ft_g}"
+    );
     for i in [0, 2] {
         assert_eq!(together[i].summary.status, "ok");
         let alone = gpu(ctx, &models[i..i + 1], 1000);

@@ -99,3 +99,65 @@ fn cli_shards_merge_and_report() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+/// Failures group by a stable kind, with the time in its own column. Old code: the reason
+/// embedded the time (`link capacity exceeded at t = 0.2 s …`), so the report's "failures by
+/// reason" had one line per failed deployment and no column held the kind or the time.
+/// Three deployments overflow `simulation.max_links = 3` at different times (P̄'s speed
+/// scaled by 0.9 / 1.0 / 1.1 moves the second release from P), three others do not.
+#[test]
+fn failures_have_a_stable_kind_and_their_own_time_column() {
+    let bin = env!("CARGO_BIN_EXE_cablesweep");
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = tmp.path().join("fail.sweep.toml");
+    let text = format!(
+        "design = \"grid\"\n[base]\ninline = '''\n{}\n'''\n[[parameter]]\npath = \"simulation.max_links\"\ngrid = [3, 2048]\n[[parameter]]\npath = \"platform_p.release_rate_mps.value.1\"\ngrid = [0.9, 1.0, 1.1]\nmode = \"scale\"\n",
+        short_base()
+    );
+    std::fs::write(&sweep, text).unwrap();
+    let out_dir = tmp.path().join("out");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let (s, o) = (sweep.to_str().unwrap(), out_dir.to_str().unwrap());
+    run(&["sweep", s, "--out", o, "--backend", "cpu", "--quiet"]);
+    let mut reader = csv::Reader::from_path(out_dir.join("results.csv")).unwrap();
+    let head = reader.headers().unwrap().clone();
+    let col = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let (i_status, i_kind, i_t, i_reason) = (
+        col("status"),
+        col("fail_kind"),
+        col("fail_t_s"),
+        col("reason"),
+    );
+    let mut times = Vec::new();
+    for rec in reader.records() {
+        let rec = rec.unwrap();
+        if rec[i_status] == *"ok" {
+            assert_eq!(&rec[i_kind], "");
+            assert_eq!(&rec[i_t], "");
+            continue;
+        }
+        assert_eq!(&rec[i_kind], "link_capacity", "{}", &rec[i_reason]);
+        let t: f64 = rec[i_t].parse().unwrap();
+        // the message still says when, to the 1e-9 s it prints
+        assert!(
+            rec[i_reason].contains(&format!("at t = {t:.9} s")),
+            "{}",
+            &rec[i_reason]
+        );
+        times.push(t);
+    }
+    assert_eq!(times.len(), 3, "three deployments overflow");
+    times.sort_by(f64::total_cmp);
+    // distinct times (P̄'s speed differs by 10 %): the old per-message grouping gave 3 lines
+    assert!(times.windows(2).all(|w| w[1] - w[0] > 1e-3), "{times:?}");
+    run(&["report", o]);
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(md.contains("| link_capacity | 3 |"), "{md}");
+}

@@ -9,8 +9,13 @@ use serde::Serialize;
 pub struct Summary {
     /// "ok" or "failed".
     pub status: String,
-    /// Why the run failed ("" when ok).
+    /// Why the run failed ("" when ok): the full message.
     pub reason: String,
+    /// The failure's stable kind (`crate::failure::FailKind::name`: `link_capacity`,
+    /// `step_underflow`, …; "" when ok), by which sweeps group failures.
+    pub fail_kind: String,
+    /// When it failed, s (None when ok).
+    pub fail_t_s: Option<f64>,
     pub t_end_s: f64,
     pub payout_start_s: Option<f64>,
     pub container_empty_s: Option<f64>,

@@ -2,6 +2,7 @@
 //! runner spreads batches over a rayon pool); the GPU backend (`super::gpu_backend`) takes
 //! large batches on one worker; tests use cheap fakes where the physics is irrelevant.
 
+use crate::failure::FailKind;
 use crate::output::{LinkRecord, Summary};
 use crate::scenario::{Scenario, SolverChoice};
 use crate::{Model, RunOptions};
@@ -17,10 +18,11 @@ pub struct DeploymentResult {
 
 impl DeploymentResult {
     /// A failed deployment (nothing simulated).
-    pub fn failed(reason: impl Into<String>) -> Self {
+    pub fn failed(kind: FailKind, reason: impl Into<String>) -> Self {
         DeploymentResult {
             summary: Summary {
                 status: "failed".into(),
+                fail_kind: kind.name().into(),
                 reason: reason.into(),
                 ..Summary::default()
             },
@@ -95,8 +97,13 @@ pub fn run_one_cpu(scenario: &Scenario, solver: Option<SolverChoice>) -> Deploym
             summary: run.summary,
             links: run.links,
         },
-        Ok(Err(e)) => DeploymentResult::failed(format!("invalid model: {e}")),
-        Err(p) => DeploymentResult::failed(format!("panic: {}", panic_message(p.as_ref()))),
+        Ok(Err(e)) => {
+            DeploymentResult::failed(FailKind::InvalidModel, format!("invalid model: {e}"))
+        }
+        Err(p) => DeploymentResult::failed(
+            FailKind::Panic,
+            format!("panic: {}", panic_message(p.as_ref())),
+        ),
     }
 }
 

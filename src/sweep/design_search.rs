@@ -148,7 +148,10 @@ fn run_all(backend: &dyn Backend, base: &Scenario, containers: &[f64]) -> Vec<De
     let run = |chunk: &&[Scenario]| {
         let mut r = backend.run_batch(chunk);
         r.resize_with(chunk.len(), || {
-            DeploymentResult::failed("backend returned too few results")
+            DeploymentResult::failed(
+                crate::failure::FailKind::Backend,
+                "backend returned too few results",
+            )
         });
         r
     };

@@ -11,6 +11,7 @@ use super::backend::{panic_message, Backend, DeploymentResult};
 use crate::backend::choice::precision_name;
 use crate::backend::gpu::simulate::{same_settings, simulate_batch, GpuRun, GpuSimOptions};
 use crate::backend::gpu::{GpuContext, GpuError, Precision};
+use crate::failure::FailKind;
 use crate::model::Model;
 use crate::scenario::{Scenario, SolverChoice};
 
@@ -81,7 +82,7 @@ impl GpuBackend {
                 summary: run.summary,
                 links: run.links,
             },
-            Err(reason) => DeploymentResult::failed(reason),
+            Err(reason) => DeploymentResult::failed(FailKind::Backend, reason),
         };
         match self.call(models) {
             Ok(runs) => runs.into_iter().map(|r| one(Ok(r))).collect(),
@@ -127,13 +128,16 @@ impl Backend for GpuBackend {
                     models.push((i, m));
                 }
                 Ok(Err(e)) => {
-                    results[i] = Some(DeploymentResult::failed(format!("invalid model: {e}")))
+                    results[i] = Some(DeploymentResult::failed(
+                        FailKind::InvalidModel,
+                        format!("invalid model: {e}"),
+                    ))
                 }
                 Err(p) => {
-                    results[i] = Some(DeploymentResult::failed(format!(
-                        "panic: {}",
-                        panic_message(p.as_ref())
-                    )))
+                    results[i] = Some(DeploymentResult::failed(
+                        FailKind::Panic,
+                        format!("panic: {}", panic_message(p.as_ref())),
+                    ))
                 }
             }
         }
@@ -156,7 +160,11 @@ impl Backend for GpuBackend {
         }
         results
             .into_iter()
-            .map(|r| r.unwrap_or_else(|| DeploymentResult::failed("GPU backend: no result")))
+            .map(|r| {
+                r.unwrap_or_else(|| {
+                    DeploymentResult::failed(FailKind::Backend, "GPU backend: no result")
+                })
+            })
             .collect()
     }
 }

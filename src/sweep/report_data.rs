@@ -363,6 +363,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         metric_order.push(metric.clone());
     }
     let i_metrics: Vec<usize> = metric_order.iter().map(|m| col(m).unwrap()).collect();
+    let i_fail_kind = col("fail_kind");
     let (i_sample, i_status, i_reason) = (
         need("sample", "results")?,
         need("status", "results")?,
@@ -420,7 +421,12 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         let status = rec.get(i_status).unwrap_or("").to_string();
         *by_status.entry(status.clone()).or_default() += 1;
         if status != "ok" {
-            let reason: String = rec.get(i_reason).unwrap_or("").chars().take(120).collect();
+            // failures group by their stable kind (the message holds the time, so it would
+            // make one group per failure); invalid rows, which have none, by their reason
+            let reason: String = match i_fail_kind.and_then(|i| rec.get(i)) {
+                Some(kind) if !kind.is_empty() => kind.to_string(),
+                _ => rec.get(i_reason).unwrap_or("").chars().take(120).collect(),
+            };
             *reasons.entry(reason).or_default() += 1;
             continue;
         }

@@ -61,7 +61,10 @@ pub fn markdown(r: &Report) -> String {
         let _ = writeln!(md, "| {st} | {c} |");
     }
     if !r.deployments.failure_reasons.is_empty() {
-        let _ = writeln!(md, "\n| failure reason | count |\n|---|---|");
+        let _ = writeln!(
+            md,
+            "\n| failure kind (or invalid row's reason) | count |\n|---|---|"
+        );
         for (why, c) in &r.deployments.failure_reasons {
             let _ = writeln!(md, "| {} | {c} |", why.replace('|', "\\|"));
         }

@@ -27,6 +27,7 @@ pub enum Cell {
     F64(f64),
     OptF64(Option<f64>),
     Bool(bool),
+    Str(String),
 }
 
 trait IntoCell {
@@ -35,6 +36,11 @@ trait IntoCell {
 impl IntoCell for f64 {
     fn cell(&self) -> Cell {
         Cell::F64(*self)
+    }
+}
+impl IntoCell for String {
+    fn cell(&self) -> Cell {
+        Cell::Str(self.replace(['\n', '\r'], " "))
     }
 }
 impl IntoCell for bool {
@@ -70,6 +76,8 @@ macro_rules! metrics {
 }
 
 metrics! {
+    fail_kind: Str,
+    fail_t_s: F64,
     max_tension_c_n: F64,
     container_empty_s: F64,
     payout_c_m: F64,
@@ -235,6 +243,7 @@ impl ResultRow {
                 Cell::F64(x) => fmt_f64(x),
                 Cell::OptF64(x) => x.map(fmt_f64).unwrap_or_default(),
                 Cell::Bool(b) => b.to_string(),
+                Cell::Str(s) => s,
             })),
             None => out.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len())),
         }

@@ -261,7 +261,10 @@ pub fn compute_rows(
             let result = match invalid {
                 Some(e) => Err(e),
                 None => Ok(results.next().unwrap_or_else(|| {
-                    DeploymentResult::failed("backend returned too few results")
+                    DeploymentResult::failed(
+                        crate::failure::FailKind::Backend,
+                        "backend returned too few results",
+                    )
                 })),
             };
             make_row(spec, sample.index, sample.seed, applied, result)

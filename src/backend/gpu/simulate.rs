@@ -822,6 +822,10 @@ fn run_chunk(
             s.status = "ok".into();
         } else {
             s.status = "failed".into();
+            s.fail_kind = crate::failure::FailKind::from_gpu_code(u(SU_REASON))
+                .name()
+                .into();
+            s.fail_t_s = Some(r(SR_FAIL_T));
             s.reason = failure_reason(
                 u(SU_REASON),
                 u(SU_FAIL_DETAIL),
