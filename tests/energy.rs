@@ -81,8 +81,11 @@ fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace)
 /// (The driver's `simulate` does not expose velocities, which energy needs.) The state is
 /// augmented by one last entry, W = ∫ P dt, the work of the forces from outside the cable,
 /// integrated by the same steps: P = T·v_tip (the tip's thrust T = ρv²n_t, tip on TP only)
-/// plus F·v_tip (the tip's constraint force) minus T_0 u_0·v_Ĉ (the platform's pull through
-/// the first rod; a massless rigid rod passes it on to P_0 unchanged as (v_0 − v_Ĉ)·u_0 = 0).
+/// minus T_0 u_0·v_Ĉ (the platform's pull through the first rod; a massless rigid rod passes
+/// it on to P_0 unchanged as (v_0 − v_Ĉ)·u_0 = 0). The tip's constraint force does no work
+/// in every mode used here, and is deliberately not taken from the engine (its F·v_tip would
+/// absorb a spurious tangential component): free, no force; fixed, v_tip = 0; on TP, which
+/// does not move, only forces normal to TP are ideal, and those are workless.
 fn integrate(
     model: &Model,
     solver: SolverChoice,
@@ -96,6 +99,10 @@ fn integrate(
     let mut ws_f = Workspace::default();
     let n = state.y.len();
     let on_track = model.tip == TipMode::Track;
+    assert!(
+        !matches!(model.tip, TipMode::Path(_)),
+        "a tip on a moving path does work: give it from the prescribed motion"
+    );
     let mut rhs = |tt: f64, yy: &[f64], dy: &mut [f64]| {
         let e = evaluate(model, &state, tt, &yy[..n], &mut dy[..n], &mut ws_f, solver)?;
         let v_tip = ws_f.vel[state.n_links() - 1];
@@ -106,7 +113,7 @@ fn integrate(
             0.0
         };
         let v_c = model.c_path.eval(tt).d1;
-        dy[n] = thrust + e.tip_force.dot(&v_tip) - e.tension_c * ws_f.u[0].dot(&v_c);
+        dy[n] = thrust - e.tension_c * ws_f.u[0].dot(&v_c);
         Ok::<(), cablesweep::dynamics::Singular>(())
     };
     let mut y = state.y.clone();
