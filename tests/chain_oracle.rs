@@ -315,11 +315,10 @@ fn three_pass_matches_oracle_for_small_turning_fixed_length() {
     eprintln!("three-pass (T_0 unknown) vs oracle: {count} chains with Θ ≤ 5, worst {worst:.2e} at Θ = {theta:.2}");
 }
 
-/// FAILS on the engine as committed (b3496b8): with a growing first link the three-pass's
-/// second guess is L̈'' = 1 m/s² (src/dynamics/three_pass.rs, `Base::Growing { .. } => 1.0`)
-/// while L̈ is of order T̄/m_0 ~ 10⁴ m/s² for this fibre, so the secant extrapolates ~10⁴ times
-/// its own interval and loses ~4 digits (errors up to 4e-9 at Θ ≈ 4). A physical scale for the
-/// guess, or one secant correction pass, brings it back to ~1e-13 (measured).
+/// Failed on b3496b8 (fixed in 62bb367): with a growing first link the second guess was
+/// L̈'' = 1 m/s² while L̈ is of order T̄/m_0 ~ 10⁴ m/s² for this fibre, so the secant
+/// extrapolated ~10⁴ times its own interval and lost ~4 digits (errors up to 4e-9 at Θ ≈ 4).
+/// The guesses are now on a physical scale (three_pass.rs), and this test asserts ≤ 1e-9.
 #[test]
 fn three_pass_matches_oracle_for_small_turning_growing() {
     let (worst, theta, count) = three_pass_small_turning(99, true);
@@ -344,12 +343,11 @@ fn arc_problem_n(rng: &mut ChaCha8Rng, n: usize, theta: f64, base: OBase, tip: u
 /// stable path ≤ 1e-9 everywhere, and the three-pass ≤ 1e-9 wherever Θ ≤ 5 (the brief's claim,
 /// and what the automatic choice relies on with theta_max = 5).
 ///
-/// FAILS on the engine as committed (b3496b8): at 172 links the three-pass misses 1e-9 for
-/// Θ ≤ 5 (free tip 6.5e-9 at Θ = 0.5, track 3.2e-9 at Θ = 1, growing 3.3e-8 at Θ = 5). Cause:
-/// the secant root τ* is extrapolated far outside the guess interval [0, 10·Σm] (tensions or
-/// L̈ ≫ the guess scale), so the rounding of D(τ'') − D(τ') is magnified by |τ*|/|τ''−τ'|.
-/// One correction pass τ** = τ* − D(τ*)(τ''−τ')/(D''−D') was measured to bring every Θ ≤ 5 cell
-/// to ≤ 3e-11.
+/// Failed on b3496b8 (fixed in 62bb367): at 172 links the three-pass missed 1e-9 for Θ ≤ 5
+/// (free tip 6.5e-9 at Θ = 0.5, track 3.2e-9 at Θ = 1, growing 3.3e-8 at Θ = 5): the secant
+/// root τ* was extrapolated far outside the guess interval [0, 10·Σm], magnifying the
+/// rounding of D(τ'') − D(τ') by |τ*|/|τ''−τ'|. Guesses on the answer's physical scale make
+/// the secant interpolate.
 #[test]
 fn three_pass_error_vs_turning_table() {
     let thetas = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0];
