@@ -123,7 +123,7 @@ fn resume_after_sigkill() {
     );
 }
 
-/// The same through the binary, on the real engine, once `cablesweep sweep` is wired.
+/// The same through the binary, on the real engine.
 #[test]
 fn resume_after_sigkill_bin() {
     let bin = env!("CARGO_BIN_EXE_cablesweep");
@@ -131,10 +131,12 @@ fn resume_after_sigkill_bin() {
         .args(["sweep", "--help"])
         .output()
         .unwrap();
-    if !String::from_utf8_lossy(&help.stdout).contains("--resume") {
-        eprintln!("skipped: `cablesweep sweep` is not wired into the binary yet");
-        return;
-    }
+    // `sweep` is wired: a help text without --resume is a regression, not a skip
+    assert!(
+        String::from_utf8_lossy(&help.stdout).contains("--resume"),
+        "`cablesweep sweep --help` lacks --resume: {}",
+        String::from_utf8_lossy(&help.stdout)
+    );
     let tmp = tempfile::tempdir().unwrap();
     let sweep = tmp.path().join("tiny.sweep.toml");
     std::fs::write(&sweep, tiny_real_sweep()).unwrap();

@@ -165,7 +165,7 @@ fn the_shipped_sweep_files_parse() {
     }
 }
 
-/// Through the binary (exit code 2), once `cablesweep sweep` is wired.
+/// Through the binary (exit code 2).
 #[test]
 fn bad_sweep_file_exits_with_code_2() {
     let bin = env!("CARGO_BIN_EXE_cablesweep");
@@ -173,10 +173,12 @@ fn bad_sweep_file_exits_with_code_2() {
         .args(["sweep", "--help"])
         .output()
         .unwrap();
-    if !String::from_utf8_lossy(&help.stdout).contains("--resume") {
-        eprintln!("skipped: `cablesweep sweep` is not wired into the binary yet");
-        return;
-    }
+    // `sweep` is wired: a help text without --resume is a regression, not a skip
+    assert!(
+        String::from_utf8_lossy(&help.stdout).contains("--resume"),
+        "`cablesweep sweep --help` lacks --resume: {}",
+        String::from_utf8_lossy(&help.stdout)
+    );
     let tmp = tempfile::tempdir().unwrap();
     let f = tmp.path().join("bad.sweep.toml");
     std::fs::write(&f, sweep_text("samples = -3", UNIFORM)).unwrap();
