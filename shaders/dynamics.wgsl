@@ -208,10 +208,13 @@ fn set_tri(d: u32, k: u32, e: u32, v: Real) {
 fn drag(d: u32, u: Vec3, len: Real, v: Vec3) -> Vec3 {
     let dep = deployments[d];
     let w = a3(dep.wind) - v;
-    let w_t = u * v3_dot(w, u);
+    // |w_t| = |w·u| since |u| = 1 (loads.rs: the same arithmetic, also when the integrated u
+    // has drifted off unit length)
+    let along = v3_dot(w, u);
+    let w_t = u * along;
     let w_n = w - w_t;
     let q = Real(0.5) * dep.air_density * dep.diameter * len;
-    return (w_n * (dep.drag_normal * v3_norm(w_n)) + w_t * (REAL_PI * dep.drag_tangential * v3_norm(w_t))) * q;
+    return (w_n * (dep.drag_normal * v3_norm(w_n)) + w_t * (REAL_PI * dep.drag_tangential * abs(along))) * q;
 }
 
 // add_bending() on the forces in the scratch buffer

@@ -197,6 +197,37 @@ fn cases() -> Vec<Case> {
             .replace("c=Paying", &format!("c=Elastic L_e/L={stretch}"));
         out.push(case);
     }
+    // Drag with |u| ≠ 1 (the integrated u drifts off unit length between projections): the
+    // law's |w_t| is |w·u| on both backends (loads.rs). The WGSL once used |(w·u)u|, equal
+    // only for |u| = 1: off by (|u| − 1) of the tangential drag, here ~1e−6 × 2 % of the
+    // derivative's scale ≈ 1e−8 ≫ the 1e−10 tolerance. Air as in the paper (ρ_air > 0), the
+    // wind along the first link so the tangential term is not negligible.
+    let free_holding: Vec<usize> = (0..out.len())
+        .filter(|&i| out[i].model.tip == TipMode::Free && out[i].state.c_mode == CMode::Holding)
+        .collect();
+    for i in free_holding {
+        let mut case = Case {
+            model: out[i].model.clone(),
+            state: out[i].state.clone(),
+            t: out[i].t,
+            y: out[i].y.clone(),
+            label: String::new(),
+        };
+        assert!(case.model.air_density > 0.0 && case.model.drag_tangential > 0.0);
+        let n = case.state.n_links();
+        let u0 = Vec3::new(case.y[Y_HEAD], case.y[Y_HEAD + 1], case.y[Y_HEAD + 2]);
+        case.model.wind = u0 * 30.0 + Vec3::new(0.0, 0.0, 5.0);
+        for k in 0..n {
+            let scale = 1.0 + 1e-6 * (k as f64 + 1.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let j = Y_HEAD + Y_PER_LINK * k;
+            for e in 0..3 {
+                case.y[j + e] *= scale;
+            }
+        }
+        case.state.y = case.y.clone();
+        case.label = format!("{} axial wind, |u| - 1 ~ 1e-6", out[i].label);
+        out.push(case);
+    }
     out
 }
 
