@@ -9,7 +9,7 @@
 //! the output grid on both sides, so they do not depend on where the steps fell.
 
 use cablesweep::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
-use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision};
+use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision, REQUIRE_GPU_ENV};
 use cablesweep::model::Model;
 use cablesweep::output::Run;
 use cablesweep::scenario::Scenario;
@@ -206,8 +206,15 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     (worst, worst_t)
 }
 
+/// True (skip) on an adapter without SHADER_F64, unless CABLESWEEP_REQUIRE_GPU=1 asks for the
+/// GPU tests to run: then a missing f64 is a failure, as a missing adapter is (gpu_or_skip).
 fn skip_without_f64(ctx: &GpuContext) -> bool {
     if !ctx.report.shader_f64 {
+        assert!(
+            std::env::var(REQUIRE_GPU_ENV).as_deref() != Ok("1"),
+            "{REQUIRE_GPU_ENV}=1 but the adapter has no SHADER_F64: {}",
+            ctx.report
+        );
         eprintln!("skipping: the adapter has no SHADER_F64");
         return true;
     }
@@ -493,19 +500,19 @@ fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
     }
 }
 
-/// Summaries without the wall time, for exact comparisons between GPU runs. KNOWN ISSUE
-/// (open): the evaluation counters (rhs_evals and the solver counts) can differ by a few
-/// between chunkings on lavapipe although every other field is bit-identical, so they are
-/// left out here.
+/// Summaries without the wall time, for exact comparisons between GPU runs, the evaluation
+/// counters (rhs_evals, three_pass_solves, stable_solves) included: the driver's sequence of
+/// evaluations does not depend on where a dispatch stops. (They were once left out: they
+/// differed by a few between chunkings on lavapipe when written, ea436f2, which predates
+/// 6e7dc2d, one invocation per workgroup on CPU adapters against llvmpipe's SIMD divergence,
+/// the likely cause (not re-measured at ea436f2). Now equal: 331/141/331 evaluations with 7
+/// and with 1000 steps per dispatch.)
 fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, &'static str)>) {
     let mut s = r.summary.clone();
     s.wall_s = 0.0;
     // NaN (not applicable) compares unequal to itself
     s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
     s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
-    s.rhs_evals = 0;
-    s.three_pass_solves = 0;
-    s.stable_solves = 0;
     (s, r.events.iter().map(|e| (e.t_s, e.kind)).collect())
 }
 
@@ -516,8 +523,7 @@ fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, &'static str)>) {
 fn failures_are_isolated_and_chunking_does_not_matter() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
-    if !ctx.report.shader_f64 {
-        eprintln!("skipping: the adapter has no SHADER_F64");
+    if skip_without_f64(ctx) {
         return;
     }
     let short = Variant {
