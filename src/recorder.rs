@@ -76,13 +76,18 @@ impl Recorder {
         }
     }
 
-    /// Sample times in (ta, tb] not yet recorded.
-    pub fn pending_samples(&self, tb: f64) -> Vec<(f64, bool)> {
+    /// How many sample times in (ta, tb] are not yet recorded: they are
+    /// [`Recorder::pending_sample`] 0 to this (no list is built per step).
+    pub fn pending_count(&self, tb: f64) -> usize {
         self.samples[self.next_sample..]
             .iter()
             .take_while(|s| s.0 <= tb)
-            .copied()
-            .collect()
+            .count()
+    }
+
+    /// The i-th pending sample: (time, whether a snapshot is taken).
+    pub fn pending_sample(&self, i: usize) -> (f64, bool) {
+        self.samples[self.next_sample + i]
     }
 
     pub fn mark_sampled(&mut self, n: usize) {
@@ -128,7 +133,7 @@ impl Recorder {
         // each platform's attachment (the links at the attachment are trivially close). After
         // disconnection from C the force-free rod Ĉ→P_0 is not cable.
         let near = model.sim.clearance_near_field_m;
-        let c = model.c_path.eval(t).pos;
+        let c = ws.memo.c_pos(model, t);
         let detached_c = state.c_mode == CMode::Disconnected;
         // segments k (from P_{k−1}, or Ĉ, to P_k) kept for C: past the near field of Ĉ
         let mut first = usize::from(detached_c);
@@ -186,10 +191,6 @@ impl Recorder {
             .copied()
             .filter(|x| x.is_finite())
             .fold(0.0_f64, f64::max);
-        let c = model.c_path.eval(t).pos;
-        let mut pts = Vec::with_capacity(n + 1);
-        pts.push(c);
-        pts.extend_from_slice(&ws.pos[..n]);
         if !self.record {
             return;
         }
@@ -213,7 +214,8 @@ impl Recorder {
         });
         if snapshot {
             let detached = state.c_mode == CMode::Disconnected;
-            for (k, p) in pts.iter().enumerate() {
+            let c = ws.memo.c_pos(model, t);
+            for (k, p) in std::iter::once(&c).chain(&ws.pos[..n]).enumerate() {
                 // after disconnection from C the rod Ĉ→P_0 is no cable: the cable starts at P_0
                 if detached && k == 0 {
                     continue;

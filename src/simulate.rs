@@ -100,6 +100,10 @@ struct Sim<'m> {
     counters: Counters,
     rec: Recorder,
     f0: Vec<f64>,
+    /// Scratch of the sample and event rows (a state and its derivative), kept between calls
+    /// so that recording allocates nothing per step.
+    scratch_y: Vec<f64>,
+    scratch_dy: Vec<f64>,
     e0: Evaluation,
     steps: u64,
     rejected: u64,
@@ -134,6 +138,8 @@ impl<'m> Sim<'m> {
         Sim {
             model,
             f0: vec![0.0; state.y.len()],
+            scratch_y: vec![],
+            scratch_dy: vec![],
             state,
             ws: Workspace::default(),
             stages: Stages::default(),
@@ -210,17 +216,32 @@ impl<'m> Sim<'m> {
         yb: &[f64],
         fb: &[f64],
     ) -> Result<(), Failure> {
-        let pending = self.rec.pending_samples(tb);
-        let mut y = vec![0.0; ya.len()];
-        let mut dy = vec![0.0; ya.len()];
-        for &(ts, snapshot) in &pending {
+        let pending = self.rec.pending_count(tb);
+        if pending == 0 {
+            return Ok(());
+        }
+        let (mut y, mut dy) = (
+            std::mem::take(&mut self.scratch_y),
+            std::mem::take(&mut self.scratch_dy),
+        );
+        y.resize(ya.len(), 0.0);
+        dy.resize(ya.len(), 0.0);
+        let mut result = Ok(());
+        for i in 0..pending {
+            let (ts, snapshot) = self.rec.pending_sample(i);
             if ts >= tb {
                 y.copy_from_slice(yb);
             } else {
                 hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
                 State::project_links(&mut y, self.state.n_links());
             }
-            let e = self.eval(ts, &y, &mut dy)?;
+            let e = match self.eval(ts, &y, &mut dy) {
+                Ok(e) => e,
+                Err(f) => {
+                    result = Err(f);
+                    break;
+                }
+            };
             self.rec.sample(
                 self.model,
                 &mut self.state,
@@ -232,26 +253,37 @@ impl<'m> Sim<'m> {
                 snapshot,
             );
         }
-        self.rec.mark_sampled(pending.len());
+        (self.scratch_y, self.scratch_dy) = (y, dy);
+        result?;
+        self.rec.mark_sampled(pending);
         Ok(())
     }
 
     /// Records the current state (an event's before/after row).
     fn record_now(&mut self, label: &str) -> Result<Evaluation, Failure> {
-        let (t, y) = (self.state.t, self.state.y.clone());
-        let mut dy = vec![0.0; y.len()];
-        let e = self.eval(t, &y, &mut dy)?;
-        self.rec.sample(
-            self.model,
-            &mut self.state,
-            t,
-            &y,
-            &e,
-            &self.ws,
-            label,
-            false,
+        let t = self.state.t;
+        let (mut y, mut dy) = (
+            std::mem::take(&mut self.scratch_y),
+            std::mem::take(&mut self.scratch_dy),
         );
-        Ok(e)
+        y.clear();
+        y.extend_from_slice(&self.state.y);
+        dy.resize(y.len(), 0.0);
+        let e = self.eval(t, &y, &mut dy);
+        if let Ok(e) = &e {
+            self.rec.sample(
+                self.model,
+                &mut self.state,
+                t,
+                &y,
+                e,
+                &self.ws,
+                label,
+                false,
+            );
+        }
+        (self.scratch_y, self.scratch_dy) = (y, dy);
+        e
     }
 
     /// Locates the zero of event `kind` in (t0, t1] to within the event tolerance: Illinois
@@ -344,13 +376,14 @@ impl<'m> Sim<'m> {
                 .event(0.0, "payout_start", &self.state, model.tension_limit);
         }
         let mut f0 = vec![0.0; self.state.y.len()];
-        let y = self.state.y.clone();
+        let mut y = self.state.y.clone();
         self.e0 = self.eval(0.0, &y, &mut f0)?;
+        let recorded = self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0);
         self.f0 = f0;
-        let f0 = self.f0.clone();
-        self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0)?;
+        recorded?;
         let mut h = sim.initial_step_s.min(sim.max_step_s);
         let mut t = 0.0;
+        // y: the step's start state, kept between steps (no state-sized allocation per step)
         let mut y1 = vec![];
         let mut err = vec![];
         let mut f1 = vec![];
@@ -365,7 +398,8 @@ impl<'m> Sim<'m> {
                     ),
                 ));
             }
-            let y = self.state.y.clone();
+            y.clear();
+            y.extend_from_slice(&self.state.y);
             let n = y.len();
             y1.resize(n, 0.0);
             err.resize(n, 0.0);
@@ -444,8 +478,11 @@ impl<'m> Sim<'m> {
             }
             // (maxima are taken on the output grid and at events, as issue 3 specifies, so that
             // they do not depend on where the accepted steps fell)
-            let f0 = self.f0.clone();
-            self.record_samples(t, &y, &f0, t1, &y1, &f1)?;
+            // f0 is lent out while the samples are recorded (they do not read it)
+            let f0 = std::mem::take(&mut self.f0);
+            let recorded = self.record_samples(t, &y, &f0, t1, &y1, &f1);
+            self.f0 = f0;
+            recorded?;
             // accept
             self.steps += 1;
             self.max_rod_drift = self.max_rod_drift.max(drift);

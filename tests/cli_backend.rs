@@ -1,5 +1,6 @@
 //! `cablesweep run --backend …/--precision …`: the GPU backend for a single run against the
-//! CPU, what `auto` chooses, and the choice's errors and notes.
+//! CPU, a run's default (the CPU, no GPU probed), what `auto` chooses, and the choice's
+//! errors and notes.
 //!
 //! The GPU tests skip without an adapter (`CABLESWEEP_REQUIRE_GPU=1` makes that a failure);
 //! on lavapipe they are slow, so the deployment is 0.15 s of the paper example.
@@ -115,6 +116,75 @@ fn auto_says_what_it_chose() {
     let o = run(&out, &["--quiet", "--check"]);
     assert_eq!(o.status.code(), Some(0));
     assert!(!stderr(&o).contains("backend:"), "{}", stderr(&o));
+}
+
+/// Without `--backend` a run computes on the CPU, says so, and never opens Vulkan: the loader,
+/// asked to log (`VK_LOADER_DEBUG=info`), prints its version when it is initialised, which
+/// `--backend auto` (the control) shows it does here whenever an adapter can be opened.
+#[test]
+fn a_run_does_not_probe_unless_asked() {
+    let _turn = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let probe = |args: &[&str]| {
+        Command::new(BIN)
+            .args(["run", "--check"])
+            .arg("--out")
+            .arg(&out)
+            .args(args)
+            .env("VK_LOADER_DEBUG", "info")
+            .output()
+            .unwrap()
+    };
+    const LOADER: &str = "Vulkan Loader";
+    let o = probe(&[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("backend: cpu (f64)"), "{err}");
+    assert!(
+        !err.contains(LOADER),
+        "the default run probed Vulkan: {err}"
+    );
+    assert!(!err.contains("auto →"), "{err}");
+    // --precision f64 is the CPU's own precision: no probe either
+    let err = stderr(&probe(&["--precision", "f64"]));
+    assert!(!err.contains(LOADER), "{err}");
+    assert!(err.contains("backend: cpu (f64)"), "{err}");
+    // --quiet: nothing on stderr
+    let o = probe(&["--quiet"]);
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    if gpu_or_skip().is_none() {
+        return;
+    }
+    // the control: asked (auto, or f32, a GPU-only option), the run opens Vulkan
+    for args in [&["--backend", "auto"][..], &["--precision", "f32"][..]] {
+        let o = probe(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.contains(LOADER), "{args:?} did not probe: {err}");
+        assert!(err.contains("backend: auto → "), "{args:?}: {err}");
+    }
+}
+
+/// `--precision f32` without `--backend` asks for the GPU: it probes as `auto` and, with no
+/// adapter, runs on the CPU with the note.
+#[test]
+fn f32_without_a_backend_probes_as_auto() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .args(["run", "--check", "--precision", "f32"])
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .env("WGPU_BACKEND", "gl")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("backend: auto → cpu (f64): no GPU adapter ("),
+        "{err}"
+    );
+    assert!(err.contains("--precision f32 is ignored"), "{err}");
 }
 
 /// No adapter (this build has only wgpu's Vulkan backend, so `WGPU_BACKEND=gl` finds none):

@@ -10,6 +10,12 @@
 //! without it is an error (with `--backend auto`: the CPU runs instead); `f32` on the CPU is
 //! [`ChoiceError::CpuRunsF64`], which `run` turns into a note and the sweeps into a usage error.
 //!
+//! A single `cablesweep run` without `--backend` does not probe ([`run_backend`]): opening
+//! Vulkan costs more CPU time and memory than the paper example itself (+35 ms, peak memory
+//! 12 → 82 MB, issue 10) and a real GPU gains nothing on one deployment, so it runs on the
+//! CPU unless a GPU is asked for (`--backend gpu|auto`, or `--precision f32`, which only the
+//! GPU computes). Sweeps and design keep `auto` as their default.
+//!
 //! [`decide`] is the pure part (from an adapter report or the reason there is none), unit
 //! tested below; [`choose`] opens the shared adapter when the decision needs it.
 
@@ -154,6 +160,20 @@ fn cpu(precision: PrecisionArg, message: Option<String>) -> Result<Decision, Cho
     })
 }
 
+/// The backend of a single `run`: the one given, else `auto` where a GPU-only option
+/// (`--precision f32`) asks for a GPU, else the CPU, with no adapter probed. Pure.
+pub fn run_backend(backend: Option<BackendArg>, precision: PrecisionArg) -> BackendArg {
+    match (backend, precision) {
+        (Some(b), _) => b,
+        (None, PrecisionArg::F32) => BackendArg::Auto,
+        (None, _) => BackendArg::Cpu,
+    }
+}
+
+/// The stderr line of a run on the CPU that [`decide`] had nothing to say about
+/// (`--backend cpu`, or a run's default): which backend ran, and how to get a GPU.
+pub const CPU_RUN_MESSAGE: &str = "backend: cpu (f64) (--backend auto or gpu to use a GPU)";
+
 /// Whether [`decide`] needs the adapter for `backend` (`cpu` never opens one).
 pub fn needs_adapter(backend: BackendArg) -> bool {
     backend != BackendArg::Cpu
@@ -247,6 +267,24 @@ mod tests {
 
     use BackendArg as B;
     use PrecisionArg as P;
+
+    #[test]
+    fn a_run_probes_only_when_a_gpu_is_asked_for() {
+        // no --backend: the CPU, no adapter opened (precision auto or f64: the CPU's own)
+        for p in [P::Auto, P::F64] {
+            assert_eq!(run_backend(None, p), B::Cpu);
+            assert!(!needs_adapter(run_backend(None, p)));
+        }
+        // f32 is computed only by the GPU kernel: asking for it probes, as `auto`
+        assert_eq!(run_backend(None, P::F32), B::Auto);
+        assert!(needs_adapter(run_backend(None, P::F32)));
+        // an explicit --backend is kept, whatever the precision
+        for b in [B::Auto, B::Cpu, B::Gpu] {
+            for p in [P::Auto, P::F32, P::F64] {
+                assert_eq!(run_backend(Some(b), p), b);
+            }
+        }
+    }
 
     #[test]
     fn cpu_never_needs_an_adapter() {

@@ -11,7 +11,7 @@
 //! written); 3 the run failed numerically (its outputs are written, with status "failed" and
 //! the reason in `summary.json`).
 
-use crate::backend::choice::{choose, ChoiceError, Chosen};
+use crate::backend::choice::{choose, run_backend, ChoiceError, Chosen, CPU_RUN_MESSAGE};
 pub use crate::backend::choice::{BackendArg, PrecisionArg, SolverArg};
 use crate::backend::gpu::simulate::{simulate_batch, GpuSimOptions};
 use crate::model::Model;
@@ -101,10 +101,11 @@ pub struct RunArgs {
     /// Chain solver (overrides simulation.solver).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
-    /// Compute backend: auto (a real GPU if present, else the CPU; the choice is said on
-    /// stderr), cpu, or gpu (any adapter, lavapipe included).
-    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
-    pub backend: BackendArg,
+    /// Compute backend: cpu, auto (a real GPU if present, else the CPU), or gpu (any
+    /// adapter, lavapipe included); the backend that ran is said on stderr. Without it the
+    /// CPU runs and no GPU is probed, unless --precision f32 asks for the GPU (then: auto).
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendArg>,
     /// Floating-point precision of the GPU kernel (auto: f64 where the adapter has
     /// SHADER_F64, else f32). The CPU runs in f64 (f32 is then ignored, with a note).
     #[arg(long, value_enum, default_value_t = PrecisionArg::Auto)]
@@ -330,15 +331,20 @@ pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions, Chosen), CliError> 
             args.out.display()
         )));
     }
-    let chosen = match choose(args.backend, args.precision, args.quiet) {
+    let backend = run_backend(args.backend, args.precision);
+    let chosen = match choose(backend, args.precision, args.quiet) {
         Err(ChoiceError::CpuRunsF64) => {
             if !args.quiet {
                 eprintln!("note: the CPU backend runs in f64; --precision f32 is ignored");
             }
-            choose(args.backend, PrecisionArg::F64, args.quiet)?
+            choose(backend, PrecisionArg::F64, args.quiet)?
         }
         other => other?,
     };
+    // `choose` says nothing where the CPU was asked for (or is the default): say it here
+    if backend == BackendArg::Cpu && !args.quiet {
+        eprintln!("{CPU_RUN_MESSAGE}");
+    }
     let options = RunOptions {
         solver: args.solver.map(SolverChoice::from),
         record: true,
@@ -423,7 +429,7 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
             out: PathBuf::new(),
             set: args.set.clone(),
             solver: args.solver,
-            backend: BackendArg::Cpu,
+            backend: Some(BackendArg::Cpu),
             precision: PrecisionArg::Auto,
             quiet: args.quiet,
             check: false,

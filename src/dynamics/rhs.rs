@@ -23,6 +23,53 @@ pub struct Workspace {
     pub rod: Vec<f64>,
     pub sol: ChainSolution,
     pub tri: Tridiagonal,
+    /// The trajectory values of the last evaluated time (a workspace serves one deployment).
+    pub memo: TrajectoryMemo,
+}
+
+/// Trajectory values at the time last asked, reused while the time is the same: two of a
+/// Merson step's stages share t + h/3, the end-of-step evaluation repeats the last stage's
+/// t + h, and the recorder asks again at the time just evaluated. The paths are functions of
+/// time alone, so a reused value is the value recomputed, bit for bit.
+#[derive(Debug, Default, Clone)]
+pub struct TrajectoryMemo {
+    c: Option<(f64, Jet)>,
+    release_velocity: Option<(f64, Vec3)>,
+}
+
+impl TrajectoryMemo {
+    /// Ĉ's jet at t (the memo's when it is for t, else computed and kept).
+    pub fn c_jet(&mut self, model: &Model, t: f64) -> Jet {
+        match self.c {
+            Some((tm, jet)) if tm.to_bits() == t.to_bits() => jet,
+            _ => {
+                let jet = model.c_path.eval(t);
+                self.c = Some((t, jet));
+                jet
+            }
+        }
+    }
+
+    /// Ĉ's position at t without keeping it (for readers that hold the workspace shared).
+    pub fn c_pos(&self, model: &Model, t: f64) -> Vec3 {
+        match self.c {
+            Some((tm, jet)) if tm.to_bits() == t.to_bits() => jet.pos,
+            _ => model.c_path.eval(t).pos,
+        }
+    }
+
+    /// The velocity of TP's release point at t: r'(s_rel(t)) ṡ_rel(t).
+    fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
+        match self.release_velocity {
+            Some((tm, v)) if tm.to_bits() == t.to_bits() => v,
+            _ => {
+                let (s_rel, rate) = model.release_param(t);
+                let v = model.track.eval(s_rel).d1 * rate;
+                self.release_velocity = Some((t, v));
+                v
+            }
+        }
+    }
 }
 
 /// What one evaluation learned besides the derivative.
@@ -69,7 +116,7 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
     ws.mass.resize(n, 0.0);
     ws.pos.resize(n, Vec3::zeros());
     ws.vel.resize(n, Vec3::zeros());
-    let c = model.c_path.eval(t);
+    let c = ws.memo.c_jet(model, t);
     let (mut p, mut v) = (c.pos, c.d1);
     let growing_rate = y[1];
     for k in 0..n {
@@ -197,8 +244,7 @@ pub fn evaluate_with_base(
                 sdot * sdot * jet.d2.dot(&np1),
                 sdot * sdot * jet.d2.dot(&np2),
             );
-            let (s_rel, rate) = model.release_param(t);
-            let v_release = model.track.eval(s_rel).d1 * rate;
+            let v_release = ws.memo.release_velocity(model, t);
             let v = (v_release - v_tip).dot(&nt);
             ws.force[tip_k] += nt * (model.rho * v * v); // Eq. 3
             info.release_speed = v;
