@@ -37,6 +37,35 @@ fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
     PlotError(format!("{e:?}"))
 }
 
+/// Draws a figure of `size` pixels on white and writes it to `path` as PNG. The buffer
+/// starts white (a memset, where filling the area through plotters cost ~4 ms for the two
+/// figures). The encoder's settings are plotters' own (fast deflate, adaptive filter): a
+/// single Sub filter wrote the same pixels no faster in files 3–4× larger, and the default
+/// deflate level made files 3× smaller but cost ~30 ms more (issue 10).
+fn render_png(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<Marked<BitMapBackend<'_>>, Shift>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder;
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = Marked(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(perr)?;
+    }
+    let fail = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
+    PngEncoder::new_with_quality(
+        std::io::BufWriter::new(file),
+        CompressionType::Fast,
+        FilterType::Adaptive,
+    )
+    .write_image(&buf, w, h, image::ColorType::Rgb8)
+    .map_err(|e| fail(&e))
+}
+
 /// A combining macron or overline (T̄, P̄): drawn by [`Marked`] as a bar over its letter.
 fn is_bar_mark(c: char) -> bool {
     matches!(c, '\u{0304}' | '\u{0305}')
@@ -242,182 +271,181 @@ fn tension_markers(run: &Run) -> Vec<(f64, String)> {
 /// cut off the axis and its value written on the figure.
 pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError> {
     register_fonts();
-    let root = Marked(BitMapBackend::new(path, (1200, 700))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr)?;
-
-    let curves: Vec<Vec<(f64, f64)>> = runs
-        .iter()
-        .map(|(_, r)| {
-            r.timeseries
-                .iter()
-                .filter(|row| row.t_s.is_finite() && row.tension_c_n.is_finite())
-                .map(|row| (row.t_s, row.tension_c_n))
-                .collect()
-        })
-        .collect();
-    let t_max = runs
-        .iter()
-        .map(|(_, r)| r.summary.t_end_s)
-        .chain(curves.iter().flatten().map(|p| p.0))
-        .filter(|t| t.is_finite())
-        .fold(0.0_f64, f64::max);
-    let t_max = if t_max > 0.0 { t_max } else { 1.0 };
-    let y_peak = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
-    // An arrest makes a spike of a few samples that would flatten every other feature: clip
-    // the axis at twice the 99th percentile when the peak is far above it, and say so.
-    let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
-    sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let q99 = sorted
-        .get((sorted.len() as f64 * 0.99) as usize)
-        .copied()
-        .unwrap_or(0.0);
-    let clipped = q99 > 0.0 && y_peak > 4.0 * q99;
-    let y_max = if clipped { 2.0 * q99 } else { y_peak };
-    let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
-    // An isolated spike (the arrest when the container empties) would flatten the rest of
-    // the curve: above 3× the 98th percentile the axis is cut at 1.5× it, and the peak is
-    // written on the figure instead.
-    let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
-    sorted.sort_by(f64::total_cmp);
-    let p98 = sorted
-        .get((sorted.len().saturating_sub(1) as f64 * 0.98) as usize)
-        .copied()
-        .unwrap_or(0.0);
-    let clipped = p98 > 0.0 && y_max > 3.0 * p98;
-    let y_hi = if clipped {
-        1.8 * p98
-    } else if y_max > 0.0 {
-        y_max * 1.3
-    } else {
-        1.0
-    };
-    let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
-    let curves: Vec<Vec<(f64, f64)>> = curves
-        .into_iter()
-        .map(|c| c.into_iter().map(|(t, y)| (t, y.min(y_hi))).collect())
-        .collect();
-
-    // Event labels start below the legend (one line per run).
-    let base = 0.05 * (runs.len() + 1) as f64;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Cable tension at Ĉ", (FAMILY, 28))
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..t_max, y_lo..y_hi)
-        .map_err(perr)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("tension at Ĉ (N)")
-        .label_style((FAMILY, 18))
-        .axis_desc_style((FAMILY, 20))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(perr)?;
-
-    // (time, text, run, with a vertical line)
-    let mut notes: Vec<(f64, String, usize, bool)> = vec![];
-    for (i, ((label, run), pts)) in runs.iter().zip(&curves).enumerate() {
-        let c = color(i);
-        let style = ShapeStyle {
-            color: c.to_rgba(),
-            filled: false,
-            stroke_width: 2,
-        };
-        let anno = if i == 0 {
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), style))
-                .map_err(perr)?
+    render_png(path, (1200, 700), |root| {
+        let curves: Vec<Vec<(f64, f64)>> = runs
+            .iter()
+            .map(|(_, r)| {
+                r.timeseries
+                    .iter()
+                    .filter(|row| row.t_s.is_finite() && row.tension_c_n.is_finite())
+                    .map(|row| (row.t_s, row.tension_c_n))
+                    .collect()
+            })
+            .collect();
+        let t_max = runs
+            .iter()
+            .map(|(_, r)| r.summary.t_end_s)
+            .chain(curves.iter().flatten().map(|p| p.0))
+            .filter(|t| t.is_finite())
+            .fold(0.0_f64, f64::max);
+        let t_max = if t_max > 0.0 { t_max } else { 1.0 };
+        let y_peak = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::max);
+        // An arrest makes a spike of a few samples that would flatten every other feature: clip
+        // the axis at twice the 99th percentile when the peak is far above it, and say so.
+        let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
+        sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let q99 = sorted
+            .get((sorted.len() as f64 * 0.99) as usize)
+            .copied()
+            .unwrap_or(0.0);
+        let clipped = q99 > 0.0 && y_peak > 4.0 * q99;
+        let y_max = if clipped { 2.0 * q99 } else { y_peak };
+        let y_min = curves.iter().flatten().map(|p| p.1).fold(0.0_f64, f64::min);
+        // An isolated spike (the arrest when the container empties) would flatten the rest of
+        // the curve: above 3× the 98th percentile the axis is cut at 1.5× it, and the peak is
+        // written on the figure instead.
+        let mut sorted: Vec<f64> = curves.iter().flatten().map(|p| p.1).collect();
+        sorted.sort_by(f64::total_cmp);
+        let p98 = sorted
+            .get((sorted.len().saturating_sub(1) as f64 * 0.98) as usize)
+            .copied()
+            .unwrap_or(0.0);
+        let clipped = p98 > 0.0 && y_max > 3.0 * p98;
+        let y_hi = if clipped {
+            1.8 * p98
+        } else if y_max > 0.0 {
+            y_max * 1.3
         } else {
-            chart
-                .draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 6, style))
-                .map_err(perr)?
+            1.0
         };
-        anno.label(label.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        let y_lo = if y_min < 0.0 { y_min * 1.08 } else { 0.0 };
+        let curves: Vec<Vec<(f64, f64)>> = curves
+            .into_iter()
+            .map(|c| c.into_iter().map(|(t, y)| (t, y.min(y_hi))).collect())
+            .collect();
 
-        for (t, what) in tension_markers(run) {
-            if t.is_finite() {
-                notes.push((t, format!(" {what} ({t:.3} s)"), i, true));
+        // Event labels start below the legend (one line per run).
+        let base = 0.05 * (runs.len() + 1) as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Cable tension at Ĉ", (FAMILY, 28))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_max, y_lo..y_hi)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("tension at Ĉ (N)")
+            .label_style((FAMILY, 18))
+            .axis_desc_style((FAMILY, 20))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(perr)?;
+
+        // (time, text, run, with a vertical line)
+        let mut notes: Vec<(f64, String, usize, bool)> = vec![];
+        for (i, ((label, run), pts)) in runs.iter().zip(&curves).enumerate() {
+            let c = color(i);
+            let style = ShapeStyle {
+                color: c.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
+            let anno = if i == 0 {
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), style))
+                    .map_err(perr)?
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 6, style))
+                    .map_err(perr)?
+            };
+            anno.label(label.to_string())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+
+            for (t, what) in tension_markers(run) {
+                if t.is_finite() {
+                    notes.push((t, format!(" {what} ({t:.3} s)"), i, true));
+                }
             }
+            if clipped {
+                let peak = run
+                    .timeseries
+                    .iter()
+                    .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
+                    .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
+                if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
+                    let text =
+                        format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s);
+                    notes.push((r.t_s, text, i, false));
+                }
+            }
+        }
+        // Each note once (the same event in several runs is labelled by the first), stacked in
+        // rows below the legend; notes far apart in time share a row.
+        let mut placed: Vec<(f64, String, usize)> = vec![];
+        for (t, text, i, line) in notes {
+            if placed.iter().any(|(_, p, _)| *p == text) {
+                continue;
+            }
+            let c = color(i);
+            if line {
+                let thin = ShapeStyle {
+                    color: c.mix(0.6),
+                    filled: false,
+                    stroke_width: 1,
+                };
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![(t, y_lo), (t, y_hi)],
+                        4,
+                        4,
+                        thin,
+                    ))
+                    .map_err(perr)?;
+            }
+            let mut row = 0;
+            while placed
+                .iter()
+                .any(|(pt, _, r)| *r == row && (pt - t).abs() < 0.3 * t_max)
+            {
+                row += 1;
+            }
+            let y_text = y_hi - (y_hi - y_lo) * (base + 0.05 * row as f64);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text.clone(),
+                    (t, y_text),
+                    (FAMILY, 15).into_font().color(&c),
+                )))
+                .map_err(perr)?;
+            placed.push((t, text, row));
         }
         if clipped {
-            let peak = run
-                .timeseries
+            let (t_peak, _) = curves
                 .iter()
-                .filter(|r| r.tension_c_n.is_finite() && r.t_s.is_finite())
-                .max_by(|a, b| a.tension_c_n.total_cmp(&b.tension_c_n));
-            if let Some(r) = peak.filter(|r| r.tension_c_n > y_hi) {
-                let text = format!("↑ off scale: peak {:.1} N at {:.3} s", r.tension_c_n, r.t_s);
-                notes.push((r.t_s, text, i, false));
-            }
-        }
-    }
-    // Each note once (the same event in several runs is labelled by the first), stacked in
-    // rows below the legend; notes far apart in time share a row.
-    let mut placed: Vec<(f64, String, usize)> = vec![];
-    for (t, text, i, line) in notes {
-        if placed.iter().any(|(_, p, _)| *p == text) {
-            continue;
-        }
-        let c = color(i);
-        if line {
-            let thin = ShapeStyle {
-                color: c.mix(0.6),
-                filled: false,
-                stroke_width: 1,
-            };
+                .flatten()
+                .copied()
+                .fold((0.0, f64::MIN), |a, p| if p.1 > a.1 { p } else { a });
             chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(t, y_lo), (t, y_hi)],
-                    4,
-                    4,
-                    thin,
-                ))
+                .draw_series(std::iter::once(Text::new(
+                    format!(" ↑ off scale: peak {y_peak:.1} N at {t_peak:.3} s"),
+                    (t_peak, y_hi * 0.97),
+                    (FAMILY, 16).into_font().color(&BLACK),
+                )))
                 .map_err(perr)?;
         }
-        let mut row = 0;
-        while placed
-            .iter()
-            .any(|(pt, _, r)| *r == row && (pt - t).abs() < 0.3 * t_max)
-        {
-            row += 1;
-        }
-        let y_text = y_hi - (y_hi - y_lo) * (base + 0.05 * row as f64);
         chart
-            .draw_series(std::iter::once(Text::new(
-                text.clone(),
-                (t, y_text),
-                (FAMILY, 15).into_font().color(&c),
-            )))
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font((FAMILY, 18))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
             .map_err(perr)?;
-        placed.push((t, text, row));
-    }
-    if clipped {
-        let (t_peak, _) = curves
-            .iter()
-            .flatten()
-            .copied()
-            .fold((0.0, f64::MIN), |a, p| if p.1 > a.1 { p } else { a });
-        chart
-            .draw_series(std::iter::once(Text::new(
-                format!(" ↑ off scale: peak {y_peak:.1} N at {t_peak:.3} s"),
-                (t_peak, y_hi * 0.97),
-                (FAMILY, 16).into_font().color(&BLACK),
-            )))
-            .map_err(perr)?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FAMILY, 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(perr)?;
-    root.present().map_err(perr)?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// The snapshots of `run` grouped by time, each sorted by point index.
@@ -449,81 +477,80 @@ fn origin_width(origin: &str) -> u32 {
 /// time. Top panel: side view (n1 across, n2 up); bottom: plan view (n1 across, n3 up).
 pub fn snapshots_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotError> {
     register_fonts();
-    let root = Marked(BitMapBackend::new(path, (1400, 1100))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr)?;
-    let root = root
-        .titled("Snapshots of the cable", (FAMILY, 28))
-        .map_err(perr)?;
-    let panels = root.split_evenly((2, 1));
+    render_png(path, (1400, 1100), |root| {
+        let root = root
+            .titled("Snapshots of the cable", (FAMILY, 28))
+            .map_err(perr)?;
+        let panels = root.split_evenly((2, 1));
 
-    // Curves in 3D.
-    let t_end = if run.summary.t_end_s > 0.0 {
-        run.summary.t_end_s
-    } else {
-        model.sim.t_end_s
-    };
-    let n = 600;
-    let (s0, _) = model.release_param(0.0);
-    let (s1, _) = model.release_param(t_end.max(model.sim.t_end_s));
-    let (lo, hi) = model.track.parameter_range();
-    let (s0, s1) = (s0.max(lo), s1.min(hi));
-    let tp: Vec<Vec3> = (0..=n)
-        .map(|i| model.track.eval(s0 + (s1 - s0) * i as f64 / n as f64).pos)
-        .collect();
-    let tc: Vec<Vec3> = (0..=n)
-        .map(|i| {
-            model
-                .c_path
-                .eval(model.sim.t_end_s * i as f64 / n as f64)
-                .pos
-        })
-        .collect();
-    let groups = snapshot_groups(&run.snapshots);
-    let cable: Vec<(f64, Vec<(Vec3, &str)>)> = groups
-        .iter()
-        .map(|(t, g)| {
-            (
-                *t,
-                g.iter()
-                    .map(|r| (Vec3::new(r.x_m, r.y_m, r.z_m), r.origin.as_str()))
-                    .collect(),
-            )
-        })
-        .collect();
-    let markers: Vec<(f64, Vec3, Vec3)> = groups
-        .iter()
-        .map(|(t, _)| {
-            (
-                *t,
-                model.track.eval(model.release_param(*t).0).pos,
-                model.c_path.eval(*t).pos,
-            )
-        })
-        .collect();
+        // Curves in 3D.
+        let t_end = if run.summary.t_end_s > 0.0 {
+            run.summary.t_end_s
+        } else {
+            model.sim.t_end_s
+        };
+        let n = 600;
+        let (s0, _) = model.release_param(0.0);
+        let (s1, _) = model.release_param(t_end.max(model.sim.t_end_s));
+        let (lo, hi) = model.track.parameter_range();
+        let (s0, s1) = (s0.max(lo), s1.min(hi));
+        let tp: Vec<Vec3> = (0..=n)
+            .map(|i| model.track.eval(s0 + (s1 - s0) * i as f64 / n as f64).pos)
+            .collect();
+        let tc: Vec<Vec3> = (0..=n)
+            .map(|i| {
+                model
+                    .c_path
+                    .eval(model.sim.t_end_s * i as f64 / n as f64)
+                    .pos
+            })
+            .collect();
+        let groups = snapshot_groups(&run.snapshots);
+        let cable: Vec<(f64, Vec<(Vec3, &str)>)> = groups
+            .iter()
+            .map(|(t, g)| {
+                (
+                    *t,
+                    g.iter()
+                        .map(|r| (Vec3::new(r.x_m, r.y_m, r.z_m), r.origin.as_str()))
+                        .collect(),
+                )
+            })
+            .collect();
+        let markers: Vec<(f64, Vec3, Vec3)> = groups
+            .iter()
+            .map(|(t, _)| {
+                (
+                    *t,
+                    model.track.eval(model.release_param(*t).0).pos,
+                    model.c_path.eval(*t).pos,
+                )
+            })
+            .collect();
 
-    for (panel, (axis, name)) in panels
-        .iter()
-        .zip([(1usize, "y (m), n2 up"), (2, "z (m), n3")])
-    {
-        let view = |p: &Vec3| (p.x, p[axis]);
-        draw_view(
-            panel,
-            name,
-            axis == 1,
-            &tp.iter().map(view).collect::<Vec<_>>(),
-            &tc.iter().map(view).collect::<Vec<_>>(),
-            &cable
-                .iter()
-                .map(|(t, pts)| (*t, pts.iter().map(|(p, o)| (view(p), *o)).collect()))
-                .collect::<Vec<_>>(),
-            &markers
-                .iter()
-                .map(|(t, p, c)| (*t, view(p), view(c)))
-                .collect::<Vec<_>>(),
-        )?;
-    }
-    root.present().map_err(perr)?;
-    Ok(())
+        for (panel, (axis, name)) in panels
+            .iter()
+            .zip([(1usize, "y (m), n2 up"), (2, "z (m), n3")])
+        {
+            let view = |p: &Vec3| (p.x, p[axis]);
+            draw_view(
+                panel,
+                name,
+                axis == 1,
+                &tp.iter().map(view).collect::<Vec<_>>(),
+                &tc.iter().map(view).collect::<Vec<_>>(),
+                &cable
+                    .iter()
+                    .map(|(t, pts)| (*t, pts.iter().map(|(p, o)| (view(p), *o)).collect()))
+                    .collect::<Vec<_>>(),
+                &markers
+                    .iter()
+                    .map(|(t, p, c)| (*t, view(p), view(c)))
+                    .collect::<Vec<_>>(),
+            )?;
+        }
+        Ok(())
+    })
 }
 
 type Pt = (f64, f64);
