@@ -326,7 +326,7 @@ pub fn tension_plot(path: &Path, runs: &[(&str, &Run)]) -> Result<(), PlotError>
 
         // Event labels start below the legend (one line per run).
         let base = 0.05 * (runs.len() + 1) as f64;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption("Cable tension at Ĉ", (FAMILY, 28))
             .margin(20)
             .x_label_area_size(50)
