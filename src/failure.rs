@@ -1,7 +1,8 @@
 //! Why a deployment failed, typed: a stable kind (the same on the CPU engine and the GPU
 //! kernel, so sweeps group failures by it), the time it happened, and the full message. The
 //! message is what `summary.json`'s `reason` has always held; the kind and the time are the
-//! `fail_kind` / `fail_t_s` fields and results columns.
+//! `fail_kind` / `fail_t_s` fields and results columns. The GPU kernel's reason codes are
+//! given their kind beside their message, in `failure_reason` (`backend/gpu/simulate.rs`).
 
 /// The kinds of numerical failure, with their stable names (results column `fail_kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -37,6 +38,23 @@ pub enum FailKind {
 }
 
 impl FailKind {
+    pub const ALL: [FailKind; 14] = [
+        FailKind::Singular,
+        FailKind::LinkCapacity,
+        FailKind::StepUnderflow,
+        FailKind::StepLimit,
+        FailKind::NonFinite,
+        FailKind::RodDrift,
+        FailKind::TipDrift,
+        FailKind::EventLocation,
+        FailKind::ElasticCollapse,
+        FailKind::GpuLoopGuard,
+        FailKind::InvalidModel,
+        FailKind::Panic,
+        FailKind::Backend,
+        FailKind::Unknown,
+    ];
+
     pub const fn name(self) -> &'static str {
         match self {
             FailKind::Singular => "singular",
@@ -53,24 +71,6 @@ impl FailKind {
             FailKind::Panic => "panic",
             FailKind::Backend => "backend",
             FailKind::Unknown => "unknown",
-        }
-    }
-
-    /// The kind of a GPU kernel reason code (`SU_REASON`; see `failure_reason` in
-    /// `backend/gpu/simulate.rs`, which formats the message from the same code).
-    pub const fn from_gpu_code(code: u32) -> FailKind {
-        match code {
-            1 | 8 | 11 => FailKind::Singular,
-            2 => FailKind::LinkCapacity,
-            3 => FailKind::StepUnderflow,
-            4 => FailKind::StepLimit,
-            5 => FailKind::NonFinite,
-            6 => FailKind::RodDrift,
-            7 => FailKind::TipDrift,
-            9 => FailKind::EventLocation,
-            10 => FailKind::GpuLoopGuard,
-            12 => FailKind::ElasticCollapse,
-            _ => FailKind::Unknown,
         }
     }
 }
@@ -112,12 +112,10 @@ mod tests {
     /// The names are the results column's values: stable, distinct, snake_case.
     #[test]
     fn names_are_distinct_snake_case() {
-        let all = (0..14).map(FailKind::from_gpu_code).collect::<Vec<_>>();
-        let mut names: Vec<&str> = all.iter().map(|k| k.name()).collect();
+        let mut names: Vec<&str> = FailKind::ALL.iter().map(|k| k.name()).collect();
         names.sort();
         names.dedup();
-        // codes 0 and 13 are Unknown; 1, 8 and 11 all Singular: 14 codes, 11 kinds
-        assert_eq!(names.len(), 11);
+        assert_eq!(names.len(), FailKind::ALL.len());
         assert!(names
             .iter()
             .all(|n| n.chars().all(|c| c.is_ascii_lowercase() || c == '_')));

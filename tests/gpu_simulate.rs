@@ -419,6 +419,9 @@ fn f64_kernel_fails_a_collapsing_end_element_as_the_cpu_does() {
         "{}",
         g[0].summary.reason
     );
+    // the kind comes from the message's own table on each side (simulate.rs / failure_reason)
+    assert_eq!(c.summary.fail_kind, "elastic_collapse");
+    assert_eq!(g[0].summary.fail_kind, c.summary.fail_kind);
     compare("collapsing end element", &m, &c, &g[0]);
 }
 

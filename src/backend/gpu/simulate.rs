@@ -21,6 +21,7 @@
 //! evaluation, once per split) instead of a ring buffer, because dynamics.wgsl indexes links
 //! directly.
 
+use crate::failure::FailKind;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -822,11 +823,8 @@ fn run_chunk(
             s.status = "ok".into();
         } else {
             s.status = "failed".into();
-            s.fail_kind = crate::failure::FailKind::from_gpu_code(u(SU_REASON))
-                .name()
-                .into();
             s.fail_t_s = Some(r(SR_FAIL_T));
-            s.reason = failure_reason(
+            let (kind, message) = failure_reason(
                 u(SU_REASON),
                 u(SU_FAIL_DETAIL),
                 r(SR_FAIL_T),
@@ -835,6 +833,8 @@ fn run_chunk(
                 capacity,
                 &consts,
             );
+            s.fail_kind = kind.name().into();
+            s.reason = message;
         }
         s.t_end_s = r(SR_T);
         s.payout_start_s = (r(SR_PAYOUT_START) >= 0.0).then(|| r(SR_PAYOUT_START));
@@ -991,49 +991,49 @@ fn failure_reason(
     model: &Model,
     capacity: usize,
     consts: &SimConstants<f64>,
-) -> String {
+) -> (FailKind, String) {
     let singular = |what: &str| format!("singular configuration at t = {t:.9} s: {what}");
     match code {
-        1 => singular(match detail {
+        1 => (FailKind::Singular, singular(match detail {
             1 => "right-angle kink (u_n·u_{n+1} = 0) in the three-pass",
             2 => "three-pass slope D(τ2) = D(τ1)",
             3 => "three-pass produced a non-finite base force",
             4 => "zero pivot in the stable solve (constraints redundant)",
             100 => "released link perpendicular to TP (Eq. 42 denominator Y = 0)",
             _ => "unknown",
-        }),
-        2 => format!(
+        })),
+        2 => (FailKind::LinkCapacity, format!(
             "link capacity exceeded at t = {t:.9} s (simulation.max_links = {})",
             model.sim.max_links.min(capacity)
-        ),
-        3 => format!("step size underflow at t = {t:.9} s (h = {x:e} s)"),
-        4 => format!(
+        )),
+        3 => (FailKind::StepUnderflow, format!("step size underflow at t = {t:.9} s (h = {x:e} s)")),
+        4 => (FailKind::StepLimit, format!(
             "step limit simulation.max_steps = {} reached",
             model.sim.max_steps
-        ),
-        5 => format!("non-finite state at t = {t:.9} s"),
-        6 => format!(
+        )),
+        5 => (FailKind::NonFinite, format!("non-finite state at t = {t:.9} s")),
+        6 => (FailKind::RodDrift, format!(
             "health check: rod-length drift {x:.3e} in one step at t = {t:.9} s (limit {:e})",
             consts.rod_drift_limit
-        ),
-        7 => format!(
+        )),
+        7 => (FailKind::TipDrift, format!(
             "health check: the tip left TP by {x:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {:e})",
             model.sim.max_tip_drift_m
-        ),
-        8 => singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"),
-        10 => format!(
-            "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {detail}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
-        ),
-        11 => singular(&format!(
-            "the chain's effective inertia at the elastic arrest is M_eff = {x:e} kg (must be finite and > 0)"
         )),
-        12 => format!("elastic end element collapsed at t = {t:.9} s"),
-        9 => format!(
+        8 => (FailKind::Singular, singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto")),
+        10 => (FailKind::GpuLoopGuard, format!(
+            "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {detail}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
+        )),
+        11 => (FailKind::Singular, singular(&format!(
+            "the chain's effective inertia at the elastic arrest is M_eff = {x:e} kg (must be finite and > 0)"
+        ))),
+        12 => (FailKind::ElasticCollapse, format!("elastic end element collapsed at t = {t:.9} s")),
+        9 => (FailKind::EventLocation, format!(
             "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
             EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
             consts.event_tol
-        ),
-        _ => format!("the GPU kernel stopped with reason code {code}"),
+        )),
+        _ => (FailKind::Unknown, format!("the GPU kernel stopped with reason code {code}")),
     }
 }
 
