@@ -5,6 +5,11 @@
 //! at small sizes, see scripts/gpu-bench.sh for 1k/10k/100k on a real GPU) and the simulated
 //! time `CABLESWEEP_BENCH_T_END` (default 0.25 s; the paper example runs 4 s). Timings include
 //! the pipeline build (one per `simulate_batch` call, about 2 s on lavapipe).
+//!
+//! Time limit: `CABLESWEEP_BENCH_CPU_LIMIT_S` (default 60 s) per size for the CPU backend,
+//! which runs the size's deployments in rayon chunks and stops after the chunk that crosses
+//! the limit, reporting the rate over the deployments it finished (column `done`); the GPU
+//! batch of a size always runs whole (scripts/gpu-bench.sh bounds the whole run).
 
 use cablesweep::backend::gpu::simulate::{memory_per_deployment, simulate_batch, GpuSimOptions};
 use cablesweep::backend::gpu::{GpuContext, Precision};
@@ -62,26 +67,36 @@ fn bench(c: &mut Criterion) {
             None
         }
     };
+    let cpu_limit_s: f64 = std::env::var("CABLESWEEP_BENCH_CPU_LIMIT_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
     println!(
-        "| adapter | precision | deployments | t_end s | backend | wall s | deployments/s | link-steps/s | MB/deployment |"
+        "| adapter | precision | deployments | done | t_end s | backend | wall s | deployments/s | link-steps/s | MB/deployment |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for n in env_sizes() {
         let ms = models(n, t_end);
+        // chunks of a few deployments per thread, so the limit is checked often enough
+        let chunk = 4 * rayon::current_num_threads();
         let started = Instant::now();
-        let runs: Vec<_> = ms
-            .par_iter()
-            .map(|m| simulate(m, &RunOptions::default()))
-            .collect();
+        let mut runs = Vec::with_capacity(n);
+        for part in ms.chunks(chunk) {
+            runs.par_extend(part.par_iter().map(|m| simulate(m, &RunOptions::default())));
+            if started.elapsed().as_secs_f64() > cpu_limit_s {
+                break;
+            }
+        }
         let cpu_s = started.elapsed().as_secs_f64();
         let link_steps: f64 = runs
             .iter()
             .map(|r| r.summary.steps as f64 * r.summary.n_links_end as f64)
             .sum();
         println!(
-            "| cpu ({} threads) | f64 | {n} | {t_end} | rayon | {cpu_s:.3} | {:.1} | {:.3e} | - |",
+            "| cpu ({} threads) | f64 | {n} | {} | {t_end} | rayon | {cpu_s:.3} | {:.1} | {:.3e} | - |",
             rayon::current_num_threads(),
-            n as f64 / cpu_s,
+            runs.len(),
+            runs.len() as f64 / cpu_s,
             link_steps / cpu_s
         );
         if let Some(ctx) = ctx {
@@ -110,7 +125,7 @@ fn bench(c: &mut Criterion) {
                     .sum();
                 let failed = runs.iter().filter(|r| r.summary.status != "ok").count();
                 println!(
-                    "| {} | {precision:?} | {n} | {t_end} | gpu{} | {s:.3} | {:.1} | {:.3e} | {:.3} |",
+                    "| {} | {precision:?} | {n} | {n} | {t_end} | gpu{} | {s:.3} | {:.1} | {:.3e} | {:.3} |",
                     ctx.report.name,
                     if failed > 0 { format!(" ({failed} failed)") } else { String::new() },
                     n as f64 / s,

@@ -1,8 +1,10 @@
 //! Why a deployment failed, typed: a stable kind (the same on the CPU engine and the GPU
 //! kernel, so sweeps group failures by it), the time it happened, and the full message. The
 //! message is what `summary.json`'s `reason` has always held; the kind and the time are the
-//! `fail_kind` / `fail_t_s` fields and results columns. The GPU kernel's reason codes are
-//! given their kind beside their message, in `failure_reason` (`backend/gpu/simulate.rs`).
+//! `fail_kind` / `fail_t_s` fields and results columns. The GPU kernel reports a
+//! [`FailCause`] by its stable codes; [`FailReason`]'s `Display` is its one message.
+
+use crate::backend::gpu::codes::*;
 
 /// The kinds of numerical failure, with their stable names (results column `fail_kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -105,6 +107,293 @@ impl std::fmt::Display for Failure {
     }
 }
 
+/// What stopped a deployment, typed: each cause has a stable code and detail (the kernel's
+/// `FAIL_*` / `SING_*` / `STATUS_*` of `backend::gpu::codes`, checked against their WGSL
+/// twins by `tests/gpu_layout.rs`), its [`FailKind`], and the figures its message names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FailCause {
+    Singular(Singularity),
+    LinkCapacity {
+        max_links: usize,
+    },
+    StepUnderflow {
+        h_s: f64,
+    },
+    StepLimit {
+        max_steps: u64,
+    },
+    NonFinite,
+    RodDrift {
+        drift: f64,
+        limit: f64,
+    },
+    TipDrift {
+        drift_m: f64,
+        limit_m: f64,
+    },
+    /// The three-pass post-pass residual above its limit.
+    ThreePassIllConditioned,
+    /// `event` (an `EV_*` code) not located to `tol_s` within [t, t_hi_s].
+    EventLocation {
+        event: u32,
+        t_hi_s: f64,
+        tol_s: f64,
+    },
+    /// The GPU implementation ended the kernel's loop (in driver phase `phase`).
+    LoopGuard {
+        phase: u32,
+    },
+    /// The effective inertia at the elastic arrest is not finite and positive.
+    ElasticInertia {
+        m_eff_kg: f64,
+    },
+    ElasticCollapse,
+    /// A code this build does not know.
+    Unknown {
+        code: u32,
+    },
+}
+
+/// The singular configurations (`FailCause::Singular`'s detail).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Singularity {
+    RightAngleKink,
+    ThreePassSlope,
+    ThreePassNonFinite,
+    ZeroPivot,
+    /// A released link perpendicular to TP (Eq. 42's denominator Y = 0).
+    ReleasedPerpendicular,
+    Unknown(u32),
+}
+
+impl Singularity {
+    pub const ALL: [Singularity; 5] = [
+        Singularity::RightAngleKink,
+        Singularity::ThreePassSlope,
+        Singularity::ThreePassNonFinite,
+        Singularity::ZeroPivot,
+        Singularity::ReleasedPerpendicular,
+    ];
+
+    /// The stable detail code (`STATUS_*` of the solve, or `SING_*`).
+    pub fn code(self) -> u32 {
+        match self {
+            Singularity::RightAngleKink => STATUS_KINK,
+            Singularity::ThreePassSlope => STATUS_SLOPE,
+            Singularity::ThreePassNonFinite => STATUS_NONFINITE,
+            Singularity::ZeroPivot => STATUS_PIVOT,
+            Singularity::ReleasedPerpendicular => SING_PERPENDICULAR,
+            Singularity::Unknown(c) => c,
+        }
+    }
+
+    pub fn from_code(code: u32) -> Singularity {
+        Singularity::ALL
+            .into_iter()
+            .find(|s| s.code() == code)
+            .unwrap_or(Singularity::Unknown(code))
+    }
+
+    fn what(self) -> &'static str {
+        match self {
+            Singularity::RightAngleKink => "right-angle kink (u_n·u_{n+1} = 0) in the three-pass",
+            Singularity::ThreePassSlope => "three-pass slope D(τ2) = D(τ1)",
+            Singularity::ThreePassNonFinite => "three-pass produced a non-finite base force",
+            Singularity::ZeroPivot => "zero pivot in the stable solve (constraints redundant)",
+            Singularity::ReleasedPerpendicular => {
+                "released link perpendicular to TP (Eq. 42 denominator Y = 0)"
+            }
+            Singularity::Unknown(_) => "unknown",
+        }
+    }
+}
+
+/// The configured limits a failure message names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FailLimits {
+    pub max_links: usize,
+    pub max_steps: u64,
+    pub rod_drift_limit: f64,
+    pub max_tip_drift_m: f64,
+    pub event_time_tol_s: f64,
+}
+
+/// A cause and the time it happened; its `Display` is the one message of each cause.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FailReason {
+    pub cause: FailCause,
+    pub t_s: f64,
+}
+
+impl FailCause {
+    /// The stable code (`FAIL_*`).
+    pub fn code(&self) -> u32 {
+        match *self {
+            FailCause::Singular(_) => FAIL_SINGULAR,
+            FailCause::LinkCapacity { .. } => FAIL_CAPACITY,
+            FailCause::StepUnderflow { .. } => FAIL_UNDERFLOW,
+            FailCause::StepLimit { .. } => FAIL_MAX_STEPS,
+            FailCause::NonFinite => FAIL_NONFINITE,
+            FailCause::RodDrift { .. } => FAIL_ROD_DRIFT,
+            FailCause::TipDrift { .. } => FAIL_TIP_DRIFT,
+            FailCause::ThreePassIllConditioned => FAIL_THREE_PASS,
+            FailCause::EventLocation { .. } => FAIL_LOCATE,
+            FailCause::LoopGuard { .. } => FAIL_LOOP_LIMIT,
+            FailCause::ElasticInertia { .. } => FAIL_ELASTIC_INERTIA,
+            FailCause::ElasticCollapse => FAIL_ELASTIC_COLLAPSE,
+            FailCause::Unknown { code } => code,
+        }
+    }
+
+    /// The stable detail code (the singularity, the event kind, the driver phase; else 0).
+    pub fn detail(&self) -> u32 {
+        match *self {
+            FailCause::Singular(s) => s.code(),
+            FailCause::EventLocation { event, .. } => event,
+            FailCause::LoopGuard { phase } => phase,
+            _ => 0,
+        }
+    }
+
+    pub fn kind(&self) -> FailKind {
+        match self {
+            FailCause::Singular(_)
+            | FailCause::ThreePassIllConditioned
+            | FailCause::ElasticInertia { .. } => FailKind::Singular,
+            FailCause::LinkCapacity { .. } => FailKind::LinkCapacity,
+            FailCause::StepUnderflow { .. } => FailKind::StepUnderflow,
+            FailCause::StepLimit { .. } => FailKind::StepLimit,
+            FailCause::NonFinite => FailKind::NonFinite,
+            FailCause::RodDrift { .. } => FailKind::RodDrift,
+            FailCause::TipDrift { .. } => FailKind::TipDrift,
+            FailCause::EventLocation { .. } => FailKind::EventLocation,
+            FailCause::LoopGuard { .. } => FailKind::GpuLoopGuard,
+            FailCause::ElasticCollapse => FailKind::ElasticCollapse,
+            FailCause::Unknown { .. } => FailKind::Unknown,
+        }
+    }
+
+    /// The cause the kernel reports as (`SU_REASON`, `SU_FAIL_DETAIL`, `SR_FAIL_X`): x is h,
+    /// a drift, M_eff or the bracket's end, as the code says.
+    pub fn from_code(code: u32, detail: u32, x: f64, limits: &FailLimits) -> FailCause {
+        match code {
+            FAIL_SINGULAR => FailCause::Singular(Singularity::from_code(detail)),
+            FAIL_CAPACITY => FailCause::LinkCapacity {
+                max_links: limits.max_links,
+            },
+            FAIL_UNDERFLOW => FailCause::StepUnderflow { h_s: x },
+            FAIL_MAX_STEPS => FailCause::StepLimit {
+                max_steps: limits.max_steps,
+            },
+            FAIL_NONFINITE => FailCause::NonFinite,
+            FAIL_ROD_DRIFT => FailCause::RodDrift {
+                drift: x,
+                limit: limits.rod_drift_limit,
+            },
+            FAIL_TIP_DRIFT => FailCause::TipDrift {
+                drift_m: x,
+                limit_m: limits.max_tip_drift_m,
+            },
+            FAIL_THREE_PASS => FailCause::ThreePassIllConditioned,
+            FAIL_LOCATE => FailCause::EventLocation {
+                event: detail,
+                t_hi_s: x,
+                tol_s: limits.event_time_tol_s,
+            },
+            FAIL_LOOP_LIMIT => FailCause::LoopGuard { phase: detail },
+            FAIL_ELASTIC_INERTIA => FailCause::ElasticInertia { m_eff_kg: x },
+            FAIL_ELASTIC_COLLAPSE => FailCause::ElasticCollapse,
+            code => FailCause::Unknown { code },
+        }
+    }
+}
+
+impl FailReason {
+    pub fn kind(&self) -> FailKind {
+        self.cause.kind()
+    }
+
+    /// As the engine's [`Failure`].
+    pub fn failure(&self) -> Failure {
+        Failure::new(self.kind(), self.t_s, self.to_string())
+    }
+}
+
+impl std::fmt::Display for FailReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let t = self.t_s;
+        let singular = |f: &mut std::fmt::Formatter<'_>, what: &str| {
+            write!(f, "singular configuration at t = {t:.9} s: {what}")
+        };
+        match self.cause {
+            FailCause::Singular(s) => singular(f, s.what()),
+            FailCause::LinkCapacity { max_links } => write!(
+                f,
+                "link capacity exceeded at t = {t:.9} s (simulation.max_links = {max_links})"
+            ),
+            FailCause::StepUnderflow { h_s } => {
+                write!(f, "step size underflow at t = {t:.9} s (h = {h_s:e} s)")
+            }
+            FailCause::StepLimit { max_steps } => {
+                write!(f, "step limit simulation.max_steps = {max_steps} reached")
+            }
+            FailCause::NonFinite => write!(f, "non-finite state at t = {t:.9} s"),
+            FailCause::RodDrift { drift, limit } => write!(
+                f,
+                "health check: rod-length drift {drift:.3e} in one step at t = {t:.9} s (limit {limit:e})"
+            ),
+            FailCause::TipDrift { drift_m, limit_m } => write!(
+                f,
+                "health check: the tip left TP by {drift_m:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {limit_m:e})"
+            ),
+            FailCause::ThreePassIllConditioned => singular(
+                f,
+                "three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto",
+            ),
+            FailCause::EventLocation {
+                event,
+                t_hi_s,
+                tol_s,
+            } => write!(
+                f,
+                "event {} not located to {tol_s:e} s within [{t:.12}, {t_hi_s:.12}] s",
+                EVENT_NAMES.get(event as usize).copied().unwrap_or("unknown")
+            ),
+            FailCause::LoopGuard { phase } => write!(
+                f,
+                "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {phase}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
+            ),
+            FailCause::ElasticInertia { m_eff_kg } => singular(
+                f,
+                &format!(
+                    "the chain's effective inertia at the elastic arrest is M_eff = {m_eff_kg:e} kg (must be finite and > 0)"
+                ),
+            ),
+            FailCause::ElasticCollapse => {
+                write!(f, "elastic end element collapsed at t = {t:.9} s")
+            }
+            FailCause::Unknown { code } => {
+                write!(f, "the GPU kernel stopped with reason code {code}")
+            }
+        }
+    }
+}
+
+/// Names of the recorded event kinds, indexed by their codes (`EV_*`, then `REC_*`), as the
+/// CPU records them.
+pub const EVENT_NAMES: [&str; 8] = {
+    let mut n = [""; 8];
+    n[EV_RELEASE_P as usize] = "release_p";
+    n[EV_SPLIT_C as usize] = "split_c";
+    n[EV_CONTAINER_EMPTY as usize] = "container_empty";
+    n[EV_PAYOUT_STOP as usize] = "payout_stop";
+    n[EV_PAYOUT_START as usize] = "payout_start";
+    n[REC_PAYOUT_FREEZE as usize] = "payout_freeze";
+    n[REC_DISCONNECT_C as usize] = "disconnect_c";
+    n[REC_DISCONNECT_P as usize] = "disconnect_p";
+    n
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,5 +408,103 @@ mod tests {
         assert!(names
             .iter()
             .all(|n| n.chars().all(|c| c.is_ascii_lowercase() || c == '_')));
+    }
+
+    fn limits() -> FailLimits {
+        FailLimits {
+            max_links: 512,
+            max_steps: 1000,
+            rod_drift_limit: 1e-6,
+            max_tip_drift_m: 1e-3,
+            event_time_tol_s: 1e-10,
+        }
+    }
+
+    /// Every cause survives the kernel's encoding (code, detail, x) unchanged, and the codes
+    /// of distinct causes differ (the GPU could not tell them apart otherwise).
+    #[test]
+    fn causes_round_trip_through_their_codes() {
+        let l = limits();
+        let mut causes: Vec<FailCause> = Singularity::ALL
+            .into_iter()
+            .map(FailCause::Singular)
+            .collect();
+        causes.extend([
+            FailCause::LinkCapacity { max_links: 512 },
+            FailCause::StepUnderflow { h_s: 1e-14 },
+            FailCause::StepLimit { max_steps: 1000 },
+            FailCause::NonFinite,
+            FailCause::RodDrift {
+                drift: 2e-6,
+                limit: 1e-6,
+            },
+            FailCause::TipDrift {
+                drift_m: 2e-3,
+                limit_m: 1e-3,
+            },
+            FailCause::ThreePassIllConditioned,
+            FailCause::EventLocation {
+                event: EV_SPLIT_C,
+                t_hi_s: 1.5,
+                tol_s: 1e-10,
+            },
+            FailCause::LoopGuard { phase: 9 },
+            FailCause::ElasticInertia { m_eff_kg: -1.0 },
+            FailCause::ElasticCollapse,
+        ]);
+        let mut codes = Vec::new();
+        for c in &causes {
+            let x = match *c {
+                FailCause::StepUnderflow { h_s } => h_s,
+                FailCause::RodDrift { drift, .. } => drift,
+                FailCause::TipDrift { drift_m, .. } => drift_m,
+                FailCause::EventLocation { t_hi_s, .. } => t_hi_s,
+                FailCause::ElasticInertia { m_eff_kg } => m_eff_kg,
+                _ => 0.0,
+            };
+            assert_eq!(FailCause::from_code(c.code(), c.detail(), x, &l), *c);
+            assert_ne!(c.code(), FAIL_NONE, "{c:?}");
+            codes.push((c.code(), c.detail()));
+        }
+        codes.sort();
+        codes.dedup();
+        assert_eq!(codes.len(), causes.len());
+        assert_eq!(
+            FailCause::from_code(99, 0, 0.0, &l).kind(),
+            FailKind::Unknown
+        );
+    }
+
+    /// One message per cause, naming the time and the limit it broke.
+    #[test]
+    fn messages_name_the_time_and_the_limit() {
+        let r = FailReason {
+            cause: FailCause::TipDrift {
+                drift_m: 2e-3,
+                limit_m: 1e-3,
+            },
+            t_s: 1.25,
+        };
+        let f = r.failure();
+        assert_eq!(f.kind, FailKind::TipDrift);
+        assert_eq!(f.t_s, Some(1.25));
+        assert_eq!(
+            f.message,
+            "health check: the tip left TP by 2.000e-3 m at t = 1.250000000 s (limit simulation.max_tip_drift_m = 1e-3)"
+        );
+        let e = FailReason {
+            cause: FailCause::EventLocation {
+                event: EV_PAYOUT_START,
+                t_hi_s: 0.5,
+                tol_s: 1e-10,
+            },
+            t_s: 0.25,
+        };
+        assert!(e.to_string().starts_with("event payout_start not located"));
+    }
+
+    #[test]
+    fn event_names_are_all_given() {
+        assert!(EVENT_NAMES.iter().all(|n| !n.is_empty()));
     }
 }

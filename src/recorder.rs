@@ -41,24 +41,7 @@ fn segment_distance(q: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
 
 impl Recorder {
     pub fn new(model: &Model, record: bool) -> Self {
-        let dt = model.sim.output_interval_s;
-        let t_end = model.sim.t_end_s;
-        let mut samples: Vec<(f64, bool)> = (0..)
-            .map(|k| k as f64 * dt)
-            .take_while(|&t| t <= t_end * (1.0 + 1e-12))
-            .map(|t| (t.min(t_end), false))
-            .collect();
-        for &t in model.sim.snapshot_times_s.iter().filter(|&&t| t <= t_end) {
-            if let Some(s) = samples
-                .iter_mut()
-                .find(|s| (s.0 - t).abs() <= 1e-12 * (1.0 + t))
-            {
-                s.1 = true;
-            } else {
-                samples.push((t, true));
-            }
-        }
-        samples.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+        let samples = crate::output::records::sample_grid(model);
         let run = Run {
             summary: Summary {
                 min_clearance_p_m: f64::INFINITY,

@@ -120,3 +120,55 @@ pub struct Run {
     pub links: Vec<LinkRecord>,
     pub events: Vec<EventRecord>,
 }
+
+/// The sample grid of a run, shared by both backends (the CPU recorder and the GPU kernel's
+/// `sample_times`): the output grid k·Δt up to t_end (the last clamped to t_end), and the
+/// snapshot times not already on it, sorted; `true` marks a snapshot.
+pub fn sample_grid(model: &crate::model::Model) -> Vec<(f64, bool)> {
+    let dt = model.sim.output_interval_s;
+    let t_end = model.sim.t_end_s;
+    let mut samples: Vec<(f64, bool)> = (0..)
+        .map(|k| k as f64 * dt)
+        .take_while(|&t| t <= t_end * (1.0 + 1e-12))
+        .map(|t| (t.min(t_end), false))
+        .collect();
+    for &t in model.sim.snapshot_times_s.iter().filter(|&&t| t <= t_end) {
+        // a snapshot within rounding of a grid time marks it
+        if let Some(s) = samples
+            .iter_mut()
+            .find(|s| (s.0 - t).abs() <= 1e-12 * (1.0 + t))
+        {
+            s.1 = true;
+        } else {
+            samples.push((t, true));
+        }
+    }
+    samples.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+    samples
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 0, 0.3, 0.6, 0.9 and t_end = 1.0 is not on the grid: the grid stops at 0.9; snapshots
+    /// at 0.6 (on the grid, marked) and 0.75 (added) and 2.0 (after t_end, dropped).
+    #[test]
+    fn the_grid_holds_the_output_times_and_the_snapshots() {
+        let mut sc = crate::scenario::Scenario::paper_example();
+        sc.simulation.t_end_s = 1.0;
+        sc.simulation.output_interval_s = 0.3;
+        sc.simulation.snapshot_times_s = vec![0.6, 0.75, 2.0];
+        let model = crate::model::Model::new(&sc).unwrap();
+        let g = sample_grid(&model);
+        let times: Vec<f64> = g.iter().map(|s| s.0).collect();
+        let marks: Vec<bool> = g.iter().map(|s| s.1).collect();
+        // k·0.3 in f64: 0.3·3 = 0.8999999999999999, compared with 1e-15 slack
+        let want = [0.0, 0.3, 0.6, 0.75, 0.9];
+        assert_eq!(times.len(), want.len(), "{times:?}");
+        for (a, b) in times.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{times:?}");
+        }
+        assert_eq!(marks, [false, false, true, true, false]);
+    }
+}

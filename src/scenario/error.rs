@@ -14,22 +14,6 @@ impl ScenarioError {
             reason: reason.into(),
         }
     }
-
-    pub(crate) fn from_toml(e: toml::de::Error) -> Self {
-        // toml's message already names the offending key (`unknown field `foo``) and the line.
-        let msg = e.message().trim().to_string();
-        let field = msg
-            .split('`')
-            .nth(1)
-            .filter(|_| msg.contains("field"))
-            .unwrap_or("")
-            .to_string();
-        let location = e
-            .span()
-            .map(|s| format!(" (at byte {})", s.start))
-            .unwrap_or_default();
-        ScenarioError::new(field, format!("{msg}{location}"))
-    }
 }
 
 impl fmt::Display for ScenarioError {

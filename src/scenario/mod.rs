@@ -6,12 +6,14 @@
 //! (`--set platform_c.tension_limit_n=40`).
 
 mod error;
+pub mod load;
 pub mod overrides;
 mod validate;
 
 pub mod schema;
 
 pub use error::ScenarioError;
+pub use load::load_scenario;
 pub use overrides::{apply_override, apply_overrides, parse_override_value};
 pub use schema::*;
 
@@ -19,9 +21,9 @@ pub use schema::*;
 pub const PAPER_EXAMPLE_TOML: &str = include_str!("../../scenarios/paper-tbar4.toml");
 
 impl Scenario {
-    /// Parses and validates a scenario from TOML text.
+    /// Parses and validates a scenario from TOML text ([`load_scenario`]).
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
-        Self::from_toml_with_overrides(text, &[])
+        load_scenario(text, "scenario", &[])
     }
 
     /// Parses a scenario, applies `dotted.path=value` overrides to the TOML tree (so every
@@ -30,22 +32,12 @@ impl Scenario {
         text: &str,
         overrides: &[(String, toml::Value)],
     ) -> Result<Scenario, ScenarioError> {
-        let mut tree: toml::Value = toml::from_str(text).map_err(ScenarioError::from_toml)?;
-        apply_overrides(&mut tree, overrides)?;
-        Self::from_toml_value(tree)
+        load_scenario(text, "scenario", overrides)
     }
 
     /// Deserializes and validates an already-built TOML tree (used by sweeps).
     pub fn from_toml_value(tree: toml::Value) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = Scenario::deserialize_tree(tree)?;
-        scenario.validate()?;
-        Ok(scenario)
-    }
-
-    fn deserialize_tree(tree: toml::Value) -> Result<Scenario, ScenarioError> {
-        // Re-serialising to text keeps toml's own error messages, which name the key.
-        let text = toml::to_string(&tree).map_err(|e| ScenarioError::new("", e.to_string()))?;
-        toml::from_str(&text).map_err(ScenarioError::from_toml)
+        load::from_tree(&tree)
     }
 
     /// The embedded paper example.

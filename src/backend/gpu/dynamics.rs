@@ -6,6 +6,11 @@
 //! `Y_HEAD + Y_PER_LINK * max_links`), the link data (length, mass, drag length: 3 per link)
 //! and the kernel's scratch (7 per link).
 
+use super::codes::{
+    C_DISCONNECTED, C_ELASTIC, C_EXHAUSTED, C_HOLDING, C_PAYING, SOLVER_AUTO, SOLVER_STABLE,
+    SOLVER_THREE_PASS, STATUS_KINK, STATUS_NONFINITE, STATUS_OK, STATUS_PIVOT, STATUS_SLOPE,
+    USED_STABLE, USED_THREE_PASS,
+};
 use super::device::{GpuContext, GpuError};
 use super::layout::{
     reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, TrajectoryPool, TIP_FIXED,
@@ -72,16 +77,16 @@ impl From<EvalInfo<f64>> for GpuEvaluation {
     fn from(e: EvalInfo<f64>) -> Self {
         GpuEvaluation {
             status: match e.status {
-                0 => GpuStatus::Ok,
-                1 => GpuStatus::RightAngleKink,
-                2 => GpuStatus::ZeroSlope,
-                3 => GpuStatus::NonFinite,
-                4 => GpuStatus::ZeroPivot,
+                STATUS_OK => GpuStatus::Ok,
+                STATUS_KINK => GpuStatus::RightAngleKink,
+                STATUS_SLOPE => GpuStatus::ZeroSlope,
+                STATUS_NONFINITE => GpuStatus::NonFinite,
+                STATUS_PIVOT => GpuStatus::ZeroPivot,
                 s => GpuStatus::Unknown(s),
             },
             solver: match e.solver {
-                1 => Some(SolverUsed::ThreePass),
-                2 => Some(SolverUsed::Stable),
+                USED_THREE_PASS => Some(SolverUsed::ThreePass),
+                USED_STABLE => Some(SolverUsed::Stable),
                 _ => None,
             },
             tension_c: e.tension_c,
@@ -160,17 +165,17 @@ impl RhsBatch {
                 tip_kind,
                 tip_path,
                 solver: match m.solver {
-                    SolverChoice::ThreePass => 0,
-                    SolverChoice::Stable => 1,
-                    SolverChoice::Auto => 2,
+                    SolverChoice::ThreePass => SOLVER_THREE_PASS,
+                    SolverChoice::Stable => SOLVER_STABLE,
+                    SolverChoice::Auto => SOLVER_AUTO,
                 },
                 n_links: links as u32,
                 c_mode: match st.c_mode {
-                    CMode::Holding => 0,
-                    CMode::Paying => 1,
-                    CMode::Exhausted => 2,
-                    CMode::Disconnected => 3,
-                    CMode::Elastic => 4,
+                    CMode::Holding => C_HOLDING,
+                    CMode::Paying => C_PAYING,
+                    CMode::Exhausted => C_EXHAUSTED,
+                    CMode::Disconnected => C_DISCONNECTED,
+                    CMode::Elastic => C_ELASTIC,
                 },
                 p_connected: st.p_connected as u32,
                 pad: [0; 3],

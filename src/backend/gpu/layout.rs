@@ -490,3 +490,180 @@ impl<R: GpuReal> EvalInfo<R> {
         }
     }
 }
+
+// ---- the reflection tables: every constant and struct shared with the WGSL ----
+
+/// A constant the WGSL repeats (`tests/gpu_layout.rs` checks its value in every kernel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SharedConst {
+    pub name: &'static str,
+    /// The Rust value (integers exactly).
+    pub value: f64,
+    /// A `Real` constant (compared after rounding to the kernel precision), else a `u32`.
+    pub real: bool,
+}
+
+macro_rules! shared_consts {
+    (ints: $($i:ident),* ; reals: $($r:ident),* $(,)?) => {
+        &[
+            $(SharedConst { name: stringify!($i), value: super::codes::$i as f64, real: false },)*
+            $(SharedConst { name: stringify!($r), value: super::codes::$r, real: true },)*
+        ]
+    };
+}
+
+/// Every constant shared with the WGSL, taken from the Rust items of the same name
+/// ([`super::codes`]).
+pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
+    ints: Y_HEAD, Y_PER_LINK, WS_PER_LINK,
+    TIP_TRACK, TIP_FIXED, TIP_PATH, TIP_FREE,
+    SOLVER_THREE_PASS, SOLVER_STABLE, SOLVER_AUTO,
+    C_HOLDING, C_PAYING, C_EXHAUSTED, C_DISCONNECTED, C_ELASTIC,
+    STATUS_OK, STATUS_KINK, STATUS_SLOPE, STATUS_NONFINITE, STATUS_PIVOT,
+    USED_NONE, USED_THREE_PASS, USED_STABLE,
+    EV_RELEASE_P, EV_SPLIT_C, EV_CONTAINER_EMPTY, EV_PAYOUT_STOP, EV_PAYOUT_START,
+    N_STATE_EVENTS, REC_PAYOUT_FREEZE, REC_DISCONNECT_C, REC_DISCONNECT_P,
+    PAYOUT_NONE, PAYOUT_STARTED, PAYOUT_STOPPED,
+    N_YBANKS, N_FBANKS,
+    MAX_SCHEDULE, MAX_BREAKPOINTS, EVENT_FIELDS,
+    LR_PEAK, LR_PEAK_S, LR_RELEASED_S, LR_ID, LR_ORIGIN, LR_TENSION, N_LR,
+    ORIGIN_C, ORIGIN_P, SERIES_FIELDS,
+    SR_T, SR_H, SR_PAYOUT_COMMITTED, SR_E0_TENSION_C, SR_MAX_TIP_DRIFT, SR_MAX_ROD_DRIFT,
+    SR_PAYOUT_START, SR_CONTAINER_EMPTY, SR_ARREST_IMPULSE, SR_ARREST_LOSS, SR_MAX_TENSION_C,
+    SR_T_MAX_TENSION_C, SR_MAX_TENSION, SR_MIN_CLEAR_C, SR_MIN_CLEAR_P, SR_MAX_TURNING,
+    SR_MAX_RESIDUAL, SR_FAIL_T, SR_FAIL_X, SR_DRIVER, N_SR_DRIVER,
+    SR_MAX_TENSION_BEFORE_EMPTY, SR_MAX_TENSION_AFTER_EMPTY, SR_ELASTIC_PROBE_TBAR,
+    SR_ELASTIC_PROBE_LDDOT, N_SREAL,
+    SU_STATUS, SU_REASON, SU_STEPS, SU_REJECTED, SU_RHS_EVALS, SU_THREE_PASS, SU_STABLE,
+    SU_NEGATIVE_V, SU_RELEASED_P, SU_RELEASED_C, SU_NEXT_SAMPLE, SU_EVENTS, SU_FAIL_DETAIL,
+    SU_NEXT_ID, SU_RESUME, SU_DRIVER, N_SU_DRIVER, N_SUINT,
+    ST_NEW, ST_RUNNING, ST_OK, ST_FAILED,
+    FAIL_NONE, FAIL_SINGULAR, FAIL_CAPACITY, FAIL_UNDERFLOW, FAIL_MAX_STEPS, FAIL_NONFINITE,
+    FAIL_ROD_DRIFT, FAIL_TIP_DRIFT, FAIL_THREE_PASS, FAIL_LOCATE, FAIL_LOOP_LIMIT,
+    FAIL_ELASTIC_INERTIA, FAIL_ELASTIC_COLLAPSE, SING_PERPENDICULAR,
+    MAX_PROFILE_POINTS, MAX_SPLINE_KNOTS, MAX_SINE_TERMS,
+    PATH_FIXED, PATH_ORBIT, PATH_SPLINE, TRACK_SINES, TRACK_SPLINE,
+    STAGE_ARGS, STAGE_OUT, STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK, STAGE_OP_PROJECT_LINKS,
+    STAGE_OP_ERROR_NORM, STAGE_OP_FIFTH_ROOT, STAGE_OP_STEP_FACTOR, STAGE_OP_STAGE_DT,
+    STAGE_OP_STAGE_ARG, STAGE_OP_MERSON_FINISH, STAGE_OP_HERMITE, STAGE_OP_Y_LEN, STAGE_OP_NEVER,
+    STAGE_EV_LINK_LENGTH, STAGE_EV_SET_LINK, STAGE_EV_RELEASE_S, STAGE_EV_SCHEDULED_LENGTH,
+    STAGE_EV_PAYOUT_C, STAGE_EV_TIP_POSITION, STAGE_EV_IS_ACTIVE, STAGE_EV_EVENT_FUNCTION,
+    STAGE_EV_TIP_KINEMATICS, STAGE_EV_CAPACITY_OK, STAGE_EV_RELEASE_P, STAGE_EV_SPLIT_C,
+    STAGE_EV_COMMIT_GROWTH, STAGE_EV_PAYOUT_UNDECIDED, STAGE_EV_HOLDING_PROBE,
+    STAGE_EV_DECIDE_PAYOUT, STAGE_EV_ARREST, STAGE_EV_CONTAINER_EMPTY,
+    STAGE_EV_ELASTIC_PROBE_DELTA, STAGE_EV_ELASTIC_PROBE, STAGE_EV_ELASTIC_ARREST,
+    STAGE_EV_DISCONNECT_C, STAGE_EV_DISCONNECT_P;
+    reals: AUTO_MAX_RESIDUAL, CROSSING_MARGIN,
+);
+
+/// Name prefixes (and whole names) of the shared constants: a WGSL constant that matches one
+/// but is not in [`SHARED_CONSTANTS`] fails `tests/gpu_layout.rs` (the WGSL-only codes —
+/// banks `YB_`/`FB_`, phases `P_`, `RES_`, `TIPC_`, `BASE_` — match none).
+pub const SHARED_PREFIXES: &[&str] = &[
+    "SR_",
+    "SU_",
+    "LR_",
+    "EV_",
+    "REC_",
+    "FAIL_",
+    "SING_",
+    "PATH_",
+    "TRACK_",
+    "TIP_",
+    "C_",
+    "ST_",
+    "SOLVER_",
+    "STATUS_",
+    "USED_",
+    "ORIGIN_",
+    "N_",
+    "MAX_",
+    "Y_HEAD",
+    "Y_PER_LINK",
+    "WS_PER_LINK",
+    "EVENT_FIELDS",
+    "SERIES_FIELDS",
+    "STAGE_",
+    "PAYOUT_",
+];
+
+/// One member of a shared struct: byte offset and size in the kernel precision.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SharedMember {
+    pub name: String,
+    pub offset: usize,
+    pub size: usize,
+}
+
+/// A struct shared with the WGSL (the same name there), as Rust lays it out.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SharedStruct {
+    pub name: &'static str,
+    pub size: usize,
+    pub members: Vec<SharedMember>,
+}
+
+/// A Rust `pad: [u32; k]` is WGSL's `pad0` … `pad{k−1}` (WGSL has no arrays of u32 that
+/// pack like Rust's within a struct of this kind); every other member keeps its name.
+fn shared_member(name: &str, offset: usize, size: usize) -> Vec<SharedMember> {
+    if name == "pad" && size > 4 {
+        return (0..size / 4)
+            .map(|i| SharedMember {
+                name: format!("pad{i}"),
+                offset: offset + 4 * i,
+                size: 4,
+            })
+            .collect();
+    }
+    vec![SharedMember {
+        name: name.to_string(),
+        offset,
+        size,
+    }]
+}
+
+macro_rules! shared_struct {
+    ($name:ident, $t:ty; $($f:ident),* $(,)?) => {{
+        let z: $t = Zeroable::zeroed();
+        // a pattern without `..`: a field added to the Rust struct but not listed here fails
+        // the build
+        let $name { $($f: _),* } = z;
+        let mut members = Vec::new();
+        $( members.extend(shared_member(
+            stringify!($f),
+            std::mem::offset_of!($t, $f),
+            std::mem::size_of_val(&z.$f),
+        )); )*
+        SharedStruct { name: stringify!($name), size: std::mem::size_of::<$t>(), members }
+    }};
+}
+
+/// Every struct shared with the WGSL, laid out for the real type `R`, member by member
+/// (`std::mem::offset_of!` on the `#[repr(C)]` Rust structs).
+pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
+    use super::simulate::{SimConstants, SimParams};
+    vec![
+        shared_struct!(ProfileCoeffs, ProfileCoeffs<R>; n, pad, t, value),
+        shared_struct!(SplineCoeffs, SplineCoeffs<R>; n, pad, knot, point, m),
+        shared_struct!(PathCoeffs, PathCoeffs<R>;
+            kind, profile, spline, pad, origin, radius_a, radius_b, climb),
+        shared_struct!(TrackCoeffs, TrackCoeffs<R>; kind, spline, n_y, n_z, y_terms, z_terms),
+        shared_struct!(DeploymentCoeffs, DeploymentCoeffs<R>;
+            c_path, track, release_rate, tip_kind, tip_path, solver, n_links, c_mode,
+            p_connected, pad, t, tip_hint, rho, diameter, drag_normal, drag_tangential,
+            bending_stiffness, bending_damping, gravity, air_density, wind, release_s0,
+            tension_limit, three_pass_max_turning, axial_stiffness_n, elastic_rest_length_m,
+            elastic_stiffness_n_per_m, pad_r),
+        shared_struct!(EvalInfo, EvalInfo<R>;
+            status, solver, pad, tension_c, lddot, turning, residual, release_speed, tip_drift,
+            tip_param, tip_force),
+        shared_struct!(Dims, Dims; n_deployments, max_links, pad),
+        shared_struct!(SimConstants, SimConstants<R>;
+            n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
+            loop_cost_fixed, loop_cost_per_link, rtol, atol, event_tol, initial_step, min_step,
+            max_step, t_end, max_tip_drift, clearance_near_field, rod_drift_limit),
+        shared_struct!(SimParams, SimParams<R>;
+            max_links, n_schedule, n_breakpoints, flags, container, split_length, disconnect_c,
+            disconnect_p, schedule, breakpoints),
+    ]
+}

@@ -2,12 +2,14 @@
 //! ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
 //! drivers of the test kernels ([`kernels`]).
 
+pub mod codes;
 pub mod device;
 pub mod dynamics;
 pub mod kernels;
 pub mod layout;
 pub mod shader;
 pub mod simulate;
+pub mod stage_kernels;
 
 pub use device::{
     ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,

@@ -49,6 +49,10 @@ pub enum Stage {
     Events,
     /// The simulate kernel: mirrors `src/simulate.rs` and the recorder's summary.
     Simulate,
+    /// Test kernel: each function of integrate.wgsl on the simulate kernel's buffers.
+    KernelIntegrate,
+    /// Test kernel: each function of events.wgsl (after `KernelIntegrate`).
+    KernelEvents,
 }
 
 impl Stage {
@@ -65,6 +69,8 @@ impl Stage {
             Stage::Integrate => "integrate.wgsl",
             Stage::Events => "events.wgsl",
             Stage::Simulate => "simulate.wgsl",
+            Stage::KernelIntegrate => "kernel_integrate.wgsl",
+            Stage::KernelEvents => "kernel_events.wgsl",
         }
     }
 
@@ -81,6 +87,8 @@ impl Stage {
             Stage::Integrate => include_str!("../../../shaders/integrate.wgsl"),
             Stage::Events => include_str!("../../../shaders/events.wgsl"),
             Stage::Simulate => include_str!("../../../shaders/simulate.wgsl"),
+            Stage::KernelIntegrate => include_str!("../../../shaders/kernel_integrate.wgsl"),
+            Stage::KernelEvents => include_str!("../../../shaders/kernel_events.wgsl"),
         }
     }
 }
@@ -115,12 +123,40 @@ pub const SIMULATE_KERNEL: &[Stage] = &[
     Stage::Simulate,
 ];
 
+/// The stages of the integrate.wgsl test kernel (entry point `integrate_main`,
+/// `tests/gpu_stages.rs`): the simulate kernel's, then the test entry point.
+pub const STAGE_INTEGRATE_KERNEL: &[Stage] = &[
+    Stage::Prelude,
+    Stage::Math,
+    Stage::Trajectory,
+    Stage::SimDynamics,
+    Stage::Integrate,
+    Stage::Events,
+    Stage::Simulate,
+    Stage::KernelIntegrate,
+];
+
+/// The stages of the events.wgsl test kernel (entry point `events_main`).
+pub const STAGE_EVENTS_KERNEL: &[Stage] = &[
+    Stage::Prelude,
+    Stage::Math,
+    Stage::Trajectory,
+    Stage::SimDynamics,
+    Stage::Integrate,
+    Stage::Events,
+    Stage::Simulate,
+    Stage::KernelIntegrate,
+    Stage::KernelEvents,
+];
+
 /// Every kernel this crate builds (validated by `tests/gpu_shader_validate.rs`).
 pub const ALL_KERNELS: &[(&str, &[Stage], &str)] = &[
     ("math", MATH_KERNEL, "main"),
     ("trajectory", TRAJECTORY_KERNEL, "main"),
     ("dynamics", DYNAMICS_KERNEL, "main"),
     ("simulate", SIMULATE_KERNEL, "main"),
+    ("stage_integrate", STAGE_INTEGRATE_KERNEL, "integrate_main"),
+    ("stage_events", STAGE_EVENTS_KERNEL, "events_main"),
 ];
 
 const ALIAS_F32: &str = "alias Real = f32;";

@@ -21,7 +21,7 @@
 //! evaluation, once per split) instead of a ring buffer, because dynamics.wgsl indexes links
 //! directly.
 
-use crate::failure::FailKind;
+use crate::failure::{FailCause, FailLimits, FailReason};
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -35,19 +35,12 @@ use crate::model::Model;
 use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 
-/// Banks of the y store and of the dy store (integrate.wgsl).
-pub const N_YBANKS: usize = 4;
-pub const N_FBANKS: usize = 5;
-/// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
-pub const N_SREAL: usize = 60;
-pub const N_SUINT: usize = 40;
-/// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
-pub const N_LR: usize = 6;
-pub const EVENT_FIELDS: usize = 4;
-pub const SERIES_FIELDS: usize = 11;
-/// Per-deployment table sizes (simulate.wgsl).
-pub const MAX_SCHEDULE: usize = 4;
-pub const MAX_BREAKPOINTS: usize = 16;
+// the slots and codes shared with the WGSL (one definition, checked by tests/gpu_layout.rs)
+use super::codes::*;
+pub use super::codes::{
+    EVENT_FIELDS, MAX_BREAKPOINTS, MAX_SCHEDULE, N_FBANKS, N_LR, N_SREAL, N_SUINT, N_YBANKS,
+    SERIES_FIELDS,
+};
 
 /// Invocations per workgroup (simulate.wgsl `WORKGROUP_SIZE`) on a GPU. On a CPU adapter
 /// (lavapipe) it is 1: llvmpipe runs a workgroup's invocations as the lanes of SIMD loops
@@ -79,53 +72,7 @@ pub fn workgroup_size(ctx: &GpuContext) -> usize {
     }
 }
 
-// simulate.wgsl slot numbers the host reads
-const SR_T: usize = 0;
-const SR_PAYOUT_COMMITTED: usize = 2;
-const SR_MAX_TIP_DRIFT: usize = 4;
-const SR_MAX_ROD_DRIFT: usize = 5;
-const SR_PAYOUT_START: usize = 6;
-const SR_CONTAINER_EMPTY: usize = 7;
-const SR_ARREST_IMPULSE: usize = 8;
-const SR_ARREST_LOSS: usize = 9;
-const SR_MAX_TENSION_C: usize = 10;
-const SR_T_MAX_TENSION_C: usize = 11;
-const SR_MAX_TENSION: usize = 12;
-const SR_MIN_CLEAR_C: usize = 13;
-const SR_MIN_CLEAR_P: usize = 14;
-const SR_MAX_TURNING: usize = 15;
-const SR_MAX_RESIDUAL: usize = 16;
-const SR_FAIL_T: usize = 17;
-const SR_FAIL_X: usize = 18;
-const SR_MAX_TENSION_BEFORE_EMPTY: usize = 56;
-const SR_MAX_TENSION_AFTER_EMPTY: usize = 57;
-const SU_STATUS: usize = 0;
-const SU_REASON: usize = 1;
-const SU_STEPS: usize = 2;
-const SU_REJECTED: usize = 3;
-const SU_RHS_EVALS: usize = 4;
-const SU_THREE_PASS: usize = 5;
-const SU_STABLE: usize = 6;
-const SU_NEGATIVE_V: usize = 7;
-const SU_RELEASED_P: usize = 8;
-const SU_RELEASED_C: usize = 9;
-const SU_EVENTS: usize = 11;
-const SU_FAIL_DETAIL: usize = 12;
-const SU_NEXT_ID: usize = 13;
-const ST_OK: u32 = 2;
-const ST_FAILED: u32 = 3;
-
-/// Names of the recorded event kinds (events.wgsl `EV_*`, `REC_*`), as the CPU records them.
-pub const EVENT_NAMES: [&str; 8] = [
-    "release_p",
-    "split_c",
-    "container_empty",
-    "payout_stop",
-    "payout_start",
-    "payout_freeze",
-    "disconnect_c",
-    "disconnect_p",
-];
+pub use crate::failure::EVENT_NAMES;
 
 /// `dynamics.wgsl` as the simulate kernel needs it: its group-1 bindings read_write (the
 /// driver updates the discrete state, the link data and y between evaluations), its y and dy
@@ -395,22 +342,12 @@ fn layout_err(msg: String) -> GpuError {
     GpuError::Layout(msg)
 }
 
-/// The output grid and snapshot times, as `Recorder::new` builds them.
+/// The sample times of the run (the one grid of both backends, `output::records::sample_grid`).
 pub fn sample_times(model: &Model) -> Vec<f64> {
-    let dt = model.sim.output_interval_s;
-    let t_end = model.sim.t_end_s;
-    let mut samples: Vec<f64> = (0..)
-        .map(|k| k as f64 * dt)
-        .take_while(|&t| t <= t_end * (1.0 + 1e-12))
-        .map(|t| t.min(t_end))
-        .collect();
-    for &t in model.sim.snapshot_times_s.iter().filter(|&&t| t <= t_end) {
-        if !samples.iter().any(|&s| (s - t).abs() <= 1e-12 * (1.0 + t)) {
-            samples.push(t);
-        }
-    }
-    samples.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    samples
+    crate::output::records::sample_grid(model)
+        .into_iter()
+        .map(|s| s.0)
+        .collect()
 }
 
 /// The integration tolerances a precision can honour: (rtol, atol, event time tolerance,
@@ -439,7 +376,11 @@ pub fn effective_tolerances(model: &Model, precision: Precision) -> (f64, f64, f
 pub const F32_RTOL_FLOOR: f64 = 1e-4;
 pub const F32_ATOL_FLOOR: f64 = 1e-5;
 
-fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConstants<f64> {
+pub(super) fn constants(
+    model: &Model,
+    n_samples: usize,
+    opts: &GpuSimOptions,
+) -> SimConstants<f64> {
     let s = &model.sim;
     let (rtol, atol, event_tol, min_step) = effective_tolerances(model, opts.precision);
     SimConstants {
@@ -464,7 +405,7 @@ fn constants(model: &Model, n_samples: usize, opts: &GpuSimOptions) -> SimConsta
     }
 }
 
-fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError> {
+pub(super) fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError> {
     if model.schedule.is_empty() || model.schedule.len() > MAX_SCHEDULE {
         return Err(layout_err(format!(
             "deployment {d}: a link schedule of {} entries; the kernel takes 1 to {MAX_SCHEDULE}",
@@ -499,22 +440,29 @@ fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError> {
     Ok(p)
 }
 
-/// Whether two models may share one kernel batch: the `[simulation]` settings its uniform
-/// holds (sweeps group their batches by it).
+/// What every deployment of one kernel batch shares: the uniform `SimConstants` and the
+/// sample grid, both built from the model's `[simulation]` settings. Equality is derived, so
+/// a setting the uniform gains is compared without a list to update.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchSettings {
+    pub constants: SimConstants<f64>,
+    pub samples: Vec<f64>,
+}
+
+impl BatchSettings {
+    pub fn of(model: &Model, opts: &GpuSimOptions) -> BatchSettings {
+        let samples = sample_times(model);
+        BatchSettings {
+            constants: constants(model, samples.len(), opts),
+            samples,
+        }
+    }
+}
+
+/// Whether two models may share one kernel batch (sweeps group their batches by it).
 pub fn same_settings(a: &Model, b: &Model) -> bool {
-    let (x, y) = (&a.sim, &b.sim);
-    x.t_end_s == y.t_end_s
-        && x.output_interval_s == y.output_interval_s
-        && x.snapshot_times_s == y.snapshot_times_s
-        && x.rtol == y.rtol
-        && x.atol == y.atol
-        && x.event_time_tol_s == y.event_time_tol_s
-        && x.initial_step_s == y.initial_step_s
-        && x.min_step_s == y.min_step_s
-        && x.max_step_s == y.max_step_s
-        && x.max_tip_drift_m == y.max_tip_drift_m
-        && x.max_steps == y.max_steps
-        && x.clearance_near_field_m == y.clearance_near_field_m
+    let opts = GpuSimOptions::default();
+    BatchSettings::of(a, &opts) == BatchSettings::of(b, &opts)
 }
 
 fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
@@ -824,7 +772,7 @@ fn run_chunk(
         } else {
             s.status = "failed".into();
             s.fail_t_s = Some(r(SR_FAIL_T));
-            let (kind, message) = failure_reason(
+            let reason = failure_reason(
                 u(SU_REASON),
                 u(SU_FAIL_DETAIL),
                 r(SR_FAIL_T),
@@ -833,14 +781,14 @@ fn run_chunk(
                 capacity,
                 &consts,
             );
-            s.fail_kind = kind.name().into();
-            s.reason = message;
+            s.fail_kind = reason.kind().name().into();
+            s.reason = reason.to_string();
         }
         s.t_end_s = r(SR_T);
         s.payout_start_s = (r(SR_PAYOUT_START) >= 0.0).then(|| r(SR_PAYOUT_START));
         s.container_empty_s = (r(SR_CONTAINER_EMPTY) >= 0.0).then(|| r(SR_CONTAINER_EMPTY));
         let (n_links, c_mode) = deps[d];
-        s.payout_c_m = if c_mode == 1 {
+        s.payout_c_m = if c_mode == C_PAYING {
             r(SR_PAYOUT_COMMITTED) + (y0[d] - link0[d]).max(0.0)
         } else {
             r(SR_PAYOUT_COMMITTED)
@@ -912,18 +860,11 @@ fn run_chunk(
     Ok(runs)
 }
 
-// link_records slots (simulate.wgsl LR_*)
-const LR_PEAK: usize = 0;
-const LR_PEAK_S: usize = 1;
-const LR_RELEASED_S: usize = 2;
-const LR_ID: usize = 3;
-const LR_ORIGIN: usize = 4;
-
-fn origin_code(o: Origin) -> f64 {
+pub(super) fn origin_code(o: Origin) -> f64 {
     match o {
         Origin::Initial => 0.0,
-        Origin::C => 1.0,
-        Origin::P => 2.0,
+        Origin::C => ORIGIN_C as f64,
+        Origin::P => ORIGIN_P as f64,
     }
 }
 
@@ -938,14 +879,13 @@ fn link_records_of(
     y0: f64,
     c_mode: u32,
 ) -> Vec<LinkRecord> {
-    const C_DISCONNECTED: u32 = 3;
     let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
     let mut out: Vec<LinkRecord> = (0..n_links)
         .map(|k| LinkRecord {
             link_id: rec(k, LR_ID) as u64,
             origin: match rec(k, LR_ORIGIN) as u32 {
-                1 => Origin::C,
-                2 => Origin::P,
+                ORIGIN_C => Origin::C,
+                ORIGIN_P => Origin::P,
                 _ => Origin::Initial,
             },
             released_s: rec(k, LR_RELEASED_S),
@@ -983,6 +923,7 @@ fn series_of(series: &[f64], n: usize, d: usize, n_samples: usize) -> Vec<Timese
         .collect()
 }
 
+/// The failure the kernel reported, typed (its codes are `codes::FAIL_*`).
 fn failure_reason(
     code: u32,
     detail: u32,
@@ -991,49 +932,17 @@ fn failure_reason(
     model: &Model,
     capacity: usize,
     consts: &SimConstants<f64>,
-) -> (FailKind, String) {
-    let singular = |what: &str| format!("singular configuration at t = {t:.9} s: {what}");
-    match code {
-        1 => (FailKind::Singular, singular(match detail {
-            1 => "right-angle kink (u_n·u_{n+1} = 0) in the three-pass",
-            2 => "three-pass slope D(τ2) = D(τ1)",
-            3 => "three-pass produced a non-finite base force",
-            4 => "zero pivot in the stable solve (constraints redundant)",
-            100 => "released link perpendicular to TP (Eq. 42 denominator Y = 0)",
-            _ => "unknown",
-        })),
-        2 => (FailKind::LinkCapacity, format!(
-            "link capacity exceeded at t = {t:.9} s (simulation.max_links = {})",
-            model.sim.max_links.min(capacity)
-        )),
-        3 => (FailKind::StepUnderflow, format!("step size underflow at t = {t:.9} s (h = {x:e} s)")),
-        4 => (FailKind::StepLimit, format!(
-            "step limit simulation.max_steps = {} reached",
-            model.sim.max_steps
-        )),
-        5 => (FailKind::NonFinite, format!("non-finite state at t = {t:.9} s")),
-        6 => (FailKind::RodDrift, format!(
-            "health check: rod-length drift {x:.3e} in one step at t = {t:.9} s (limit {:e})",
-            consts.rod_drift_limit
-        )),
-        7 => (FailKind::TipDrift, format!(
-            "health check: the tip left TP by {x:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {:e})",
-            model.sim.max_tip_drift_m
-        )),
-        8 => (FailKind::Singular, singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto")),
-        10 => (FailKind::GpuLoopGuard, format!(
-            "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {detail}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
-        )),
-        11 => (FailKind::Singular, singular(&format!(
-            "the chain's effective inertia at the elastic arrest is M_eff = {x:e} kg (must be finite and > 0)"
-        ))),
-        12 => (FailKind::ElasticCollapse, format!("elastic end element collapsed at t = {t:.9} s")),
-        9 => (FailKind::EventLocation, format!(
-            "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
-            EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
-            consts.event_tol
-        )),
-        _ => (FailKind::Unknown, format!("the GPU kernel stopped with reason code {code}")),
+) -> FailReason {
+    let limits = FailLimits {
+        max_links: model.sim.max_links.min(capacity),
+        max_steps: model.sim.max_steps,
+        rod_drift_limit: consts.rod_drift_limit,
+        max_tip_drift_m: model.sim.max_tip_drift_m,
+        event_time_tol_s: consts.event_tol,
+    };
+    FailReason {
+        cause: FailCause::from_code(code, detail, x, &limits),
+        t_s: t,
     }
 }
 
@@ -1062,7 +971,7 @@ fn read_deployments(
 }
 
 /// Copies `size` bytes of `buf` from `offset` back to the host.
-fn read_buffer(
+pub(super) fn read_buffer(
     ctx: &GpuContext,
     buf: &wgpu::Buffer,
     offset: u64,
@@ -1099,4 +1008,34 @@ fn read_buffer(
         .to_vec();
     staging.unmap();
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// A batch shares what its uniform and sample grid hold, nothing else: a different rtol
+    /// or snapshot splits it, a different T̄ or max_links (per deployment) does not.
+    #[test]
+    fn batches_share_exactly_the_uniform_settings() {
+        let base = Scenario::paper_example();
+        let m = |f: &dyn Fn(&mut Scenario)| {
+            let mut sc = base.clone();
+            f(&mut sc);
+            Model::new(&sc).unwrap()
+        };
+        let a = m(&|_| {});
+        assert!(same_settings(
+            &a,
+            &m(&|s| s.platform_c.tension_limit_n = 40.0)
+        ));
+        assert!(same_settings(&a, &m(&|s| s.simulation.max_links = 300)));
+        assert!(!same_settings(&a, &m(&|s| s.simulation.rtol = 1e-7)));
+        assert!(!same_settings(
+            &a,
+            &m(&|s| s.simulation.snapshot_times_s.push(0.123))
+        ));
+        assert!(!same_settings(&a, &m(&|s| s.simulation.max_step_s *= 0.5)));
+    }
 }

@@ -1,0 +1,115 @@
+// kernel_integrate.wgsl: test kernel calling each function of integrate.wgsl on the simulate
+// kernel's buffers (tests/gpu_stages.rs; src/backend/gpu/stage_kernels.rs packs the cases).
+// Composed after simulate.wgsl (all its bindings, its `main` unused); kernel_events.wgsl
+// composes this file for the group-3 bindings and `stage_touch`.
+//
+// One invocation per case = deployment d: stage_op[4d..4d+4] = (op, a, b, c), stage_args[8d..]
+// the real arguments, stage_out[16d..] the real results (the host fills it with NaN).
+
+@group(3) @binding(0) var<storage, read> stage_op: array<u32>;
+@group(3) @binding(1) var<storage, read> stage_args: array<Real>;
+@group(3) @binding(2) var<storage, read_write> stage_out: array<Real>;
+
+const STAGE_ARGS: u32 = 8u;
+const STAGE_OUT: u32 = 16u;
+
+const STAGE_OP_COPY_YBANK: u32 = 1u; // a → b
+const STAGE_OP_COPY_FBANK: u32 = 2u; // a → b
+const STAGE_OP_PROJECT_LINKS: u32 = 3u; // bank a; out 0: the largest correction
+const STAGE_OP_ERROR_NORM: u32 = 4u; // h = args 0, y1 = bank a; out 0
+const STAGE_OP_FIFTH_ROOT: u32 = 5u; // x = args 0; out 0
+const STAGE_OP_STEP_FACTOR: u32 = 6u; // en = args 0; out 0
+const STAGE_OP_STAGE_DT: u32 = 7u; // h = args 0; out s−2: dt of stage s, out 4 + s−2: its bank
+const STAGE_OP_STAGE_ARG: u32 = 8u; // h = args 0, stage a: into YB_TMP
+const STAGE_OP_MERSON_FINISH: u32 = 9u; // h = args 0, into bank a; out 0: en, 1: drift
+const STAGE_OP_HERMITE: u32 = 10u; // ta, tb, t = args 0..3: into YB_TMP
+const STAGE_OP_Y_LEN: u32 = 11u; // out 0: y_len, 1: bank_slots
+// never issued: the branch that names every binding (see stage_touch)
+const STAGE_OP_NEVER: u32 = 0xffffffffu;
+
+fn stage_arg(d: u32, i: u32) -> Real {
+    return stage_args[STAGE_ARGS * d + i];
+}
+
+fn stage_put(d: u32, i: u32, v: Real) {
+    stage_out[STAGE_OUT * d + i] = v;
+}
+
+// Names every binding of the simulate kernel in a branch never taken (op STAGE_OP_NEVER), so
+// that this entry point's derived layout is the simulate kernel's and the host binds the same
+// buffers.
+fn stage_touch(d: u32, op: u32) {
+    if op == STAGE_OP_NEVER {
+        var x = Real(profiles[0].n + splines[0].n + paths[0].kind + tracks[0].kind);
+        x += Real(dims.max_links) + deployments[0].t + link_data[0] + y_in[0] + dy_out[0] + ws[0] + info_out[0].tension_c;
+        x += Real(consts.n_samples) + params[0].container + sample_times[0] + sreal[0] + Real(suint[0]);
+        x += event_log[0] + link_records[0] + series[0];
+        stage_put(d, 0u, x);
+    }
+}
+
+// the driver's private state as a fresh dispatch has it
+fn stage_begin(d: u32) {
+    fail_d = d;
+    fail_code = FAIL_NONE;
+    y_bank = 0u;
+    dy_bank = 0u;
+    sim_max_t = Real(0.0);
+    sim_sampling = false;
+}
+
+@compute @workgroup_size(1)
+fn integrate_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let d = gid.x;
+    if d >= dims.n_deployments {
+        return;
+    }
+    let op = stage_op[4u * d];
+    let a = stage_op[4u * d + 1u];
+    let b = stage_op[4u * d + 2u];
+    stage_touch(d, op);
+    stage_begin(d);
+    let h = stage_arg(d, 0u);
+    switch op {
+        case STAGE_OP_COPY_YBANK: {
+            copy_ybank(a, b, d);
+        }
+        case STAGE_OP_COPY_FBANK: {
+            copy_fbank(a, b, d);
+        }
+        case STAGE_OP_PROJECT_LINKS: {
+            stage_put(d, 0u, project_links(a, d));
+        }
+        case STAGE_OP_ERROR_NORM: {
+            stage_put(d, 0u, error_norm(d, h, a));
+        }
+        case STAGE_OP_FIFTH_ROOT: {
+            stage_put(d, 0u, fifth_root(h));
+        }
+        case STAGE_OP_STEP_FACTOR: {
+            stage_put(d, 0u, step_factor(h));
+        }
+        case STAGE_OP_STAGE_DT: {
+            for (var s = 2u; s <= 5u; s++) {
+                stage_put(d, s - 2u, merson_stage_dt(h, s));
+                stage_put(d, 4u + s - 2u, Real(merson_stage_bank(s)));
+            }
+        }
+        case STAGE_OP_STAGE_ARG: {
+            merson_stage_arg(d, h, a);
+        }
+        case STAGE_OP_MERSON_FINISH: {
+            let r = merson_finish(d, h, a);
+            stage_put(d, 0u, r.en);
+            stage_put(d, 1u, r.drift);
+        }
+        case STAGE_OP_HERMITE: {
+            hermite(d, stage_arg(d, 0u), stage_arg(d, 1u), stage_arg(d, 2u));
+        }
+        case STAGE_OP_Y_LEN: {
+            stage_put(d, 0u, Real(y_len(d)));
+            stage_put(d, 1u, Real(bank_slots()));
+        }
+        default: {}
+    }
+}

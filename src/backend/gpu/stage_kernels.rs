@@ -1,0 +1,278 @@
+//! Host side of the stage test kernels (`shaders/kernel_integrate.wgsl`,
+//! `kernel_events.wgsl`): each case is one deployment of the simulate kernel's buffers, set
+//! from a CPU model and [`State`] exactly as `simulate::run_chunk` sets them (plus the
+//! state's counters), with extra banks given by the case, one function called on it, and
+//! every buffer read back. f64 only: the point is per-stage f64 parity with the Rust
+//! functions (`tests/gpu_stages.rs`).
+//!
+//! Outputs are poisoned before the call: `stage_out` is NaN, and so is every bank of the y
+//! and dy stores that the case does not fill.
+
+use super::codes::*;
+use super::device::{GpuContext, GpuError};
+use super::dynamics::{DeploymentInput, RhsBatch};
+use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo};
+use super::shader::{Precision, Stage, STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
+use super::simulate::{constants, origin_code, params, read_buffer, sample_times, GpuSimOptions};
+use crate::model::Model;
+use crate::state::State;
+
+/// Which test kernel runs the cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StageKernel {
+    Integrate,
+    Events,
+}
+
+impl StageKernel {
+    fn stages(self) -> (&'static str, &'static [Stage], &'static str) {
+        match self {
+            StageKernel::Integrate => ("stage_integrate", STAGE_INTEGRATE_KERNEL, "integrate_main"),
+            StageKernel::Events => ("stage_events", STAGE_EVENTS_KERNEL, "events_main"),
+        }
+    }
+}
+
+/// One call: `op` (a `STAGE_OP_*` / `STAGE_EV_*` code) with its u32 arguments (a, b, c) and
+/// real arguments on the deployment (model, state); `y_banks` / `f_banks` fill banks of the y
+/// and dy stores (bank 0 of y is the state's y unless given).
+#[derive(Debug, Clone)]
+pub struct StageCase<'a> {
+    pub model: &'a Model,
+    pub state: &'a State,
+    pub op: u32,
+    pub ints: [u32; 3],
+    pub args: [f64; STAGE_ARGS],
+    pub y_banks: Vec<(usize, Vec<f64>)>,
+    pub f_banks: Vec<(usize, Vec<f64>)>,
+}
+
+impl<'a> StageCase<'a> {
+    pub fn new(model: &'a Model, state: &'a State, op: u32) -> Self {
+        StageCase {
+            model,
+            state,
+            op,
+            ints: [0; 3],
+            args: [0.0; STAGE_ARGS],
+            y_banks: vec![],
+            f_banks: vec![],
+        }
+    }
+}
+
+/// Everything the call left in the buffers, for one case.
+#[derive(Debug, Clone)]
+pub struct StageResult {
+    pub out: [f64; STAGE_OUT],
+    /// The deployment's coefficients (discrete state: n_links, c_mode, solver, …).
+    pub deployment: DeploymentCoeffs<f64>,
+    /// Banks of the y store and of the dy store, each `bank_slots` long.
+    pub y_banks: Vec<Vec<f64>>,
+    pub f_banks: Vec<Vec<f64>>,
+    /// (length, mass, drag length) per link slot.
+    pub links: Vec<[f64; 3]>,
+    /// Per link slot, the `N_LR` record slots.
+    pub records: Vec<[f64; N_LR]>,
+    pub sreal: Vec<f64>,
+    pub suint: Vec<u32>,
+}
+
+/// Runs every case once (one invocation each) on the device.
+pub fn run_stage_cases(
+    ctx: &GpuContext,
+    kernel: StageKernel,
+    cases: &[StageCase],
+) -> Result<Vec<StageResult>, GpuError> {
+    let precision = Precision::F64;
+    let n = cases.len();
+    if n == 0 {
+        return Ok(vec![]);
+    }
+    let (label, stages, entry) = kernel.stages();
+    let pipeline = ctx.compute_pipeline(label, stages, precision, entry)?;
+    // room for one more link than the largest state (release_p, split_c)
+    let capacity = cases
+        .iter()
+        .map(|c| {
+            c.state
+                .n_links()
+                .max(c.model.sim.max_links.min(c.state.n_links() + 1))
+        })
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let inputs: Vec<DeploymentInput> = cases
+        .iter()
+        .map(|c| DeploymentInput {
+            model: c.model,
+            state: c.state,
+            t: c.state.t,
+            y: &c.state.y,
+        })
+        .collect();
+    let packed = RhsBatch::pack(&inputs, capacity)?;
+    let ys = Y_HEAD + Y_PER_LINK * capacity;
+    let soa = |slot: usize, d: usize| slot * n + d;
+
+    let mut y_store = vec![f64::NAN; N_YBANKS * ys * n];
+    let mut f_store = vec![f64::NAN; N_FBANKS * ys * n];
+    for (d, c) in cases.iter().enumerate() {
+        let fill = |store: &mut Vec<f64>, bank: usize, v: &[f64]| {
+            for (s, &x) in v.iter().enumerate() {
+                store[soa(bank * ys + s, d)] = x;
+            }
+        };
+        fill(&mut y_store, 0, &c.state.y);
+        for (b, v) in &c.y_banks {
+            fill(&mut y_store, *b, v);
+        }
+        for (b, v) in &c.f_banks {
+            fill(&mut f_store, *b, v);
+        }
+    }
+    let samples = sample_times(cases[0].model);
+    let consts = constants(
+        cases[0].model,
+        samples.len(),
+        &GpuSimOptions {
+            precision,
+            ..Default::default()
+        },
+    );
+    let sim_params = cases
+        .iter()
+        .enumerate()
+        .map(|(d, c)| params(c.model, d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut sreal = vec![0.0; N_SREAL * n];
+    let mut suint = vec![0u32; N_SUINT * n];
+    let mut records = vec![0.0; N_LR * capacity * n];
+    let mut ops = vec![0u32; 4 * n];
+    let mut args = vec![0.0; STAGE_ARGS * n];
+    for (d, c) in cases.iter().enumerate() {
+        let s = c.state;
+        sreal[soa(SR_T, d)] = s.t;
+        sreal[soa(SR_PAYOUT_COMMITTED, d)] = s.payout_committed;
+        suint[soa(SU_STATUS, d)] = ST_RUNNING;
+        suint[soa(SU_RELEASED_P, d)] = s.released_p;
+        suint[soa(SU_RELEASED_C, d)] = s.released_c;
+        suint[soa(SU_NEXT_ID, d)] = s.next_id as u32;
+        for (k, l) in s.links.iter().enumerate() {
+            let mut set = |slot: usize, v: f64| records[soa(N_LR * k + slot, d)] = v;
+            set(LR_PEAK, l.peak_tension);
+            set(LR_PEAK_S, l.peak_tension_s);
+            set(LR_RELEASED_S, l.released_s);
+            set(LR_ID, l.id as f64);
+            set(LR_ORIGIN, origin_code(l.origin));
+        }
+        ops[4 * d] = c.op;
+        ops[4 * d + 1..4 * d + 4].copy_from_slice(&c.ints);
+        args[STAGE_ARGS * d..STAGE_ARGS * (d + 1)].copy_from_slice(&c.args);
+    }
+
+    let pool: Vec<wgpu::Buffer> = packed
+        .pool
+        .to_bytes(precision)
+        .iter()
+        .zip(["profiles", "splines", "paths", "tracks"])
+        .map(|(b, l)| ctx.storage_buffer(l, b, false))
+        .collect();
+    let dims = Dims {
+        n_deployments: n as u32,
+        max_links: capacity as u32,
+        pad: [0; 2],
+    };
+    let real = precision.bytes() as u64;
+    let nn = n as u64;
+    let bytes = |v: &[f64]| reals_to_bytes(precision, v);
+    let dims_buf = ctx.uniform_buffer("dims", bytemuck::bytes_of(&dims));
+    let dep_buf = ctx.storage_buffer(
+        "deployments",
+        bytemuck::cast_slice(&packed.deployments),
+        true,
+    );
+    let link_buf = ctx.storage_buffer("link_data", &bytes(&packed.link_data), true);
+    let y_buf = ctx.storage_buffer("y_store", &bytes(&y_store), true);
+    let dy_buf = ctx.storage_buffer("dy_store", &bytes(&f_store), true);
+    let ws_buf = ctx.output_buffer("ws", (WS_PER_LINK * capacity) as u64 * nn * real);
+    let info_buf = ctx.output_buffer("info", std::mem::size_of::<EvalInfo<f64>>() as u64 * nn);
+    let consts_buf = ctx.uniform_buffer("sim_constants", bytemuck::bytes_of(&consts));
+    let params_buf = ctx.storage_buffer("sim_params", bytemuck::cast_slice(&sim_params), false);
+    let samples_buf = ctx.storage_buffer("sample_times", &bytes(&samples), false);
+    let sreal_buf = ctx.storage_buffer("sreal", &bytes(&sreal), true);
+    let suint_buf = ctx.storage_buffer("suint", bytemuck::cast_slice(&suint), true);
+    let events_buf = ctx.output_buffer("event_log", EVENT_FIELDS as u64 * nn * real);
+    let records_buf = ctx.storage_buffer("link_records", &bytes(&records), true);
+    let series_buf = ctx.output_buffer("series", real);
+    let op_buf = ctx.storage_buffer("stage_op", bytemuck::cast_slice(&ops), false);
+    let args_buf = ctx.storage_buffer("stage_args", &bytes(&args), false);
+    let out_buf = ctx.storage_buffer("stage_out", &bytes(&vec![f64::NAN; STAGE_OUT * n]), true);
+    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
+    let groups: [&[&wgpu::Buffer]; 4] = [
+        &pool_refs,
+        &[
+            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+        ],
+        &[
+            &consts_buf,
+            &params_buf,
+            &samples_buf,
+            &sreal_buf,
+            &suint_buf,
+            &events_buf,
+            &records_buf,
+            &series_buf,
+        ],
+        &[&op_buf, &args_buf, &out_buf],
+    ];
+    let back = ctx.dispatch_and_read_many(
+        &pipeline,
+        &groups,
+        n as u32,
+        &[
+            &out_buf,
+            &y_buf,
+            &dy_buf,
+            &link_buf,
+            &records_buf,
+            &sreal_buf,
+        ],
+    )?;
+    let reals: Vec<Vec<f64>> = back
+        .iter()
+        .map(|b| reals_from_bytes(precision, b))
+        .collect();
+    let (out, y_back, f_back, link_back, rec_back, sreal_back) = (
+        &reals[0], &reals[1], &reals[2], &reals[3], &reals[4], &reals[5],
+    );
+    let suint_back: Vec<u32> =
+        bytemuck::pod_collect_to_vec(&read_buffer(ctx, &suint_buf, 0, suint_buf.size())?);
+    let dep_bytes = read_buffer(ctx, &dep_buf, 0, dep_buf.size())?;
+    let deps: Vec<DeploymentCoeffs<f64>> = bytemuck::pod_collect_to_vec(
+        &dep_bytes[..n * std::mem::size_of::<DeploymentCoeffs<f64>>()],
+    );
+    Ok((0..n)
+        .map(|d| {
+            let banks = |store: &[f64], count: usize| -> Vec<Vec<f64>> {
+                (0..count)
+                    .map(|b| (0..ys).map(|s| store[soa(b * ys + s, d)]).collect())
+                    .collect()
+            };
+            StageResult {
+                out: std::array::from_fn(|i| out[STAGE_OUT * d + i]),
+                deployment: deps[d],
+                y_banks: banks(y_back, N_YBANKS),
+                f_banks: banks(f_back, N_FBANKS),
+                links: (0..capacity)
+                    .map(|k| std::array::from_fn(|j| link_back[soa(3 * k + j, d)]))
+                    .collect(),
+                records: (0..capacity)
+                    .map(|k| std::array::from_fn(|j| rec_back[soa(N_LR * k + j, d)]))
+                    .collect(),
+                sreal: (0..N_SREAL).map(|s| sreal_back[soa(s, d)]).collect(),
+                suint: (0..N_SUINT).map(|s| suint_back[soa(s, d)]).collect(),
+            }
+        })
+        .collect())
+}
