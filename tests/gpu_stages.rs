@@ -35,9 +35,9 @@ use cablesweep::events::{
     holding_tension, is_active, release_p, split_c, tip_position, EventKind, PayoutChange,
 };
 use cablesweep::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
-use cablesweep::scenario::TipCondition;
+use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
 use cablesweep::state::{CMode, Origin, State, Y_HEAD, Y_PER_LINK};
-use cablesweep::trajectory::Vec3;
+use cablesweep::trajectory::{TrackCurve, Vec3};
 use cablesweep::{Model, Scenario};
 
 /// Same arithmetic: see the header.
@@ -129,9 +129,13 @@ fn deployments() -> Vec<Deployment> {
     let m = model_of(&sc);
     let base = with_velocities(State::initial(&m), 0.35, 0.0, 0.3);
     let split = m.split_length;
-    let mut fixed_sc = sc.clone();
-    fixed_sc.tip = TipCondition::Fixed;
-    let fixed = model_of(&fixed_sc);
+    let track_chain = chain(TipCondition::Track);
+    let track_state = paying(
+        with_velocities(State::initial(&track_chain), 0.2, 0.0, 0.7),
+        0.5 * split,
+        1.2,
+    );
+    let fixed = chain(TipCondition::Fixed);
     let fixed_state = paying(
         with_velocities(State::initial(&fixed), 0.2, 0.0, 1.1),
         0.4 * split,
@@ -165,11 +169,49 @@ fn deployments() -> Vec<Deployment> {
             state: free,
         },
         Deployment {
-            name: "fixed tip, paying",
+            name: "5-link chain, tip on TP, paying",
+            model: track_chain,
+            state: track_state,
+        },
+        Deployment {
+            name: "5-link chain, fixed tip, paying",
             model: fixed,
             state: fixed_state,
         },
     ]
+}
+
+/// A sagging 5-link cable from Ĉ (held at Ĉ(0)) to the TP point at x = 12, at rest (as
+/// tests/events_c.rs `chain_to_track`): the paper's single link exercises no sums over links.
+fn chain(tip: TipCondition) -> Model {
+    let mut sc = Scenario::paper_example();
+    let PointPath::Orbit { origin_m, .. } = sc.platform_c.path.clone() else {
+        unreachable!("the paper's Ĉ orbits")
+    };
+    let c = Vec3::from(origin_m);
+    sc.platform_c.path = PointPath::Fixed { point_m: origin_m };
+    sc.tip = tip;
+    let end = TrackCurve::new(&sc.platform_p.track).eval(12.0).pos;
+    let pts: Vec<[f64; 3]> = (0..=5)
+        .map(|k| {
+            let f = k as f64 / 5.0;
+            let sag = if k == 0 || k == 5 {
+                Vec3::zeros()
+            } else {
+                Vec3::new(
+                    0.3 * f,
+                    -1.5 * (std::f64::consts::PI * f).sin(),
+                    0.4 * (5.0 * f).sin(),
+                )
+            };
+            (c + (end - c) * f + sag).into()
+        })
+        .collect();
+    sc.initial_cable = InitialCable::Polyline {
+        points_m: pts,
+        velocities_mps: None,
+    };
+    model_of(&sc)
 }
 
 /// Deterministic O(1) values, one vector per seed.
@@ -878,15 +920,29 @@ fn arrests_match_the_cpu() {
         let (m, s) = (&dep.model, &dep.state);
         cases.push(StageCase::new(m, s, STAGE_EV_ARREST));
         let mut c = s.clone();
-        let a = arrest(m, &mut c, &mut ws).unwrap();
+        let a = arrest(m, &mut c, &mut ws).map_err(|e| format!("{e:?}"));
         expected.push((format!("{}: arrest", dep.name), a, c));
         cases.push(StageCase::new(m, s, STAGE_EV_CONTAINER_EMPTY));
         let mut c = s.clone();
-        let a = container_empty(m, &mut c, &mut ws).unwrap();
+        let a = container_empty(m, &mut c, &mut ws).map_err(|e| format!("{e:?}"));
         expected.push((format!("{}: container_empty", dep.name), a, c));
     }
     let res = run(StageKernel::Events, &cases);
+    // the tip on TP, free and fixed, and a chain: every arrest regular on the CPU
+    assert_eq!(
+        expected.iter().filter(|e| e.1.is_ok()).count(),
+        2 * paying.len()
+    );
+    assert!(paying.len() >= 4, "{} paying states", paying.len());
     for (g, (what, a, c)) in res.iter().zip(&expected) {
+        // a singular arrest on the CPU is a singular failure on the GPU
+        let a = match a {
+            Ok(a) => a,
+            Err(e) => {
+                assert_eq!(g.suint[SU_REASON], FAIL_SINGULAR, "{what}: CPU {e}");
+                continue;
+            }
+        };
         // the kernel's arrest is the same velocity-level stable solve (dynamics.wgsl
         // solve_stable on rows built for it) as impulse.rs's: the same arithmetic
         assert_close(&format!("{what}: impulse"), g.out[0], a.impulse_c, SAME);
