@@ -13,13 +13,15 @@
 # deployments it finished in that time (column `done`); each GPU batch runs whole. The build
 # and the tests come before and are not counted (a cold release build takes minutes).
 # Environment: CABLESWEEP_BENCH_OUT (the table file, default target/gpu-bench/table.md),
-# CABLESWEEP_BENCH_PRECISIONS (f64, f32 or f64,f32; default f64), CABLESWEEP_BENCH_SKIP_TESTS=1.
+# CABLESWEEP_BENCH_PRECISIONS (f64, f32 or f64,f32; default f64), CABLESWEEP_BENCH_SKIP_TESTS=1,
+# CABLESWEEP_BENCH_PROFILE (default release; `test` reuses a debug test build for a quick check).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SIZES="${1:-1000,10000,100000}"
 T_END="${2:-4.0}"
 LIMIT="${3:-1800}"
 OUT_FILE="${CABLESWEEP_BENCH_OUT:-target/gpu-bench/table.md}"
+PROFILE="${CABLESWEEP_BENCH_PROFILE:-release}"
 n_sizes=$(awk -F, '{print NF}' <<<"$SIZES")
 CPU_LIMIT=$(awk -v l="$LIMIT" -v n="$n_sizes" 'BEGIN { printf "%.1f", l / (4 * n) }')
 if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
@@ -29,12 +31,12 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
 fi
 mkdir -p "$(dirname "$OUT_FILE")"
 
-echo "== gpu-bench: build (release)"
-cargo build --release --benches --tests --quiet
+echo "== gpu-bench: build ($PROFILE)"
+cargo build --profile "$PROFILE" --bench gpu_throughput --quiet
 
 if [ "${CABLESWEEP_BENCH_SKIP_TESTS:-0}" != 1 ]; then
     echo "== gpu-bench: GPU tests (CABLESWEEP_REQUIRE_GPU=1)"
-    CABLESWEEP_REQUIRE_GPU=1 cargo test --release --quiet \
+    CABLESWEEP_REQUIRE_GPU=1 cargo test --profile "$PROFILE" --quiet \
         --test gpu_device --test gpu_layout --test gpu_shader_validate --test gpu_math \
         --test gpu_trajectory --test gpu_dynamics --test gpu_stages --test gpu_simulate
 fi
@@ -44,12 +46,12 @@ gpu=$(nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,nohea
 cpu=$(lscpu 2>/dev/null | sed -n 's/^Model name: *//p' | head -1)
 {
     echo "GPU throughput, $(date -u +%Y-%m-%d), \`scripts/gpu-bench.sh $SIZES $T_END $LIMIT\`"
-    echo "(GPU: $gpu; CPU: ${cpu:-unknown}, $(nproc) threads; commit $(git rev-parse --short HEAD 2>/dev/null || echo '?'))"
+    echo "(GPU: $gpu; CPU: ${cpu:-unknown}, $(nproc) threads; profile $PROFILE; commit $(git rev-parse --short HEAD 2>/dev/null || echo '?'))"
     echo
 } >"$OUT_FILE"
 export CABLESWEEP_BENCH_SIZES="$SIZES" CABLESWEEP_BENCH_T_END="$T_END" CABLESWEEP_BENCH_CPU_LIMIT_S="$CPU_LIMIT"
 set +e
-timeout "$LIMIT" cargo bench --bench gpu_throughput -- --warm-up-time 1 --measurement-time 2 \
+timeout "$LIMIT" cargo bench --profile "$PROFILE" --bench gpu_throughput -- --warm-up-time 1 --measurement-time 2 \
     | tee "$OUT_FILE.log" | grep -E '^\|' >>"$OUT_FILE"
 status=${PIPESTATUS[0]}
 set -e

@@ -371,11 +371,11 @@ fn integrate_stages_match_the_cpu() {
     cases.push(case(STAGE_OP_Y_LEN, [0; 3], vec![]));
     let res = run(StageKernel::Integrate, &cases);
 
-    for st in 0..4 {
+    for (st, (g, arg)) in res.iter().zip(&r.args).enumerate() {
         assert_vec_close(
             &format!("merson_stage_arg({})", st + 2),
-            &res[st].y_banks[YB_TMP][..n],
-            &r.args[st],
+            &g.y_banks[YB_TMP][..n],
+            arg,
             SAME,
         );
     }
