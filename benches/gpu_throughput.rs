@@ -92,10 +92,12 @@ fn bench(c: &mut Criterion) {
             .iter()
             .map(|r| r.summary.steps as f64 * r.summary.n_links_end as f64)
             .sum();
+        let cpu_failed = runs.iter().filter(|r| r.summary.status != "ok").count();
         println!(
-            "| cpu ({} threads) | f64 | {n} | {} | {t_end} | rayon | {cpu_s:.3} | {:.1} | {:.3e} | - |",
+            "| cpu ({} threads) | f64 | {n} | {} | {t_end} | rayon{} | {cpu_s:.4} | {:.1} | {:.3e} | - |",
             rayon::current_num_threads(),
             runs.len(),
+            if cpu_failed > 0 { format!(" ({cpu_failed} failed)") } else { String::new() },
             runs.len() as f64 / cpu_s,
             link_steps / cpu_s
         );
