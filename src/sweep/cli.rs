@@ -112,6 +112,15 @@ pub struct DesignArgs {
     /// Continue an interrupted design in DIR (starts afresh if DIR holds none).
     #[arg(long)]
     pub resume: bool,
+    /// Design under uncertainty: per case (grid point), the container needed at these
+    /// quantiles of the random inputs over its replicates, each in (0, 1), with a
+    /// distribution-free order-statistic interval (design_uq.csv).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub quantiles: Vec<f64>,
+    /// Per case, the smallest container with P(container empties) ≤ P at the sweep's
+    /// confidence (upper Clopper–Pearson bound over the replicates), P in (0, 1).
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
+    pub max_p_empty: Option<f64>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -241,8 +250,23 @@ pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     };
     // The arguments are checked before a backend is chosen (a GPU can take seconds to open).
     super::design::check_options(&spec, &options)?;
+    super::quantile_design::check_args(&spec, &args.quantiles, args.max_p_empty, shard.n > 1)?;
     let backend = make_backend(&args.engine, &spec)?;
     let outcome = super::design::run_design(&spec, backend.as_ref(), &options)?;
+    if !args.quantiles.is_empty() || args.max_p_empty.is_some() {
+        let confidence = spec.reliability.as_ref().map_or(0.95, |r| r.confidence);
+        let tables = super::quantile_design::case_tables(
+            &spec,
+            &args.out.join("design.csv"),
+            &args.quantiles,
+            args.max_p_empty,
+            confidence,
+        )?;
+        super::quantile_design::write_tables(&args.out, &tables, confidence)?;
+        if !args.quantiles.is_empty() {
+            super::quantile_design::plot_bands(&args.out.join("design.png"), &tables, confidence)?;
+        }
+    }
     eprintln!(
         "{}: {} design cases{}",
         args.out.display(),

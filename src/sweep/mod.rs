@@ -8,6 +8,7 @@
 
 pub mod backend;
 pub mod cli;
+pub mod copula;
 pub mod design;
 pub mod design_plot;
 pub mod design_search;
@@ -16,17 +17,22 @@ pub mod links;
 pub mod lock;
 pub mod merge;
 pub mod parquet_out;
+pub mod quantile_design;
 pub mod reliability;
 pub mod report;
 pub mod report_data;
 pub mod report_md;
 pub mod report_plots;
+pub mod report_subset;
 pub mod results;
 pub mod resume;
 pub mod runner;
 pub mod sampling;
 pub mod spec;
 pub mod stats;
+pub mod subset;
+pub mod subset_run;
+pub mod uq_math;
 
 pub use backend::{Backend, CpuBackend, DeploymentResult};
 pub use gpu_backend::GpuBackend;

@@ -102,6 +102,9 @@ pub fn report(dir: &Path, strengths: &[f64]) -> Result<PathBuf, SweepError> {
 /// Writes `DIR/report.md`, `DIR/report.json` and the plots under `options`.
 pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, SweepError> {
     check_strengths(&options.strengths)?;
+    if let Some(spec) = subset_spec(dir)? {
+        return super::report_subset::report_subset(dir, &spec);
+    }
     let mut rep = compute(dir, options)?;
     for f in REPORT_FILES {
         let p = dir.join(f);
@@ -116,6 +119,16 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     let path = dir.join("report.md");
     std::fs::write(&path, markdown(&rep)).map_err(io_err(&path))?;
     Ok(path)
+}
+
+/// The sweep of `dir` if it is a subset simulation (its report is of another kind).
+fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError> {
+    let path = dir.join("sweep.toml");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None); // `compute` reports the missing file
+    };
+    let spec = super::spec::SweepSpec::from_toml_str(&text, Path::new("."))?;
+    Ok((spec.design == super::spec::Design::Subset).then_some(spec))
 }
 
 /// Draws the report's figures; returns their file names.

@@ -116,6 +116,12 @@ pub const NON_METRIC_FIELDS: &[&str] = &["status", "reason", "wall_s"];
 /// `[reliability.weibull]`); P_f = 1 − exp(−risk).
 pub const WEIBULL_RISK_COLUMN: &str = "weibull_risk";
 
+/// The bookkeeping columns of a subset simulation, after the metrics (`super::subset`):
+/// its level, chain and step, the row whose state the candidate was proposed from (empty on
+/// level 0), and the row holding the chain's state after it. (`seed` is the stream of the
+/// row's (level, chain).)
+pub const SUBSET_COLUMNS: &[&str] = &["level", "chain", "step", "parent", "state"];
+
 /// The columns of a sweep's results, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
@@ -175,6 +181,12 @@ impl Columns {
         if weibull {
             names.push(WEIBULL_RISK_COLUMN.into());
             kinds.push(ColKind::F64);
+        }
+        if spec.design == super::spec::Design::Subset {
+            for n in SUBSET_COLUMNS {
+                names.push(n.to_string());
+                kinds.push(ColKind::U64);
+            }
         }
         Columns {
             names,

@@ -186,7 +186,7 @@ pub struct SweepOutcome {
 }
 
 /// Turns one sample into its row (the deployment already run, or not for invalid ones).
-fn make_row(
+pub(crate) fn make_row(
     spec: &SweepSpec,
     index: u64,
     seed: u64,
@@ -273,7 +273,7 @@ pub fn compute_rows(
 }
 
 /// The manifest of this run before any row (what a resume's directory must match).
-fn fresh_manifest(
+pub(crate) fn fresh_manifest(
     spec: &SweepSpec,
     backend: &dyn Backend,
     shard: Shard,
@@ -315,7 +315,11 @@ fn shard_name(label: &Option<String>) -> String {
 }
 
 /// Why the earlier run in `dir` (its manifest `old`) cannot be continued by this one.
-fn check_resumable(dir: &Path, old: &Manifest, new: &Manifest) -> Result<(), SweepError> {
+pub(crate) fn check_resumable(
+    dir: &Path,
+    old: &Manifest,
+    new: &Manifest,
+) -> Result<(), SweepError> {
     if let Some((field, was, now)) = old.identity_difference(new) {
         let reason = if field == "sweep file" {
             format!(
@@ -354,6 +358,9 @@ pub fn run_sweep(
     backend: &dyn Backend,
     options: &SweepOptions,
 ) -> Result<SweepOutcome, SweepError> {
+    if spec.design == super::spec::Design::Subset {
+        return super::subset_run::run_subset(spec, backend, options);
+    }
     let t0 = std::time::Instant::now();
     if options.threads == Some(0) {
         return Err(SweepError::spec(

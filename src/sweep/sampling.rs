@@ -225,7 +225,9 @@ impl Sampler {
                     }
                 }
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let mut values = values;
+        super::copula::correlate(spec, &mut values);
         Sample {
             index,
             seed,

@@ -30,6 +30,8 @@ pub enum Design {
     MonteCarlo,
     LatinHypercube,
     Sobol,
+    /// Subset simulation (`[subset]`, `super::subset`): levels of conditional samples.
+    Subset,
 }
 
 impl Design {
@@ -39,6 +41,7 @@ impl Design {
             Design::MonteCarlo => "monte-carlo",
             Design::LatinHypercube => "latin-hypercube",
             Design::Sobol => "sobol",
+            Design::Subset => "subset",
         }
     }
 }
@@ -172,6 +175,20 @@ pub struct DesignSearchSpec {
     pub unlimited_container_m: f64,
 }
 
+/// `[subset]`: a subset simulation of P(metric > threshold) (`super::subset`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubsetSpec {
+    /// A numeric results column.
+    pub metric: String,
+    pub threshold: f64,
+    /// p of each intermediate level (default 0.1).
+    pub level_probability: f64,
+    /// n: points per level; n·p chains of 1/p states.
+    pub samples_per_level: u64,
+    /// The last level run (default 20).
+    pub max_levels: u64,
+}
+
 /// `[report]`: heatmap axes (default: the first two grid axes) and metric.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReportSpec {
@@ -198,6 +215,9 @@ pub struct SweepSpec {
     pub solver: Option<SolverChoice>,
     pub reliability: Option<ReliabilitySpec>,
     pub design_search: Option<DesignSearchSpec>,
+    pub subset: Option<SubsetSpec>,
+    /// `[[correlation]]`: the Gaussian copula and the indices of the parameters it couples.
+    pub copula: Option<(super::copula::Copula, Vec<usize>)>,
     pub report: ReportSpec,
     /// The sweep file with the base made inline: self-contained, written to `DIR/sweep.toml`.
     pub resolved_text: String,
@@ -625,6 +645,8 @@ impl SweepSpec {
                 "reliability",
                 "design_search",
                 "report",
+                "subset",
+                "correlation",
             ],
         )?;
         let name = get_str(&root, "", "name")?.unwrap_or("").to_string();
@@ -633,10 +655,11 @@ impl SweepSpec {
             Some("monte-carlo") | None => Design::MonteCarlo,
             Some("latin-hypercube") => Design::LatinHypercube,
             Some("sobol") => Design::Sobol,
+            Some("subset") => Design::Subset,
             Some(other) => {
                 return Err(err(
                     "design",
-                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube or sobol)"),
+                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol or subset)"),
                 ))
             }
         };
@@ -801,6 +824,19 @@ impl SweepSpec {
                     None => (full, reps),
                 }
             }
+            Design::Subset => {
+                if replicates.is_some() {
+                    return Err(err("replicates", "only for design = \"grid\""));
+                }
+                if samples.is_some() {
+                    return Err(err(
+                        "samples",
+                        "not used by design = \"subset\" (its size is [subset] samples_per_level per level)",
+                    ));
+                }
+                // Filled in from [subset] below (an upper bound: levels × n).
+                (0, 1)
+            }
             _ => {
                 if replicates.is_some() {
                     return Err(err("replicates", "only for design = \"grid\""));
@@ -851,6 +887,12 @@ impl SweepSpec {
                 })
             }
         };
+        let subset = parse_subset(&root, design, &parameters)?;
+        let copula = super::copula::parse(&root, design, &parameters)?;
+        let samples = match &subset {
+            Some(s) => s.samples_per_level.saturating_mul(s.max_levels),
+            None => samples,
+        };
         let report = match get_table(&root, "", "report")? {
             None => ReportSpec::default(),
             Some(t) => {
@@ -894,6 +936,8 @@ impl SweepSpec {
             solver,
             reliability,
             design_search,
+            subset,
+            copula,
             report,
             resolved_text,
         };
@@ -940,6 +984,18 @@ impl SweepSpec {
         if let Some(m) = &self.report.heatmap_metric {
             check("report.heatmap_metric", m)?;
         }
+        if let Some(s) = &self.subset {
+            if super::results::SUBSET_COLUMNS.contains(&s.metric.as_str()) {
+                return Err(err(
+                    "subset.metric",
+                    format!(
+                        "`{}` is a subset bookkeeping column, not a metric",
+                        s.metric
+                    ),
+                ));
+            }
+            check("subset.metric", &s.metric)?;
+        }
         Ok(())
     }
 
@@ -949,6 +1005,12 @@ impl SweepSpec {
     pub fn with_samples(mut self, n: u64) -> Result<SweepSpec, SweepError> {
         if n == 0 {
             return Err(err("samples", "must be ≥ 1"));
+        }
+        if self.design == Design::Subset {
+            return Err(err(
+                "samples",
+                "a subset simulation cannot be cut: its levels depend on whole earlier levels (set [subset] samples_per_level)",
+            ));
         }
         let full = match self.design {
             Design::Grid => self.grid_points() * self.replicates,
@@ -1003,6 +1065,77 @@ impl SweepSpec {
         h.update(self.samples.to_le_bytes());
         h.finalize().iter().map(|b| format!("{b:02x}")).collect()
     }
+}
+
+/// `[subset]`: required by (and only for) design = "subset"; settings checked by
+/// [`super::subset::SubsetSettings::check`] (level_probability, whole chains, NaN, D ≥ 1).
+fn parse_subset(
+    root: &toml::Table,
+    design: Design,
+    parameters: &[Parameter],
+) -> Result<Option<SubsetSpec>, SweepError> {
+    let pre = "subset";
+    let t = match (get_table(root, "", pre)?, design) {
+        (None, Design::Subset) => return Err(err(
+            pre,
+            "is required by design = \"subset\" ([subset] metric, threshold, samples_per_level)",
+        )),
+        (None, _) => return Ok(None),
+        (Some(_), d) if d != Design::Subset => {
+            return Err(err(
+                pre,
+                format!("only for design = \"subset\" (this sweep is {})", d.name()),
+            ))
+        }
+        (Some(t), _) => t,
+    };
+    check_keys(
+        t,
+        pre,
+        &[
+            "metric",
+            "threshold",
+            "level_probability",
+            "samples_per_level",
+            "max_levels",
+        ],
+    )?;
+    let metric = get_str(t, pre, "metric")?
+        .ok_or_else(|| err("subset.metric", "is required"))?
+        .to_string();
+    // TOML's `nan` is refused here as not finite, like every other number.
+    let threshold = get_f64(t, pre, "threshold")?;
+    let level_probability = get_f64_or(t, pre, "level_probability", 0.1)?;
+    let samples_per_level = get_count(t, pre, "samples_per_level")?
+        .ok_or_else(|| err("subset.samples_per_level", "is required"))?;
+    let max_levels = get_count(t, pre, "max_levels")?.unwrap_or(20);
+    let dims = parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count();
+    let settings = super::subset::SubsetSettings {
+        dims,
+        samples_per_level: samples_per_level as usize,
+        level_probability,
+        threshold,
+        max_levels: max_levels as usize,
+        seed: 0,
+    };
+    settings.check().map_err(|(field, reason)| {
+        let field = if field == "parameter" {
+            field.to_string()
+        } else {
+            join(pre, field)
+        };
+        err(field, reason)
+    })?;
+    Ok(Some(SubsetSpec {
+        metric,
+        threshold,
+        level_probability,
+        samples_per_level,
+        max_levels,
+    }))
 }
 
 fn parse_reliability(t: &toml::Table) -> Result<ReliabilitySpec, SweepError> {

@@ -1,0 +1,445 @@
+//! Runs a `design = "subset"` sweep into a directory: the [`Subset`] driver hands out one
+//! round at a time (all of level 0, then one Metropolis step of every chain); its
+//! deployments run in batches on the backend over the thread pool, and the round's rows
+//! are appended to `results.csv` in (level, step, chain) order and flushed before the next
+//! round is drawn. A round's candidates depend only on the rows before it, so the file does
+//! not depend on the thread count, batch size or backend order.
+//!
+//! `--resume` replays the stored rows through the driver (their metrics fed back instead of
+//! re-run), keeps every whole round whose rows match what the driver proposes (sample index,
+//! seed and parameter values), cuts the file after the last one and continues from there.
+//!
+//! Not shardable: every chain of a level starts from the ranking of the whole previous level,
+//! so a shard could not proceed past level 0 alone (`--shard` is refused; a level's
+//! deployments are already spread over the threads, or one GPU batch).
+//!
+//! Random parameters are the standard-normal dimensions, in declaration order, each mapped
+//! through u = Φ(z) to its quantile; a `choice` parameter is such a latent dimension cut at
+//! its cumulative weights (a chain moves between choices with their probabilities); `fixed`
+//! ones are not dimensions.
+
+use super::backend::{Backend, DeploymentResult};
+use super::lock::Lock;
+use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TEMP_FILES};
+use super::runner::{check_resumable, fresh_manifest, make_row, Shard, SweepOptions, SweepOutcome};
+use super::sampling::{build_scenario, Sample};
+use super::spec::{ParamKind, SweepSpec};
+use super::subset::{phi, Candidate, Subset, SubsetSettings};
+use super::{io_err, SweepError};
+use rayon::prelude::*;
+use std::io::{Seek, Write};
+
+/// The driver's settings of a subset sweep.
+pub fn settings(spec: &SweepSpec) -> SubsetSettings {
+    let s = spec.subset.as_ref().expect("a subset sweep has [subset]");
+    SubsetSettings {
+        dims: random_dims(spec),
+        samples_per_level: s.samples_per_level as usize,
+        level_probability: s.level_probability,
+        threshold: s.threshold,
+        max_levels: s.max_levels as usize,
+        seed: spec.seed,
+    }
+}
+
+fn random_dims(spec: &SweepSpec) -> usize {
+    spec.parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count()
+}
+
+/// The drawn parameter values of a candidate (before `mode`).
+pub fn candidate_values(spec: &SweepSpec, cand: &Candidate) -> Vec<toml::Value> {
+    let mut k = 0;
+    spec.parameters
+        .iter()
+        .map(|p| match &p.kind {
+            ParamKind::Dist(d) if d.is_random() => {
+                // Clamped inside (0, 1): a quantile at 0 or 1 may be infinite.
+                let u = phi(cand.z[k]).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0);
+                k += 1;
+                d.quantile(u)
+            }
+            ParamKind::Dist(d) => d.quantile(0.5),
+            ParamKind::Grid(v) => v[0].clone(),
+        })
+        .collect()
+}
+
+/// A metric cell as a number (booleans 0/1; empty or unparsable: NaN, "missing").
+pub fn metric_value(cell: &str) -> f64 {
+    match cell {
+        "true" => 1.0,
+        "false" => 0.0,
+        s => s.parse().unwrap_or(f64::NAN),
+    }
+}
+
+/// The subset cells of a row numbered `index` (see `SUBSET_COLUMNS`).
+fn subset_cells(c: &Candidate, state: u64) -> [String; 5] {
+    [
+        c.level.to_string(),
+        c.chain.to_string(),
+        c.step.to_string(),
+        c.parent.map(|p| p.to_string()).unwrap_or_default(),
+        state.to_string(),
+    ]
+}
+
+/// Runs one round's deployments: per candidate (numbered from `first_index`) its results
+/// record without the subset cells (the state column needs the driver's verdict) and status.
+fn computed_round(
+    spec: &SweepSpec,
+    backend: &dyn Backend,
+    pool: &rayon::ThreadPool,
+    batch: usize,
+    first_index: u64,
+    round: &[Candidate],
+) -> Vec<(Vec<String>, String)> {
+    let columns = Columns::for_spec(spec);
+    let chunks: Vec<(usize, &[Candidate])> = round
+        .chunks(batch)
+        .enumerate()
+        .map(|(i, c)| (i * batch, c))
+        .collect();
+    let run = |&(offset, chunk): &(usize, &[Candidate])| -> Vec<(Vec<String>, String)> {
+        let mut built = Vec::with_capacity(chunk.len());
+        let mut scenarios = Vec::new();
+        for (j, c) in chunk.iter().enumerate() {
+            let sample = Sample {
+                index: first_index + (offset + j) as u64,
+                seed: c.seed,
+                values: candidate_values(spec, c),
+            };
+            let (applied, scenario) = build_scenario(spec, &sample);
+            match scenario {
+                Ok(s) => {
+                    scenarios.push(s);
+                    built.push((sample, applied, None));
+                }
+                Err(e) => built.push((sample, applied, Some(e))),
+            }
+        }
+        let mut results = if scenarios.is_empty() {
+            Vec::new()
+        } else {
+            backend.run_batch(&scenarios)
+        }
+        .into_iter();
+        built
+            .into_iter()
+            .map(|(sample, applied, invalid)| {
+                let result = match invalid {
+                    Some(e) => Err(e),
+                    None => Ok(results.next().unwrap_or_else(|| {
+                        DeploymentResult::failed(
+                            crate::failure::FailKind::Backend,
+                            "backend returned too few results",
+                        )
+                    })),
+                };
+                let row = make_row(spec, sample.index, sample.seed, applied, result);
+                (row.record(&columns), row.status)
+            })
+            .collect()
+    };
+    let parts: Vec<Vec<(Vec<String>, String)>> =
+        pool.install(|| chunks.par_iter().map(run).collect());
+    parts.into_iter().flatten().collect()
+}
+
+/// One stored line: where it ends in the file, and its fields.
+struct StoredLine {
+    end: u64,
+    fields: Vec<String>,
+}
+
+fn read_stored(path: &std::path::Path, header: &str) -> Result<(u64, Vec<StoredLine>), SweepError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    if !text.starts_with(header) {
+        return Ok((0, Vec::new()));
+    }
+    let mut out = Vec::new();
+    let mut pos = header.len();
+    while let Some(nl) = text[pos..].find('\n') {
+        let line = &text[pos..pos + nl + 1];
+        let rec = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.as_bytes())
+            .records()
+            .next();
+        match rec {
+            Some(Ok(r)) => out.push(StoredLine {
+                end: (pos + nl + 1) as u64,
+                fields: r.iter().map(str::to_string).collect(),
+            }),
+            _ => break,
+        }
+        pos += nl + 1;
+    }
+    Ok((header.len() as u64, out))
+}
+
+/// Runs a subset sweep (see the module comment); called by [`super::runner::run_sweep`].
+pub fn run_subset(
+    spec: &SweepSpec,
+    backend: &dyn Backend,
+    options: &SweepOptions,
+) -> Result<SweepOutcome, SweepError> {
+    let t0 = std::time::Instant::now();
+    if options.threads == Some(0) {
+        return Err(SweepError::spec(
+            "--threads",
+            "must be ≥ 1 (0 threads cannot run a sweep)",
+        ));
+    }
+    if options.shard != Shard::WHOLE {
+        return Err(SweepError::spec(
+            "--shard",
+            "a subset simulation cannot be sharded: each level's chains start from the ranking of the whole previous level (run it unsharded: a level's deployments are spread over the threads, or one GPU batch)",
+        ));
+    }
+    let dir = &options.out;
+    let csv_path = dir.join("results.csv");
+    let columns = Columns::for_spec(spec);
+    let header = columns.header_line();
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(t) = options.threads {
+            b = b.num_threads(t);
+        }
+        let threads = b
+            .build()
+            .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
+            .current_num_threads();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.min(backend.max_workers()).max(1))
+            .build()
+            .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
+    };
+    let workers = pool.current_num_threads();
+    let batch = backend.batch_size().max(1);
+    let mut manifest = fresh_manifest(spec, backend, Shard::WHOLE, workers, batch);
+
+    if csv_path.exists() && !options.resume {
+        return Err(SweepError::spec(
+            "--out",
+            format!(
+                "{} already holds results: pass --resume to continue it, or choose another --out",
+                dir.display()
+            ),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let _lock = Lock::acquire(dir, "sweep")?;
+    let previous = if csv_path.exists() {
+        let m = Manifest::read(dir)?;
+        check_resumable(dir, &m, &manifest)?;
+        Some(m)
+    } else {
+        None
+    };
+    for t in TEMP_FILES {
+        let _ = std::fs::remove_file(dir.join(t));
+    }
+
+    let mut sub = Subset::new(settings(spec));
+    let status_i = columns.index("status").expect("status column");
+    let metric_i = columns
+        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .expect("the metric is checked against the columns");
+    let state_i = columns.names.len() - 1;
+    let mut counts = [0u64; 3];
+    let count = |counts: &mut [u64; 3], status: &str| match status {
+        "ok" => counts[0] += 1,
+        "failed" => counts[1] += 1,
+        _ => counts[2] += 1,
+    };
+    // Replay the stored rows, whole rounds only.
+    let mut keep_bytes = 0u64;
+    if previous.is_some() {
+        let (header_end, stored) = read_stored(&csv_path, &header)?;
+        keep_bytes = header_end;
+        let mut next = 0usize;
+        while let Some(round) = sub.next_round() {
+            if stored.len() < next + round.len() {
+                break;
+            }
+            let lines = &stored[next..next + round.len()];
+            let matches = round.iter().zip(lines).enumerate().all(|(j, (c, l))| {
+                let index = (next + j) as u64;
+                let values = candidate_values(spec, c);
+                let applied = spec.parameters.iter().zip(&values).map(|(p, v)| {
+                    super::spec::applied_value(p, v)
+                        .map(|a| super::results::fmt_value(&a))
+                        .unwrap_or_else(|_| super::results::fmt_value(v))
+                });
+                l.fields.len() == columns.names.len()
+                    && l.fields[0] == index.to_string()
+                    && l.fields[1] == c.seed.to_string()
+                    && applied.zip(&l.fields[2..]).all(|(a, f)| a == *f)
+            });
+            if !matches {
+                break;
+            }
+            let g: Vec<f64> = lines
+                .iter()
+                .map(|l| metric_value(&l.fields[metric_i]))
+                .collect();
+            sub.feed(&g);
+            // The stored state column must be the one the driver decides.
+            let rows = sub.rows();
+            let consistent = lines
+                .iter()
+                .zip(&rows[next..])
+                .all(|(l, r)| l.fields[state_i] == r.state.to_string());
+            if !consistent {
+                return Err(SweepError::other(format!(
+                    "{}: row {next}'s round has state columns the driver does not reproduce; the file was edited (choose another --out)",
+                    csv_path.display()
+                )));
+            }
+            for l in lines {
+                count(&mut counts, &l.fields[status_i]);
+            }
+            next += round.len();
+            keep_bytes = lines.last().map(|l| l.end).unwrap_or(keep_bytes);
+        }
+        if (next as u64) < stored.len() as u64 {
+            eprintln!(
+                "note: {} stored rows after row {next} are recomputed (a partial or edited round)",
+                stored.len() - next
+            );
+        }
+    }
+    let resumed = sub.rows().len() as u64;
+    if let Some(m) = &previous {
+        manifest.wall_s = m.wall_s;
+        manifest.runs = m.runs + 1;
+        manifest.started_unix_s = m.started_unix_s;
+    }
+    let prior_wall = manifest.wall_s;
+    let set_counts = |m: &mut Manifest, counts: &[u64; 3], rows: u64| {
+        m.rows_done = rows;
+        (m.ok, m.failed, m.invalid) = (counts[0], counts[1], counts[2]);
+    };
+    set_counts(&mut manifest, &counts, resumed);
+
+    let sweep_toml = dir.join("sweep.toml");
+    std::fs::write(&sweep_toml, &spec.resolved_text).map_err(io_err(&sweep_toml))?;
+    manifest.write(dir)?;
+    let mut file = if previous.is_some() && keep_bytes > 0 {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&csv_path)
+            .map_err(io_err(&csv_path))?;
+        f.set_len(keep_bytes).map_err(io_err(&csv_path))?;
+        f.seek(std::io::SeekFrom::End(0))
+            .map_err(io_err(&csv_path))?;
+        f
+    } else {
+        let mut f = std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?;
+        f.write_all(header.as_bytes()).map_err(io_err(&csv_path))?;
+        f
+    };
+
+    let progress = if options.progress {
+        let pb = indicatif::ProgressBar::new_spinner();
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {pos} deployments  {per_sec}  {msg}",
+            )
+            .expect("valid template"),
+        );
+        pb.set_position(resumed);
+        pb
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut new_rows = 0u64;
+    while let Some(round) = sub.next_round() {
+        let first = sub.rows().len() as u64;
+        let computed = computed_round(spec, backend, &pool, batch, first, &round);
+        let g: Vec<f64> = computed
+            .iter()
+            .map(|(f, _)| metric_value(&f[metric_i]))
+            .collect();
+        sub.feed(&g);
+        let mut buf = String::new();
+        for ((fields, status), row) in computed.iter().zip(&sub.rows()[first as usize..]) {
+            let mut all = fields.clone();
+            all.extend(subset_cells(&row.cand, row.state));
+            buf.push_str(&csv_line_of(&all));
+            count(&mut counts, status);
+        }
+        file.write_all(buf.as_bytes())
+            .and_then(|_| file.flush())
+            .map_err(io_err(&csv_path))?;
+        new_rows += round.len() as u64;
+        let e = sub.estimate();
+        progress.set_position(sub.rows().len() as u64);
+        progress.set_message(format!(
+            "level {}: P_f so far {:.3e}",
+            e.levels.len(),
+            e.p_f
+        ));
+        set_counts(&mut manifest, &counts, sub.rows().len() as u64);
+        manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
+        manifest.updated_unix_s = unix_now();
+        manifest.write(dir)?;
+    }
+    file.sync_all().map_err(io_err(&csv_path))?;
+    progress.finish_and_clear();
+
+    let total = sub.rows().len() as u64;
+    manifest.rows_expected = total;
+    set_counts(&mut manifest, &counts, total);
+    if options.parquet {
+        csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
+    }
+    manifest.complete = true;
+    manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
+    manifest.updated_unix_s = unix_now();
+    manifest.write(dir)?;
+    Ok(SweepOutcome {
+        dir: dir.clone(),
+        resumed_rows: resumed,
+        new_rows,
+        complete: true,
+        manifest,
+    })
+}
+
+/// Replays a complete subset directory's rows through the driver: the estimate `report`
+/// shows (the same code that chose the rows, so the levels cannot disagree with them).
+pub fn estimate_from_dir(
+    spec: &SweepSpec,
+    dir: &std::path::Path,
+) -> Result<super::subset::Estimate, SweepError> {
+    let columns = Columns::for_spec(spec);
+    let csv_path = dir.join("results.csv");
+    let (_, stored) = read_stored(&csv_path, &columns.header_line())?;
+    let metric_i = columns
+        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .expect("the metric is checked against the columns");
+    let mut sub = Subset::new(settings(spec));
+    let mut next = 0;
+    while let Some(round) = sub.next_round() {
+        if stored.len() < next + round.len() {
+            return Err(SweepError::other(format!(
+                "{}: {} rows end inside level {} (finish it with --resume)",
+                csv_path.display(),
+                stored.len(),
+                round[0].level
+            )));
+        }
+        let g: Vec<f64> = stored[next..next + round.len()]
+            .iter()
+            .map(|l| metric_value(&l.fields[metric_i]))
+            .collect();
+        sub.feed(&g);
+        next += round.len();
+    }
+    Ok(sub.estimate())
+}
