@@ -64,27 +64,10 @@ impl Copula {
     pub fn apply(&self, u: &mut [f64]) {
         debug_assert_eq!(u.len(), self.dims);
         let z: Vec<f64> = u.iter().map(|&x| phi_inv(x)).collect();
-        for i in 0..self.dims {
+        for (i, ui) in u.iter_mut().enumerate() {
             let zi: f64 = (0..=i).map(|k| self.l[i * self.dims + k] * z[k]).sum();
-            u[i] = phi(zi).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0);
+            *ui = phi(zi).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cholesky_reproduces_the_matrix_and_refuses_an_impossible_one() {
-        let c = Copula::new(3, &[(0, 1, 0.6, 0), (1, 2, -0.3, 1)]).unwrap();
-        let l = |i: usize, j: usize| c.l[i * 3 + j];
-        let r = |i: usize, j: usize| (0..3).map(|k| l(i, k) * l(j, k)).sum::<f64>();
-        assert!((r(0, 1) - 0.6).abs() < 1e-12 && (r(1, 2) + 0.3).abs() < 1e-12);
-        assert!(r(0, 2).abs() < 1e-12 && (r(2, 2) - 1.0).abs() < 1e-12);
-        // ρ12 = ρ13 = 0.9 force ρ23 ≥ 0.62: −0.9 is impossible.
-        let e = Copula::new(3, &[(0, 1, 0.9, 0), (0, 2, 0.9, 1), (1, 2, -0.9, 2)]).unwrap_err();
-        assert_eq!(e.field(), Some("correlation.2.rho"));
     }
 }
 
@@ -225,7 +208,7 @@ pub fn parse(
             }
             None => return Err(SweepError::spec(&rho_field, "is required")),
         };
-        if !(rho.abs() < 1.0) {
+        if rho.is_nan() || rho.abs() >= 1.0 {
             return Err(SweepError::spec(
                 &rho_field,
                 format!("must be in (−1, 1), got {rho}"),
@@ -249,4 +232,21 @@ pub fn parse(
         .map(|&(a, b, rho, k)| (dim(a), dim(b), rho, k))
         .collect();
     Ok(Some((Copula::new(used.len(), &by_dim)?, used)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_reproduces_the_matrix_and_refuses_an_impossible_one() {
+        let c = Copula::new(3, &[(0, 1, 0.6, 0), (1, 2, -0.3, 1)]).unwrap();
+        let l = |i: usize, j: usize| c.l[i * 3 + j];
+        let r = |i: usize, j: usize| (0..3).map(|k| l(i, k) * l(j, k)).sum::<f64>();
+        assert!((r(0, 1) - 0.6).abs() < 1e-12 && (r(1, 2) + 0.3).abs() < 1e-12);
+        assert!(r(0, 2).abs() < 1e-12 && (r(2, 2) - 1.0).abs() < 1e-12);
+        // ρ12 = ρ13 = 0.9 force ρ23 ≥ 0.62: −0.9 is impossible.
+        let e = Copula::new(3, &[(0, 1, 0.9, 0), (0, 2, 0.9, 1), (1, 2, -0.9, 2)]).unwrap_err();
+        assert_eq!(e.field(), Some("correlation.2.rho"));
+    }
 }

@@ -60,7 +60,10 @@ impl SubsetSettings {
         let n = self.samples_per_level;
         let np = n as f64 * p;
         let chains = np.round();
-        if chains < 1.0 || (np - chains).abs() > 1e-9 * np.max(1.0) || n % (chains as usize) != 0 {
+        if chains < 1.0
+            || (np - chains).abs() > 1e-9 * np.max(1.0)
+            || !n.is_multiple_of(chains as usize)
+        {
             return Err((
                 "samples_per_level",
                 format!(
