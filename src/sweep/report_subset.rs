@@ -97,7 +97,7 @@ pub fn markdown(r: &SubsetReport) -> String {
         if e.converged {
             ""
         } else {
-            " **The last level did not reach the threshold (max_levels): the estimate is biased high of the last level's threshold, not P_f.**"
+            " **max_levels stopped it before a level had n·p points above the threshold: the last p_i rests on fewer points (its CoV above; 0 points give P_f = 0 with an infinite CoV).**"
         }
     );
     let _ = writeln!(
