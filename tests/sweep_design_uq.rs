@@ -112,6 +112,19 @@ fn bad_uq_arguments_exit_2_and_write_nothing() {
         check_args(&s, &[0.5], None, true).unwrap_err().field(),
         Some("--quantiles")
     );
+    // A subset sweep is no set of design cases (with or without the UQ arguments).
+    let subset = SweepSpec::from_toml_str(
+        &sweep_text(
+            "design = \"subset\"\n[subset]\nmetric = \"max_tension_n\"\nthreshold = 9.0\nsamples_per_level = 10",
+            "[[parameter]]\npath = \"platform_c.tension_limit_n\"\ndistribution = \"normal\"\nmean = 4.0\nstd = 0.4\n",
+        ),
+        Path::new("."),
+    )
+    .unwrap();
+    assert_eq!(
+        check_args(&subset, &[], None, false).unwrap_err().field(),
+        Some("design")
+    );
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("s.toml");
     std::fs::write(

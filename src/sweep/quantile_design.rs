@@ -147,6 +147,12 @@ pub fn check_args(
     sharded: bool,
 ) -> Result<(), super::SweepError> {
     use super::SweepError;
+    if spec.design == super::spec::Design::Subset {
+        return Err(SweepError::spec(
+            "design",
+            "a subset sweep's points are conditional samples, not design cases: give design a grid, monte-carlo, latin-hypercube or sobol sweep",
+        ));
+    }
     for &q in quantiles {
         if !(q > 0.0 && q < 1.0) {
             return Err(SweepError::spec(
