@@ -1,8 +1,9 @@
-//! The few special functions the subset, copula and quantile-design modules need, kept here
-//! (on `libm`) rather than on `statrs`: adding `statrs` turns on `num-traits/libm`, which
-//! rebuilds every numeric dependency (arrow, parquet, nalgebra, plotters) — and
-//! `super::stats` is being moved onto statrs by another change, so these modules do not
-//! lean on its internals meanwhile.
+//! The few special functions the subset, copula and quantile-design modules need (Φ, Φ⁻¹,
+//! the binomial CDF, a one-sided Clopper–Pearson bound), on `libm`: `super::stats` is being
+//! moved onto `statrs` by another change, so these modules do not lean on its internals
+//! meanwhile, and four small functions did not justify the new dependency here (it turns on
+//! `num-traits/libm` for every numeric crate of the build). Each is checked against a closed
+//! form in its tests.
 
 /// Φ(z), accurate in both tails (erfc).
 pub fn phi(z: f64) -> f64 {
