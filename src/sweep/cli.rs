@@ -54,6 +54,13 @@ pub struct SweepArgs {
     /// Continue an interrupted run in DIR (starts afresh if DIR holds none).
     #[arg(long)]
     pub resume: bool,
+    /// Stop a monte-carlo or sobol sweep once the coefficient of variation of P(METRIC > X)
+    /// (--target) is at most this, checked every 128 rows (the rows kept are a prefix).
+    #[arg(long, requires = "target", allow_negative_numbers = true)]
+    pub target_cov: Option<f64>,
+    /// The probability of --target-cov: `METRIC>X` (a results column and a threshold).
+    #[arg(long, requires = "target_cov", value_name = "METRIC>X")]
+    pub target: Option<String>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -120,6 +127,16 @@ pub struct DesignArgs {
 /// pool, or the GPU backend on the adapter. `--precision f32` where the CPU runs is a usage
 /// error (exit code 2); an unavailable GPU exits with 1.
 pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Backend>, SweepError> {
+    if spec.analytic.is_some() {
+        // A closed-form function runs on no engine: only the analytic backend fits.
+        if engine.backend == BackendArg::Gpu {
+            return Err(SweepError::spec(
+                "--backend",
+                "an analytic base runs no deployments: use --backend auto or cpu",
+            ));
+        }
+        return Ok(Box::new(super::analytic::AnalyticBackend));
+    }
     let solver = engine.solver.map(SolverChoice::from).or(spec.solver);
     match choose(engine.backend, engine.precision, engine.quiet) {
         Ok(Chosen::Cpu) => Ok(Box::new(CpuBackend { solver })),
@@ -169,8 +186,17 @@ fn shard_arg(arg: Option<&str>, quiet: bool) -> Result<Shard, SweepError> {
 pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
     let shard = shard_arg(args.shard.as_deref(), args.engine.quiet)?;
     let spec = load_spec(&args.sweep, args.engine.samples)?;
+    let stop = match (&args.target, args.target_cov) {
+        (Some(t), Some(c)) => {
+            let rule = super::convergence::parse_target(t, c)?;
+            rule.check(&spec, shard.n)?;
+            Some(rule)
+        }
+        _ => None,
+    };
     let backend = make_backend(&args.engine, &spec)?;
     let options = SweepOptions {
+        stop,
         out: args.out.clone(),
         shard,
         resume: args.resume,
@@ -194,6 +220,17 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
             String::new()
         }
     );
+    match (&m.stopped, &options.stop) {
+        (Some(s), _) => eprintln!(
+            "target reached: P({} > {}) = {:.6} with CoV {:.4} ≤ {} after {} rows",
+            s.rule.metric, s.rule.threshold, s.estimate, s.cov, s.rule.target_cov, s.rows
+        ),
+        (None, Some(r)) => eprintln!(
+            "target not reached: CoV of P({} > {}) still above {} after all {} rows",
+            r.metric, r.threshold, r.target_cov, m.rows_done
+        ),
+        (None, None) => {}
+    }
     Ok(())
 }
 
@@ -227,6 +264,12 @@ pub fn report(args: &ReportArgs) -> Result<(), SweepError> {
 /// `cablesweep design`.
 pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     let spec = load_spec(&args.sweep, args.engine.samples)?;
+    if spec.analytic.is_some() {
+        return Err(SweepError::spec(
+            "base.kind",
+            "`design` searches the engine's container: an analytic base has none",
+        ));
+    }
     let shard = shard_arg(args.shard.as_deref(), args.engine.quiet)?;
     let options = super::design::DesignOptions {
         out: args.out.clone(),

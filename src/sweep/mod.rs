@@ -6,8 +6,10 @@
 //! and its deployment only on its scenario, so thread count, batching and sharding do not
 //! change a byte of `results.csv`.
 
+pub mod analytic;
 pub mod backend;
 pub mod cli;
+pub mod convergence;
 pub mod design;
 pub mod design_plot;
 pub mod design_search;
@@ -18,13 +20,16 @@ pub mod merge;
 pub mod parquet_out;
 pub mod reliability;
 pub mod report;
+pub mod report_convergence;
 pub mod report_data;
 pub mod report_md;
 pub mod report_plots;
+pub mod report_sensitivity;
 pub mod results;
 pub mod resume;
 pub mod runner;
 pub mod sampling;
+pub mod sensitivity;
 pub mod spec;
 pub mod stats;
 

@@ -21,6 +21,9 @@ pub const REPORT_FILES: &[&str] = &[
     "peak_tension_hist.png",
     "exceedance.png",
     "heatmap.png",
+    "sensitivity.csv",
+    "sensitivity.png",
+    "convergence.png",
 ];
 
 /// Checks `--strength` values: finite and ≥ 0, N.
@@ -110,6 +113,17 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
         }
     }
     rep.figures = figures(dir, &rep)?;
+    if let Some(c) = &rep.convergence {
+        let name = "convergence.png";
+        super::report_convergence::plot(&dir.join(name), c, rep.parameters.confidence)?;
+        rep.figures.push(name.into());
+    }
+    if let Some(s) = &rep.sensitivity {
+        super::report_sensitivity::write_csv(&dir.join("sensitivity.csv"), s)?;
+        if super::report_sensitivity::write_plot(&dir.join("sensitivity.png"), s)? {
+            rep.figures.push("sensitivity.png".into());
+        }
+    }
     let json = dir.join("report.json");
     let text = serde_json::to_string_pretty(&rep).expect("the report serialises") + "\n";
     std::fs::write(&json, text).map_err(io_err(&json))?;

@@ -46,6 +46,9 @@ pub struct Proportion {
     pub k: u64,
     pub n: u64,
     pub estimate: f64,
+    /// Standard error √(p(1 − p)/n) and coefficient of variation SE/p of the estimate.
+    pub se: f64,
+    pub cov: f64,
     pub wilson: [f64; 2],
     pub clopper_pearson: [f64; 2],
 }
@@ -54,9 +57,12 @@ impl Proportion {
     pub fn new(k: u64, n: u64, confidence: f64) -> Proportion {
         let w = wilson(k, n, confidence);
         let c = clopper_pearson(k, n, confidence);
+        let (se, cov) = super::convergence::proportion_se_cov(k, n);
         Proportion {
             k,
             n,
+            se,
+            cov,
             estimate: if n == 0 {
                 f64::NAN
             } else {
@@ -74,6 +80,8 @@ pub struct ExceedanceEntry {
     pub k: u64,
     pub n: u64,
     pub estimate: f64,
+    pub se: f64,
+    pub cov: f64,
     pub wilson: [f64; 2],
     pub clopper_pearson: [f64; 2],
 }
@@ -101,6 +109,9 @@ impl From<WeibullStrength> for WeibullParams {
 pub struct DistributionStats {
     pub n: u64,
     pub mean_n: f64,
+    /// Standard error s/√n and coefficient of variation SE/|mean| of the mean.
+    pub mean_se_n: f64,
+    pub mean_cov: f64,
     pub std_n: f64,
     pub min_n: f64,
     pub q05_n: f64,
@@ -122,9 +133,12 @@ impl DistributionStats {
         let sd =
             (sorted.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
         let q = |p| quantile_sorted(sorted, p);
+        let (mean_se_n, mean_cov) = super::convergence::mean_se_cov(mean, sd, sorted.len() as u64);
         Some(DistributionStats {
             n: sorted.len() as u64,
             mean_n: mean,
+            mean_se_n,
+            mean_cov,
             std_n: sd,
             min_n: q(0.0),
             q05_n: q(0.05),
@@ -270,6 +284,10 @@ pub struct Report {
     pub heatmap: Option<HeatmapReport>,
     /// The figures written beside report.md.
     pub figures: Vec<String>,
+    /// Sobol indices (a saltelli design; `super::report_sensitivity`).
+    pub sensitivity: Option<super::report_sensitivity::SensitivityReport>,
+    /// The running estimate (a monte-carlo or sobol design; `super::report_convergence`).
+    pub convergence: Option<super::report_convergence::ConvergenceReport>,
 }
 
 struct Row {
@@ -334,9 +352,14 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     let text = std::fs::read_to_string(&sweep_path).map_err(super::io_err(&sweep_path))?;
     let spec = SweepSpec::from_toml_str(&text, Path::new("."))?.with_samples(manifest.samples)?;
     let rel = spec.reliability.clone();
+    // An analytic base has one metric, its value.
+    let default_metric = match spec.analytic {
+        Some(_) => super::analytic::VALUE_COLUMN,
+        None => "max_tension_n",
+    };
     let metric = rel
         .as_ref()
-        .map_or("max_tension_n".to_string(), |r| r.metric.clone());
+        .map_or(default_metric.to_string(), |r| r.metric.clone());
     let confidence = rel.as_ref().map_or(0.95, |r| r.confidence);
     let is_grid = spec.design == Design::Grid;
 
@@ -534,6 +557,8 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
                         k,
                         n: n_ok,
                         estimate: p.estimate,
+                        se: p.se,
+                        cov: p.cov,
                         wilson: p.wilson,
                         clopper_pearson: p.clopper_pearson,
                     }
@@ -648,7 +673,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         }
     });
 
-    Ok(Report {
+    let mut rep = Report {
         sweep: SweepInfo {
             name: spec.name.clone(),
             design: spec.design.name().to_string(),
@@ -685,7 +710,11 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         grid,
         heatmap,
         figures: Vec::new(),
-    })
+        sensitivity: super::report_sensitivity::compute(dir, &spec)?,
+        convergence: None,
+    };
+    rep.convergence = super::report_convergence::compute(dir, &spec, &manifest, &rep)?;
+    Ok(rep)
 }
 
 /// Whether the rigid arrest sets the peaks, in words.

@@ -7,12 +7,18 @@ fn interval(i: &[f64; 2]) -> String {
     format!("[{:.6}, {:.6}]", i[0], i[1])
 }
 
+/// A standard error and CoV as the tables show them.
+fn se_cov(se: f64, cov: f64) -> String {
+    format!("{se:.6} | {cov:.4}")
+}
+
 fn proportion_row(label: &str, p: &Proportion) -> String {
     format!(
-        "| {label} | {} | {} | {:.6} | {} | {} |",
+        "| {label} | {} | {} | {:.6} | {} | {} | {} |",
         p.k,
         p.n,
         p.estimate,
+        se_cov(p.se, p.cov),
         interval(&p.wilson),
         interval(&p.clopper_pearson)
     )
@@ -88,7 +94,7 @@ pub fn markdown(r: &Report) -> String {
     } else {
         let _ = writeln!(
             md,
-            "P(container empties) over the ok deployments, {pct} % intervals.\n\n| | k | n | P | Wilson | Clopper–Pearson |\n|---|---|---|---|---|---|\n{}\n",
+            "P(container empties) over the ok deployments, {pct} % intervals.\n\n| | k | n | P | SE | CoV | Wilson | Clopper–Pearson |\n|---|---|---|---|---|---|---|---|\n{}\n",
             proportion_row("container emptied", &r.p_container_empty)
         );
     }
@@ -96,19 +102,22 @@ pub fn markdown(r: &Report) -> String {
     if !grid {
         let _ = writeln!(
             md,
-            "## Peak tensions (ok deployments)\n\n| metric | n | mean | std | min | 5 % | 25 % | 50 % | 75 % | 95 % | 99 % | max |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+            "## Peak tensions (ok deployments)\n\n| metric | n | mean | SE of mean | CoV of mean | std | min | 5 % | 25 % | 50 % | 75 % | 95 % | 99 % | max |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for m in &r.metric_order {
             match &r.metrics[m].distribution {
                 Some(d) => {
                     let _ = writeln!(
                         md,
-                        "| `{m}` | {} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} |",
-                        d.n, d.mean_n, d.std_n, d.min_n, d.q05_n, d.q25_n, d.median_n, d.q75_n, d.q95_n, d.q99_n, d.max_n
+                        "| `{m}` | {} | {:.6} | {} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} |",
+                        d.n, d.mean_n, se_cov(d.mean_se_n, d.mean_cov), d.std_n, d.min_n, d.q05_n, d.q25_n, d.median_n, d.q75_n, d.q95_n, d.q99_n, d.max_n
                     );
                 }
                 None => {
-                    let _ = writeln!(md, "| `{m}` | 0 | – | – | – | – | – | – | – | – | – | – |");
+                    let _ = writeln!(
+                        md,
+                        "| `{m}` | 0 | – | – | – | – | – | – | – | – | – | – | – | – |"
+                    );
                 }
             }
         }
@@ -123,16 +132,17 @@ pub fn markdown(r: &Report) -> String {
         for m in &r.metric_order {
             let _ = writeln!(
                 md,
-                "`{m}`:\n\n| strength (N) | k | n | P | Wilson | Clopper–Pearson |\n|---|---|---|---|---|---|"
+                "`{m}`:\n\n| strength (N) | k | n | P | SE | CoV | Wilson | Clopper–Pearson |\n|---|---|---|---|---|---|---|---|"
             );
             for e in r.metrics[m].exceedance.iter().flatten() {
                 let _ = writeln!(
                     md,
-                    "| {:.6} | {} | {} | {:.6} | {} | {} |",
+                    "| {:.6} | {} | {} | {:.6} | {} | {} | {} |",
                     e.strength_n,
                     e.k,
                     e.n,
                     e.estimate,
+                    se_cov(e.se, e.cov),
                     interval(&e.wilson),
                     interval(&e.clopper_pearson)
                 );
@@ -257,6 +267,12 @@ pub fn markdown(r: &Report) -> String {
             }
             let _ = writeln!(md);
         }
+    }
+    if let Some(c) = &r.convergence {
+        let _ = writeln!(md, "\n{}", super::report_convergence::markdown(c));
+    }
+    if let Some(s) = &r.sensitivity {
+        let _ = writeln!(md, "\n{}", super::report_sensitivity::markdown(s));
     }
     md
 }

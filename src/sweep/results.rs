@@ -124,6 +124,8 @@ pub struct Columns {
     /// Index of the first metric column.
     pub first_metric: usize,
     pub weibull: bool,
+    /// An analytic base: the only metric is its value (`y`), not the engine's summary.
+    pub analytic: bool,
 }
 
 fn value_kind(values: &[toml::Value]) -> ColKind {
@@ -164,6 +166,17 @@ impl Columns {
         names.push("reason".into());
         kinds.push(ColKind::Str);
         let first_metric = names.len();
+        if spec.analytic.is_some() {
+            names.push(super::analytic::VALUE_COLUMN.into());
+            kinds.push(ColKind::F64);
+            return Columns {
+                names,
+                kinds,
+                first_metric,
+                weibull: false,
+                analytic: true,
+            };
+        }
         for (n, k) in METRIC_COLUMNS {
             names.push(n.to_string());
             kinds.push(*k);
@@ -181,6 +194,7 @@ impl Columns {
             kinds,
             first_metric,
             weibull,
+            analytic: false,
         }
     }
 
@@ -227,6 +241,8 @@ pub struct ResultRow {
     pub weibull_risk: Option<f64>,
     /// The deployment's per-link peak tensions (for `links.csv`; not a results column).
     pub links: Vec<crate::output::LinkRecord>,
+    /// An analytic base's function value (its `y` column; None for the engine's rows).
+    pub value: Option<f64>,
 }
 
 impl ResultRow {
@@ -237,6 +253,10 @@ impl ResultRow {
         out.extend(self.values.iter().map(fmt_value));
         out.push(self.status.clone());
         out.push(self.reason.replace(['\n', '\r'], " "));
+        if columns.analytic {
+            out.push(self.value.map(fmt_f64).unwrap_or_default());
+            return out;
+        }
         match &self.summary {
             Some(s) => out.extend(metric_cells(s).into_iter().map(|c| match c {
                 Cell::U64(u) => u.to_string(),
@@ -300,6 +320,10 @@ pub struct Manifest {
     pub runs: u32,
     pub started_unix_s: f64,
     pub updated_unix_s: f64,
+    /// Where `--target-cov` stopped the run (then `samples` is the rows kept, and the sweep
+    /// hash that of `--samples` = those rows).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<super::convergence::Stopped>,
 }
 
 pub fn unix_now() -> f64 {

@@ -4,10 +4,11 @@
 //! `--resume` finishes it with a byte-identical file.
 
 use super::backend::{Backend, DeploymentResult};
+use super::convergence::{Running, StopRule, Stopped};
 use super::lock::Lock;
 use super::reliability::weibull_risk;
 use super::results::{
-    csv_line, csv_to_parquet, unix_now, Columns, Manifest, ResultRow, TEMP_FILES,
+    csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, ResultRow, TEMP_FILES,
 };
 use super::resume::{read_kept, Kept};
 use super::sampling::{build_scenario, Sampler};
@@ -158,6 +159,8 @@ pub struct SweepOptions {
     pub progress: bool,
     /// Write `results.parquet` when complete.
     pub parquet: bool,
+    /// `--target-cov` / `--target`: stop at the first check where the rule holds.
+    pub stop: Option<StopRule>,
 }
 
 impl SweepOptions {
@@ -169,6 +172,7 @@ impl SweepOptions {
             threads: None,
             progress: false,
             parquet: true,
+            stop: None,
         }
     }
 }
@@ -214,6 +218,7 @@ fn make_row(
                 summary: Some(r.summary),
                 weibull_risk: weibull,
                 links: r.links,
+                value: None,
             }
         }
         Err(reason) => ResultRow {
@@ -225,6 +230,7 @@ fn make_row(
             summary: None,
             weibull_risk: None,
             links: Vec::new(),
+            value: None,
         },
     }
 }
@@ -236,6 +242,13 @@ pub fn compute_rows(
     backend: &dyn Backend,
     indices: &[u64],
 ) -> Vec<ResultRow> {
+    if let Some(base) = &spec.analytic {
+        // A closed-form function of the values: no scenario, no deployment.
+        return indices
+            .iter()
+            .map(|&i| super::analytic::evaluate_row(spec, base, sampler.sample(spec, i)))
+            .collect();
+    }
     let mut built = Vec::with_capacity(indices.len());
     let mut scenarios = Vec::new();
     for &i in indices {
@@ -304,6 +317,7 @@ fn fresh_manifest(
         runs: 1,
         started_unix_s: now,
         updated_unix_s: now,
+        stopped: None,
     }
 }
 
@@ -379,6 +393,10 @@ pub fn run_sweep(
     let workers = pool.current_num_threads().min(backend.max_workers()).max(1);
     let batch = backend.batch_size().max(1);
     let mut manifest = fresh_manifest(spec, backend, shard, workers, batch);
+    let stop_col = match &options.stop {
+        Some(rule) => Some(rule.check(spec, shard.n)?),
+        None => None,
+    };
 
     if csv_path.exists() && !options.resume {
         return Err(SweepError::spec(
@@ -393,6 +411,9 @@ pub fn run_sweep(
     let _lock = Lock::acquire(dir, "sweep")?;
     let previous = if csv_path.exists() {
         let m = Manifest::read(dir)?;
+        if let Some(s) = &m.stopped {
+            return already_stopped(dir, spec, s, &m, options);
+        }
         check_resumable(dir, &m, &manifest)?;
         Some(m)
     } else {
@@ -403,7 +424,7 @@ pub fn run_sweep(
     }
 
     let sampler = Sampler::new(spec);
-    let kept = match previous {
+    let mut kept = match previous {
         Some(_) => read_kept(
             &csv_path,
             &columns,
@@ -432,6 +453,17 @@ pub fn run_sweep(
     (manifest.ok, manifest.failed, manifest.invalid) = (counts.ok, counts.failed, counts.invalid);
     let prior_wall = manifest.wall_s;
 
+    // The stopping rule replays the kept prefix: a resume stops where the first run would.
+    let mut running = Running::default();
+    let mut stopped: Option<Stopped> = None;
+    if let (Some(rule), Some(ci), true) = (&options.stop, stop_col, kept.prefix > 0) {
+        if let Some((s, bytes)) = replay_prefix(&csv_path, rule, ci, kept.prefix, &mut running)? {
+            kept.prefix = s.rows as usize;
+            kept.keep_bytes = bytes;
+            kept.tail.clear();
+            stopped = Some(s);
+        }
+    }
     let sweep_toml = dir.join("sweep.toml");
     std::fs::write(&sweep_toml, &spec.resolved_text).map_err(io_err(&sweep_toml))?;
     manifest.write(dir)?;
@@ -458,9 +490,13 @@ pub fn run_sweep(
         super::links::LinksLog::open_keeping(dir, shard, kept.prefix as u64, &later)?;
 
     // Positions still to compute: after the kept prefix, less the checked rows kept beyond it.
-    let todo: Vec<usize> = (kept.prefix..expected as usize)
-        .filter(|p| !kept.tail.contains_key(p))
-        .collect();
+    let todo: Vec<usize> = if stopped.is_some() {
+        Vec::new()
+    } else {
+        (kept.prefix..expected as usize)
+            .filter(|p| !kept.tail.contains_key(p))
+            .collect()
+    };
     let mut tail = kept.tail;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
@@ -496,24 +532,35 @@ pub fn run_sweep(
             loop {
                 // Rows in position order: kept ones from `tail`, computed ones from `pending`.
                 let mut buf = String::new();
-                while next_pos < expected as usize {
+                while next_pos < expected as usize && stopped.is_none() {
+                    let cell: Option<(bool, String)>;
                     if let Some((line, status)) = tail.remove(&next_pos) {
                         if let Some(l) = kept_links.remove(&shard.index(next_pos as u64)) {
                             links.push_lines(&l);
                         }
                         counts.add(&status);
+                        cell = stop_col.map(|ci| (status == "ok", line_cell(&line, ci)));
                         buf.push_str(&line);
                     } else if let Some(r) = pending.remove(&next_t) {
                         debug_assert_eq!(todo[next_t], next_pos);
                         links.push(std::slice::from_ref(&r));
                         counts.add(&r.status);
-                        buf.push_str(&csv_line(&r, &columns));
+                        let record = r.record(&columns);
+                        cell = stop_col.map(|ci| (r.status == "ok", record[ci].clone()));
+                        buf.push_str(&csv_line_of(&record));
                         next_t += 1;
                         written += 1;
                     } else {
                         break;
                     }
                     next_pos += 1;
+                    if let (Some(rule), Some((ok, c))) = (&options.stop, cell) {
+                        if let Some(s) = running.add(rule, ok, &c) {
+                            stopped = Some(s);
+                            // Workers stop claiming; rows beyond the check are not written.
+                            stop.store(true, Ordering::Relaxed);
+                        }
+                    }
                 }
                 written_t.store(next_t, Ordering::Release);
                 if !buf.is_empty() {
@@ -543,6 +590,9 @@ pub fn run_sweep(
                             return Err(e);
                         }
                     }
+                }
+                if stopped.is_some() {
+                    break;
                 }
                 match rx.next() {
                     Some((t, rows)) => {
@@ -593,6 +643,17 @@ pub fn run_sweep(
     progress.finish_and_clear();
     let new_rows = write_result?;
 
+    let expected = match &stopped {
+        // Stopped: the directory is the run of the first `rows` rows (`--samples rows`).
+        Some(s) => {
+            manifest.samples = s.rows;
+            manifest.sweep_hash = spec.clone().with_samples(s.rows)?.hash();
+            manifest.rows_expected = s.rows;
+            manifest.stopped = Some(s.clone());
+            s.rows
+        }
+        None => expected,
+    };
     manifest.rows_done = expected;
     (manifest.ok, manifest.failed, manifest.invalid) = (counts.ok, counts.failed, counts.invalid);
     if options.parquet {
@@ -624,6 +685,82 @@ pub fn run_sweep(
         complete: manifest.complete,
         manifest,
     })
+}
+
+/// The cell `ci` of one results line.
+fn line_cell(line: &str, ci: usize) -> String {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(line.as_bytes());
+    r.records()
+        .next()
+        .and_then(|rec| rec.ok())
+        .and_then(|rec| rec.get(ci).map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Feeds the first `prefix` rows of `path` to the stopping rule; where it stops inside them,
+/// (where, the bytes of the header and the rows up to there).
+fn replay_prefix(
+    path: &Path,
+    rule: &StopRule,
+    ci: usize,
+    prefix: usize,
+    running: &mut Running,
+) -> Result<Option<(Stopped, u64)>, SweepError> {
+    let perr = |e: csv::Error| SweepError::other(format!("{}: {e}", path.display()));
+    let mut r = csv::Reader::from_path(path).map_err(perr)?;
+    let i_status = r
+        .headers()
+        .map_err(perr)?
+        .iter()
+        .position(|h| h == "status")
+        .ok_or_else(|| SweepError::other(format!("{}: no status column", path.display())))?;
+    let mut rec = csv::StringRecord::new();
+    for _ in 0..prefix {
+        if !r.read_record(&mut rec).map_err(perr)? {
+            break;
+        }
+        let ok = rec.get(i_status) == Some("ok");
+        if let Some(s) = running.add(rule, ok, rec.get(ci).unwrap_or("")) {
+            // The end of this record: the reader's position after it.
+            return Ok(Some((s, r.position().byte())));
+        }
+    }
+    Ok(None)
+}
+
+/// A `--resume` of a directory that a stopping rule already finished: nothing to do under
+/// the same rule and sweep; anything else cannot extend it.
+fn already_stopped(
+    dir: &Path,
+    spec: &SweepSpec,
+    s: &Stopped,
+    m: &Manifest,
+    options: &SweepOptions,
+) -> Result<SweepOutcome, SweepError> {
+    let same_sweep = spec.clone().with_samples(s.rows)?.hash() == m.sweep_hash;
+    if options.stop.as_ref() == Some(&s.rule) && same_sweep {
+        return Ok(SweepOutcome {
+            dir: dir.to_path_buf(),
+            resumed_rows: s.rows,
+            new_rows: 0,
+            complete: true,
+            manifest: m.clone(),
+        });
+    }
+    Err(SweepError::spec(
+        "--target-cov",
+        format!(
+            "{} was stopped at {} rows by --target-cov {} --target '{}>{}': it can be resumed \
+             only with the same rule and sweep file (choose another --out to run on)",
+            dir.display(),
+            s.rows,
+            s.rule.target_cov,
+            s.rule.metric,
+            s.rule.threshold
+        ),
+    ))
 }
 
 /// How often the manifest is rewritten while rows land, s.

@@ -123,6 +123,9 @@ pub struct Sampler {
     /// Latin hypercube: per dimension, a permutation of 0..n.
     lhs: Vec<Vec<u32>>,
     sobol: Vec<([u32; 32], u32)>,
+    /// Saltelli: (rows per base sample, D, second order); `sobol` then has 2D dimensions
+    /// (A's then B's).
+    saltelli: Option<(u64, usize, bool)>,
 }
 
 impl Sampler {
@@ -164,8 +167,13 @@ impl Sampler {
         } else {
             Vec::new()
         };
-        let sobol = if spec.design == Design::Sobol {
-            (0..n_dims)
+        let saltelli = spec.saltelli.map(|d| (d.block(), d.dims, d.second_order));
+        let sobol_dims = match saltelli {
+            Some((_, d, _)) => 2 * d,
+            None => n_dims,
+        };
+        let sobol = if matches!(spec.design, Design::Sobol | Design::Saltelli) {
+            (0..sobol_dims)
                 .map(|d| (sobol_directions(d), design_rng(d).next_u32()))
                 .collect()
         } else {
@@ -179,7 +187,32 @@ impl Sampler {
             dims,
             lhs,
             sobol,
+            saltelli,
         }
+    }
+
+    /// The Sobol coordinate `dim` of point `index` in (0, 1), digitally shifted.
+    fn sobol_u(&self, index: u64, dim: usize) -> f64 {
+        let (v, shift) = &self.sobol[dim];
+        ((sobol_bits(index, v) ^ shift) as f64 + 0.5) / 4_294_967_296.0
+    }
+
+    /// Saltelli row `index`: base sample j = index / block and matrix k = index % block, in
+    /// SALib's order A, AB_1..AB_D, [BA_1..BA_D,] B; AB_i is A with column i from B, BA_i is
+    /// B with column i from A. A is Sobol dimensions 0..D of point j, B dimensions D..2D.
+    fn saltelli_u(&self, index: u64, dim: usize) -> f64 {
+        let (block, d, second) = self.saltelli.expect("a saltelli design");
+        let (j, k) = (index / block, (index % block) as usize);
+        let from_b = if k == 0 {
+            false
+        } else if k <= d {
+            dim == k - 1
+        } else if second && k <= 2 * d {
+            dim != k - 1 - d
+        } else {
+            true
+        };
+        self.sobol_u(j, if from_b { d + dim } else { dim })
     }
 
     /// The values of sample `index` (< samples).
@@ -215,10 +248,8 @@ impl Sampler {
                             (Design::LatinHypercube, Some(dim)) => {
                                 (self.lhs[dim][index as usize] as f64 + jitter) / self.n as f64
                             }
-                            (Design::Sobol, Some(dim)) => {
-                                let (v, shift) = &self.sobol[dim];
-                                ((sobol_bits(index, v) ^ shift) as f64 + 0.5) / 4_294_967_296.0
-                            }
+                            (Design::Sobol, Some(dim)) => self.sobol_u(index, dim),
+                            (Design::Saltelli, Some(dim)) => self.saltelli_u(index, dim),
                             _ => jitter,
                         };
                         d.quantile(u)

@@ -30,6 +30,8 @@ pub enum Design {
     MonteCarlo,
     LatinHypercube,
     Sobol,
+    /// Saltelli's design for Sobol indices (SALib's order; `super::sensitivity`).
+    Saltelli,
 }
 
 impl Design {
@@ -39,6 +41,7 @@ impl Design {
             Design::MonteCarlo => "monte-carlo",
             Design::LatinHypercube => "latin-hypercube",
             Design::Sobol => "sobol",
+            Design::Saltelli => "saltelli",
         }
     }
 }
@@ -180,6 +183,40 @@ pub struct ReportSpec {
     pub heatmap_metric: Option<String>,
 }
 
+/// `design = "saltelli"`: N base samples of D random parameters give N·(D+2) rows
+/// (N·(2D+2) with `second_order = true`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SaltelliSpec {
+    pub base_samples: u64,
+    /// The random parameters (the indices' dimensions).
+    pub dims: usize,
+    pub second_order: bool,
+}
+
+impl SaltelliSpec {
+    /// Rows per base sample.
+    pub fn block(&self) -> u64 {
+        super::sensitivity::block(self.dims, self.second_order) as u64
+    }
+}
+
+/// `[sensitivity]`: what `report` computes Sobol indices of (a saltelli sweep).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivitySpec {
+    /// Numeric (or boolean, as 0/1) results columns.
+    pub metrics: Vec<String>,
+    /// Bootstrap resamples of the intervals.
+    pub resamples: usize,
+    pub confidence: f64,
+}
+
+/// The metrics of the Sobol indices when `[sensitivity] metrics` is not given.
+pub const DEFAULT_SENSITIVITY_METRICS: &[&str] = &[
+    "payout_c_m",
+    "max_tension_before_empty_n",
+    "container_emptied",
+];
+
 /// A parsed, checked sweep.
 #[derive(Debug, Clone)]
 pub struct SweepSpec {
@@ -201,6 +238,13 @@ pub struct SweepSpec {
     pub report: ReportSpec,
     /// The sweep file with the base made inline: self-contained, written to `DIR/sweep.toml`.
     pub resolved_text: String,
+    /// `[base] kind = "analytic"`: a closed-form function instead of the engine
+    /// (`base_text` is then empty and `base_tree` an empty table).
+    pub analytic: Option<super::analytic::AnalyticBase>,
+    /// `design = "saltelli"`: its base samples and dimensions (`samples` is the row count).
+    pub saltelli: Option<SaltelliSpec>,
+    /// `[sensitivity]` (defaults filled in for a saltelli design).
+    pub sensitivity: Option<SensitivitySpec>,
 }
 
 fn err(field: impl Into<String>, reason: impl Into<String>) -> SweepError {
@@ -592,6 +636,248 @@ pub fn applied_value(p: &Parameter, value: &toml::Value) -> Result<toml::Value, 
     Ok(out)
 }
 
+/// `design = "saltelli"` (and `second_order`): the base samples (`samples`, ≥ 2) and the
+/// random parameters (at least one; the Sobol sequence needs 2D dimensions).
+fn saltelli_design(
+    root: &toml::Table,
+    design: Design,
+    samples: u64,
+    parameters: &[Parameter],
+) -> Result<Option<SaltelliSpec>, SweepError> {
+    let second_order = match root.get("second_order") {
+        None => None,
+        Some(toml::Value::Boolean(b)) => Some(*b),
+        Some(other) => {
+            return Err(err(
+                "second_order",
+                format!("must be true or false, got {}", other.type_str()),
+            ))
+        }
+    };
+    if design != Design::Saltelli {
+        if second_order.is_some() {
+            return Err(err("second_order", "only for design = \"saltelli\""));
+        }
+        return Ok(None);
+    }
+    if samples < 2 {
+        return Err(err(
+            "samples",
+            format!("a saltelli design needs at least 2 base samples, got {samples}"),
+        ));
+    }
+    let dims = parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count();
+    if dims == 0 {
+        return Err(err(
+            "parameter",
+            "a saltelli design needs at least one random parameter (fixed ones are not dimensions)",
+        ));
+    }
+    if 2 * dims > super::sampling::SOBOL_MAX_DIMS {
+        return Err(err(
+            "parameter",
+            format!(
+                "saltelli supports up to {} random parameters (2D Sobol dimensions), got {dims}",
+                super::sampling::SOBOL_MAX_DIMS / 2
+            ),
+        ));
+    }
+    let second_order = second_order.unwrap_or(false);
+    let block = super::sensitivity::block(dims, second_order) as u64;
+    if samples.checked_mul(block).is_none() {
+        return Err(err(
+            "samples",
+            format!("{samples} × {block} rows overflows"),
+        ));
+    }
+    Ok(Some(SaltelliSpec {
+        base_samples: samples,
+        dims,
+        second_order,
+    }))
+}
+
+/// `[sensitivity]`: metrics (results columns that are numbers or booleans), bootstrap
+/// resamples and confidence; only for a saltelli design, whose defaults it fills in.
+fn parse_sensitivity(
+    root: &toml::Table,
+    spec: &SweepSpec,
+) -> Result<Option<SensitivitySpec>, SweepError> {
+    let t = get_table(root, "", "sensitivity")?;
+    if spec.saltelli.is_none() {
+        return match t {
+            Some(_) => Err(err("sensitivity", "only for design = \"saltelli\"")),
+            None => Ok(None),
+        };
+    }
+    let empty = toml::Table::new();
+    let t = t.unwrap_or(&empty);
+    let pre = "sensitivity";
+    check_keys(t, pre, &["metrics", "resamples", "confidence"])?;
+    let columns = super::results::Columns::for_spec(spec);
+    let usable = |name: &str| {
+        name != "sample"
+            && name != "seed"
+            && columns.index(name).is_some_and(|i| {
+                i >= columns.first_metric
+                    && matches!(
+                        columns.kinds[i],
+                        super::results::ColKind::F64
+                            | super::results::ColKind::I64
+                            | super::results::ColKind::U64
+                            | super::results::ColKind::Bool
+                    )
+            })
+    };
+    let metrics = match t.get("metrics") {
+        None if spec.analytic.is_some() => vec![super::analytic::VALUE_COLUMN.to_string()],
+        None => DEFAULT_SENSITIVITY_METRICS
+            .iter()
+            .map(|m| m.to_string())
+            .collect(),
+        Some(toml::Value::Array(a)) if !a.is_empty() => {
+            let mut out = Vec::new();
+            for (i, v) in a.iter().enumerate() {
+                let f = format!("sensitivity.metrics.{i}");
+                let name = v
+                    .as_str()
+                    .ok_or_else(|| err(&f, format!("must be a string, got {}", v.type_str())))?;
+                if !usable(name) {
+                    let names: Vec<&str> = columns.names[columns.first_metric..]
+                        .iter()
+                        .map(String::as_str)
+                        .filter(|n| usable(n))
+                        .collect();
+                    return Err(err(
+                        f,
+                        format!(
+                            "`{name}` is not a numeric or boolean results column (metrics: {})",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+                out.push(name.to_string());
+            }
+            out
+        }
+        Some(_) => {
+            return Err(err(
+                "sensitivity.metrics",
+                "must be a non-empty array of column names",
+            ))
+        }
+    };
+    let resamples = match get_count(t, pre, "resamples")? {
+        None => 1000,
+        Some(n) if n > 100_000 => {
+            return Err(err(
+                "sensitivity.resamples",
+                format!("must be ≤ 100000, got {n}"),
+            ))
+        }
+        Some(n) => n as usize,
+    };
+    let confidence = get_f64_or(t, pre, "confidence", 0.95)?;
+    if !(confidence > 0.0 && confidence < 1.0) {
+        return Err(err(
+            "sensitivity.confidence",
+            format!("must be in (0, 1), got {confidence}"),
+        ));
+    }
+    Ok(Some(SensitivitySpec {
+        metrics,
+        resamples,
+        confidence,
+    }))
+}
+
+/// A parameter of an analytic base: a variable's name, applied as is (there is no base
+/// value to add to or scale).
+fn check_analytic_parameter(p: &Parameter, prefix: &str) -> Result<(), SweepError> {
+    if p.mode != Mode::Set {
+        return Err(err(
+            join(prefix, "mode"),
+            "an analytic base has no base values: only mode = \"set\"",
+        ));
+    }
+    Ok(())
+}
+
+/// Ties each variable of an analytic function to the parameter that gives it.
+fn analytic_base(
+    function: super::analytic::AnalyticFn,
+    parameters: &[Parameter],
+) -> Result<super::analytic::AnalyticBase, SweepError> {
+    let vars = function.variables();
+    for (i, p) in parameters.iter().enumerate() {
+        if !vars.contains(&p.path) {
+            return Err(err(
+                format!("parameter.{i}.path"),
+                format!(
+                    "`{}` is not a variable of the {} function (variables: {})",
+                    p.path,
+                    function.name(),
+                    vars.join(", ")
+                ),
+            ));
+        }
+    }
+    let variable_params = vars
+        .iter()
+        .map(|v| {
+            parameters.iter().position(|p| &p.path == v).ok_or_else(|| {
+                err(
+                    "parameter",
+                    format!(
+                        "the {} function needs a parameter for its variable `{v}` (variables: {})",
+                        function.name(),
+                        vars.join(", ")
+                    ),
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(super::analytic::AnalyticBase {
+        function,
+        variable_params,
+    })
+}
+
+/// `[base] path = …` or `inline = …`: the base scenario's text and tree.
+fn parse_scenario_base(
+    base: &toml::Table,
+    dir: &Path,
+) -> Result<(String, toml::Value), SweepError> {
+    check_keys(base, "base", &["kind", "path", "inline"])?;
+    let base_text = match (
+        get_str(base, "base", "path")?,
+        get_str(base, "base", "inline")?,
+    ) {
+        (Some(_), Some(_)) => {
+            return Err(err("base.inline", "give either path or inline, not both"))
+        }
+        (Some(p), None) => {
+            let full = dir.join(p);
+            std::fs::read_to_string(&full)
+                .map_err(|e| err("base.path", format!("cannot read {}: {e}", full.display())))?
+        }
+        (None, Some(t)) => t.to_string(),
+        (None, None) => return Err(err("base", "give path or inline")),
+    };
+    Scenario::from_toml_str(&base_text).map_err(|e| {
+        err(
+            join("base", &e.field),
+            format!("base scenario: {}", e.reason),
+        )
+    })?;
+    let base_tree: toml::Value =
+        toml::from_str(&base_text).map_err(|e| err("base", e.to_string()))?;
+    Ok((base_text, base_tree))
+}
+
 impl SweepSpec {
     /// Reads a sweep file; a relative base path is resolved against the file's folder.
     pub fn from_file(path: &Path) -> Result<SweepSpec, SweepError> {
@@ -625,6 +911,8 @@ impl SweepSpec {
                 "reliability",
                 "design_search",
                 "report",
+                "second_order",
+                "sensitivity",
             ],
         )?;
         let name = get_str(&root, "", "name")?.unwrap_or("").to_string();
@@ -633,10 +921,11 @@ impl SweepSpec {
             Some("monte-carlo") | None => Design::MonteCarlo,
             Some("latin-hypercube") => Design::LatinHypercube,
             Some("sobol") => Design::Sobol,
+            Some("saltelli") => Design::Saltelli,
             Some(other) => {
                 return Err(err(
                     "design",
-                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube or sobol)"),
+                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol or saltelli)"),
                 ))
             }
         };
@@ -673,30 +962,20 @@ impl SweepSpec {
                 "is required ([base] path = \"…\" or inline = \"…\")",
             )
         })?;
-        check_keys(base, "base", &["path", "inline"])?;
-        let base_text = match (
-            get_str(base, "base", "path")?,
-            get_str(base, "base", "inline")?,
-        ) {
-            (Some(_), Some(_)) => {
-                return Err(err("base.inline", "give either path or inline, not both"))
+        let analytic_fn = match get_str(base, "base", "kind")? {
+            None | Some("scenario") => None,
+            Some("analytic") => Some(super::analytic::AnalyticFn::parse(base)?),
+            Some(other) => {
+                return Err(err(
+                    "base.kind",
+                    format!("unknown base kind `{other}` (expected scenario or analytic)"),
+                ))
             }
-            (Some(p), None) => {
-                let full = dir.join(p);
-                std::fs::read_to_string(&full)
-                    .map_err(|e| err("base.path", format!("cannot read {}: {e}", full.display())))?
-            }
-            (None, Some(t)) => t.to_string(),
-            (None, None) => return Err(err("base", "give path or inline")),
         };
-        Scenario::from_toml_str(&base_text).map_err(|e| {
-            err(
-                join("base", &e.field),
-                format!("base scenario: {}", e.reason),
-            )
-        })?;
-        let mut base_tree: toml::Value =
-            toml::from_str(&base_text).map_err(|e| err("base", e.to_string()))?;
+        let (base_text, mut base_tree) = match &analytic_fn {
+            Some(_) => (String::new(), toml::Value::Table(toml::Table::new())),
+            None => parse_scenario_base(base, dir)?,
+        };
 
         // Parameters.
         let raw = match root.get("parameter") {
@@ -734,7 +1013,9 @@ impl SweepSpec {
             parsed.push((path, kind, mode, prefix));
         }
         let paths: Vec<&str> = parsed.iter().map(|p| p.0.as_str()).collect();
-        adapt_wind(&mut base_tree, &paths);
+        if analytic_fn.is_none() {
+            adapt_wind(&mut base_tree, &paths);
+        }
 
         let mut parameters = Vec::new();
         for (path, kind, mode, prefix) in parsed {
@@ -757,6 +1038,11 @@ impl SweepSpec {
                         "mode `add`/`scale` needs a numeric value at `{path}` in the base scenario"
                     ),
                 ));
+            }
+            if analytic_fn.is_some() {
+                check_analytic_parameter(&p, &prefix)?;
+                parameters.push(p);
+                continue;
             }
             // Check the path against the schema: apply a representative value and deserialise.
             let rep = match &p.kind {
@@ -807,6 +1093,11 @@ impl SweepSpec {
                 }
                 (samples.ok_or_else(|| err("samples", "is required"))?, 1)
             }
+        };
+        let saltelli = saltelli_design(&root, design, samples, &parameters)?;
+        let samples = match &saltelli {
+            Some(d) => d.base_samples * d.block(),
+            None => samples,
         };
         if design == Design::Sobol {
             let dims = parameters
@@ -876,11 +1167,17 @@ impl SweepSpec {
             }
         };
 
-        root.insert("base".into(), {
-            let mut b = toml::Table::new();
-            b.insert("inline".into(), toml::Value::String(base_text.clone()));
-            toml::Value::Table(b)
-        });
+        let analytic = match analytic_fn {
+            Some(f) => Some(analytic_base(f, &parameters)?),
+            None => None,
+        };
+        if analytic.is_none() {
+            root.insert("base".into(), {
+                let mut b = toml::Table::new();
+                b.insert("inline".into(), toml::Value::String(base_text.clone()));
+                toml::Value::Table(b)
+            });
+        }
         let resolved_text = toml::to_string(&root).map_err(|e| err("", e.to_string()))?;
         let spec = SweepSpec {
             name,
@@ -896,8 +1193,14 @@ impl SweepSpec {
             design_search,
             report,
             resolved_text,
+            analytic,
+            saltelli,
+            sensitivity: None,
         };
         spec.check_report_columns()?;
+        let sensitivity = parse_sensitivity(&root, &spec)?;
+        let mut spec = spec;
+        spec.sensitivity = sensitivity;
         Ok(spec)
     }
 
@@ -960,6 +1263,20 @@ impl SweepSpec {
                 _ => format!("the sweep file's samples = {full} (it takes the first N rows)"),
             };
             return Err(err("samples", format!("{n} exceeds {what}")));
+        }
+        if let Some(d) = &mut self.saltelli {
+            // A prefix of whole base samples is the Saltelli design of fewer base samples.
+            let block = d.block();
+            if n % block != 0 || n / block < 2 {
+                return Err(err(
+                    "samples",
+                    format!(
+                        "a saltelli design is cut in whole base samples of {block} rows \
+                         (at least 2): {n} rows is not"
+                    ),
+                ));
+            }
+            d.base_samples = n / block;
         }
         if self.design == Design::LatinHypercube && n != full {
             return Err(err(
