@@ -44,7 +44,7 @@ fn opts(dir: &Path, threads: usize) -> SweepOptions {
 fn ys(dir: &Path) -> Vec<f64> {
     let mut r = csv::Reader::from_path(dir.join("results.csv")).unwrap();
     r.records()
-        .map(|rec| rec.unwrap()[4].parse::<f64>().unwrap())
+        .map(|rec| rec.unwrap()[5].parse::<f64>().unwrap())
         .collect()
 }
 
