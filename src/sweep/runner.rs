@@ -533,26 +533,26 @@ pub fn run_sweep(
                 // Rows in position order: kept ones from `tail`, computed ones from `pending`.
                 let mut buf = String::new();
                 while next_pos < expected as usize && stopped.is_none() {
-                    let cell: Option<(bool, String)>;
-                    if let Some((line, status)) = tail.remove(&next_pos) {
-                        if let Some(l) = kept_links.remove(&shard.index(next_pos as u64)) {
-                            links.push_lines(&l);
-                        }
-                        counts.add(&status);
-                        cell = stop_col.map(|ci| (status == "ok", line_cell(&line, ci)));
-                        buf.push_str(&line);
-                    } else if let Some(r) = pending.remove(&next_t) {
-                        debug_assert_eq!(todo[next_t], next_pos);
-                        links.push(std::slice::from_ref(&r));
-                        counts.add(&r.status);
-                        let record = r.record(&columns);
-                        cell = stop_col.map(|ci| (r.status == "ok", record[ci].clone()));
-                        buf.push_str(&csv_line_of(&record));
-                        next_t += 1;
-                        written += 1;
-                    } else {
-                        break;
-                    }
+                    let cell: Option<(bool, String)> =
+                        if let Some((line, status)) = tail.remove(&next_pos) {
+                            if let Some(l) = kept_links.remove(&shard.index(next_pos as u64)) {
+                                links.push_lines(&l);
+                            }
+                            counts.add(&status);
+                            buf.push_str(&line);
+                            stop_col.map(|ci| (status == "ok", line_cell(&line, ci)))
+                        } else if let Some(r) = pending.remove(&next_t) {
+                            debug_assert_eq!(todo[next_t], next_pos);
+                            links.push(std::slice::from_ref(&r));
+                            counts.add(&r.status);
+                            let record = r.record(&columns);
+                            buf.push_str(&csv_line_of(&record));
+                            next_t += 1;
+                            written += 1;
+                            stop_col.map(|ci| (r.status == "ok", record[ci].clone()))
+                        } else {
+                            break;
+                        };
                     next_pos += 1;
                     if let (Some(rule), Some((ok, c))) = (&options.stop, cell) {
                         if let Some(s) = running.add(rule, ok, &c) {

@@ -8,7 +8,9 @@ use crate::scenario::Scenario;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
-/// Dimensions with built-in Sobol direction numbers (Joe & Kuo, new-joe-kuo-6.21201).
+/// Dimensions with built-in Sobol direction numbers (Joe & Kuo, new-joe-kuo-6.21201). Kept
+/// rather than `sobol_burley` (Owen-scrambled, 256 dimensions, resolves here): that gives at
+/// most 2^16 points per sequence, as f32 (24 bits), too few for sweeps of 10^5–10^6 rows.
 pub const SOBOL_MAX_DIMS: usize = 21;
 
 /// (s, a, m_1..m_s) for dimensions 2..=21; dimension 1 is van der Corput.

@@ -1,13 +1,18 @@
-//! Special functions and binomial confidence intervals (hand-written, no statistics crate):
-//! the normal CDF and quantile, the regularised incomplete beta function and its inverse.
+//! Special functions and binomial confidence intervals: the normal CDF and the regularised
+//! incomplete beta function from `statrs`; the normal quantile and the beta quantile
+//! hand-written where statrs' were measured less accurate (below).
+
+use statrs::function::{beta, erf};
 
 /// Φ(x), the standard normal CDF.
 pub fn norm_cdf(x: f64) -> f64 {
-    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+    0.5 * erf::erfc(-x / std::f64::consts::SQRT_2)
 }
 
 /// Φ⁻¹(p) for p in (0, 1): Acklam's rational approximation refined by one Halley step
-/// (relative error ~1e-15). Returns ∓∞ at 0 and 1.
+/// (round trip through Φ to ~1e-15 relative). Hand-written, not statrs': statrs 0.19's
+/// −√2 erfc⁻¹(2p) round-trips only to 8e-11 relative at p = 1e-4 and 2e-11 at 1e-10
+/// (measured 2026-12-17). Returns ∓∞ at 0 and 1.
 #[allow(clippy::excessive_precision)]
 pub fn norm_ppf(p: f64) -> f64 {
     if p <= 0.0 {
@@ -66,56 +71,6 @@ pub fn norm_ppf(p: f64) -> f64 {
     x - u / (1.0 + x * u / 2.0)
 }
 
-fn ln_beta(a: f64, b: f64) -> f64 {
-    libm::lgamma(a) + libm::lgamma(b) - libm::lgamma(a + b)
-}
-
-/// Continued fraction of the incomplete beta function (modified Lentz).
-fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    let qab = a + b;
-    let qap = a + 1.0;
-    let qam = a - 1.0;
-    let mut c = 1.0;
-    let mut d = 1.0 - qab * x / qap;
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
-    let mut h = d;
-    for m in 1..=10_000 {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        h *= d * c;
-        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let del = d * c;
-        h *= del;
-        if (del - 1.0).abs() < 1e-15 {
-            break;
-        }
-    }
-    h
-}
-
 /// I_x(a, b), the regularised incomplete beta function (the CDF of Beta(a, b)).
 pub fn beta_cdf(x: f64, a: f64, b: f64) -> f64 {
     if x <= 0.0 {
@@ -124,15 +79,13 @@ pub fn beta_cdf(x: f64, a: f64, b: f64) -> f64 {
     if x >= 1.0 {
         return 1.0;
     }
-    let front = (a * x.ln() + b * (1.0 - x).ln() - ln_beta(a, b)).exp();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_cf(a, b, x) / a
-    } else {
-        1.0 - front * beta_cf(b, a, 1.0 - x) / b
-    }
+    beta::beta_reg(a, b, x)
 }
 
-/// The p-quantile of Beta(a, b), by bisection on I_x (absolute error < 1e-15).
+/// The p-quantile of Beta(a, b), by bisection on statrs' I_x (absolute error < 1e-15).
+/// Hand-written, not statrs' `inv_beta_reg`: that is 13× faster (3 µs against 38 µs) but
+/// off by 1e-7 relative at Beta(1, 10⁶) and 5e-4 at Beta(10⁶, 1) — the Clopper–Pearson
+/// shapes of large sweeps (measured 2026-12-17).
 pub fn beta_ppf(p: f64, a: f64, b: f64) -> f64 {
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..200 {
@@ -234,6 +187,22 @@ mod tests {
         assert!((v - 1.0).abs() < 1e-13);
         let q = beta_ppf(0.123, 4.0, 9.0);
         assert!((beta_cdf(q, 4.0, 9.0) - 0.123).abs() < 1e-12);
+        // The Clopper–Pearson shapes of large sweeps (k = 1 of 10⁶, k = n − 1, mid k): the
+        // quantile round-trips through I_x to 1e-9 relative, the precision of I_x itself at
+        // b = 10⁶ (3e-10; the intervals are printed to 6 digits, far coarser).
+        for (p, a, b) in [
+            (0.025, 1.0, 1e6),
+            (0.975, 2.0, 999_999.0),
+            (0.025, 1e6, 1.0),
+            (0.975, 5001.0, 5000.0),
+            (0.025, 3.0, 17.0),
+        ] {
+            let q = beta_ppf(p, a, b);
+            assert!(
+                (beta_cdf(q, a, b) - p).abs() < 1e-10 * p,
+                "({p}, {a}, {b}) → {q}"
+            );
+        }
     }
 
     #[test]
