@@ -160,7 +160,7 @@ impl Running {
                 self.k += 1;
             }
         }
-        if self.rows % CHECK_EVERY != 0 {
+        if !self.rows.is_multiple_of(CHECK_EVERY) {
             return None;
         }
         let (_, cov) = proportion_se_cov(self.k, self.n);
@@ -190,7 +190,8 @@ pub fn running_curve(
             }
         }
         let r = i as u64 + 1;
-        if n > 0 && (r % CHECK_EVERY == 0 || r == rows.len() as u64 || r.is_power_of_two()) {
+        if n > 0 && (r.is_multiple_of(CHECK_EVERY) || r == rows.len() as u64 || r.is_power_of_two())
+        {
             let w = super::stats::wilson(k, n, confidence);
             out.push((r, k as f64 / n as f64, w.lo, w.hi));
         }

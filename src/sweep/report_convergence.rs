@@ -63,7 +63,7 @@ pub fn compute(
                     .flatten()
                     .filter(|e| e.k > 0)
                     .map(|e| e.strength_n)
-                    .last()
+                    .next_back()
             });
             match exceeded {
                 Some(x) => (m.clone(), x),

@@ -1267,7 +1267,7 @@ impl SweepSpec {
         if let Some(d) = &mut self.saltelli {
             // A prefix of whole base samples is the Saltelli design of fewer base samples.
             let block = d.block();
-            if n % block != 0 || n / block < 2 {
+            if !n.is_multiple_of(block) || n / block < 2 {
                 return Err(err(
                     "samples",
                     format!(
