@@ -1,18 +1,32 @@
 // dynamics.wgsl: mirrors src/dynamics/ (same names where WGSL allows): loads.rs (drag,
-// add_bending), chain.rs (Tip::resolve, Tip::free_projection, turning_angle), pass.rs
-// (choose_residual, pass → chain_pass), three_pass.rs (solve_three_pass), stable.rs (solve_stable,
-// accelerations_from_tensions), rhs.rs (kinematics, evaluate, solve).
+// add_bending), chain.rs (Tip::resolve, Tip::free_projection), pass.rs (choose_residual, the
+// pass as one affine sweep: affine_pass, tip_step), three_pass.rs (solve_three_pass), stable.rs
+// (solve_stable, accelerations_from_tensions), rhs.rs (kinematics, evaluate, solve).
 //
 // One invocation is one deployment. Per-deployment data is structure-of-arrays: slot s of
 // deployment d is at [s * n_deployments + d], so neighbouring invocations touch neighbouring
-// words. The workspace (forces, tridiagonal rows) lives in a scratch buffer of the same layout;
-// positions and velocities are streamed (only the tip's are kept), and the final solve writes
-// dy directly. Requires trajectory.wgsl (group 0) before it.
+// words. The workspace (forces, rod terms, the tension pieces or the tridiagonal rows) lives in
+// a scratch buffer of the same layout; positions and velocities are streamed (only the tip's
+// are kept), and the solve writes dy directly. docs/performance.md "GPU memory traffic" counts
+// the words each sweep moves.
+//
+// With SIMULATE (the simulate kernel) the group-1 bindings are read_write (the driver updates
+// the discrete state, the link data and y between evaluations), y and dy are read and written
+// on the integrator's banks y_bank / dy_bank (integrate.wgsl), and every link tension of the
+// accepted solve is noted by sim_note_link_tension (simulate.wgsl: the recorder's max_t and,
+// in sample evaluations, the per-link peaks).
+#import trajectory
 
 const Y_HEAD: u32 = 2u;
 const Y_PER_LINK: u32 = 6u;
-// scratch slots per link: force xyz, then the tridiagonal row (sub, diag, sup, rhs)
-const WS_PER_LINK: u32 = 7u;
+// scratch slots per link: force xyz, the rod term −L|u̇|², then either the tension pieces
+// (T(0), ∂T/∂τ) of the three-pass or the tridiagonal row (sub, diag, sup, rhs) of the stable
+// path (the stable path runs after a rejected three-pass and overwrites them)
+const WS_PER_LINK: u32 = 8u;
+const WS_ROD: u32 = 3u;
+const WS_T0: u32 = 4u;
+const WS_TS: u32 = 5u;
+const WS_TRI: u32 = 4u;
 
 // DeploymentCoeffs.tip_kind (model::TipMode)
 const TIP_TRACK: u32 = 0u;
@@ -43,7 +57,6 @@ const USED_STABLE: u32 = 2u;
 
 // rhs::AUTO_MAX_RESIDUAL
 const AUTO_MAX_RESIDUAL: Real = 1e-9;
-const REAL_MAX: Real = 3.4028234663852886e38; // f64: const REAL_MAX: Real = 1.7976931348623157e308;
 
 // Model parameters and the discrete state of one deployment (layout.rs DeploymentCoeffs).
 struct DeploymentCoeffs {
@@ -105,10 +118,16 @@ struct Dims {
 }
 
 @group(1) @binding(0) var<uniform> dims: Dims;
-@group(1) @binding(1) var<storage, read> deployments: array<DeploymentCoeffs>;
+#ifdef SIMULATE
+@group(1) @binding(1) var<storage, read_write> deployments: array<DeploymentCoeffs>;
 // per link k: [(3k + 0) * n + d] length, (3k + 1) mass, (3k + 2) drag_length
+@group(1) @binding(2) var<storage, read_write> link_data: array<Real>;
+@group(1) @binding(3) var<storage, read_write> y_in: array<Real>;
+#else
+@group(1) @binding(1) var<storage, read> deployments: array<DeploymentCoeffs>;
 @group(1) @binding(2) var<storage, read> link_data: array<Real>;
 @group(1) @binding(3) var<storage, read> y_in: array<Real>;
+#endif
 @group(1) @binding(4) var<storage, read_write> dy_out: array<Real>;
 @group(1) @binding(5) var<storage, read_write> ws: array<Real>;
 @group(1) @binding(6) var<storage, read_write> info_out: array<EvalInfo>;
@@ -118,7 +137,11 @@ fn soa(slot: u32, d: u32) -> u32 {
 }
 
 fn y_at(d: u32, slot: u32) -> Real {
+#ifdef SIMULATE
+    return y_in[soa(y_bank + slot, d)];
+#else
     return y_in[soa(slot, d)];
+#endif
 }
 
 fn y_u(d: u32, k: u32) -> Vec3 {
@@ -132,7 +155,11 @@ fn y_w(d: u32, k: u32) -> Vec3 {
 }
 
 fn set_dy(d: u32, slot: u32, v: Real) {
+#ifdef SIMULATE
+    dy_out[soa(dy_bank + slot, d)] = v;
+#else
     dy_out[soa(slot, d)] = v;
+#endif
 }
 
 fn set_dy3(d: u32, slot: u32, v: Vec3) {
@@ -141,16 +168,33 @@ fn set_dy3(d: u32, slot: u32, v: Vec3) {
     set_dy(d, slot + 2u, v.z);
 }
 
-// link 0's mass and drag length are frozen: disconnected, or the elastic end element (it
-// stretches, it gains no cable)
-fn link0_frozen(d: u32) -> bool {
-    let mode = deployments[d].c_mode;
-    return mode == C_DISCONNECTED || mode == C_ELASTIC;
+// The per-deployment coefficients the per-link loops need, read from `deployments[d]` once
+// per evaluation (evaluate) and passed by value, so no loop re-reads the struct.
+struct Coeffs {
+    // link 0's mass and drag length are frozen: disconnected, or the elastic end element (it
+    // stretches, it gains no cable)
+    link0_frozen: bool,
+    rho: Real,
+    wind: Vec3,
+    // ½ ρ_air d, C_n, π C_t (loads.rs drag)
+    drag_q: Real,
+    drag_normal: Real,
+    drag_tangential_pi: Real,
+}
+
+fn coeffs_of(dep: DeploymentCoeffs) -> Coeffs {
+    return Coeffs(
+        dep.c_mode == C_DISCONNECTED || dep.c_mode == C_ELASTIC,
+        dep.rho,
+        a3(dep.wind),
+        Real(0.5) * dep.air_density * dep.diameter,
+        dep.drag_normal,
+        REAL_PI * dep.drag_tangential,
+    );
 }
 
 // State::elastic_tension: k·max(0, L − L_e), a slack fibre carries nothing
-fn elastic_tension(d: u32, l: Real) -> Real {
-    let dep = deployments[d];
+fn elastic_tension(dep: DeploymentCoeffs, l: Real) -> Real {
     return dep.elastic_stiffness_n_per_m * max(l - dep.elastic_rest_length_m, Real(0.0));
 }
 
@@ -162,23 +206,23 @@ fn link_len(d: u32, k: u32) -> Real {
     return link_data[soa(3u * k, d)];
 }
 
-fn link_mass(d: u32, k: u32) -> Real {
-    if k == 0u && !link0_frozen(d) {
-        return deployments[d].rho * y_at(d, 0u);
+fn link_mass(d: u32, co: Coeffs, k: u32) -> Real {
+    if k == 0u && !co.link0_frozen {
+        return co.rho * y_at(d, 0u);
     }
     return link_data[soa(3u * k + 1u, d)];
 }
 
-fn link_drag_len(d: u32, k: u32) -> Real {
-    if k == 0u && !link0_frozen(d) {
+fn link_drag_len(d: u32, co: Coeffs, k: u32) -> Real {
+    if k == 0u && !co.link0_frozen {
         return y_at(d, 0u);
     }
     return link_data[soa(3u * k + 2u, d)];
 }
 
-// the known part of (a_n − a_{n−1})·u_n: −L|u̇|²
-fn link_rod(d: u32, k: u32) -> Real {
-    return -link_len(d, k) * v3_norm_squared(y_w(d, k));
+// the known part of (a_n − a_{n−1})·u_n, −L|u̇|², stored by kinematics
+fn ws_rod(d: u32, k: u32) -> Real {
+    return ws[soa(WS_PER_LINK * k + WS_ROD, d)];
 }
 
 fn ws_force(d: u32, k: u32) -> Vec3 {
@@ -195,37 +239,36 @@ fn set_ws_force(d: u32, k: u32, f: Vec3) {
 
 // tridiagonal row k, entry e (0 sub, 1 diag, 2 sup, 3 rhs)
 fn tri(d: u32, k: u32, e: u32) -> Real {
-    return ws[soa(WS_PER_LINK * k + 3u + e, d)];
+    return ws[soa(WS_PER_LINK * k + WS_TRI + e, d)];
 }
 
 fn set_tri(d: u32, k: u32, e: u32, v: Real) {
-    ws[soa(WS_PER_LINK * k + 3u + e, d)] = v;
+    ws[soa(WS_PER_LINK * k + WS_TRI + e, d)] = v;
 }
 
 // ---- loads.rs ----
 
 // drag(): D = ½ ρ_air d L (C_n |w_n| w_n + π C_t |w_t| w_t), w = V_wind − v
-fn drag(d: u32, u: Vec3, len: Real, v: Vec3) -> Vec3 {
-    let dep = deployments[d];
-    let w = a3(dep.wind) - v;
+fn drag(co: Coeffs, u: Vec3, len: Real, v: Vec3) -> Vec3 {
+    let w = co.wind - v;
     // |w_t| = |w·u| since |u| = 1 (loads.rs: the same arithmetic, also when the integrated u
     // has drifted off unit length)
     let along = v3_dot(w, u);
     let w_t = u * along;
     let w_n = w - w_t;
-    let q = Real(0.5) * dep.air_density * dep.diameter * len;
-    return (w_n * (dep.drag_normal * v3_norm(w_n)) + w_t * (REAL_PI * dep.drag_tangential * abs(along))) * q;
+    let q = co.drag_q * len;
+    return (w_n * (co.drag_normal * v3_norm(w_n)) + w_t * (co.drag_tangential_pi * abs(along))) * q;
 }
 
 // add_bending() on the forces in the scratch buffer
-fn add_bending(d: u32, n: u32) {
-    let ei = deployments[d].bending_stiffness;
-    let damping = deployments[d].bending_damping;
+fn add_bending(d: u32, dep: DeploymentCoeffs, n: u32) {
+    let ei = dep.bending_stiffness;
+    let damping = dep.bending_damping;
     if ei == Real(0.0) && damping == Real(0.0) {
         return;
     }
     // no couple at the joint of the fictitious rod Ĉ→P_0 after disconnection (loads.rs)
-    let first_joint = select(0u, 1u, deployments[d].c_mode == C_DISCONNECTED);
+    let first_joint = select(0u, 1u, dep.c_mode == C_DISCONNECTED);
     for (var j = first_joint; j + 1u < n; j++) {
         let ua = y_u(d, j);
         let ub = y_u(d, j + 1u);
@@ -300,15 +343,6 @@ fn tip_free_projection(tip: Tip, u: Vec3, f: Vec3) -> Vec3 {
     return Vec3(Real(1.0), v3_dot(f, u), Real(0.0));
 }
 
-// turning_angle: Σ |u_{n+1} − u_n|
-fn turning_angle(d: u32, n: u32) -> Real {
-    var acc = Real(0.0);
-    for (var k = 0u; k + 1u < n; k++) {
-        acc += v3_norm(y_u(d, k + 1u) - y_u(d, k));
-    }
-    return acc;
-}
-
 // What one solve produced besides dy (chain::ChainSolution's scalars).
 struct Solution {
     status: u32,
@@ -319,18 +353,15 @@ struct Solution {
     tip_force: Vec3,
 }
 
-// Writes dy for link k from its acceleration a and the previous point's a_prev (evaluate()).
-fn write_link_dy(d: u32, k: u32, a: Vec3, a_prev: Vec3, growing: bool, ldot: Real, lddot: Real) {
-    let i = Y_HEAD + Y_PER_LINK * k;
-    let u = y_u(d, k);
-    let w = y_w(d, k);
+// Writes ü of link k (length len) from its acceleration a and the previous point's a_prev
+// (evaluate(); u̇ = w was written by kinematics). A growing first link: ü = (a − a_prev − u L̈ −
+// 2 L̇ u̇)/L (sheet §6).
+fn write_link_udd(d: u32, k: u32, len: Real, a: Vec3, a_prev: Vec3, growing: bool, ldot: Real, lddot: Real) {
     var rel = a - a_prev;
     if k == 0u && growing {
-        rel -= u * lddot + w * (Real(2.0) * ldot);
+        rel -= y_u(d, 0u) * lddot + y_w(d, 0u) * (Real(2.0) * ldot);
     }
-    let udd = rel / link_len(d, k);
-    set_dy3(d, i, w);
-    set_dy3(d, i + 3u, udd);
+    set_dy3(d, Y_HEAD + Y_PER_LINK * k + 3u, rel / len);
 }
 
 // ---- pass.rs ----
@@ -356,72 +387,36 @@ fn choose_residual(tip: Tip, u_tip: Vec3) -> u32 {
     return RES_TRACK_NORMAL2;
 }
 
-struct PassOut {
+struct TipOut {
+    a: Vec3,
     d: Real,
-    status: u32,
-    tension0: Real,
-    lddot: Real,
-    tip_force: Vec3,
 }
 
-// pass() (a WGSL keyword, hence chain_pass): one forward sweep for τ; returns D(τ). With `write`, the accelerations go to dy.
-fn chain_pass(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip, residual: u32, tau: Real, write: bool) -> PassOut {
-    var out: PassOut;
-    out.status = STATUS_OK;
-    var t_prev = tau;
-    var lddot = Real(0.0);
-    if base.kind == BASE_GROWING {
-        t_prev = base.tension;
-        lddot = tau;
-    }
-    let growing = base.kind == BASE_GROWING;
-    let ldot = select(Real(0.0), y_at(d, 1u), growing);
-    out.tension0 = t_prev;
-    out.lddot = lddot;
-    var a_prev = base_accel;
-    for (var k = 0u; k + 1u < n; k++) {
-        let u = y_u(d, k);
-        let u_next = y_u(d, k + 1u);
-        let m = link_mass(d, k);
-        let f = ws_force(d, k);
-        let rod = link_rod(d, k) + select(Real(0.0), lddot, k == 0u);
-        let kink = v3_dot(u, u_next);
-        if kink == Real(0.0) {
-            out.status = STATUS_KINK;
-            return out;
-        }
-        let t_next = (t_prev - v3_dot(f, u) + m * (v3_dot(a_prev, u) + rod)) / kink;
-        let a = (u_next * t_next - u * t_prev + f) / m;
-        if write {
-            write_link_dy(d, k, a, a_prev, growing, ldot, lddot);
-        }
-        a_prev = a;
-        t_prev = t_next;
-    }
-    // the tip
-    let k = n - 1u;
-    let u = y_u(d, k);
-    let m = link_mass(d, k);
-    let f = ws_force(d, k);
-    let rod = link_rod(d, k) + select(Real(0.0), lddot, n == 1u);
-    let g = f - u * t_prev;
+// pass.rs tip_step: the tip link (n = N2; Eqs. 19–21, 24–30 in vector form, sheet §6), given
+// g = f − u T (the force on it other than the constraint force), a_{N2−1} and its rod term:
+// the tip's acceleration and the open residual D. Every line is linear in (g, a_prev, rod) plus
+// the known accelerations (b1, b2, a prescribed tip's); `homogeneous` drops those, which maps
+// the sensitivities (∂g/∂τ, ∂a_prev/∂τ, ∂rod/∂τ) to ∂a/∂τ and ∂D/∂τ.
+fn tip_step(tip: Tip, residual: u32, u: Vec3, m: Real, g: Vec3, a_prev: Vec3, rod: Real, homogeneous: bool) -> TipOut {
+    let b1 = select(tip.b1, Real(0.0), homogeneous);
+    let b2 = select(tip.b2, Real(0.0), homogeneous);
     var a: Vec3;
     var dd: Real;
     if residual == RES_TRACK_TANGENT && tip.kind == TIPC_TRACK {
         let yy = v3_dot(u, tip.nt);
-        let a_t = (v3_dot(a_prev, u) + rod - tip.b1 * v3_dot(u, tip.np1) - tip.b2 * v3_dot(u, tip.np2)) / yy;
-        a = tip.nt * a_t + tip.np1 * tip.b1 + tip.np2 * tip.b2;
+        let a_t = (v3_dot(a_prev, u) + rod - b1 * v3_dot(u, tip.np1) - b2 * v3_dot(u, tip.np2)) / yy;
+        a = tip.nt * a_t + tip.np1 * b1 + tip.np2 * b2;
         dd = m * a_t - v3_dot(g, tip.nt);
     } else if (residual == RES_TRACK_NORMAL1 || residual == RES_TRACK_NORMAL2) && tip.kind == TIPC_TRACK {
         var e_open = tip.np2;
-        var b_open = tip.b2;
+        var b_open = b2;
         var e_imp = tip.np1;
-        var b_imp = tip.b1;
+        var b_imp = b1;
         if residual == RES_TRACK_NORMAL1 {
             e_open = tip.np1;
-            b_open = tip.b1;
+            b_open = b1;
             e_imp = tip.np2;
-            b_imp = tip.b2;
+            b_imp = b2;
         }
         let f_imp = m * b_imp - v3_dot(g, e_imp);
         let r = m * (v3_dot(a_prev, u) + rod) - v3_dot(g, u);
@@ -429,93 +424,156 @@ fn chain_pass(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip, residual: 
         a = (g + e_open * f_open + e_imp * f_imp) / m;
         dd = v3_dot(a, e_open) - b_open;
     } else {
-        a = tip_resolve(tip, g, m).a;
+        // Tip::resolve (a prescribed or free tip), the rod equation left open
+        if tip.kind == TIPC_TRACK {
+            a = tip.nt * (v3_dot(g, tip.nt) / m) + tip.np1 * b1 + tip.np2 * b2;
+        } else if tip.kind == TIPC_PRESCRIBED {
+            a = select(tip.accel, v3_zero(), homogeneous);
+        } else {
+            a = g / m;
+        }
         dd = v3_dot(a - a_prev, u) - rod;
     }
-    if write {
-        write_link_dy(d, k, a, a_prev, growing, ldot, lddot);
-    }
-    if n == 1u {
-        out.tension0 = t_prev;
-    }
-    out.tip_force = a * m - g;
-    out.d = dd;
-    return out;
+    return TipOut(a, dd);
 }
 
 fn is_finite(x: Real) -> bool {
     return x == x && abs(x) <= REAL_MAX;
 }
 
+fn ws_t0(d: u32, k: u32) -> Real {
+    return ws[soa(WS_PER_LINK * k + WS_T0, d)];
+}
+
+fn ws_ts(d: u32, k: u32) -> Real {
+    return ws[soa(WS_PER_LINK * k + WS_TS, d)];
+}
+
 // ---- three_pass.rs ----
 
-fn solve_three_pass(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
+// The paper's three passes (§A, Eqs. 33–36; Eq. 52 for L̈) as one affine sweep and a final one
+// (sheet §6, "a cheaper way to run it"). Every line of the pass is affine in the base unknown τ
+// (T_0, or L̈ for a growing first link), so the sweep carries each quantity as its value at
+// τ = 0 and its derivative ∂/∂τ: the residual D(τ) = D0 + τ D_τ, its root τ* = −D0/D_τ, and the
+// tension of every link T_k = T0_k + τ* T_τ,k (the pieces stored per link). The final sweep
+// turns the tensions into accelerations by Newton, a_k = (T_{k+1} u_{k+1} − T_k u_k + f_k)/m_k,
+// and writes ü; at the tip it runs tip_step once more at the final tension, which gives the
+// tip's acceleration and force and the residual D left there: relative to |D| at the CPU's two
+// guesses (0 and `scale`, three_pass.rs) it is the conditioning monitor `auto` reads, 0 in
+// exact arithmetic, large where cancellation in T0 + τ* T_τ has eaten the digits.
+fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
     var sol: Solution;
     sol.solver = USED_NONE;
-    let residual = choose_residual(tip, y_u(d, n - 1u));
-    // Guesses: 0 and a physical scale of the answer (three_pass.rs): T̄ + Σ|f_n|₁, over m_0
-    // for L̈, so the secant interpolates rather than extrapolating.
+    let growing = base.kind == BASE_GROWING;
+    // (value at τ = 0, ∂/∂τ) of the tension, the acceleration and the first rod term
+    var t = select(Real(0.0), base.tension, growing);
+    var t_s = select(Real(1.0), Real(0.0), growing);
+    let rod0_s = select(Real(0.0), Real(1.0), growing);
+    var a = base_accel;
+    var a_s = v3_zero();
+    // Σ|f_n|₁ for the guess scale
     var load = Real(0.0);
-    for (var k = 0u; k < n; k++) {
+    var u = y_u(d, 0u);
+    for (var k = 0u; k + 1u < n; k++) {
+        let u_next = y_u(d, k + 1u);
+        let m = link_mass(d, co, k);
         let f = ws_force(d, k);
         load += abs(f.x) + abs(f.y) + abs(f.z);
+        let rod = ws_rod(d, k);
+        let rod_s = select(Real(0.0), rod0_s, k == 0u);
+        let kink = v3_dot(u, u_next);
+        if kink == Real(0.0) {
+            sol.status = STATUS_KINK;
+            return sol;
+        }
+        // pass.rs link_step: Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), Newton for a_n
+        let t_next = (t - v3_dot(f, u) + m * (v3_dot(a, u) + rod)) / kink;
+        let t_next_s = (t_s + m * (v3_dot(a_s, u) + rod_s)) / kink;
+        a = (u_next * t_next - u * t + f) / m;
+        a_s = (u_next * t_next_s - u * t_s) / m;
+        t = t_next;
+        t_s = t_next_s;
+        ws[soa(WS_PER_LINK * (k + 1u) + WS_T0, d)] = t;
+        ws[soa(WS_PER_LINK * (k + 1u) + WS_TS, d)] = t_s;
+        u = u_next;
     }
+    // the tip
+    let tip_k = n - 1u;
+    let m_tip = link_mass(d, co, tip_k);
+    let f_tip = ws_force(d, tip_k);
+    load += abs(f_tip.x) + abs(f_tip.y) + abs(f_tip.z);
+    let rod_tip = ws_rod(d, tip_k);
+    let rod_tip_s = select(Real(0.0), rod0_s, n == 1u);
+    let residual = choose_residual(tip, u);
+    let p0 = tip_step(tip, residual, u, m_tip, f_tip - u * t, a, rod_tip, false);
+    let ps = tip_step(tip, residual, u, m_tip, -(u * t_s), a_s, rod_tip_s, true);
+    // D at the CPU's guesses 0 and T̄ + Σ|f_n|₁ (over m_0 for L̈), for the residual's scale
     var scale = load;
     if base.kind != BASE_TENSION_UNKNOWN {
-        scale = (abs(base.tension) + load) / link_mass(d, 0u);
+        scale = (abs(base.tension) + load) / link_mass(d, co, 0u);
     }
     scale = select(scale, Real(1e-12), scale < Real(1e-12));
-    let tau1 = Real(0.0);
-    let tau2 = scale;
-    let p1 = chain_pass(d, n, base, base_accel, tip, residual, tau1, false);
-    if p1.status != STATUS_OK {
-        sol.status = p1.status;
-        return sol;
-    }
-    let p2 = chain_pass(d, n, base, base_accel, tip, residual, tau2, false);
-    if p2.status != STATUS_OK {
-        sol.status = p2.status;
-        return sol;
-    }
-    let d1 = p1.d;
-    let d2 = p2.d;
-    if d2 == d1 {
+    let d1 = p0.d;
+    let d2 = p0.d + scale * ps.d;
+    if ps.d == Real(0.0) {
         sol.status = STATUS_SLOPE;
         return sol;
     }
-    let tau = (tau1 * d2 - tau2 * d1) / (d2 - d1);
+    // Eq. 36 / Eq. 52
+    let tau = -p0.d / ps.d;
     if !is_finite(tau) {
-        // the CPU makes the final pass, then fails; nothing it wrote is used
         sol.status = STATUS_NONFINITE;
         return sol;
     }
-    let p = chain_pass(d, n, base, base_accel, tip, residual, tau, true);
-    if p.status != STATUS_OK {
-        sol.status = p.status;
-        return sol;
+    // the final sweep: T_k = T0_k + τ* T_τ,k, accelerations by Newton, ü written
+    let ldot = select(Real(0.0), y_at(d, 1u), growing);
+    let lddot = select(Real(0.0), tau, growing);
+    let t0 = select(tau, base.tension, growing);
+    var t_k = t0;
+    var a_prev = base_accel;
+    u = y_u(d, 0u);
+    for (var k = 0u; k + 1u < n; k++) {
+        let u_next = y_u(d, k + 1u);
+        let t_next = ws_t0(d, k + 1u) + tau * ws_ts(d, k + 1u);
+#ifdef SIMULATE
+        sim_note_link_tension(d, k + 1u, t_next);
+#endif
+        let a_k = (u_next * t_next - u * t_k + ws_force(d, k)) / link_mass(d, co, k);
+        write_link_udd(d, k, link_len(d, k), a_k, a_prev, growing, ldot, lddot);
+        a_prev = a_k;
+        t_k = t_next;
+        u = u_next;
     }
+    let g = f_tip - u * t_k;
+    let rod_final = rod_tip + select(Real(0.0), lddot, n == 1u);
+    let pf = tip_step(tip, residual, u, m_tip, g, a_prev, rod_final, false);
+    write_link_udd(d, tip_k, link_len(d, tip_k), pf.a, a_prev, growing, ldot, lddot);
     sol.status = STATUS_OK;
     sol.solver = USED_THREE_PASS;
-    sol.residual = abs(p.d) / (abs(d1) + abs(d2));
-    sol.tension0 = p.tension0;
-    sol.lddot = p.lddot;
-    sol.tip_force = p.tip_force;
+    sol.residual = abs(pf.d) / (abs(d1) + abs(d2));
+    sol.tension0 = t0;
+    sol.lddot = lddot;
+    sol.tip_force = pf.a * m_tip - g;
     return sol;
 }
 
 // ---- stable.rs ----
 
-fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
+fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
+#ifdef SIMULATE
+    // a three-pass tried before (auto) noted its tensions: only this solve's count
+    sim_max_t = Real(0.0);
+#endif
     var sol: Solution;
     sol.solver = USED_NONE;
     for (var k = 0u; k < n; k++) {
         let u = y_u(d, k);
-        let m = link_mass(d, k);
+        let m = link_mass(d, co, k);
         let f = ws_force(d, k);
         var sub = Real(0.0);
         var diag = Real(0.0);
         var sup = Real(0.0);
-        var rhs = link_rod(d, k);
+        var rhs = ws_rod(d, k);
         if k + 1u < n {
             diag -= Real(1.0) / m;
             sup = v3_dot(y_u(d, k + 1u), u) / m;
@@ -526,7 +584,7 @@ fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solut
             rhs -= fp.y / m + fp.z;
         }
         if k > 0u {
-            let mp = link_mass(d, k - 1u);
+            let mp = link_mass(d, co, k - 1u);
             sub = v3_dot(y_u(d, k - 1u), u) / mp;
             diag -= Real(1.0) / mp;
             rhs += v3_dot(ws_force(d, k - 1u), u) / mp;
@@ -585,17 +643,20 @@ fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solut
         if k + 1u < n {
             t_next = tri(d, k + 1u, 3u);
             pull = y_u(d, k + 1u) * t_next;
+#ifdef SIMULATE
+            sim_note_link_tension(d, k + 1u, t_next);
+#endif
         }
         let g = pull - u * t_k + ws_force(d, k);
         var a: Vec3;
         if k + 1u < n {
-            a = g / link_mass(d, k);
+            a = g / link_mass(d, co, k);
         } else {
-            let r = tip_resolve(tip, g, link_mass(d, k));
+            let r = tip_resolve(tip, g, link_mass(d, co, k));
             a = r.a;
             sol.tip_force = r.force;
         }
-        write_link_dy(d, k, a, a_prev, growing, ldot, lddot);
+        write_link_udd(d, k, link_len(d, k), a, a_prev, growing, ldot, lddot);
         a_prev = a;
         t_k = t_next;
     }
@@ -607,35 +668,40 @@ fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solut
     return sol;
 }
 
+// solve_stable for a caller outside evaluate (events.wgsl's arrest, on a probe bank): the rod
+// terms −L|u̇|² from y first, as kinematics writes them, then the stable path.
+fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
+    for (var k = 0u; k < n; k++) {
+        ws[soa(WS_PER_LINK * k + WS_ROD, d)] = -link_len(d, k) * v3_norm_squared(y_w(d, k));
+    }
+    return solve_stable_with(d, coeffs_of(deployments[d]), n, base, base_accel, tip);
+}
+
 // ---- rhs.rs ----
 
 // rhs::solve: the requested algorithm; auto = three-pass while Θ ≤ θ_max and its residual is
 // small, else the stable path (keeping the three-pass residual when it was tried).
-fn solve(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip, turning: Real) -> Solution {
-    let choice = deployments[d].solver;
+fn solve(d: u32, co: Coeffs, choice: u32, theta_max: Real, n: u32, base: Base, base_accel: Vec3, tip: Tip, turning: Real) -> Solution {
     if choice == SOLVER_THREE_PASS {
-        return solve_three_pass(d, n, base, base_accel, tip);
+        return solve_three_pass(d, co, n, base, base_accel, tip);
     }
     if choice == SOLVER_STABLE {
-        return solve_stable(d, n, base, base_accel, tip);
+        return solve_stable_with(d, co, n, base, base_accel, tip);
     }
     // Θ first: a long folded cable costs one (stable) solve
-    if turning > deployments[d].three_pass_max_turning {
-        return solve_stable(d, n, base, base_accel, tip);
+    if turning > theta_max {
+        return solve_stable_with(d, co, n, base, base_accel, tip);
     }
-    let tried = true;
     var worst_residual = Real(0.0);
-    if tried {
-        let s = solve_three_pass(d, n, base, base_accel, tip);
-        if s.status == STATUS_OK {
-            if s.residual <= AUTO_MAX_RESIDUAL {
-                return s;
-            }
-            worst_residual = s.residual;
+    let s3 = solve_three_pass(d, co, n, base, base_accel, tip);
+    if s3.status == STATUS_OK {
+        if s3.residual <= AUTO_MAX_RESIDUAL {
+            return s3;
         }
+        worst_residual = s3.residual;
     }
-    var s = solve_stable(d, n, base, base_accel, tip);
-    if tried && s.status == STATUS_OK {
+    var s = solve_stable_with(d, co, n, base, base_accel, tip);
+    if s.status == STATUS_OK {
         s.residual = worst_residual;
     }
     return s;
@@ -645,48 +711,61 @@ struct Kinematics {
     c: Jet,
     tip_pos: Vec3,
     tip_vel: Vec3,
+    // Θ = Σ|u_{n+1} − u_n| (chain.rs turning_angle), summed in the same order
+    turning: Real,
 }
 
 // kinematics() streamed: positions and velocities from Ĉ outwards; the known forces (gravity,
-// drag) go to the scratch buffer, the tip's position and velocity are returned.
-fn kinematics(d: u32, n: u32, t: Real) -> Kinematics {
-    let dep = deployments[d];
+// drag) and rod terms go to the scratch buffer and u̇ to dy, the tip's position and velocity
+// and Θ are returned. The one sweep that reads u̇ (and the link data but the masses).
+fn kinematics(d: u32, co: Coeffs, dep: DeploymentCoeffs, n: u32, t: Real) -> Kinematics {
     let c = path_eval(dep.c_path, t);
     var p = c.pos;
     var v = c.d1;
     let growing_rate = y_at(d, 1u);
     let gravity = a3(dep.gravity);
+    // after disconnection from C the free end's drag is split along link 1 (rhs.rs)
+    let split_drag = dep.c_mode == C_DISCONNECTED && n > 1u;
+    var turning = Real(0.0);
+    var u_prev = v3_zero();
     for (var k = 0u; k < n; k++) {
         let u = y_u(d, k);
         let w = y_w(d, k);
         let len = link_len(d, k);
+        if k > 0u {
+            turning += v3_norm(u - u_prev);
+        }
         p += u * len;
         v += w * len + select(v3_zero(), u * growing_rate, k == 0u);
-        // after disconnection from C the free end's drag is split along link 1 (rhs.rs)
         var along = u;
-        if k == 0u && dep.c_mode == C_DISCONNECTED && n > 1u {
+        if k == 0u && split_drag {
             along = y_u(d, 1u);
         }
-        set_ws_force(d, k, gravity * link_mass(d, k) + drag(d, along, link_drag_len(d, k), v));
+        set_ws_force(d, k, gravity * link_mass(d, co, k) + drag(co, along, link_drag_len(d, co, k), v));
+        ws[soa(WS_PER_LINK * k + WS_ROD, d)] = -len * v3_norm_squared(w);
+        set_dy3(d, Y_HEAD + Y_PER_LINK * k, w);
+        u_prev = u;
     }
-    return Kinematics(c, p, v);
+    return Kinematics(c, p, v, turning);
 }
 
-// evaluate(): dy/dt at (t, y) for deployment d; the Evaluation goes to info_out[d].
+// evaluate(): dy/dt at (t, y) for deployment d; the Evaluation goes to info_out[d]. dy is
+// defined only where info_out[d].status is STATUS_OK.
 fn evaluate(d: u32) {
     let dep = deployments[d];
+    let co = coeffs_of(dep);
     let n = dep.n_links;
     let t = dep.t;
-    let kin = kinematics(d, n, t);
+    let kin = kinematics(d, co, dep, n, t);
     var base = Base(BASE_TENSION_UNKNOWN, Real(0.0));
     if dep.c_mode == C_PAYING {
         base = Base(BASE_GROWING, dep.tension_limit);
     } else if dep.c_mode == C_DISCONNECTED {
         base = Base(BASE_GROWING, Real(0.0));
     } else if dep.c_mode == C_ELASTIC {
-        base = Base(BASE_GROWING, elastic_tension(d, y_at(d, 0u)));
+        base = Base(BASE_GROWING, elastic_tension(dep, y_at(d, 0u)));
     }
-    add_bending(d, n);
+    add_bending(d, dep, n);
 
     var info: EvalInfo;
     var tip: Tip;
@@ -724,8 +803,7 @@ fn evaluate(d: u32) {
         }
     }
 
-    let turning = turning_angle(d, n);
-    let sol = solve(d, n, base, kin.c.d2, tip, turning);
+    let sol = solve(d, co, dep.solver, dep.three_pass_max_turning, n, base, kin.c.d2, tip, kin.turning);
     info.status = sol.status;
     info.solver = sol.solver;
     if sol.status == STATUS_OK {
@@ -735,7 +813,7 @@ fn evaluate(d: u32) {
     }
     info.tension_c = sol.tension0;
     info.lddot = sol.lddot;
-    info.turning = turning;
+    info.turning = kin.turning;
     info.residual = sol.residual;
     info.tip_force = array<Real, 3>(sol.tip_force.x, sol.tip_force.y, sol.tip_force.z);
     info_out[d] = info;

@@ -1,5 +1,6 @@
 // kernel_trajectory.wgsl: trajectory queries over a buffer (tests/gpu_trajectory.rs;
 // src/backend/gpu/kernels.rs packs them). Per query: head (kind, index), 8 reals in, 9 out.
+#import trajectory
 
 @group(1) @binding(0) var<storage, read> query_head: array<u32>;
 @group(1) @binding(1) var<storage, read> query_args: array<Real>;

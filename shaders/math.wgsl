@@ -4,15 +4,24 @@
 // Domain: finite arguments; sin/cos are accurate for |x| < 2^20·π/2 (f64) and 8192·π/2 (f32),
 // the range where k·C1 is exact (k = nearest integer to x·2/π). Beyond it they degrade
 // gracefully, and k saturates past 2^31 (no undefined behaviour).
+#import prelude
 
 // π/2 = C1 + C2 + C3 + C4 + C5 (Cody–Waite). f32: four 11-bit parts and a 24-bit tail, so that
 // k·C1…k·C4 are exact for |k| < 2^13; f64: three 33-bit parts and two 53-bit tails, exact for
 // |k| < 2^20.
-const PIO2_C1: Real = 1.5703125; // f64: const PIO2_C1: Real = 1.5707963267341256;
-const PIO2_C2: Real = 0.0004837512969970703; // f64: const PIO2_C2: Real = 6.077100506303966e-11;
-const PIO2_C3: Real = 7.549533620476723e-08; // f64: const PIO2_C3: Real = 2.0222662487111665e-21;
-const PIO2_C4: Real = 2.5632829192545614e-12; // f64: const PIO2_C4: Real = 8.4784276603689e-32;
-const PIO2_C5: Real = 6.123234262925839e-17; // f64: const PIO2_C5: Real = 7.398504768267704e-49;
+#ifdef F64
+const PIO2_C1: Real = 1.5707963267341256;
+const PIO2_C2: Real = 6.077100506303966e-11;
+const PIO2_C3: Real = 2.0222662487111665e-21;
+const PIO2_C4: Real = 8.4784276603689e-32;
+const PIO2_C5: Real = 7.398504768267704e-49;
+#else
+const PIO2_C1: Real = 1.5703125;
+const PIO2_C2: Real = 0.0004837512969970703;
+const PIO2_C3: Real = 7.549533620476723e-08;
+const PIO2_C4: Real = 2.5632829192545614e-12;
+const PIO2_C5: Real = 6.123234262925839e-17;
+#endif
 const TWO_OVER_PI: Real = 0.6366197723675814;
 
 // fdlibm __kernel_sin on [−π/4, π/4]: sin x = x + x³(S1 + x²·r), |error| < 2^−58.
@@ -44,16 +53,29 @@ const ATAN_T7: Real = -5.83357013379057348645e-02;
 const ATAN_T8: Real = 4.97687799461593236017e-02;
 const ATAN_T9: Real = -3.65315727442169155270e-02;
 const ATAN_T10: Real = 1.62858201153657823623e-02;
-const ATAN_HI0: Real = 0.46364760398864746; // f64: const ATAN_HI0: Real = 0.4636476090008061;
-const ATAN_LO0: Real = 5.01215868808913e-09; // f64: const ATAN_LO0: Real = 2.2698777452961687e-17;
-const ATAN_HI1: Real = 0.7853981852531433; // f64: const ATAN_HI1: Real = 0.7853981633974483;
-const ATAN_LO1: Real = -2.1855694143368964e-08; // f64: const ATAN_LO1: Real = 3.061616997868383e-17;
-const ATAN_HI2: Real = 0.9827937483787537; // f64: const ATAN_HI2: Real = 0.982793723247329;
-const ATAN_LO2: Real = -2.5131424052915463e-08; // f64: const ATAN_LO2: Real = 1.3903311031230998e-17;
-const ATAN_HI3: Real = 1.5707963705062866; // f64: const ATAN_HI3: Real = 1.5707963267948966;
-const ATAN_LO3: Real = -4.371138828673793e-08; // f64: const ATAN_LO3: Real = 6.123233995736766e-17;
-const PI_HI: Real = 3.1415927410125732; // f64: const PI_HI: Real = 3.141592653589793;
-const PI_LO: Real = -8.742277657347586e-08; // f64: const PI_LO: Real = 1.2246467991473532e-16;
+#ifdef F64
+const ATAN_HI0: Real = 0.4636476090008061;
+const ATAN_LO0: Real = 2.2698777452961687e-17;
+const ATAN_HI1: Real = 0.7853981633974483;
+const ATAN_LO1: Real = 3.061616997868383e-17;
+const ATAN_HI2: Real = 0.982793723247329;
+const ATAN_LO2: Real = 1.3903311031230998e-17;
+const ATAN_HI3: Real = 1.5707963267948966;
+const ATAN_LO3: Real = 6.123233995736766e-17;
+const PI_HI: Real = 3.141592653589793;
+const PI_LO: Real = 1.2246467991473532e-16;
+#else
+const ATAN_HI0: Real = 0.46364760398864746;
+const ATAN_LO0: Real = 5.01215868808913e-09;
+const ATAN_HI1: Real = 0.7853981852531433;
+const ATAN_LO1: Real = -2.1855694143368964e-08;
+const ATAN_HI2: Real = 0.9827937483787537;
+const ATAN_LO2: Real = -2.5131424052915463e-08;
+const ATAN_HI3: Real = 1.5707963705062866;
+const ATAN_LO3: Real = -4.371138828673793e-08;
+const PI_HI: Real = 3.1415927410125732;
+const PI_LO: Real = -8.742277657347586e-08;
+#endif
 
 const REAL_PI: Real = 3.141592653589793;
 

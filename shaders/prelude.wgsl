@@ -1,14 +1,23 @@
 // prelude.wgsl: the scalar type and the small vector helpers shared by every stage.
 //
-// Every stage is written over `Real`. The loader (src/backend/gpu/shader.rs) rewrites the
-// alias below to f64 for f64 builds, and replaces any line that ends in a `// f64: <line>`
-// comment by <line>. Write literals as `Real(…)` (or next to a `Real` operand) so that they
-// become f64 in the f64 build; a bare `let h = 0.5;` would stay f32.
+// Every file is written over `Real`; the composer (src/backend/gpu/shader.rs, preprocess.rs)
+// defines F64 or F32, which picks the alias below and any `#ifdef F64` constants. Write
+// literals as `Real(…)` (or next to a `Real` operand) so that they become f64 in the f64
+// build; a bare `let h = 0.5;` would stay f32.
 //
 // Only arithmetic, comparisons, `select`, `abs`, `sqrt` and conversions are used on Real:
 // the f64 built-in transcendentals return garbage on some drivers (lavapipe), silently.
 
+#ifdef F64
+alias Real = f64;
+// the unit roundoff ×2 of Real (f64::EPSILON)
+const REAL_EPSILON: Real = 2.220446049250313e-16;
+const REAL_MAX: Real = 1.7976931348623157e308;
+#else
 alias Real = f32;
+const REAL_EPSILON: Real = 1.1920928955078125e-07;
+const REAL_MAX: Real = 3.4028234663852886e38;
+#endif
 
 alias Vec3 = vec3<Real>;
 

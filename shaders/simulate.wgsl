@@ -2,9 +2,11 @@
 // health) and the summary half of src/recorder.rs, one invocation per deployment. Each
 // dispatch advances every unfinished deployment by at most `consts.steps_per_dispatch` step
 // attempts; everything the driver needs between attempts is in the buffers, so the result does
-// not depend on the chunking. Needs prelude, math, trajectory, dynamics (composed with its
-// group-1 bindings read_write and its y/dy accessors offset by y_bank/dy_bank, see
-// src/backend/gpu/simulate.rs), integrate and events before it.
+// not depend on the chunking. The kernel defines SIMULATE: dynamics.wgsl then binds its group 1
+// read_write, reads y / writes dy on the banks y_bank / dy_bank and notes the link tensions.
+#import dynamics
+#import integrate
+#import events
 
 struct SimConstants {
     n_samples: u32,
@@ -153,7 +155,6 @@ const SING_PERPENDICULAR: u32 = 100u;
 
 // simulate.rs constants
 const SPLIT_SLACK_M: Real = 1e-6;
-const REAL_EPSILON: Real = 1.1920928955078125e-07; // f64: const REAL_EPSILON: Real = 2.220446049250313e-16;
 const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
 
 // bank offsets of evaluate()'s y / dy accessors, and the largest link tension it noted

@@ -5,6 +5,7 @@
 // The coefficients live in four pools bound at group 0 (src/backend/gpu/layout.rs packs them;
 // the structs below are its `#[repr(C)]` structs field for field). Functions take an index
 // into a pool: WGSL cannot pass pointers to storage, and copying a spline would be 3.6 KB.
+#import math
 
 const MAX_PROFILE_POINTS: u32 = 16u;
 const MAX_SPLINE_KNOTS: u32 = 64u;
@@ -17,7 +18,11 @@ const TRACK_SINES: u32 = 0u;
 const TRACK_SPLINE: u32 = 1u;
 
 // Newton on the projection stops when |step| ≤ tol (1 + |s|) (track.rs uses 1e-15 in f64).
-const PROJECT_TOL: Real = 2.4e-7; // f64: const PROJECT_TOL: Real = 1e-15;
+#ifdef F64
+const PROJECT_TOL: Real = 1e-15;
+#else
+const PROJECT_TOL: Real = 2.4e-7;
+#endif
 
 struct ProfileCoeffs {
     n: u32,

@@ -5,7 +5,7 @@
 
 use std::sync::OnceLock;
 
-use super::shader::{compose, Precision, Stage};
+use super::shader::{compose, Kernel, Precision};
 
 /// Everything that can go wrong on the GPU path. No GPU call in this crate panics.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -159,23 +159,23 @@ impl GpuContext {
         precision == Precision::F32 || self.report.shader_f64
     }
 
-    /// Composes `stages` for `precision`, validates the module with naga, then creates the
+    /// Composes `kernel` for `precision`, validates the module with naga, then creates the
     /// shader module and the compute pipeline for `entry` inside a validation error scope.
     pub fn compute_pipeline(
         &self,
         label: &str,
-        stages: &[Stage],
+        kernel: &Kernel,
         precision: Precision,
         entry: &str,
     ) -> Result<wgpu::ComputePipeline, GpuError> {
-        self.compute_pipeline_with(label, stages, precision, entry, &[])
+        self.compute_pipeline_with(label, kernel, precision, entry, &[])
     }
 
     /// As [`Self::compute_pipeline`], with values for the shader's `override` constants.
     pub fn compute_pipeline_with(
         &self,
         label: &str,
-        stages: &[Stage],
+        kernel: &Kernel,
         precision: Precision,
         entry: &str,
         constants: &[(&str, f64)],
@@ -183,7 +183,7 @@ impl GpuContext {
         if !self.supports(precision) {
             return Err(GpuError::NoF64(self.report.name.clone()));
         }
-        let source = compose(stages, precision);
+        let source = compose(kernel, precision)?;
         super::shader::validate(label, &source, precision)?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = self

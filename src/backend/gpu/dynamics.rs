@@ -4,7 +4,7 @@
 //!
 //! Layout: slot s of deployment d at `[s * n_deployments + d]`, for y / dy (slots
 //! `Y_HEAD + Y_PER_LINK * max_links`), the link data (length, mass, drag length: 3 per link)
-//! and the kernel's scratch (7 per link).
+//! and the kernel's scratch (`WS_PER_LINK` per link).
 
 use super::device::{GpuContext, GpuError};
 use super::layout::{
@@ -19,7 +19,7 @@ use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::Vec3;
 
 /// Scratch reals per link (dynamics.wgsl `WS_PER_LINK`).
-pub const WS_PER_LINK: usize = 7;
+pub const WS_PER_LINK: usize = 8;
 
 /// One deployment to evaluate: dy/dt at (t, y) in the discrete state `state` (its y unread).
 #[derive(Debug, Clone, Copy)]

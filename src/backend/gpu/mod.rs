@@ -1,15 +1,16 @@
-//! The GPU backend: device plumbing ([`device`]), shader composition and validation
-//! ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
+//! The GPU backend: device plumbing ([`device`]), shader composition ([`preprocess`]) and
+//! validation ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
 //! drivers of the test kernels ([`kernels`]).
 
 pub mod device;
 pub mod dynamics;
 pub mod kernels;
 pub mod layout;
+pub mod preprocess;
 pub mod shader;
 pub mod simulate;
 
 pub use device::{
     ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,
 };
-pub use shader::{compose, validate, Precision, Stage};
+pub use shader::{compose, validate, Kernel, Precision};

@@ -1,11 +1,11 @@
-//! The WGSL sources (`shaders/*.wgsl`, embedded), composed at load time for one precision.
+//! The WGSL sources (`shaders/*.wgsl`, embedded) and the kernels composed from them by the
+//! preprocessor (`preprocess.rs`) for one precision.
 //!
-//! Every stage is written once over `alias Real = f32;` (declared in `prelude.wgsl`). For f64
-//! the composer rewrites that alias to `f64`, and any line of code carrying a trailing
-//! `// f64: <replacement>` comment is replaced by `<replacement>` (comment lines are left alone) (precision-specific
-//! constants, e.g. the Cody–Waite splits of π/2). Literals in the stages are written as
-//! `Real(…)` or left abstract where WGSL infers the type from a `Real` operand, so they become
-//! f64 literals in the f64 build without an `lf` suffix.
+//! Every file is written once over `Real`, which `prelude.wgsl` declares as `f32` or `f64`
+//! under `#ifdef F64`; precision-specific constants (e.g. the Cody–Waite splits of π/2) sit in
+//! `#ifdef F64 … #else … #endif` blocks. Literals are written as `Real(…)` or left abstract
+//! where WGSL infers the type from a `Real` operand, so they become f64 literals in the f64
+//! build without an `lf` suffix.
 
 /// Floating-point precision of a kernel build.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -23,148 +23,164 @@ impl Precision {
     }
 }
 
-/// One source file of the kernels, in composition order.
+/// Every WGSL file, by the name `#import` uses (`shaders/NAME.wgsl`, embedded).
+pub const SOURCES: &[(&str, &str)] = &[
+    ("prelude", include_str!("../../../shaders/prelude.wgsl")),
+    ("math", include_str!("../../../shaders/math.wgsl")),
+    (
+        "trajectory",
+        include_str!("../../../shaders/trajectory.wgsl"),
+    ),
+    (
+        "kernel_math",
+        include_str!("../../../shaders/kernel_math.wgsl"),
+    ),
+    (
+        "kernel_trajectory",
+        include_str!("../../../shaders/kernel_trajectory.wgsl"),
+    ),
+    ("dynamics", include_str!("../../../shaders/dynamics.wgsl")),
+    (
+        "kernel_dynamics",
+        include_str!("../../../shaders/kernel_dynamics.wgsl"),
+    ),
+    ("integrate", include_str!("../../../shaders/integrate.wgsl")),
+    ("events", include_str!("../../../shaders/events.wgsl")),
+    ("simulate", include_str!("../../../shaders/simulate.wgsl")),
+];
+
+/// The symbols a conditional may test: `F32`/`F64` (set by the precision) and `SIMULATE`
+/// (dynamics.wgsl inside the simulate kernel: read_write bindings, y/dy on the integrator's
+/// banks, link tensions noted for the recorder).
+pub const KNOWN_SYMBOLS: &[&str] = &["F32", "F64", "SIMULATE"];
+
+/// One compute kernel: its root file (which imports the rest), the symbols it defines, its
+/// entry point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stage {
-    /// `alias Real`, the vector helpers, the precision-specific constants.
-    Prelude,
-    /// `real_sin`, `real_cos`, `real_atan2`, `real_sqrt`, … from arithmetic and `sqrt`.
-    Math,
-    /// Mirrors `src/trajectory/`: profiles, splines, paths, tracks, `track_frame`, projection.
-    Trajectory,
-    /// Test kernel: the math functions over a buffer.
-    KernelMath,
-    /// Test kernel: trajectory queries over a buffer.
-    KernelTrajectory,
-    /// Mirrors `src/dynamics/`: loads, the chain solvers, `kinematics`, `evaluate`.
-    Dynamics,
-    /// The state-derivative kernel: `evaluate` for every deployment of a batch.
-    KernelDynamics,
-    /// `dynamics.wgsl` as the simulate kernel composes it (bindings read_write, y/dy accessors
-    /// on banks, link tensions noted): see `simulate::dynamics_for_simulate`.
-    SimDynamics,
-    /// Mirrors `src/integrate.rs` on the simulate kernel's banks.
-    Integrate,
-    /// Mirrors `src/events.rs` (and the arrest of `src/dynamics/impulse.rs`).
-    Events,
-    /// The simulate kernel: mirrors `src/simulate.rs` and the recorder's summary.
-    Simulate,
+pub struct Kernel {
+    pub name: &'static str,
+    pub root: &'static str,
+    pub defines: &'static [&'static str],
+    pub entry: &'static str,
 }
 
-impl Stage {
-    pub fn file_name(self) -> &'static str {
-        match self {
-            Stage::Prelude => "prelude.wgsl",
-            Stage::Math => "math.wgsl",
-            Stage::Trajectory => "trajectory.wgsl",
-            Stage::KernelMath => "kernel_math.wgsl",
-            Stage::KernelTrajectory => "kernel_trajectory.wgsl",
-            Stage::Dynamics => "dynamics.wgsl",
-            Stage::KernelDynamics => "kernel_dynamics.wgsl",
-            Stage::SimDynamics => "dynamics.wgsl (simulate)",
-            Stage::Integrate => "integrate.wgsl",
-            Stage::Events => "events.wgsl",
-            Stage::Simulate => "simulate.wgsl",
-        }
-    }
-
-    pub fn source(self) -> &'static str {
-        match self {
-            Stage::Prelude => include_str!("../../../shaders/prelude.wgsl"),
-            Stage::Math => include_str!("../../../shaders/math.wgsl"),
-            Stage::Trajectory => include_str!("../../../shaders/trajectory.wgsl"),
-            Stage::KernelMath => include_str!("../../../shaders/kernel_math.wgsl"),
-            Stage::KernelTrajectory => include_str!("../../../shaders/kernel_trajectory.wgsl"),
-            Stage::Dynamics => include_str!("../../../shaders/dynamics.wgsl"),
-            Stage::KernelDynamics => include_str!("../../../shaders/kernel_dynamics.wgsl"),
-            Stage::SimDynamics => super::simulate::dynamics_for_simulate(),
-            Stage::Integrate => include_str!("../../../shaders/integrate.wgsl"),
-            Stage::Events => include_str!("../../../shaders/events.wgsl"),
-            Stage::Simulate => include_str!("../../../shaders/simulate.wgsl"),
-        }
-    }
-}
-
-/// The stages of the math test kernel.
-pub const MATH_KERNEL: &[Stage] = &[Stage::Prelude, Stage::Math, Stage::KernelMath];
-/// The stages of the trajectory test kernel.
-pub const TRAJECTORY_KERNEL: &[Stage] = &[
-    Stage::Prelude,
-    Stage::Math,
-    Stage::Trajectory,
-    Stage::KernelTrajectory,
-];
-
-/// The stages of the state-derivative kernel.
-pub const DYNAMICS_KERNEL: &[Stage] = &[
-    Stage::Prelude,
-    Stage::Math,
-    Stage::Trajectory,
-    Stage::Dynamics,
-    Stage::KernelDynamics,
-];
-
-/// The stages of the simulate kernel (whole deployments, `src/backend/gpu/simulate.rs`).
-pub const SIMULATE_KERNEL: &[Stage] = &[
-    Stage::Prelude,
-    Stage::Math,
-    Stage::Trajectory,
-    Stage::SimDynamics,
-    Stage::Integrate,
-    Stage::Events,
-    Stage::Simulate,
-];
+/// The math test kernel.
+pub const MATH_KERNEL: &Kernel = &Kernel {
+    name: "math",
+    root: "kernel_math",
+    defines: &[],
+    entry: "main",
+};
+/// The trajectory test kernel.
+pub const TRAJECTORY_KERNEL: &Kernel = &Kernel {
+    name: "trajectory",
+    root: "kernel_trajectory",
+    defines: &[],
+    entry: "main",
+};
+/// The state-derivative kernel: `evaluate` for every deployment of a batch.
+pub const DYNAMICS_KERNEL: &Kernel = &Kernel {
+    name: "dynamics",
+    root: "kernel_dynamics",
+    defines: &[],
+    entry: "main",
+};
+/// The simulate kernel (whole deployments, `src/backend/gpu/simulate.rs`).
+pub const SIMULATE_KERNEL: &Kernel = &Kernel {
+    name: "simulate",
+    root: "simulate",
+    defines: &["SIMULATE"],
+    entry: "main",
+};
 
 /// Every kernel this crate builds (validated by `tests/gpu_shader_validate.rs`).
-pub const ALL_KERNELS: &[(&str, &[Stage], &str)] = &[
-    ("math", MATH_KERNEL, "main"),
-    ("trajectory", TRAJECTORY_KERNEL, "main"),
-    ("dynamics", DYNAMICS_KERNEL, "main"),
-    ("simulate", SIMULATE_KERNEL, "main"),
+pub const ALL_KERNELS: &[&Kernel] = &[
+    MATH_KERNEL,
+    TRAJECTORY_KERNEL,
+    DYNAMICS_KERNEL,
+    SIMULATE_KERNEL,
 ];
 
-const ALIAS_F32: &str = "alias Real = f32;";
-const F64_MARK: &str = "// f64:";
-
-/// Rewrites one stage's source for `precision`.
-pub fn specialise(source: &str, precision: Precision) -> String {
-    let mut out = String::with_capacity(source.len() + 64);
-    for line in source.lines() {
-        match precision {
-            Precision::F32 => out.push_str(line),
-            Precision::F64 => {
-                let marked = line.find(F64_MARK).filter(|&pos| {
-                    !line[..pos].trim().is_empty() && !line.trim_start().starts_with("//")
-                });
-                if let Some(pos) = marked {
-                    let indent: String = line.chars().take_while(|c| c.is_whitespace()).collect();
-                    out.push_str(&indent);
-                    out.push_str(line[pos + F64_MARK.len()..].trim());
-                } else if line.trim() == ALIAS_F32 {
-                    out.push_str("alias Real = f64;");
-                } else {
-                    out.push_str(line);
-                }
-            }
-        }
-        out.push('\n');
-    }
-    out
+fn source_named(name: &str) -> Option<&'static str> {
+    SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
-/// Concatenates the stages in order, specialised for `precision`, each headed by a comment
-/// naming its file (so naga's line numbers can be traced back).
-pub fn compose(stages: &[Stage], precision: Precision) -> String {
-    let mut out = String::new();
-    for s in stages {
-        out.push_str(&format!(
-            "// ---- shaders/{} ({:?}) ----\n",
-            s.file_name(),
-            precision
-        ));
-        out.push_str(&specialise(s.source(), precision));
+fn precision_symbol(precision: Precision) -> &'static str {
+    match precision {
+        Precision::F32 => "F32",
+        Precision::F64 => "F64",
     }
-    out
+}
+
+/// Composes `kernel` for `precision`: its root file with every import inserted once, `F32` or
+/// `F64` and the kernel's own symbols defined (`preprocess.rs`). With `CABLESWEEP_DUMP_WGSL=DIR`
+/// the result is also written to `DIR/NAME.PRECISION.wgsl`, exactly as naga and the driver get it.
+pub fn compose(kernel: &Kernel, precision: Precision) -> Result<String, super::GpuError> {
+    let source = compose_from(kernel, precision, &source_named)?;
+    if let Some(dir) = std::env::var_os(DUMP_ENV) {
+        write_dump(std::path::Path::new(&dir), kernel, precision, &source)?;
+    }
+    Ok(source)
+}
+
+/// [`compose`] over other sources (tests of the composition itself).
+pub fn compose_from<'a>(
+    kernel: &Kernel,
+    precision: Precision,
+    files: &'a dyn Fn(&str) -> Option<&'a str>,
+) -> Result<String, super::GpuError> {
+    let mut defines = vec![precision_symbol(precision)];
+    defines.extend_from_slice(kernel.defines);
+    super::preprocess::preprocess(kernel.root, files, &defines, KNOWN_SYMBOLS).map_err(|e| {
+        super::GpuError::Shader {
+            label: format!("{} ({precision:?})", kernel.name),
+            message: format!("preprocessing: {e}"),
+        }
+    })
+}
+
+/// Set to a directory to write every composed kernel there (`compose`).
+pub const DUMP_ENV: &str = "CABLESWEEP_DUMP_WGSL";
+
+/// The file a dump of `kernel` composed for `precision` goes to in `dir`.
+pub fn dump_path(
+    dir: &std::path::Path,
+    kernel: &Kernel,
+    precision: Precision,
+) -> std::path::PathBuf {
+    dir.join(format!("{}.{precision:?}.wgsl", kernel.name).to_lowercase())
+}
+
+fn write_dump(
+    dir: &std::path::Path,
+    kernel: &Kernel,
+    precision: Precision,
+    source: &str,
+) -> Result<std::path::PathBuf, super::GpuError> {
+    let path = dump_path(dir, kernel, precision);
+    std::fs::create_dir_all(dir)
+        .and_then(|_| std::fs::write(&path, source))
+        .map_err(|e| super::GpuError::Shader {
+            label: kernel.name.into(),
+            message: format!(
+                "cannot write the composed kernel to {}: {e}",
+                path.display()
+            ),
+        })?;
+    Ok(path)
+}
+
+/// Writes every kernel of [`ALL_KERNELS`], composed for both precisions, into `dir` (what
+/// `CABLESWEEP_DUMP_WGSL` does for the kernels a run builds); returns the files written.
+pub fn dump_all(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, super::GpuError> {
+    let mut out = vec![];
+    for kernel in ALL_KERNELS {
+        for precision in [Precision::F32, Precision::F64] {
+            let source = compose_from(kernel, precision, &source_named)?;
+            out.push(write_dump(dir, kernel, precision, &source)?);
+        }
+    }
+    Ok(out)
 }
 
 /// Parses and validates a composed module with naga (the same naga version wgpu uses), with

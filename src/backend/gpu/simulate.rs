@@ -22,7 +22,6 @@
 //! directly.
 
 use crate::failure::FailKind;
-use std::sync::OnceLock;
 use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
@@ -30,7 +29,7 @@ use bytemuck::{Pod, Zeroable};
 use super::device::{GpuContext, GpuError};
 use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, GpuReal};
-use super::shader::{Precision, Stage, SIMULATE_KERNEL};
+use super::shader::{Precision, SIMULATE_KERNEL};
 use crate::model::Model;
 use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
@@ -126,61 +125,6 @@ pub const EVENT_NAMES: [&str; 8] = [
     "disconnect_c",
     "disconnect_p",
 ];
-
-/// `dynamics.wgsl` as the simulate kernel needs it: its group-1 bindings read_write (the
-/// driver updates the discrete state, the link data and y between evaluations), its y and dy
-/// accessors offset by the private bank offsets `y_bank` / `dy_bank` (integrate.wgsl), and
-/// every link tension of the final solve noted by `sim_note_link_tension` (the recorder's
-/// max_t and, in sample evaluations, the per-link peaks).
-/// Each rewrite must match exactly once; otherwise the returned source carries a line naming
-/// the missing pattern, which fails naga validation (tests/gpu_shader_validate.rs).
-pub fn dynamics_for_simulate() -> &'static str {
-    static SOURCE: OnceLock<String> = OnceLock::new();
-    SOURCE.get_or_init(|| {
-        let mut s = Stage::Dynamics.source().to_string();
-        let rewrites: [(&str, &str); 8] = [
-            (
-                "var<storage, read> deployments:",
-                "var<storage, read_write> deployments:",
-            ),
-            (
-                "var<storage, read> link_data:",
-                "var<storage, read_write> link_data:",
-            ),
-            ("var<storage, read> y_in:", "var<storage, read_write> y_in:"),
-            (
-                "return y_in[soa(slot, d)];",
-                "return y_in[soa(y_bank + slot, d)];",
-            ),
-            (
-                "dy_out[soa(slot, d)] = v;",
-                "dy_out[soa(dy_bank + slot, d)] = v;",
-            ),
-            (
-                "        t_prev = t_next;\n",
-                "        t_prev = t_next;\n        if write {\n            sim_note_link_tension(d, k + 1u, t_next);\n        }\n",
-            ),
-            (
-                "        t_k = t_next;\n",
-                "        t_k = t_next;\n        sim_note_link_tension(d, k + 1u, t_next);\n",
-            ),
-            (
-                "fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {\n",
-                "fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {\n    sim_max_t = Real(0.0);\n",
-            ),
-        ];
-        for (from, to) in rewrites {
-            if s.matches(from).count() != 1 {
-                return format!(
-                    "simulate kernel: dynamics.wgsl no longer has exactly one `{}` to rewrite (src/backend/gpu/simulate.rs)\n",
-                    from.trim()
-                );
-            }
-            s = s.replacen(from, to, 1);
-        }
-        s
-    })
-}
 
 /// WGSL `SimConstants` (uniform): shared by every deployment of a batch.
 #[repr(C)]
