@@ -6,6 +6,12 @@
 //! the scenarios' order. A whole-group error (packing, device) is retried deployment by
 //! deployment, so that a row's result never depends on the other rows of its batch: a
 //! deployment the kernel cannot take fails alone, with the error as its reason.
+//!
+//! Within a group the deployments go to the kernel ordered by their expected link count
+//! ([`expected_links`]), so that the invocations of one workgroup run loops of similar length
+//! (fewer idle lanes), and the buffers are sized to the group's largest expected count with a
+//! margin rather than to `simulation.max_links`; a deployment that outgrows that capacity is
+//! run again at its full `max_links` (so the capacity never changes a result, only the cost).
 
 use super::backend::{panic_message, Backend, DeploymentResult};
 use crate::backend::choice::precision_name;
@@ -57,9 +63,13 @@ impl GpuBackend {
         }
     }
 
-    /// One `simulate_batch` call; a panic becomes an error like any other.
-    fn call(&self, models: &[&Model]) -> Result<Vec<GpuRun>, String> {
-        let opts = self.options();
+    /// One `simulate_batch` call at `capacity` links (None: the models' `max_links`); a panic
+    /// becomes an error like any other.
+    fn call(&self, models: &[&Model], capacity: Option<usize>) -> Result<Vec<GpuRun>, String> {
+        let opts = GpuSimOptions {
+            link_capacity: capacity,
+            ..self.options()
+        };
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             simulate_batch(self.ctx, models, &opts)
         })) {
@@ -74,9 +84,37 @@ impl GpuBackend {
         }
     }
 
-    /// Runs one group of models sharing their settings: one call, or on a whole-group error
-    /// one call per model (each then fails or succeeds on its own).
+    /// Runs one group of models sharing their settings, in the models' order: ordered by
+    /// expected links, at the group's capacity; those that outgrew it again at full capacity.
     fn run_group(&self, models: &[&Model]) -> Vec<DeploymentResult> {
+        let order = by_expected_links(models);
+        let sorted: Vec<&Model> = order.iter().map(|&i| models[i]).collect();
+        let capacity = group_capacity(&sorted);
+        let mut results = self.run_sorted(&sorted, capacity);
+        if let Some(cap) = capacity {
+            let outgrown: Vec<usize> = (0..sorted.len())
+                .filter(|&i| {
+                    results[i].summary.fail_kind == FailKind::LinkCapacity.name()
+                        && sorted[i].sim.max_links > cap
+                })
+                .collect();
+            if !outgrown.is_empty() {
+                let again: Vec<&Model> = outgrown.iter().map(|&i| sorted[i]).collect();
+                for (&i, r) in outgrown.iter().zip(self.run_sorted(&again, None)) {
+                    results[i] = r;
+                }
+            }
+        }
+        let mut out: Vec<Option<DeploymentResult>> = vec![None; models.len()];
+        for (r, &i) in results.into_iter().zip(&order) {
+            out[i] = Some(r);
+        }
+        out.into_iter().map(|r| r.expect("a permutation")).collect()
+    }
+
+    /// One call, or on a whole-group error one call per model (each then fails or succeeds on
+    /// its own).
+    fn run_sorted(&self, models: &[&Model], capacity: Option<usize>) -> Vec<DeploymentResult> {
         let one = |r: Result<GpuRun, String>| match r {
             Ok(run) => DeploymentResult {
                 summary: run.summary,
@@ -84,15 +122,67 @@ impl GpuBackend {
             },
             Err(reason) => DeploymentResult::failed(FailKind::Backend, reason),
         };
-        match self.call(models) {
+        match self.call(models, capacity) {
             Ok(runs) => runs.into_iter().map(|r| one(Ok(r))).collect(),
             Err(reason) if models.len() == 1 => vec![one(Err(reason))],
             Err(_) => models
                 .iter()
-                .map(|m| one(self.call(std::slice::from_ref(m)).map(|mut v| v.remove(0))))
+                .map(|m| {
+                    one(self
+                        .call(std::slice::from_ref(m), capacity)
+                        .map(|mut v| v.remove(0)))
+                })
                 .collect(),
         }
     }
+}
+
+/// The links a deployment is expected to reach by `t_end`: the initial links, plus those P
+/// releases (the TP length P̄ covers, ∫ rate dt, cut into the link schedule's lengths in
+/// order), plus the splits at C (the container over the split length), plus one each. The tip
+/// sliding along TP makes the true count differ by a few links either way (the paper example:
+/// 188 expected, 193 at 4 s), hence the margin of [`group_capacity`].
+pub fn expected_links(m: &Model) -> usize {
+    let initial = m.initial_points.len().saturating_sub(1);
+    let mut rest = m.release_rate.integral(m.sim.t_end_s).abs();
+    let mut from_p = 0.0;
+    for &(count, len) in &m.schedule {
+        if len <= 0.0 || rest <= 0.0 {
+            break;
+        }
+        let block = f64::from(count) * len;
+        if rest <= block {
+            from_p += (rest / len).ceil();
+            break;
+        }
+        from_p += f64::from(count);
+        rest -= block;
+    }
+    let from_c = if m.split_length > 0.0 {
+        (m.container / m.split_length).ceil()
+    } else {
+        0.0
+    };
+    // f64 → usize saturates; a huge estimate only means the full max_links
+    initial + from_p.min(1e9) as usize + from_c.min(1e9) as usize + 2
+}
+
+/// Indices of `models` by expected links, the largest first (ties in the given order, so the
+/// order is deterministic).
+pub fn by_expected_links(models: &[&Model]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..models.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(expected_links(models[i])));
+    order
+}
+
+/// The link capacity for a group: its largest expected count plus a margin (a quarter and 16
+/// links: the estimate ignores the tip sliding back along TP), None where that is not below
+/// the largest `max_links` (then the buffers take `max_links` as before).
+pub fn group_capacity(models: &[&Model]) -> Option<usize> {
+    let max_links = models.iter().map(|m| m.sim.max_links).max()?;
+    let expected = models.iter().map(|m| expected_links(m)).max()?;
+    let cap = expected + expected / 4 + 16;
+    (cap < max_links).then_some(cap)
 }
 
 fn gpu_reason(e: &GpuError) -> String {
@@ -166,5 +256,42 @@ impl Backend for GpuBackend {
                 })
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_with(f: impl FnOnce(&mut Scenario)) -> Model {
+        let mut s = Scenario::paper_example();
+        f(&mut s);
+        Model::new(&s).unwrap()
+    }
+
+    /// The paper example by hand: 1 initial link; P̄ covers ∫ rate = 50 m (the ramp to
+    /// 100 m/s over 1 s) + 300 m = 350 m, i.e. 50 links of 1 m and 75 of 4 m; the 60 m
+    /// container in 1 m splits is 60 links; plus 2.
+    #[test]
+    fn expected_links_of_the_paper_example() {
+        let m = paper_with(|_| {});
+        assert_eq!(expected_links(&m), 1 + 50 + 75 + 60 + 2);
+        // the margin keeps it below the default max_links = 512: the buffers shrink
+        assert_eq!(group_capacity(&[&m]), Some(188 + 47 + 16));
+    }
+
+    #[test]
+    fn order_is_by_expected_links_largest_first_ties_in_order() {
+        let long = paper_with(|_| {});
+        let short = paper_with(|s| s.simulation.t_end_s = 1.0);
+        let models = [&short, &long, &short, &long];
+        assert!(expected_links(&long) > expected_links(&short));
+        assert_eq!(by_expected_links(&models), [1, 3, 0, 2]);
+    }
+
+    #[test]
+    fn no_capacity_below_max_links_means_max_links() {
+        let m = paper_with(|s| s.simulation.max_links = 200);
+        assert_eq!(group_capacity(&[&m]), None);
     }
 }
