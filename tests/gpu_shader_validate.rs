@@ -72,11 +72,7 @@ fn simulate_composes_dynamics_with_its_banks() {
         "sim_note_link_tension(d, k + 1u, t_next);",
         "var<storage, read_write> deployments",
     ] {
-        assert_eq!(
-            sim.matches(needle).count() >= 1,
-            true,
-            "simulate lacks {needle}"
-        );
+        assert!(sim.contains(needle), "simulate lacks {needle}");
         assert_eq!(dyn_.matches(needle).count(), 0, "dynamics has {needle}");
     }
     // each file once, however often it is imported
