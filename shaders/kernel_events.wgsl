@@ -1,6 +1,7 @@
 // kernel_events.wgsl: test kernel calling each function of events.wgsl on one deployment's
 // state (tests/gpu_stages.rs). Composed after kernel_integrate.wgsl (its group-3 bindings,
 // stage_touch, stage_begin); the same case layout.
+#import kernel_integrate
 
 const STAGE_EV_LINK_LENGTH: u32 = 101u; // link a; out 0
 const STAGE_EV_SET_LINK: u32 = 102u; // link a, (length, mass, drag length) = args 0..3

@@ -2,6 +2,7 @@
 // kernel's buffers (tests/gpu_stages.rs; src/backend/gpu/stage_kernels.rs packs the cases).
 // Composed after simulate.wgsl (all its bindings, its `main` unused); kernel_events.wgsl
 // composes this file for the group-3 bindings and `stage_touch`.
+#import simulate
 //
 // One invocation per case = deployment d: stage_op[4d..4d+4] = (op, a, b, c), stage_args[8d..]
 // the real arguments, stage_out[16d..] the real results (the host fills it with NaN).

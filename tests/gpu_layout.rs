@@ -22,11 +22,13 @@ use cablesweep::backend::gpu::shader::{compose, Precision, ALL_KERNELS};
 fn modules(precision: Precision) -> Vec<(&'static str, naga::Module)> {
     ALL_KERNELS
         .iter()
-        .map(|(label, stages, _)| {
-            let src = compose(stages, precision);
+        .map(|kernel| {
+            let label = kernel.name;
+            let src = compose(kernel, precision)
+                .unwrap_or_else(|e| panic!("{label} ({precision:?}): {e}"));
             let module = naga::front::wgsl::parse_str(&src)
                 .unwrap_or_else(|e| panic!("{label} ({precision:?}): {}", e.emit_to_string(&src)));
-            (*label, module)
+            (label, module)
         })
         .collect()
 }

@@ -12,7 +12,7 @@ use super::codes::*;
 use super::device::{GpuContext, GpuError};
 use super::dynamics::{DeploymentInput, RhsBatch};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo};
-use super::shader::{Precision, Stage, STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
+use super::shader::{Kernel, Precision, STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
 use super::simulate::{constants, origin_code, params, read_buffer, sample_times, GpuSimOptions};
 use crate::model::Model;
 use crate::state::State;
@@ -25,10 +25,10 @@ pub enum StageKernel {
 }
 
 impl StageKernel {
-    fn stages(self) -> (&'static str, &'static [Stage], &'static str) {
+    fn kernel(self) -> &'static Kernel {
         match self {
-            StageKernel::Integrate => ("stage_integrate", STAGE_INTEGRATE_KERNEL, "integrate_main"),
-            StageKernel::Events => ("stage_events", STAGE_EVENTS_KERNEL, "events_main"),
+            StageKernel::Integrate => STAGE_INTEGRATE_KERNEL,
+            StageKernel::Events => STAGE_EVENTS_KERNEL,
         }
     }
 }
@@ -89,8 +89,8 @@ pub fn run_stage_cases(
     if n == 0 {
         return Ok(vec![]);
     }
-    let (label, stages, entry) = kernel.stages();
-    let pipeline = ctx.compute_pipeline(label, stages, precision, entry)?;
+    let kernel = kernel.kernel();
+    let pipeline = ctx.compute_pipeline(kernel.name, kernel, precision, kernel.entry)?;
     // room for one more link than the largest state (release_p, split_c)
     let capacity = cases
         .iter()
