@@ -118,6 +118,44 @@ struct Sim<'m> {
     /// Stages of a step that lands on a breakpoint are evaluated at most here, just left of
     /// it, so the step sees the piece it belongs to (profiles jump in slope at breakpoints).
     stage_cap: f64,
+    /// The step size the next trial step tries (before the landing on a breakpoint).
+    h: f64,
+}
+
+/// One pass of the step loop: the trial step from (t, y) to t1 and what the stages after it
+/// found (shaders/simulate.wgsl `DriverState`'s pass fields). Its buffers are kept between
+/// passes, so a pass allocates nothing state-sized.
+#[derive(Default)]
+struct Pass {
+    t: f64,
+    /// The next breakpoint (or t_end) after t.
+    t_stop: f64,
+    h_try: f64,
+    /// The trial step was shortened (or lengthened) to land on t_stop.
+    landing: bool,
+    t1: f64,
+    /// Error norm of the trial step.
+    en: f64,
+    /// Rod-length drift of the step taken (projection's size).
+    drift: f64,
+    /// Evaluation at (t1, y1).
+    e1: Evaluation,
+    /// The located state events: (kind, time).
+    fired: Vec<(EventKind, f64)>,
+    /// The step ends on a breakpoint (so scheduled disconnections are due).
+    at_breakpoint: bool,
+    y: Vec<f64>,
+    y1: Vec<f64>,
+    err: Vec<f64>,
+    f1: Vec<f64>,
+}
+
+/// What became of a trial step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Trial {
+    Accepted,
+    /// Inaccurate or singular: `Sim::h` was reduced, the state is unchanged.
+    Rejected,
 }
 
 use crate::failure::{FailKind, Failure};
@@ -158,6 +196,7 @@ impl<'m> Sim<'m> {
             arrest_loss: 0.0,
             progress,
             stage_cap: f64::INFINITY,
+            h: 0.0,
         }
     }
 
@@ -348,10 +387,38 @@ impl<'m> Sim<'m> {
         Ok(tb)
     }
 
+    /// The driver: [`Sim::start`], then passes of [`Sim::trial_step`], [`Sim::scan_events`]
+    /// (each crossing placed by [`Sim::locate`]), [`Sim::step_to_event`],
+    /// [`Sim::record_samples`], [`Sim::accept`], [`Sim::apply_events`] (with
+    /// [`Sim::decide_payout`] and [`Sim::after_events`]) and [`Sim::next_step_size`] until
+    /// t_end. shaders/simulate.wgsl runs the same stages as
+    /// phases of the same names (`P_START`, `P_TRIAL_STEP`, …), so the two read side by side.
     fn run(&mut self) -> Result<(), Failure> {
+        self.start()?;
+        let mut pass = Pass::default();
+        while self.state.t < self.model.sim.t_end_s {
+            if self.trial_step(&mut pass)? == Trial::Rejected {
+                continue;
+            }
+            self.scan_events(&mut pass)?;
+            self.step_to_event(&mut pass)?;
+            // f0 is lent out while the samples are recorded (they do not read it)
+            let f0 = std::mem::take(&mut self.f0);
+            let recorded = self.record_samples(pass.t, &pass.y, &f0, pass.t1, &pass.y1, &pass.f1);
+            self.f0 = f0;
+            recorded?;
+            self.accept(&pass)?;
+            self.apply_events(&pass)?;
+            self.next_step_size(&pass);
+        }
+        Ok(())
+    }
+
+    /// Before the first step: disconnections scheduled at t = 0, the payout decision at t = 0,
+    /// the first derivative and the samples at t ≤ 0.
+    fn start(&mut self) -> Result<(), Failure> {
         let model = self.model;
         let sim = &model.sim;
-        let t_end = sim.t_end_s;
         // disconnections scheduled at t = 0 happen before anything moves
         if model.disconnect_c == Some(0.0) {
             disconnect_c(model, &mut self.state);
@@ -376,170 +443,178 @@ impl<'m> Sim<'m> {
                 .event(0.0, "payout_start", &self.state, model.tension_limit);
         }
         let mut f0 = vec![0.0; self.state.y.len()];
-        let mut y = self.state.y.clone();
+        let y = self.state.y.clone();
         self.e0 = self.eval(0.0, &y, &mut f0)?;
         let recorded = self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0);
         self.f0 = f0;
         recorded?;
-        let mut h = sim.initial_step_s.min(sim.max_step_s);
-        let mut t = 0.0;
-        // y: the step's start state, kept between steps (no state-sized allocation per step)
-        let mut y1 = vec![];
-        let mut err = vec![];
-        let mut f1 = vec![];
-        while t < t_end {
-            if self.steps + self.rejected >= sim.max_steps {
+        self.h = sim.initial_step_s.min(sim.max_step_s);
+        Ok(())
+    }
+
+    /// A trial step from the current state (t, y) to t1, landing on the next breakpoint (or
+    /// t_end) when it is within reach, with its error norm and the evaluation at t1; an
+    /// inaccurate or singular trial step is rejected with a smaller h.
+    fn trial_step(&mut self, pass: &mut Pass) -> Result<Trial, Failure> {
+        let model = self.model;
+        let sim = &model.sim;
+        let t = self.state.t;
+        if self.steps + self.rejected >= sim.max_steps {
+            return Err(Failure::new(
+                FailKind::StepLimit,
+                t,
+                format!(
+                    "step limit simulation.max_steps = {} reached",
+                    sim.max_steps
+                ),
+            ));
+        }
+        pass.t = t;
+        pass.y.clear();
+        pass.y.extend_from_slice(&self.state.y);
+        let n = pass.y.len();
+        pass.y1.resize(n, 0.0);
+        pass.err.resize(n, 0.0);
+        pass.f1.resize(n, 0.0);
+        pass.t_stop = model
+            .breakpoints
+            .iter()
+            .copied()
+            .find(|&b| b > t)
+            .unwrap_or(sim.t_end_s)
+            .min(sim.t_end_s);
+        let t_stop = pass.t_stop;
+        pass.h_try = self.h.min(sim.max_step_s);
+        pass.landing = t + pass.h_try >= t_stop - 1e-12 * (1.0 + t_stop.abs());
+        if pass.landing {
+            pass.h_try = t_stop - t;
+            self.stage_cap = t_stop - t_stop.abs() * 4.0 * f64::EPSILON;
+        }
+        let h_try = pass.h_try;
+        // a trial step whose stages hit a singular configuration is rejected like an
+        // inaccurate one; the run fails only if the step size underflows
+        let trial = self.step(t, &pass.y, h_try, &mut pass.y1, &mut pass.err);
+        self.stage_cap = f64::INFINITY;
+        (pass.drift, pass.en) = match trial {
+            Ok(d) => (
+                d,
+                error_norm(&pass.err, &pass.y, &pass.y1, sim.rtol, sim.atol),
+            ),
+            Err(reason) if h_try * 0.25 < sim.min_step_s => return Err(reason),
+            Err(_) => (0.0, f64::NAN),
+        };
+        let en = pass.en;
+        if en.is_nan() || en > 1.0 {
+            self.rejected += 1;
+            self.h = if en.is_nan() {
+                h_try * 0.25
+            } else {
+                h_try * step_factor(en)
+            };
+            if self.h < sim.min_step_s {
                 return Err(Failure::new(
-                    FailKind::StepLimit,
+                    FailKind::StepUnderflow,
                     t,
-                    format!(
-                        "step limit simulation.max_steps = {} reached",
-                        sim.max_steps
-                    ),
+                    format!("step size underflow at t = {t:.9} s (h = {:e} s)", self.h),
                 ));
             }
-            y.clear();
-            y.extend_from_slice(&self.state.y);
-            let n = y.len();
-            y1.resize(n, 0.0);
-            err.resize(n, 0.0);
-            f1.resize(n, 0.0);
-            let t_stop = model
-                .breakpoints
-                .iter()
-                .copied()
-                .find(|&b| b > t)
-                .unwrap_or(t_end)
-                .min(t_end);
-            let mut h_try = h.min(sim.max_step_s);
-            let landing = t + h_try >= t_stop - 1e-12 * (1.0 + t_stop.abs());
-            if landing {
-                h_try = t_stop - t;
-                self.stage_cap = t_stop - t_stop.abs() * 4.0 * f64::EPSILON;
-            }
-            // a trial step whose stages hit a singular configuration is rejected like an
-            // inaccurate one; the run fails only if the step size underflows
-            let trial = self.step(t, &y, h_try, &mut y1, &mut err);
-            self.stage_cap = f64::INFINITY;
-            let (mut drift, en) = match trial {
-                Ok(d) => (d, error_norm(&err, &y, &y1, sim.rtol, sim.atol)),
-                Err(reason) if h_try * 0.25 < sim.min_step_s => return Err(reason),
-                Err(_) => (0.0, f64::NAN),
-            };
-            if en.is_nan() || en > 1.0 {
+            return Ok(Trial::Rejected);
+        }
+        pass.t1 = if pass.landing { t_stop } else { t + h_try };
+        pass.e1 = match self.eval(pass.t1, &pass.y1, &mut pass.f1) {
+            Ok(e) => e,
+            Err(reason) => {
                 self.rejected += 1;
-                h = if en.is_nan() {
-                    h_try * 0.25
-                } else {
-                    h_try * step_factor(en)
-                };
-                if h < sim.min_step_s {
-                    return Err(Failure::new(
-                        FailKind::StepUnderflow,
-                        t,
-                        format!("step size underflow at t = {t:.9} s (h = {h:e} s)"),
-                    ));
+                self.h = h_try * 0.25;
+                if self.h < sim.min_step_s {
+                    return Err(reason);
                 }
+                return Ok(Trial::Rejected);
+            }
+        };
+        Ok(Trial::Accepted)
+    }
+
+    /// The state events whose event function crosses zero upwards in (t, t1], each located
+    /// by [`Sim::locate`].
+    fn scan_events(&mut self, pass: &mut Pass) -> Result<(), Failure> {
+        let model = self.model;
+        pass.fired.clear();
+        for kind in EventKind::ALL {
+            if !is_active(model, &self.state, kind) {
                 continue;
             }
-            let mut t1 = if landing { t_stop } else { t + h_try };
-            let mut e1 = match self.eval(t1, &y1, &mut f1) {
-                Ok(e) => e,
-                Err(reason) => {
-                    self.rejected += 1;
-                    h = h_try * 0.25;
-                    if h < sim.min_step_s {
-                        return Err(reason);
-                    }
-                    continue;
-                }
-            };
-            // state events in (t, t1]
-            let mut fired: Vec<(EventKind, f64)> = vec![];
-            for kind in EventKind::ALL {
-                if !is_active(model, &self.state, kind) {
-                    continue;
-                }
-                let g0 = event_function(model, &self.state, kind, t, &y, &self.e0);
-                let g1 = event_function(model, &self.state, kind, t1, &y1, &e1);
-                if g0 < 0.0 && g1 >= 0.0 {
-                    let tk = self.locate(kind, t, &y, t1, g0, g1)?;
-                    fired.push((kind, tk));
-                }
+            let g0 = event_function(model, &self.state, kind, pass.t, &pass.y, &self.e0);
+            let g1 = event_function(model, &self.state, kind, pass.t1, &pass.y1, &pass.e1);
+            if g0 < 0.0 && g1 >= 0.0 {
+                let tk = self.locate(kind, pass.t, &pass.y, pass.t1, g0, g1)?;
+                pass.fired.push((kind, tk));
             }
-            let mut at_breakpoint = landing;
-            if let Some(t_star) = fired.iter().map(|f| f.1).reduce(f64::min) {
-                if t_star < t1 {
-                    drift = self.step(t, &y, t_star - t, &mut y1, &mut err)?;
-                    t1 = t_star;
-                    e1 = self.eval(t1, &y1, &mut f1)?;
-                    at_breakpoint = false;
-                }
-            }
-            // (maxima are taken on the output grid and at events, as issue 3 specifies, so that
-            // they do not depend on where the accepted steps fell)
-            // f0 is lent out while the samples are recorded (they do not read it)
-            let f0 = std::mem::take(&mut self.f0);
-            let recorded = self.record_samples(t, &y, &f0, t1, &y1, &f1);
-            self.f0 = f0;
-            recorded?;
-            // accept
-            self.steps += 1;
-            self.max_rod_drift = self.max_rod_drift.max(drift);
-            let rod_limit = ROD_DRIFT_LIMIT.max(sim.rtol);
-            if drift > rod_limit {
-                return Err(Failure::new(
-                    FailKind::RodDrift,
-                    t1,
-                    format!(
-                        "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
-                    ),
-                ));
-            }
-            t = t1;
-            self.state.t = t;
-            self.state.y.copy_from_slice(&y1);
-            self.f0.copy_from_slice(&f1);
-            self.e0 = e1;
-            self.health(&e1)?;
-            if let Some(pb) = &self.progress {
-                pb.set_position((t * 1000.0) as u64);
-            }
-            // discrete events at t
-            let tol = sim.event_time_tol_s;
-            let t_star = t;
-            let mut due: Vec<EventKind> = fired
-                .iter()
-                .filter(|f| f.1 <= t_star + tol)
-                .map(|f| f.0)
-                .collect();
-            due.sort();
-            let mut time_events: Vec<&str> = vec![];
-            if at_breakpoint {
-                if model.disconnect_c == Some(t) && self.state.c_mode != CMode::Disconnected {
-                    time_events.push("disconnect_c");
-                }
-                if model.disconnect_p == Some(t) && self.state.p_connected {
-                    time_events.push("disconnect_p");
-                }
-            }
-            // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
-            // edge-triggered event missed by rounding, or a jump at an event) decides now
-            let above = self.state.c_mode == CMode::Holding
-                && self.e0.tension_c > model.tension_limit * (1.0 + 1e-9)
-                && self.state.payout_c() < model.container;
-            if !due.is_empty() || !time_events.is_empty() || above {
-                self.apply_events(&due, &time_events)?;
-            }
-            let h_next = (h_try * step_factor(en)).max(sim.min_step_s);
-            // a step shortened to land on a breakpoint says nothing about the step size after it
-            h = if landing {
-                h_next.max(h.min(sim.max_step_s))
-            } else {
-                h_next
-            };
         }
         Ok(())
+    }
+
+    /// The step shortened to the earliest located event, if one fired before t1 (exact
+    /// sub-step from the step's start, new evaluation at the event).
+    fn step_to_event(&mut self, pass: &mut Pass) -> Result<(), Failure> {
+        pass.at_breakpoint = pass.landing;
+        if let Some(t_star) = pass.fired.iter().map(|f| f.1).reduce(f64::min) {
+            if t_star < pass.t1 {
+                pass.drift = self.step(
+                    pass.t,
+                    &pass.y,
+                    t_star - pass.t,
+                    &mut pass.y1,
+                    &mut pass.err,
+                )?;
+                pass.t1 = t_star;
+                pass.e1 = self.eval(pass.t1, &pass.y1, &mut pass.f1)?;
+                pass.at_breakpoint = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// The step is taken: the rod-drift health check, the state moves to (t1, y1), then the
+    /// other health checks on the evaluation at t1. (Maxima are taken on the output grid and
+    /// at events, as issue 3 specifies, so that they do not depend on where the accepted
+    /// steps fell.)
+    fn accept(&mut self, pass: &Pass) -> Result<(), Failure> {
+        let sim = &self.model.sim;
+        let (drift, t1) = (pass.drift, pass.t1);
+        self.steps += 1;
+        self.max_rod_drift = self.max_rod_drift.max(drift);
+        let rod_limit = ROD_DRIFT_LIMIT.max(sim.rtol);
+        if drift > rod_limit {
+            return Err(Failure::new(
+                FailKind::RodDrift,
+                t1,
+                format!(
+                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
+                ),
+            ));
+        }
+        self.state.t = t1;
+        self.state.y.copy_from_slice(&pass.y1);
+        self.f0.copy_from_slice(&pass.f1);
+        self.e0 = pass.e1;
+        self.health(&pass.e1)?;
+        if let Some(pb) = &self.progress {
+            pb.set_position((t1 * 1000.0) as u64);
+        }
+        Ok(())
+    }
+
+    /// The step size of the next pass from this pass's error norm.
+    fn next_step_size(&mut self, pass: &Pass) {
+        let sim = &self.model.sim;
+        let h_next = (pass.h_try * step_factor(pass.en)).max(sim.min_step_s);
+        // a step shortened to land on a breakpoint says nothing about the step size after it
+        self.h = if pass.landing {
+            h_next.max(self.h.min(sim.max_step_s))
+        } else {
+            h_next
+        };
     }
 
     fn health(&mut self, e: &Evaluation) -> Result<(), Failure> {
@@ -581,9 +656,38 @@ impl<'m> Sim<'m> {
         Ok(())
     }
 
-    fn apply_events(&mut self, due: &[EventKind], time_events: &[&str]) -> Result<(), Failure> {
+    /// The discrete events at the accepted step's end t: the located state events due at t,
+    /// the disconnections scheduled at a breakpoint t, and the level check; then the payout
+    /// decision, the rows before and after, and the new derivative at t. Nothing when none is
+    /// due.
+    fn apply_events(&mut self, pass: &Pass) -> Result<(), Failure> {
         let model = self.model;
         let t = self.state.t;
+        let tol = model.sim.event_time_tol_s;
+        let mut due: Vec<EventKind> = pass
+            .fired
+            .iter()
+            .filter(|f| f.1 <= t + tol)
+            .map(|f| f.0)
+            .collect();
+        due.sort();
+        let mut time_events: Vec<&str> = vec![];
+        if pass.at_breakpoint {
+            if model.disconnect_c == Some(t) && self.state.c_mode != CMode::Disconnected {
+                time_events.push("disconnect_c");
+            }
+            if model.disconnect_p == Some(t) && self.state.p_connected {
+                time_events.push("disconnect_p");
+            }
+        }
+        // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
+        // edge-triggered event missed by rounding, or a jump at an event) decides now
+        let above = self.state.c_mode == CMode::Holding
+            && self.e0.tension_c > model.tension_limit * (1.0 + 1e-9)
+            && self.state.payout_c() < model.container;
+        if due.is_empty() && time_events.is_empty() && !above {
+            return Ok(());
+        }
         let names: Vec<&str> = due
             .iter()
             .map(|k| k.name())
@@ -607,7 +711,7 @@ impl<'m> Sim<'m> {
                 format!("singular configuration at t = {t:.9} s: {s}"),
             ),
         };
-        for name in time_events {
+        for name in &time_events {
             match *name {
                 "disconnect_c" => disconnect_c(model, &mut self.state),
                 _ => disconnect_p(&mut self.state),
@@ -615,7 +719,7 @@ impl<'m> Sim<'m> {
             self.rec.event(t, name, &self.state, self.e0.tension_c);
         }
         let mut split_done = false;
-        for &kind in due {
+        for &kind in &due {
             // only what is applied is recorded (a release due at the instant of disconnection
             // from P, say, is not)
             let applied = match kind {
@@ -653,7 +757,27 @@ impl<'m> Sim<'m> {
                     .event(t, kind.name(), &self.state, self.e0.tension_c);
             }
         }
-        let crossing = due.contains(&EventKind::PayoutStart);
+        self.decide_payout(due.contains(&EventKind::PayoutStart))?;
+        self.after_events(&label)
+    }
+
+    /// The "after" row of the events at t and, as the state changed size or mode, the new
+    /// derivative at t.
+    fn after_events(&mut self, label: &str) -> Result<(), Failure> {
+        let t = self.state.t;
+        self.record_now(&format!("after:{label}"))?;
+        let y = self.state.y.clone();
+        let mut f0 = vec![0.0; y.len()];
+        self.e0 = self.eval(t, &y, &mut f0)?;
+        self.f0 = f0;
+        Ok(())
+    }
+
+    /// The payout decision after the events at t (`crossing`: the payout-start crossing was
+    /// just located), recorded when it changes the mode.
+    fn decide_payout(&mut self, crossing: bool) -> Result<(), Failure> {
+        let model = self.model;
+        let t = self.state.t;
         match decide_payout(model, &mut self.state, &mut self.ws, crossing).map_err(|s| {
             Failure::new(
                 FailKind::Singular,
@@ -672,15 +796,8 @@ impl<'m> Sim<'m> {
             }
             PayoutChange::None => {}
         }
-        // the state changed size or mode: new derivative at t
-        self.record_now(&format!("after:{label}"))?;
-        let y = self.state.y.clone();
-        let mut f0 = vec![0.0; y.len()];
-        self.e0 = self.eval(t, &y, &mut f0)?;
-        self.f0 = f0;
         Ok(())
     }
-
     fn finish(mut self, outcome: Result<(), Failure>) -> Run {
         if let Some(pb) = &self.progress {
             pb.finish_and_clear();
