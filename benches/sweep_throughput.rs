@@ -59,7 +59,7 @@ impl Backend for Sleeper {
         s.iter()
             .map(|_| {
                 let mut r = DeploymentResult::failed(cablesweep::failure::FailKind::Unknown, "");
-                r.summary.status = "ok".into();
+                r.summary.status = cablesweep::output::Status::Ok;
                 r
             })
             .collect()

@@ -15,7 +15,7 @@ struct SimConstants {
     record_series: u32,
     // loop iterations one dispatch may spend (estimated): llvmpipe ends every loop of an
     // invocation after 65 535 iterations in all, so on a CPU adapter a dispatch stops at an
-    // evaluation boundary before that (the driver's locals are saved, see save_driver)
+    // evaluation boundary before that (the driver's state is saved, see DriverState)
     loop_budget: u32,
     // the estimated loop iterations of one evaluation: loop_cost_fixed + loop_cost_per_link · n
     loop_cost_fixed: u32,
@@ -62,6 +62,8 @@ struct SimParams {
 @group(2) @binding(6) var<storage, read_write> link_records: array<Real>;
 // with consts.record_series: SERIES_FIELDS per output-grid sample
 @group(2) @binding(7) var<storage, read_write> series: array<Real>;
+// the driver's state of an unfinished pass, saved when a dispatch stops inside it
+@group(2) @binding(8) var<storage, read_write> driver: array<DriverState>;
 
 // event log entries: (kind, t, links after, tension at Ĉ)
 const EVENT_FIELDS: u32 = 4u;
@@ -98,17 +100,14 @@ const SR_MAX_TURNING: u32 = 15u;
 const SR_MAX_RESIDUAL: u32 = 16u;
 const SR_FAIL_T: u32 = 17u;
 const SR_FAIL_X: u32 = 18u;
-// the driver's locals between dispatches (save_driver / restore_driver)
-const SR_DRIVER: u32 = 19u;
-const N_SR_DRIVER: u32 = 37u;
 // recorder.rs: the largest link tension before the emptying (the whole run when it never
 // empties) and from it on (< 0: none recorded yet, the CPU's None)
-const SR_MAX_TENSION_BEFORE_EMPTY: u32 = 56u;
-const SR_MAX_TENSION_AFTER_EMPTY: u32 = 57u;
+const SR_MAX_TENSION_BEFORE_EMPTY: u32 = 19u;
+const SR_MAX_TENSION_AFTER_EMPTY: u32 = 20u;
 // the elastic arrest's probes (events.wgsl elastic_probe): T̄, and L̈ at T̄
-const SR_ELASTIC_PROBE_TBAR: u32 = 58u;
-const SR_ELASTIC_PROBE_LDDOT: u32 = 59u;
-const N_SREAL: u32 = 60u;
+const SR_ELASTIC_PROBE_TBAR: u32 = 21u;
+const SR_ELASTIC_PROBE_LDDOT: u32 = 22u;
+const N_SREAL: u32 = 23u;
 // u32 state slots
 const SU_STATUS: u32 = 0u;
 const SU_REASON: u32 = 1u;
@@ -124,11 +123,9 @@ const SU_NEXT_SAMPLE: u32 = 10u;
 const SU_EVENTS: u32 = 11u;
 const SU_FAIL_DETAIL: u32 = 12u;
 const SU_NEXT_ID: u32 = 13u;
-// 1: the dispatch stopped inside a pass; the driver's locals are saved
+// 1: the dispatch stopped inside a pass; the driver's state is saved in `driver`
 const SU_RESUME: u32 = 14u;
-const SU_DRIVER: u32 = 15u;
-const N_SU_DRIVER: u32 = 25u;
-const N_SUINT: u32 = 40u;
+const N_SUINT: u32 = 15u;
 
 // SU_STATUS
 const ST_NEW: u32 = 0u;
@@ -427,78 +424,152 @@ fn health(d: u32, e: Eval) {
 // `main` makes the evaluations. A dispatch ends only at P_TOP, where everything the driver
 // needs is in the buffers.
 
-const P_TOP: u32 = 0u;
-const P_INIT: u32 = 1u;
-const P_INIT_HOLD: u32 = 2u;
-const P_INIT_F0: u32 = 3u;
-const P_INIT_DONE: u32 = 4u;
-const P_MERSON: u32 = 5u; // request k_{m_stage}
-const P_MERSON_GOT: u32 = 6u;
-const P_MAIN_STEP: u32 = 7u;
-const P_MAIN_E1: u32 = 8u;
-const P_SCAN: u32 = 9u;
-const P_LOC_ITER: u32 = 10u;
-const P_LOC_STEP: u32 = 11u;
-const P_LOC_EVAL: u32 = 12u;
-const P_AFTER_SCAN: u32 = 13u;
-const P_STAR_STEP: u32 = 14u;
-const P_STAR_E1: u32 = 15u;
-const P_SAMPLE: u32 = 16u;
-const P_SAMPLE_GOT: u32 = 17u;
+// The phases, in the order of Sim::run's stages (src/simulate.rs), whose names they carry: a
+// stage that needs evaluations is a phase that requests one and `_GOT` phases that take its
+// result (`_DONE`: a Merson step it started has finished).
+//   Sim::start           P_START, P_START_HOLD_GOT, P_START_F0_GOT, P_START_DONE
+//   Sim::trial_step      P_TRIAL_STEP, P_TRIAL_STEP_DONE, P_TRIAL_STEP_GOT (reject_trial)
+//   Sim::step            P_MERSON_STAGE, P_MERSON_STAGE_GOT (integrate.wgsl's Merson stages)
+//   Sim::scan_events     P_SCAN_EVENTS
+//   Sim::locate          P_LOCATE, P_LOCATE_STEP_DONE, P_LOCATE_GOT
+//   Sim::step_to_event   P_STEP_TO_EVENT, P_STEP_TO_EVENT_DONE, P_STEP_TO_EVENT_GOT
+//   Sim::record_samples  P_RECORD_SAMPLES, P_RECORD_SAMPLES_GOT
+//   Sim::accept          P_ACCEPT
+//   Sim::apply_events    P_APPLY_EVENTS, P_APPLY_EVENTS_GOT, P_ARREST_PROBE0_GOT,
+//                        P_ARREST_PROBE1_GOT (events.rs elastic_arrest's two probes)
+//   Sim::decide_payout   P_DECIDE_PAYOUT, P_DECIDE_PAYOUT_GOT
+//   Sim::after_events    P_AFTER_EVENTS, P_AFTER_EVENTS_GOT, P_AFTER_EVENTS_F0_GOT
+//   Sim::next_step_size  next_step_size(), back to P_TRIAL_STEP
+const P_TRIAL_STEP: u32 = 0u;
+const P_START: u32 = 1u;
+const P_START_HOLD_GOT: u32 = 2u;
+const P_START_F0_GOT: u32 = 3u;
+const P_START_DONE: u32 = 4u;
+const P_TRIAL_STEP_DONE: u32 = 5u;
+const P_TRIAL_STEP_GOT: u32 = 6u;
+const P_MERSON_STAGE: u32 = 7u; // request k_{m_stage}
+const P_MERSON_STAGE_GOT: u32 = 8u;
+const P_SCAN_EVENTS: u32 = 9u;
+const P_LOCATE: u32 = 10u;
+const P_LOCATE_STEP_DONE: u32 = 11u;
+const P_LOCATE_GOT: u32 = 12u;
+const P_STEP_TO_EVENT: u32 = 13u;
+const P_STEP_TO_EVENT_DONE: u32 = 14u;
+const P_STEP_TO_EVENT_GOT: u32 = 15u;
+const P_RECORD_SAMPLES: u32 = 16u;
+const P_RECORD_SAMPLES_GOT: u32 = 17u;
 const P_ACCEPT: u32 = 18u;
-const P_APPLY_BEFORE: u32 = 19u;
-const P_APPLY_HOLD: u32 = 20u;
-const P_APPLY_DECIDED: u32 = 21u;
-const P_APPLY_AFTER: u32 = 22u;
-const P_APPLY_F0: u32 = 23u;
-const P_ARREST_PROBE0: u32 = 24u; // the elastic arrest: L̈ at T̄ came back
-const P_ARREST_PROBE1: u32 = 25u; // … and at T̄ + δ
-const P_APPLY_PAYOUT: u32 = 26u;
+const P_APPLY_EVENTS: u32 = 19u;
+const P_APPLY_EVENTS_GOT: u32 = 20u; // the "before" row came back: apply
+const P_ARREST_PROBE0_GOT: u32 = 21u; // the elastic arrest: L̈ at T̄ came back
+const P_ARREST_PROBE1_GOT: u32 = 22u; // … and at T̄ + δ
+const P_DECIDE_PAYOUT: u32 = 23u;
+const P_DECIDE_PAYOUT_GOT: u32 = 24u;
+const P_AFTER_EVENTS: u32 = 25u;
+const P_AFTER_EVENTS_GOT: u32 = 26u;
+const P_AFTER_EVENTS_F0_GOT: u32 = 27u;
 
-var<private> pc: u32;
-// the evaluation request and its result
+// the evaluation request (consumed by `evaluate_request` within the dispatch that makes it)
 var<private> rq_t: Real;
 var<private> rq_yb: u32;
 var<private> rq_fb: u32;
 var<private> rq_counted: bool;
-// a soft request (the stages and end of a trial step): a failure rejects the step instead of
-// failing the run (Sim::run); its (code, detail) lands in rq_fail
-var<private> rq_soft: bool;
-var<private> rq_fail: vec2<u32>;
-var<private> ev: Eval;
-// one pass of the loop (Sim::run's locals)
-var<private> it_t: Real;
-var<private> it_t_stop: Real;
-var<private> it_h_try: Real;
-var<private> it_landing: bool;
-var<private> it_t1: Real;
-var<private> it_en: Real;
-var<private> it_drift: Real;
-var<private> it_e1: Eval;
-var<private> it_fired: u32;
-// the located time of each fired state event (scalars: no dynamically indexed private array)
-var<private> it_fired_t0: Real;
-var<private> it_fired_t1: Real;
-var<private> it_fired_t2: Real;
-var<private> it_fired_t3: Real;
-var<private> it_fired_t4: Real;
+
+// Everything the driver needs between two evaluations, so everything a dispatch that stops
+// at an evaluation boundary (loop_budget) leaves for the next: restored whole from
+// `driver[d]` at the start of `main`, saved whole at its end. Its host twin, with the layout
+// checked member by member against this declaration, is src/backend/gpu/driver.rs
+// `DriverState` (host-shareable: the flags are u32, as bool is not).
+struct DriverState {
+    // a soft request's failure (code, detail): the stages and end of a trial step reject the
+    // step instead of failing the run (Sim::trial_step)
+    rq_fail: vec2<u32>,
+    // holding_tension's (or the elastic probes') saved (c_mode, solver)
+    hold_saved: vec2<u32>,
+    // the phase to run next (P_*)
+    pc: u32,
+    // 1: the evaluation requested is soft (see rq_fail)
+    rq_soft: u32,
+    // ---- the pass (simulate.rs `Pass`) ----
+    // 1: the trial step lands on t_stop
+    landing: u32,
+    // 1: the step taken ends on a breakpoint (scheduled disconnections are due)
+    at_breakpoint: u32,
+    // bit k: state event k was located in (t, t1], at fired_tk
+    fired: u32,
+    // the state event being scanned or located
+    kind: u32,
+    // bit 0: disconnect_c due, bit 1: disconnect_p due (apply_events)
+    time_events: u32,
+    // bit k: state event k due at t1 (apply_events)
+    due: u32,
+    // ---- the Merson step in progress: from (t, YB_Y, FB_F0), size m_h, into bank m_out,
+    // then phase m_ret; m_failed: a stage failed (soft) and m_en, m_drift are not set ----
+    m_out: u32,
+    m_ret: u32,
+    m_stage: u32,
+    m_failed: u32,
+    // ---- locate (Illinois): the bracket's side kept last, iterations ----
+    l_side: i32,
+    l_iter: u32,
+    // ---- record_samples of (s_ta, s_tb] ending in bank s_yb, then phase s_ret; the
+    // sample's time s_ts and bank s_b ----
+    s_yb: u32,
+    s_ret: u32,
+    s_b: u32,
+    // explicit, so that the host twin has no implicit padding before the reals
+    pad: u32,
+    t: Real,
+    // the next breakpoint (or t_end) after t
+    t_stop: Real,
+    h_try: Real,
+    t1: Real,
+    // the trial step's error norm, and the rod drift of the step taken
+    en: Real,
+    drift: Real,
+    // the located time of each fired state event (scalars: no dynamically indexed array)
+    fired_t0: Real,
+    fired_t1: Real,
+    fired_t2: Real,
+    fired_t3: Real,
+    fired_t4: Real,
+    m_h: Real,
+    m_en: Real,
+    m_drift: Real,
+    // Sim::stage_cap: stages of a breakpoint-landing step are evaluated at most here
+    m_cap: Real,
+    l_ta: Real,
+    l_ga: Real,
+    l_tb: Real,
+    l_gb: Real,
+    l_tc: Real,
+    s_ta: Real,
+    s_tb: Real,
+    s_ts: Real,
+    // the last evaluation's result
+    ev: Eval,
+    // the evaluation at (t1, y1)
+    e1: Eval,
+}
+
+var<private> dr: DriverState;
 
 fn fired_t(k: u32) -> Real {
     switch k {
         case 0u: {
-            return it_fired_t0;
+            return dr.fired_t0;
         }
         case 1u: {
-            return it_fired_t1;
+            return dr.fired_t1;
         }
         case 2u: {
-            return it_fired_t2;
+            return dr.fired_t2;
         }
         case 3u: {
-            return it_fired_t3;
+            return dr.fired_t3;
         }
         default: {
-            return it_fired_t4;
+            return dr.fired_t4;
         }
     }
 }
@@ -506,67 +577,35 @@ fn fired_t(k: u32) -> Real {
 fn set_fired_t(k: u32, v: Real) {
     switch k {
         case 0u: {
-            it_fired_t0 = v;
+            dr.fired_t0 = v;
         }
         case 1u: {
-            it_fired_t1 = v;
+            dr.fired_t1 = v;
         }
         case 2u: {
-            it_fired_t2 = v;
+            dr.fired_t2 = v;
         }
         case 3u: {
-            it_fired_t3 = v;
+            dr.fired_t3 = v;
         }
         default: {
-            it_fired_t4 = v;
+            dr.fired_t4 = v;
         }
     }
 }
-var<private> it_kind: u32;
-var<private> it_at_breakpoint: bool;
-var<private> it_time_events: u32;
-var<private> it_due: u32;
-// the Merson step in progress: from (it_t, YB_Y, FB_F0), size m_h, into m_out, then m_ret
-var<private> m_h: Real;
-var<private> m_out: u32;
-var<private> m_ret: u32;
-var<private> m_stage: u32;
-var<private> m_result: StepOut;
-// Sim::stage_cap: stages of a breakpoint-landing step are evaluated at most here
-var<private> m_cap: Real;
-// a stage of the step failed (soft): m_result is not set
-var<private> m_failed: bool;
-// locate (Illinois)
-var<private> l_ta: Real;
-var<private> l_ga: Real;
-var<private> l_tb: Real;
-var<private> l_gb: Real;
-var<private> l_tc: Real;
-var<private> l_side: i32;
-var<private> l_iter: u32;
-// record_samples of (s_ta, s_tb] ending in bank s_yb, then s_ret
-var<private> s_ta: Real;
-var<private> s_tb: Real;
-var<private> s_yb: u32;
-var<private> s_ret: u32;
-var<private> s_ts: Real;
-var<private> s_b: u32;
-// holding_tension's (or the elastic probes') saved (c_mode, solver)
-var<private> hold_saved: vec2<u32>;
-
-// it_e1 = ev, field by field: llvmpipe miscompiles a whole-struct copy between private
+// dr.e1 = dr.ev, field by field: llvmpipe miscompiles a whole-struct copy between private
 // variables in divergent control flow (it stores into the inactive lanes too; measured:
 // deployments that ran alone agreed with the CPU, the same ones side by side did not)
 fn keep_e1() {
-    it_e1.status = ev.status;
-    it_e1.solver = ev.solver;
-    it_e1.tension_c = ev.tension_c;
-    it_e1.turning = ev.turning;
-    it_e1.residual = ev.residual;
-    it_e1.release_speed = ev.release_speed;
-    it_e1.tip_drift = ev.tip_drift;
-    it_e1.tip_param = ev.tip_param;
-    it_e1.max_t = ev.max_t;
+    dr.e1.status = dr.ev.status;
+    dr.e1.solver = dr.ev.solver;
+    dr.e1.tension_c = dr.ev.tension_c;
+    dr.e1.turning = dr.ev.turning;
+    dr.e1.residual = dr.ev.residual;
+    dr.e1.release_speed = dr.ev.release_speed;
+    dr.e1.tip_drift = dr.ev.tip_drift;
+    dr.e1.tip_param = dr.ev.tip_param;
+    dr.e1.max_t = dr.ev.max_t;
 }
 
 fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
@@ -574,15 +613,15 @@ fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
     rq_yb = yb;
     rq_fb = fb;
     rq_counted = counted;
-    rq_soft = false;
-    pc = next;
+    dr.rq_soft = 0u;
+    dr.pc = next;
     return true;
 }
 
 fn request_soft(t: Real, yb: u32, fb: u32, next: u32) -> bool {
     request(t, yb, fb, true, next);
-    rq_soft = true;
-    rq_fail = vec2<u32>(FAIL_NONE, 0u);
+    dr.rq_soft = 1u;
+    dr.rq_fail = vec2<u32>(FAIL_NONE, 0u);
     return true;
 }
 
@@ -592,71 +631,71 @@ fn evaluate_request(d: u32) {
     dy_bank = rq_fb * bank_slots();
     deployments[d].t = rq_t;
     sim_max_t = Real(0.0);
-    sim_sampling = pc == P_SAMPLE_GOT || pc == P_APPLY_BEFORE || pc == P_APPLY_AFTER;
+    sim_sampling = dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT;
     evaluate(d);
     let i = info_out[d];
-    ev.status = i.status;
-    ev.solver = i.solver;
-    ev.tension_c = i.tension_c;
-    ev.turning = i.turning;
-    ev.residual = i.residual;
-    ev.release_speed = i.release_speed;
-    ev.tip_drift = i.tip_drift;
-    ev.tip_param = i.tip_param;
+    dr.ev.status = i.status;
+    dr.ev.solver = i.solver;
+    dr.ev.tension_c = i.tension_c;
+    dr.ev.turning = i.turning;
+    dr.ev.residual = i.residual;
+    dr.ev.release_speed = i.release_speed;
+    dr.ev.tip_drift = i.tip_drift;
+    dr.ev.tip_param = i.tip_param;
     sim_note_tension(i.tension_c);
-    ev.max_t = sim_max_t;
+    dr.ev.max_t = sim_max_t;
     if !rq_counted {
         return;
     }
     // eval_counted
     var fail = vec2<u32>(FAIL_NONE, 0u);
-    if ev.status != STATUS_OK {
-        fail = vec2<u32>(FAIL_SINGULAR, ev.status);
+    if dr.ev.status != STATUS_OK {
+        fail = vec2<u32>(FAIL_SINGULAR, dr.ev.status);
     } else {
         su_inc(d, SU_RHS_EVALS);
-        if ev.solver == USED_THREE_PASS {
+        if dr.ev.solver == USED_THREE_PASS {
             su_inc(d, SU_THREE_PASS);
-        } else if ev.solver == USED_STABLE {
+        } else if dr.ev.solver == USED_STABLE {
             su_inc(d, SU_STABLE);
         }
-        sset(d, SR_MAX_TURNING, max(sget(d, SR_MAX_TURNING), ev.turning));
-        sset(d, SR_MAX_RESIDUAL, max(sget(d, SR_MAX_RESIDUAL), ev.residual));
-        if deployments[d].solver == SOLVER_THREE_PASS && ev.residual > THREE_PASS_FAIL_RESIDUAL {
+        sset(d, SR_MAX_TURNING, max(sget(d, SR_MAX_TURNING), dr.ev.turning));
+        sset(d, SR_MAX_RESIDUAL, max(sget(d, SR_MAX_RESIDUAL), dr.ev.residual));
+        if deployments[d].solver == SOLVER_THREE_PASS && dr.ev.residual > THREE_PASS_FAIL_RESIDUAL {
             fail = vec2<u32>(FAIL_THREE_PASS, 0u);
         }
     }
     if fail.x == FAIL_NONE {
         return;
     }
-    if rq_soft {
-        rq_fail = fail;
+    if dr.rq_soft != 0u {
+        dr.rq_fail = fail;
     } else {
-        sim_fail(fail.x, rq_t, ev.residual, fail.y);
+        sim_fail(fail.x, rq_t, dr.ev.residual, fail.y);
     }
 }
 
 // a soft failure that fails the run after all (the step size would underflow)
 fn fail_soft(t: Real) {
-    sim_fail(rq_fail.x, t, ev.residual, rq_fail.y);
+    sim_fail(dr.rq_fail.x, t, dr.ev.residual, dr.rq_fail.y);
 }
 
 // a Merson step of size h into bank `out`, then phase `ret`; its stages at most at time cap
 fn start_merson(h: Real, out: u32, ret: u32, cap: Real) {
-    m_h = h;
-    m_out = out;
-    m_ret = ret;
-    m_cap = cap;
-    m_failed = false;
-    m_stage = 2u;
-    pc = P_MERSON;
+    dr.m_h = h;
+    dr.m_out = out;
+    dr.m_ret = ret;
+    dr.m_cap = cap;
+    dr.m_failed = 0u;
+    dr.m_stage = 2u;
+    dr.pc = P_MERSON_STAGE;
 }
 
 fn start_samples(ta: Real, tb: Real, yb: u32, ret: u32) {
-    s_ta = ta;
-    s_tb = tb;
-    s_yb = yb;
-    s_ret = ret;
-    pc = P_SAMPLE;
+    dr.s_ta = ta;
+    dr.s_tb = tb;
+    dr.s_yb = yb;
+    dr.s_ret = ret;
+    dr.pc = P_RECORD_SAMPLES;
 }
 
 fn log_payout_change(d: u32, change: u32, t: Real) {
@@ -672,22 +711,22 @@ fn log_payout_change(d: u32, change: u32, t: Real) {
 
 // the end of a pass: the next step size (Sim::run's last lines); a step shortened to land on
 // a breakpoint says nothing about the step size after it
-fn end_of_pass(d: u32) -> bool {
-    let h_next = max(it_h_try * step_factor(it_en), consts.min_step);
-    if it_landing {
+fn next_step_size(d: u32) -> bool {
+    let h_next = max(dr.h_try * step_factor(dr.en), consts.min_step);
+    if dr.landing != 0u {
         sset(d, SR_H, max(h_next, min(sget(d, SR_H), consts.max_step)));
     } else {
         sset(d, SR_H, h_next);
     }
-    pc = P_TOP;
+    dr.pc = P_TRIAL_STEP;
     return false;
 }
 
 // Sim::run's rejection of a trial step with the new step size h_new
-fn reject(d: u32, h_new: Real) -> bool {
+fn reject_trial(d: u32, h_new: Real) -> bool {
     su_inc(d, SU_REJECTED);
     sset(d, SR_H, h_new);
-    pc = P_TOP;
+    dr.pc = P_TRIAL_STEP;
     return false;
 }
 
@@ -697,9 +736,9 @@ fn advance(d: u32) -> bool {
         if sim_failed() {
             return false;
         }
-        switch pc {
-            // ---- Sim::run before the loop ----
-            case P_INIT: {
+        switch dr.pc {
+            // Sim::start: before the first step
+            case P_START: {
                 deployments[d].t = Real(0.0);
                 sset(d, SR_T, Real(0.0));
                 sset(d, SR_PAYOUT_START, Real(-1.0));
@@ -718,35 +757,35 @@ fn advance(d: u32) -> bool {
                     log_event(d, REC_DISCONNECT_P, Real(0.0), Real(0.0));
                 }
                 if payout_undecided(d) {
-                    hold_saved = holding_probe(d);
-                    return request(Real(0.0), YB_YC, FB_FS, false, P_INIT_HOLD);
+                    dr.hold_saved = holding_probe(d);
+                    return request(Real(0.0), YB_YC, FB_FS, false, P_START_HOLD_GOT);
                 }
-                return request(Real(0.0), YB_Y, FB_F0, true, P_INIT_F0);
+                return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
             }
-            case P_INIT_HOLD: {
-                holding_restore(d, hold_saved);
-                if ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, Real(0.0), Real(0.0), ev.status);
+            case P_START_HOLD_GOT: {
+                holding_restore(d, dr.hold_saved);
+                if dr.ev.status != STATUS_OK {
+                    sim_fail(FAIL_SINGULAR, Real(0.0), Real(0.0), dr.ev.status);
                     return false;
                 }
-                log_payout_change(d, decide_payout(d, ev.tension_c, false), Real(0.0));
-                return request(Real(0.0), YB_Y, FB_F0, true, P_INIT_F0);
+                log_payout_change(d, decide_payout(d, dr.ev.tension_c, false), Real(0.0));
+                return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
             }
-            case P_INIT_F0: {
-                sset(d, SR_E0_TENSION_C, ev.tension_c);
+            case P_START_F0_GOT: {
+                sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
                 // record_samples(−1, y, f0, 0, y, f0): the samples at t ≤ 0 are y itself
-                start_samples(Real(-1.0), Real(0.0), YB_Y, P_INIT_DONE);
+                start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE);
             }
-            case P_INIT_DONE: {
+            case P_START_DONE: {
                 sset(d, SR_H, min(consts.initial_step, consts.max_step));
                 su_set(d, SU_STATUS, ST_RUNNING);
-                pc = P_TOP;
+                dr.pc = P_TRIAL_STEP;
                 return false;
             }
-            // ---- one pass of the loop ----
-            case P_TOP: {
+            // Sim::trial_step: from (t, y) to t1, landing on the next breakpoint in reach
+            case P_TRIAL_STEP: {
                 let t = sget(d, SR_T);
-                it_t = t;
+                dr.t = t;
                 if su_get(d, SU_STEPS) + su_get(d, SU_REJECTED) >= consts.max_steps {
                     sim_fail(FAIL_MAX_STEPS, t, Real(0.0), 0u);
                     return false;
@@ -761,260 +800,266 @@ fn advance(d: u32) -> bool {
                     }
                 }
                 t_stop = min(t_stop, consts.t_end);
-                it_t_stop = t_stop;
-                it_h_try = min(sget(d, SR_H), consts.max_step);
-                it_landing = t + it_h_try >= t_stop - Real(1e-12) * (Real(1.0) + abs(t_stop));
+                dr.t_stop = t_stop;
+                dr.h_try = min(sget(d, SR_H), consts.max_step);
+                dr.landing = select(0u, 1u, t + dr.h_try >= t_stop - Real(1e-12) * (Real(1.0) + abs(t_stop)));
                 var cap = REAL_MAX;
-                if it_landing {
-                    it_h_try = t_stop - t;
+                if dr.landing != 0u {
+                    dr.h_try = t_stop - t;
                     cap = t_stop - abs(t_stop) * Real(4.0) * REAL_EPSILON;
                 }
-                start_merson(it_h_try, YB_Y1, P_MAIN_STEP, cap);
+                start_merson(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
             }
-            case P_MERSON: {
-                merson_stage_arg(d, m_h, m_stage);
-                let ts = min(it_t + merson_stage_dt(m_h, m_stage), m_cap);
-                let bank = merson_stage_bank(m_stage);
+            // Sim::step: a Merson stage (integrate.wgsl)
+            case P_MERSON_STAGE: {
+                merson_stage_arg(d, dr.m_h, dr.m_stage);
+                let ts = min(dr.t + merson_stage_dt(dr.m_h, dr.m_stage), dr.m_cap);
+                let bank = merson_stage_bank(dr.m_stage);
                 // only the trial step's stages are soft (Sim::run); located sub-steps are not
-                if m_ret == P_MAIN_STEP {
-                    return request_soft(ts, YB_TMP, bank, P_MERSON_GOT);
+                if dr.m_ret == P_TRIAL_STEP_DONE {
+                    return request_soft(ts, YB_TMP, bank, P_MERSON_STAGE_GOT);
                 }
-                return request(ts, YB_TMP, bank, true, P_MERSON_GOT);
+                return request(ts, YB_TMP, bank, true, P_MERSON_STAGE_GOT);
             }
-            case P_MERSON_GOT: {
-                if rq_soft && rq_fail.x != FAIL_NONE {
-                    m_failed = true;
-                    pc = m_ret;
-                } else if m_stage < 5u {
-                    m_stage += 1u;
-                    pc = P_MERSON;
+            case P_MERSON_STAGE_GOT: {
+                if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
+                    dr.m_failed = 1u;
+                    dr.pc = dr.m_ret;
+                } else if dr.m_stage < 5u {
+                    dr.m_stage += 1u;
+                    dr.pc = P_MERSON_STAGE;
                 } else {
-                    let r = merson_finish(d, m_h, m_out);
-                    m_result.en = r.en;
-                    m_result.drift = r.drift;
-                    pc = m_ret;
+                    let r = merson_finish(d, dr.m_h, dr.m_out);
+                    dr.m_en = r.en;
+                    dr.m_drift = r.drift;
+                    dr.pc = dr.m_ret;
                 }
             }
-            case P_MAIN_STEP: {
+            case P_TRIAL_STEP_DONE: {
                 // a trial step whose stages hit a singular configuration is rejected like an
                 // inaccurate one; the run fails only if the step size underflows
-                if m_failed {
-                    if it_h_try * Real(0.25) < consts.min_step {
-                        fail_soft(it_t);
+                if dr.m_failed != 0u {
+                    if dr.h_try * Real(0.25) < consts.min_step {
+                        fail_soft(dr.t);
                         return false;
                     }
-                    return reject(d, it_h_try * Real(0.25));
+                    return reject_trial(d, dr.h_try * Real(0.25));
                 }
-                it_en = m_result.en;
-                it_drift = m_result.drift;
-                let en = it_en;
+                dr.en = dr.m_en;
+                dr.drift = dr.m_drift;
+                let en = dr.en;
                 if en > Real(1.0) {
-                    let h_new = it_h_try * step_factor(en);
+                    let h_new = dr.h_try * step_factor(en);
                     if h_new < consts.min_step {
-                        sim_fail(FAIL_UNDERFLOW, it_t, h_new, 0u);
+                        sim_fail(FAIL_UNDERFLOW, dr.t, h_new, 0u);
                     }
-                    return reject(d, h_new);
+                    return reject_trial(d, h_new);
                 }
-                it_t1 = it_t + it_h_try;
-                if it_landing {
-                    it_t1 = it_t_stop;
+                dr.t1 = dr.t + dr.h_try;
+                if dr.landing != 0u {
+                    dr.t1 = dr.t_stop;
                 }
-                return request_soft(it_t1, YB_Y1, FB_F1, P_MAIN_E1);
+                return request_soft(dr.t1, YB_Y1, FB_F1, P_TRIAL_STEP_GOT);
             }
-            case P_MAIN_E1: {
-                if rq_fail.x != FAIL_NONE {
-                    if it_h_try * Real(0.25) < consts.min_step {
-                        fail_soft(it_t1);
+            case P_TRIAL_STEP_GOT: {
+                if dr.rq_fail.x != FAIL_NONE {
+                    if dr.h_try * Real(0.25) < consts.min_step {
+                        fail_soft(dr.t1);
                         return false;
                     }
-                    return reject(d, it_h_try * Real(0.25));
+                    return reject_trial(d, dr.h_try * Real(0.25));
                 }
                 keep_e1();
-                it_fired = 0u;
-                it_kind = 0u;
-                pc = P_SCAN;
+                dr.fired = 0u;
+                dr.kind = 0u;
+                dr.pc = P_SCAN_EVENTS;
             }
-            // state events in (t, t1]
-            case P_SCAN: {
+            // Sim::scan_events: the state events crossing zero upwards in (t, t1]
+            case P_SCAN_EVENTS: {
                 var found = false;
                 loop {
-                    if it_kind >= N_STATE_EVENTS {
+                    if dr.kind >= N_STATE_EVENTS {
                         break;
                     }
-                    if is_active(d, it_kind) {
-                        let g0 = event_function(d, it_kind, it_t, YB_Y, sget(d, SR_E0_TENSION_C));
-                        let g1 = event_function(d, it_kind, it_t1, YB_Y1, it_e1.tension_c);
+                    if is_active(d, dr.kind) {
+                        let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
+                        let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
                         if g0 < Real(0.0) && g1 >= Real(0.0) {
-                            l_ta = it_t;
-                            l_ga = g0;
-                            l_tb = it_t1;
-                            l_gb = g1;
-                            l_side = 0;
-                            l_iter = 0u;
+                            dr.l_ta = dr.t;
+                            dr.l_ga = g0;
+                            dr.l_tb = dr.t1;
+                            dr.l_gb = g1;
+                            dr.l_side = 0;
+                            dr.l_iter = 0u;
                             found = true;
                             break;
                         }
                     }
-                    it_kind += 1u;
+                    dr.kind += 1u;
                 }
                 if found {
-                    pc = P_LOC_ITER;
+                    dr.pc = P_LOCATE;
                 } else {
-                    pc = P_AFTER_SCAN;
+                    dr.pc = P_STEP_TO_EVENT;
                 }
             }
             // Sim::locate: Illinois iterations, each on an exact Merson sub-step from (t, y)
-            case P_LOC_ITER: {
-                if l_iter >= 200u || l_tb - l_ta <= consts.event_tol {
-                    if l_tb - l_ta > consts.event_tol {
-                        sim_fail(FAIL_LOCATE, l_ta, l_tb, it_kind);
+            case P_LOCATE: {
+                if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
+                    if dr.l_tb - dr.l_ta > consts.event_tol {
+                        sim_fail(FAIL_LOCATE, dr.l_ta, dr.l_tb, dr.kind);
                         return false;
                     }
-                    set_fired_t(it_kind, l_tb);
-                    it_fired |= 1u << it_kind;
-                    it_kind += 1u;
-                    pc = P_SCAN;
+                    set_fired_t(dr.kind, dr.l_tb);
+                    dr.fired |= 1u << dr.kind;
+                    dr.kind += 1u;
+                    dr.pc = P_SCAN_EVENTS;
                 } else {
-                    var tc = l_tb - l_gb * (l_tb - l_ta) / (l_gb - l_ga);
-                    if !(tc > l_ta && tc < l_tb) || l_iter >= 40u {
-                        tc = Real(0.5) * (l_ta + l_tb);
+                    var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
+                    if !(tc > dr.l_ta && tc < dr.l_tb) || dr.l_iter >= 40u {
+                        tc = Real(0.5) * (dr.l_ta + dr.l_tb);
                     }
-                    l_tc = tc;
-                    start_merson(tc - it_t, YB_YC, P_LOC_STEP, REAL_MAX);
+                    dr.l_tc = tc;
+                    start_merson(tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
                 }
             }
-            case P_LOC_STEP: {
-                if it_kind == EV_PAYOUT_START {
-                    return request(l_tc, YB_YC, FB_FS, true, P_LOC_EVAL);
+            case P_LOCATE_STEP_DONE: {
+                if dr.kind == EV_PAYOUT_START {
+                    return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_GOT);
                 }
-                ev.tension_c = Real(0.0);
-                pc = P_LOC_EVAL;
+                dr.ev.tension_c = Real(0.0);
+                dr.pc = P_LOCATE_GOT;
             }
-            case P_LOC_EVAL: {
-                let gc = event_function(d, it_kind, l_tc, YB_YC, ev.tension_c);
+            case P_LOCATE_GOT: {
+                let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
                 if gc >= Real(0.0) {
-                    l_tb = l_tc;
-                    l_gb = gc;
-                    if l_side == 1 {
-                        l_ga *= Real(0.5);
+                    dr.l_tb = dr.l_tc;
+                    dr.l_gb = gc;
+                    if dr.l_side == 1 {
+                        dr.l_ga *= Real(0.5);
                     }
-                    l_side = 1;
+                    dr.l_side = 1;
                 } else {
-                    l_ta = l_tc;
-                    l_ga = gc;
-                    if l_side == -1 {
-                        l_gb *= Real(0.5);
+                    dr.l_ta = dr.l_tc;
+                    dr.l_ga = gc;
+                    if dr.l_side == -1 {
+                        dr.l_gb *= Real(0.5);
                     }
-                    l_side = -1;
+                    dr.l_side = -1;
                 }
-                l_iter += 1u;
-                pc = P_LOC_ITER;
+                dr.l_iter += 1u;
+                dr.pc = P_LOCATE;
             }
-            case P_AFTER_SCAN: {
-                it_at_breakpoint = it_landing;
+            // Sim::step_to_event: the step shortened to the earliest located event
+            case P_STEP_TO_EVENT: {
+                dr.at_breakpoint = dr.landing;
                 var t_star = REAL_MAX;
                 for (var k = 0u; k < N_STATE_EVENTS; k++) {
-                    if (it_fired & (1u << k)) != 0u {
+                    if (dr.fired & (1u << k)) != 0u {
                         t_star = min(t_star, fired_t(k));
                     }
                 }
-                if it_fired != 0u && t_star < it_t1 {
-                    it_t1 = t_star;
-                    start_merson(t_star - it_t, YB_Y1, P_STAR_STEP, REAL_MAX);
+                if dr.fired != 0u && t_star < dr.t1 {
+                    dr.t1 = t_star;
+                    start_merson(t_star - dr.t, YB_Y1, P_STEP_TO_EVENT_DONE, REAL_MAX);
                 } else {
-                    start_samples(it_t, it_t1, YB_Y1, P_ACCEPT);
+                    start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
                 }
             }
-            case P_STAR_STEP: {
-                it_drift = m_result.drift;
-                return request(it_t1, YB_Y1, FB_F1, true, P_STAR_E1);
+            case P_STEP_TO_EVENT_DONE: {
+                dr.drift = dr.m_drift;
+                return request(dr.t1, YB_Y1, FB_F1, true, P_STEP_TO_EVENT_GOT);
             }
-            case P_STAR_E1: {
+            case P_STEP_TO_EVENT_GOT: {
                 keep_e1();
-                it_at_breakpoint = false;
-                start_samples(it_t, it_t1, YB_Y1, P_ACCEPT);
+                dr.at_breakpoint = 0u;
+                start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
             }
             // Sim::record_samples: the samples of (ta, tb] from the step's Hermite interpolant
-            case P_SAMPLE: {
+            case P_RECORD_SAMPLES: {
                 let k = su_get(d, SU_NEXT_SAMPLE);
-                if k >= consts.n_samples || sample_times[k] > s_tb {
-                    pc = s_ret;
+                if k >= consts.n_samples || sample_times[k] > dr.s_tb {
+                    dr.pc = dr.s_ret;
                 } else {
-                    s_ts = sample_times[k];
-                    s_b = s_yb;
-                    if s_ts < s_tb {
-                        hermite(d, s_ta, s_tb, s_ts);
+                    dr.s_ts = sample_times[k];
+                    dr.s_b = dr.s_yb;
+                    if dr.s_ts < dr.s_tb {
+                        hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
                         project_links(YB_TMP, d);
-                        s_b = YB_TMP;
+                        dr.s_b = YB_TMP;
                     }
-                    return request(s_ts, s_b, FB_FS, true, P_SAMPLE_GOT);
+                    return request(dr.s_ts, dr.s_b, FB_FS, true, P_RECORD_SAMPLES_GOT);
                 }
             }
-            case P_SAMPLE_GOT: {
-                record_sample(d, s_ts, s_b, ev, true);
+            case P_RECORD_SAMPLES_GOT: {
+                record_sample(d, dr.s_ts, dr.s_b, dr.ev, true);
                 su_inc(d, SU_NEXT_SAMPLE);
-                pc = P_SAMPLE;
+                dr.pc = P_RECORD_SAMPLES;
             }
-            // accept
+            // Sim::accept: the step is taken
             case P_ACCEPT: {
                 su_inc(d, SU_STEPS);
-                let t1 = it_t1;
-                sset(d, SR_MAX_ROD_DRIFT, max(sget(d, SR_MAX_ROD_DRIFT), it_drift));
-                if it_drift > consts.rod_drift_limit {
-                    sim_fail(FAIL_ROD_DRIFT, t1, it_drift, 0u);
+                let t1 = dr.t1;
+                sset(d, SR_MAX_ROD_DRIFT, max(sget(d, SR_MAX_ROD_DRIFT), dr.drift));
+                if dr.drift > consts.rod_drift_limit {
+                    sim_fail(FAIL_ROD_DRIFT, t1, dr.drift, 0u);
                     return false;
                 }
                 sset(d, SR_T, t1);
                 deployments[d].t = t1;
                 copy_ybank(YB_Y1, YB_Y, d);
                 copy_fbank(FB_F1, FB_F0, d);
-                sset(d, SR_E0_TENSION_C, it_e1.tension_c);
-                health(d, it_e1);
+                sset(d, SR_E0_TENSION_C, dr.e1.tension_c);
+                health(d, dr.e1);
                 if sim_failed() {
                     return false;
                 }
-                // discrete events at t1
-                it_due = 0u;
+                dr.pc = P_APPLY_EVENTS;
+            }
+            // Sim::apply_events: the discrete events at t1, if any is due
+            case P_APPLY_EVENTS: {
+                let t1 = dr.t1;
+                dr.due = 0u;
                 for (var k = 0u; k < N_STATE_EVENTS; k++) {
-                    if (it_fired & (1u << k)) != 0u && fired_t(k) <= t1 + consts.event_tol {
-                        it_due |= 1u << k;
+                    if (dr.fired & (1u << k)) != 0u && fired_t(k) <= t1 + consts.event_tol {
+                        dr.due |= 1u << k;
                     }
                 }
-                it_time_events = 0u;
-                if it_at_breakpoint {
+                dr.time_events = 0u;
+                if dr.at_breakpoint != 0u {
                     let p = params[d];
                     if (p.flags & 1u) != 0u && p.disconnect_c == t1 && deployments[d].c_mode != C_DISCONNECTED {
-                        it_time_events |= 1u;
+                        dr.time_events |= 1u;
                     }
                     if (p.flags & 2u) != 0u && p.disconnect_p == t1 && deployments[d].p_connected != 0u {
-                        it_time_events |= 2u;
+                        dr.time_events |= 2u;
                     }
                 }
                 // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
                 // edge-triggered event missed by rounding, or a jump at an event) decides now
                 let dep = deployments[d];
-                let above = dep.c_mode == C_HOLDING && it_e1.tension_c > dep.tension_limit * (Real(1.0) + Real(1e-9)) && payout_c(d) < params[d].container;
-                if it_due == 0u && it_time_events == 0u && !above {
-                    return end_of_pass(d);
+                let above = dep.c_mode == C_HOLDING && dr.e1.tension_c > dep.tension_limit * (Real(1.0) + Real(1e-9)) && payout_c(d) < params[d].container;
+                if dr.due == 0u && dr.time_events == 0u && !above {
+                    return next_step_size(d);
                 }
-                // Sim::apply_events: the "before" row
-                return request(t1, YB_Y, FB_FS, true, P_APPLY_BEFORE);
+                // the "before" row
+                return request(t1, YB_Y, FB_FS, true, P_APPLY_EVENTS_GOT);
             }
-            case P_APPLY_BEFORE: {
-                let t = it_t1;
-                record_sample(d, t, YB_Y, ev, false);
+            case P_APPLY_EVENTS_GOT: {
+                let t = dr.t1;
+                record_sample(d, t, YB_Y, dr.ev, false);
                 let e0_tc = sget(d, SR_E0_TENSION_C);
-                if (it_time_events & 1u) != 0u {
+                if (dr.time_events & 1u) != 0u {
                     disconnect_c(d);
                     log_event(d, REC_DISCONNECT_C, t, e0_tc);
                 }
-                if (it_time_events & 2u) != 0u {
+                if (dr.time_events & 2u) != 0u {
                     disconnect_p(d);
                     log_event(d, REC_DISCONNECT_P, t, e0_tc);
                 }
                 // only what is applied is recorded (a release due at the instant of
                 // disconnection from P, say, is not)
-                if (it_due & (1u << EV_RELEASE_P)) != 0u && is_active(d, EV_RELEASE_P) {
+                if (dr.due & (1u << EV_RELEASE_P)) != 0u && is_active(d, EV_RELEASE_P) {
                     release_p(d);
                     if sim_failed() {
                         return false;
@@ -1022,7 +1067,7 @@ fn advance(d: u32) -> bool {
                     log_event(d, EV_RELEASE_P, t, e0_tc);
                 }
                 var split_done = false;
-                if (it_due & (1u << EV_SPLIT_C)) != 0u && deployments[d].c_mode == C_PAYING {
+                if (dr.due & (1u << EV_SPLIT_C)) != 0u && deployments[d].c_mode == C_PAYING {
                     split_c(d);
                     if sim_failed() {
                         return false;
@@ -1030,7 +1075,7 @@ fn advance(d: u32) -> bool {
                     split_done = true;
                     log_event(d, EV_SPLIT_C, t, e0_tc);
                 }
-                if (it_due & (1u << EV_CONTAINER_EMPTY)) != 0u && deployments[d].c_mode == C_PAYING {
+                if (dr.due & (1u << EV_CONTAINER_EMPTY)) != 0u && deployments[d].c_mode == C_PAYING {
                     // exhaustion coinciding with a split: split first, then arrest, up to a
                     // micrometre of cable (simulate.rs)
                     let due_split = yget(YB_Y, 0u, d) >= link_length(d, 0u) + params[d].split_length - SPLIT_SLACK_M;
@@ -1043,8 +1088,8 @@ fn advance(d: u32) -> bool {
                     }
                     if deployments[d].axial_stiffness_n > Real(0.0) {
                         // the elastic arrest: the two probes of M_eff first
-                        hold_saved = elastic_probe(d);
-                        return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0);
+                        dr.hold_saved = elastic_probe(d);
+                        return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0_GOT);
                     }
                     let a = container_empty(d);
                     if sim_failed() {
@@ -1055,66 +1100,68 @@ fn advance(d: u32) -> bool {
                     sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
                     log_event(d, EV_CONTAINER_EMPTY, t, e0_tc);
                 }
-                pc = P_APPLY_PAYOUT;
+                dr.pc = P_DECIDE_PAYOUT;
             }
-            case P_ARREST_PROBE0: {
-                if ev.status != STATUS_OK {
-                    elastic_probe_restore(d, hold_saved);
-                    sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
+            case P_ARREST_PROBE0_GOT: {
+                if dr.ev.status != STATUS_OK {
+                    elastic_probe_restore(d, dr.hold_saved);
+                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
                     return false;
                 }
                 let t_bar = sget(d, SR_ELASTIC_PROBE_TBAR);
                 sset(d, SR_ELASTIC_PROBE_LDDOT, info_out[d].lddot);
                 deployments[d].tension_limit = t_bar + elastic_probe_delta(t_bar);
-                return request(it_t1, YB_Y, FB_FS, false, P_ARREST_PROBE1);
+                return request(dr.t1, YB_Y, FB_FS, false, P_ARREST_PROBE1_GOT);
             }
-            case P_ARREST_PROBE1: {
-                elastic_probe_restore(d, hold_saved);
-                if ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
+            case P_ARREST_PROBE1_GOT: {
+                elastic_probe_restore(d, dr.hold_saved);
+                if dr.ev.status != STATUS_OK {
+                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
                     return false;
                 }
                 let delta = elastic_probe_delta(deployments[d].tension_limit);
                 let m_eff = -delta / (info_out[d].lddot - sget(d, SR_ELASTIC_PROBE_LDDOT));
-                elastic_arrest(d, m_eff, it_t1);
+                elastic_arrest(d, m_eff, dr.t1);
                 if sim_failed() {
                     return false;
                 }
                 // no impulse, nothing dissipated: the arrest sums stay as they are
-                sset(d, SR_CONTAINER_EMPTY, it_t1);
-                log_event(d, EV_CONTAINER_EMPTY, it_t1, sget(d, SR_E0_TENSION_C));
-                pc = P_APPLY_PAYOUT;
+                sset(d, SR_CONTAINER_EMPTY, dr.t1);
+                log_event(d, EV_CONTAINER_EMPTY, dr.t1, sget(d, SR_E0_TENSION_C));
+                dr.pc = P_DECIDE_PAYOUT;
             }
-            case P_APPLY_PAYOUT: {
-                let t = it_t1;
+            // Sim::decide_payout: after the events, if the payout is undecided
+            case P_DECIDE_PAYOUT: {
+                let t = dr.t1;
                 if payout_undecided(d) {
-                    hold_saved = holding_probe(d);
-                    return request(t, YB_YC, FB_FS, false, P_APPLY_HOLD);
+                    dr.hold_saved = holding_probe(d);
+                    return request(t, YB_YC, FB_FS, false, P_DECIDE_PAYOUT_GOT);
                 }
-                pc = P_APPLY_DECIDED;
+                dr.pc = P_AFTER_EVENTS;
             }
-            case P_APPLY_HOLD: {
-                holding_restore(d, hold_saved);
-                if ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, it_t1, Real(0.0), ev.status);
+            case P_DECIDE_PAYOUT_GOT: {
+                holding_restore(d, dr.hold_saved);
+                if dr.ev.status != STATUS_OK {
+                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
                     return false;
                 }
-                let crossing = (it_due & (1u << EV_PAYOUT_START)) != 0u;
-                log_payout_change(d, decide_payout(d, ev.tension_c, crossing), it_t1);
-                pc = P_APPLY_DECIDED;
+                let crossing = (dr.due & (1u << EV_PAYOUT_START)) != 0u;
+                log_payout_change(d, decide_payout(d, dr.ev.tension_c, crossing), dr.t1);
+                dr.pc = P_AFTER_EVENTS;
             }
-            case P_APPLY_DECIDED: {
+            // Sim::after_events: the "after" row and the new derivative at t1
+            case P_AFTER_EVENTS: {
                 // the "after" row
-                return request(it_t1, YB_Y, FB_FS, true, P_APPLY_AFTER);
+                return request(dr.t1, YB_Y, FB_FS, true, P_AFTER_EVENTS_GOT);
             }
-            case P_APPLY_AFTER: {
-                record_sample(d, it_t1, YB_Y, ev, false);
+            case P_AFTER_EVENTS_GOT: {
+                record_sample(d, dr.t1, YB_Y, dr.ev, false);
                 // the state changed size or mode: new derivative at t
-                return request(it_t1, YB_Y, FB_F0, true, P_APPLY_F0);
+                return request(dr.t1, YB_Y, FB_F0, true, P_AFTER_EVENTS_F0_GOT);
             }
-            case P_APPLY_F0: {
-                sset(d, SR_E0_TENSION_C, ev.tension_c);
-                return end_of_pass(d);
+            case P_AFTER_EVENTS_F0_GOT: {
+                sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
+                return next_step_size(d);
             }
             default: {
                 return false;
@@ -1122,165 +1169,6 @@ fn advance(d: u32) -> bool {
         }
     }
     return false;
-}
-
-// ---- the driver's locals between dispatches ----
-//
-// A dispatch may stop at any evaluation boundary (loop_budget); these are all the locals an
-// unfinished pass needs, saved at the end of main and restored at the start of the next.
-
-var<private> dr_r: u32;
-var<private> dr_u: u32;
-
-fn put_r(d: u32, v: Real) {
-    sset(d, SR_DRIVER + dr_r, v);
-    dr_r += 1u;
-}
-
-fn get_r(d: u32) -> Real {
-    let v = sget(d, SR_DRIVER + dr_r);
-    dr_r += 1u;
-    return v;
-}
-
-fn put_u(d: u32, v: u32) {
-    su_set(d, SU_DRIVER + dr_u, v);
-    dr_u += 1u;
-}
-
-fn get_u(d: u32) -> u32 {
-    let v = su_get(d, SU_DRIVER + dr_u);
-    dr_u += 1u;
-    return v;
-}
-
-fn put_eval(d: u32, e: Eval) {
-    put_u(d, e.status);
-    put_u(d, e.solver);
-    put_r(d, e.tension_c);
-    put_r(d, e.turning);
-    put_r(d, e.residual);
-    put_r(d, e.release_speed);
-    put_r(d, e.tip_drift);
-    put_r(d, e.tip_param);
-    put_r(d, e.max_t);
-}
-
-fn get_eval(d: u32) -> Eval {
-    var e: Eval;
-    e.status = get_u(d);
-    e.solver = get_u(d);
-    e.tension_c = get_r(d);
-    e.turning = get_r(d);
-    e.residual = get_r(d);
-    e.release_speed = get_r(d);
-    e.tip_drift = get_r(d);
-    e.tip_param = get_r(d);
-    e.max_t = get_r(d);
-    return e;
-}
-
-// the same order in both
-fn save_driver(d: u32) {
-    dr_r = 0u;
-    dr_u = 0u;
-    put_u(d, pc);
-    put_eval(d, ev);
-    put_eval(d, it_e1);
-    put_u(d, select(0u, 1u, rq_soft));
-    put_u(d, rq_fail.x);
-    put_u(d, rq_fail.y);
-    put_r(d, it_t);
-    put_r(d, it_t_stop);
-    put_r(d, it_h_try);
-    put_u(d, select(0u, 1u, it_landing));
-    put_r(d, it_t1);
-    put_r(d, it_en);
-    put_r(d, it_drift);
-    put_u(d, it_fired);
-    put_r(d, it_fired_t0);
-    put_r(d, it_fired_t1);
-    put_r(d, it_fired_t2);
-    put_r(d, it_fired_t3);
-    put_r(d, it_fired_t4);
-    put_u(d, it_kind);
-    put_u(d, select(0u, 1u, it_at_breakpoint));
-    put_u(d, it_time_events);
-    put_u(d, it_due);
-    put_r(d, m_h);
-    put_u(d, m_out);
-    put_u(d, m_ret);
-    put_u(d, m_stage);
-    put_r(d, m_result.en);
-    put_r(d, m_result.drift);
-    put_r(d, m_cap);
-    put_u(d, select(0u, 1u, m_failed));
-    put_r(d, l_ta);
-    put_r(d, l_ga);
-    put_r(d, l_tb);
-    put_r(d, l_gb);
-    put_r(d, l_tc);
-    put_u(d, bitcast<u32>(l_side));
-    put_u(d, l_iter);
-    put_r(d, s_ta);
-    put_r(d, s_tb);
-    put_u(d, s_yb);
-    put_u(d, s_ret);
-    put_r(d, s_ts);
-    put_u(d, s_b);
-    put_u(d, hold_saved.x);
-    put_u(d, hold_saved.y);
-}
-
-fn restore_driver(d: u32) {
-    dr_r = 0u;
-    dr_u = 0u;
-    pc = get_u(d);
-    ev = get_eval(d);
-    it_e1 = get_eval(d);
-    rq_soft = get_u(d) != 0u;
-    rq_fail.x = get_u(d);
-    rq_fail.y = get_u(d);
-    it_t = get_r(d);
-    it_t_stop = get_r(d);
-    it_h_try = get_r(d);
-    it_landing = get_u(d) != 0u;
-    it_t1 = get_r(d);
-    it_en = get_r(d);
-    it_drift = get_r(d);
-    it_fired = get_u(d);
-    it_fired_t0 = get_r(d);
-    it_fired_t1 = get_r(d);
-    it_fired_t2 = get_r(d);
-    it_fired_t3 = get_r(d);
-    it_fired_t4 = get_r(d);
-    it_kind = get_u(d);
-    it_at_breakpoint = get_u(d) != 0u;
-    it_time_events = get_u(d);
-    it_due = get_u(d);
-    m_h = get_r(d);
-    m_out = get_u(d);
-    m_ret = get_u(d);
-    m_stage = get_u(d);
-    m_result.en = get_r(d);
-    m_result.drift = get_r(d);
-    m_cap = get_r(d);
-    m_failed = get_u(d) != 0u;
-    l_ta = get_r(d);
-    l_ga = get_r(d);
-    l_tb = get_r(d);
-    l_gb = get_r(d);
-    l_tc = get_r(d);
-    l_side = bitcast<i32>(get_u(d));
-    l_iter = get_u(d);
-    s_ta = get_r(d);
-    s_tb = get_r(d);
-    s_yb = get_u(d);
-    s_ret = get_u(d);
-    s_ts = get_r(d);
-    s_b = get_u(d);
-    hold_saved.x = get_u(d);
-    hold_saved.y = get_u(d);
 }
 
 // 64 on a GPU, 1 on a CPU adapter (src/backend/gpu/simulate.rs GPU_WORKGROUP)
@@ -1298,11 +1186,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if status == ST_OK || status == ST_FAILED {
         return;
     }
-    pc = P_TOP;
+    dr.pc = P_TRIAL_STEP;
     if su_get(d, SU_RESUME) != 0u {
-        restore_driver(d);
+        dr = driver[d];
     } else if status == ST_NEW {
-        pc = P_INIT;
+        dr.pc = P_START;
     }
     // Passes (step attempts) are bounded by steps_per_dispatch; the estimated loop iterations
     // by loop_budget. `clean`: the loop ended by one of its own breaks, not by the
@@ -1311,7 +1199,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var spent = 0u;
     var clean = false;
     loop {
-        if pc == P_TOP && (passes >= consts.steps_per_dispatch || !(sget(d, SR_T) < consts.t_end)) {
+        if dr.pc == P_TRIAL_STEP && (passes >= consts.steps_per_dispatch || !(sget(d, SR_T) < consts.t_end)) {
             clean = true;
             break;
         }
@@ -1333,13 +1221,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     if !clean {
-        sim_fail(FAIL_LOOP_LIMIT, sget(d, SR_T), Real(0.0), pc);
+        sim_fail(FAIL_LOOP_LIMIT, sget(d, SR_T), Real(0.0), dr.pc);
     }
     su_set(d, SU_RESUME, 0u);
     if sim_failed() {
         su_set(d, SU_STATUS, ST_FAILED);
-    } else if pc != P_TOP {
-        save_driver(d);
+    } else if dr.pc != P_TRIAL_STEP {
+        driver[d] = dr;
         su_set(d, SU_RESUME, 1u);
     } else if !(sget(d, SR_T) < consts.t_end) {
         su_set(d, SU_STATUS, ST_OK);

@@ -11,24 +11,33 @@ use crate::scenario::SolverChoice;
 use crate::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::{track_frame, Vec3};
 
-/// The state events, in the order they are applied when several fall on one instant
-/// (a split before the arrest that coincides with it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+/// Every kind of event a run records, the same on both backends: the discriminant is the
+/// kernel's code (shaders/events.wgsl `EV_*` for the state events, `REC_*` for the others,
+/// checked by tests/gpu_driver_layout.rs); the name (events.csv `kind`) is given at the
+/// output boundary only, by [`EventKind::name`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum EventKind {
-    ReleaseP,
-    SplitC,
-    ContainerEmpty,
-    PayoutStop,
-    PayoutStart,
+    ReleaseP = 0,
+    SplitC = 1,
+    ContainerEmpty = 2,
+    PayoutStop = 3,
+    PayoutStart = 4,
+    /// The payout decision stopped the payout (L̇ reached 0 and holding needs ≤ T̄).
+    PayoutFreeze = 5,
+    DisconnectC = 6,
+    DisconnectP = 7,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 5] = [
+    pub const ALL: [EventKind; 8] = [
         EventKind::ReleaseP,
         EventKind::SplitC,
         EventKind::ContainerEmpty,
         EventKind::PayoutStop,
         EventKind::PayoutStart,
+        EventKind::PayoutFreeze,
+        EventKind::DisconnectC,
+        EventKind::DisconnectP,
     ];
 
     pub fn name(self) -> &'static str {
@@ -38,7 +47,63 @@ impl EventKind {
             EventKind::ContainerEmpty => "container_empty",
             EventKind::PayoutStop => "payout_stop",
             EventKind::PayoutStart => "payout_start",
+            EventKind::PayoutFreeze => "payout_freeze",
+            EventKind::DisconnectC => "disconnect_c",
+            EventKind::DisconnectP => "disconnect_p",
         }
+    }
+
+    /// The kernel's code of the kind.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The kind of a kernel code (None: no such kind).
+    pub fn from_code(code: u32) -> Option<EventKind> {
+        EventKind::ALL.get(code as usize).copied()
+    }
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The state events: located by root finding on their event functions g, in the order they
+/// are applied when several fall on one instant (a split before the arrest that coincides
+/// with it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum StateEvent {
+    ReleaseP,
+    SplitC,
+    ContainerEmpty,
+    PayoutStop,
+    PayoutStart,
+}
+
+impl StateEvent {
+    pub const ALL: [StateEvent; 5] = [
+        StateEvent::ReleaseP,
+        StateEvent::SplitC,
+        StateEvent::ContainerEmpty,
+        StateEvent::PayoutStop,
+        StateEvent::PayoutStart,
+    ];
+
+    /// The kind it is recorded as.
+    pub fn kind(self) -> EventKind {
+        match self {
+            StateEvent::ReleaseP => EventKind::ReleaseP,
+            StateEvent::SplitC => EventKind::SplitC,
+            StateEvent::ContainerEmpty => EventKind::ContainerEmpty,
+            StateEvent::PayoutStop => EventKind::PayoutStop,
+            StateEvent::PayoutStart => EventKind::PayoutStart,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        self.kind().name()
     }
 }
 
@@ -54,13 +119,13 @@ pub fn tip_position(model: &Model, state: &State, t: f64, y: &[f64]) -> Vec3 {
 }
 
 /// Whether the event can happen in the current mode.
-pub fn is_active(model: &Model, state: &State, kind: EventKind) -> bool {
+pub fn is_active(model: &Model, state: &State, kind: StateEvent) -> bool {
     match kind {
-        EventKind::ReleaseP => model.tip == TipMode::Track && state.p_connected,
-        EventKind::SplitC | EventKind::ContainerEmpty | EventKind::PayoutStop => {
+        StateEvent::ReleaseP => model.tip == TipMode::Track && state.p_connected,
+        StateEvent::SplitC | StateEvent::ContainerEmpty | StateEvent::PayoutStop => {
             state.c_mode == CMode::Paying
         }
-        EventKind::PayoutStart => {
+        StateEvent::PayoutStart => {
             state.c_mode == CMode::Holding && state.payout_c() < model.container
         }
     }
@@ -70,25 +135,25 @@ pub fn is_active(model: &Model, state: &State, kind: EventKind) -> bool {
 pub fn event_function(
     model: &Model,
     state: &State,
-    kind: EventKind,
+    kind: StateEvent,
     t: f64,
     y: &[f64],
     eval: &Evaluation,
 ) -> f64 {
     match kind {
         // chord criterion |P̄ − P_N2| = L_next (§B)
-        EventKind::ReleaseP => {
+        StateEvent::ReleaseP => {
             let (s, _) = model.release_param(t);
             let release = model.track.eval(s).pos;
             (release - tip_position(model, state, t, y)).norm()
                 - model.scheduled_length(state.released_p)
         }
-        EventKind::SplitC => y[0] - (state.links[0].length + model.split_length),
-        EventKind::ContainerEmpty => {
+        StateEvent::SplitC => y[0] - (state.links[0].length + model.split_length),
+        StateEvent::ContainerEmpty => {
             state.payout_committed + y[0] - state.links[0].length - model.container
         }
-        EventKind::PayoutStop => -y[1],
-        EventKind::PayoutStart => eval.tension_c - model.tension_limit,
+        StateEvent::PayoutStop => -y[1],
+        StateEvent::PayoutStart => eval.tension_c - model.tension_limit,
     }
 }
 
@@ -115,8 +180,6 @@ fn new_link(state: &mut State, origin: Origin, length: f64, mass: f64) -> Link {
         length,
         mass,
         drag_length: length,
-        peak_tension: 0.0,
-        peak_tension_s: state.t,
     }
 }
 

@@ -4,6 +4,7 @@
 
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
+use crate::events::EventKind;
 use crate::model::{Model, TipMode};
 use crate::output::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
 use crate::state::{CMode, Origin, State};
@@ -16,6 +17,9 @@ pub struct Recorder {
     next_sample: usize,
     /// The container has emptied: peaks from now on count as after the emptying.
     emptied: bool,
+    /// Per link id: its peak tension so far and when (NaN: no positive tension seen, the
+    /// peak is 0 at the link's release).
+    peaks: Vec<(f64, f64)>,
     pub run: Run,
 }
 
@@ -72,6 +76,7 @@ impl Recorder {
             samples,
             next_sample: 0,
             emptied: false,
+            peaks: Vec::new(),
             run,
         }
     }
@@ -100,7 +105,7 @@ impl Recorder {
     pub fn observe(
         &mut self,
         model: &Model,
-        state: &mut State,
+        state: &State,
         t: f64,
         eval: &Evaluation,
         ws: &Workspace,
@@ -123,10 +128,12 @@ impl Recorder {
             } else {
                 s.max_tension_before_empty_n = s.max_tension_before_empty_n.max(tk);
             }
-            let link = &mut state.links[k];
-            if tk > link.peak_tension {
-                link.peak_tension = tk;
-                link.peak_tension_s = t;
+            let id = state.links[k].id;
+            if self.peaks.len() <= id {
+                self.peaks.resize(id + 1, (0.0, f64::NAN));
+            }
+            if tk > self.peaks[id].0 {
+                self.peaks[id] = (tk, t);
             }
         }
         // Clearances: the cable more than `clearance_near_field_m` of arc length away from
@@ -175,7 +182,7 @@ impl Recorder {
     pub fn sample(
         &mut self,
         model: &Model,
-        state: &mut State,
+        state: &State,
         t: f64,
         y: &[f64],
         eval: &Evaluation,
@@ -239,8 +246,8 @@ impl Recorder {
         }
     }
 
-    pub fn event(&mut self, t: f64, kind: &str, state: &State, tension_c: f64) {
-        if kind == "container_empty" {
+    pub fn event(&mut self, t: f64, kind: EventKind, state: &State, tension_c: f64) {
+        if kind == EventKind::ContainerEmpty {
             // the emptying's own rows: "before:" counted before, "after:" from here on
             self.emptied = true;
             self.run.summary.container_emptied = true;
@@ -248,7 +255,7 @@ impl Recorder {
         self.run.summary.events += 1;
         self.run.events.push(EventRecord {
             t_s: t,
-            kind: kind.to_string(),
+            kind: kind.name().to_string(),
             n_links: state.n_links() as u32,
             tension_c_n: tension_c,
         });
@@ -258,6 +265,7 @@ impl Recorder {
     pub fn finish_links(&mut self, state: &State) {
         let mut out = Vec::with_capacity(state.n_links());
         for (k, l) in state.links.iter().enumerate() {
+            let (peak, peak_s) = self.peaks.get(l.id).copied().unwrap_or((0.0, f64::NAN));
             out.push(LinkRecord {
                 link_id: l.id as u64,
                 origin: l.origin,
@@ -267,8 +275,12 @@ impl Recorder {
                 } else {
                     l.length
                 },
-                peak_tension_n: l.peak_tension,
-                peak_tension_s: l.peak_tension_s,
+                peak_tension_n: peak,
+                peak_tension_s: if peak_s.is_nan() {
+                    l.released_s
+                } else {
+                    peak_s
+                },
             });
         }
         out.sort_by_key(|r| r.link_id);

@@ -6,11 +6,11 @@ use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
 use crate::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, event_function, is_active,
-    release_p, split_c, EventError, EventKind, PayoutChange,
+    release_p, split_c, EventError, EventKind, PayoutChange, StateEvent,
 };
 use crate::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
 use crate::model::{Model, TipMode};
-use crate::output::Run;
+use crate::output::{Run, Status};
 use crate::recorder::Recorder;
 use crate::scenario::{Scenario, ScenarioError, SolverChoice};
 use crate::state::{CMode, Origin, State};
@@ -33,7 +33,7 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<Run, Sc
 }
 
 /// Simulates one deployment. Never panics on numerical failure: the summary then has status
-/// "failed" and a reason, with everything recorded up to the failure.
+/// [`Status::Failed`] and a reason, with everything recorded up to the failure.
 pub fn simulate(model: &Model, options: &RunOptions) -> Run {
     let started = std::time::Instant::now();
     let mut sim = Sim::new(model, options);
@@ -141,7 +141,7 @@ struct Pass {
     /// Evaluation at (t1, y1).
     e1: Evaluation,
     /// The located state events: (kind, time).
-    fired: Vec<(EventKind, f64)>,
+    fired: Vec<(StateEvent, f64)>,
     /// The step ends on a breakpoint (so scheduled disconnections are due).
     at_breakpoint: bool,
     y: Vec<f64>,
@@ -281,16 +281,8 @@ impl<'m> Sim<'m> {
                     break;
                 }
             };
-            self.rec.sample(
-                self.model,
-                &mut self.state,
-                ts,
-                &y,
-                &e,
-                &self.ws,
-                "",
-                snapshot,
-            );
+            self.rec
+                .sample(self.model, &self.state, ts, &y, &e, &self.ws, "", snapshot);
         }
         (self.scratch_y, self.scratch_dy) = (y, dy);
         result?;
@@ -310,16 +302,8 @@ impl<'m> Sim<'m> {
         dy.resize(y.len(), 0.0);
         let e = self.eval(t, &y, &mut dy);
         if let Ok(e) = &e {
-            self.rec.sample(
-                self.model,
-                &mut self.state,
-                t,
-                &y,
-                e,
-                &self.ws,
-                label,
-                false,
-            );
+            self.rec
+                .sample(self.model, &self.state, t, &y, e, &self.ws, label, false);
         }
         (self.scratch_y, self.scratch_dy) = (y, dy);
         e
@@ -330,7 +314,7 @@ impl<'m> Sim<'m> {
     /// final bracket (the event has happened there).
     fn locate(
         &mut self,
-        kind: EventKind,
+        kind: StateEvent,
         t0: f64,
         y0: &[f64],
         t1: f64,
@@ -352,7 +336,7 @@ impl<'m> Sim<'m> {
                 tc = 0.5 * (ta + tb);
             }
             self.step(t0, y0, tc - t0, &mut yc, &mut err)?;
-            let ec = if kind == EventKind::PayoutStart {
+            let ec = if kind == StateEvent::PayoutStart {
                 self.eval(tc, &yc, &mut dy)?
             } else {
                 Evaluation::default()
@@ -422,11 +406,13 @@ impl<'m> Sim<'m> {
         // disconnections scheduled at t = 0 happen before anything moves
         if model.disconnect_c == Some(0.0) {
             disconnect_c(model, &mut self.state);
-            self.rec.event(0.0, "disconnect_c", &self.state, 0.0);
+            self.rec
+                .event(0.0, EventKind::DisconnectC, &self.state, 0.0);
         }
         if model.disconnect_p == Some(0.0) {
             disconnect_p(&mut self.state);
-            self.rec.event(0.0, "disconnect_p", &self.state, 0.0);
+            self.rec
+                .event(0.0, EventKind::DisconnectP, &self.state, 0.0);
         }
         // payout decision at t = 0
         if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws, false)
@@ -439,8 +425,12 @@ impl<'m> Sim<'m> {
             })?
         {
             self.payout_start = Some(0.0);
-            self.rec
-                .event(0.0, "payout_start", &self.state, model.tension_limit);
+            self.rec.event(
+                0.0,
+                EventKind::PayoutStart,
+                &self.state,
+                model.tension_limit,
+            );
         }
         let mut f0 = vec![0.0; self.state.y.len()];
         let y = self.state.y.clone();
@@ -540,7 +530,7 @@ impl<'m> Sim<'m> {
     fn scan_events(&mut self, pass: &mut Pass) -> Result<(), Failure> {
         let model = self.model;
         pass.fired.clear();
-        for kind in EventKind::ALL {
+        for kind in StateEvent::ALL {
             if !is_active(model, &self.state, kind) {
                 continue;
             }
@@ -664,20 +654,21 @@ impl<'m> Sim<'m> {
         let model = self.model;
         let t = self.state.t;
         let tol = model.sim.event_time_tol_s;
-        let mut due: Vec<EventKind> = pass
+        let mut due: Vec<StateEvent> = pass
             .fired
             .iter()
             .filter(|f| f.1 <= t + tol)
             .map(|f| f.0)
             .collect();
         due.sort();
-        let mut time_events: Vec<&str> = vec![];
+        // the disconnections scheduled at this breakpoint
+        let mut time_events: Vec<EventKind> = vec![];
         if pass.at_breakpoint {
             if model.disconnect_c == Some(t) && self.state.c_mode != CMode::Disconnected {
-                time_events.push("disconnect_c");
+                time_events.push(EventKind::DisconnectC);
             }
             if model.disconnect_p == Some(t) && self.state.p_connected {
-                time_events.push("disconnect_p");
+                time_events.push(EventKind::DisconnectP);
             }
         }
         // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
@@ -691,7 +682,7 @@ impl<'m> Sim<'m> {
         let names: Vec<&str> = due
             .iter()
             .map(|k| k.name())
-            .chain(time_events.iter().copied())
+            .chain(time_events.iter().map(|k| k.name()))
             .collect();
         let label = if names.is_empty() {
             "payout_check".to_string()
@@ -711,28 +702,29 @@ impl<'m> Sim<'m> {
                 format!("singular configuration at t = {t:.9} s: {s}"),
             ),
         };
-        for name in &time_events {
-            match *name {
-                "disconnect_c" => disconnect_c(model, &mut self.state),
-                _ => disconnect_p(&mut self.state),
+        for &kind in &time_events {
+            if kind == EventKind::DisconnectC {
+                disconnect_c(model, &mut self.state);
+            } else {
+                disconnect_p(&mut self.state);
             }
-            self.rec.event(t, name, &self.state, self.e0.tension_c);
+            self.rec.event(t, kind, &self.state, self.e0.tension_c);
         }
         let mut split_done = false;
         for &kind in &due {
             // only what is applied is recorded (a release due at the instant of disconnection
             // from P, say, is not)
             let applied = match kind {
-                EventKind::ReleaseP if is_active(model, &self.state, kind) => {
+                StateEvent::ReleaseP if is_active(model, &self.state, kind) => {
                     release_p(model, &mut self.state, &mut self.ws).map_err(fail)?;
                     true
                 }
-                EventKind::SplitC if self.state.c_mode == CMode::Paying => {
+                StateEvent::SplitC if self.state.c_mode == CMode::Paying => {
                     split_c(model, &mut self.state).map_err(fail)?;
                     split_done = true;
                     true
                 }
-                EventKind::ContainerEmpty if self.state.c_mode == CMode::Paying => {
+                StateEvent::ContainerEmpty if self.state.c_mode == CMode::Paying => {
                     // exhaustion coinciding with a split: split first, then arrest, even when
                     // the two roots fall apart (each located split overshoots by ≤ L̇·tol, which
                     // the payout counts: ~1e−9 m per split), up to a micrometre of cable
@@ -741,7 +733,7 @@ impl<'m> Sim<'m> {
                     if !split_done && due_split {
                         split_c(model, &mut self.state).map_err(fail)?;
                         self.rec
-                            .event(t, EventKind::SplitC.name(), &self.state, self.e0.tension_c);
+                            .event(t, EventKind::SplitC, &self.state, self.e0.tension_c);
                     }
                     let a = container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
                     self.container_empty_at = Some(t);
@@ -754,10 +746,10 @@ impl<'m> Sim<'m> {
             };
             if applied {
                 self.rec
-                    .event(t, kind.name(), &self.state, self.e0.tension_c);
+                    .event(t, kind.kind(), &self.state, self.e0.tension_c);
             }
         }
-        self.decide_payout(due.contains(&EventKind::PayoutStart))?;
+        self.decide_payout(due.contains(&StateEvent::PayoutStart))?;
         self.after_events(&label)
     }
 
@@ -788,11 +780,11 @@ impl<'m> Sim<'m> {
             PayoutChange::Started => {
                 self.payout_start.get_or_insert(t);
                 self.rec
-                    .event(t, "payout_start", &self.state, model.tension_limit);
+                    .event(t, EventKind::PayoutStart, &self.state, model.tension_limit);
             }
             PayoutChange::Stopped => {
                 self.rec
-                    .event(t, "payout_freeze", &self.state, self.e0.tension_c)
+                    .event(t, EventKind::PayoutFreeze, &self.state, self.e0.tension_c)
             }
             PayoutChange::None => {}
         }
@@ -807,10 +799,10 @@ impl<'m> Sim<'m> {
         let s = &mut run.summary;
         match outcome {
             Ok(()) => {
-                s.status = "ok".into();
+                s.status = Status::Ok;
             }
             Err(f) => {
-                s.status = "failed".into();
+                s.status = Status::Failed;
                 s.fail_kind = f.kind.name().into();
                 s.fail_t_s = f.t_s;
                 s.reason = f.message;

@@ -1,5 +1,6 @@
 //! One deployment's mutable data (the *data* half of the model/data split): the integrated
-//! vector y, the per-link discrete data and the mode flags. Links are ordered from Ĉ (index 0,
+//! vector y, the per-link discrete data and the mode flags. What is observed of it (the
+//! per-link peak tensions) is the recorder's. Links are ordered from Ĉ (index 0,
 //! the paper's N1) to the tip (the last, N2).
 //!
 //! Layout of y: y[0] = L (length of link 0), y[1] = L̇, then per link n six reals
@@ -34,8 +35,6 @@ pub struct Link {
     pub mass: f64,
     /// Length used by the drag law at P_n (frozen with the mass after disconnection from C).
     pub drag_length: f64,
-    pub peak_tension: f64,
-    pub peak_tension_s: f64,
 }
 
 /// Platform C's container mode (§C).
@@ -125,8 +124,6 @@ impl State {
                 length: len,
                 mass: model.rho * len,
                 drag_length: len,
-                peak_tension: 0.0,
-                peak_tension_s: 0.0,
             });
         }
         y[0] = links[0].length;

@@ -3,7 +3,7 @@
 //! keys at top level, and the PNGs are real images.
 
 use cablesweep::output::{
-    plots, tables, write_run_outputs, EventRecord, LinkRecord, Run, SnapshotRow, Summary,
+    plots, tables, write_run_outputs, EventRecord, LinkRecord, Run, SnapshotRow, Status, Summary,
     TimeseriesRow, RUN_FILES,
 };
 use cablesweep::state::Origin;
@@ -61,7 +61,7 @@ fn synthetic_run(model: &Model, t_end: f64, t_bar: f64) -> Run {
     }
     Run {
         summary: Summary {
-            status: "ok".into(),
+            status: Status::Ok,
             t_end_s: t_end,
             payout_start_s: Some(0.9),
             container_empty_s: Some(t_empty).filter(|&t| t < t_end),

@@ -103,8 +103,6 @@ fn one_link(m: &mut Model, len_m: f64) -> (Vec<f64>, f64) {
             length: len_m,
             mass: m.rho * len_m,
             drag_length: drag_len_m,
-            peak_tension: 0.0,
-            peak_tension_s: 0.0,
         }],
         c_mode: CMode::Holding,
         p_connected: false,

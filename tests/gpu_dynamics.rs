@@ -83,8 +83,6 @@ fn chain_state(
             length: len,
             mass: model.rho * len,
             drag_length: len * rng.gen_range(0.8..1.0),
-            peak_tension: 0.0,
-            peak_tension_s: 0.0,
         });
     }
     y[0] = links[0].length;

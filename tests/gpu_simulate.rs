@@ -10,8 +10,9 @@
 
 use cablesweep::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
 use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision, REQUIRE_GPU_ENV};
+use cablesweep::events::EventKind;
 use cablesweep::model::Model;
-use cablesweep::output::Run;
+use cablesweep::output::{Run, Status};
 use cablesweep::scenario::Scenario;
 use cablesweep::simulate::{simulate, RunOptions};
 
@@ -58,10 +59,21 @@ fn model(v: Variant) -> Model {
 }
 
 fn gpu(ctx: &GpuContext, models: &[Model], steps_per_dispatch: u32) -> Vec<GpuRun> {
+    gpu_budget(ctx, models, steps_per_dispatch, None)
+}
+
+/// As `gpu`, with a loop budget per dispatch (`GpuSimOptions::loop_budget`).
+fn gpu_budget(
+    ctx: &GpuContext,
+    models: &[Model],
+    steps_per_dispatch: u32,
+    loop_budget: Option<u32>,
+) -> Vec<GpuRun> {
     let refs: Vec<&Model> = models.iter().collect();
     let opts = GpuSimOptions {
         precision: Precision::F64,
         steps_per_dispatch,
+        loop_budget,
         ..Default::default()
     };
     simulate_batch(ctx, &refs, &opts).expect("simulate_batch")
@@ -80,7 +92,8 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         cs.reason, gs.reason
     );
     let cpu_events: Vec<&str> = c.events.iter().map(|e| e.kind.as_str()).collect();
-    let gpu_events: Vec<&str> = g.events.iter().map(|e| e.kind).collect();
+    // the CPU's events.csv names against the GPU's typed kinds, named at the output boundary
+    let gpu_events: Vec<&str> = g.events.iter().map(|e| e.kind.name()).collect();
     assert_eq!(cpu_events, gpu_events, "{label}: event sequence");
     assert_eq!(cs.events, gs.events, "{label}: events");
     assert_eq!(cs.links_c, gs.links_c, "{label}: links_c");
@@ -473,7 +486,7 @@ fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
             gs.steps,
             c.steps
         );
-        assert_eq!(gs.status, "ok", "{label}: {}", gs.reason);
+        assert_eq!(gs.status, Status::Ok, "{label}: {}", gs.reason);
         for (name, a, b) in [
             ("payout_start_s", c.payout_start_s, gs.payout_start_s),
             (
@@ -510,7 +523,7 @@ fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
 /// 6e7dc2d, one invocation per workgroup on CPU adapters against llvmpipe's SIMD divergence,
 /// the likely cause (not re-measured at ea436f2). Now equal: 331/141/331 evaluations with 7
 /// and with 1000 steps per dispatch.)
-fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, &'static str)>) {
+fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, EventKind)>) {
     let mut s = r.summary.clone();
     s.wall_s = 0.0;
     // NaN (not applicable) compares unequal to itself
@@ -546,7 +559,7 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
     ];
     let together = gpu(ctx, &models, 1000);
     let failed = &together[1].summary;
-    assert_eq!(failed.status, "failed");
+    assert_eq!(failed.status, Status::Failed);
     assert!(
         failed.reason.starts_with("link capacity exceeded at t = ")
             && failed.reason.ends_with("(simulation.max_links = 1)"),
@@ -554,7 +567,7 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
         failed.reason
     );
     let cpu_failed = cpu(&models[1]).summary;
-    assert_eq!(cpu_failed.status, "failed");
+    assert_eq!(cpu_failed.status, Status::Failed);
     eprintln!("cpu: {} / gpu: {}", cpu_failed.reason, failed.reason);
     assert_eq!(cpu_failed.links_p, failed.links_p);
     assert!((cpu_failed.t_end_s - failed.t_end_s).abs() <= 100.0 * models[1].sim.event_time_tol_s);
@@ -568,7 +581,7 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
         "{ft_c} / {ft_g}"
     );
     for i in [0, 2] {
-        assert_eq!(together[i].summary.status, "ok");
+        assert_eq!(together[i].summary.status, Status::Ok);
         let alone = gpu(ctx, &models[i..i + 1], 1000);
         assert_eq!(
             key(&alone[0]),
@@ -586,6 +599,48 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
                 "deployment {i}, {chunk} steps per dispatch"
             );
         }
+    }
+}
+
+/// Every evaluation in a dispatch of its own (a loop budget below one evaluation's cost): the
+/// driver's state (`DriverState`) then crosses a dispatch boundary at every phase that takes
+/// an evaluation's result — the trial step's stages and end, the event location, the samples,
+/// the rows around events and the payout probes — and the result is exactly the unbroken
+/// run's (summary with its counters, events: exact, as the same arithmetic runs in the same
+/// order).
+#[test]
+fn a_dispatch_per_evaluation_changes_nothing() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let short = Variant { t_end: 0.1, ..BASE };
+    // a holding deployment that starts paying out (payout probes, payout_start), and one
+    // that disconnects from P at a breakpoint (time events)
+    let models = vec![
+        model(Variant {
+            tension_limit: 4.0,
+            ..short
+        }),
+        model(Variant {
+            disconnect_p: Some(0.05),
+            ..short
+        }),
+    ];
+    let whole = gpu(ctx, &models, 1000);
+    let broken = gpu_budget(ctx, &models, 1000, Some(1));
+    for i in 0..models.len() {
+        let s = &broken[i].summary;
+        assert_eq!(s.status, Status::Ok, "deployment {i}: {}", s.reason);
+        // every counted evaluation ended a dispatch (the uncounted probes too)
+        assert!(
+            broken[i].dispatches as u64 >= s.rhs_evals,
+            "deployment {i}: {} dispatches for {} evaluations",
+            broken[i].dispatches,
+            s.rhs_evals
+        );
+        assert_eq!(key(&broken[i]), key(&whole[i]), "deployment {i}");
     }
 }
 

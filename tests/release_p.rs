@@ -6,6 +6,7 @@
 use cablesweep::dynamics::rhs::kinematics;
 use cablesweep::dynamics::Workspace;
 use cablesweep::events::release_p;
+use cablesweep::output::Status;
 use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
 use cablesweep::state::{Origin, State};
 use cablesweep::trajectory::{track_frame, TrackCurve, Vec3};
@@ -142,7 +143,7 @@ fn paper_run(t_end: f64, snapshots: Vec<f64>) -> (Model, cablesweep::Run) {
             ..Default::default()
         },
     );
-    assert_eq!(run.summary.status, "ok", "{}", run.summary.reason);
+    assert_eq!(run.summary.status, Status::Ok, "{}", run.summary.reason);
     (model, run)
 }
 

@@ -10,7 +10,7 @@
 //!   a brute-force scan of `platform_c.container_m`.
 
 mod sweep_common;
-use cablesweep::output::Summary;
+use cablesweep::output::{Status, Summary};
 use cablesweep::sweep::design::{
     run_design, search_min_container, DesignMetric, DesignOptions, SearchParams, LIMIT_RTOL,
 };
@@ -71,7 +71,7 @@ impl Backend for HumpBackend {
                 let peak = hump_peak(s);
                 DeploymentResult {
                     summary: Summary {
-                        status: "ok".into(),
+                        status: Status::Ok,
                         payout_c_m: s.platform_c.container_m.min(p),
                         container_emptied: s.platform_c.container_m < p,
                         max_tension_c_n: peak,
@@ -349,9 +349,11 @@ fn engine_metric(s: &Scenario, container_m: f64, metric: DesignMetric) -> f64 {
     };
     let run = cablesweep::run_scenario(&t, &options).expect("a valid scenario");
     assert_eq!(
-        run.summary.status, "ok",
+        run.summary.status,
+        Status::Ok,
         "{} m: {}",
-        container_m, run.summary.reason
+        container_m,
+        run.summary.reason
     );
     metric.value(&run.summary)
 }
@@ -485,7 +487,7 @@ impl<F: Fn(f64) -> f64 + Sync> Backend for CurveBackend<F> {
                 let peak = (self.peak)(c);
                 DeploymentResult {
                     summary: Summary {
-                        status: "ok".into(),
+                        status: Status::Ok,
                         payout_c_m: c.min(self.payout_m),
                         container_emptied: c < self.payout_m,
                         max_tension_c_n: peak,

@@ -5,7 +5,7 @@
 //! resumed sweep's links file is byte-identical.
 
 mod sweep_common;
-use cablesweep::output::{LinkRecord, Summary};
+use cablesweep::output::{LinkRecord, Status, Summary};
 use cablesweep::state::Origin;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, SweepOptions};
 use cablesweep::Scenario;
@@ -39,7 +39,7 @@ fn arrest_run(s: &Scenario) -> DeploymentResult {
     };
     DeploymentResult {
         summary: Summary {
-            status: "ok".into(),
+            status: Status::Ok,
             t_end_s: s.simulation.t_end_s,
             container_empty_s: emptied.then_some(0.5),
             container_emptied: emptied,

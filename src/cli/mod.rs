@@ -404,7 +404,7 @@ pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
     };
     write_run_outputs_by(&args.out, &model, &run, &engine)
         .map_err(|e| CliError::io(e.to_string()))?;
-    let code = if run.summary.status == "ok" {
+    let code = if run.summary.status.is_ok() {
         ExitCode::Ok
     } else {
         ExitCode::RunFailed
@@ -461,7 +461,7 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
             print!("{}", human_summary(model, &run.summary, &dir));
             println!();
         }
-        if run.summary.status != "ok" {
+        if !run.summary.status.is_ok() {
             eprintln!("error: run {stem} failed: {}", run.summary.reason);
             code = ExitCode::RunFailed;
         }

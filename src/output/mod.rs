@@ -6,7 +6,7 @@ pub mod records;
 pub mod tables;
 
 pub use json::Engine;
-pub use records::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
+pub use records::{EventRecord, LinkRecord, Run, SnapshotRow, Status, Summary, TimeseriesRow};
 
 use crate::model::Model;
 use std::path::{Path, PathBuf};

@@ -4,11 +4,48 @@
 use crate::state::Origin;
 use serde::Serialize;
 
+/// How a run ended (`summary.json` `status`: "ok" / "failed", the name given only here).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// It ran to t_end.
+    Ok,
+    /// A numerical failure or health check ended it (`Summary::reason`, `fail_kind`); also a
+    /// summary not yet finished, which is no success.
+    #[default]
+    Failed,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Failed => "failed",
+        }
+    }
+
+    pub fn is_ok(self) -> bool {
+        self == Status::Ok
+    }
+}
+
+/// Against the output name ("ok" / "failed"), as summary.json and the results rows hold it.
+impl PartialEq<&str> for Status {
+    fn eq(&self, other: &&str) -> bool {
+        self.name() == *other
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// `summary.json`; also one row of a sweep's results.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Summary {
-    /// "ok" or "failed".
-    pub status: String,
+    pub status: Status,
     /// Why the run failed ("" when ok): the full message.
     pub reason: String,
     /// The failure's stable kind (`crate::failure::FailKind::name`: `link_capacity`,

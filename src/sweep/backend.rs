@@ -3,7 +3,7 @@
 //! large batches on one worker; tests use cheap fakes where the physics is irrelevant.
 
 use crate::failure::FailKind;
-use crate::output::{LinkRecord, Summary};
+use crate::output::{LinkRecord, Status, Summary};
 use crate::scenario::{Scenario, SolverChoice};
 use crate::{Model, RunOptions};
 
@@ -21,7 +21,7 @@ impl DeploymentResult {
     pub fn failed(kind: FailKind, reason: impl Into<String>) -> Self {
         DeploymentResult {
             summary: Summary {
-                status: "failed".into(),
+                status: Status::Failed,
                 fail_kind: kind.name().into(),
                 reason: reason.into(),
                 ..Summary::default()

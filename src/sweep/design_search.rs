@@ -186,7 +186,11 @@ impl Runs<'_> {
     }
 
     fn probe(&self, r: &DeploymentResult, container_m: f64) -> Probe {
-        let value_n = (r.summary.status == "ok").then(|| self.params.metric.value(&r.summary));
+        let value_n = r
+            .summary
+            .status
+            .is_ok()
+            .then(|| self.params.metric.value(&r.summary));
         Probe {
             container_m,
             value_n,
@@ -205,7 +209,7 @@ impl Runs<'_> {
         let results = run_all(self.backend, self.base, &containers);
         self.count += todo.len() as u32;
         for ((k, c), r) in todo.into_iter().zip(containers).zip(results) {
-            if r.summary.status != "ok" {
+            if !r.summary.status.is_ok() {
                 self.failures
                     .push(format!("{} m: {}", fmt_f64(c), r.summary.reason));
             }
@@ -242,7 +246,7 @@ pub fn search_min_container(
     out.unlimited_payout_c_m = u.summary.payout_c_m;
     let up = runs.probe(&u, params.unlimited_container_m);
     out.unlimited_peak_n = up.value_n;
-    if u.summary.status != "ok" {
+    if !u.summary.status.is_ok() {
         out.reason = format!("unlimited-container run: {}", u.summary.reason);
     } else if u.summary.container_emptied {
         out.reason = format!(

@@ -198,7 +198,7 @@ fn make_row(
             // A deployment that ran has at least its initial link: an ok row without link
             // records is one whose backend did not record them (the GPU kernel before it
             // fills them), its risk unknown (an empty cell), not 0.
-            let unrecorded = r.summary.status == "ok" && r.links.is_empty();
+            let unrecorded = r.summary.status.is_ok() && r.links.is_empty();
             let weibull = spec
                 .reliability
                 .as_ref()
@@ -209,7 +209,7 @@ fn make_row(
                 sample: index,
                 seed,
                 values,
-                status: r.summary.status.clone(),
+                status: r.summary.status.name().to_string(),
                 reason: r.summary.reason.clone(),
                 summary: Some(r.summary),
                 weibull_risk: weibull,

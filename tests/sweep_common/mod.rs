@@ -2,7 +2,7 @@
 //! (for the plumbing: determinism, resume, merge, design search, estimators).
 #![allow(dead_code)]
 
-use cablesweep::output::{LinkRecord, Summary};
+use cablesweep::output::{LinkRecord, Status, Summary};
 use cablesweep::state::Origin;
 use cablesweep::sweep::{Backend, DeploymentResult, SweepSpec};
 use cablesweep::Scenario;
@@ -41,7 +41,7 @@ pub fn fake_run(s: &Scenario) -> DeploymentResult {
     let failed = wind > 45.0;
     DeploymentResult {
         summary: Summary {
-            status: if failed { "failed".into() } else { "ok".into() },
+            status: if failed { Status::Failed } else { Status::Ok },
             reason: if failed {
                 "link capacity: fake, with a, comma and \"quotes\"".into()
             } else {

@@ -1,8 +1,10 @@
 //! The GPU backend: device plumbing ([`device`]), shader composition and validation
 //! ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
-//! drivers of the test kernels ([`kernels`]).
+//! drivers of the test kernels ([`kernels`]), the simulate kernel's host side ([`simulate`]) and
+//! its saved driver state ([`driver`]).
 
 pub mod device;
+pub mod driver;
 pub mod dynamics;
 pub mod kernels;
 pub mod layout;

@@ -28,19 +28,22 @@ use std::time::Instant;
 use bytemuck::{Pod, Zeroable};
 
 use super::device::{GpuContext, GpuError};
+use super::driver::driver_state_bytes;
 use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, GpuReal};
 use super::shader::{Precision, Stage, SIMULATE_KERNEL};
+use crate::events::EventKind;
 use crate::model::Model;
-use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
+use crate::output::{EventRecord, LinkRecord, Run, Status, Summary, TimeseriesRow};
 use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 
 /// Banks of the y store and of the dy store (integrate.wgsl).
 pub const N_YBANKS: usize = 4;
 pub const N_FBANKS: usize = 5;
-/// Driver state slots (simulate.wgsl `N_SREAL`, `N_SUINT`).
-pub const N_SREAL: usize = 60;
-pub const N_SUINT: usize = 40;
+/// Summary and counter slots (simulate.wgsl `N_SREAL`, `N_SUINT`); the driver's state of an
+/// unfinished pass is a `DriverState` ([`super::driver`]) in a buffer of its own.
+pub const N_SREAL: usize = 23;
+pub const N_SUINT: usize = 15;
 /// Per-link record slots (simulate.wgsl `N_LR`), event log and series fields.
 pub const N_LR: usize = 6;
 pub const EVENT_FIELDS: usize = 4;
@@ -97,8 +100,8 @@ const SR_MAX_TURNING: usize = 15;
 const SR_MAX_RESIDUAL: usize = 16;
 const SR_FAIL_T: usize = 17;
 const SR_FAIL_X: usize = 18;
-const SR_MAX_TENSION_BEFORE_EMPTY: usize = 56;
-const SR_MAX_TENSION_AFTER_EMPTY: usize = 57;
+const SR_MAX_TENSION_BEFORE_EMPTY: usize = 19;
+const SR_MAX_TENSION_AFTER_EMPTY: usize = 20;
 const SU_STATUS: usize = 0;
 const SU_REASON: usize = 1;
 const SU_STEPS: usize = 2;
@@ -114,18 +117,6 @@ const SU_FAIL_DETAIL: usize = 12;
 const SU_NEXT_ID: usize = 13;
 const ST_OK: u32 = 2;
 const ST_FAILED: u32 = 3;
-
-/// Names of the recorded event kinds (events.wgsl `EV_*`, `REC_*`), as the CPU records them.
-pub const EVENT_NAMES: [&str; 8] = [
-    "release_p",
-    "split_c",
-    "container_empty",
-    "payout_stop",
-    "payout_start",
-    "payout_freeze",
-    "disconnect_c",
-    "disconnect_p",
-];
 
 /// `dynamics.wgsl` as the simulate kernel needs it: its group-1 bindings read_write (the
 /// driver updates the discrete state, the link data and y between evaluations), its y and dy
@@ -292,6 +283,10 @@ pub struct GpuSimOptions {
     pub max_events: usize,
     /// Deployments per batch at most (`None`: as many as the binding limits allow).
     pub max_batch: Option<usize>,
+    /// Loop iterations one dispatch may spend at most (simulate.wgsl `loop_budget`; `None`:
+    /// unbounded on a GPU, [`LLVMPIPE_LOOP_BUDGET`] on a CPU adapter). A small one ends a
+    /// dispatch after every evaluation (tests: the driver's state across dispatches).
+    pub loop_budget: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -307,6 +302,7 @@ impl Default for GpuSimOptions {
             link_capacity: None,
             max_events: 512,
             max_batch: None,
+            loop_budget: None,
             progress: false,
             record_series: false,
         }
@@ -317,7 +313,7 @@ impl Default for GpuSimOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuEvent {
     pub t_s: f64,
-    pub kind: &'static str,
+    pub kind: EventKind,
     /// Links after the event.
     pub n_links: u32,
     /// The tension at Ĉ recorded with the event (as the CPU's `EventRecord`).
@@ -353,7 +349,7 @@ impl GpuRun {
                 .into_iter()
                 .map(|e| EventRecord {
                     t_s: e.t_s,
-                    kind: e.kind.to_string(),
+                    kind: e.kind.name().to_string(),
                     n_links: e.n_links,
                     tension_c_n: e.tension_c_n,
                 })
@@ -388,7 +384,7 @@ pub fn memory_per_deployment(
                 + std::mem::size_of::<SimParams<f32>>()
         }
     };
-    reals * r + 4 * N_SUINT + fixed
+    reals * r + 4 * N_SUINT + driver_state_bytes(precision) + fixed
 }
 
 fn layout_err(msg: String) -> GpuError {
@@ -611,6 +607,9 @@ fn run_chunk(
     if ctx.report.is_cpu {
         consts.loop_budget = LLVMPIPE_LOOP_BUDGET;
     }
+    if let Some(budget) = opts.loop_budget {
+        consts.loop_budget = consts.loop_budget.min(budget);
+    }
     let params: Vec<SimParams<f64>> = models
         .iter()
         .enumerate()
@@ -686,8 +685,9 @@ fn run_chunk(
     for (d, s) in states.iter().enumerate() {
         for (k, l) in s.links.iter().enumerate() {
             let mut set = |slot: usize, v: f64| records[(N_LR * k + slot) * n + d] = v;
-            set(LR_PEAK, l.peak_tension);
-            set(LR_PEAK_S, l.peak_tension_s);
+            // no tension observed yet: 0 at the release (recorder.rs `peaks`)
+            set(LR_PEAK, 0.0);
+            set(LR_PEAK_S, l.released_s);
             set(LR_RELEASED_S, l.released_s);
             set(LR_ID, l.id as f64);
             set(LR_ORIGIN, origin_code(l.origin));
@@ -702,6 +702,7 @@ fn run_chunk(
         1
     };
     let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
+    let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
 
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let groups: [&[&wgpu::Buffer]; 3] = [
@@ -718,6 +719,7 @@ fn run_chunk(
             &events_buf,
             &records_buf,
             &series_buf,
+            &driver_buf,
         ],
     ];
     let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
@@ -820,9 +822,9 @@ fn run_chunk(
         let mut s = Summary::default();
         let status = u(SU_STATUS);
         if status == ST_OK {
-            s.status = "ok".into();
+            s.status = Status::Ok;
         } else {
-            s.status = "failed".into();
+            s.status = Status::Failed;
             s.fail_t_s = Some(r(SR_FAIL_T));
             let (kind, message) = failure_reason(
                 u(SU_REASON),
@@ -885,16 +887,20 @@ fn run_chunk(
         let kept = (s.events as usize).min(opts.max_events);
         let ev = |k: usize, f: usize| log[(EVENT_FIELDS * k + f) * n + d];
         let events = (0..kept)
-            .map(|k| GpuEvent {
-                kind: EVENT_NAMES
-                    .get(ev(k, 0) as usize)
-                    .copied()
-                    .unwrap_or("unknown"),
-                t_s: ev(k, 1),
-                n_links: ev(k, 2) as u32,
-                tension_c_n: ev(k, 3),
+            .map(|k| {
+                let code = ev(k, 0) as u32;
+                Ok(GpuEvent {
+                    kind: EventKind::from_code(code).ok_or_else(|| {
+                        layout_err(format!(
+                            "deployment {d}: event log code {code} is no event kind"
+                        ))
+                    })?,
+                    t_s: ev(k, 1),
+                    n_links: ev(k, 2) as u32,
+                    tension_c_n: ev(k, 3),
+                })
             })
-            .collect();
+            .collect::<Result<_, GpuError>>()?;
         let links = link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode);
         let timeseries = if opts.record_series {
             series_of(&series, n, d, samples.len())
@@ -1030,7 +1036,7 @@ fn failure_reason(
         12 => (FailKind::ElasticCollapse, format!("elastic end element collapsed at t = {t:.9} s")),
         9 => (FailKind::EventLocation, format!(
             "event {} not located to {:e} s within [{t:.12}, {x:.12}] s",
-            EVENT_NAMES.get(detail as usize).copied().unwrap_or("unknown"),
+            EventKind::from_code(detail).map_or("unknown", EventKind::name),
             consts.event_tol
         )),
         _ => (FailKind::Unknown, format!("the GPU kernel stopped with reason code {code}")),
