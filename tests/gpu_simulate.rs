@@ -615,16 +615,21 @@ fn a_dispatch_per_evaluation_changes_nothing() {
     if skip_without_f64(ctx) {
         return;
     }
-    let short = Variant { t_end: 0.1, ..BASE };
-    // a holding deployment that starts paying out (payout probes, payout_start), and one
-    // that disconnects from P at a breakpoint (time events)
+    // short: a dispatch per evaluation costs a dispatch's overhead each on lavapipe (a run to
+    // 0.1 s took minutes on the loaded 2-core VM)
+    let short = Variant {
+        t_end: 0.02,
+        ..BASE
+    };
+    // a deployment at T̄ = 4 N (the payout probes), and one that disconnects from P at a
+    // breakpoint (time events)
     let models = vec![
         model(Variant {
             tension_limit: 4.0,
             ..short
         }),
         model(Variant {
-            disconnect_p: Some(0.05),
+            disconnect_p: Some(0.01),
             ..short
         }),
     ];
