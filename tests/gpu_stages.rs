@@ -32,7 +32,7 @@ use cablesweep::dynamics::rhs::kinematics;
 use cablesweep::dynamics::{Evaluation, Workspace};
 use cablesweep::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, effective_inertia, event_function,
-    holding_tension, is_active, release_p, split_c, tip_position, EventKind, PayoutChange,
+    holding_tension, is_active, release_p, split_c, tip_position, PayoutChange, StateEvent,
 };
 use cablesweep::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
 use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
@@ -486,13 +486,13 @@ fn step_size_control_matches_the_cpu() {
 
 // ---- events.wgsl ----
 
-fn kind_of(code: u32) -> EventKind {
+fn kind_of(code: u32) -> StateEvent {
     match code {
-        EV_RELEASE_P => EventKind::ReleaseP,
-        EV_SPLIT_C => EventKind::SplitC,
-        EV_CONTAINER_EMPTY => EventKind::ContainerEmpty,
-        EV_PAYOUT_STOP => EventKind::PayoutStop,
-        EV_PAYOUT_START => EventKind::PayoutStart,
+        EV_RELEASE_P => StateEvent::ReleaseP,
+        EV_SPLIT_C => StateEvent::SplitC,
+        EV_CONTAINER_EMPTY => StateEvent::ContainerEmpty,
+        EV_PAYOUT_STOP => StateEvent::PayoutStop,
+        EV_PAYOUT_START => StateEvent::PayoutStart,
         _ => unreachable!(),
     }
 }

@@ -4,7 +4,7 @@
 
 mod sweep_common;
 
-use cablesweep::output::Summary;
+use cablesweep::output::{Status, Summary};
 use cablesweep::sweep::subset::phi;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepOptions, SweepSpec};
 use cablesweep::Scenario;
@@ -39,7 +39,7 @@ impl Backend for Linear {
             .iter()
             .map(|s| DeploymentResult {
                 summary: Summary {
-                    status: "ok".into(),
+                    status: Status::Ok,
                     max_tension_n: linear_g(s),
                     ..Summary::default()
                 },

@@ -90,14 +90,12 @@ pub const SR_MAX_TURNING: usize = 15;
 pub const SR_MAX_RESIDUAL: usize = 16;
 pub const SR_FAIL_T: usize = 17;
 pub const SR_FAIL_X: usize = 18;
-/// The driver's saved locals: `N_SR_DRIVER` slots from `SR_DRIVER`.
-pub const SR_DRIVER: usize = 19;
-pub const N_SR_DRIVER: usize = 37;
-pub const SR_MAX_TENSION_BEFORE_EMPTY: usize = 56;
-pub const SR_MAX_TENSION_AFTER_EMPTY: usize = 57;
-pub const SR_ELASTIC_PROBE_TBAR: usize = 58;
-pub const SR_ELASTIC_PROBE_LDDOT: usize = 59;
-pub const N_SREAL: usize = 60;
+// (the driver's saved locals are a `DriverState` in a buffer of their own: super::driver)
+pub const SR_MAX_TENSION_BEFORE_EMPTY: usize = 19;
+pub const SR_MAX_TENSION_AFTER_EMPTY: usize = 20;
+pub const SR_ELASTIC_PROBE_TBAR: usize = 21;
+pub const SR_ELASTIC_PROBE_LDDOT: usize = 22;
+pub const N_SREAL: usize = 23;
 
 // ---- simulate.wgsl: the u32 driver slots (`suint`) ----
 pub const SU_STATUS: usize = 0;
@@ -115,10 +113,7 @@ pub const SU_EVENTS: usize = 11;
 pub const SU_FAIL_DETAIL: usize = 12;
 pub const SU_NEXT_ID: usize = 13;
 pub const SU_RESUME: usize = 14;
-/// The driver's saved locals: `N_SU_DRIVER` slots from `SU_DRIVER`.
-pub const SU_DRIVER: usize = 15;
-pub const N_SU_DRIVER: usize = 25;
-pub const N_SUINT: usize = 40;
+pub const N_SUINT: usize = 15;
 
 // ---- simulate.wgsl: SU_STATUS ----
 pub const ST_NEW: u32 = 0;
@@ -190,13 +185,11 @@ pub const STAGE_EV_ELASTIC_ARREST: u32 = 121;
 pub const STAGE_EV_DISCONNECT_C: u32 = 122;
 pub const STAGE_EV_DISCONNECT_P: u32 = 123;
 
-// the slot budgets hold: the saved locals fit between their neighbours
+// the slot budgets hold: every slot lies inside its table
 const _: () = {
-    assert!(SR_FAIL_X < SR_DRIVER);
-    assert!(SR_DRIVER + N_SR_DRIVER <= SR_MAX_TENSION_BEFORE_EMPTY);
+    assert!(SR_FAIL_X < SR_MAX_TENSION_BEFORE_EMPTY);
     assert!(SR_ELASTIC_PROBE_LDDOT < N_SREAL);
-    assert!(SU_RESUME < SU_DRIVER);
-    assert!(SU_DRIVER + N_SU_DRIVER <= N_SUINT);
+    assert!(SU_RESUME < N_SUINT);
     assert!(LR_TENSION < N_LR);
     assert!(REC_PAYOUT_FREEZE == N_STATE_EVENTS);
 };

@@ -531,12 +531,12 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     SR_T, SR_H, SR_PAYOUT_COMMITTED, SR_E0_TENSION_C, SR_MAX_TIP_DRIFT, SR_MAX_ROD_DRIFT,
     SR_PAYOUT_START, SR_CONTAINER_EMPTY, SR_ARREST_IMPULSE, SR_ARREST_LOSS, SR_MAX_TENSION_C,
     SR_T_MAX_TENSION_C, SR_MAX_TENSION, SR_MIN_CLEAR_C, SR_MIN_CLEAR_P, SR_MAX_TURNING,
-    SR_MAX_RESIDUAL, SR_FAIL_T, SR_FAIL_X, SR_DRIVER, N_SR_DRIVER,
+    SR_MAX_RESIDUAL, SR_FAIL_T, SR_FAIL_X,
     SR_MAX_TENSION_BEFORE_EMPTY, SR_MAX_TENSION_AFTER_EMPTY, SR_ELASTIC_PROBE_TBAR,
     SR_ELASTIC_PROBE_LDDOT, N_SREAL,
     SU_STATUS, SU_REASON, SU_STEPS, SU_REJECTED, SU_RHS_EVALS, SU_THREE_PASS, SU_STABLE,
     SU_NEGATIVE_V, SU_RELEASED_P, SU_RELEASED_C, SU_NEXT_SAMPLE, SU_EVENTS, SU_FAIL_DETAIL,
-    SU_NEXT_ID, SU_RESUME, SU_DRIVER, N_SU_DRIVER, N_SUINT,
+    SU_NEXT_ID, SU_RESUME, N_SUINT,
     ST_NEW, ST_RUNNING, ST_OK, ST_FAILED,
     FAIL_NONE, FAIL_SINGULAR, FAIL_CAPACITY, FAIL_UNDERFLOW, FAIL_MAX_STEPS, FAIL_NONFINITE,
     FAIL_ROD_DRIFT, FAIL_TIP_DRIFT, FAIL_THREE_PASS, FAIL_LOCATE, FAIL_LOOP_LIMIT,
@@ -641,8 +641,19 @@ macro_rules! shared_struct {
 /// Every struct shared with the WGSL, laid out for the real type `R`, member by member
 /// (`std::mem::offset_of!` on the `#[repr(C)]` Rust structs).
 pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
+    use super::driver::DriverState;
     use super::simulate::{SimConstants, SimParams};
+    // the driver's saved state lists its members from its own declaration (driver.rs)
+    let driver_state = SharedStruct {
+        name: "DriverState",
+        size: std::mem::size_of::<DriverState<R>>(),
+        members: DriverState::<R>::members()
+            .into_iter()
+            .flat_map(|(name, offset, size)| shared_member(name, offset, size))
+            .collect(),
+    };
     vec![
+        driver_state,
         shared_struct!(ProfileCoeffs, ProfileCoeffs<R>; n, pad, t, value),
         shared_struct!(SplineCoeffs, SplineCoeffs<R>; n, pad, knot, point, m),
         shared_struct!(PathCoeffs, PathCoeffs<R>;

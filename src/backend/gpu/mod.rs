@@ -1,9 +1,11 @@
 //! The GPU backend: device plumbing ([`device`]), shader composition ([`preprocess`]) and
-//! validation ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`]), and host-side
-//! drivers of the test kernels ([`kernels`]).
+//! validation ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`], one
+//! definition in [`codes`]), host-side drivers of the test kernels ([`kernels`]), the simulate
+//! kernel's host side ([`simulate`]) and its saved driver state ([`driver`]).
 
 pub mod codes;
 pub mod device;
+pub mod driver;
 pub mod dynamics;
 pub mod kernels;
 pub mod layout;

@@ -160,8 +160,9 @@ pub fn run_stage_cases(
         suint[soa(SU_NEXT_ID, d)] = s.next_id as u32;
         for (k, l) in s.links.iter().enumerate() {
             let mut set = |slot: usize, v: f64| records[soa(N_LR * k + slot, d)] = v;
-            set(LR_PEAK, l.peak_tension);
-            set(LR_PEAK_S, l.peak_tension_s);
+            // per-link peaks are the recorder's (not part of a State): none yet
+            set(LR_PEAK, 0.0);
+            set(LR_PEAK_S, 0.0);
             set(LR_RELEASED_S, l.released_s);
             set(LR_ID, l.id as f64);
             set(LR_ORIGIN, origin_code(l.origin));
