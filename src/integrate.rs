@@ -1,5 +1,6 @@
-//! Kutta–Merson: RK4 with Merson's five-stage error estimate, and the cubic Hermite
-//! interpolant used for output between steps.
+//! The two integrators: Kutta–Merson (the paper's: RK4 with Merson's five-stage error
+//! estimate, cubic Hermite output between steps) and Tsitouras 5(4) (seven stages, the last
+//! reused as the next step's first, with its own fourth-order dense output).
 
 /// Stage storage for one system size.
 #[derive(Debug, Default, Clone)]
@@ -51,7 +52,7 @@ pub fn merson_step<E>(
     Ok(())
 }
 
-/// max_i |err_i| / (atol + rtol · max(|y0_i|, |y1_i|)); ≤ 1 accepts the step.
+/// Merson's norm: max_i |err_i| / (atol + rtol · max(|y0_i|, |y1_i|)); ≤ 1 accepts the step.
 pub fn error_norm(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for i in 0..err.len() {
@@ -72,6 +73,204 @@ pub fn step_factor(en: f64) -> f64 {
         return 5.0;
     }
     (0.9 * en.powf(-0.2)).clamp(0.2, 5.0)
+}
+
+/// Tsitouras 5(4) (Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770–775), coefficients as in
+/// OrdinaryDiffEq.jl's `Tsit5`: nodes c, the stage rows a, the solution weights b (= the seventh
+/// row, FSAL), the error weights b − b̂ and the dense-output polynomials bᵢ(θ).
+mod tsit5 {
+    pub const C: [f64; 6] = [0.161, 0.327, 0.9, 0.980_025_540_904_509_7, 1.0, 1.0];
+    pub const A: [&[f64]; 6] = [
+        &[0.161],
+        &[-0.008_480_655_492_356_989, 0.335_480_655_492_357],
+        &[
+            2.897_153_057_105_493_5,
+            -6.359_448_489_975_075,
+            4.362_295_432_869_581_5,
+        ],
+        &[
+            5.325_864_828_439_257,
+            -11.748_883_564_062_828,
+            7.495_539_342_889_836_5,
+            -0.092_495_066_361_755_25,
+        ],
+        &[
+            5.861_455_442_946_42,
+            -12.920_969_317_847_11,
+            8.159_367_898_576_159,
+            -0.071_584_973_281_401,
+            -0.028_269_050_394_068_383,
+        ],
+        &[
+            0.096_460_766_818_065_23,
+            0.01,
+            0.479_889_650_414_499_6,
+            1.379_008_574_103_742,
+            -3.290_069_515_436_081,
+            2.324_710_524_099_774,
+        ],
+    ];
+    pub const BTILDE: [f64; 7] = [
+        -0.001_780_011_052_225_777_1,
+        -0.000_816_434_459_656_746_9,
+        0.007_880_878_010_261_995,
+        -0.144_711_007_173_262_9,
+        0.582_357_165_452_555_2,
+        -0.458_082_105_929_186_97,
+        1.0 / 66.0,
+    ];
+    /// bᵢ(θ) = Σⱼ R[i][j] θ^(j+1) (b₁ has a linear term, the others start at θ²).
+    pub const R: [[f64; 4]; 7] = [
+        [
+            1.0,
+            -2.763_706_197_274_826,
+            2.913_255_461_821_912_6,
+            -1.053_088_497_729_021_6,
+        ],
+        [0.0, 0.131_699_999_999_999_98, -0.2234, 0.1017],
+        [
+            0.0,
+            3.930_296_236_894_751_6,
+            -5.941_033_872_131_505,
+            2.490_627_285_651_253,
+        ],
+        [
+            0.0,
+            -12.411_077_166_933_676,
+            30.338_188_630_282_32,
+            -16.548_102_889_244_902,
+        ],
+        [
+            0.0,
+            37.509_313_416_511_04,
+            -88.178_904_894_766_4,
+            47.379_521_962_819_28,
+        ],
+        [
+            0.0,
+            -27.896_526_289_197_286,
+            65.091_894_674_793_66,
+            -34.870_657_861_496_61,
+        ],
+        [0.0, 1.5, -4.0, 2.5],
+    ];
+}
+
+/// Stage storage of Tsitouras 5(4): k[0] = f(t, y) (given: the previous step's k[6]),
+/// k[6] = f(t + h, y(t + h)) once the step is finished. The stages of the step last computed
+/// stay here for its dense output.
+#[derive(Debug, Default, Clone)]
+pub struct Tsit5Stages {
+    pub k: [Vec<f64>; 7],
+    tmp: Vec<f64>,
+    /// The step these stages belong to (t, h).
+    pub t: f64,
+    pub h: f64,
+}
+
+impl Tsit5Stages {
+    /// The derivative at the step's end (the next step's first stage).
+    pub fn last(&self) -> &[f64] {
+        &self.k[6]
+    }
+}
+
+/// Stages 2–6 of a Tsitouras 5(4) step of size h from (t, y) with k1 = f(t, y) given in
+/// `s.k[0]`, and the fifth-order solution y(t + h) in `y_out`. The step is finished (k7, error)
+/// by [`tsit5_finish`] once the caller has projected `y_out` onto its constraints.
+pub fn tsit5_stages<E>(
+    f: &mut impl FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
+    t: f64,
+    y: &[f64],
+    h: f64,
+    y_out: &mut [f64],
+    s: &mut Tsit5Stages,
+) -> Result<(), E> {
+    let n = y.len();
+    for v in s.k.iter_mut().chain([&mut s.tmp]) {
+        v.resize(n, 0.0);
+    }
+    (s.t, s.h) = (t, h);
+    for (stage, row) in tsit5::A.iter().enumerate().take(5) {
+        let (done, rest) = s.k.split_at_mut(stage + 1);
+        for i in 0..n {
+            let mut acc = 0.0;
+            for (j, a) in row.iter().enumerate() {
+                acc += a * done[j][i];
+            }
+            s.tmp[i] = y[i] + h * acc;
+        }
+        f(t + tsit5::C[stage] * h, &s.tmp, &mut rest[0])?;
+    }
+    let b = tsit5::A[5];
+    for i in 0..n {
+        let mut acc = 0.0;
+        for (j, bj) in b.iter().enumerate() {
+            acc += bj * s.k[j][i];
+        }
+        y_out[i] = y[i] + h * acc;
+    }
+    Ok(())
+}
+
+/// Finishes a Tsitouras step: k7 = f(t + h, y1) (y1 as projected by the caller; the next
+/// step's k1) and the error estimate h Σ (bᵢ − b̂ᵢ) kᵢ in `err`.
+pub fn tsit5_finish<E>(
+    f: &mut impl FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
+    y1: &[f64],
+    err: &mut [f64],
+    s: &mut Tsit5Stages,
+) -> Result<(), E> {
+    let (t, h) = (s.t, s.h);
+    let mut k7 = std::mem::take(&mut s.k[6]);
+    let r = f(t + h, y1, &mut k7);
+    s.k[6] = k7;
+    r?;
+    for (i, e) in err.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for (j, bt) in tsit5::BTILDE.iter().enumerate() {
+            acc += bt * s.k[j][i];
+        }
+        *e = h * acc;
+    }
+    Ok(())
+}
+
+/// Tsitouras' dense output at t in [s.t, s.t + h] from the step's start y0 (fourth order,
+/// continuous with the step's ends; needs k7).
+pub fn tsit5_dense(s: &Tsit5Stages, y0: &[f64], t: f64, out: &mut [f64]) {
+    let th = (t - s.t) / s.h;
+    let mut w = [0.0; 7];
+    for (wi, r) in w.iter_mut().zip(tsit5::R.iter()) {
+        // Horner in θ: θ (r0 + θ (r1 + θ (r2 + θ r3)))
+        *wi = s.h * th * (r[0] + th * (r[1] + th * (r[2] + th * r[3])));
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for (j, wj) in w.iter().enumerate() {
+            acc += wj * s.k[j][i];
+        }
+        *o = y0[i] + acc;
+    }
+}
+
+/// Hairer's RMS norm, sqrt(mean_i (err_i / (atol + rtol · max(|y0_i|, |y1_i|)))²); ≤ 1
+/// accepts the step. Tsitouras' step uses it: the estimate of a fifth-order pair is
+/// tight on average, and a max norm lets the worst of ~600 components (a link at the
+/// cable's tip) set the step for all (0.75× today's evaluations with max, 0.53× with RMS,
+/// at the same event-time accuracy: docs/performance.md).
+pub fn error_norm_rms(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..err.len() {
+        let r = err[i] / (atol + rtol * y0[i].abs().max(y1[i].abs()));
+        sum += r * r;
+    }
+    let en = (sum / err.len().max(1) as f64).sqrt();
+    if en.is_nan() {
+        f64::INFINITY
+    } else {
+        en
+    }
 }
 
 /// Cubic Hermite interpolation on [ta, tb] from values and derivatives at both ends.
@@ -121,6 +320,129 @@ mod tests {
         // local error O(h⁵): halving h divides it by ≈ 32 (a 4th-order method)
         let ratio = errs[0] / errs[1];
         assert!((25.0..40.0).contains(&ratio), "ratio {ratio}");
+    }
+
+    /// y' = −y from 1 over [0, 1] in N fixed Tsitouras steps (FSAL): the global error of a
+    /// fifth-order method falls by 2⁵ = 32 per halving of h, the local one by 2⁶ = 64.
+    /// Tsitouras chose his coefficients to make the h⁵ error term small, so at these h the
+    /// h⁶ term still shows: the global ratios fall from ≈ 49 (h = 1/4) towards 32; they must
+    /// lie in [28, 50] and decrease (order 5, not 4 (16) nor 6 (64)); the errors (≥ 1e−13)
+    /// are far above round-off. The local ratio must lie within ±25 % of 64.
+    #[test]
+    fn tsit5_is_fifth_order() {
+        let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
+            dy[0] = -y[0];
+            Ok(())
+        };
+        let mut s = Tsit5Stages::default();
+        let global = |n: usize,
+                      f: &mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), ()>,
+                      s: &mut Tsit5Stages| {
+            let h = 1.0 / n as f64;
+            let (mut y, mut y1, mut e) = ([1.0], [0.0], [0.0]);
+            s.k[0] = vec![-1.0];
+            let mut f = |t: f64, y: &[f64], dy: &mut [f64]| f(t, y, dy);
+            for i in 0..n {
+                tsit5_stages(&mut f, i as f64 * h, &y, h, &mut y1, s).unwrap();
+                tsit5_finish(&mut f, &y1, &mut e, s).unwrap();
+                y = y1;
+                s.k[0] = s.k[6].clone();
+            }
+            (y[0] - (-1.0f64).exp()).abs()
+        };
+        let errs: Vec<f64> = [4, 8, 16, 32]
+            .iter()
+            .map(|&n| global(n, &mut f, &mut s))
+            .collect();
+        let ratios: Vec<f64> = errs.windows(2).map(|w| w[0] / w[1]).collect();
+        for w in ratios.windows(2) {
+            assert!(w[1] < w[0], "ratios {ratios:?} must fall towards 32");
+        }
+        for r in &ratios {
+            assert!(
+                (28.0..50.0).contains(r),
+                "global ratios {ratios:?} ({errs:?})"
+            );
+        }
+        let local: Vec<f64> = [0.2, 0.1]
+            .iter()
+            .map(|&h| {
+                let (mut y1, mut e) = ([0.0], [0.0]);
+                s.k[0] = vec![-1.0];
+                tsit5_stages(&mut f, 0.0, &[1.0], h, &mut y1, &mut s).unwrap();
+                tsit5_finish(&mut f, &y1, &mut e, &mut s).unwrap();
+                (y1[0] - (-h).exp()).abs()
+            })
+            .collect();
+        let ratio = local[0] / local[1];
+        assert!((48.0..80.0).contains(&ratio), "local ratio {ratio}");
+    }
+
+    /// The embedded estimate is of order h⁵ (the fourth-order solution's local error), so the
+    /// controller's exponent −1/5 is right for it: halving h divides it by ≈ 32 (±25 %).
+    #[test]
+    fn tsit5_error_estimate_is_of_order_h5() {
+        let mut f = |t: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
+            dy[0] = -y[0] + t.sin();
+            Ok(())
+        };
+        let mut s = Tsit5Stages::default();
+        let est: Vec<f64> = [0.2, 0.1]
+            .iter()
+            .map(|&h| {
+                let (mut y1, mut e) = ([0.0], [0.0]);
+                s.k[0] = vec![-1.0];
+                tsit5_stages(&mut f, 0.0, &[1.0], h, &mut y1, &mut s).unwrap();
+                tsit5_finish(&mut f, &y1, &mut e, &mut s).unwrap();
+                e[0].abs()
+            })
+            .collect();
+        let ratio = est[0] / est[1];
+        assert!((24.0..40.0).contains(&ratio), "estimate ratio {ratio}");
+    }
+
+    /// The dense output meets both ends of the step (θ = 0: y0; θ = 1: y1, since b₇(1) = 0
+    /// and bᵢ(1) = bᵢ: round-off of seven terms of ~1 and the polynomials' coefficients of up
+    /// to ~90, 1e−14) and is fourth order inside: at the midpoint its
+    /// error falls by ≈ 2⁵ = 32 per halving of h (local error of a 4th-order interpolant;
+    /// band ±35 %, the interpolant's error constant varies with θ's expansion terms).
+    #[test]
+    fn tsit5_dense_output_is_continuous_and_fourth_order() {
+        let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
+            dy[0] = -y[0];
+            Ok(())
+        };
+        let mut s = Tsit5Stages::default();
+        let mut mid = vec![];
+        for h in [0.4, 0.2] {
+            let (mut y1, mut e, mut out) = ([0.0], [0.0], [0.0]);
+            s.k[0] = vec![-1.0];
+            tsit5_stages(&mut f, 0.0, &[1.0], h, &mut y1, &mut s).unwrap();
+            tsit5_finish(&mut f, &y1, &mut e, &mut s).unwrap();
+            tsit5_dense(&s, &[1.0], 0.0, &mut out);
+            assert!((out[0] - 1.0).abs() < 1e-15);
+            tsit5_dense(&s, &[1.0], h, &mut out);
+            assert!((out[0] - y1[0]).abs() < 1e-14, "{} vs {}", out[0], y1[0]);
+            tsit5_dense(&s, &[1.0], 0.5 * h, &mut out);
+            mid.push((out[0] - (-0.5 * h).exp()).abs());
+        }
+        let ratio = mid[0] / mid[1];
+        assert!(
+            (20.0..45.0).contains(&ratio),
+            "midpoint ratio {ratio} ({mid:?})"
+        );
+    }
+
+    #[test]
+    fn rms_norm_is_the_root_mean_square_of_scaled_errors() {
+        // scales 1 and 2 (atol 1, rtol 1, |y| ≤ 1): ratios 3 and 2, RMS sqrt(6.5); exact
+        // up to round-off
+        let en = error_norm_rms(&[3.0, 4.0], &[0.0, 1.0], &[0.0, 0.5], 1.0, 1.0);
+        assert!((en - 6.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(
+            error_norm_rms(&[f64::NAN], &[0.0], &[0.0], 1.0, 1.0),
+            f64::INFINITY
+        );
     }
 
     #[test]

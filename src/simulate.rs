@@ -1,6 +1,8 @@
-//! The driver of one deployment: Kutta–Merson steps with error control, every event located
-//! by root finding on the step (Illinois on exact sub-steps from the step's start), the
-//! discrete event handling, health checks and recording.
+//! The driver of one deployment: Kutta–Merson or Tsitouras steps with error control, every
+//! event located by root finding on the step (Merson: Illinois on exact sub-steps from the
+//! step's start; Tsitouras: Illinois on its dense output, then exact sub-steps until the exact
+//! trajectory's root is within the tolerance), an exact final step onto the earliest event,
+//! the discrete event handling, health checks and recording.
 
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
@@ -8,11 +10,14 @@ use crate::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, event_function, is_active,
     release_p, split_c, EventError, EventKind, PayoutChange,
 };
-use crate::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
+use crate::integrate::{
+    error_norm, error_norm_rms, hermite, merson_step, step_factor, tsit5_dense, tsit5_finish,
+    tsit5_stages, Stages, Tsit5Stages,
+};
 use crate::model::{Model, TipMode};
 use crate::output::Run;
 use crate::recorder::Recorder;
-use crate::scenario::{Scenario, ScenarioError, SolverChoice};
+use crate::scenario::{IntegratorChoice, Scenario, ScenarioError, SolverChoice};
 use crate::state::{CMode, Origin, State};
 
 /// Options of one run.
@@ -96,6 +101,16 @@ struct Sim<'m> {
     state: State,
     ws: Workspace,
     stages: Stages,
+    integrator: IntegratorChoice,
+    /// Tsitouras: the stages of the trial (then accepted) step, for its dense output.
+    ts: Tsit5Stages,
+    /// Tsitouras: the stages of the last exact sub-step of event location, its end time and
+    /// projected state (reused as the final step onto the event when it ends there).
+    ts_sub: Tsit5Stages,
+    sub_y: Vec<f64>,
+    sub_end: Option<(f64, f64)>,
+    /// The evaluation of the last right-hand side a Tsitouras step computed (its k7).
+    last_eval: Evaluation,
     solver: SolverChoice,
     counters: Counters,
     rec: Recorder,
@@ -143,6 +158,12 @@ impl<'m> Sim<'m> {
             state,
             ws: Workspace::default(),
             stages: Stages::default(),
+            integrator: model.sim.integrator,
+            ts: Tsit5Stages::default(),
+            ts_sub: Tsit5Stages::default(),
+            sub_y: vec![],
+            sub_end: None,
+            last_eval: Evaluation::default(),
             solver: options.solver.unwrap_or(model.solver),
             counters: Counters::default(),
             rec: Recorder::new(model, options.record),
@@ -181,8 +202,9 @@ impl<'m> Sim<'m> {
         })
     }
 
-    /// A Merson step from (t, y, f0) of size h into (y1, err), projected onto the rods; the
-    /// projection's size is the rod-length drift of the step.
+    /// A step from (t, y, f0) of size h into (y1, err), projected onto the rods; the
+    /// projection's size is the rod-length drift of the step. A Tsitouras step also leaves
+    /// f(t + h, y1) (FSAL) in `self.ts.last()` and its evaluation in `self.last_eval`.
     fn step(
         &mut self,
         t: f64,
@@ -192,21 +214,102 @@ impl<'m> Sim<'m> {
         err: &mut [f64],
     ) -> Result<f64, Failure> {
         let (model, state, solver, cap) = (self.model, &self.state, self.solver, self.stage_cap);
-        let (ws, counters) = (&mut self.ws, &mut self.counters);
+        let (ws, counters, last) = (&mut self.ws, &mut self.counters, &mut self.last_eval);
         let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
-            eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|_| ())
+            eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|e| *last = e)
         };
-        merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(|s| {
+        let singular = |s: Singular| {
             Failure::new(
                 FailKind::Singular,
                 t,
                 format!("singular configuration near t = {t:.9} s: {}", s.0),
             )
-        })?;
-        Ok(State::project_links(y1, self.state.n_links()))
+        };
+        let n_links = self.state.n_links();
+        if self.integrator == IntegratorChoice::Merson {
+            merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
+            return Ok(State::project_links(y1, n_links));
+        }
+        let ts = &mut self.ts;
+        ts.k[0].clear();
+        ts.k[0].extend_from_slice(&self.f0);
+        tsit5_stages(&mut f, t, y, h, y1, ts).map_err(singular)?;
+        let drift = State::project_links(y1, n_links);
+        tsit5_finish(&mut f, y1, err, ts).map_err(singular)?;
+        Ok(drift)
     }
 
-    /// Records the samples of (ta, tb] from the Hermite interpolant of the step.
+    /// An exact Tsitouras sub-step from (t0, y0, f0) to tc without its final stage (event
+    /// location needs the state only) into `self.sub_y`, projected; remembered in `sub_end`
+    /// so that the final step onto the event can reuse it.
+    fn sub_step(&mut self, t0: f64, y0: &[f64], tc: f64) -> Result<f64, Failure> {
+        let (model, state, solver) = (self.model, &self.state, self.solver);
+        let (ws, counters) = (&mut self.ws, &mut self.counters);
+        let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
+            eval_counted(model, state, ws, solver, counters, tt, yy, dy).map(|_| ())
+        };
+        let ts = &mut self.ts_sub;
+        ts.k[0].clear();
+        ts.k[0].extend_from_slice(&self.f0);
+        self.sub_y.resize(y0.len(), 0.0);
+        self.sub_end = None;
+        tsit5_stages(&mut f, t0, y0, tc - t0, &mut self.sub_y, ts).map_err(|s| {
+            Failure::new(
+                FailKind::Singular,
+                t0,
+                format!("singular configuration near t = {t0:.9} s: {}", s.0),
+            )
+        })?;
+        let drift = State::project_links(&mut self.sub_y, self.state.n_links());
+        self.sub_end = Some((tc, drift));
+        Ok(drift)
+    }
+
+    /// The final step from (t, y) onto an event at t_star into (y1, f1): a Tsitouras step
+    /// reuses the last sub-step of location when it ended there (only its k7 is new).
+    #[allow(clippy::too_many_arguments)]
+    fn step_onto(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        t_star: f64,
+        y1: &mut [f64],
+        err: &mut [f64],
+        f1: &mut [f64],
+    ) -> Result<(f64, Evaluation), Failure> {
+        if self.integrator == IntegratorChoice::Merson {
+            let drift = self.step(t, y, t_star - t, y1, err)?;
+            let e1 = self.eval(t_star, y1, f1)?;
+            return Ok((drift, e1));
+        }
+        let drift = match self.sub_end {
+            Some((te, drift)) if te == t_star && self.ts_sub.t == t => {
+                std::mem::swap(&mut self.ts, &mut self.ts_sub);
+                y1.copy_from_slice(&self.sub_y);
+                let (model, state, solver) = (self.model, &self.state, self.solver);
+                let (ws, counters, last) = (&mut self.ws, &mut self.counters, &mut self.last_eval);
+                let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
+                    eval_counted(model, state, ws, solver, counters, tt, yy, dy).map(|e| *last = e)
+                };
+                tsit5_finish(&mut f, y1, err, &mut self.ts).map_err(|s| {
+                    Failure::new(
+                        FailKind::Singular,
+                        t_star,
+                        format!("singular configuration at t = {t_star:.9} s: {}", s.0),
+                    )
+                })?;
+                drift
+            }
+            _ => self.step(t, y, t_star - t, y1, err)?,
+        };
+        self.sub_end = None;
+        f1.copy_from_slice(self.ts.last());
+        Ok((drift, self.last_eval))
+    }
+
+    /// Records the samples of (ta, tb] from the interpolant of the step: Merson's cubic
+    /// Hermite, or Tsitouras' dense output of the step in `self.ts` (`dense`).
+    #[allow(clippy::too_many_arguments)]
     fn record_samples(
         &mut self,
         ta: f64,
@@ -215,6 +318,7 @@ impl<'m> Sim<'m> {
         tb: f64,
         yb: &[f64],
         fb: &[f64],
+        dense: bool,
     ) -> Result<(), Failure> {
         let pending = self.rec.pending_count(tb);
         if pending == 0 {
@@ -232,7 +336,11 @@ impl<'m> Sim<'m> {
             if ts >= tb {
                 y.copy_from_slice(yb);
             } else {
-                hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
+                if dense {
+                    tsit5_dense(&self.ts, ya, ts, &mut y);
+                } else {
+                    hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
+                }
                 State::project_links(&mut y, self.state.n_links());
             }
             let e = match self.eval(ts, &y, &mut dy) {
@@ -312,7 +420,12 @@ impl<'m> Sim<'m> {
             if !(tc > ta && tc < tb) || iter >= 40 {
                 tc = 0.5 * (ta + tb);
             }
-            self.step(t0, y0, tc - t0, &mut yc, &mut err)?;
+            if self.integrator == IntegratorChoice::Merson {
+                self.step(t0, y0, tc - t0, &mut yc, &mut err)?;
+            } else {
+                self.sub_step(t0, y0, tc)?;
+                yc.copy_from_slice(&self.sub_y);
+            }
             let ec = if kind == EventKind::PayoutStart {
                 self.eval(tc, &yc, &mut dy)?
             } else {
@@ -348,6 +461,115 @@ impl<'m> Sim<'m> {
         Ok(tb)
     }
 
+    /// Tsitouras: locates the zero of event `kind` in (t0, t1] on the step's dense output
+    /// (Illinois, no sub-steps), then makes it exact: sub-steps from (t0, y0) until the exact
+    /// trajectory has g ≥ 0 with its root (by the bracket's slope) within the tolerance below.
+    /// The interpolant alone is not enough: its error moved the container's exhaustion off
+    /// the 60th split it coincides with (issue 10). Falls back to [`Self::locate`].
+    fn locate_dense(
+        &mut self,
+        kind: EventKind,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        g0: f64,
+        g1: f64,
+    ) -> Result<f64, Failure> {
+        let tol = self.model.sim.event_time_tol_s;
+        let mut yc = std::mem::take(&mut self.scratch_y);
+        let mut dy = std::mem::take(&mut self.scratch_dy);
+        yc.resize(y0.len(), 0.0);
+        dy.resize(y0.len(), 0.0);
+        let found = self.locate_on_dense(kind, t0, y0, t1, g0, g1, &mut yc, &mut dy);
+        (self.scratch_y, self.scratch_dy) = (yc, dy);
+        let (ta, ga, tb, gb) = found?;
+        let slope = if gb > ga && tb > ta {
+            (gb - ga) / (tb - ta)
+        } else {
+            (g1 - g0) / (t1 - t0)
+        };
+        let mut tc = tb;
+        for _ in 0..6 {
+            self.sub_step(t0, y0, tc)?;
+            let gc = self.exact_g(kind, tc)?;
+            if gc >= 0.0 && gc <= slope * tol {
+                return Ok(tc);
+            }
+            // the root by the slope, aimed a quarter tolerance past it (g ≥ 0 there)
+            let next = (tc - gc / slope + 0.25 * tol).min(t1);
+            if !(next > t0) || next == tc {
+                break;
+            }
+            tc = next;
+        }
+        self.locate(kind, t0, y0, t1, g0, g1)
+    }
+
+    /// Illinois on the dense output of the step in `self.ts`: the final bracket [ta, tb] with
+    /// g(ta) < 0 ≤ g(tb), width ≤ the event tolerance.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_on_dense(
+        &mut self,
+        kind: EventKind,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        g0: f64,
+        g1: f64,
+        yc: &mut [f64],
+        dy: &mut [f64],
+    ) -> Result<(f64, f64, f64, f64), Failure> {
+        let tol = self.model.sim.event_time_tol_s;
+        let (mut ta, mut ga, mut tb, mut gb) = (t0, g0, t1, g1);
+        let mut side = 0;
+        for iter in 0..200 {
+            if tb - ta <= tol {
+                break;
+            }
+            let mut tc = tb - gb * (tb - ta) / (gb - ga);
+            if !(tc > ta && tc < tb) || iter >= 40 {
+                tc = 0.5 * (ta + tb);
+            }
+            tsit5_dense(&self.ts, y0, tc, yc);
+            State::project_links(yc, self.state.n_links());
+            let ec = if kind == EventKind::PayoutStart {
+                self.eval(tc, yc, dy)?
+            } else {
+                Evaluation::default()
+            };
+            let gc = event_function(self.model, &self.state, kind, tc, yc, &ec);
+            if gc >= 0.0 {
+                (tb, gb) = (tc, gc);
+                if side == 1 {
+                    ga *= 0.5;
+                }
+                side = 1;
+            } else {
+                (ta, ga) = (tc, gc);
+                if side == -1 {
+                    gb *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        Ok((ta, ga, tb, gb))
+    }
+
+    /// The event function on the last exact sub-step's state (`self.sub_y` at tc).
+    fn exact_g(&mut self, kind: EventKind, tc: f64) -> Result<f64, Failure> {
+        let y = std::mem::take(&mut self.sub_y);
+        let mut dy = std::mem::take(&mut self.scratch_dy);
+        dy.resize(y.len(), 0.0);
+        let ec = if kind == EventKind::PayoutStart {
+            self.eval(tc, &y, &mut dy)
+        } else {
+            Ok(Evaluation::default())
+        };
+        let g = ec.map(|ec| event_function(self.model, &self.state, kind, tc, &y, &ec));
+        (self.sub_y, self.scratch_dy) = (y, dy);
+        g
+    }
+
     fn run(&mut self) -> Result<(), Failure> {
         let model = self.model;
         let sim = &model.sim;
@@ -378,7 +600,7 @@ impl<'m> Sim<'m> {
         let mut f0 = vec![0.0; self.state.y.len()];
         let mut y = self.state.y.clone();
         self.e0 = self.eval(0.0, &y, &mut f0)?;
-        let recorded = self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0);
+        let recorded = self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0, false);
         self.f0 = f0;
         recorded?;
         let mut h = sim.initial_step_s.min(sim.max_step_s);
@@ -421,8 +643,12 @@ impl<'m> Sim<'m> {
             // inaccurate one; the run fails only if the step size underflows
             let trial = self.step(t, &y, h_try, &mut y1, &mut err);
             self.stage_cap = f64::INFINITY;
+            let norm = match self.integrator {
+                IntegratorChoice::Merson => error_norm,
+                IntegratorChoice::Tsit5 => error_norm_rms,
+            };
             let (mut drift, en) = match trial {
-                Ok(d) => (d, error_norm(&err, &y, &y1, sim.rtol, sim.atol)),
+                Ok(d) => (d, norm(&err, &y, &y1, sim.rtol, sim.atol)),
                 Err(reason) if h_try * 0.25 < sim.min_step_s => return Err(reason),
                 Err(_) => (0.0, f64::NAN),
             };
@@ -443,7 +669,18 @@ impl<'m> Sim<'m> {
                 continue;
             }
             let mut t1 = if landing { t_stop } else { t + h_try };
-            let mut e1 = match self.eval(t1, &y1, &mut f1) {
+            // Tsitouras' last stage is f(t1, y1) (FSAL), except on a breakpoint, where the
+            // stages saw the piece left of it and the next step needs the right one
+            let fsal = self.integrator == IntegratorChoice::Tsit5 && !landing;
+            if fsal {
+                f1.copy_from_slice(self.ts.last());
+            }
+            let evaluated = if fsal {
+                Ok(self.last_eval)
+            } else {
+                self.eval(t1, &y1, &mut f1)
+            };
+            let mut e1 = match evaluated {
                 Ok(e) => e,
                 Err(reason) => {
                     self.rejected += 1;
@@ -463,16 +700,18 @@ impl<'m> Sim<'m> {
                 let g0 = event_function(model, &self.state, kind, t, &y, &self.e0);
                 let g1 = event_function(model, &self.state, kind, t1, &y1, &e1);
                 if g0 < 0.0 && g1 >= 0.0 {
-                    let tk = self.locate(kind, t, &y, t1, g0, g1)?;
+                    let tk = match self.integrator {
+                        IntegratorChoice::Merson => self.locate(kind, t, &y, t1, g0, g1)?,
+                        IntegratorChoice::Tsit5 => self.locate_dense(kind, t, &y, t1, g0, g1)?,
+                    };
                     fired.push((kind, tk));
                 }
             }
             let mut at_breakpoint = landing;
             if let Some(t_star) = fired.iter().map(|f| f.1).reduce(f64::min) {
                 if t_star < t1 {
-                    drift = self.step(t, &y, t_star - t, &mut y1, &mut err)?;
+                    (drift, e1) = self.step_onto(t, &y, t_star, &mut y1, &mut err, &mut f1)?;
                     t1 = t_star;
-                    e1 = self.eval(t1, &y1, &mut f1)?;
                     at_breakpoint = false;
                 }
             }
@@ -480,7 +719,8 @@ impl<'m> Sim<'m> {
             // they do not depend on where the accepted steps fell)
             // f0 is lent out while the samples are recorded (they do not read it)
             let f0 = std::mem::take(&mut self.f0);
-            let recorded = self.record_samples(t, &y, &f0, t1, &y1, &f1);
+            let dense = self.integrator == IntegratorChoice::Tsit5;
+            let recorded = self.record_samples(t, &y, &f0, t1, &y1, &f1, dense);
             self.f0 = f0;
             recorded?;
             // accept

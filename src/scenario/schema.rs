@@ -237,6 +237,19 @@ pub enum SolverChoice {
     Auto,
 }
 
+/// The time integrator (`simulation.integrator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorChoice {
+    /// Kutta–Merson, the paper's: RK4 with Merson's error estimate (max norm), cubic Hermite
+    /// output, events located on exact sub-steps.
+    #[default]
+    Merson,
+    /// Tsitouras 5(4): FSAL, RMS error norm, its own dense output for output samples and
+    /// event location, an exact final step onto every event.
+    Tsit5,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Simulation {
@@ -262,6 +275,8 @@ pub struct Simulation {
     pub max_links: usize,
     #[serde(default)]
     pub solver: SolverChoice,
+    #[serde(default)]
+    pub integrator: IntegratorChoice,
     /// Auto solver: the three-pass is used while the cable's total turning angle Θ is at
     /// most this, and its post-pass residual is small; the stable path otherwise.
     #[serde(default = "default_theta_max")]
