@@ -52,7 +52,7 @@ pub fn merson_step<E>(
     Ok(())
 }
 
-/// Merson's norm: max_i |err_i| / (atol + rtol · max(|y0_i|, |y1_i|)); ≤ 1 accepts the step.
+/// The error norm of both integrators: max_i |err_i| / (atol + rtol · max(|y0_i|, |y1_i|)); ≤ 1 accepts the step.
 pub fn error_norm(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for i in 0..err.len() {
@@ -66,8 +66,8 @@ pub fn error_norm(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> 
     worst
 }
 
-/// Step-size factor for the next step after an error norm `en` (Merson's estimate is treated
-/// as fifth order in h): 0.9·en^(−1/5), limited to [0.2, 5].
+/// Step-size factor for the next step after an error norm `en` (both estimates are treated
+/// as fifth order in h: Tsitouras' is, Merson's behaves like h⁴ in practice): 0.9·en^(−1/5), limited to [0.2, 5].
 pub fn step_factor(en: f64) -> f64 {
     if en <= 0.0 {
         return 5.0;
@@ -254,25 +254,6 @@ pub fn tsit5_dense(s: &Tsit5Stages, y0: &[f64], t: f64, out: &mut [f64]) {
     }
 }
 
-/// Hairer's RMS norm, sqrt(mean_i (err_i / (atol + rtol · max(|y0_i|, |y1_i|)))²); ≤ 1
-/// accepts the step. Tsitouras' step uses it: the estimate of a fifth-order pair is
-/// tight on average, and a max norm lets the worst of ~600 components (a link at the
-/// cable's tip) set the step for all (0.75× today's evaluations with max, 0.53× with RMS,
-/// at the same event-time accuracy: docs/performance.md).
-pub fn error_norm_rms(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..err.len() {
-        let r = err[i] / (atol + rtol * y0[i].abs().max(y1[i].abs()));
-        sum += r * r;
-    }
-    let en = (sum / err.len().max(1) as f64).sqrt();
-    if en.is_nan() {
-        f64::INFINITY
-    } else {
-        en
-    }
-}
-
 /// Cubic Hermite interpolation on [ta, tb] from values and derivatives at both ends.
 #[allow(clippy::too_many_arguments)]
 pub fn hermite(
@@ -327,7 +308,7 @@ mod tests {
     /// Tsitouras chose his coefficients to make the h⁵ error term small, so at these h the
     /// h⁶ term still shows: the global ratios fall from ≈ 49 (h = 1/4) towards 32; they must
     /// lie in [28, 50] and decrease (order 5, not 4 (16) nor 6 (64)); the errors (≥ 1e−13)
-    /// are far above round-off. The local ratio must lie within ±25 % of 64.
+    /// are far above round-off. The local ratios likewise in [60, 90], falling.
     #[test]
     fn tsit5_is_fifth_order() {
         let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
@@ -364,7 +345,7 @@ mod tests {
                 "global ratios {ratios:?} ({errs:?})"
             );
         }
-        let local: Vec<f64> = [0.2, 0.1]
+        let local: Vec<f64> = [0.2, 0.1, 0.05]
             .iter()
             .map(|&h| {
                 let (mut y1, mut e) = ([0.0], [0.0]);
@@ -374,8 +355,12 @@ mod tests {
                 (y1[0] - (-h).exp()).abs()
             })
             .collect();
-        let ratio = local[0] / local[1];
-        assert!((48.0..80.0).contains(&ratio), "local ratio {ratio}");
+        // local: ≈ 83 then ≈ 76, falling towards 64 (the h⁷ term shows, as above)
+        let ratios: Vec<f64> = local.windows(2).map(|w| w[0] / w[1]).collect();
+        assert!(ratios[1] < ratios[0], "local ratios {ratios:?} must fall");
+        for r in &ratios {
+            assert!((60.0..90.0).contains(r), "local ratios {ratios:?}");
+        }
     }
 
     /// The embedded estimate is of order h⁵ (the fourth-order solution's local error), so the
@@ -403,9 +388,9 @@ mod tests {
 
     /// The dense output meets both ends of the step (θ = 0: y0; θ = 1: y1, since b₇(1) = 0
     /// and bᵢ(1) = bᵢ: round-off of seven terms of ~1 and the polynomials' coefficients of up
-    /// to ~90, 1e−14) and is fourth order inside: at the midpoint its
-    /// error falls by ≈ 2⁵ = 32 per halving of h (local error of a 4th-order interpolant;
-    /// band ±35 %, the interpolant's error constant varies with θ's expansion terms).
+    /// to ~90, 1e−14) and is fourth order inside: at the midpoint its error falls by ≈ 2⁵ =
+    /// 32 per halving of h (local error of a 4th-order interpolant); measured ≈ 43 then ≈ 38
+    /// (the next term still shows), so the ratios must lie in [30, 50] and fall.
     #[test]
     fn tsit5_dense_output_is_continuous_and_fourth_order() {
         let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
@@ -414,7 +399,7 @@ mod tests {
         };
         let mut s = Tsit5Stages::default();
         let mut mid = vec![];
-        for h in [0.4, 0.2] {
+        for h in [0.2, 0.1, 0.05] {
             let (mut y1, mut e, mut out) = ([0.0], [0.0], [0.0]);
             s.k[0] = vec![-1.0];
             tsit5_stages(&mut f, 0.0, &[1.0], h, &mut y1, &mut s).unwrap();
@@ -426,23 +411,17 @@ mod tests {
             tsit5_dense(&s, &[1.0], 0.5 * h, &mut out);
             mid.push((out[0] - (-0.5 * h).exp()).abs());
         }
-        let ratio = mid[0] / mid[1];
+        let ratios: Vec<f64> = mid.windows(2).map(|w| w[0] / w[1]).collect();
         assert!(
-            (20.0..45.0).contains(&ratio),
-            "midpoint ratio {ratio} ({mid:?})"
+            ratios[1] < ratios[0],
+            "midpoint ratios {ratios:?} must fall"
         );
-    }
-
-    #[test]
-    fn rms_norm_is_the_root_mean_square_of_scaled_errors() {
-        // scales 1 and 2 (atol 1, rtol 1, |y| ≤ 1): ratios 3 and 2, RMS sqrt(6.5); exact
-        // up to round-off
-        let en = error_norm_rms(&[3.0, 4.0], &[0.0, 1.0], &[0.0, 0.5], 1.0, 1.0);
-        assert!((en - 6.5f64.sqrt()).abs() < 1e-15);
-        assert_eq!(
-            error_norm_rms(&[f64::NAN], &[0.0], &[0.0], 1.0, 1.0),
-            f64::INFINITY
-        );
+        for r in &ratios {
+            assert!(
+                (30.0..50.0).contains(r),
+                "midpoint ratios {ratios:?} ({mid:?})"
+            );
+        }
     }
 
     #[test]

@@ -103,8 +103,8 @@ fn tsit5_splits_at_exhaustion_first_and_keeps_the_arrest_peak() {
 
 /// The T̄ = 40 N peak (no payout) at the default rtol 1e−6 of both integrators, within 1e−7
 /// relative of a tight reference (Tsitouras at rtol 1e−10, atol 1e−12: its own error there is
-/// ~1e−11, far below the bound). Merson's Hermite samples reach ~6e−9 there; Tsitouras'
-/// dense output is needed for its longer steps (cubic Hermite over them gave 2.4e−7).
+/// ~1e−11, far below the bound). Both measured ~1e−8 (docs/performance.md); an RMS error
+/// norm at the same rtol gave 2.4e−7 for Tsitouras, and fails this test.
 #[test]
 fn tbar40_peak_matches_a_tight_reference() {
     let reference = run_with(

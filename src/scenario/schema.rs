@@ -245,7 +245,7 @@ pub enum IntegratorChoice {
     /// output, events located on exact sub-steps.
     #[default]
     Merson,
-    /// Tsitouras 5(4): FSAL, RMS error norm, its own dense output for output samples and
+    /// Tsitouras 5(4): FSAL, the same max error norm, its own dense output for output samples and
     /// event location, an exact final step onto every event.
     Tsit5,
 }
