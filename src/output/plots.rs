@@ -39,9 +39,11 @@ fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
 
 /// Draws a figure of `size` pixels on white and writes it to `path` as PNG. The buffer
 /// starts white (a memset, where filling the area through plotters cost ~4 ms for the two
-/// figures). The encoder's settings are plotters' own (fast deflate, adaptive filter): a
-/// single Sub filter wrote the same pixels no faster in files 3–4× larger, and the default
-/// deflate level made files 3× smaller but cost ~30 ms more (issue 10).
+/// figures). Fast deflate with the Paeth filter on every row: the same pixels as plotters'
+/// own settings (adaptive filter), in files ~20 % larger, encoded 5–6× faster (the adaptive
+/// filter tries all five filters on each row and was most of the outputs' time; Sub and Up
+/// were as fast as Paeth but made files 2–5× larger; the default deflate level made files 3×
+/// smaller but cost ~30 ms more; issue 10).
 fn render_png(
     path: &Path,
     (w, h): (u32, u32),
@@ -60,7 +62,7 @@ fn render_png(
     PngEncoder::new_with_quality(
         std::io::BufWriter::new(file),
         CompressionType::Fast,
-        FilterType::Adaptive,
+        FilterType::Paeth,
     )
     .write_image(&buf, w, h, image::ColorType::Rgb8)
     .map_err(|e| fail(&e))
