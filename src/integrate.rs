@@ -111,7 +111,7 @@ mod tsit5 {
         ],
     ];
     pub const BTILDE: [f64; 7] = [
-        -0.001_780_011_052_225_777_1,
+        -0.001_780_011_052_225_777,
         -0.000_816_434_459_656_746_9,
         0.007_880_878_010_261_995,
         -0.144_711_007_173_262_9,
@@ -316,9 +316,8 @@ mod tests {
             Ok(())
         };
         let mut s = Tsit5Stages::default();
-        let global = |n: usize,
-                      f: &mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), ()>,
-                      s: &mut Tsit5Stages| {
+        type Rhs<'a> = &'a mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), ()>;
+        let global = |n: usize, f: Rhs<'_>, s: &mut Tsit5Stages| {
             let h = 1.0 / n as f64;
             let (mut y, mut y1, mut e) = ([1.0], [0.0], [0.0]);
             s.k[0] = vec![-1.0];

@@ -537,7 +537,7 @@ impl<'m> Sim<'m> {
             }
             // the root by the slope, aimed a quarter tolerance past it (g ≥ 0 there)
             let next = (tc - gc / slope + 0.25 * tol).min(t1);
-            if !(next > t0) || next == tc {
+            if next.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) || next == tc {
                 break;
             }
             tc = next;
