@@ -131,3 +131,24 @@ fn tbar40_peak_matches_a_tight_reference() {
         );
     }
 }
+
+/// An unknown integrator is bad input: exit 2, one line naming the field, nothing written.
+#[test]
+fn unknown_integrator_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cablesweep"))
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.integrator=rk4"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "stderr: {stderr}");
+    assert!(
+        stderr.contains("`simulation.integrator`"),
+        "stderr: {stderr}"
+    );
+    assert!(!out.exists(), "nothing may be written");
+}
