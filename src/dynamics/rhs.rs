@@ -188,9 +188,9 @@ pub fn evaluate(
 }
 
 /// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
-/// at two base tensions to measure the chain's effective inertia). Fills `ws.pos`, `ws.vel`,
-/// `ws.len` (the recorder's and the energy checks' readings) and `ws.sol`; the other AoS
-/// fields are `kinematics`'s (the per-link arrays `ws.arrays` hold the rest).
+/// at two base tensions to measure the chain's effective inertia). Fills the kinematics of
+/// `ws` as `kinematics` does (callers read them after an evaluation) and `ws.sol`; the loads
+/// live in the per-link arrays `ws.arrays` (`ws.force`, `ws.rod` are not used).
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_with_base(
     model: &Model,
@@ -241,7 +241,10 @@ fn evaluate_body(
 ) -> Result<Evaluation, Singular> {
     let n = state.n_links();
     let c = ws.memo.c_jet(model, t);
+    ws.u.resize(n, Vec3::zeros());
+    ws.w.resize(n, Vec3::zeros());
     ws.len.resize(n, 0.0);
+    ws.mass.resize(n, 0.0);
     ws.pos.resize(n, Vec3::zeros());
     ws.vel.resize(n, Vec3::zeros());
     let a = &mut ws.arrays;
@@ -270,7 +273,10 @@ fn evaluate_body(
         a.len[k] = len;
         a.mass[k] = mass;
         a.drag_len[k] = drag_len;
+        ws.u[k] = u;
+        ws.w[k] = w;
         ws.len[k] = len;
+        ws.mass[k] = mass;
         ws.pos[k] = p;
         ws.vel[k] = v;
     }
