@@ -33,6 +33,9 @@ pub struct LinkArrays {
     pub fu: Vec<f64>,
     pub fun: Vec<f64>,
     pub turn: Vec<f64>,
+    /// |u_n|²: 1 to rounding, but the integrator's state drifts off the unit sphere between
+    /// projections, and Newton projected on u_{n+1} sees |u_{n+1}|².
+    pub uu: Vec<f64>,
     // three-pass: T_{j+1} = α_j T_j + β_j T_{j−1} + γ_j, and T = p + τ q
     pub alpha: Vec<f64>,
     pub beta: Vec<f64>,
@@ -84,6 +87,7 @@ impl LinkArrays {
             &mut self.fu,
             &mut self.fun,
             &mut self.turn,
+            &mut self.uu,
             &mut self.alpha,
             &mut self.beta,
             &mut self.gamma,
@@ -122,10 +126,11 @@ impl LinkArrays {
         let (ux, uy, uz) = (&self.ux[..n], &self.uy[..n], &self.uz[..n]);
         let (fx, fy, fz) = (&self.fx[..n], &self.fy[..n], &self.fz[..n]);
         let mass = &self.mass[..n];
-        let (inv_m, fu) = (&mut self.inv_m[..n], &mut self.fu[..n]);
+        let (inv_m, fu, uu) = (&mut self.inv_m[..n], &mut self.fu[..n], &mut self.uu[..n]);
         for k in 0..n {
             inv_m[k] = 1.0 / mass[k];
             fu[k] = fx[k] * ux[k] + fy[k] * uy[k] + fz[k] * uz[k];
+            uu[k] = ux[k] * ux[k] + uy[k] * uy[k] + uz[k] * uz[k];
         }
         let m1 = n - 1;
         let (kappa, fun, turn) = (

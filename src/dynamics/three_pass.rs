@@ -5,10 +5,10 @@
 //!
 //! The recurrence. Link n's rod equation and Newton at P_n (Eqs. 13–18 in vector form) give
 //! T_{n+1} = (T_n − f_n·u_n + m_n (a_{n−1}·u_n + rod_n))/κ_n, κ_n = u_n·u_{n+1}, and
-//! a_n·u_{n+1} = (T_{n+1} − κ_n T_n + f_n·u_{n+1})/m_n. Eliminating a leaves a three-term scalar
-//! recurrence in the tensions alone,
+//! a_n·u_{n+1} = (T_{n+1}|u_{n+1}|² − κ_n T_n + f_n·u_{n+1})/m_n. Eliminating a leaves a
+//! three-term scalar recurrence in the tensions alone,
 //!   T_{j+1} = α_j T_j + β_j T_{j−1} + γ_j,   r_j = m_j/m_{j−1},
-//!   α_j = (1 + r_j)/κ_j,  β_j = −r_j κ_{j−1}/κ_j,  γ_j = (r_j f_{j−1}·u_j − f_j·u_j + m_j rod_j)/κ_j,
+//!   α_j = (1 + r_j|u_j|²)/κ_j (|u|² is kept: the state drifts off |u| = 1 between projections),  β_j = −r_j κ_{j−1}/κ_j,  γ_j = (r_j f_{j−1}·u_j − f_j·u_j + m_j rod_j)/κ_j,
 //! whose coefficients are computed for all links at once (packed), leaving one multiply-add per
 //! link on the loop-carried chain.
 //!
@@ -68,12 +68,12 @@ pub fn three_pass_arrays(
         // the coefficients of the three-term recurrence, packed
         let m1 = n - 1;
         let (kappa, fu, fun) = (&a.kappa[..m1], &a.fu[..m1], &a.fun[..m1]);
-        let (mass, inv_m, rod) = (&a.mass[..m1], &a.inv_m[..m1], &a.rod[..m1]);
+        let (mass, inv_m, rod, uu) = (&a.mass[..m1], &a.inv_m[..m1], &a.rod[..m1], &a.uu[..m1]);
         let (alpha, beta, gamma) = (&mut a.alpha[..m1], &mut a.beta[..m1], &mut a.gamma[..m1]);
         for j in 1..m1 {
             let ik = 1.0 / kappa[j];
             let r = mass[j] * inv_m[j - 1];
-            alpha[j] = (1.0 + r) * ik;
+            alpha[j] = (1.0 + r * uu[j]) * ik;
             beta[j] = -(r * kappa[j - 1]) * ik;
             gamma[j] = (r * fun[j - 1] - fu[j] + mass[j] * rod[j]) * ik;
         }
@@ -139,7 +139,12 @@ pub fn three_pass_arrays(
     (a.ax[kt], a.ay[kt], a.az[kt]) = (tip_accel.x, tip_accel.y, tip_accel.z);
     Ok(Solved {
         tip_accel,
-        tip_force: force_p + force_q * tau,
+        // a free tip has no constraint force: 0, not the rounding of m a − g
+        tip_force: if matches!(tip, Tip::Free) {
+            Vec3::zeros()
+        } else {
+            force_p + force_q * tau
+        },
         lddot: match base {
             Base::TensionUnknown => 0.0,
             Base::Growing { .. } => tau,
