@@ -212,9 +212,17 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     let evals = (cs.rhs_evals as f64 - gs.rhs_evals as f64).abs() / cs.rhs_evals as f64;
     assert!(
         evals <= 0.05,
-        "{label}: rhs_evals cpu {} gpu {}",
+        "{label}: rhs_evals cpu {} gpu {} (steps {}/{}, rejected {}/{}, three-pass {}/{}, stable {}/{})",
         cs.rhs_evals,
-        gs.rhs_evals
+        gs.rhs_evals,
+        cs.steps,
+        gs.steps,
+        cs.rejected_steps,
+        gs.rejected_steps,
+        cs.three_pass_solves,
+        gs.three_pass_solves,
+        cs.stable_solves,
+        gs.stable_solves
     );
     (worst, worst_t)
 }
