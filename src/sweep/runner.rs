@@ -11,7 +11,7 @@ use super::results::{
     csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, ResultRow, TEMP_FILES,
 };
 use super::resume::{read_kept, Kept};
-use super::sampling::{build_scenario, Sampler};
+use super::sampling::{build_scenario, Sample, Sampler};
 use super::spec::SweepSpec;
 use super::{io_err, SweepError};
 use std::collections::BTreeMap;
@@ -249,10 +249,20 @@ pub fn compute_rows(
             .map(|&i| super::analytic::evaluate_row(spec, base, sampler.sample(spec, i)))
             .collect();
     }
-    let mut built = Vec::with_capacity(indices.len());
+    let samples = indices.iter().map(|&i| sampler.sample(spec, i)).collect();
+    rows_of_samples(spec, backend, samples)
+}
+
+/// The rows of drawn samples: each sample's scenario built (an invalid one becomes an invalid
+/// row), the valid ones run as one batch on `backend`, results matched back in order.
+pub(crate) fn rows_of_samples(
+    spec: &SweepSpec,
+    backend: &dyn Backend,
+    samples: Vec<Sample>,
+) -> Vec<ResultRow> {
+    let mut built = Vec::with_capacity(samples.len());
     let mut scenarios = Vec::new();
-    for &i in indices {
-        let sample = sampler.sample(spec, i);
+    for sample in samples {
         let (applied, scenario) = build_scenario(spec, &sample);
         match scenario {
             Ok(s) => {

@@ -18,11 +18,13 @@
 //! its cumulative weights (a chain moves between choices with their probabilities); `fixed`
 //! ones are not dimensions.
 
-use super::backend::{Backend, DeploymentResult};
+use super::backend::Backend;
 use super::lock::Lock;
 use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TEMP_FILES};
-use super::runner::{check_resumable, fresh_manifest, make_row, Shard, SweepOptions, SweepOutcome};
-use super::sampling::{build_scenario, Sample};
+use super::runner::{
+    check_resumable, fresh_manifest, rows_of_samples, Shard, SweepOptions, SweepOutcome,
+};
+use super::sampling::Sample;
 use super::spec::{ParamKind, SweepSpec};
 use super::subset::{phi, Candidate, Subset, SubsetSettings};
 use super::{io_err, SweepError};
@@ -104,44 +106,18 @@ fn computed_round(
         .map(|(i, c)| (i * batch, c))
         .collect();
     let run = |&(offset, chunk): &(usize, &[Candidate])| -> Vec<(Vec<String>, String)> {
-        let mut built = Vec::with_capacity(chunk.len());
-        let mut scenarios = Vec::new();
-        for (j, c) in chunk.iter().enumerate() {
-            let sample = Sample {
+        let samples = chunk
+            .iter()
+            .enumerate()
+            .map(|(j, c)| Sample {
                 index: first_index + (offset + j) as u64,
                 seed: c.seed,
                 values: candidate_values(spec, c),
-            };
-            let (applied, scenario) = build_scenario(spec, &sample);
-            match scenario {
-                Ok(s) => {
-                    scenarios.push(s);
-                    built.push((sample, applied, None));
-                }
-                Err(e) => built.push((sample, applied, Some(e))),
-            }
-        }
-        let mut results = if scenarios.is_empty() {
-            Vec::new()
-        } else {
-            backend.run_batch(&scenarios)
-        }
-        .into_iter();
-        built
-            .into_iter()
-            .map(|(sample, applied, invalid)| {
-                let result = match invalid {
-                    Some(e) => Err(e),
-                    None => Ok(results.next().unwrap_or_else(|| {
-                        DeploymentResult::failed(
-                            crate::failure::FailKind::Backend,
-                            "backend returned too few results",
-                        )
-                    })),
-                };
-                let row = make_row(spec, sample.index, sample.seed, applied, result);
-                (row.record(&columns), row.status)
             })
+            .collect();
+        rows_of_samples(spec, backend, samples)
+            .into_iter()
+            .map(|row| (row.record(&columns), row.status))
             .collect()
     };
     let parts: Vec<Vec<(Vec<String>, String)>> =
