@@ -54,7 +54,7 @@ impl Backend for Sleeper {
     fn name(&self) -> String {
         "sleep".into()
     }
-    fn run_batch(&self, s: &[cablesweep::Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, s: &[cablesweep::scenario::ValidScenario]) -> Vec<DeploymentResult> {
         std::thread::sleep(std::time::Duration::from_millis(10) * s.len() as u32);
         s.iter()
             .map(|_| {

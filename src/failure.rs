@@ -357,7 +357,7 @@ impl std::fmt::Display for FailReason {
             } => write!(
                 f,
                 "event {} not located to {tol_s:e} s within [{t:.12}, {t_hi_s:.12}] s",
-                EVENT_NAMES.get(event as usize).copied().unwrap_or("unknown")
+                crate::events::EventKind::from_code(event).map_or("unknown", |k| k.name())
             ),
             FailCause::LoopGuard { phase } => write!(
                 f,
@@ -378,21 +378,6 @@ impl std::fmt::Display for FailReason {
         }
     }
 }
-
-/// Names of the recorded event kinds, indexed by their codes (`EV_*`, then `REC_*`), as the
-/// CPU records them.
-pub const EVENT_NAMES: [&str; 8] = {
-    let mut n = [""; 8];
-    n[EV_RELEASE_P as usize] = "release_p";
-    n[EV_SPLIT_C as usize] = "split_c";
-    n[EV_CONTAINER_EMPTY as usize] = "container_empty";
-    n[EV_PAYOUT_STOP as usize] = "payout_stop";
-    n[EV_PAYOUT_START as usize] = "payout_start";
-    n[REC_PAYOUT_FREEZE as usize] = "payout_freeze";
-    n[REC_DISCONNECT_C as usize] = "disconnect_c";
-    n[REC_DISCONNECT_P as usize] = "disconnect_p";
-    n
-};
 
 #[cfg(test)]
 mod tests {
@@ -501,10 +486,5 @@ mod tests {
             t_s: 0.25,
         };
         assert!(e.to_string().starts_with("event payout_start not located"));
-    }
-
-    #[test]
-    fn event_names_are_all_given() {
-        assert!(EVENT_NAMES.iter().all(|n| !n.is_empty()));
     }
 }

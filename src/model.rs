@@ -2,7 +2,7 @@
 //! into evaluable data and its geometry checked. Algorithms are functions of (model, state).
 
 use crate::scenario::{
-    InitialCable, Scenario, ScenarioError, Simulation, SolverChoice, TipCondition,
+    InitialCable, Scenario, ScenarioError, Simulation, SolverChoice, TipCondition, ValidScenario,
 };
 use crate::trajectory::{track_frame, PathCurve, Profile, TrackCurve, Vec3};
 
@@ -58,9 +58,17 @@ pub struct Model {
 }
 
 impl Model {
+    /// Validates `scenario` and builds its model.
     pub fn new(scenario: &Scenario) -> Result<Model, ScenarioError> {
-        scenario.validate()?;
-        let sc = scenario.clone();
+        Model::build(scenario.clone().validated()?.into_inner())
+    }
+
+    /// The model of a scenario already validated (no second validation).
+    pub fn from_valid(scenario: &ValidScenario) -> Result<Model, ScenarioError> {
+        Model::build((**scenario).clone())
+    }
+
+    fn build(sc: Scenario) -> Result<Model, ScenarioError> {
         let track = TrackCurve::new(&sc.platform_p.track);
         let release_rate = Profile::new(&sc.platform_p.release_rate_mps);
         let c_path = PathCurve::new(&sc.platform_c.path);

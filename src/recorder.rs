@@ -6,7 +6,8 @@ use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
 use crate::model::{Model, TipMode};
-use crate::output::{EventRecord, LinkRecord, Run, SnapshotRow, Summary, TimeseriesRow};
+use crate::output::summary::SummaryBuilder;
+use crate::output::{EventRecord, LinkRecord, Run, SnapshotRow, TimeseriesRow};
 use crate::state::{CMode, Origin, State};
 use crate::trajectory::Vec3;
 
@@ -15,8 +16,8 @@ pub struct Recorder {
     /// Sorted sample times: the output grid and the snapshot times.
     samples: Vec<(f64, bool)>,
     next_sample: usize,
-    /// The container has emptied: peaks from now on count as after the emptying.
-    emptied: bool,
+    /// The summary's running metrics (the same rules as the kernel's).
+    pub summary: SummaryBuilder,
     /// Per link id: its peak tension so far and when (NaN: no positive tension seen, the
     /// peak is 0 at the link's release).
     peaks: Vec<(f64, f64)>,
@@ -46,21 +47,13 @@ fn segment_distance(q: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
 impl Recorder {
     pub fn new(model: &Model, record: bool) -> Self {
         let samples = crate::output::records::sample_grid(model);
-        let run = Run {
-            summary: Summary {
-                min_clearance_p_m: f64::INFINITY,
-                min_clearance_c_m: f64::INFINITY,
-                ..Summary::default()
-            },
-            ..Run::default()
-        };
         Recorder {
             record,
             samples,
             next_sample: 0,
-            emptied: false,
+            summary: SummaryBuilder::new(),
             peaks: Vec::new(),
-            run,
+            run: Run::default(),
         }
     }
 
@@ -94,23 +87,12 @@ impl Recorder {
         ws: &Workspace,
     ) {
         let n = state.n_links();
-        let s = &mut self.run.summary;
-        let tc = eval.tension_c;
-        if tc.is_finite() && tc > s.max_tension_c_n {
-            s.max_tension_c_n = tc;
-            s.t_max_tension_c_s = t;
-        }
+        self.summary.observe_tension_c(t, eval.tension_c);
         for (k, &tk) in ws.sol.tension[..n].iter().enumerate() {
             if !tk.is_finite() {
                 continue;
             }
-            s.max_tension_n = s.max_tension_n.max(tk);
-            if self.emptied {
-                s.max_tension_after_empty_n =
-                    Some(s.max_tension_after_empty_n.unwrap_or(0.0).max(tk));
-            } else {
-                s.max_tension_before_empty_n = s.max_tension_before_empty_n.max(tk);
-            }
+            self.summary.observe_link_tension(tk);
             let id = state.links[k].id;
             if self.peaks.len() <= id {
                 self.peaks.resize(id + 1, (0.0, f64::NAN));
@@ -151,12 +133,15 @@ impl Recorder {
             })
             .fold(f64::INFINITY, f64::min)
         };
-        s.min_clearance_c_m = s.min_clearance_c_m.min(dist(&c, first..n));
-        if model.tip == TipMode::Track {
+        let clearance_c = dist(&c, first..n);
+        let clearance_p = if model.tip == TipMode::Track {
             let release = model.track.eval(model.release_param(t).0).pos;
             let from = usize::from(detached_c);
-            s.min_clearance_p_m = s.min_clearance_p_m.min(dist(&release, from..end.max(from)));
-        }
+            dist(&release, from..end.max(from))
+        } else {
+            f64::INFINITY
+        };
+        self.summary.observe_clearances(clearance_c, clearance_p);
     }
 
     /// Records one sample of the state at time t whose evaluation filled `ws` (kinematics and
@@ -232,10 +217,8 @@ impl Recorder {
     pub fn event(&mut self, t: f64, kind: EventKind, state: &State, tension_c: f64) {
         if kind == EventKind::ContainerEmpty {
             // the emptying's own rows: "before:" counted before, "after:" from here on
-            self.emptied = true;
-            self.run.summary.container_emptied = true;
+            self.summary.mark_emptied();
         }
-        self.run.summary.events += 1;
         self.run.events.push(EventRecord {
             t_s: t,
             kind: kind.name().to_string(),

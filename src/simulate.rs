@@ -15,10 +15,11 @@ use crate::integrate::{
     Tsit5Stages,
 };
 use crate::model::{Model, TipMode};
-use crate::output::{Run, Status};
+use crate::output::summary::{Outcome, RunEnd};
+use crate::output::Run;
 use crate::recorder::Recorder;
 use crate::scenario::{IntegratorChoice, Scenario, ScenarioError, SolverChoice};
-use crate::state::{CMode, Origin, State};
+use crate::state::{CMode, State};
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -1038,51 +1039,41 @@ impl<'m> Sim<'m> {
         }
         self.rec.finish_links(&self.state);
         let mut run = std::mem::take(&mut self.rec.run);
-        let s = &mut run.summary;
-        match outcome {
-            Ok(()) => {
-                s.status = Status::Ok;
-            }
-            Err(f) => {
-                s.status = Status::Failed;
-                s.fail_kind = f.kind.name().into();
-                s.fail_t_s = f.t_s;
-                s.reason = f.message;
-            }
-        }
+        let outcome = match outcome {
+            Ok(()) => Outcome::Completed,
+            Err(f) => Outcome::Failed {
+                kind: f.kind,
+                t_s: f.t_s,
+                reason: f.message,
+            },
+        };
         let st = &self.state;
-        s.t_end_s = st.t;
-        s.payout_start_s = self.payout_start;
-        s.container_empty_s = self.container_empty_at;
-        s.payout_c_m = st.payout_c();
-        s.links_c = st.released_c;
-        s.links_p = st.released_p;
-        s.arrest_impulse_n_s = self.arrest_impulse;
-        s.arrest_energy_loss_j = self.arrest_loss;
-        s.payout_p_m = st
-            .links
-            .iter()
-            .filter(|l| l.origin == Origin::P)
-            .map(|l| l.length)
-            .sum();
-        s.max_tip_drift_m = self.max_tip_drift;
-        s.max_rod_drift = self.max_rod_drift;
-        s.steps = self.steps;
-        s.rejected_steps = self.rejected;
-        s.rhs_evals = self.counters.rhs_evals;
-        s.three_pass_solves = self.counters.three_pass;
-        s.stable_solves = self.counters.stable;
-        s.max_turning_rad = self.counters.max_turning;
-        s.max_three_pass_residual = self.counters.max_residual;
-        s.negative_release_speed_steps = self.negative_v_steps;
-        s.n_links_end = st.n_links() as u32;
-        // no cable beyond the near field ever (or no P̄): not applicable, null in summary.json
-        if !s.min_clearance_c_m.is_finite() {
-            s.min_clearance_c_m = f64::NAN;
-        }
-        if !s.min_clearance_p_m.is_finite() {
-            s.min_clearance_p_m = f64::NAN;
-        }
+        let end = RunEnd {
+            t_s: st.t,
+            payout_start_s: self.payout_start,
+            container_empty_s: self.container_empty_at,
+            c_mode: st.c_mode,
+            payout_committed_m: st.payout_committed,
+            link0_live_m: st.y[0],
+            link0_nominal_m: st.links[0].length,
+            released_c: st.released_c,
+            released_p: st.released_p,
+            n_links: st.n_links() as u32,
+            events: run.events.len() as u32,
+            arrest_impulse_n_s: self.arrest_impulse,
+            arrest_energy_loss_j: self.arrest_loss,
+            max_tip_drift_m: self.max_tip_drift,
+            max_rod_drift: self.max_rod_drift,
+            steps: self.steps,
+            rejected_steps: self.rejected,
+            rhs_evals: self.counters.rhs_evals,
+            three_pass_solves: self.counters.three_pass,
+            stable_solves: self.counters.stable,
+            max_turning_rad: self.counters.max_turning,
+            max_three_pass_residual: self.counters.max_residual,
+            negative_release_speed_steps: self.negative_v_steps,
+        };
+        run.summary = self.rec.summary.finish(self.model, &end, outcome);
         run
     }
 }

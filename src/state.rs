@@ -95,10 +95,12 @@ impl State {
 
     /// Cable paid out from C beyond the initial cable, m.
     pub fn payout_c(&self) -> f64 {
-        match self.c_mode {
-            CMode::Paying => self.payout_committed + (self.y[0] - self.links[0].length).max(0.0),
-            _ => self.payout_committed,
-        }
+        crate::output::summary::payout_c_m(
+            self.c_mode,
+            self.payout_committed,
+            self.y[0],
+            self.links[0].length,
+        )
     }
 
     /// The initial state from the model's initial cable.

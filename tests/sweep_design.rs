@@ -11,6 +11,7 @@
 
 mod sweep_common;
 use cablesweep::output::{Status, Summary};
+use cablesweep::scenario::ValidScenario;
 use cablesweep::sweep::design::{
     run_design, search_min_container, DesignMetric, DesignOptions, SearchParams, LIMIT_RTOL,
 };
@@ -62,7 +63,7 @@ impl Backend for HumpBackend {
     fn name(&self) -> String {
         "hump".into()
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         self.runs.fetch_add(scenarios.len(), Ordering::Relaxed);
         scenarios
             .iter()
@@ -479,7 +480,7 @@ impl<F: Fn(f64) -> f64 + Sync> Backend for CurveBackend<F> {
     fn name(&self) -> String {
         "curve".into()
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|s| {

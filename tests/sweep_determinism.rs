@@ -2,6 +2,7 @@
 //! 0/3, 1/3, 2/3 merged, gives byte-identical results.csv — for every design.
 
 mod sweep_common;
+use cablesweep::scenario::ValidScenario;
 use cablesweep::sweep::merge::merge;
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions};
 use std::time::Duration;
@@ -242,11 +243,8 @@ fn a_slow_sample_holds_back_a_bounded_window() {
         fn name(&self) -> String {
             "fake".into()
         }
-        fn run_batch(
-            &self,
-            s: &[cablesweep::Scenario],
-        ) -> Vec<cablesweep::sweep::DeploymentResult> {
-            let r: Vec<_> = s.iter().map(fake_run).collect();
+        fn run_batch(&self, s: &[ValidScenario]) -> Vec<cablesweep::sweep::DeploymentResult> {
+            let r: Vec<_> = s.iter().map(|s| fake_run(s)).collect();
             // The base T̄ of sample 0 is the only one of exactly 4.0 (see the grid below).
             if s[0].platform_c.tension_limit_n == 4.0 {
                 std::thread::sleep(Duration::from_millis(400));

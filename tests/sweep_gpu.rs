@@ -191,8 +191,9 @@ fn results_do_not_depend_on_the_batch() {
     assert_eq!(gpu.precision(), "f64");
     assert_eq!(gpu.max_workers(), 1);
     assert!(gpu.batch_size() >= 256);
-    let together = gpu.run_batch(&[a.clone(), other.clone(), b.clone()]);
-    let alone = gpu.run_batch(std::slice::from_ref(&b));
+    let valid = |s: &cablesweep::Scenario| s.clone().validated().unwrap();
+    let together = gpu.run_batch(&[valid(&a), valid(&other), valid(&b)]);
+    let alone = gpu.run_batch(&[valid(&b)]);
     assert_eq!(together.len(), 3);
     let strip = |r: &cablesweep::sweep::DeploymentResult| {
         let mut s = r.summary.clone();
@@ -241,7 +242,8 @@ fn the_peaks_kept_apart_agree_on_emptying_deployments() {
         sc.simulation.snapshot_times_s.clear();
         sc
     };
-    let scenarios = [hanging(None), hanging(Some(900.0)), hanging(Some(14e3))];
+    let scenarios =
+        [hanging(None), hanging(Some(900.0)), hanging(Some(14e3))].map(|s| s.validated().unwrap());
     let gpu = GpuBackend::new(ctx, Precision::F64, None).run_batch(&scenarios);
     let cpu = cablesweep::sweep::CpuBackend::default().run_batch(&scenarios);
     let (rtol, floor) = (100.0 * 1e-6, 100.0 * 1e-8);

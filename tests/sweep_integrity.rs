@@ -3,10 +3,10 @@
 //! the defect of the old code it catches.
 
 mod sweep_common;
+use cablesweep::scenario::ValidScenario;
 use cablesweep::sweep::merge::merge;
 use cablesweep::sweep::results::Manifest;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepError, SweepOptions};
-use cablesweep::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -40,7 +40,7 @@ impl Backend for Labelled {
     fn precision(&self) -> String {
         self.precision.into()
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|s| {

@@ -6,6 +6,7 @@
 
 mod sweep_common;
 use cablesweep::output::{LinkRecord, Status, Summary};
+use cablesweep::scenario::ValidScenario;
 use cablesweep::state::Origin;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, SweepOptions};
 use cablesweep::Scenario;
@@ -62,8 +63,8 @@ impl Backend for ArrestFake {
     fn name(&self) -> String {
         "fake".into()
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
-        scenarios.iter().map(arrest_run).collect()
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
+        scenarios.iter().map(|s| arrest_run(s)).collect()
     }
 }
 

@@ -5,6 +5,7 @@
 mod sweep_common;
 
 use cablesweep::output::{Status, Summary};
+use cablesweep::scenario::ValidScenario;
 use cablesweep::sweep::subset::phi;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepOptions, SweepSpec};
 use cablesweep::Scenario;
@@ -34,7 +35,7 @@ impl Backend for Linear {
     fn batch_size(&self) -> usize {
         self.batch
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|s| DeploymentResult {

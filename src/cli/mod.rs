@@ -201,7 +201,7 @@ pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions, Chosen), CliError> 
         ),
     };
     let scenario = load_scenario(&text, &source, &overrides)?;
-    let model = Model::new(&scenario)?;
+    let model = Model::from_valid(&scenario)?;
     if args.out.exists() && !args.out.is_dir() {
         return Err(CliError::io(format!(
             "--out {} exists and is not a directory",

@@ -3,6 +3,7 @@
 pub mod json;
 pub mod plots;
 pub mod records;
+pub mod summary;
 pub mod tables;
 
 pub use json::Engine;

@@ -3,7 +3,7 @@
 //! its dotted field path) → validated, once.
 
 use super::overrides::apply_override;
-use super::{Scenario, ScenarioError};
+use super::{Scenario, ScenarioError, ValidScenario};
 
 /// 1-based (line, column) of byte `offset` in `text`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -80,7 +80,7 @@ pub fn load_scenario(
     text: &str,
     source: &str,
     overrides: &[(String, toml::Value)],
-) -> Result<Scenario, ScenarioError> {
+) -> Result<ValidScenario, ScenarioError> {
     let mut tree: toml::Value = toml::from_str(text).map_err(|e| {
         let at = e
             .span()
@@ -106,7 +106,7 @@ pub fn load_scenario(
 }
 
 /// Deserialises and validates a TOML tree (overrides applied): the loader's last steps.
-pub fn from_tree(tree: &toml::Value) -> Result<Scenario, ScenarioError> {
+pub fn from_tree(tree: &toml::Value) -> Result<ValidScenario, ScenarioError> {
     // Deserialise from the canonical text so that a span maps back to a dotted path.
     let canonical = toml::to_string(tree).map_err(|e| ScenarioError::new("", e.to_string()))?;
     let scenario: Scenario = toml::from_str(&canonical).map_err(|e| {
@@ -131,8 +131,7 @@ pub fn from_tree(tree: &toml::Value) -> Result<Scenario, ScenarioError> {
         };
         ScenarioError::new(field, msg)
     })?;
-    scenario.validate()?;
-    Ok(scenario)
+    scenario.validated()
 }
 
 #[cfg(test)]

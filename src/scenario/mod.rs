@@ -20,10 +20,38 @@ pub use schema::*;
 /// The paper example (T̄ = 4 N), embedded so `cablesweep run` works with no file.
 pub const PAPER_EXAMPLE_TOML: &str = include_str!("../../scenarios/paper-tbar4.toml");
 
+/// A scenario that passed [`Scenario::validate`]. Only [`Scenario::validated`] (and the
+/// loaders, which call it) make one, and it cannot be changed in place (no `DerefMut`), so a
+/// model is built from it without validating again ([`crate::Model::from_valid`]): the
+/// loaders and `Model::new` each validate once, and the paths that load and then build
+/// (`run`, a sweep's rows) validate once in all.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidScenario(Scenario);
+
+impl std::ops::Deref for ValidScenario {
+    type Target = Scenario;
+    fn deref(&self) -> &Scenario {
+        &self.0
+    }
+}
+
+impl ValidScenario {
+    /// The scenario itself, to change (then validate again to build a model from it).
+    pub fn into_inner(self) -> Scenario {
+        self.0
+    }
+}
+
 impl Scenario {
+    /// This scenario, checked (every error names its dotted field path and the reason).
+    pub fn validated(self) -> Result<ValidScenario, ScenarioError> {
+        self.validate()?;
+        Ok(ValidScenario(self))
+    }
+
     /// Parses and validates a scenario from TOML text ([`load_scenario`]).
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
-        load_scenario(text, "scenario", &[])
+        load_scenario(text, "scenario", &[]).map(ValidScenario::into_inner)
     }
 
     /// Parses a scenario, applies `dotted.path=value` overrides to the TOML tree (so every
@@ -32,11 +60,11 @@ impl Scenario {
         text: &str,
         overrides: &[(String, toml::Value)],
     ) -> Result<Scenario, ScenarioError> {
-        load_scenario(text, "scenario", overrides)
+        load_scenario(text, "scenario", overrides).map(ValidScenario::into_inner)
     }
 
     /// Deserializes and validates an already-built TOML tree (used by sweeps).
-    pub fn from_toml_value(tree: toml::Value) -> Result<Scenario, ScenarioError> {
+    pub fn from_toml_value(tree: toml::Value) -> Result<ValidScenario, ScenarioError> {
         load::from_tree(&tree)
     }
 

@@ -15,7 +15,7 @@ use super::sampling::Sample;
 use super::spec::{applied_value, SweepSpec};
 use super::SweepError;
 use crate::failure::FailKind;
-use crate::scenario::Scenario;
+use crate::scenario::ValidScenario;
 
 /// The results column that holds the function's value.
 pub const VALUE_COLUMN: &str = "y";
@@ -214,7 +214,7 @@ impl Backend for AnalyticBackend {
         // Rows cost nanoseconds: large batches keep the workers' claims cheap.
         256
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|_| {

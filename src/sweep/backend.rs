@@ -4,7 +4,7 @@
 
 use crate::failure::FailKind;
 use crate::output::{LinkRecord, Status, Summary};
-use crate::scenario::{Scenario, SolverChoice};
+use crate::scenario::{SolverChoice, ValidScenario};
 use crate::{Model, RunOptions};
 
 /// What a sweep keeps of one deployment.
@@ -52,8 +52,9 @@ pub trait Backend: Sync {
     fn max_workers(&self) -> usize {
         usize::MAX
     }
-    /// One result per scenario, in order.
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult>;
+    /// One result per scenario, in order (validated: a row that is not a valid scenario is
+    /// recorded `invalid` before any backend sees it).
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult>;
 }
 
 /// The reference engine, one deployment per call on the calling (rayon) thread.
@@ -83,14 +84,14 @@ pub fn solver_label(solver: Option<SolverChoice>) -> String {
 }
 
 /// Runs one scenario on the CPU engine; model errors and panics become failed results.
-pub fn run_one_cpu(scenario: &Scenario, solver: Option<SolverChoice>) -> DeploymentResult {
+pub fn run_one_cpu(scenario: &ValidScenario, solver: Option<SolverChoice>) -> DeploymentResult {
     let options = RunOptions {
         solver,
         record: false,
         progress: false,
     };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        Model::new(scenario).map(|model| crate::simulate(&model, &options))
+        Model::from_valid(scenario).map(|model| crate::simulate(&model, &options))
     }));
     match outcome {
         Ok(Ok(run)) => DeploymentResult {
@@ -114,7 +115,7 @@ impl Backend for CpuBackend {
     fn solver(&self) -> String {
         solver_label(self.solver)
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|s| run_one_cpu(s, self.solver))

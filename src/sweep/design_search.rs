@@ -23,7 +23,7 @@
 use super::backend::{Backend, DeploymentResult};
 use super::results::fmt_f64;
 use crate::output::Summary;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError, ValidScenario};
 use rayon::prelude::*;
 
 /// The tension metrics of the summary a limit can apply to.
@@ -133,19 +133,21 @@ pub struct SearchResult {
     pub probes: Vec<Probe>,
 }
 
-/// Runs `containers` (in parallel where the backend allows), results in order.
+/// Runs `containers` (in parallel where the backend allows), results in order. A container
+/// the scenario rejects (negative or not finite) is a failed run, not a probe.
 fn run_all(backend: &dyn Backend, base: &Scenario, containers: &[f64]) -> Vec<DeploymentResult> {
-    let scenarios: Vec<Scenario> = containers
+    let built: Vec<Result<ValidScenario, ScenarioError>> = containers
         .iter()
         .map(|&c| {
             let mut s = base.clone();
             s.platform_c.container_m = c;
-            s
+            s.validated()
         })
         .collect();
+    let scenarios: Vec<ValidScenario> = built.iter().filter_map(|b| b.clone().ok()).collect();
     let batch = backend.batch_size().max(1);
-    let chunks: Vec<&[Scenario]> = scenarios.chunks(batch).collect();
-    let run = |chunk: &&[Scenario]| {
+    let chunks: Vec<&[ValidScenario]> = scenarios.chunks(batch).collect();
+    let run = |chunk: &&[ValidScenario]| {
         let mut r = backend.run_batch(chunk);
         r.resize_with(chunk.len(), || {
             DeploymentResult::failed(
@@ -160,7 +162,22 @@ fn run_all(backend: &dyn Backend, base: &Scenario, containers: &[f64]) -> Vec<De
     } else {
         chunks.iter().map(run).collect()
     };
-    results.into_iter().flatten().collect()
+    let mut ran = results.into_iter().flatten();
+    built
+        .into_iter()
+        .map(|b| match b {
+            Ok(_) => ran.next().unwrap_or_else(|| {
+                DeploymentResult::failed(
+                    crate::failure::FailKind::Backend,
+                    "backend returned too few results",
+                )
+            }),
+            Err(e) => DeploymentResult::failed(
+                crate::failure::FailKind::InvalidModel,
+                format!("invalid model: {e}"),
+            ),
+        })
+        .collect()
 }
 
 /// The search's runs so far, keyed by grid index.

@@ -19,7 +19,7 @@ use crate::backend::gpu::simulate::{same_settings, simulate_batch, GpuRun, GpuSi
 use crate::backend::gpu::{GpuContext, GpuError, Precision};
 use crate::failure::FailKind;
 use crate::model::Model;
-use crate::scenario::{Scenario, SolverChoice};
+use crate::scenario::{SolverChoice, ValidScenario};
 
 /// Deployments per `run_batch` call by default.
 pub const GPU_BATCH_SIZE: usize = 1024;
@@ -205,11 +205,12 @@ impl Backend for GpuBackend {
     fn max_workers(&self) -> usize {
         1
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         let mut results: Vec<Option<DeploymentResult>> = vec![None; scenarios.len()];
         let mut models: Vec<(usize, Model)> = Vec::with_capacity(scenarios.len());
         for (i, s) in scenarios.iter().enumerate() {
-            let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Model::new(s)));
+            let built =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Model::from_valid(s)));
             match built {
                 Ok(Ok(mut m)) => {
                     if let Some(solver) = self.solver {
@@ -262,6 +263,7 @@ impl Backend for GpuBackend {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
 
     fn paper_with(f: impl FnOnce(&mut Scenario)) -> Model {
         let mut s = Scenario::paper_example();

@@ -4,7 +4,7 @@
 //! from the index. So results do not depend on threads, batching, backend order or shards.
 
 use super::spec::{apply_value, Design, ParamKind, SweepSpec};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ValidScenario};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
@@ -274,7 +274,7 @@ impl Sampler {
 pub fn build_scenario(
     spec: &SweepSpec,
     sample: &Sample,
-) -> (Vec<toml::Value>, Result<Scenario, String>) {
+) -> (Vec<toml::Value>, Result<ValidScenario, String>) {
     let mut tree = spec.base_tree.clone();
     let mut applied = Vec::with_capacity(sample.values.len());
     let mut failure = None;

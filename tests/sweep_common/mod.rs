@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use cablesweep::output::{LinkRecord, Status, Summary};
+use cablesweep::scenario::ValidScenario;
 use cablesweep::state::Origin;
 use cablesweep::sweep::{Backend, DeploymentResult, SweepSpec};
 use cablesweep::Scenario;
@@ -90,7 +91,7 @@ impl Backend for FakeBackend {
     fn batch_size(&self) -> usize {
         self.batch
     }
-    fn run_batch(&self, scenarios: &[Scenario]) -> Vec<DeploymentResult> {
+    fn run_batch(&self, scenarios: &[ValidScenario]) -> Vec<DeploymentResult> {
         scenarios
             .iter()
             .map(|s| {

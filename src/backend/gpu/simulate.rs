@@ -33,8 +33,9 @@ use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, Ev
 use super::shader::{Precision, SIMULATE_KERNEL};
 use crate::events::EventKind;
 use crate::model::Model;
-use crate::output::{EventRecord, LinkRecord, Run, Status, Summary, TimeseriesRow};
-use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
+use crate::output::summary::{Outcome, RunEnd, SampledMetrics, SummaryBuilder};
+use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
+use crate::state::{CMode, Origin, State, Y_HEAD, Y_PER_LINK};
 
 // the slots and codes shared with the WGSL (one definition, checked by tests/gpu_layout.rs)
 use super::codes::*;
@@ -72,8 +73,6 @@ pub fn workgroup_size(ctx: &GpuContext) -> usize {
         GPU_WORKGROUP
     }
 }
-
-pub use crate::failure::EVENT_NAMES;
 
 /// WGSL `SimConstants` (uniform): shared by every deployment of a batch.
 #[repr(C)]
@@ -722,13 +721,10 @@ fn run_chunk(
         let r = |s: usize| sreal[s * n + d];
         let u = |s: usize| suint[s * n + d];
         let model = models[d];
-        let mut s = Summary::default();
         let status = u(SU_STATUS);
-        if status == ST_OK {
-            s.status = Status::Ok;
+        let outcome = if status == ST_OK {
+            Outcome::Completed
         } else {
-            s.status = Status::Failed;
-            s.fail_t_s = Some(r(SR_FAIL_T));
             let reason = failure_reason(
                 u(SU_REASON),
                 u(SU_FAIL_DETAIL),
@@ -738,54 +734,52 @@ fn run_chunk(
                 capacity,
                 &consts,
             );
-            s.fail_kind = reason.kind().name().into();
-            s.reason = reason.to_string();
-        }
-        s.t_end_s = r(SR_T);
-        s.payout_start_s = (r(SR_PAYOUT_START) >= 0.0).then(|| r(SR_PAYOUT_START));
-        s.container_empty_s = (r(SR_CONTAINER_EMPTY) >= 0.0).then(|| r(SR_CONTAINER_EMPTY));
-        let (n_links, c_mode) = deps[d];
-        s.payout_c_m = if c_mode == C_PAYING {
-            r(SR_PAYOUT_COMMITTED) + (y0[d] - link0[d]).max(0.0)
-        } else {
-            r(SR_PAYOUT_COMMITTED)
-        };
-        s.links_c = u(SU_RELEASED_C);
-        s.links_p = u(SU_RELEASED_P);
-        s.max_tension_c_n = r(SR_MAX_TENSION_C);
-        s.t_max_tension_c_s = r(SR_T_MAX_TENSION_C);
-        s.max_tension_n = r(SR_MAX_TENSION);
-        // the recorder's `emptied` flag is set with the container_empty event, as is
-        // SR_CONTAINER_EMPTY
-        s.container_emptied = s.container_empty_s.is_some();
-        s.max_tension_before_empty_n = r(SR_MAX_TENSION_BEFORE_EMPTY);
-        let after = r(SR_MAX_TENSION_AFTER_EMPTY);
-        s.max_tension_after_empty_n = (after >= 0.0).then_some(after);
-        s.arrest_impulse_n_s = r(SR_ARREST_IMPULSE);
-        s.arrest_energy_loss_j = r(SR_ARREST_LOSS);
-        s.payout_p_m = (0..s.links_p).map(|k| model.scheduled_length(k)).sum();
-        // no cable beyond the near field ever (or no P̄): not applicable, as on the CPU
-        let clear = |v: f64| {
-            if v.is_finite() && v < 1e38 {
-                v
-            } else {
-                f64::NAN
+            Outcome::Failed {
+                kind: reason.kind(),
+                t_s: Some(r(SR_FAIL_T)),
+                reason: reason.to_string(),
             }
         };
-        s.min_clearance_p_m = clear(r(SR_MIN_CLEAR_P));
-        s.min_clearance_c_m = clear(r(SR_MIN_CLEAR_C));
-        s.max_tip_drift_m = r(SR_MAX_TIP_DRIFT);
-        s.max_rod_drift = r(SR_MAX_ROD_DRIFT);
-        s.steps = u(SU_STEPS) as u64;
-        s.rejected_steps = u(SU_REJECTED) as u64;
-        s.rhs_evals = u(SU_RHS_EVALS) as u64;
-        s.three_pass_solves = u(SU_THREE_PASS) as u64;
-        s.stable_solves = u(SU_STABLE) as u64;
-        s.max_turning_rad = r(SR_MAX_TURNING);
-        s.max_three_pass_residual = r(SR_MAX_RESIDUAL);
-        s.negative_release_speed_steps = u(SU_NEGATIVE_V) as u64;
-        s.n_links_end = n_links;
-        s.events = u(SU_EVENTS);
+        let (n_links, c_mode) = deps[d];
+        // the kernel's "none yet" sentinels: a negative time or tension; a clearance ≥ 1e38
+        // (f32 has no room for +∞ arithmetic on every adapter)
+        let time = |v: f64| (v >= 0.0).then_some(v);
+        let clearance = |v: f64| if v < 1e38 { v } else { f64::INFINITY };
+        let builder = SummaryBuilder::from_metrics(SampledMetrics {
+            max_tension_c_n: r(SR_MAX_TENSION_C),
+            t_max_tension_c_s: r(SR_T_MAX_TENSION_C),
+            max_tension_n: r(SR_MAX_TENSION),
+            max_tension_before_empty_n: r(SR_MAX_TENSION_BEFORE_EMPTY),
+            max_tension_after_empty_n: time(r(SR_MAX_TENSION_AFTER_EMPTY)),
+            min_clearance_p_m: clearance(r(SR_MIN_CLEAR_P)),
+            min_clearance_c_m: clearance(r(SR_MIN_CLEAR_C)),
+        });
+        let end = RunEnd {
+            t_s: r(SR_T),
+            payout_start_s: time(r(SR_PAYOUT_START)),
+            container_empty_s: time(r(SR_CONTAINER_EMPTY)),
+            c_mode: c_mode_of(c_mode),
+            payout_committed_m: r(SR_PAYOUT_COMMITTED),
+            link0_live_m: y0[d],
+            link0_nominal_m: link0[d],
+            released_c: u(SU_RELEASED_C),
+            released_p: u(SU_RELEASED_P),
+            n_links,
+            events: u(SU_EVENTS),
+            arrest_impulse_n_s: r(SR_ARREST_IMPULSE),
+            arrest_energy_loss_j: r(SR_ARREST_LOSS),
+            max_tip_drift_m: r(SR_MAX_TIP_DRIFT),
+            max_rod_drift: r(SR_MAX_ROD_DRIFT),
+            steps: u(SU_STEPS) as u64,
+            rejected_steps: u(SU_REJECTED) as u64,
+            rhs_evals: u(SU_RHS_EVALS) as u64,
+            three_pass_solves: u(SU_THREE_PASS) as u64,
+            stable_solves: u(SU_STABLE) as u64,
+            max_turning_rad: r(SR_MAX_TURNING),
+            max_three_pass_residual: r(SR_MAX_RESIDUAL),
+            negative_release_speed_steps: u(SU_NEGATIVE_V) as u64,
+        };
+        let mut s = builder.finish(model, &end, outcome);
         s.wall_s = wall;
         let kept = (s.events as usize).min(opts.max_events);
         let ev = |k: usize, f: usize| log[(EVENT_FIELDS * k + f) * n + d];
@@ -819,6 +813,17 @@ fn run_chunk(
         });
     }
     Ok(runs)
+}
+
+/// The container mode of a kernel code (`C_*`, the inverse of `dynamics.rs`'s map).
+fn c_mode_of(code: u32) -> CMode {
+    match code {
+        C_PAYING => CMode::Paying,
+        C_EXHAUSTED => CMode::Exhausted,
+        C_DISCONNECTED => CMode::Disconnected,
+        C_ELASTIC => CMode::Elastic,
+        _ => CMode::Holding,
+    }
 }
 
 pub(super) fn origin_code(o: Origin) -> f64 {
