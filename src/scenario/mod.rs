@@ -25,6 +25,15 @@ pub const PAPER_EXAMPLE_TOML: &str = include_str!("../../scenarios/paper-tbar4.t
 /// model is built from it without validating again ([`crate::Model::from_valid`]): the
 /// loaders and `Model::new` each validate once, and the paths that load and then build
 /// (`run`, a sweep's rows) validate once in all.
+///
+/// Neither made without validating nor changed after it:
+/// ```compile_fail
+/// let v = cablesweep::scenario::ValidScenario(cablesweep::Scenario::paper_example());
+/// ```
+/// ```compile_fail
+/// let mut v = cablesweep::Scenario::paper_example().validated().unwrap();
+/// v.simulation.t_end_s = -1.0;
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidScenario(Scenario);
 
