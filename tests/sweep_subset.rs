@@ -6,7 +6,7 @@ mod sweep_common;
 
 use cablesweep::output::{Status, Summary};
 use cablesweep::sweep::subset::phi;
-use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepOptions, SweepSpec};
+use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, SweepOptions, SweepSpec};
 use cablesweep::Scenario;
 use std::path::Path;
 use std::process::Command;
@@ -240,15 +240,9 @@ fn rows_record_level_chain_and_parent() {
 }
 
 #[test]
-fn sharding_and_cutting_are_refused() {
+fn cutting_is_refused() {
+    // (`--shard` runs: tests/sweep_subset_shard.rs.)
     let spec = spec(&subset_text(3.0, 100, 1));
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("o");
-    let mut o = SweepOptions::new(&out);
-    o.shard = Shard { k: 0, n: 2 };
-    let e = run_sweep(&spec, &Linear { batch: 1 }, &o).unwrap_err();
-    assert_eq!(e.field(), Some("--shard"));
-    assert!(!out.exists());
     assert_eq!(spec.with_samples(10).unwrap_err().field(), Some("samples"));
 }
 

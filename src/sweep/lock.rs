@@ -66,11 +66,38 @@ fn describe(h: &Holder) -> String {
     )
 }
 
+/// What [`Lock::claim`] found.
+#[derive(Debug)]
+pub enum Claim {
+    /// Taken (or taken over from a holder that is certainly gone).
+    Taken(Lock),
+    /// Held by a process that may be alive, and the file's text (its identity for a
+    /// caller that watches it for a heartbeat).
+    Held(Holder, String),
+}
+
 impl Lock {
     /// Takes the lock of `dir` (which must exist). Held by a live process: a usage error
     /// (exit 2) naming it; left by a dead one: taken over, with a note on stderr.
     pub fn acquire(dir: &Path, command: &str) -> Result<Lock, SweepError> {
         let path = dir.join(LOCK_FILE);
+        match Self::claim(&path, command)? {
+            Claim::Taken(l) => Ok(l),
+            Claim::Held(h, _) => Err(SweepError::spec(
+                "--out",
+                format!(
+                    "{} is in use by {} (lock {}); wait for it, or delete the lock if that process is gone",
+                    dir.display(),
+                    describe(&h),
+                    path.display()
+                ),
+            )),
+        }
+    }
+
+    /// Takes the lock file `path` (its directory must exist) unless a live process holds
+    /// it; one left by a dead process is taken over with a note on stderr.
+    pub fn claim(path: &Path, command: &str) -> Result<Claim, SweepError> {
         let me = Holder {
             pid: std::process::id(),
             host: host_name(),
@@ -81,53 +108,52 @@ impl Lock {
         let text = serde_json::to_string(&me).expect("holder serialises") + "\n";
         // Written whole to a private file and linked into place: the lock never exists
         // half-written, and link(2) fails if it exists (one winner among racing takers).
-        let tmp = dir.join(format!("{LOCK_FILE}.{}.tmp", me.pid));
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("lock");
+        let tmp = path.with_file_name(format!("{name}.{}.{}.tmp", me.host, me.pid));
         std::fs::File::create(&tmp)
             .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()))
             .map_err(|e| {
                 let _ = std::fs::remove_file(&tmp);
                 SweepError::io(&tmp, e)
             })?;
-        let result = Self::link(&tmp, &path, dir);
+        let result = Self::link(&tmp, path);
         let _ = std::fs::remove_file(&tmp);
         result
     }
 
-    fn link(tmp: &Path, path: &Path, dir: &Path) -> Result<Lock, SweepError> {
+    fn link(tmp: &Path, path: &Path) -> Result<Claim, SweepError> {
         for _ in 0..3 {
             match std::fs::hard_link(tmp, path) {
                 Ok(()) => {
-                    return Ok(Lock {
+                    return Ok(Claim::Taken(Lock {
                         path: path.to_path_buf(),
-                    })
+                    }))
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let held = std::fs::read_to_string(path).unwrap_or_default();
+                    let held = match std::fs::read_to_string(path) {
+                        Ok(t) => t,
+                        // Released between link and read: try again.
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                        Err(e) => return Err(SweepError::io(path, e)),
+                    };
                     match serde_json::from_str::<Holder>(&held) {
-                        Ok(h) if !is_stale(&h) => {
-                            return Err(SweepError::spec(
-                                "--out",
-                                format!(
-                                    "{} is in use by {} (lock {}); wait for it, or delete the lock if that process is gone",
-                                    dir.display(),
-                                    describe(&h),
-                                    path.display()
-                                ),
-                            ))
-                        }
+                        Ok(h) if !is_stale(&h) => return Ok(Claim::Held(h, held)),
                         Ok(h) => eprintln!(
                             "note: {}: taking over the lock left by {} (no longer running)",
-                            dir.display(),
+                            path.display(),
                             describe(&h)
                         ),
                         Err(_) => {
                             return Err(SweepError::spec(
                                 "--out",
-                                format!("{}: not a lock file this version reads; delete it", path.display()),
+                                format!(
+                                    "{}: not a lock file this version reads; delete it",
+                                    path.display()
+                                ),
                             ))
                         }
                     }
-                    // Another process may take it over at the same time: create_new decides.
+                    // Another process may take it over at the same time: link(2) decides.
                     let _ = std::fs::remove_file(path);
                 }
                 Err(e) => return Err(SweepError::io(path, e)),
@@ -137,6 +163,14 @@ impl Lock {
             "{}: could not take the lock (another process keeps taking it)",
             path.display()
         )))
+    }
+
+    /// Marks the lock as alive (its modification time set to now): a holder on another host
+    /// cannot be checked by pid, so watchers take an unchanging lock for a dead one.
+    pub fn heartbeat(&self) {
+        if let Ok(f) = std::fs::OpenOptions::new().write(true).open(&self.path) {
+            let _ = f.set_modified(std::time::SystemTime::now());
+        }
     }
 }
 

@@ -104,8 +104,21 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
 
     let spec_text =
         std::fs::read_to_string(parts[0].0.join("sweep.toml")).map_err(io_err(&parts[0].0))?;
-    let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?.with_samples(first.samples)?;
+    let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?;
+    // A subset sweep's `samples` is its bound, not a cut (which it refuses).
+    let spec = if spec.design == super::spec::Design::Subset {
+        spec
+    } else {
+        spec.with_samples(first.samples)?
+    };
     let columns = Columns::for_spec(&spec);
+    // A subset simulation's size is known only at its end (`samples` bounds it): its
+    // shards' rows together.
+    let total = if spec.design == super::spec::Design::Subset {
+        parts.iter().map(|p| p.1.rows_done).sum()
+    } else {
+        first.samples
+    };
 
     let mut readers = Vec::new();
     let header = columns.header_line();
@@ -135,7 +148,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     {
         let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(io_err(&tmp))?);
         w.write_all(header.as_bytes()).map_err(io_err(&tmp))?;
-        for i in 0..first.samples {
+        for i in 0..total {
             let (path, lines) = &mut readers[(i % n) as usize];
             let line = lines
                 .next()
@@ -165,12 +178,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     tmp_file.commit(&out_csv)?;
     csv_to_parquet(&out_csv, &out.join("results.parquet"), &columns)?;
     let dirs: Vec<PathBuf> = parts.iter().map(|p| p.0.clone()).collect();
-    super::links::merge(&dirs, first.samples, out)?;
+    super::links::merge(&dirs, total, out)?;
     std::fs::write(out.join("sweep.toml"), &spec_text).map_err(io_err(out))?;
     let mut m = first.clone();
     m.shard = None;
-    m.rows_expected = first.samples;
-    m.rows_done = first.samples;
+    m.rows_expected = total;
+    m.rows_done = total;
     m.complete = true;
     m.ok = parts.iter().map(|p| p.1.ok).sum();
     m.failed = parts.iter().map(|p| p.1.failed).sum();

@@ -37,6 +37,7 @@ pub mod spec;
 pub mod stats;
 pub mod subset;
 pub mod subset_run;
+pub mod subset_shard;
 pub mod uq_math;
 
 pub use backend::{Backend, CpuBackend, DeploymentResult};

@@ -175,6 +175,13 @@ impl Columns {
         if spec.analytic.is_some() {
             names.push(super::analytic::VALUE_COLUMN.into());
             kinds.push(ColKind::F64);
+            // A subset sweep's bookkeeping follows the metrics here too.
+            if spec.design == super::spec::Design::Subset {
+                for n in SUBSET_COLUMNS {
+                    names.push(n.to_string());
+                    kinds.push(ColKind::U64);
+                }
+            }
             return Columns {
                 names,
                 kinds,

@@ -79,7 +79,7 @@ pub fn metric_value(cell: &str) -> f64 {
 }
 
 /// The subset cells of a row numbered `index` (see `SUBSET_COLUMNS`).
-fn subset_cells(c: &Candidate, state: u64) -> [String; 5] {
+pub(super) fn subset_cells(c: &Candidate, state: u64) -> [String; 5] {
     [
         c.level.to_string(),
         c.chain.to_string(),
@@ -89,40 +89,65 @@ fn subset_cells(c: &Candidate, state: u64) -> [String; 5] {
     ]
 }
 
-/// Runs one round's deployments: per candidate (numbered from `first_index`) its results
-/// record without the subset cells (the state column needs the driver's verdict) and status.
-fn computed_round(
+/// Runs deployments: per (row index, candidate) its results record without the subset cells
+/// (the state column needs the driver's verdict) and status, in the order given.
+pub(super) fn computed_rows(
     spec: &SweepSpec,
     backend: &dyn Backend,
     pool: &rayon::ThreadPool,
     batch: usize,
-    first_index: u64,
-    round: &[Candidate],
+    items: &[(u64, &Candidate)],
 ) -> Vec<(Vec<String>, String)> {
     let columns = Columns::for_spec(spec);
-    let chunks: Vec<(usize, &[Candidate])> = round
-        .chunks(batch)
-        .enumerate()
-        .map(|(i, c)| (i * batch, c))
-        .collect();
-    let run = |&(offset, chunk): &(usize, &[Candidate])| -> Vec<(Vec<String>, String)> {
-        let samples = chunk
+    let run = |chunk: &[(u64, &Candidate)]| -> Vec<(Vec<String>, String)> {
+        let samples: Vec<Sample> = chunk
             .iter()
-            .enumerate()
-            .map(|(j, c)| Sample {
-                index: first_index + (offset + j) as u64,
+            .map(|&(index, c)| Sample {
+                index,
                 seed: c.seed,
                 values: candidate_values(spec, c),
             })
             .collect();
-        rows_of_samples(spec, backend, samples)
-            .into_iter()
+        let rows: Vec<super::results::ResultRow> = match &spec.analytic {
+            // A closed-form function of the values: no scenario, no deployment.
+            Some(base) => samples
+                .into_iter()
+                .map(|s| super::analytic::evaluate_row(spec, base, s))
+                .collect(),
+            None => rows_of_samples(spec, backend, samples),
+        };
+        rows.into_iter()
             .map(|row| (row.record(&columns), row.status))
             .collect()
     };
     let parts: Vec<Vec<(Vec<String>, String)>> =
-        pool.install(|| chunks.par_iter().map(run).collect());
+        pool.install(|| items.par_chunks(batch).map(run).collect());
     parts.into_iter().flatten().collect()
+}
+
+/// Whether stored `fields` are the row the driver proposes as `cand` numbered `index`
+/// (sample index, seed and applied parameter values; the subset cells not compared).
+pub(super) fn row_matches(
+    spec: &SweepSpec,
+    index: u64,
+    cand: &Candidate,
+    fields: &[String],
+) -> bool {
+    let values = candidate_values(spec, cand);
+    fields.len() >= 2 + values.len()
+        && fields[0] == index.to_string()
+        && fields[1] == cand.seed.to_string()
+        && spec
+            .parameters
+            .iter()
+            .zip(&values)
+            .zip(&fields[2..])
+            .all(|((p, v), f)| {
+                super::spec::applied_value(p, v)
+                    .map(|a| super::results::fmt_value(&a))
+                    .unwrap_or_else(|_| super::results::fmt_value(v))
+                    == *f
+            })
 }
 
 /// One stored line: where it ends in the file, and its fields.
@@ -157,6 +182,25 @@ fn read_stored(path: &std::path::Path, header: &str) -> Result<(u64, Vec<StoredL
     Ok((header.len() as u64, out))
 }
 
+/// The pool of a run: `threads` (rayon's default if None), at most the backend's workers.
+pub(super) fn worker_pool(
+    backend: &dyn Backend,
+    threads: Option<usize>,
+) -> Result<rayon::ThreadPool, SweepError> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        b = b.num_threads(t);
+    }
+    let threads = b
+        .build()
+        .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
+        .current_num_threads();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.min(backend.max_workers()).max(1))
+        .build()
+        .map_err(|e| SweepError::other(format!("thread pool: {e}")))
+}
+
 /// Runs a subset sweep (see the module comment); called by [`super::runner::run_sweep`].
 pub fn run_subset(
     spec: &SweepSpec,
@@ -170,30 +214,18 @@ pub fn run_subset(
             "must be ≥ 1 (0 threads cannot run a sweep)",
         ));
     }
+    if let Some(rule) = &options.stop {
+        // Refused (`--target-cov`): a subset simulation's rows are no prefix design.
+        rule.check(spec, options.shard.n)?;
+    }
     if options.shard != Shard::WHOLE {
-        return Err(SweepError::spec(
-            "--shard",
-            "a subset simulation cannot be sharded: each level's chains start from the ranking of the whole previous level (run it unsharded: a level's deployments are spread over the threads, or one GPU batch)",
-        ));
+        return super::subset_shard::run_shard(spec, backend, options);
     }
     let dir = &options.out;
     let csv_path = dir.join("results.csv");
     let columns = Columns::for_spec(spec);
     let header = columns.header_line();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = options.threads {
-            b = b.num_threads(t);
-        }
-        let threads = b
-            .build()
-            .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
-            .current_num_threads();
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.min(backend.max_workers()).max(1))
-            .build()
-            .map_err(|e| SweepError::other(format!("thread pool: {e}")))?
-    };
+    let pool = worker_pool(backend, options.threads)?;
     let workers = pool.current_num_threads();
     let batch = backend.batch_size().max(1);
     let mut manifest = fresh_manifest(spec, backend, Shard::WHOLE, workers, batch);
@@ -244,17 +276,8 @@ pub fn run_subset(
             }
             let lines = &stored[next..next + round.len()];
             let matches = round.iter().zip(lines).enumerate().all(|(j, (c, l))| {
-                let index = (next + j) as u64;
-                let values = candidate_values(spec, c);
-                let applied = spec.parameters.iter().zip(&values).map(|(p, v)| {
-                    super::spec::applied_value(p, v)
-                        .map(|a| super::results::fmt_value(&a))
-                        .unwrap_or_else(|_| super::results::fmt_value(v))
-                });
                 l.fields.len() == columns.names.len()
-                    && l.fields[0] == index.to_string()
-                    && l.fields[1] == c.seed.to_string()
-                    && applied.zip(&l.fields[2..]).all(|(a, f)| a == *f)
+                    && row_matches(spec, (next + j) as u64, c, &l.fields)
             });
             if !matches {
                 break;
@@ -336,7 +359,8 @@ pub fn run_subset(
     let mut new_rows = 0u64;
     while let Some(round) = sub.next_round() {
         let first = sub.rows().len() as u64;
-        let computed = computed_round(spec, backend, &pool, batch, first, &round);
+        let items: Vec<(u64, &Candidate)> = (first..).zip(&round).collect();
+        let computed = computed_rows(spec, backend, &pool, batch, &items);
         let g: Vec<f64> = computed
             .iter()
             .map(|(f, _)| metric_value(&f[metric_i]))
