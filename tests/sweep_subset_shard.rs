@@ -230,25 +230,52 @@ fn a_killed_shards_claims_and_lost_chunks_are_redone() {
     assert!(all.len() > 3 * 30, "{} chunks", all.len());
     // Lost chunks as a killed shard leaves them: one in level 0 claimed by a dead process
     // of this host, one later claimed by a process on a host no pid check reaches (it
-    // never beats), one unclaimed; the second shard must run all three.
-    let lost = [all[1], all[all.len() / 2], all[all.len() - 1]];
+    // never beats), one unclaimed; one whose file a machine's crash tore (cut mid-line);
+    // and one claimed by a foreign process that beats for 2 s and then dies. The second
+    // shard must run all five, and wait for the beating one.
+    let lost = [
+        all[1],
+        all[all.len() / 2],
+        all[all.len() - 1],
+        all[all.len() / 3],
+    ];
     for c in lost {
         std::fs::remove_file(work.join("rows").join(format!("{c}.csv"))).unwrap();
     }
+    let torn = work.join("rows").join(format!("{}.csv", all[0]));
+    let text = std::fs::read(&torn).unwrap();
+    assert!(
+        text.iter().filter(|&&b| b == b'\n').count() > 1,
+        "a chunk of rows"
+    );
+    std::fs::write(&torn, &text[..text.len() / 2 + 1]).unwrap();
     let claim = |c: u64| work.join("claims").join(format!("{c}.claim"));
     std::fs::write(claim(lost[0]), claim_text(dead_pid(), &this_host())).unwrap();
     std::fs::write(claim(lost[1]), claim_text(1, "a-host-far-away")).unwrap();
+    let beating = claim(lost[3]);
+    std::fs::write(&beating, claim_text(2, "another-host")).unwrap();
     let t = std::time::Instant::now();
+    let beat = std::thread::spawn(move || {
+        while t.elapsed().as_secs_f64() < 2.0 {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            let f = std::fs::File::options().write(true).open(&beating).unwrap();
+            f.set_modified(std::time::SystemTime::now()).unwrap();
+        }
+    });
     let err = sweep(
         &file,
         &parent.join("shard-1"),
         &["--shard", "1/2"],
         &[("CABLESWEEP_CLAIM_STALE_S", "0.5")],
     );
+    beat.join().unwrap();
     assert!(err.contains("no longer running"), "{err}");
     assert!(err.contains("no heartbeat"), "{err}");
-    // The foreign claim is trusted for its 0.5 s only (the bound allows a loaded machine).
-    assert!(t.elapsed().as_secs_f64() < 30.0, "{:?}", t.elapsed());
+    assert!(err.contains("torn chunk"), "{err}");
+    // A claim is trusted while it beats (2 s), then for its 0.5 s stale time only (the
+    // upper bound allows a loaded machine).
+    let waited = t.elapsed().as_secs_f64();
+    assert!((2.0..30.0).contains(&waited), "waited {waited} s");
     assert_eq!(chunks(&work), all);
     assert_same(&merge(&parent, 2), &whole, "after lost chunks");
 }
@@ -263,7 +290,20 @@ fn a_cut_shard_resumes_and_a_killed_one_is_finished_by_another() {
     let parent = tmp.path().join("k");
     std::fs::create_dir(&parent).unwrap();
     let mut victim = spawn(&file, &parent.join("shard-0"), &["--shard", "0/2"], &[]);
-    std::thread::sleep(std::time::Duration::from_millis(150));
+    // Killed once it has written a chunk (or ended, on a machine fast enough).
+    let t = std::time::Instant::now();
+    while t.elapsed().as_secs() < 20 && victim.try_wait().unwrap().is_none() {
+        let started = std::fs::read_dir(&parent).unwrap().any(|e| {
+            let p = e.unwrap().path();
+            p.join("rows")
+                .read_dir()
+                .is_ok_and(|mut d| d.next().is_some())
+        });
+        if started {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
     let _ = victim.kill();
     let _ = victim.wait();
     sweep(&file, &parent.join("shard-1"), &["--shard", "1/2"], &[]);

@@ -81,7 +81,7 @@ impl Lock {
     /// (exit 2) naming it; left by a dead one: taken over, with a note on stderr.
     pub fn acquire(dir: &Path, command: &str) -> Result<Lock, SweepError> {
         let path = dir.join(LOCK_FILE);
-        match Self::claim(&path, command)? {
+        match Self::take(&path, command, true)? {
             Claim::Taken(l) => Ok(l),
             Claim::Held(h, _) => Err(SweepError::spec(
                 "--out",
@@ -96,8 +96,13 @@ impl Lock {
     }
 
     /// Takes the lock file `path` (its directory must exist) unless a live process holds
-    /// it; one left by a dead process is taken over with a note on stderr.
+    /// it; one left by a dead process is taken over with a note on stderr. Not synced to
+    /// disk: a claim lost to a machine's crash only has its work done again.
     pub fn claim(path: &Path, command: &str) -> Result<Claim, SweepError> {
+        Self::take(path, command, false)
+    }
+
+    fn take(path: &Path, command: &str, durable: bool) -> Result<Claim, SweepError> {
         let me = Holder {
             pid: std::process::id(),
             host: host_name(),
@@ -111,7 +116,13 @@ impl Lock {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("lock");
         let tmp = path.with_file_name(format!("{name}.{}.{}.tmp", me.host, me.pid));
         std::fs::File::create(&tmp)
-            .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()))
+            .and_then(|mut f| {
+                f.write_all(text.as_bytes())?;
+                if durable {
+                    f.sync_all()?;
+                }
+                Ok(())
+            })
             .map_err(|e| {
                 let _ = std::fs::remove_file(&tmp);
                 SweepError::io(&tmp, e)

@@ -128,7 +128,17 @@ impl Ctx<'_> {
                 .filter(|r| !self.rows_path(first + r.start as u64).exists())
                 .collect();
             if missing.is_empty() {
-                break;
+                match self.read_round(first, round, &bounds)? {
+                    Ok(records) => return Ok(records),
+                    Err(torn) => {
+                        eprintln!(
+                            "note: {}: a torn chunk file: running it again",
+                            torn.display()
+                        );
+                        let _ = std::fs::remove_file(&torn);
+                        continue;
+                    }
+                }
             }
             let mut mine: Vec<(std::ops::Range<usize>, Lock)> = Vec::new();
             let mut rows = 0;
@@ -156,7 +166,6 @@ impl Ctx<'_> {
             self.run_chunks(first, round, &mine)?;
             delay = Duration::from_millis(10);
         }
-        self.read_round(first, round, &bounds)
     }
 
     /// Drops a claim whose text and mtime have not changed for the stale time (its holder
@@ -219,39 +228,55 @@ impl Ctx<'_> {
                 super::lock::host_name(),
                 std::process::id()
             )));
-            std::fs::File::create(tmp.path())
-                .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()))
-                .map_err(io_err(tmp.path()))?;
+            // Not synced: a file torn by a machine's crash is found and run again.
+            std::fs::write(tmp.path(), text).map_err(io_err(tmp.path()))?;
             tmp.commit(&path)?;
         }
         Ok(())
     }
 
-    /// The round's records from its chunk files, each checked against the candidates.
+    /// The round's records from its chunk files, each checked against the candidates; or
+    /// the first chunk file that is torn (unreadable, or a true prefix of its rows).
     fn read_round(
         &self,
         first: u64,
         round: &[Candidate],
         bounds: &[std::ops::Range<usize>],
-    ) -> Result<Vec<Vec<String>>, SweepError> {
+    ) -> Result<Result<Vec<Vec<String>>, PathBuf>, SweepError> {
         let width = Columns::for_spec(self.spec).names.len() - SUBSET_CELLS;
         let mut out = Vec::with_capacity(round.len());
         for r in bounds {
             let path = self.rows_path(first + r.start as u64);
             let text = std::fs::read(&path).map_err(io_err(&path))?;
-            let records: Vec<Vec<String>> = csv::ReaderBuilder::new()
+            let records: Result<Vec<Vec<String>>, _> = csv::ReaderBuilder::new()
                 .has_headers(false)
                 .flexible(true)
                 .from_reader(text.as_slice())
                 .records()
                 .map(|rec| rec.map(|r| r.iter().map(str::to_string).collect()))
-                .collect::<Result<_, _>>()
-                .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))?;
-            let fits = records.len() == r.len()
-                && records.iter().zip(r.clone()).all(|(f, j)| {
-                    f.len() == width && row_matches(self.spec, first + j as u64, &round[j], f)
-                });
-            if !fits {
+                .collect();
+            let whole = text.ends_with(b"\n");
+            let records = match records {
+                Ok(v) => v,
+                Err(_) if !whole => return Ok(Err(path)),
+                Err(e) => return Err(SweepError::other(format!("{}: {e}", path.display()))),
+            };
+            let fits = |f: &Vec<String>, j: usize| {
+                f.len() == width && row_matches(self.spec, first + j as u64, &round[j], f)
+            };
+            let n = records.len();
+            let complete = whole && n == r.len();
+            // The complete rows of a torn file (its last line may be cut short).
+            let checked = if complete { n } else { n.saturating_sub(1) };
+            let prefix_ok = n <= r.len()
+                && records[..checked]
+                    .iter()
+                    .zip(r.clone())
+                    .all(|(f, j)| fits(f, j));
+            if !complete && prefix_ok {
+                return Ok(Err(path));
+            }
+            if !prefix_ok {
                 return Err(SweepError::other(format!(
                     "{}: not the rows {}..{} this run proposes (an edited or foreign work area: delete {})",
                     path.display(),
@@ -262,7 +287,7 @@ impl Ctx<'_> {
             }
             out.extend(records);
         }
-        Ok(out)
+        Ok(Ok(out))
     }
 }
 
