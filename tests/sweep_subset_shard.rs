@@ -352,11 +352,14 @@ fn a_cut_shard_resumes_and_a_killed_one_is_finished_by_another() {
     );
 }
 
+/// (arguments, environment, the field the error names).
+type Case<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a str);
+
 #[test]
 fn bad_shard_input_exits_2_naming_the_field_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let file = sweep_file(tmp.path());
-    let cases: [(&[&str], &[(&str, &str)], &str); 3] = [
+    let cases: [Case; 3] = [
         (
             &["--shard", "0/2", "--target-cov", "0.05", "--target", "y>3"],
             &[],
