@@ -230,14 +230,15 @@ fn a_killed_shards_claims_and_lost_chunks_are_redone() {
     assert!(all.len() > 3 * 30, "{} chunks", all.len());
     // Lost chunks as a killed shard leaves them: one in level 0 claimed by a dead process
     // of this host, one later claimed by a process on a host no pid check reaches (it
-    // never beats), one unclaimed; one whose file a machine's crash tore (cut mid-line);
-    // and one claimed by a foreign process that beats for 2 s and then dies. The second
-    // shard must run all five, and wait for the beating one.
+    // never beats), one unclaimed, one with an empty claim; one whose file a machine's
+    // crash tore (cut mid-line); and one claimed by a foreign process that beats for 2 s
+    // and then dies. The second shard must run all six, and wait for the beating one.
     let lost = [
         all[1],
         all[all.len() / 2],
         all[all.len() - 1],
         all[all.len() / 3],
+        all[all.len() * 2 / 3],
     ];
     for c in lost {
         std::fs::remove_file(work.join("rows").join(format!("{c}.csv"))).unwrap();
@@ -252,6 +253,8 @@ fn a_killed_shards_claims_and_lost_chunks_are_redone() {
     let claim = |c: u64| work.join("claims").join(format!("{c}.claim"));
     std::fs::write(claim(lost[0]), claim_text(dead_pid(), &this_host())).unwrap();
     std::fs::write(claim(lost[1]), claim_text(1, "a-host-far-away")).unwrap();
+    // An empty claim, as an unsynced one may be after a machine's crash.
+    std::fs::write(claim(lost[4]), "").unwrap();
     let beating = claim(lost[3]);
     std::fs::write(&beating, claim_text(2, "another-host")).unwrap();
     let t = std::time::Instant::now();
@@ -272,6 +275,7 @@ fn a_killed_shards_claims_and_lost_chunks_are_redone() {
     assert!(err.contains("no longer running"), "{err}");
     assert!(err.contains("no heartbeat"), "{err}");
     assert!(err.contains("torn chunk"), "{err}");
+    assert!(err.contains("unreadable claim"), "{err}");
     // A claim is trusted while it beats (2 s), then for its 0.5 s stale time only (the
     // upper bound allows a loaded machine).
     let waited = t.elapsed().as_secs_f64();

@@ -127,12 +127,12 @@ impl Lock {
                 let _ = std::fs::remove_file(&tmp);
                 SweepError::io(&tmp, e)
             })?;
-        let result = Self::link(&tmp, path);
+        let result = Self::link(&tmp, path, durable);
         let _ = std::fs::remove_file(&tmp);
         result
     }
 
-    fn link(tmp: &Path, path: &Path) -> Result<Claim, SweepError> {
+    fn link(tmp: &Path, path: &Path, durable: bool) -> Result<Claim, SweepError> {
         for _ in 0..3 {
             match std::fs::hard_link(tmp, path) {
                 Ok(()) => {
@@ -154,6 +154,10 @@ impl Lock {
                             path.display(),
                             describe(&h)
                         ),
+                        // An unsynced claim emptied by a machine's crash: its holder is gone.
+                        Err(_) if !durable => {
+                            eprintln!("note: {}: taking over an unreadable claim", path.display())
+                        }
                         Err(_) => {
                             return Err(SweepError::spec(
                                 "--out",
