@@ -58,6 +58,11 @@ fn is_stale(h: &Holder) -> bool {
     }
 }
 
+/// Whether the lock text `text` names a holder that is certainly gone (or is unreadable).
+pub fn holder_gone(text: &str) -> bool {
+    serde_json::from_str::<Holder>(text).map_or(true, |h| is_stale(&h))
+}
+
 fn describe(h: &Holder) -> String {
     let age = (unix_now() - h.started_unix_s).max(0.0);
     format!(

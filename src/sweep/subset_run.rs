@@ -9,9 +9,9 @@
 //! re-run), keeps every whole round whose rows match what the driver proposes (sample index,
 //! seed and parameter values), cuts the file after the last one and continues from there.
 //!
-//! Not shardable: every chain of a level starts from the ranking of the whole previous level,
-//! so a shard could not proceed past level 0 alone (`--shard` is refused; a level's
-//! deployments are already spread over the threads, or one GPU batch).
+//! `--shard K/N` goes to [`super::subset_shard`]: every chain of a level starts from the
+//! ranking of the whole previous level, so shards share each round's rows through a work
+//! area instead of running apart.
 //!
 //! Random parameters are the standard-normal dimensions, in declaration order, each mapped
 //! through u = Φ(z) to its quantile; a `choice` parameter is such a latent dimension cut at

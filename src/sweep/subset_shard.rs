@@ -21,7 +21,7 @@
 //! its `--out`, which `merge` interleaves as for every other design.
 
 use super::backend::Backend;
-use super::lock::{Claim, Lock};
+use super::lock::{holder_gone, Claim, Lock};
 use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TempFile};
 use super::runner::{check_resumable, fresh_manifest, Shard, SweepOptions, SweepOutcome};
 use super::spec::SweepSpec;
@@ -38,6 +38,12 @@ use std::time::{Duration, Instant, SystemTime};
 
 /// Chunks per round at most: enough for many shards to share a round, few enough files.
 const MAX_CHUNKS: usize = 64;
+
+/// The first wait between polls of chunks run by others (then doubling, up to a quarter of
+/// this shard's last chunk run time, within [`MAX_POLL`]).
+const MIN_POLL: Duration = Duration::from_millis(10);
+/// The longest wait between polls: slow deployments do not need faster ones.
+const MAX_POLL: Duration = Duration::from_secs(1);
 
 /// The bookkeeping columns after the metrics (level, chain, step, parent, state).
 const SUBSET_CELLS: usize = 5;
@@ -102,6 +108,8 @@ struct Ctx<'a> {
     stale: Duration,
     /// Rows this process ran.
     computed: u64,
+    /// The longest wait between polls of others' chunks.
+    poll_cap: Duration,
 }
 
 /// A claim seen held by another process: its text and mtime, and since when unchanged.
@@ -121,7 +129,7 @@ impl Ctx<'_> {
     fn settle(&mut self, first: u64, round: &[Candidate]) -> Result<Vec<Vec<String>>, SweepError> {
         let bounds = chunk_bounds(round.len());
         let mut watch: Watch = HashMap::new();
-        let mut delay = Duration::from_millis(10);
+        let mut delay = MIN_POLL;
         loop {
             let missing: Vec<&std::ops::Range<usize>> = bounds
                 .iter()
@@ -148,6 +156,14 @@ impl Ctx<'_> {
                 }
                 let at = first + r.start as u64;
                 let claim_path = self.claim_path(at);
+                // A live claim is only read (one open on a shared file system, not a
+                // link attempt); an absent or abandoned one is claimed.
+                if let Ok(text) = std::fs::read_to_string(&claim_path) {
+                    if !holder_gone(&text) {
+                        self.check_heartbeat(&claim_path, text, &mut watch);
+                        continue;
+                    }
+                }
                 match Lock::claim(&claim_path, "subset chunk")? {
                     // Finished (and released) since the listing above: nothing to run.
                     Claim::Taken(_) if self.rows_path(at).exists() => {}
@@ -160,11 +176,14 @@ impl Ctx<'_> {
             }
             if mine.is_empty() {
                 std::thread::sleep(delay);
-                delay = (delay * 2).min(Duration::from_millis(200));
+                delay = (delay * 2).min(self.poll_cap);
                 continue;
             }
+            let t = Instant::now();
             self.run_chunks(first, round, &mine)?;
-            delay = Duration::from_millis(10);
+            // Others' chunks take about as long as ours: poll at a quarter of that.
+            self.poll_cap = (t.elapsed() / 4).clamp(MIN_POLL, MAX_POLL);
+            delay = MIN_POLL;
         }
     }
 
@@ -353,6 +372,7 @@ pub fn run_shard(
         claims_dir: work.join("claims"),
         stale,
         computed: 0,
+        poll_cap: Duration::from_millis(200),
     };
     for d in [&ctx.rows_dir, &ctx.claims_dir] {
         std::fs::create_dir_all(d).map_err(io_err(d))?;
