@@ -481,4 +481,32 @@ mod tests {
         let b = chunk_bounds(1000);
         assert_eq!((b.len(), b[0].len(), b[62].len()), (63, 16, 8));
     }
+
+    fn manifest(backend: &str, shard: Option<&str>) -> Manifest {
+        serde_json::from_value(serde_json::json!({
+            "cablesweep_version": "0", "sweep_name": "", "sweep_hash": "abc",
+            "design": "subset", "seed": 1, "samples": 10, "shard": shard,
+            "rows_expected": 10, "rows_done": 0, "complete": false, "backend": backend,
+            "precision": "f64", "solver": "s", "threads": 1, "batch_size": 1, "ok": 0,
+            "failed": 0, "invalid": 0, "wall_s": 0.0, "runs": 1, "started_unix_s": 0.0,
+            "updated_unix_s": 0.0
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn the_work_area_is_beside_the_shard_and_keyed_by_identity_not_shard() {
+        let a = work_dir(Path::new("out/rel/shard-0"), &manifest("cpu", None));
+        assert!(a.starts_with("out/rel") && a.to_string_lossy().contains("subset-work-"));
+        assert_eq!(
+            work_dir(Path::new("out/rel/shard-1"), &manifest("cpu", Some("1/2"))),
+            a
+        );
+        assert_ne!(
+            work_dir(Path::new("out/rel/shard-0"), &manifest("gpu", None)),
+            a
+        );
+        // A bare name's parent is the working directory.
+        assert!(work_dir(Path::new("shard-0"), &manifest("cpu", None)).starts_with("."));
+    }
 }
