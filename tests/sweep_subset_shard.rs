@@ -175,6 +175,18 @@ fn shards_in_turn_or_at_once_merge_to_the_unsharded_run() {
             assert_eq!(out.manifest.rows_done, Shard { k, n }.len(rows as u64));
         }
         assert_same(&merge(&seq, n), &whole, &format!("{n} shards in turn"));
+        // A shard alone is not a simulation to report on.
+        let o = bin()
+            .arg("report")
+            .arg(seq.join("shard-0"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("`DIR`") && err.contains("merge the shards"),
+            "{err}"
+        );
 
         // At once: n processes (with different thread counts) share the rounds.
         let par = tmp.path().join(format!("par{n}"));

@@ -417,6 +417,16 @@ pub fn estimate_from_dir(
     spec: &SweepSpec,
     dir: &std::path::Path,
 ) -> Result<super::subset::Estimate, SweepError> {
+    if let Some(k) = Manifest::read(dir)?.shard {
+        // Every N-th row of the simulation replays as a different (wrong) one.
+        return Err(SweepError::spec(
+            "DIR",
+            format!(
+                "{} holds shard {k} of a subset simulation (every N-th row): merge the shards first (cablesweep merge)",
+                dir.display()
+            ),
+        ));
+    }
     let columns = Columns::for_spec(spec);
     let csv_path = dir.join("results.csv");
     let (_, stored) = read_stored(&csv_path, &columns.header_line())?;
