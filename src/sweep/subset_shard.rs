@@ -22,7 +22,9 @@
 
 use super::backend::Backend;
 use super::lock::{holder_gone, Claim, Lock};
-use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TempFile};
+use super::results::{
+    csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TempFile, TEMP_FILES,
+};
 use super::runner::{check_resumable, fresh_manifest, Shard, SweepOptions, SweepOutcome};
 use super::spec::SweepSpec;
 use super::subset::{Candidate, Subset};
@@ -345,6 +347,10 @@ pub fn run_shard(
     } else {
         None
     };
+    for t in TEMP_FILES {
+        // A killed run's temporaries (ours: this directory is locked).
+        let _ = std::fs::remove_file(dir.join(t));
+    }
     if let Some(m) = previous.as_ref().filter(|m| m.complete) {
         // Nothing to redo (the work area may be gone after a merge).
         return Ok(SweepOutcome {
