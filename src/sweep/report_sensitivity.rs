@@ -239,11 +239,29 @@ pub fn write_plot(path: &Path, rep: &SensitivityReport) -> Result<bool, SweepErr
     }
     register_fonts();
     let perr = |e: &dyn std::fmt::Display| SweepError::other(format!("{}: {e}", path.display()));
-    let h = 300 * shown.len() as u32 + 40;
-    let root = Marked(BitMapBackend::new(path, (900, h))).into_drawing_area();
+    let d = rep.parameters.len();
+    // The parameter names (full dotted paths) under their bar pairs, in two staggered rows,
+    // the figure as wide as they need (≈ 7 px per character at 13 px).
+    let longest = rep
+        .parameters
+        .iter()
+        .map(|p| p.chars().count())
+        .max()
+        .unwrap_or(0) as u32;
+    let group_px = (7 * longest / 2 + 16).max(110);
+    // room on the right for the last name, centred under the last pair
+    let right_px = (7 * longest / 2).saturating_sub(group_px / 2) + 10;
+    let w = (80 + right_px + group_px * d.max(1) as u32).max(900);
+    let h = 320 * shown.len() as u32 + 40;
+    let root = Marked(BitMapBackend::new(path, (w, h))).into_drawing_area();
     root.fill(&WHITE).map_err(|e| perr(&e))?;
     let panels = root.split_evenly((shown.len(), 1));
-    let d = rep.parameters.len();
+    let name_style = TextStyle::from(("sans-serif", 13).into_font()).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ),
+    );
     for (panel, m) in panels.iter().zip(&shown) {
         let hi =
             m.s1.iter()
@@ -266,26 +284,25 @@ pub fn write_plot(path: &Path, rep: &SensitivityReport) -> Result<bool, SweepErr
                 ("sans-serif", 18),
             )
             .margin(10)
-            .x_label_area_size(40)
+            .margin_right(right_px)
+            .x_label_area_size(44)
             .y_label_area_size(50)
             .build_cartesian_2d(-0.5f64..d as f64 - 0.5, lo - 0.05..hi + 0.05)
             .map_err(|e| perr(&e))?;
-        let names = rep.parameters.clone();
         chart
             .configure_mesh()
-            .x_labels(d.max(1))
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
-                    names[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .x_labels(0)
+            .disable_x_mesh()
             .y_desc("index")
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(|e| perr(&e))?;
+        for (i, name) in rep.parameters.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&(i as f64, lo - 0.05));
+            let row = if i % 2 == 0 { 4 } else { 22 };
+            root.draw(&Text::new(name.clone(), (px, py + row), name_style.clone()))
+                .map_err(|e| perr(&e))?;
+        }
         for (k, (label, values)) in [("S1", &m.s1), ("ST", &m.st)].into_iter().enumerate() {
             let color = PALETTE[k];
             let off = if k == 0 { -0.2 } else { 0.2 };
