@@ -1,5 +1,6 @@
-// integrate.wgsl: mirrors src/integrate.rs (merson_step, error_norm, step_factor, hermite) and
-// State::project_links (src/state.rs) on the simulate kernel's banks.
+// integrate.wgsl: mirrors src/integrate.rs (merson_step, error_norm, step_factor, hermite,
+// tsit5_stages, tsit5_finish, tsit5_dense) and State::project_links (src/state.rs) on the
+// simulate kernel's banks.
 //
 // The y-like vectors of a deployment (y, the stage argument, y1, the located trial yc) live in
 // banks of the `y_in` store and the derivative-like ones (k1 = f0, k2…k5, f1) in banks of the
@@ -20,6 +21,9 @@ const FB_F1: u32 = 4u;
 const FB_K5: u32 = 1u;
 const FB_FS: u32 = 1u;
 const N_FBANKS: u32 = 5u;
+// Tsitouras: FB_F0 (k1 of both stage sets), FB_FS, FB_F1 and two sets of k2…k7 in the other
+// twelve banks (ts5_bank); the host allocates N_FBANKS_TSIT5 banks for a Tsitouras batch
+const N_FBANKS_TSIT5: u32 = 15u;
 
 fn bank_slots() -> u32 {
     return Y_HEAD + Y_PER_LINK * dims.max_links;
@@ -222,5 +226,203 @@ fn hermite(d: u32, ta: Real, tb: Real, t: Real) {
     let n = y_len(d);
     for (var i = 0u; i < n; i++) {
         yset(YB_TMP, i, d, h00 * yget(YB_Y, i, d) + h10 * h * fget(FB_F0, i, d) + h01 * yget(YB_Y1, i, d) + h11 * h * fget(FB_F1, i, d));
+    }
+}
+
+// ---- Tsitouras 5(4): src/integrate.rs tsit5_stages, tsit5_finish, tsit5_dense ----
+//
+// The tableau, from src/integrate.rs `tsit5` through src/backend/gpu/codes.rs (checked there
+// by tests/gpu_layout.rs): nodes c₂…c₆ (c₇ = 1), stage rows a_ij, solution weights b_j,
+// error weights b_j − b̂_j (BT), dense-output polynomials b_i(θ) = Σ_j R_ij θ^(j+1).
+const TS5_C2: Real = 0.161;
+const TS5_C3: Real = 0.327;
+const TS5_C4: Real = 0.9;
+const TS5_C5: Real = 0.9800255409045097;
+const TS5_C6: Real = 1.0;
+const TS5_A21: Real = 0.161;
+const TS5_A31: Real = -0.008480655492356989;
+const TS5_A32: Real = 0.335480655492357;
+const TS5_A41: Real = 2.8971530571054935;
+const TS5_A42: Real = -6.359448489975075;
+const TS5_A43: Real = 4.3622954328695815;
+const TS5_A51: Real = 5.325864828439257;
+const TS5_A52: Real = -11.748883564062828;
+const TS5_A53: Real = 7.4955393428898365;
+const TS5_A54: Real = -0.09249506636175525;
+const TS5_A61: Real = 5.86145544294642;
+const TS5_A62: Real = -12.92096931784711;
+const TS5_A63: Real = 8.159367898576159;
+const TS5_A64: Real = -0.071584973281401;
+const TS5_A65: Real = -0.028269050394068383;
+const TS5_B1: Real = 0.09646076681806523;
+const TS5_B2: Real = 0.01;
+const TS5_B3: Real = 0.4798896504144996;
+const TS5_B4: Real = 1.379008574103742;
+const TS5_B5: Real = -3.290069515436081;
+const TS5_B6: Real = 2.324710524099774;
+const TS5_BT1: Real = -0.001780011052225777;
+const TS5_BT2: Real = -0.0008164344596567469;
+const TS5_BT3: Real = 0.007880878010261995;
+const TS5_BT4: Real = -0.1447110071732629;
+const TS5_BT5: Real = 0.5823571654525552;
+const TS5_BT6: Real = -0.45808210592918697;
+const TS5_BT7: Real = 0.015151515151515152;
+const TS5_R10: Real = 1.0;
+const TS5_R11: Real = -2.763706197274826;
+const TS5_R12: Real = 2.9132554618219126;
+const TS5_R13: Real = -1.0530884977290216;
+const TS5_R20: Real = 0.0;
+const TS5_R21: Real = 0.13169999999999998;
+const TS5_R22: Real = -0.2234;
+const TS5_R23: Real = 0.1017;
+const TS5_R30: Real = 0.0;
+const TS5_R31: Real = 3.9302962368947516;
+const TS5_R32: Real = -5.941033872131505;
+const TS5_R33: Real = 2.490627285651253;
+const TS5_R40: Real = 0.0;
+const TS5_R41: Real = -12.411077166933676;
+const TS5_R42: Real = 30.33818863028232;
+const TS5_R43: Real = -16.548102889244902;
+const TS5_R50: Real = 0.0;
+const TS5_R51: Real = 37.50931341651104;
+const TS5_R52: Real = -88.1789048947664;
+const TS5_R53: Real = 47.37952196281928;
+const TS5_R60: Real = 0.0;
+const TS5_R61: Real = -27.896526289197286;
+const TS5_R62: Real = 65.09189467479366;
+const TS5_R63: Real = -34.87065786149661;
+const TS5_R70: Real = 0.0;
+const TS5_R71: Real = 1.5;
+const TS5_R72: Real = -4.0;
+const TS5_R73: Real = 2.5;
+
+// The dy bank of stage s = 1…7 in stage set `ks` (0 or 1): k1 is f0 for both sets (the CPU
+// copies f0 into k[0] of Sim::ts and Sim::ts_sub alike); k2…k7 of set 0 in banks 2, 3, 5…8,
+// of set 1 in 9…14 (FB_FS = 1 and FB_F1 = 4 stay free).
+fn ts5_bank(ks: u32, s: u32) -> u32 {
+    if s <= 1u {
+        return FB_F0;
+    }
+    let i = 6u * ks + s - 2u;
+    return select(i + 2u, i + 3u, i >= 2u);
+}
+
+// the time of stage s = 2…7 of a step of size h from t: t + c_s h (tsit5_stages), and k7 at
+// t + h (tsit5_finish)
+fn ts5_stage_time(t: Real, h: Real, s: u32) -> Real {
+    switch s {
+        case 2u: {
+            return t + TS5_C2 * h;
+        }
+        case 3u: {
+            return t + TS5_C3 * h;
+        }
+        case 4u: {
+            return t + TS5_C4 * h;
+        }
+        case 5u: {
+            return t + TS5_C5 * h;
+        }
+        case 6u: {
+            return t + TS5_C6 * h;
+        }
+        default: {
+            return t + h;
+        }
+    }
+}
+
+// the argument of stage s = 2…6 from (YB_Y, k1…k_{s−1} of `ks`) into YB_TMP: y + h Σ a_sj k_j,
+// summed in the CPU's order
+fn ts5_stage_arg(d: u32, h: Real, ks: u32, s: u32) {
+    let n = y_len(d);
+    let b2 = ts5_bank(ks, 2u);
+    let b3 = ts5_bank(ks, 3u);
+    let b4 = ts5_bank(ks, 4u);
+    let b5 = ts5_bank(ks, 5u);
+    for (var i = 0u; i < n; i++) {
+        let k1 = fget(FB_F0, i, d);
+        var acc: Real;
+        if s == 2u {
+            acc = TS5_A21 * k1;
+        } else if s == 3u {
+            acc = TS5_A31 * k1 + TS5_A32 * fget(b2, i, d);
+        } else if s == 4u {
+            acc = TS5_A41 * k1 + TS5_A42 * fget(b2, i, d) + TS5_A43 * fget(b3, i, d);
+        } else if s == 5u {
+            acc = TS5_A51 * k1 + TS5_A52 * fget(b2, i, d) + TS5_A53 * fget(b3, i, d) + TS5_A54 * fget(b4, i, d);
+        } else {
+            acc = TS5_A61 * k1 + TS5_A62 * fget(b2, i, d) + TS5_A63 * fget(b3, i, d) + TS5_A64 * fget(b4, i, d) + TS5_A65 * fget(b5, i, d);
+        }
+        yset(YB_TMP, i, d, yget(YB_Y, i, d) + h * acc);
+    }
+}
+
+// the fifth-order solution y + h Σ b_j k_j (j ≤ 6) into bank `out`, projected onto the rods
+// (Sim::step); returns the projection's size
+fn ts5_solution(d: u32, h: Real, ks: u32, out: u32) -> Real {
+    let n = y_len(d);
+    let b2 = ts5_bank(ks, 2u);
+    let b3 = ts5_bank(ks, 3u);
+    let b4 = ts5_bank(ks, 4u);
+    let b5 = ts5_bank(ks, 5u);
+    let b6 = ts5_bank(ks, 6u);
+    for (var i = 0u; i < n; i++) {
+        let acc = TS5_B1 * fget(FB_F0, i, d) + TS5_B2 * fget(b2, i, d) + TS5_B3 * fget(b3, i, d) + TS5_B4 * fget(b4, i, d) + TS5_B5 * fget(b5, i, d) + TS5_B6 * fget(b6, i, d);
+        yset(out, i, d, yget(YB_Y, i, d) + h * acc);
+    }
+    return project_links(out, d);
+}
+
+// error_norm of the estimate h Σ (b_j − b̂_j) k_j (tsit5_finish, k7 included), formed on the fly,
+// against (YB_Y, bank y1)
+fn ts5_error_norm(d: u32, h: Real, ks: u32, y1: u32) -> Real {
+    let n = y_len(d);
+    let b2 = ts5_bank(ks, 2u);
+    let b3 = ts5_bank(ks, 3u);
+    let b4 = ts5_bank(ks, 4u);
+    let b5 = ts5_bank(ks, 5u);
+    let b6 = ts5_bank(ks, 6u);
+    let b7 = ts5_bank(ks, 7u);
+    var worst = Real(0.0);
+    for (var i = 0u; i < n; i++) {
+        let acc = TS5_BT1 * fget(FB_F0, i, d) + TS5_BT2 * fget(b2, i, d) + TS5_BT3 * fget(b3, i, d) + TS5_BT4 * fget(b4, i, d) + TS5_BT5 * fget(b5, i, d) + TS5_BT6 * fget(b6, i, d) + TS5_BT7 * fget(b7, i, d);
+        let err = h * acc;
+        let scale = consts.atol + consts.rtol * max(abs(yget(YB_Y, i, d)), abs(yget(y1, i, d)));
+        let r = abs(err) / scale;
+        if !(r == r) {
+            return REAL_MAX;
+        }
+        worst = max(worst, r);
+    }
+    return worst;
+}
+
+// the weight h θ b_i(θ) of stage i in the dense output (Horner in θ, as tsit5_dense)
+fn ts5_weight(h: Real, th: Real, r0: Real, r1: Real, r2: Real, r3: Real) -> Real {
+    return h * th * (r0 + th * (r1 + th * (r2 + th * r3)));
+}
+
+// tsit5_dense: the step of size h from (t0, YB_Y) whose stages are in `ks`, at t, into bank
+// `out` (not projected: the caller projects, as on the CPU)
+fn ts5_dense(d: u32, ks: u32, t0: Real, h: Real, t: Real, out: u32) {
+    let th = (t - t0) / h;
+    let w1 = ts5_weight(h, th, TS5_R10, TS5_R11, TS5_R12, TS5_R13);
+    let w2 = ts5_weight(h, th, TS5_R20, TS5_R21, TS5_R22, TS5_R23);
+    let w3 = ts5_weight(h, th, TS5_R30, TS5_R31, TS5_R32, TS5_R33);
+    let w4 = ts5_weight(h, th, TS5_R40, TS5_R41, TS5_R42, TS5_R43);
+    let w5 = ts5_weight(h, th, TS5_R50, TS5_R51, TS5_R52, TS5_R53);
+    let w6 = ts5_weight(h, th, TS5_R60, TS5_R61, TS5_R62, TS5_R63);
+    let w7 = ts5_weight(h, th, TS5_R70, TS5_R71, TS5_R72, TS5_R73);
+    let b2 = ts5_bank(ks, 2u);
+    let b3 = ts5_bank(ks, 3u);
+    let b4 = ts5_bank(ks, 4u);
+    let b5 = ts5_bank(ks, 5u);
+    let b6 = ts5_bank(ks, 6u);
+    let b7 = ts5_bank(ks, 7u);
+    let n = y_len(d);
+    for (var i = 0u; i < n; i++) {
+        let acc = w1 * fget(FB_F0, i, d) + w2 * fget(b2, i, d) + w3 * fget(b3, i, d) + w4 * fget(b4, i, d) + w5 * fget(b5, i, d) + w6 * fget(b6, i, d) + w7 * fget(b7, i, d);
+        yset(out, i, d, yget(YB_Y, i, d) + acc);
     }
 }

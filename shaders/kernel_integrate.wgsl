@@ -25,6 +25,12 @@ const STAGE_OP_STAGE_ARG: u32 = 8u; // h = args 0, stage a: into YB_TMP
 const STAGE_OP_MERSON_FINISH: u32 = 9u; // h = args 0, into bank a; out 0: en, 1: drift
 const STAGE_OP_HERMITE: u32 = 10u; // ta, tb, t = args 0..3: into YB_TMP
 const STAGE_OP_Y_LEN: u32 = 11u; // out 0: y_len, 1: bank_slots
+const STAGE_OP_TS5_STAGE_TIME: u32 = 12u; // t, h = args 0, 1; out s−2: the time of stage s = 2…7
+const STAGE_OP_TS5_STAGE_ARG: u32 = 13u; // h = args 0, stage set a, stage b: into YB_TMP
+const STAGE_OP_TS5_SOLUTION: u32 = 14u; // h = args 0, stage set a, into bank b; out 0: drift
+const STAGE_OP_TS5_ERROR_NORM: u32 = 15u; // h = args 0, stage set a, y1 = bank b; out 0
+const STAGE_OP_TS5_DENSE: u32 = 16u; // t0, h, t = args 0..3, stage set a, into bank b
+const STAGE_OP_TS5_BANK: u32 = 17u; // out 6 ks + s − 2: the bank of stage s = 2…7; out 12: s = 1
 // never issued: the branch that names every binding (see stage_touch)
 const STAGE_OP_NEVER: u32 = 0xffffffffu;
 
@@ -110,6 +116,31 @@ fn integrate_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         case STAGE_OP_Y_LEN: {
             stage_put(d, 0u, Real(y_len(d)));
             stage_put(d, 1u, Real(bank_slots()));
+        }
+        case STAGE_OP_TS5_STAGE_TIME: {
+            for (var s = 2u; s <= 7u; s++) {
+                stage_put(d, s - 2u, ts5_stage_time(h, stage_arg(d, 1u), s));
+            }
+        }
+        case STAGE_OP_TS5_STAGE_ARG: {
+            ts5_stage_arg(d, h, a, b);
+        }
+        case STAGE_OP_TS5_SOLUTION: {
+            stage_put(d, 0u, ts5_solution(d, h, a, b));
+        }
+        case STAGE_OP_TS5_ERROR_NORM: {
+            stage_put(d, 0u, ts5_error_norm(d, h, a, b));
+        }
+        case STAGE_OP_TS5_DENSE: {
+            ts5_dense(d, a, stage_arg(d, 0u), stage_arg(d, 1u), stage_arg(d, 2u), b);
+        }
+        case STAGE_OP_TS5_BANK: {
+            for (var ks = 0u; ks < 2u; ks++) {
+                for (var s = 2u; s <= 7u; s++) {
+                    stage_put(d, 6u * ks + s - 2u, Real(ts5_bank(ks, s)));
+                }
+            }
+            stage_put(d, 12u, Real(ts5_bank(0u, 1u)));
         }
         default: {}
     }

@@ -22,6 +22,9 @@ struct SimConstants {
     // the estimated loop iterations of one evaluation: loop_cost_fixed + loop_cost_per_link · n
     loop_cost_fixed: u32,
     loop_cost_per_link: u32,
+    // simulation.integrator: INTEGRATOR_MERSON or INTEGRATOR_TSIT5 (uniform for the batch)
+    integrator: u32,
+    pad: u32,
     rtol: Real,
     atol: Real,
     event_tol: Real,
@@ -34,6 +37,9 @@ struct SimConstants {
     // ROD_DRIFT_LIMIT or rtol, the larger (simulate.rs)
     rod_drift_limit: Real,
 }
+
+const INTEGRATOR_MERSON: u32 = 0u;
+const INTEGRATOR_TSIT5: u32 = 1u;
 
 const MAX_SCHEDULE: u32 = 4u;
 const MAX_BREAKPOINTS: u32 = 16u;
@@ -430,10 +436,15 @@ fn health(d: u32, e: Eval) {
 // result (`_DONE`: a Merson step it started has finished).
 //   Sim::start           P_START, P_START_HOLD_GOT, P_START_F0_GOT, P_START_DONE
 //   Sim::trial_step      P_TRIAL_STEP, P_TRIAL_STEP_DONE, P_TRIAL_STEP_GOT (reject_trial)
-//   Sim::step            P_MERSON_STAGE, P_MERSON_STAGE_GOT (integrate.wgsl's Merson stages)
+//   Sim::step            P_MERSON_STAGE, P_MERSON_STAGE_GOT (integrate.wgsl's Merson stages), or
+//   Sim::sub_step        P_TSIT5_STAGE, P_TSIT5_STAGE_GOT (Tsitouras: k2…k7, a sub-step k2…k6)
 //   Sim::scan_events     P_SCAN_EVENTS
+//   Sim::locate_on_dense P_LOCATE_DENSE, P_LOCATE_DENSE_GOT (Tsitouras)
+//   Sim::locate_dense    P_LOCATE_EXACT_STEP_DONE, P_LOCATE_EXACT_GOT (Tsitouras' exact
+//                        sub-steps onto the root; it falls back to Sim::locate)
 //   Sim::locate          P_LOCATE, P_LOCATE_STEP_DONE, P_LOCATE_GOT
-//   Sim::step_to_event   P_STEP_TO_EVENT, P_STEP_TO_EVENT_DONE, P_STEP_TO_EVENT_GOT
+//   Sim::step_to_event   P_STEP_TO_EVENT, P_STEP_TO_EVENT_DONE, P_STEP_TO_EVENT_GOT (with
+//                        Sim::step_onto: Tsitouras reuses the last sub-step's stages there)
 //   Sim::record_samples  P_RECORD_SAMPLES, P_RECORD_SAMPLES_GOT
 //   Sim::accept          P_ACCEPT
 //   Sim::apply_events    P_APPLY_EVENTS, P_APPLY_EVENTS_GOT, P_ARREST_PROBE0_GOT,
@@ -469,12 +480,21 @@ const P_DECIDE_PAYOUT_GOT: u32 = 24u;
 const P_AFTER_EVENTS: u32 = 25u;
 const P_AFTER_EVENTS_GOT: u32 = 26u;
 const P_AFTER_EVENTS_F0_GOT: u32 = 27u;
+const P_TSIT5_STAGE: u32 = 28u; // request k_{m_stage}
+const P_TSIT5_STAGE_GOT: u32 = 29u;
+const P_LOCATE_DENSE: u32 = 30u;
+const P_LOCATE_DENSE_GOT: u32 = 31u;
+const P_LOCATE_EXACT_STEP_DONE: u32 = 32u;
+const P_LOCATE_EXACT_GOT: u32 = 33u;
 
 // the evaluation request (consumed by `evaluate_request` within the dispatch that makes it)
 var<private> rq_t: Real;
 var<private> rq_yb: u32;
 var<private> rq_fb: u32;
 var<private> rq_counted: bool;
+// no evaluation: a phase of a loop that makes none yields, so that a dispatch may end between
+// its iterations (request_none)
+var<private> rq_none: bool;
 
 // Everything the driver needs between two evaluations, so everything a dispatch that stops
 // at an evaluation boundary (loop_budget) leaves for the next: restored whole from
@@ -518,6 +538,15 @@ struct DriverState {
     s_yb: u32,
     s_ret: u32,
     s_b: u32,
+    // ---- Tsitouras: the stage set (0/1, see integrate.wgsl ts5_bank) holding Sim::ts (the
+    // other is Sim::ts_sub); 1: Sim::sub_end is set (the last exact sub-step ended at sub_tc,
+    // its state in YB_YC, its stages in the other set) ----
+    ts_cur: u32,
+    sub_valid: u32,
+    // the dy bank of f1 (FB_F1, or Tsitouras' k7 of the step taken: FSAL)
+    f1_bank: u32,
+    // locate_dense: exact sub-steps made
+    l_sub: u32,
     // explicit, so that the host twin has no implicit padding before the reals
     pad: u32,
     t: Real,
@@ -547,6 +576,12 @@ struct DriverState {
     s_ta: Real,
     s_tb: Real,
     s_ts: Real,
+    // Tsitouras: the size of the step in ts_cur (its start is t), Sim::sub_end's (time, drift),
+    // locate_dense's slope of g
+    ts_h: Real,
+    sub_tc: Real,
+    sub_drift: Real,
+    l_slope: Real,
     // the last evaluation's result
     ev: Eval,
     // the evaluation at (t1, y1)
@@ -610,11 +645,18 @@ fn keep_e1() {
 }
 
 fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
+    rq_none = false;
     rq_t = t;
     rq_yb = yb;
     rq_fb = fb;
     rq_counted = counted;
     dr.rq_soft = 0u;
+    dr.pc = next;
+    return true;
+}
+
+fn request_none(next: u32) -> bool {
+    rq_none = true;
     dr.pc = next;
     return true;
 }
@@ -680,15 +722,78 @@ fn fail_soft(t: Real) {
     sim_fail(dr.rq_fail.x, t, dr.ev.residual, dr.rq_fail.y);
 }
 
-// a Merson step of size h into bank `out`, then phase `ret`; its stages at most at time cap
-fn start_merson(h: Real, out: u32, ret: u32, cap: Real) {
+fn is_tsit5() -> bool {
+    return consts.integrator == INTEGRATOR_TSIT5;
+}
+
+// A step of the batch's integrator of size h from (t, YB_Y, FB_F0) into bank `out`, then phase
+// `ret`; its stages at most at time cap. Tsitouras into YB_YC is an exact sub-step of event
+// location (Sim::sub_step: k2…k6 in the other stage set, no k7, remembered as Sim::sub_end),
+// else a whole step (Sim::step: k2…k7 in the current set).
+fn start_step(h: Real, out: u32, ret: u32, cap: Real) {
     dr.m_h = h;
     dr.m_out = out;
     dr.m_ret = ret;
     dr.m_cap = cap;
     dr.m_failed = 0u;
     dr.m_stage = 2u;
-    dr.pc = P_MERSON_STAGE;
+    if is_tsit5() {
+        if out == YB_YC {
+            dr.sub_valid = 0u;
+        }
+        dr.pc = P_TSIT5_STAGE;
+    } else {
+        dr.pc = P_MERSON_STAGE;
+    }
+}
+
+// the stage set the Tsitouras step in progress writes
+fn ts5_step_set() -> u32 {
+    return select(dr.ts_cur, 1u - dr.ts_cur, dr.m_out == YB_YC);
+}
+
+// the state event being located has happened at tk (Sim::scan_events pushes it)
+fn located(tk: Real) {
+    set_fired_t(dr.kind, tk);
+    dr.fired |= 1u << dr.kind;
+    dr.kind += 1u;
+    dr.pc = P_SCAN_EVENTS;
+}
+
+// (g0, g1) of the state event being located at the pass's ends, as Sim::scan_events has them
+fn scan_g(d: u32) -> vec2<Real> {
+    let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
+    let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
+    return vec2<Real>(g0, g1);
+}
+
+// one Illinois update of the bracket [l_ta, l_tb] with g(l_tc) = gc (Sim::locate's loop body)
+fn illinois_update(gc: Real) {
+    if gc >= Real(0.0) {
+        dr.l_tb = dr.l_tc;
+        dr.l_gb = gc;
+        if dr.l_side == 1 {
+            dr.l_ga *= Real(0.5);
+        }
+        dr.l_side = 1;
+    } else {
+        dr.l_ta = dr.l_tc;
+        dr.l_ga = gc;
+        if dr.l_side == -1 {
+            dr.l_gb *= Real(0.5);
+        }
+        dr.l_side = -1;
+    }
+    dr.l_iter += 1u;
+}
+
+// the next Illinois point in [l_ta, l_tb] (bisection when it falls outside, or after 40)
+fn illinois_point() -> Real {
+    var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
+    if !(tc > dr.l_ta && tc < dr.l_tb) || dr.l_iter >= 40u {
+        tc = Real(0.5) * (dr.l_ta + dr.l_tb);
+    }
+    return tc;
 }
 
 fn start_samples(ta: Real, tb: Real, yb: u32, ret: u32) {
@@ -809,7 +914,9 @@ fn advance(d: u32) -> bool {
                     dr.h_try = t_stop - t;
                     cap = t_stop - abs(t_stop) * Real(4.0) * REAL_EPSILON;
                 }
-                start_merson(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
+                // a sub-step of an earlier pass is never the final step onto an event
+                dr.sub_valid = 0u;
+                start_step(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
             }
             // Sim::step: a Merson stage (integrate.wgsl)
             case P_MERSON_STAGE: {
@@ -833,6 +940,51 @@ fn advance(d: u32) -> bool {
                     let r = merson_finish(d, dr.m_h, dr.m_out);
                     dr.m_en = r.en;
                     dr.m_drift = r.drift;
+                    dr.pc = dr.m_ret;
+                }
+            }
+            // Sim::step / Sim::sub_step: a Tsitouras stage (integrate.wgsl); k7's argument is
+            // the projected solution in m_out
+            case P_TSIT5_STAGE: {
+                let ks = ts5_step_set();
+                let st = dr.m_stage;
+                var yb = dr.m_out;
+                if st <= 6u {
+                    ts5_stage_arg(d, dr.m_h, ks, st);
+                    yb = YB_TMP;
+                }
+                let ts = min(ts5_stage_time(dr.t, dr.m_h, st), dr.m_cap);
+                // only the trial step's stages are soft (Sim::trial_step)
+                if dr.m_ret == P_TRIAL_STEP_DONE {
+                    return request_soft(ts, yb, ts5_bank(ks, st), P_TSIT5_STAGE_GOT);
+                }
+                return request(ts, yb, ts5_bank(ks, st), true, P_TSIT5_STAGE_GOT);
+            }
+            case P_TSIT5_STAGE_GOT: {
+                if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
+                    dr.m_failed = 1u;
+                    dr.pc = dr.m_ret;
+                } else if dr.m_stage < 6u {
+                    dr.m_stage += 1u;
+                    dr.pc = P_TSIT5_STAGE;
+                } else if dr.m_stage == 6u {
+                    dr.m_drift = ts5_solution(d, dr.m_h, ts5_step_set(), dr.m_out);
+                    if dr.m_out == YB_YC {
+                        // Sim::sub_step: the state only, remembered for Sim::step_onto
+                        dr.sub_valid = 1u;
+                        dr.sub_tc = dr.l_tc;
+                        dr.sub_drift = dr.m_drift;
+                        dr.pc = dr.m_ret;
+                    } else {
+                        dr.m_stage = 7u;
+                        dr.pc = P_TSIT5_STAGE;
+                    }
+                } else {
+                    // tsit5_finish: k7 = f(t + h, y1) is in; the trial step's error norm
+                    if dr.m_ret == P_TRIAL_STEP_DONE {
+                        dr.m_en = ts5_error_norm(d, dr.m_h, ts5_step_set(), dr.m_out);
+                    }
+                    dr.ts_h = dr.m_h;
                     dr.pc = dr.m_ret;
                 }
             }
@@ -860,7 +1012,19 @@ fn advance(d: u32) -> bool {
                 if dr.landing != 0u {
                     dr.t1 = dr.t_stop;
                 }
-                return request_soft(dr.t1, YB_Y1, FB_F1, P_TRIAL_STEP_GOT);
+                // Tsitouras' last stage is f(t1, y1) (FSAL), except on a breakpoint, where the
+                // stages saw the piece left of it and the next step needs the right one
+                if is_tsit5() && dr.landing == 0u {
+                    dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
+                    // dr.ev is still k7's evaluation
+                    keep_e1();
+                    dr.fired = 0u;
+                    dr.kind = 0u;
+                    dr.pc = P_SCAN_EVENTS;
+                } else {
+                    dr.f1_bank = FB_F1;
+                    return request_soft(dr.t1, YB_Y1, FB_F1, P_TRIAL_STEP_GOT);
+                }
             }
             case P_TRIAL_STEP_GOT: {
                 if dr.rq_fail.x != FAIL_NONE {
@@ -898,7 +1062,9 @@ fn advance(d: u32) -> bool {
                     }
                     dr.kind += 1u;
                 }
-                if found {
+                if found && is_tsit5() {
+                    dr.pc = P_LOCATE_DENSE;
+                } else if found {
                     dr.pc = P_LOCATE;
                 } else {
                     dr.pc = P_STEP_TO_EVENT;
@@ -911,17 +1077,10 @@ fn advance(d: u32) -> bool {
                         sim_fail(FAIL_LOCATE, dr.l_ta, dr.l_tb, dr.kind);
                         return false;
                     }
-                    set_fired_t(dr.kind, dr.l_tb);
-                    dr.fired |= 1u << dr.kind;
-                    dr.kind += 1u;
-                    dr.pc = P_SCAN_EVENTS;
+                    located(dr.l_tb);
                 } else {
-                    var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
-                    if !(tc > dr.l_ta && tc < dr.l_tb) || dr.l_iter >= 40u {
-                        tc = Real(0.5) * (dr.l_ta + dr.l_tb);
-                    }
-                    dr.l_tc = tc;
-                    start_merson(tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
+                    dr.l_tc = illinois_point();
+                    start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
                 }
             }
             case P_LOCATE_STEP_DONE: {
@@ -932,24 +1091,69 @@ fn advance(d: u32) -> bool {
                 dr.pc = P_LOCATE_GOT;
             }
             case P_LOCATE_GOT: {
-                let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
-                if gc >= Real(0.0) {
-                    dr.l_tb = dr.l_tc;
-                    dr.l_gb = gc;
-                    if dr.l_side == 1 {
-                        dr.l_ga *= Real(0.5);
-                    }
-                    dr.l_side = 1;
-                } else {
-                    dr.l_ta = dr.l_tc;
-                    dr.l_ga = gc;
-                    if dr.l_side == -1 {
-                        dr.l_gb *= Real(0.5);
-                    }
-                    dr.l_side = -1;
-                }
-                dr.l_iter += 1u;
+                illinois_update(event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c));
                 dr.pc = P_LOCATE;
+            }
+            // Sim::locate_on_dense: Illinois on the trial step's dense output (no sub-steps)
+            case P_LOCATE_DENSE: {
+                if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
+                    // Sim::locate_dense: the bracket's slope (else the step's), then exact
+                    // sub-steps from the bracket's right end
+                    if dr.l_gb > dr.l_ga && dr.l_tb > dr.l_ta {
+                        dr.l_slope = (dr.l_gb - dr.l_ga) / (dr.l_tb - dr.l_ta);
+                    } else {
+                        let g = scan_g(d);
+                        dr.l_slope = (g.y - g.x) / (dr.t1 - dr.t);
+                    }
+                    dr.l_tc = dr.l_tb;
+                    dr.l_sub = 0u;
+                    start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
+                } else {
+                    dr.l_tc = illinois_point();
+                    ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.l_tc, YB_TMP);
+                    project_links(YB_TMP, d);
+                    if dr.kind == EV_PAYOUT_START {
+                        return request(dr.l_tc, YB_TMP, FB_FS, true, P_LOCATE_DENSE_GOT);
+                    }
+                    dr.ev.tension_c = Real(0.0);
+                    return request_none(P_LOCATE_DENSE_GOT);
+                }
+            }
+            case P_LOCATE_DENSE_GOT: {
+                illinois_update(event_function(d, dr.kind, dr.l_tc, YB_TMP, dr.ev.tension_c));
+                dr.pc = P_LOCATE_DENSE;
+            }
+            case P_LOCATE_EXACT_STEP_DONE: {
+                if dr.kind == EV_PAYOUT_START {
+                    return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_EXACT_GOT);
+                }
+                dr.ev.tension_c = Real(0.0);
+                dr.pc = P_LOCATE_EXACT_GOT;
+            }
+            // the exact trajectory's g at l_tc: located when g ≥ 0 with its root within the
+            // tolerance below, else the next sub-step aimed a quarter tolerance past the root
+            // by the slope; after six, or when the aim stalls, Illinois on sub-steps
+            case P_LOCATE_EXACT_GOT: {
+                let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
+                if gc >= Real(0.0) && gc <= dr.l_slope * consts.event_tol {
+                    located(dr.l_tc);
+                } else {
+                    let next = min(dr.l_tc - gc / dr.l_slope + Real(0.25) * consts.event_tol, dr.t1);
+                    dr.l_sub += 1u;
+                    if !(next > dr.t) || next == dr.l_tc || dr.l_sub >= 6u {
+                        let g = scan_g(d);
+                        dr.l_ta = dr.t;
+                        dr.l_ga = g.x;
+                        dr.l_tb = dr.t1;
+                        dr.l_gb = g.y;
+                        dr.l_side = 0;
+                        dr.l_iter = 0u;
+                        dr.pc = P_LOCATE;
+                    } else {
+                        dr.l_tc = next;
+                        start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
+                    }
+                }
             }
             // Sim::step_to_event: the step shortened to the earliest located event
             case P_STEP_TO_EVENT: {
@@ -962,21 +1166,45 @@ fn advance(d: u32) -> bool {
                 }
                 if dr.fired != 0u && t_star < dr.t1 {
                     dr.t1 = t_star;
-                    start_merson(t_star - dr.t, YB_Y1, P_STEP_TO_EVENT_DONE, REAL_MAX);
+                    if is_tsit5() && dr.sub_valid != 0u && dr.sub_tc == t_star {
+                        // Sim::step_onto: the last sub-step of location ended there, its stages
+                        // become the step's (the sets swap) and only k7 is new
+                        dr.ts_cur = 1u - dr.ts_cur;
+                        copy_ybank(YB_YC, YB_Y1, d);
+                        dr.m_h = dr.sub_tc - dr.t;
+                        dr.m_out = YB_Y1;
+                        dr.m_ret = P_STEP_TO_EVENT_DONE;
+                        dr.m_cap = REAL_MAX;
+                        dr.m_failed = 0u;
+                        dr.m_drift = dr.sub_drift;
+                        dr.m_stage = 7u;
+                        dr.pc = P_TSIT5_STAGE;
+                    } else {
+                        start_step(t_star - dr.t, YB_Y1, P_STEP_TO_EVENT_DONE, REAL_MAX);
+                    }
+                    dr.sub_valid = 0u;
                 } else {
                     start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
                 }
             }
             case P_STEP_TO_EVENT_DONE: {
                 dr.drift = dr.m_drift;
-                return request(dr.t1, YB_Y1, FB_F1, true, P_STEP_TO_EVENT_GOT);
+                if !is_tsit5() {
+                    return request(dr.t1, YB_Y1, FB_F1, true, P_STEP_TO_EVENT_GOT);
+                }
+                // Tsitouras: f1 is the step's k7, e1 its evaluation (still in dr.ev)
+                dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
+                keep_e1();
+                dr.at_breakpoint = 0u;
+                start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
             }
             case P_STEP_TO_EVENT_GOT: {
                 keep_e1();
                 dr.at_breakpoint = 0u;
                 start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
             }
-            // Sim::record_samples: the samples of (ta, tb] from the step's Hermite interpolant
+            // Sim::record_samples: the samples of (ta, tb] from the step's interpolant: Merson's
+            // cubic Hermite, Tsitouras' dense output (not for the samples at t ≤ 0 of start)
             case P_RECORD_SAMPLES: {
                 let k = su_get(d, SU_NEXT_SAMPLE);
                 if k >= consts.n_samples || sample_times[k] > dr.s_tb {
@@ -985,7 +1213,11 @@ fn advance(d: u32) -> bool {
                     dr.s_ts = sample_times[k];
                     dr.s_b = dr.s_yb;
                     if dr.s_ts < dr.s_tb {
-                        hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
+                        if is_tsit5() && dr.s_ret == P_ACCEPT {
+                            ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.s_ts, YB_TMP);
+                        } else {
+                            hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
+                        }
                         project_links(YB_TMP, d);
                         dr.s_b = YB_TMP;
                     }
@@ -1009,7 +1241,7 @@ fn advance(d: u32) -> bool {
                 sset(d, SR_T, t1);
                 deployments[d].t = t1;
                 copy_ybank(YB_Y1, YB_Y, d);
-                copy_fbank(FB_F1, FB_F0, d);
+                copy_fbank(dr.f1_bank, FB_F0, d);
                 sset(d, SR_E0_TENSION_C, dr.e1.tension_c);
                 health(d, dr.e1);
                 if sim_failed() {
@@ -1210,9 +1442,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
         if need {
-            evaluate_request(d);
+            // an evaluation's estimated loop iterations; a phase that yields without one (an
+            // Illinois step on Tsitouras' dense output: the interpolation over y, the
+            // projection, the event function, ≈ 8 per link against evaluate()'s 64) an eighth
             let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * deployments[d].n_links;
-            spent += cost;
+            if rq_none {
+                spent += cost / 8u;
+            } else {
+                evaluate_request(d);
+                spent += cost;
+            }
             if spent + cost > consts.loop_budget {
                 clean = true;
                 break;

@@ -78,7 +78,7 @@ pub fn step_factor(en: f64) -> f64 {
 /// Tsitouras 5(4) (Ch. Tsitouras, Comput. Math. Appl. 62 (2011) 770–775), coefficients as in
 /// OrdinaryDiffEq.jl's `Tsit5`: nodes c, the stage rows a, the solution weights b (= the seventh
 /// row, FSAL), the error weights b − b̂ and the dense-output polynomials bᵢ(θ).
-mod tsit5 {
+pub mod tsit5 {
     pub const C: [f64; 6] = [0.161, 0.327, 0.9, 0.980_025_540_904_509_7, 1.0, 1.0];
     pub const A: [&[f64]; 6] = [
         &[0.161],

@@ -13,7 +13,7 @@ use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision, REQUIRE_GPU_E
 use cablesweep::events::EventKind;
 use cablesweep::model::Model;
 use cablesweep::output::{Run, Status};
-use cablesweep::scenario::Scenario;
+use cablesweep::scenario::{IntegratorChoice, Scenario};
 use cablesweep::simulate::{simulate, RunOptions};
 
 /// lavapipe runs one dispatch on all cores: the tests of this file take the adapter in turn
@@ -33,6 +33,8 @@ struct Variant {
     disconnect_c: Option<f64>,
     disconnect_p: Option<f64>,
     max_links: usize,
+    /// `simulation.integrator = "tsit5"` (else Kutta–Merson, the default)
+    tsit5: bool,
 }
 
 const BASE: Variant = Variant {
@@ -43,6 +45,7 @@ const BASE: Variant = Variant {
     disconnect_c: None,
     disconnect_p: None,
     max_links: 512,
+    tsit5: false,
 };
 
 fn model(v: Variant) -> Model {
@@ -55,6 +58,9 @@ fn model(v: Variant) -> Model {
     sc.platform_c.container_m = v.container;
     sc.events.disconnect_c_s = v.disconnect_c;
     sc.events.disconnect_p_s = v.disconnect_p;
+    if v.tsit5 {
+        sc.simulation.integrator = IntegratorChoice::Tsit5;
+    }
     Model::new(&sc).expect("model")
 }
 
@@ -725,4 +731,193 @@ fn p_clearance_near_field() {
         c.min_clearance_p_m,
         gs.min_clearance_p_m
     );
+}
+
+/// `compare`, and the step sequence exactly: the same accepted and rejected steps. The
+/// evaluations agree to one event location's path: Illinois drives a point to within rounding
+/// of the root, where the sign of g is the last bits' (the kernel's own sin/cos, no fma), so one
+/// location may take one more or one fewer step on either side — an exact sub-step (5
+/// evaluations) and its payout probe (1), or one Illinois step on the dense output of the
+/// payout start (1). Hence |Δ rhs_evals| ≤ 6, against `compare`'s 5 % (≈ 35 here); measured
+/// 0, 1, 5, 0, 0 (Kutta–Merson differs by 12 to 24 on the same four paying deployments).
+/// The solver counts likewise.
+fn compare_counts(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
+    let w = compare(label, m, c, g);
+    let (cs, gs) = (&c.summary, &g.summary);
+    assert_eq!(
+        (cs.steps, cs.rejected_steps),
+        (gs.steps, gs.rejected_steps),
+        "{label}: (steps, rejected) cpu / gpu"
+    );
+    for (what, a, b) in [
+        ("rhs_evals", cs.rhs_evals, gs.rhs_evals),
+        (
+            "three_pass_solves",
+            cs.three_pass_solves,
+            gs.three_pass_solves,
+        ),
+        ("stable_solves", cs.stable_solves, gs.stable_solves),
+    ] {
+        assert!(a.abs_diff(b) <= 6, "{label}: {what} cpu {a} gpu {b}");
+    }
+    w
+}
+
+/// Tsitouras 5(4) in the kernel (issue 10 item 5) against the CPU's, at `compare`'s tolerances
+/// and with the step counts exact (`compare_counts`): short paying-out deployments (T̄ 0.15
+/// to 0.5 N: payout start and freeze located on the dense output, then made exact by
+/// sub-steps; releases at P; a disconnection from P at a breakpoint, where FSAL does not
+/// apply), and a hanging cable paid out under its weight that splits twice and empties (the
+/// inelastic arrest; the elastic one took ≈ 10 min on lavapipe, too slow for the suite). On the
+/// old kernel, which ran Kutta–Merson for a tsit5 scenario, the counts differ (CPU Tsitouras
+/// 718 evaluations in 72 + 20 steps where the kernel's Merson makes ≈ 1 290 in 179 + 30).
+#[test]
+fn f64_tsit5_kernel_matches_cpu() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let paying = [
+        ([20.0, 0.0, 20.0], 0.3, None),
+        ([10.0, 0.0, 25.0], 0.5, None),
+        ([25.0, 2.0, 10.0], 0.15, Some(0.2)),
+        ([5.0, -3.0, 15.0], 40.0, None),
+    ];
+    let models: Vec<Model> = paying
+        .iter()
+        .map(|&(wind, tension_limit, disconnect_p)| {
+            model(Variant {
+                wind,
+                tension_limit,
+                disconnect_p,
+                tsit5: true,
+                ..BASE
+            })
+        })
+        .collect();
+    let hanging_tsit5 = |ea: Option<f64>| {
+        let mut sc = hanging_scenario(1.0);
+        sc.cable.axial_stiffness_n = ea;
+        sc.platform_c.container_m = 1.0;
+        sc.platform_c.split_length_m = 0.4;
+        sc.simulation.t_end_s = 0.5;
+        sc.simulation.integrator = IntegratorChoice::Tsit5;
+        Model::new(&sc).expect("model")
+    };
+    let hanging = [hanging_tsit5(None)];
+    let started = std::time::Instant::now();
+    let g_paying = gpu(ctx, &models, 64);
+    eprintln!("gpu, paying: {:.2} s", started.elapsed().as_secs_f64());
+    let started = std::time::Instant::now();
+    let g_hanging: Vec<GpuRun> = hanging
+        .iter()
+        .flat_map(|m| gpu(ctx, std::slice::from_ref(m), 4096))
+        .collect();
+    eprintln!("gpu, hanging: {:.2} s", started.elapsed().as_secs_f64());
+    for (m, g) in models
+        .iter()
+        .chain(&hanging)
+        .zip(g_paying.iter().chain(&g_hanging))
+    {
+        let (c, g) = (cpu(m).summary, &g.summary);
+        eprintln!(
+            "steps/rejected/evals cpu {}/{}/{} gpu {}/{}/{}, events {}",
+            c.steps,
+            c.rejected_steps,
+            c.rhs_evals,
+            g.steps,
+            g.rejected_steps,
+            g.rhs_evals,
+            c.events
+        );
+    }
+    let mut kinds = std::collections::BTreeSet::new();
+    let (mut worst, mut worst_t) = (0.0f64, 0.0f64);
+    for (i, (m, g)) in models
+        .iter()
+        .chain(&hanging)
+        .zip(g_paying.iter().chain(&g_hanging))
+        .enumerate()
+    {
+        assert_eq!(m.sim.integrator, IntegratorChoice::Tsit5);
+        let c = cpu(m);
+        kinds.extend(c.events.iter().map(|e| e.kind.clone()));
+        let (w, wt) = compare_counts(&format!("tsit5 deployment {i}"), m, &c, g);
+        eprintln!(
+            "tsit5 deployment {i}: {} steps ({} rejected), {} rhs evals, {} events",
+            c.summary.steps, c.summary.rejected_steps, c.summary.rhs_evals, c.summary.events
+        );
+        worst = worst.max(w);
+        worst_t = worst_t.max(wt);
+    }
+    eprintln!("worst metric rel err {worst:.2e}, worst event time err {worst_t:.2e} s; events seen: {kinds:?}");
+    for kind in [
+        "release_p",
+        "payout_start",
+        "payout_freeze",
+        "disconnect_p",
+        "split_c",
+        "container_empty",
+    ] {
+        assert!(
+            kinds.contains(kind),
+            "the set has no {kind} event: {kinds:?}"
+        );
+    }
+    // the inelastic arrest has an impulse
+    assert!(g_hanging[0].summary.arrest_impulse_n_s > 0.0);
+}
+
+/// `a_dispatch_per_evaluation_changes_nothing` for Tsitouras: every evaluation, and every
+/// Illinois step on the dense output (which makes none), in a dispatch of its own; Tsitouras'
+/// driver state (the stage set in use, the remembered sub-step, f1's bank, the slope) crosses
+/// every boundary, and the result is exactly the unbroken run's. A deployment that disconnects
+/// from P at a breakpoint (no FSAL there), and the hanging cable with splits every 4 mm, so
+/// that splits are located (on the dense output, then by sub-steps) within the 0.04 s a
+/// dispatch per evaluation can afford on lavapipe.
+#[test]
+fn tsit5_a_dispatch_per_evaluation_changes_nothing() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let t_end = 0.04;
+    let mut sc = hanging_scenario(1.0);
+    sc.cable.axial_stiffness_n = None;
+    sc.platform_c.split_length_m = 0.004;
+    sc.simulation.t_end_s = t_end;
+    sc.simulation.integrator = IntegratorChoice::Tsit5;
+    let models = vec![
+        model(Variant {
+            t_end,
+            disconnect_p: Some(0.01),
+            tsit5: true,
+            ..BASE
+        }),
+        Model::new(&sc).expect("model"),
+    ];
+    let mut splits = 0;
+    for (i, m) in models.iter().enumerate() {
+        let one = std::slice::from_ref(m);
+        let whole = gpu(ctx, one, 1000);
+        let broken = gpu_budget(ctx, one, 1000, Some(1));
+        let s = &broken[0].summary;
+        assert_eq!(s.status, Status::Ok, "deployment {i}: {}", s.reason);
+        assert!(
+            broken[0].dispatches as u64 >= s.rhs_evals,
+            "deployment {i}: {} dispatches for {} evaluations",
+            broken[0].dispatches,
+            s.rhs_evals
+        );
+        assert_eq!(key(&broken[0]), key(&whole[0]), "deployment {i}");
+        splits += whole[0]
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::SplitC)
+            .count();
+    }
+    // located events (the dense output's Illinois steps) are part of what was broken up
+    assert!(splits > 0, "no split located in {t_end} s");
 }

@@ -10,7 +10,8 @@
 //! Functions covered (integrate.wgsl): bank_slots, y_len, yget/yset/fget/fset, yget3/yset3
 //! (through all of the below), copy_ybank, copy_fbank, project_links, error_norm,
 //! fifth_root, step_factor, merson_stage_dt, merson_stage_bank, merson_stage_arg,
-//! merson_finish, hermite. (events.wgsl): link_length, set_link, release_s, scheduled_length,
+//! merson_finish, hermite, ts5_bank, ts5_stage_time, ts5_stage_arg, ts5_solution,
+//! ts5_error_norm, ts5_weight and ts5_dense (Tsitouras 5(4)). (events.wgsl): link_length, set_link, release_s, scheduled_length,
 //! payout_c, tip_position, is_active, event_function, tip_kinematics, capacity_ok, release_p,
 //! split_c, commit_growth, payout_undecided, holding_probe, holding_restore, decide_payout,
 //! arrest, container_empty, elastic_probe_delta, elastic_probe, elastic_probe_restore,
@@ -34,7 +35,10 @@ use cablesweep::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, effective_inertia, event_function,
     holding_tension, is_active, release_p, split_c, tip_position, PayoutChange, StateEvent,
 };
-use cablesweep::integrate::{error_norm, hermite, merson_step, step_factor, Stages};
+use cablesweep::integrate::{
+    error_norm, hermite, merson_step, step_factor, tsit5_dense, tsit5_finish, tsit5_stages, Stages,
+    Tsit5Stages,
+};
 use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
 use cablesweep::state::{CMode, Origin, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{TrackCurve, Vec3};
@@ -427,6 +431,158 @@ fn integrate_stages_match_the_cpu() {
     assert!(res[9].f_banks[4][n..].iter().all(|x| x.is_nan()) || n == ys);
     assert_eq!(res[10].out[0], n as f64);
     assert_eq!(res[10].out[1], ys as f64);
+}
+
+/// What Rust's tsit5_stages and tsit5_finish do with the stages given (k[0] = f0; the stand-in
+/// right-hand side returns k[1], …, k[6] in turn): the stage arguments and times, the
+/// unprojected y(t + h), the error estimate, and the stages for tsit5_dense.
+struct Tsit5Ref {
+    args: Vec<Vec<f64>>,
+    times: Vec<f64>,
+    y_out: Vec<f64>,
+    err: Vec<f64>,
+    stages: Tsit5Stages,
+}
+
+fn tsit5_ref(t: f64, y: &[f64], k: &[Vec<f64>; 7], h: f64) -> Tsit5Ref {
+    let mut args = vec![];
+    let mut times = vec![];
+    let mut call = 0;
+    let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| -> Result<(), ()> {
+        args.push(yy.to_vec());
+        times.push(tt);
+        call += 1;
+        dy.copy_from_slice(&k[call]);
+        Ok(())
+    };
+    let mut st = Tsit5Stages::default();
+    st.k[0] = k[0].clone();
+    let (mut y_out, mut err) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+    tsit5_stages(&mut f, t, y, h, &mut y_out, &mut st).unwrap();
+    // k7 is evaluated at the solution the caller projected; the stand-in ignores its argument,
+    // so the estimate depends on the stages only
+    let y1 = y_out.clone();
+    tsit5_finish(&mut f, &y1, &mut err, &mut st).unwrap();
+    Tsit5Ref {
+        args,
+        times,
+        y_out,
+        err,
+        stages: st,
+    }
+}
+
+/// Tsitouras 5(4) in integrate.wgsl against src/integrate.rs on a paying deployment, in both
+/// stage sets: the bank map (the two sets of k2…k7 disjoint and clear of f0, the scratch and
+/// f1, so that a sub-step of event location never overwrites the step its dense output
+/// interpolates), the stage times, every stage argument, the projected solution and its drift,
+/// the error norm, and the dense output at five points of the step (the ends included).
+#[test]
+fn tsit5_stages_match_the_cpu() {
+    if ctx().is_none() {
+        return;
+    }
+    let deps = deployments();
+    let d = &deps[4];
+    let (m, s) = (&d.model, &d.state);
+    let n = s.y.len();
+    let h = 2.9e-3;
+    let k: [Vec<f64>; 7] = std::array::from_fn(|i| pseudo(n, 1.3 + 0.9 * i as f64));
+    let r = tsit5_ref(s.t, &s.y, &k, h);
+    let y1 = pseudo(n, 4.4);
+
+    let mut c = StageCase::new(m, s, STAGE_OP_TS5_BANK);
+    let banks = run(StageKernel::Integrate, std::slice::from_ref(&c))[0].out;
+    let bank = |set: usize, st: usize| banks[6 * set + st - 2] as usize;
+    assert_eq!(banks[12] as usize, FB_F0, "k1 is f0");
+    let mut all: Vec<usize> = (0..2)
+        .flat_map(|set| (2..=7).map(move |st| (set, st)))
+        .map(|(set, st)| bank(set, st))
+        .collect();
+    assert!(all
+        .iter()
+        .all(|&b| b < N_FBANKS_TSIT5 && ![FB_F0, 1, 4].contains(&b)));
+    all.sort();
+    all.dedup();
+    assert_eq!(
+        all.len(),
+        12,
+        "the twelve stage banks are distinct: {banks:?}"
+    );
+
+    c.op = STAGE_OP_TS5_STAGE_TIME;
+    c.args[..2].copy_from_slice(&[s.t, h]);
+    let times = run(StageKernel::Integrate, std::slice::from_ref(&c))[0].out;
+    for (i, &tt) in r.times.iter().enumerate() {
+        // the same products and sums: equal to the last bit in practice, SAME allowed
+        assert_close(&format!("ts5_stage_time({})", i + 2), times[i], tt, SAME);
+    }
+
+    let filled = |set: usize| -> Vec<(usize, Vec<f64>)> {
+        let mut v = vec![(FB_F0, k[0].clone())];
+        v.extend((2..=7).map(|st| (bank(set, st), k[st - 1].clone())));
+        v
+    };
+    let case = |op: u32, set: usize, b: u32| {
+        let mut c = StageCase::new(m, s, op);
+        c.ints = [set as u32, b, 0];
+        c.args[0] = h;
+        c.f_banks = filled(set);
+        c.y_banks = vec![(YB_Y1, y1.clone())];
+        c
+    };
+    let mut cases = vec![];
+    for set in 0..2 {
+        for st in 2..=6u32 {
+            cases.push(case(STAGE_OP_TS5_STAGE_ARG, set, st));
+        }
+        cases.push(case(STAGE_OP_TS5_SOLUTION, set, YB_YC as u32));
+        cases.push(case(STAGE_OP_TS5_ERROR_NORM, set, YB_Y1 as u32));
+    }
+    let thetas = [0.0, 0.23, 0.5, 0.81, 1.0];
+    for (i, th) in thetas.iter().enumerate() {
+        let mut c = case(STAGE_OP_TS5_DENSE, i % 2, YB_TMP as u32);
+        c.args[..3].copy_from_slice(&[s.t, h, s.t + th * h]);
+        cases.push(c);
+    }
+    let res = run(StageKernel::Integrate, &cases);
+    let mut y_proj = r.y_out.clone();
+    let drift = State::project_links(&mut y_proj, s.n_links());
+    let en = error_norm(&r.err, &s.y, &y1, m.sim.rtol, m.sim.atol);
+    for set in 0..2 {
+        let g = &res[7 * set..7 * set + 7];
+        for st in 0..5 {
+            assert_vec_close(
+                &format!("ts5_stage_arg({}) in set {set}", st + 2),
+                &g[st].y_banks[YB_TMP][..n],
+                &r.args[st],
+                SAME,
+            );
+        }
+        assert_vec_close(
+            &format!("ts5_solution in set {set}"),
+            &g[5].y_banks[YB_YC][..n],
+            &y_proj,
+            SAME,
+        );
+        assert_close(
+            &format!("ts5_solution drift, set {set}"),
+            g[5].out[0],
+            drift,
+            SAME,
+        );
+        assert_close(&format!("ts5_error_norm, set {set}"), g[6].out[0], en, SAME);
+    }
+    let mut out = vec![0.0; n];
+    for (i, th) in thetas.iter().enumerate() {
+        tsit5_dense(&r.stages, &s.y, s.t + th * h, &mut out);
+        assert_vec_close(
+            &format!("ts5_dense(θ = {th})"),
+            &res[14 + i].y_banks[YB_TMP][..n],
+            &out,
+            SAME,
+        );
+    }
 }
 
 /// fifth_root (range reduction and Newton, no f64 pow) and step_factor against Rust's powf:

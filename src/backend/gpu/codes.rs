@@ -13,6 +13,7 @@ pub use super::layout::{
 };
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;
+use crate::integrate::tsit5;
 pub use crate::state::{Y_HEAD, Y_PER_LINK};
 
 // ---- dynamics.wgsl: DeploymentCoeffs::solver, ::c_mode; EvalInfo::status, ::solver ----
@@ -51,7 +52,90 @@ pub const PAYOUT_STOPPED: u32 = 2;
 
 // ---- integrate.wgsl: banks of the y store and of the dy store ----
 pub const N_YBANKS: usize = 4;
+/// Kutta–Merson's dy banks: f0, k2/k5, k3, k4, f1.
 pub const N_FBANKS: usize = 5;
+/// Tsitouras' dy banks: f0 (k1, shared by both stage sets), the scratch derivative, two sets
+/// of k2…k7 (the trial step's and the exact sub-step's of event location, swapped as the
+/// CPU swaps `Sim::ts` and `Sim::ts_sub`) and f1.
+pub const N_FBANKS_TSIT5: usize = 15;
+
+// ---- simulate.wgsl: SimConstants::integrator (`scenario::IntegratorChoice`) ----
+pub const INTEGRATOR_MERSON: u32 = 0;
+pub const INTEGRATOR_TSIT5: u32 = 1;
+
+/// The dy banks a batch of this integrator uses (the host sizes the dy store by it).
+pub fn n_fbanks(integrator: u32) -> usize {
+    if integrator == INTEGRATOR_TSIT5 {
+        N_FBANKS_TSIT5
+    } else {
+        N_FBANKS
+    }
+}
+
+// ---- integrate.wgsl: the Tsitouras 5(4) tableau (src/integrate.rs `tsit5`, the one
+// definition): nodes c₂…c₆ (c₇ = 1), stage rows a_ij, solution weights b_j (FSAL: the seventh
+// row), error weights b_j − b̂_j (BT), dense-output polynomials b_i(θ) = Σ_j R_ij θ^(j+1) ----
+pub const TS5_C2: f64 = tsit5::C[0];
+pub const TS5_C3: f64 = tsit5::C[1];
+pub const TS5_C4: f64 = tsit5::C[2];
+pub const TS5_C5: f64 = tsit5::C[3];
+pub const TS5_C6: f64 = tsit5::C[4];
+pub const TS5_A21: f64 = tsit5::A[0][0];
+pub const TS5_A31: f64 = tsit5::A[1][0];
+pub const TS5_A32: f64 = tsit5::A[1][1];
+pub const TS5_A41: f64 = tsit5::A[2][0];
+pub const TS5_A42: f64 = tsit5::A[2][1];
+pub const TS5_A43: f64 = tsit5::A[2][2];
+pub const TS5_A51: f64 = tsit5::A[3][0];
+pub const TS5_A52: f64 = tsit5::A[3][1];
+pub const TS5_A53: f64 = tsit5::A[3][2];
+pub const TS5_A54: f64 = tsit5::A[3][3];
+pub const TS5_A61: f64 = tsit5::A[4][0];
+pub const TS5_A62: f64 = tsit5::A[4][1];
+pub const TS5_A63: f64 = tsit5::A[4][2];
+pub const TS5_A64: f64 = tsit5::A[4][3];
+pub const TS5_A65: f64 = tsit5::A[4][4];
+pub const TS5_B1: f64 = tsit5::A[5][0];
+pub const TS5_B2: f64 = tsit5::A[5][1];
+pub const TS5_B3: f64 = tsit5::A[5][2];
+pub const TS5_B4: f64 = tsit5::A[5][3];
+pub const TS5_B5: f64 = tsit5::A[5][4];
+pub const TS5_B6: f64 = tsit5::A[5][5];
+pub const TS5_BT1: f64 = tsit5::BTILDE[0];
+pub const TS5_BT2: f64 = tsit5::BTILDE[1];
+pub const TS5_BT3: f64 = tsit5::BTILDE[2];
+pub const TS5_BT4: f64 = tsit5::BTILDE[3];
+pub const TS5_BT5: f64 = tsit5::BTILDE[4];
+pub const TS5_BT6: f64 = tsit5::BTILDE[5];
+pub const TS5_BT7: f64 = tsit5::BTILDE[6];
+pub const TS5_R10: f64 = tsit5::R[0][0];
+pub const TS5_R11: f64 = tsit5::R[0][1];
+pub const TS5_R12: f64 = tsit5::R[0][2];
+pub const TS5_R13: f64 = tsit5::R[0][3];
+pub const TS5_R20: f64 = tsit5::R[1][0];
+pub const TS5_R21: f64 = tsit5::R[1][1];
+pub const TS5_R22: f64 = tsit5::R[1][2];
+pub const TS5_R23: f64 = tsit5::R[1][3];
+pub const TS5_R30: f64 = tsit5::R[2][0];
+pub const TS5_R31: f64 = tsit5::R[2][1];
+pub const TS5_R32: f64 = tsit5::R[2][2];
+pub const TS5_R33: f64 = tsit5::R[2][3];
+pub const TS5_R40: f64 = tsit5::R[3][0];
+pub const TS5_R41: f64 = tsit5::R[3][1];
+pub const TS5_R42: f64 = tsit5::R[3][2];
+pub const TS5_R43: f64 = tsit5::R[3][3];
+pub const TS5_R50: f64 = tsit5::R[4][0];
+pub const TS5_R51: f64 = tsit5::R[4][1];
+pub const TS5_R52: f64 = tsit5::R[4][2];
+pub const TS5_R53: f64 = tsit5::R[4][3];
+pub const TS5_R60: f64 = tsit5::R[5][0];
+pub const TS5_R61: f64 = tsit5::R[5][1];
+pub const TS5_R62: f64 = tsit5::R[5][2];
+pub const TS5_R63: f64 = tsit5::R[5][3];
+pub const TS5_R70: f64 = tsit5::R[6][0];
+pub const TS5_R71: f64 = tsit5::R[6][1];
+pub const TS5_R72: f64 = tsit5::R[6][2];
+pub const TS5_R73: f64 = tsit5::R[6][3];
 
 // ---- simulate.wgsl: per-deployment tables, the event log, link records, series ----
 pub const MAX_SCHEDULE: usize = 4;
@@ -160,6 +244,12 @@ pub const STAGE_OP_STAGE_ARG: u32 = 8;
 pub const STAGE_OP_MERSON_FINISH: u32 = 9;
 pub const STAGE_OP_HERMITE: u32 = 10;
 pub const STAGE_OP_Y_LEN: u32 = 11;
+pub const STAGE_OP_TS5_STAGE_TIME: u32 = 12;
+pub const STAGE_OP_TS5_STAGE_ARG: u32 = 13;
+pub const STAGE_OP_TS5_SOLUTION: u32 = 14;
+pub const STAGE_OP_TS5_ERROR_NORM: u32 = 15;
+pub const STAGE_OP_TS5_DENSE: u32 = 16;
+pub const STAGE_OP_TS5_BANK: u32 = 17;
 pub const STAGE_OP_NEVER: u32 = u32::MAX;
 pub const STAGE_EV_LINK_LENGTH: u32 = 101;
 pub const STAGE_EV_SET_LINK: u32 = 102;

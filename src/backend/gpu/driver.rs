@@ -59,8 +59,10 @@ host_struct! {
 }
 
 host_struct! {
-    /// WGSL `DriverState`: the phase, the pass (src/simulate.rs `Pass`), the Merson step,
-    /// locate's bracket and record_samples' range in progress, and the last evaluations.
+    /// WGSL `DriverState`: the phase, the pass (src/simulate.rs `Pass`), the step in
+    /// progress (either integrator), locate's bracket and record_samples' range in progress,
+    /// Tsitouras' stage sets (`Sim::ts`, `Sim::ts_sub`, `Sim::sub_end`), and the last
+    /// evaluations.
     pub struct DriverState<R> {
         pub rq_fail: Vec2U32,
         pub hold_saved: Vec2U32,
@@ -81,6 +83,10 @@ host_struct! {
         pub s_yb: u32,
         pub s_ret: u32,
         pub s_b: u32,
+        pub ts_cur: u32,
+        pub sub_valid: u32,
+        pub f1_bank: u32,
+        pub l_sub: u32,
         pub pad: u32,
         pub t: R,
         pub t_stop: R,
@@ -105,6 +111,10 @@ host_struct! {
         pub s_ta: R,
         pub s_tb: R,
         pub s_ts: R,
+        pub ts_h: R,
+        pub sub_tc: R,
+        pub sub_drift: R,
+        pub l_slope: R,
         pub ev: DriverEval<R>,
         pub e1: DriverEval<R>,
     }
@@ -118,13 +128,13 @@ pub fn driver_state_bytes(precision: super::shader::Precision) -> usize {
     }
 }
 
-// The sizes by hand as well (the u32 header of 22 words, 23 reals, two `Eval`s of two u32 and
-// 7 reals): no implicit padding in f64; in f32 the 252 bytes round up to the struct's 8-byte
+// The sizes by hand as well (the u32 header of 26 words, 27 reals, two `Eval`s of two u32 and
+// 7 reals): no implicit padding in f64; in f32 the 284 bytes round up to the struct's 8-byte
 // alignment (its vec2<u32>), as WGSL rounds them.
 const _: () = {
     use std::mem::size_of;
     assert!(size_of::<DriverEval<f64>>() == 8 + 8 * 7);
     assert!(size_of::<DriverEval<f32>>() == 8 + 4 * 7);
-    assert!(size_of::<DriverState<f64>>() == 88 + 8 * 23 + 2 * 64);
-    assert!(size_of::<DriverState<f32>>() == (88 + 4 * 23 + 2 * 36) + 4);
+    assert!(size_of::<DriverState<f64>>() == 104 + 8 * 27 + 2 * 64);
+    assert!(size_of::<DriverState<f32>>() == (104 + 4 * 27 + 2 * 36) + 4);
 };

@@ -524,7 +524,7 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     EV_RELEASE_P, EV_SPLIT_C, EV_CONTAINER_EMPTY, EV_PAYOUT_STOP, EV_PAYOUT_START,
     N_STATE_EVENTS, REC_PAYOUT_FREEZE, REC_DISCONNECT_C, REC_DISCONNECT_P,
     PAYOUT_NONE, PAYOUT_STARTED, PAYOUT_STOPPED,
-    N_YBANKS, N_FBANKS,
+    N_YBANKS, N_FBANKS, N_FBANKS_TSIT5, INTEGRATOR_MERSON, INTEGRATOR_TSIT5,
     MAX_SCHEDULE, MAX_BREAKPOINTS, EVENT_FIELDS,
     LR_PEAK, LR_PEAK_S, LR_RELEASED_S, LR_ID, LR_ORIGIN, LR_TENSION, N_LR,
     ORIGIN_C, ORIGIN_P, SERIES_FIELDS,
@@ -546,6 +546,8 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     STAGE_ARGS, STAGE_OUT, STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK, STAGE_OP_PROJECT_LINKS,
     STAGE_OP_ERROR_NORM, STAGE_OP_FIFTH_ROOT, STAGE_OP_STEP_FACTOR, STAGE_OP_STAGE_DT,
     STAGE_OP_STAGE_ARG, STAGE_OP_MERSON_FINISH, STAGE_OP_HERMITE, STAGE_OP_Y_LEN, STAGE_OP_NEVER,
+    STAGE_OP_TS5_STAGE_TIME, STAGE_OP_TS5_STAGE_ARG, STAGE_OP_TS5_SOLUTION, STAGE_OP_TS5_ERROR_NORM,
+    STAGE_OP_TS5_DENSE, STAGE_OP_TS5_BANK,
     STAGE_EV_LINK_LENGTH, STAGE_EV_SET_LINK, STAGE_EV_RELEASE_S, STAGE_EV_SCHEDULED_LENGTH,
     STAGE_EV_PAYOUT_C, STAGE_EV_TIP_POSITION, STAGE_EV_IS_ACTIVE, STAGE_EV_EVENT_FUNCTION,
     STAGE_EV_TIP_KINEMATICS, STAGE_EV_CAPACITY_OK, STAGE_EV_RELEASE_P, STAGE_EV_SPLIT_C,
@@ -554,6 +556,12 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     STAGE_EV_ELASTIC_PROBE_DELTA, STAGE_EV_ELASTIC_PROBE, STAGE_EV_ELASTIC_ARREST,
     STAGE_EV_DISCONNECT_C, STAGE_EV_DISCONNECT_P;
     reals: AUTO_MAX_RESIDUAL, CROSSING_MARGIN,
+    TS5_C2, TS5_C3, TS5_C4, TS5_C5, TS5_C6, TS5_A21, TS5_A31, TS5_A32, TS5_A41, TS5_A42,
+    TS5_A43, TS5_A51, TS5_A52, TS5_A53, TS5_A54, TS5_A61, TS5_A62, TS5_A63, TS5_A64, TS5_A65,
+    TS5_B1, TS5_B2, TS5_B3, TS5_B4, TS5_B5, TS5_B6, TS5_BT1, TS5_BT2, TS5_BT3, TS5_BT4, TS5_BT5,
+    TS5_BT6, TS5_BT7, TS5_R10, TS5_R11, TS5_R12, TS5_R13, TS5_R20, TS5_R21, TS5_R22, TS5_R23,
+    TS5_R30, TS5_R31, TS5_R32, TS5_R33, TS5_R40, TS5_R41, TS5_R42, TS5_R43, TS5_R50, TS5_R51,
+    TS5_R52, TS5_R53, TS5_R60, TS5_R61, TS5_R62, TS5_R63, TS5_R70, TS5_R71, TS5_R72, TS5_R73,
 );
 
 /// Name prefixes (and whole names) of the shared constants: a WGSL constant that matches one
@@ -585,6 +593,8 @@ pub const SHARED_PREFIXES: &[&str] = &[
     "SERIES_FIELDS",
     "STAGE_",
     "PAYOUT_",
+    "INTEGRATOR_",
+    "TS5_",
 ];
 
 /// One member of a shared struct: byte offset and size in the kernel precision.
@@ -671,7 +681,7 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
         shared_struct!(Dims, Dims; n_deployments, max_links, pad),
         shared_struct!(SimConstants, SimConstants<R>;
             n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
-            loop_cost_fixed, loop_cost_per_link, rtol, atol, event_tol, initial_step, min_step,
+            loop_cost_fixed, loop_cost_per_link, integrator, pad, rtol, atol, event_tol, initial_step, min_step,
             max_step, t_end, max_tip_drift, clearance_near_field, rod_drift_limit),
         shared_struct!(SimParams, SimParams<R>;
             max_links, n_schedule, n_breakpoints, flags, container, split_length, disconnect_c,

@@ -34,6 +34,7 @@ use super::shader::{Precision, SIMULATE_KERNEL};
 use crate::events::EventKind;
 use crate::model::Model;
 use crate::output::{EventRecord, LinkRecord, Run, Status, Summary, TimeseriesRow};
+use crate::scenario::IntegratorChoice;
 use crate::state::{Origin, State, Y_HEAD, Y_PER_LINK};
 
 // the slots and codes shared with the WGSL (one definition, checked by tests/gpu_layout.rs)
@@ -89,6 +90,11 @@ pub struct SimConstants<R> {
     /// The estimated loop iterations of one evaluation: fixed + per link · n.
     pub loop_cost_fixed: u32,
     pub loop_cost_per_link: u32,
+    /// `INTEGRATOR_MERSON` or `INTEGRATOR_TSIT5` (`simulation.integrator`): a uniform, so
+    /// that one kernel serves both and a batch is grouped by it (see [`BatchSettings`]).
+    pub integrator: u32,
+    /// Explicit, so that the reals start 8-aligned with no implicit padding.
+    pub pad: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -117,7 +123,7 @@ pub struct SimParams<R> {
     pub breakpoints: [R; MAX_BREAKPOINTS],
 }
 
-// SAFETY: repr(C), 16 or 32 bytes of u32 then an even number of reals: no padding in either
+// SAFETY: repr(C), 16 or 40 bytes of u32 then an even number of reals: no padding in either
 // precision (sizes asserted below).
 unsafe impl<R: GpuReal> Zeroable for SimConstants<R> {}
 unsafe impl<R: GpuReal> Pod for SimConstants<R> {}
@@ -126,8 +132,8 @@ unsafe impl<R: GpuReal> Pod for SimParams<R> {}
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<SimConstants<f64>>() == 32 + 8 * 10);
-    assert!(size_of::<SimConstants<f32>>() == 32 + 4 * 10);
+    assert!(size_of::<SimConstants<f64>>() == 40 + 8 * 10);
+    assert!(size_of::<SimConstants<f32>>() == 40 + 4 * 10);
     assert!(size_of::<SimParams<f64>>() == 16 + 8 * 28);
     assert!(size_of::<SimParams<f32>>() == 16 + 4 * 28);
 };
@@ -143,6 +149,8 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         loop_budget: c.loop_budget,
         loop_cost_fixed: c.loop_cost_fixed,
         loop_cost_per_link: c.loop_cost_per_link,
+        integrator: c.integrator,
+        pad: 0,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -262,15 +270,30 @@ impl GpuRun {
 
 /// Bytes of device memory per deployment for a link capacity (all buffers of a batch but the
 /// shared trajectory pools and output grid, and the optional series: `SERIES_FIELDS` reals
-/// per output sample).
+/// per output sample), for a Kutta–Merson batch.
 pub fn memory_per_deployment(
     precision: Precision,
     link_capacity: usize,
     max_events: usize,
 ) -> usize {
+    memory_per_deployment_of(
+        precision,
+        IntegratorChoice::Merson,
+        link_capacity,
+        max_events,
+    )
+}
+
+/// [`memory_per_deployment`] for an integrator (Tsitouras keeps 15 dy banks, Merson 5).
+pub fn memory_per_deployment_of(
+    precision: Precision,
+    integrator: IntegratorChoice,
+    link_capacity: usize,
+    max_events: usize,
+) -> usize {
     let r = precision.bytes();
     let ys = Y_HEAD + Y_PER_LINK * link_capacity;
-    let reals = (N_YBANKS + N_FBANKS) * ys
+    let reals = (N_YBANKS + n_fbanks(integrator_code(integrator))) * ys
         + (3 + WS_PER_LINK + N_LR) * link_capacity
         + N_SREAL
         + EVENT_FIELDS * max_events;
@@ -327,6 +350,14 @@ pub fn effective_tolerances(model: &Model, precision: Precision) -> (f64, f64, f
 pub const F32_RTOL_FLOOR: f64 = 1e-4;
 pub const F32_ATOL_FLOOR: f64 = 1e-5;
 
+/// The kernel's code of an integrator (`SimConstants::integrator`).
+pub fn integrator_code(i: IntegratorChoice) -> u32 {
+    match i {
+        IntegratorChoice::Merson => INTEGRATOR_MERSON,
+        IntegratorChoice::Tsit5 => INTEGRATOR_TSIT5,
+    }
+}
+
 pub(super) fn constants(
     model: &Model,
     n_samples: usize,
@@ -343,6 +374,8 @@ pub(super) fn constants(
         loop_budget: u32::MAX,
         loop_cost_fixed: LOOP_COST_FIXED,
         loop_cost_per_link: LOOP_COST_PER_LINK,
+        integrator: integrator_code(s.integrator),
+        pad: 0,
         rtol,
         atol,
         event_tol,
@@ -433,7 +466,7 @@ pub fn simulate_batch(
     }
     if let Some(m) = models.iter().find(|m| !same_settings(models[0], m)) {
         return Err(layout_err(format!(
-            "the deployments of one GPU batch must share the [simulation] settings but max_links and solver ({} differs)",
+            "the deployments of one GPU batch must share the [simulation] settings but max_links and solver (integrator, tolerances, grid; {} differs)",
             m.scenario.name
         )));
     }
@@ -445,7 +478,8 @@ pub fn simulate_batch(
     let real = opts.precision.bytes() as u64;
     let ys = (Y_HEAD + Y_PER_LINK * capacity) as u64;
     // the largest per-deployment buffer is the dy store
-    let largest = N_FBANKS as u64 * ys * real;
+    let fbanks = n_fbanks(integrator_code(models[0].sim.integrator)) as u64;
+    let largest = fbanks * ys * real;
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
@@ -566,7 +600,10 @@ fn run_chunk(
     );
     let y_buf = ctx.storage_buffer("y_store", &reals_to_bytes(precision, &y_store), true);
     drop(y_store);
-    let dy_buf = ctx.output_buffer("dy_store", (N_FBANKS * ys) as u64 * nn * real);
+    let dy_buf = ctx.output_buffer(
+        "dy_store",
+        (n_fbanks(consts.integrator) * ys) as u64 * nn * real,
+    );
     let ws_buf = ctx.output_buffer("ws", (WS_PER_LINK * capacity) as u64 * nn * real);
     let info_buf = ctx.output_buffer("info", info_size * nn);
     let consts_buf = ctx.uniform_buffer("sim_constants", &consts_bytes);
@@ -637,9 +674,11 @@ fn run_chunk(
         );
         pb
     });
-    // every dispatch makes ≥ 1 evaluation for each running deployment, and a step attempt
-    // takes at most 5 (Merson) + 2 (f1, events) + 200 × 6 (event location) + samples
-    let per_attempt = 1300 + samples.len() as u64;
+    // every dispatch makes ≥ 1 evaluation (or, Tsitouras, one step of Illinois on the dense
+    // output) for each running deployment, and a step attempt takes at most 7 (the stages) + 2
+    // (f1, events) + per state event 200 (dense Illinois) + 6 × 6 (exact sub-steps) + 200 × 6
+    // (event location on sub-steps) + the samples
+    let per_attempt = 9 + N_STATE_EVENTS as u64 * (200 + 36 + 1200) + samples.len() as u64;
     let max_dispatches = consts.max_steps as u64 * per_attempt + 2;
     let mut dispatches = 0u32;
     loop {
@@ -998,5 +1037,10 @@ mod tests {
             &m(&|s| s.simulation.snapshot_times_s.push(0.123))
         ));
         assert!(!same_settings(&a, &m(&|s| s.simulation.max_step_s *= 0.5)));
+        // the integrator is a batch-uniform setting: a sweep never mixes the two in a batch
+        assert!(!same_settings(
+            &a,
+            &m(&|s| s.simulation.integrator = IntegratorChoice::Tsit5)
+        ));
     }
 }

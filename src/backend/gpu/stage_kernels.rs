@@ -116,7 +116,8 @@ pub fn run_stage_cases(
     let soa = |slot: usize, d: usize| slot * n + d;
 
     let mut y_store = vec![f64::NAN; N_YBANKS * ys * n];
-    let mut f_store = vec![f64::NAN; N_FBANKS * ys * n];
+    // room for either integrator's banks (Tsitouras has the more)
+    let mut f_store = vec![f64::NAN; N_FBANKS_TSIT5 * ys * n];
     for (d, c) in cases.iter().enumerate() {
         let fill = |store: &mut Vec<f64>, bank: usize, v: &[f64]| {
             for (s, &x) in v.iter().enumerate() {
@@ -264,7 +265,7 @@ pub fn run_stage_cases(
                 out: std::array::from_fn(|i| out[STAGE_OUT * d + i]),
                 deployment: deps[d],
                 y_banks: banks(y_back, N_YBANKS),
-                f_banks: banks(f_back, N_FBANKS),
+                f_banks: banks(f_back, N_FBANKS_TSIT5),
                 links: (0..capacity)
                     .map(|k| std::array::from_fn(|j| link_back[soa(3 * k + j, d)]))
                     .collect(),
