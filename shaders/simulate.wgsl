@@ -1070,7 +1070,8 @@ fn advance(d: u32) -> bool {
                     dr.pc = P_STEP_TO_EVENT;
                 }
             }
-            // Sim::locate: Illinois iterations, each on an exact Merson sub-step from (t, y)
+            // Sim::locate: Illinois iterations, each on an exact sub-step from (t, y) (Merson's,
+            // or Tsitouras' k2…k6 when locate_dense falls back to it)
             case P_LOCATE: {
                 if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
                     if dr.l_tb - dr.l_ta > consts.event_tol {

@@ -889,7 +889,7 @@ fn tsit5_a_dispatch_per_evaluation_changes_nothing() {
     sc.platform_c.split_length_m = 0.004;
     sc.simulation.t_end_s = t_end;
     sc.simulation.integrator = IntegratorChoice::Tsit5;
-    let models = vec![
+    let models = [
         model(Variant {
             t_end,
             disconnect_p: Some(0.01),

@@ -551,11 +551,11 @@ fn tsit5_stages_match_the_cpu() {
     let en = error_norm(&r.err, &s.y, &y1, m.sim.rtol, m.sim.atol);
     for set in 0..2 {
         let g = &res[7 * set..7 * set + 7];
-        for st in 0..5 {
+        for (st, (gs, arg)) in g.iter().zip(&r.args).take(5).enumerate() {
             assert_vec_close(
                 &format!("ts5_stage_arg({}) in set {set}", st + 2),
-                &g[st].y_banks[YB_TMP][..n],
-                &r.args[st],
+                &gs.y_banks[YB_TMP][..n],
+                arg,
                 SAME,
             );
         }

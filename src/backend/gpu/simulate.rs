@@ -6,8 +6,10 @@
 //! - group 0: the trajectory pools (`layout::TrajectoryPool`);
 //! - group 1 (dynamics.wgsl): `Dims`, the `DeploymentCoeffs` (model parameters and the discrete
 //!   state: n_links, c_mode, p_connected, tip_hint, t), the link data (length, mass, drag length
-//!   per link), the y store (4 banks: y, stage argument, y1, located trial), the dy store (5
-//!   banks: k1 = f0, k2/k5, k3, k4, f1), the solver scratch and the evaluation info;
+//!   per link), the y store (4 banks: y, stage argument, y1, located trial), the dy store
+//!   (Kutta–Merson 5 banks: k1 = f0, k2/k5, k3, k4, f1; Tsitouras 15: f0, the scratch
+//!   derivative, f1 and two sets of k2…k7, see integrate.wgsl `ts5_bank`), the solver scratch
+//!   and the evaluation info;
 //! - group 2 (simulate.wgsl): `SimConstants` (uniform, shared), `SimParams` (per deployment:
 //!   container, split length, disconnections, link schedule, breakpoints, link capacity), the
 //!   output grid, the real and u32 driver state (time, step, counters, summary maxima, status
