@@ -348,6 +348,47 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
     );
 }
 
+/// The full paper example with Tsitouras (0–4 s: releases, 60 splits, the payout, the
+/// emptying coinciding with the 60th split), within `compare`'s tolerances and the accepted
+/// and rejected steps exact. Measured on lavapipe: 3 309 steps and 321 rejected on both,
+/// 24 464 evaluations on the CPU and 24 439 in the kernel (the location paths of a few of the
+/// 194 events differ in the last bits, see `compare_counts`), metrics within 5.9e−9, event
+/// times within 8.1e−10 s; ≈ 30 s.
+#[test]
+fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let mut sc = Scenario::paper_example();
+    sc.simulation.integrator = IntegratorChoice::Tsit5;
+    let m = Model::new(&sc).expect("model");
+    let started = std::time::Instant::now();
+    let g = gpu(ctx, std::slice::from_ref(&m), 4096);
+    eprintln!("gpu: {:.2} s", started.elapsed().as_secs_f64());
+    let c = cpu(&m);
+    assert!(c.summary.container_emptied);
+    let (cs, gs) = (&c.summary, &g[0].summary);
+    eprintln!(
+        "steps/rejected/evals cpu {}/{}/{} gpu {}/{}/{}, {} events",
+        cs.steps,
+        cs.rejected_steps,
+        cs.rhs_evals,
+        gs.steps,
+        gs.rejected_steps,
+        gs.rhs_evals,
+        cs.events
+    );
+    let (w, wt) = compare("paper example, tsit5", &m, &c, &g[0]);
+    eprintln!("worst metric rel err {w:.2e}, worst event time err {wt:.2e} s");
+    assert_eq!(
+        (cs.steps, cs.rejected_steps),
+        (gs.steps, gs.rejected_steps),
+        "(steps, rejected) cpu / gpu"
+    );
+}
+
 /// A straight cable hanging from a fixed Ĉ, paid out along its axis under its weight until its
 /// 5 m container empties at ≈ 1.0 s (tests/elastic_arrest.rs `hanging`, with a coarser output
 /// grid: both sides take their maxima on the same grid).
@@ -739,7 +780,7 @@ fn p_clearance_near_field() {
 /// location may take one more or one fewer step on either side — an exact sub-step (5
 /// evaluations) and its payout probe (1), or one Illinois step on the dense output of the
 /// payout start (1). Hence |Δ rhs_evals| ≤ 6, against `compare`'s 5 % (≈ 35 here); measured
-/// 0, 1, 5, 0, 0 (Kutta–Merson differs by 12 to 24 on the same four paying deployments).
+/// 1, 0, 5, 0, 0, 0 (Kutta–Merson differs by 12 to 24 on the same four paying deployments).
 /// The solver counts likewise.
 fn compare_counts(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     let w = compare(label, m, c, g);
@@ -767,10 +808,10 @@ fn compare_counts(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
 /// and with the step counts exact (`compare_counts`): short paying-out deployments (T̄ 0.15
 /// to 0.5 N: payout start and freeze located on the dense output, then made exact by
 /// sub-steps; releases at P; a disconnection from P at a breakpoint, where FSAL does not
-/// apply), and a hanging cable paid out under its weight that splits twice and empties (the
-/// inelastic arrest; the elastic one took ≈ 10 min on lavapipe, too slow for the suite). On the
-/// old kernel, which ran Kutta–Merson for a tsit5 scenario, the counts differ (CPU Tsitouras
-/// 718 evaluations in 72 + 20 steps where the kernel's Merson makes ≈ 1 290 in 179 + 30).
+/// apply), and a hanging cable paid out under its weight that splits twice and empties,
+/// inelastic and elastic (EA = 3 kN: the arrest's two probes). On the old kernel, which ran
+/// Kutta–Merson for a tsit5 scenario, the counts differ (CPU Tsitouras 718 evaluations in
+/// 72 + 20 steps where the kernel's Merson makes ≈ 1 290 in 179 + 30).
 #[test]
 fn f64_tsit5_kernel_matches_cpu() {
     let _turn = serial();
@@ -801,11 +842,11 @@ fn f64_tsit5_kernel_matches_cpu() {
         sc.cable.axial_stiffness_n = ea;
         sc.platform_c.container_m = 1.0;
         sc.platform_c.split_length_m = 0.4;
-        sc.simulation.t_end_s = 0.5;
+        sc.simulation.t_end_s = 0.6;
         sc.simulation.integrator = IntegratorChoice::Tsit5;
         Model::new(&sc).expect("model")
     };
-    let hanging = [hanging_tsit5(None)];
+    let hanging = [hanging_tsit5(None), hanging_tsit5(Some(3e3))];
     let started = std::time::Instant::now();
     let g_paying = gpu(ctx, &models, 64);
     eprintln!("gpu, paying: {:.2} s", started.elapsed().as_secs_f64());
@@ -865,8 +906,9 @@ fn f64_tsit5_kernel_matches_cpu() {
             "the set has no {kind} event: {kinds:?}"
         );
     }
-    // the inelastic arrest has an impulse
+    // the inelastic arrest has an impulse, the elastic none
     assert!(g_hanging[0].summary.arrest_impulse_n_s > 0.0);
+    assert_eq!(g_hanging[1].summary.arrest_impulse_n_s, 0.0);
 }
 
 /// `a_dispatch_per_evaluation_changes_nothing` for Tsitouras: every evaluation, and every
