@@ -243,10 +243,12 @@ pub enum SolverChoice {
 pub enum IntegratorChoice {
     /// Kutta–Merson, the paper's: RK4 with Merson's error estimate (max norm), cubic Hermite
     /// output, events located on exact sub-steps.
-    #[default]
     Merson,
     /// Tsitouras 5(4): FSAL, the same max error norm, its own dense output for output samples and
-    /// event location, an exact final step onto every event.
+    /// event location, an exact final step onto every event. The default: within the paper
+    /// outputs' tolerances at rtol 1e-6 for 0.66× Merson's evaluations (docs/performance.md,
+    /// "Integrators").
+    #[default]
     Tsit5,
 }
 
