@@ -110,9 +110,13 @@ impl StateEvent {
 /// Tip position from (t, y): Ĉ(t) + Σ L_n u_n.
 pub fn tip_position(model: &Model, state: &State, t: f64, y: &[f64]) -> Vec3 {
     let mut p = model.c_path.eval(t).pos;
-    for k in 0..state.n_links() {
+    for k in 0..state.modes.n_links() {
         let i = Y_HEAD + Y_PER_LINK * k;
-        let len = if k == 0 { y[0] } else { state.links[k].length };
+        let len = if k == 0 {
+            y[0]
+        } else {
+            state.modes.links[k].length
+        };
         p += Vec3::new(y[i], y[i + 1], y[i + 2]) * len;
     }
     p
@@ -121,12 +125,12 @@ pub fn tip_position(model: &Model, state: &State, t: f64, y: &[f64]) -> Vec3 {
 /// Whether the event can happen in the current mode.
 pub fn is_active(model: &Model, state: &State, kind: StateEvent) -> bool {
     match kind {
-        StateEvent::ReleaseP => model.tip == TipMode::Track && state.p_connected,
+        StateEvent::ReleaseP => model.tip == TipMode::Track && state.modes.p_connected,
         StateEvent::SplitC | StateEvent::ContainerEmpty | StateEvent::PayoutStop => {
-            state.c_mode == CMode::Paying
+            state.modes.c_mode == CMode::Paying
         }
         StateEvent::PayoutStart => {
-            state.c_mode == CMode::Holding && state.payout_c() < model.container
+            state.modes.c_mode == CMode::Holding && state.payout_c() < model.container
         }
     }
 }
@@ -146,11 +150,11 @@ pub fn event_function(
             let (s, _) = model.release_param(t);
             let release = model.track.eval(s).pos;
             (release - tip_position(model, state, t, y)).norm()
-                - model.scheduled_length(state.released_p)
+                - model.scheduled_length(state.modes.released_p)
         }
-        StateEvent::SplitC => y[0] - (state.links[0].length + model.split_length),
+        StateEvent::SplitC => y[0] - (state.modes.links[0].length + model.split_length),
         StateEvent::ContainerEmpty => {
-            state.payout_committed + y[0] - state.links[0].length - model.container
+            state.modes.payout_committed + y[0] - state.modes.links[0].length - model.container
         }
         StateEvent::PayoutStop => -y[1],
         StateEvent::PayoutStart => eval.tension_c - model.tension_limit,
@@ -171,8 +175,8 @@ impl From<Singular> for EventError {
 }
 
 fn new_link(state: &mut State, origin: Origin, length: f64, mass: f64) -> Link {
-    let id = state.next_id;
-    state.next_id += 1;
+    let id = state.modes.next_id;
+    state.modes.next_id += 1;
     Link {
         id,
         origin,
@@ -186,16 +190,16 @@ fn new_link(state: &mut State, origin: Origin, length: f64, mass: f64) -> Link {
 /// §B: a new link from the tip to P̄, its end on TP with the velocity of Eq. 40 projected on the
 /// track (Eqs. 42–43, corrected sign, in vector form): impulse-free, no other velocity changes.
 pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<(), EventError> {
-    if state.n_links() + 1 > model.sim.max_links {
+    if state.modes.n_links() + 1 > model.sim.max_links {
         return Err(EventError::Capacity(model.sim.max_links));
     }
     let y = state.y.clone();
     kinematics(model, state, state.t, &y, ws);
-    let n = state.n_links();
+    let n = state.modes.n_links();
     let (tip, v_tip) = (ws.pos[n - 1], ws.vel[n - 1]);
     let (s, _) = model.release_param(state.t);
     let jet = model.track.eval(s);
-    let len = model.scheduled_length(state.released_p);
+    let len = model.scheduled_length(state.modes.released_p);
     let u = (jet.pos - tip).normalize();
     let (nt, _, _) = track_frame(&jet.d1);
     let y_dot = nt.dot(&u);
@@ -207,11 +211,11 @@ pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result
     let v_new = nt * (v_tip.dot(&u) / y_dot);
     let w = (v_new - v_tip) / len;
     let link = new_link(state, Origin::P, len, model.rho * len);
-    state.links.push(link);
+    state.modes.links.push(link);
     state.y.extend_from_slice(u.as_slice());
     state.y.extend_from_slice(w.as_slice());
-    state.released_p += 1;
-    state.tip_hint = s;
+    state.modes.released_p += 1;
+    state.modes.tip_hint = s;
     Ok(())
 }
 
@@ -219,28 +223,28 @@ pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result
 /// link of the split length at Ĉ, growing at the same L̇, and the old link at its nominal
 /// length; both keep u and ω, so no velocity changes.
 pub fn split_c(model: &Model, state: &mut State) -> Result<(), EventError> {
-    if state.n_links() + 1 > model.sim.max_links {
+    if state.modes.n_links() + 1 > model.sim.max_links {
         return Err(EventError::Capacity(model.sim.max_links));
     }
     let l = state.y[0];
     // the growth actually paid out since the nominal length (the split fires ≤ L̇·tol late)
-    let paid = l - state.links[0].length;
+    let paid = l - state.modes.links[0].length;
     let old_len = l - model.split_length;
-    state.links[0].length = old_len;
-    state.links[0].mass = model.rho * old_len;
-    state.links[0].drag_length = old_len;
+    state.modes.links[0].length = old_len;
+    state.modes.links[0].mass = model.rho * old_len;
+    state.modes.links[0].drag_length = old_len;
     let link = new_link(
         state,
         Origin::C,
         model.split_length,
         model.rho * model.split_length,
     );
-    state.links.insert(0, link);
+    state.modes.links.insert(0, link);
     let uw: Vec<f64> = state.y[Y_HEAD..Y_HEAD + Y_PER_LINK].to_vec();
     state.y.splice(Y_HEAD..Y_HEAD, uw);
     state.y[0] = model.split_length;
-    state.payout_committed += paid;
-    state.released_c += 1;
+    state.modes.payout_committed += paid;
+    state.modes.released_c += 1;
     Ok(())
 }
 
@@ -248,16 +252,16 @@ pub fn split_c(model: &Model, state: &mut State) -> Result<(), EventError> {
 /// length becomes its nominal length.
 fn commit_growth(model: &Model, state: &mut State) {
     let l = state.y[0];
-    state.payout_committed += l - state.links[0].length;
-    state.links[0].length = l;
-    state.links[0].mass = model.rho * l;
-    state.links[0].drag_length = l;
+    state.modes.payout_committed += l - state.modes.links[0].length;
+    state.modes.links[0].length = l;
+    state.modes.links[0].mass = model.rho * l;
+    state.modes.links[0].drag_length = l;
 }
 
 /// The tension holding L fixed would need now (L̇ taken as 0).
 pub fn holding_tension(model: &Model, state: &State, ws: &mut Workspace) -> Result<f64, Singular> {
     let mut probe = state.clone();
-    probe.c_mode = CMode::Holding;
+    probe.modes.c_mode = CMode::Holding;
     probe.y[1] = 0.0;
     let mut dy = vec![0.0; probe.y.len()];
     let y = probe.y.clone();
@@ -296,7 +300,7 @@ pub fn decide_payout(
     ws: &mut Workspace,
     crossing: bool,
 ) -> Result<PayoutChange, Singular> {
-    let undecided = match state.c_mode {
+    let undecided = match state.modes.c_mode {
         CMode::Holding => true,
         CMode::Paying => state.y[1] <= 0.0,
         CMode::Exhausted | CMode::Disconnected | CMode::Elastic => false,
@@ -310,17 +314,17 @@ pub fn decide_payout(
         model.tension_limit
     };
     let pay = holding_tension(model, state, ws)? > limit
-        && (state.c_mode == CMode::Paying || state.payout_c() < model.container);
-    Ok(match (state.c_mode, pay) {
+        && (state.modes.c_mode == CMode::Paying || state.payout_c() < model.container);
+    Ok(match (state.modes.c_mode, pay) {
         (CMode::Holding, true) => {
-            state.c_mode = CMode::Paying;
+            state.modes.c_mode = CMode::Paying;
             state.y[1] = 0.0;
             PayoutChange::Started
         }
         (CMode::Paying, false) => {
             commit_growth(model, state);
             state.y[1] = 0.0;
-            state.c_mode = CMode::Holding;
+            state.modes.c_mode = CMode::Holding;
             PayoutChange::Stopped
         }
         _ => PayoutChange::None,
@@ -337,7 +341,7 @@ pub fn container_empty(
     let Some(ea) = model.axial_stiffness_n else {
         let a = arrest(model, state, ws)?;
         commit_growth(model, state);
-        state.c_mode = CMode::Exhausted;
+        state.modes.c_mode = CMode::Exhausted;
         return Ok(a);
     };
     elastic_arrest(model, state, ws, ea)
@@ -351,7 +355,7 @@ pub fn effective_inertia(
     ws: &mut Workspace,
 ) -> Result<f64, EventError> {
     let mut probe = state.clone();
-    probe.c_mode = CMode::Paying;
+    probe.modes.c_mode = CMode::Paying;
     let y = probe.y.clone();
     let mut dy = vec![0.0; y.len()];
     let t_bar = model.tension_limit;
@@ -395,9 +399,9 @@ fn elastic_arrest(
     kinematics(model, state, state.t, &y, ws);
     let kinetic = kinetic_energy(ws);
     commit_growth(model, state);
-    state.elastic_rest_length_m = state.y[0];
-    state.elastic_stiffness_n_per_m = ea * model.rho / m_eff;
-    state.c_mode = CMode::Elastic;
+    state.modes.elastic_rest_length_m = state.y[0];
+    state.modes.elastic_stiffness_n_per_m = ea * model.rho / m_eff;
+    state.modes.c_mode = CMode::Elastic;
     Ok(Arrest {
         impulse_c: 0.0,
         kinetic_energy_before: kinetic,
@@ -409,15 +413,15 @@ fn elastic_arrest(
 /// Comment 3: the first rod carries no force from now on; point 0's mass and drag length are
 /// frozen at their current values and L grows freely (T̄ = 0).
 pub fn disconnect_c(model: &Model, state: &mut State) {
-    if state.c_mode == CMode::Paying {
+    if state.modes.c_mode == CMode::Paying {
         commit_growth(model, state);
     }
-    state.links[0].mass = model.rho * state.y[0];
-    state.links[0].drag_length = state.y[0];
-    state.c_mode = CMode::Disconnected;
+    state.modes.links[0].mass = model.rho * state.y[0];
+    state.modes.links[0].drag_length = state.y[0];
+    state.modes.c_mode = CMode::Disconnected;
 }
 
 /// Comment 2: the tip constraints, the tip force and releases from P are removed.
 pub fn disconnect_p(state: &mut State) {
-    state.p_connected = false;
+    state.modes.p_connected = false;
 }

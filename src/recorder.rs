@@ -86,14 +86,14 @@ impl Recorder {
         eval: &Evaluation,
         ws: &Workspace,
     ) {
-        let n = state.n_links();
+        let n = state.modes.n_links();
         self.summary.observe_tension_c(t, eval.tension_c);
         for (k, &tk) in ws.sol.tension[..n].iter().enumerate() {
             if !tk.is_finite() {
                 continue;
             }
             self.summary.observe_link_tension(tk);
-            let id = state.links[k].id;
+            let id = state.modes.links[k].id;
             if self.peaks.len() <= id {
                 self.peaks.resize(id + 1, (0.0, f64::NAN));
             }
@@ -106,7 +106,7 @@ impl Recorder {
         // disconnection from C the force-free rod Ĉ→P_0 is not cable.
         let near = model.sim.clearance_near_field_m;
         let c = ws.memo.c_pos(model, t);
-        let detached_c = state.c_mode == CMode::Disconnected;
+        let detached_c = state.modes.c_mode == CMode::Disconnected;
         // segments k (from P_{k−1}, or Ĉ, to P_k) kept for C: past the near field of Ĉ
         let mut first = usize::from(detached_c);
         if !detached_c {
@@ -118,7 +118,7 @@ impl Recorder {
         }
         // … and for P: those with at least the near field of cable between them and the tip
         let mut end = n;
-        if state.p_connected {
+        if state.modes.p_connected {
             let mut arc = 0.0;
             while end > 0 && arc < near {
                 end -= 1;
@@ -159,7 +159,7 @@ impl Recorder {
         snapshot: bool,
     ) {
         self.observe(model, state, t, eval, ws);
-        let n = state.n_links();
+        let n = state.modes.n_links();
         let tc = eval.tension_c;
         let max_t = ws.sol.tension[..n]
             .iter()
@@ -172,13 +172,13 @@ impl Recorder {
         self.run.timeseries.push(TimeseriesRow {
             t_s: t,
             tension_c_n: tc,
-            payout_c_m: if state.c_mode == CMode::Paying {
-                state.payout_committed + y[0] - state.links[0].length
+            payout_c_m: if state.modes.c_mode == CMode::Paying {
+                state.modes.payout_committed + y[0] - state.modes.links[0].length
             } else {
-                state.payout_committed
+                state.modes.payout_committed
             },
-            links_c: state.released_c,
-            links_p: state.released_p,
+            links_c: state.modes.released_c,
+            links_p: state.modes.released_p,
             max_tension_n: max_t,
             n_links: n as u32,
             first_link_m: ws.len[0],
@@ -188,7 +188,7 @@ impl Recorder {
             event: event.to_string(),
         });
         if snapshot {
-            let detached = state.c_mode == CMode::Disconnected;
+            let detached = state.modes.c_mode == CMode::Disconnected;
             let c = ws.memo.c_pos(model, t);
             for (k, p) in std::iter::once(&c).chain(&ws.pos[..n]).enumerate() {
                 // after disconnection from C the rod Ĉ→P_0 is no cable: the cable starts at P_0
@@ -198,7 +198,7 @@ impl Recorder {
                 let (link_id, origin) = if k == 0 {
                     (-1, "c_point")
                 } else {
-                    let l = &state.links[k - 1];
+                    let l = &state.modes.links[k - 1];
                     (l.id as i64, origin_name(l.origin))
                 };
                 self.run.snapshots.push(SnapshotRow {
@@ -222,21 +222,21 @@ impl Recorder {
         self.run.events.push(EventRecord {
             t_s: t,
             kind: kind.name().to_string(),
-            n_links: state.n_links() as u32,
+            n_links: state.modes.n_links() as u32,
             tension_c_n: tension_c,
         });
     }
 
     /// The per-link records at the end of the run.
     pub fn finish_links(&mut self, state: &State) {
-        let mut out = Vec::with_capacity(state.n_links());
-        for (k, l) in state.links.iter().enumerate() {
+        let mut out = Vec::with_capacity(state.modes.n_links());
+        for (k, l) in state.modes.links.iter().enumerate() {
             let (peak, peak_s) = self.peaks.get(l.id).copied().unwrap_or((0.0, f64::NAN));
             out.push(LinkRecord {
                 link_id: l.id as u64,
                 origin: l.origin,
                 released_s: l.released_s,
-                length_m: if k == 0 && state.c_mode != CMode::Disconnected {
+                length_m: if k == 0 && state.modes.c_mode != CMode::Disconnected {
                     state.y[0]
                 } else {
                     l.length

@@ -266,7 +266,7 @@ impl<'m> Sim<'m> {
                 format!("singular configuration near t = {t:.9} s: {}", s.0),
             )
         };
-        let n_links = self.state.n_links();
+        let n_links = self.state.modes.n_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
             return Ok(State::project_links(y1, n_links));
@@ -301,7 +301,7 @@ impl<'m> Sim<'m> {
                 format!("singular configuration near t = {t0:.9} s: {}", s.0),
             )
         })?;
-        let drift = State::project_links(&mut self.sub_y, self.state.n_links());
+        let drift = State::project_links(&mut self.sub_y, self.state.modes.n_links());
         self.sub_end = Some((tc, drift));
         Ok(drift)
     }
@@ -382,7 +382,7 @@ impl<'m> Sim<'m> {
                 } else {
                     hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
                 }
-                State::project_links(&mut y, self.state.n_links());
+                State::project_links(&mut y, self.state.modes.n_links());
             }
             let e = match self.eval(ts, &y, &mut dy) {
                 Ok(e) => e,
@@ -556,7 +556,7 @@ impl<'m> Sim<'m> {
                 tc = 0.5 * (ta + tb);
             }
             tsit5_dense(&self.ts, y0, tc, yc);
-            State::project_links(yc, self.state.n_links());
+            State::project_links(yc, self.state.modes.n_links());
             let ec = if kind == StateEvent::PayoutStart {
                 self.eval(tc, yc, dy)?
             } else {
@@ -859,8 +859,8 @@ impl<'m> Sim<'m> {
                 format!("non-finite state at t = {:.9} s", self.state.t),
             ));
         }
-        if self.state.c_mode == CMode::Elastic
-            && self.state.y[0] < 1e-3 * self.state.elastic_rest_length_m
+        if self.state.modes.c_mode == CMode::Elastic
+            && self.state.y[0] < 1e-3 * self.state.modes.elastic_rest_length_m
         {
             // slackened by more than its own length: points pass through Ĉ
             return Err(Failure::new(
@@ -872,9 +872,9 @@ impl<'m> Sim<'m> {
         if e.release_speed < 0.0 {
             self.negative_v_steps += 1;
         }
-        if model.tip == TipMode::Track && self.state.p_connected {
+        if model.tip == TipMode::Track && self.state.modes.p_connected {
             self.max_tip_drift = self.max_tip_drift.max(e.tip_drift);
-            self.state.tip_hint = e.tip_param;
+            self.state.modes.tip_hint = e.tip_param;
             if e.tip_drift > model.sim.max_tip_drift_m {
                 return Err(Failure::new(
                     FailKind::TipDrift,
@@ -907,16 +907,16 @@ impl<'m> Sim<'m> {
         // the disconnections scheduled at this breakpoint
         let mut time_events: Vec<EventKind> = vec![];
         if pass.at_breakpoint {
-            if model.disconnect_c == Some(t) && self.state.c_mode != CMode::Disconnected {
+            if model.disconnect_c == Some(t) && self.state.modes.c_mode != CMode::Disconnected {
                 time_events.push(EventKind::DisconnectC);
             }
-            if model.disconnect_p == Some(t) && self.state.p_connected {
+            if model.disconnect_p == Some(t) && self.state.modes.p_connected {
                 time_events.push(EventKind::DisconnectP);
             }
         }
         // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
         // edge-triggered event missed by rounding, or a jump at an event) decides now
-        let above = self.state.c_mode == CMode::Holding
+        let above = self.state.modes.c_mode == CMode::Holding
             && self.e0.tension_c > model.tension_limit * (1.0 + 1e-9)
             && self.state.payout_c() < model.container;
         if due.is_empty() && time_events.is_empty() && !above {
@@ -962,17 +962,17 @@ impl<'m> Sim<'m> {
                     release_p(model, &mut self.state, &mut self.ws).map_err(fail)?;
                     true
                 }
-                StateEvent::SplitC if self.state.c_mode == CMode::Paying => {
+                StateEvent::SplitC if self.state.modes.c_mode == CMode::Paying => {
                     split_c(model, &mut self.state).map_err(fail)?;
                     split_done = true;
                     true
                 }
-                StateEvent::ContainerEmpty if self.state.c_mode == CMode::Paying => {
+                StateEvent::ContainerEmpty if self.state.modes.c_mode == CMode::Paying => {
                     // exhaustion coinciding with a split: split first, then arrest, even when
                     // the two roots fall apart (each located split overshoots by ≤ L̇·tol, which
                     // the payout counts: ~1e−9 m per split), up to a micrometre of cable
                     let due_split = self.state.y[0]
-                        >= self.state.links[0].length + model.split_length - SPLIT_SLACK_M;
+                        >= self.state.modes.links[0].length + model.split_length - SPLIT_SLACK_M;
                     if !split_done && due_split {
                         split_c(model, &mut self.state).map_err(fail)?;
                         self.rec
@@ -1052,13 +1052,13 @@ impl<'m> Sim<'m> {
             t_s: st.t,
             payout_start_s: self.payout_start,
             container_empty_s: self.container_empty_at,
-            c_mode: st.c_mode,
-            payout_committed_m: st.payout_committed,
+            c_mode: st.modes.c_mode,
+            payout_committed_m: st.modes.payout_committed,
             link0_live_m: st.y[0],
-            link0_nominal_m: st.links[0].length,
-            released_c: st.released_c,
-            released_p: st.released_p,
-            n_links: st.n_links() as u32,
+            link0_nominal_m: st.modes.links[0].length,
+            released_c: st.modes.released_c,
+            released_p: st.modes.released_p,
+            n_links: st.modes.n_links() as u32,
             events: run.events.len() as u32,
             arrest_impulse_n_s: self.arrest_impulse,
             arrest_energy_loss_j: self.arrest_loss,

@@ -55,10 +55,11 @@ pub enum CMode {
     Elastic,
 }
 
-#[derive(Debug, Clone)]
-pub struct State {
-    pub t: f64,
-    pub y: Vec<f64>,
+/// The discrete half of a deployment's data: the per-link data and the mode flags. It
+/// changes only at events (and `tip_hint` on accepted steps), never within a step, so the
+/// right-hand side reads it as fixed while the integrator moves y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modes {
     pub links: Vec<Link>,
     pub c_mode: CMode,
     pub p_connected: bool,
@@ -77,9 +78,30 @@ pub struct State {
     pub elastic_stiffness_n_per_m: f64,
 }
 
-impl State {
+impl Modes {
     pub fn n_links(&self) -> usize {
         self.links.len()
+    }
+
+    /// The tension the elastic end element carries at length L: k·max(0, L − L_e) (a slack
+    /// fibre carries nothing, never compression).
+    pub fn elastic_tension(&self, l: f64) -> f64 {
+        self.elastic_stiffness_n_per_m * (l - self.elastic_rest_length_m).max(0.0)
+    }
+}
+
+/// One deployment's data: the time, the integrated vector y (what the integrator moves) and
+/// the discrete modes (what the events change).
+#[derive(Debug, Clone)]
+pub struct State {
+    pub t: f64,
+    pub y: Vec<f64>,
+    pub modes: Modes,
+}
+
+impl State {
+    pub fn n_links(&self) -> usize {
+        self.modes.n_links()
     }
 
     pub fn u(&self, n: usize) -> Vec3 {
@@ -90,16 +112,17 @@ impl State {
     /// The tension the elastic end element carries at length L: k·max(0, L − L_e) (a slack
     /// fibre carries nothing, never compression).
     pub fn elastic_tension(&self, l: f64) -> f64 {
-        self.elastic_stiffness_n_per_m * (l - self.elastic_rest_length_m).max(0.0)
+        self.modes.elastic_tension(l)
     }
 
     /// Cable paid out from C beyond the initial cable, m.
     pub fn payout_c(&self) -> f64 {
+        let m = &self.modes;
         crate::output::summary::payout_c_m(
-            self.c_mode,
-            self.payout_committed,
+            m.c_mode,
+            m.payout_committed,
             self.y[0],
-            self.links[0].length,
+            m.links[0].length,
         )
     }
 
@@ -133,16 +156,18 @@ impl State {
         State {
             t: 0.0,
             y,
-            links,
-            c_mode: CMode::Holding,
-            p_connected: true,
-            released_p: 0,
-            released_c: 0,
-            payout_committed: 0.0,
-            tip_hint: model.release_s0,
-            next_id: n,
-            elastic_rest_length_m: 0.0,
-            elastic_stiffness_n_per_m: 0.0,
+            modes: Modes {
+                links,
+                c_mode: CMode::Holding,
+                p_connected: true,
+                released_p: 0,
+                released_c: 0,
+                payout_committed: 0.0,
+                tip_hint: model.release_s0,
+                next_id: n,
+                elastic_rest_length_m: 0.0,
+                elastic_stiffness_n_per_m: 0.0,
+            },
         }
     }
 

@@ -155,12 +155,16 @@ fn evaluate_at_rest(sc: &Scenario, choice: SolverChoice) -> (Vec<V3>, Vec<V3>, V
     let mut dy = vec![0.0; y.len()];
     let mut ws = Workspace::default();
     evaluate(&model, &state, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
-    let n = state.n_links();
+    let n = state.modes.n_links();
     let mut a = [0.0; 3];
     let mut from_dy = vec![];
     for k in 0..n {
         let i = Y_HEAD + Y_PER_LINK * k;
-        let l = if k == 0 { y[0] } else { state.links[k].length };
+        let l = if k == 0 {
+            y[0]
+        } else {
+            state.modes.links[k].length
+        };
         for c in 0..3 {
             a[c] += l * dy[i + 3 + c];
         }
@@ -305,7 +309,7 @@ fn growing_pendulum_through_evaluate() {
     let sc = scenario(&pts, None, "free", "auto");
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
-    state.c_mode = CMode::Paying;
+    state.modes.c_mode = CMode::Paying;
     state.y[1] = ldot;
     state.y[Y_HEAD + 3..Y_HEAD + 6].copy_from_slice(&w);
     let m = RHO * len;

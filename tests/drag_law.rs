@@ -14,7 +14,7 @@ use cablesweep::dynamics::loads::drag;
 use cablesweep::dynamics::{evaluate, Workspace};
 use cablesweep::model::{Model, TipMode};
 use cablesweep::scenario::Scenario;
-use cablesweep::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
+use cablesweep::state::{CMode, Link, Modes, Origin, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{PathCurve, Vec3};
 
 const TOL: f64 = 1e-12;
@@ -96,23 +96,25 @@ fn one_link(m: &mut Model, len_m: f64) -> (Vec<f64>, f64) {
     let state = State {
         t: 0.0,
         y: y.clone(),
-        links: vec![Link {
-            id: 0,
-            origin: Origin::Initial,
-            released_s: 0.0,
-            length: len_m,
-            mass: m.rho * len_m,
-            drag_length: drag_len_m,
-        }],
-        c_mode: CMode::Holding,
-        p_connected: false,
-        released_p: 0,
-        released_c: 0,
-        payout_committed: 0.0,
-        tip_hint: 0.0,
-        next_id: 1,
-        elastic_rest_length_m: 0.0,
-        elastic_stiffness_n_per_m: 0.0,
+        modes: Modes {
+            links: vec![Link {
+                id: 0,
+                origin: Origin::Initial,
+                released_s: 0.0,
+                length: len_m,
+                mass: m.rho * len_m,
+                drag_length: drag_len_m,
+            }],
+            c_mode: CMode::Holding,
+            p_connected: false,
+            released_p: 0,
+            released_c: 0,
+            payout_committed: 0.0,
+            tip_hint: 0.0,
+            next_id: 1,
+            elastic_rest_length_m: 0.0,
+            elastic_stiffness_n_per_m: 0.0,
+        },
     };
     let mut dy = vec![0.0; y.len()];
     let ev = evaluate(

@@ -278,9 +278,9 @@ fn without_emptying_ea_changes_nothing_bit_for_bit() {
 /// 0.3 m, moving out at 7 m/s (every point moves along the line with L̇).
 fn paying_state(model: &Model) -> State {
     let mut st = State::initial(model);
-    st.c_mode = CMode::Paying;
-    st.links[0].length = st.y[0] - 0.3;
-    st.payout_committed = 4.7;
+    st.modes.c_mode = CMode::Paying;
+    st.modes.links[0].length = st.y[0] - 0.3;
+    st.modes.payout_committed = 4.7;
     st.y[1] = 7.0;
     st
 }
@@ -296,11 +296,11 @@ fn without_ea_the_emptying_is_the_old_rigid_arrest() {
     let mut old = paying_state(&model);
     let b = arrest(&model, &mut old, &mut Workspace::default()).unwrap();
     let l = old.y[0];
-    old.payout_committed += l - old.links[0].length;
-    old.links[0].length = l;
-    old.links[0].mass = model.rho * l;
-    old.links[0].drag_length = l;
-    old.c_mode = CMode::Exhausted;
+    old.modes.payout_committed += l - old.modes.links[0].length;
+    old.modes.links[0].length = l;
+    old.modes.links[0].mass = model.rho * l;
+    old.modes.links[0].drag_length = l;
+    old.modes.c_mode = CMode::Exhausted;
     assert_eq!(format!("{new:?}"), format!("{old:?}"));
     assert_eq!(a, b);
     assert!(a.impulse_c > 0.0);
@@ -317,25 +317,25 @@ fn the_elastic_arrest_matches_the_element_to_the_chain() {
     let before = paying_state(&model);
     let mut st = before.clone();
     let a = container_empty(&model, &mut st, &mut ws).unwrap();
-    assert_eq!(st.c_mode, CMode::Elastic);
+    assert_eq!(st.modes.c_mode, CMode::Elastic);
     assert_eq!(st.y, before.y, "the elastic arrest changes no velocity");
     assert_eq!((a.impulse_c, a.dissipated), (0.0, 0.0));
     let l = before.y[0];
-    assert_eq!(st.elastic_rest_length_m, l);
-    assert_eq!(st.links[0].length, l);
-    assert_eq!(st.links[0].mass, model.rho * l);
-    assert!((st.payout_committed - 5.0).abs() <= 1e-14);
+    assert_eq!(st.modes.elastic_rest_length_m, l);
+    assert_eq!(st.modes.links[0].length, l);
+    assert_eq!(st.modes.links[0].mass, model.rho * l);
+    assert!((st.modes.payout_committed - 5.0).abs() <= 1e-14);
     assert!((st.payout_c() - 5.0).abs() <= 1e-14);
     let ell = l + TAIL_LINKS as f64 * LINK0_M;
     let k = ea / ell;
     assert!(
-        (st.elastic_stiffness_n_per_m - k).abs() <= 1e-12 * k,
+        (st.modes.elastic_stiffness_n_per_m - k).abs() <= 1e-12 * k,
         "k = {} N/m, expected EA/ℓ = {k}",
-        st.elastic_stiffness_n_per_m
+        st.modes.elastic_stiffness_n_per_m
     );
     // tension only: slack carries nothing, stretch carries k·x
-    assert_eq!(st.elastic_tension(l - 0.1), 0.0);
-    assert!((st.elastic_tension(l + 0.01) - 0.01 * k).abs() <= 1e-12 * k);
+    assert_eq!(st.modes.elastic_tension(l - 0.1), 0.0);
+    assert!((st.modes.elastic_tension(l + 0.01) - 0.01 * k).abs() <= 1e-12 * k);
 }
 
 #[test]

@@ -64,7 +64,7 @@ fn bent_chain() -> (Vec<Vec3>, Vec<Vec3>) {
 /// kinematics (positions and velocities of the point masses; mass of link k at its end).
 fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) -> [f64; 3] {
     kinematics(model, state, t, y, ws);
-    let n = state.n_links();
+    let n = state.modes.n_links();
     let ke: f64 = (0..n)
         .map(|k| 0.5 * ws.mass[k] * ws.vel[k].norm_squared())
         .sum();
@@ -105,7 +105,7 @@ fn integrate(
     );
     let mut rhs = |tt: f64, yy: &[f64], dy: &mut [f64]| {
         let e = evaluate(model, &state, tt, &yy[..n], &mut dy[..n], &mut ws_f, solver)?;
-        let v_tip = ws_f.vel[state.n_links() - 1];
+        let v_tip = ws_f.vel[state.modes.n_links() - 1];
         let thrust = if on_track {
             let nt = model.track.eval(e.tip_param).d1.normalize();
             model.rho * e.release_speed * e.release_speed * nt.dot(&v_tip)
@@ -127,7 +127,7 @@ fn integrate(
     while t < t_end {
         let h_try = h.min(t_end - t).min(0.01);
         merson_step(&mut rhs, t, &y, &f0, h_try, &mut y1, &mut err, &mut stages).unwrap();
-        State::project_links(&mut y1, state.n_links());
+        State::project_links(&mut y1, state.modes.n_links());
         let en = error_norm(&err, &y, &y1, rtol, atol);
         h = h_try * step_factor(en);
         if en > 1.0 {
@@ -456,7 +456,7 @@ fn tip_sliding_on_a_fixed_track_exchanges_energy_only_with_the_thrust() {
         2.0,
         |t, y, st, ws| {
             kinematics(&model, st, t, y, ws);
-            let tip = ws.pos[st.n_links() - 1];
+            let tip = ws.pos[st.modes.n_links() - 1];
             max_drift = max_drift.max(model.track.project(&tip, tip.x).1);
             w_end = y[y.len() - 1];
         },

@@ -148,8 +148,8 @@ fn split_is_impulse_free_and_conserves_mass() {
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
     let mut ws = Workspace::default();
-    state.c_mode = CMode::Paying;
-    let nominal = state.links[0].length;
+    state.modes.c_mode = CMode::Paying;
+    let nominal = state.modes.links[0].length;
     state.y[0] = nominal + model.split_length; // the split is due
     state.t = 0.3; // Ĉ moving and accelerating
     kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
@@ -183,7 +183,7 @@ fn split_is_impulse_free_and_conserves_mass() {
     assert!((ws.pos[0] - (c.pos + u * s)).norm() <= 1e-12 * (1.0 + c.pos.norm()));
     assert!((ws.vel[0] - (c.d1 + w * s + u * 7.0)).norm() <= 1e-12 * vscale);
     // the old first link is now fixed at its nominal length
-    assert!((state.links[1].length - nominal).abs() <= 1e-12);
+    assert!((state.modes.links[1].length - nominal).abs() <= 1e-12);
     // mass: ρ L split into ρ s + ρ (L − s); total unchanged (round-off)
     let (m0, m1): (f64, f64) = (mass0.iter().sum(), ws.mass.iter().sum());
     assert!((m0 - m1).abs() <= 1e-14 * m0, "mass {m0} → {m1}");
@@ -276,8 +276,8 @@ fn arrest_of_a_single_link_removes_the_radial_velocity() {
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
     let mut ws = Workspace::default();
-    state.c_mode = CMode::Paying;
-    state.links[0].length = state.y[0] - 0.3;
+    state.modes.c_mode = CMode::Paying;
+    state.modes.links[0].length = state.y[0] - 0.3;
     kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
     let ldot = 6.0;
     let vels = rod_velocities(&ws, Vec3::zeros(), ldot, 0.9, None);
@@ -296,9 +296,9 @@ fn arrest_of_a_single_link_removes_the_radial_velocity() {
     let expect = v0 - u * v0.dot(&u);
     assert!((ws.vel[0] - expect).norm() <= 1e-12 * v0.norm());
     assert_eq!(state.y[1], 0.0);
-    assert_eq!(state.c_mode, CMode::Exhausted);
-    assert!((state.links[0].length - state.y[0]).abs() == 0.0);
-    assert!((state.payout_committed - 0.3).abs() <= 1e-12);
+    assert_eq!(state.modes.c_mode, CMode::Exhausted);
+    assert!((state.modes.links[0].length - state.y[0]).abs() == 0.0);
+    assert!((state.modes.payout_committed - 0.3).abs() <= 1e-12);
 }
 
 #[test]
@@ -315,7 +315,7 @@ fn arrest_of_a_straight_chain_moving_out_stops_it() {
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
     let mut ws = Workspace::default();
-    state.c_mode = CMode::Paying;
+    state.modes.c_mode = CMode::Paying;
     let ldot = 4.0;
     state.y[1] = ldot;
     kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
@@ -349,8 +349,8 @@ fn check_track_arrest(c_path: PointPath, t: f64, c_at_rest: bool) {
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
     let mut ws = Workspace::default();
-    state.c_mode = CMode::Paying;
-    state.links[0].length = state.y[0] - 0.25;
+    state.modes.c_mode = CMode::Paying;
+    state.modes.links[0].length = state.y[0] - 0.25;
     state.t = t;
     kinematics(&model, &state, t, &state.y.clone(), &mut ws);
     let n = ws.u.len();
@@ -479,14 +479,14 @@ fn payout_starts_iff_holding_needs_more_than_tbar() {
             decide_payout(&model, &mut st, &mut ws, false).unwrap(),
             PayoutChange::Started
         );
-        assert_eq!(st.c_mode, CMode::Paying);
+        assert_eq!(st.modes.c_mode, CMode::Paying);
         assert_eq!(st.y[1], 0.0);
         let (model, mut st, _) = hanging(hold * (1.0 + 1e-6), v, 10.0);
         assert_eq!(
             decide_payout(&model, &mut st, &mut ws, false).unwrap(),
             PayoutChange::None
         );
-        assert_eq!(st.c_mode, CMode::Holding);
+        assert_eq!(st.modes.c_mode, CMode::Holding);
         // an empty container never starts
         let (model, mut st, _) = hanging(hold * 0.5, v, 0.0);
         assert_eq!(
@@ -499,17 +499,20 @@ fn payout_starts_iff_holding_needs_more_than_tbar() {
             (1.0 - 1e-6, PayoutChange::None),
         ] {
             let (model, mut st, _) = hanging(hold * factor, v, 10.0);
-            st.c_mode = CMode::Paying;
-            st.links[0].length = st.y[0] - 0.2;
+            st.modes.c_mode = CMode::Paying;
+            st.modes.links[0].length = st.y[0] - 0.2;
             assert_eq!(
                 decide_payout(&model, &mut st, &mut ws, false).unwrap(),
                 expect,
                 "v {v} factor {factor}"
             );
             if expect == PayoutChange::Stopped {
-                assert_eq!(st.c_mode, CMode::Holding);
-                assert_eq!(st.links[0].length, st.y[0], "frozen length becomes nominal");
-                assert!((st.payout_committed - 0.2).abs() <= 1e-12);
+                assert_eq!(st.modes.c_mode, CMode::Holding);
+                assert_eq!(
+                    st.modes.links[0].length, st.y[0],
+                    "frozen length becomes nominal"
+                );
+                assert!((st.modes.payout_committed - 0.2).abs() <= 1e-12);
             }
         }
     }

@@ -21,7 +21,7 @@ use cablesweep::backend::gpu::{gpu_or_skip, Precision};
 use cablesweep::dynamics::{evaluate, SolverUsed, Workspace};
 use cablesweep::model::{Model, TipMode};
 use cablesweep::scenario::{Scenario, SolverChoice};
-use cablesweep::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
+use cablesweep::state::{CMode, Link, Modes, Origin, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{PathCurve, Profile, Vec3};
 use rand::{Rng, SeedableRng};
 
@@ -89,16 +89,18 @@ fn chain_state(
     let state = State {
         t,
         y: y.clone(),
-        links,
-        c_mode: CMode::Holding,
-        p_connected: true,
-        released_p: 0,
-        released_c: 0,
-        payout_committed: 0.0,
-        tip_hint: s_tip + rng.gen_range(-1.0..1.0),
-        next_id: n,
-        elastic_rest_length_m: 0.0,
-        elastic_stiffness_n_per_m: 0.0,
+        modes: Modes {
+            links,
+            c_mode: CMode::Holding,
+            p_connected: true,
+            released_p: 0,
+            released_c: 0,
+            payout_committed: 0.0,
+            tip_hint: s_tip + rng.gen_range(-1.0..1.0),
+            next_id: n,
+            elastic_rest_length_m: 0.0,
+            elastic_stiffness_n_per_m: 0.0,
+        },
     };
     (state, y)
 }
@@ -146,13 +148,13 @@ fn cases() -> Vec<Case> {
                 };
                 let t = rng.gen_range(0.0..4.0);
                 let (mut state, mut y) = chain_state(&model, n, t, &mut rng);
-                state.c_mode = c_mode;
+                state.modes.c_mode = c_mode;
                 if c_mode == CMode::Paying || c_mode == CMode::Disconnected {
                     y[1] = rng.gen_range(0.0..5.0);
                 }
                 // the tip released from P (free) in some track cases
                 if tip == 0 && i % 5 == 0 {
-                    state.p_connected = false;
+                    state.modes.p_connected = false;
                 }
                 out.push(Case {
                     label: format!(
@@ -160,7 +162,7 @@ fn cases() -> Vec<Case> {
                         ["track", "free", "fixed", "path"][tip],
                         model.solver,
                         model.bending_stiffness,
-                        state.p_connected
+                        state.modes.p_connected
                     ),
                     model,
                     state,
@@ -175,7 +177,7 @@ fn cases() -> Vec<Case> {
     // length frozen. A separate generator, so the cases above stay as they were.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
     let paying: Vec<usize> = (0..out.len())
-        .filter(|&i| out[i].state.c_mode == CMode::Paying)
+        .filter(|&i| out[i].state.modes.c_mode == CMode::Paying)
         .collect();
     for (j, i) in paying.into_iter().enumerate() {
         let mut case = Case {
@@ -186,10 +188,10 @@ fn cases() -> Vec<Case> {
             label: String::new(),
         };
         case.model.axial_stiffness_n = Some(900.0);
-        case.state.c_mode = CMode::Elastic;
+        case.state.modes.c_mode = CMode::Elastic;
         let stretch = if j % 2 == 0 { 0.95 } else { 1.05 };
-        case.state.elastic_rest_length_m = case.y[0] * stretch;
-        case.state.elastic_stiffness_n_per_m = rng.gen_range(50.0..2000.0);
+        case.state.modes.elastic_rest_length_m = case.y[0] * stretch;
+        case.state.modes.elastic_stiffness_n_per_m = rng.gen_range(50.0..2000.0);
         case.label = out[i]
             .label
             .replace("c=Paying", &format!("c=Elastic L_e/L={stretch}"));
@@ -201,7 +203,9 @@ fn cases() -> Vec<Case> {
     // derivative's scale ≈ 1e−8 ≫ the 1e−10 tolerance. Air as in the paper (ρ_air > 0), the
     // wind along the first link so the tangential term is not negligible.
     let free_holding: Vec<usize> = (0..out.len())
-        .filter(|&i| out[i].model.tip == TipMode::Free && out[i].state.c_mode == CMode::Holding)
+        .filter(|&i| {
+            out[i].model.tip == TipMode::Free && out[i].state.modes.c_mode == CMode::Holding
+        })
         .collect();
     for i in free_holding {
         let mut case = Case {
@@ -212,7 +216,7 @@ fn cases() -> Vec<Case> {
             label: String::new(),
         };
         assert!(case.model.air_density > 0.0 && case.model.drag_tangential > 0.0);
-        let n = case.state.n_links();
+        let n = case.state.modes.n_links();
         let u0 = Vec3::new(case.y[Y_HEAD], case.y[Y_HEAD + 1], case.y[Y_HEAD + 2]);
         case.model.wind = u0 * 30.0 + Vec3::new(0.0, 0.0, 5.0);
         for k in 0..n {

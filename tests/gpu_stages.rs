@@ -114,10 +114,10 @@ fn with_velocities(mut s: State, t: f64, ldot: f64, seed: f64) -> State {
 
 /// Paying out: L grown by `grown` past its nominal length, L̇ = `ldot`, some committed.
 fn paying(mut s: State, grown: f64, ldot: f64) -> State {
-    s.c_mode = CMode::Paying;
-    s.y[0] = s.links[0].length + grown;
+    s.modes.c_mode = CMode::Paying;
+    s.y[0] = s.modes.links[0].length + grown;
     s.y[1] = ldot;
-    s.payout_committed = 0.75;
+    s.modes.payout_committed = 0.75;
     s
 }
 
@@ -146,11 +146,11 @@ fn deployments() -> Vec<Deployment> {
         1.7,
     );
     let mut free = paying(base.clone(), 0.6 * split, 2.3);
-    free.p_connected = false;
+    free.modes.p_connected = false;
     let mut later = paying(base.clone(), 0.2 * split, -0.4);
-    later.released_p = 3;
-    later.released_c = 2;
-    later.tip_hint += 0.01;
+    later.modes.released_p = 3;
+    later.modes.released_c = 2;
+    later.modes.tip_hint += 0.01;
     vec![
         Deployment {
             name: "paper holding",
@@ -675,10 +675,14 @@ fn change_code(c: PayoutChange) -> f64 {
 fn assert_state(what: &str, g: &StageResult, c: &State, tol: f64) {
     let n = c.n_links();
     assert_eq!(g.deployment.n_links as usize, n, "{what}: n_links");
-    assert_eq!(g.deployment.c_mode, c_mode_code(c.c_mode), "{what}: c_mode");
+    assert_eq!(
+        g.deployment.c_mode,
+        c_mode_code(c.modes.c_mode),
+        "{what}: c_mode"
+    );
     assert_eq!(
         g.deployment.p_connected != 0,
-        c.p_connected,
+        c.modes.p_connected,
         "{what}: p_connected"
     );
     assert_vec_close(
@@ -687,7 +691,7 @@ fn assert_state(what: &str, g: &StageResult, c: &State, tol: f64) {
         &c.y,
         tol,
     );
-    for (k, l) in c.links.iter().enumerate() {
+    for (k, l) in c.modes.links.iter().enumerate() {
         assert_vec_close(
             &format!("{what}: link {k}"),
             &g.links[k],
@@ -709,16 +713,25 @@ fn assert_state(what: &str, g: &StageResult, c: &State, tol: f64) {
     assert_close(
         &format!("{what}: payout_committed"),
         g.sreal[SR_PAYOUT_COMMITTED],
-        c.payout_committed,
+        c.modes.payout_committed,
         tol,
     );
-    assert_eq!(g.suint[SU_RELEASED_P], c.released_p, "{what}: released_p");
-    assert_eq!(g.suint[SU_RELEASED_C], c.released_c, "{what}: released_c");
-    assert_eq!(g.suint[SU_NEXT_ID] as usize, c.next_id, "{what}: next_id");
+    assert_eq!(
+        g.suint[SU_RELEASED_P], c.modes.released_p,
+        "{what}: released_p"
+    );
+    assert_eq!(
+        g.suint[SU_RELEASED_C], c.modes.released_c,
+        "{what}: released_c"
+    );
+    assert_eq!(
+        g.suint[SU_NEXT_ID] as usize, c.modes.next_id,
+        "{what}: next_id"
+    );
     assert_close(
         &format!("{what}: tip_hint"),
         g.deployment.tip_hint,
-        c.tip_hint,
+        c.modes.tip_hint,
         tol,
     );
     assert_eq!(g.suint[SU_REASON], FAIL_NONE, "{what}: failed");
@@ -744,7 +757,7 @@ fn event_queries_match_the_cpu() {
             let mut c = StageCase::new(m, s, STAGE_EV_LINK_LENGTH);
             c.ints[0] = k as u32;
             cases.push(c);
-            let len = s.links[k].length;
+            let len = s.modes.links[k].length;
             checks.push(Box::new(move |g: &StageResult| {
                 assert_eq!(g.out[0], len, "{name}: link_length({k})")
             }));
@@ -822,7 +835,7 @@ fn event_queries_match_the_cpu() {
         }));
         cases.push(StageCase::new(m, s, STAGE_EV_PAYOUT_UNDECIDED));
         // decide_payout's first match (events.rs): holding, or paying with L̇ ≤ 0
-        let undecided = match s.c_mode {
+        let undecided = match s.modes.c_mode {
             CMode::Holding => 1.0,
             CMode::Paying => f64::from(u8::from(s.y[1] <= 0.0)),
             _ => 0.0,
@@ -831,7 +844,7 @@ fn event_queries_match_the_cpu() {
             assert_eq!(g.out[0], undecided, "{name}: payout_undecided")
         }));
         cases.push(StageCase::new(m, s, STAGE_EV_HOLDING_PROBE));
-        let (mode, solver) = (c_mode_code(s.c_mode), m_solver(m));
+        let (mode, solver) = (c_mode_code(s.modes.c_mode), m_solver(m));
         let y_probe: Vec<f64> =
             s.y.iter()
                 .enumerate()
@@ -921,20 +934,20 @@ fn state_events_match_the_cpu() {
     let mut split_states = vec![];
     for dep in &deps {
         let mut s = dep.state.clone();
-        if s.c_mode == CMode::Paying {
-            s.y[0] = s.links[0].length + dep.model.split_length + 2e-5;
+        if s.modes.c_mode == CMode::Paying {
+            s.y[0] = s.modes.links[0].length + dep.model.split_length + 2e-5;
         }
         split_states.push(s);
     }
     for (dep, split_state) in deps.iter().zip(&split_states) {
         let (m, s) = (&dep.model, &dep.state);
-        if m.tip == cablesweep::model::TipMode::Track && s.p_connected {
+        if m.tip == cablesweep::model::TipMode::Track && s.modes.p_connected {
             cases.push(StageCase::new(m, s, STAGE_EV_RELEASE_P));
             let mut c = s.clone();
             release_p(m, &mut c, &mut ws).unwrap();
             expected.push((format!("{}: release_p", dep.name), c));
         }
-        if s.c_mode == CMode::Paying {
+        if s.modes.c_mode == CMode::Paying {
             cases.push(StageCase::new(m, split_state, STAGE_EV_SPLIT_C));
             let mut c = split_state.clone();
             split_c(m, &mut c).unwrap();
@@ -943,10 +956,10 @@ fn state_events_match_the_cpu() {
             // events.rs commit_growth: the growth so far committed, L the nominal length
             let mut c = s.clone();
             let l = c.y[0];
-            c.payout_committed += l - c.links[0].length;
-            c.links[0].length = l;
-            c.links[0].mass = m.rho * l;
-            c.links[0].drag_length = l;
+            c.modes.payout_committed += l - c.modes.links[0].length;
+            c.modes.links[0].length = l;
+            c.modes.links[0].mass = m.rho * l;
+            c.modes.links[0].drag_length = l;
             expected.push((format!("{}: commit_growth", dep.name), c));
         }
         cases.push(StageCase::new(m, s, STAGE_EV_DISCONNECT_C));
@@ -967,7 +980,7 @@ fn state_events_match_the_cpu() {
     let mut sc = Scenario::paper_example();
     let m0 = model_of(&sc);
     let s0 = with_velocities(State::initial(&m0), 0.1, 0.0, 0.5);
-    sc.simulation.max_links = s0.n_links();
+    sc.simulation.max_links = s0.modes.n_links();
     let full = model_of(&sc);
     let cases = vec![
         StageCase::new(&full, &s0, STAGE_EV_CAPACITY_OK),
@@ -984,7 +997,7 @@ fn state_events_match_the_cpu() {
     }
     assert_eq!(
         res[1].deployment.n_links as usize,
-        s0.n_links(),
+        s0.modes.n_links(),
         "no link added"
     );
     assert_eq!(res[2].out[0], 1.0, "capacity_ok below max_links");
@@ -1035,7 +1048,7 @@ fn payout_decision_matches_the_cpu() {
                 format!(
                     "T̄/ht = {:.10}, {:?}, crossing {crossing}",
                     m.tension_limit / ht,
-                    s.c_mode
+                    s.modes.c_mode
                 ),
                 change,
                 st,
@@ -1068,7 +1081,7 @@ fn arrests_match_the_cpu() {
     let mut ws = Workspace::default();
     let paying: Vec<&Deployment> = deps
         .iter()
-        .filter(|d| d.state.c_mode == CMode::Paying && d.state.y[1] > 0.0)
+        .filter(|d| d.state.modes.c_mode == CMode::Paying && d.state.y[1] > 0.0)
         .collect();
     let mut cases = vec![];
     let mut expected = vec![];
@@ -1119,19 +1132,19 @@ fn arrests_match_the_cpu() {
     let res = run(StageKernel::Events, &[c, bad]);
     let mut cpu = s.clone();
     container_empty(&m, &mut cpu, &mut ws).unwrap();
-    assert_eq!(cpu.c_mode, CMode::Elastic);
+    assert_eq!(cpu.modes.c_mode, CMode::Elastic);
     let g = &res[0];
     assert_state("elastic_arrest", g, &cpu, SAME);
     assert_close(
         "L_e",
         g.deployment.elastic_rest_length_m,
-        cpu.elastic_rest_length_m,
+        cpu.modes.elastic_rest_length_m,
         SAME,
     );
     assert_close(
         "k",
         g.deployment.elastic_stiffness_n_per_m,
-        cpu.elastic_stiffness_n_per_m,
+        cpu.modes.elastic_stiffness_n_per_m,
         SAME,
     );
     assert_eq!(

@@ -149,7 +149,7 @@ struct Kin {
 
 /// Point velocities from y by the documented layout: v_k = v^Ĉ + L̇ u_0 + Σ_{j≤k} L_j u̇_j.
 fn kin_from_y(state: &State, v_c: V3) -> Kin {
-    let n = state.links.len();
+    let n = state.modes.links.len();
     let y = &state.y;
     let (mut u, mut mass, mut vel) = (vec![], vec![], vec![]);
     let mut v = v_c;
@@ -157,7 +157,11 @@ fn kin_from_y(state: &State, v_c: V3) -> Kin {
         let i = Y_HEAD + Y_PER_LINK * k;
         let uk = [y[i], y[i + 1], y[i + 2]];
         let wk = [y[i + 3], y[i + 4], y[i + 5]];
-        let l = if k == 0 { y[0] } else { state.links[k].length };
+        let l = if k == 0 {
+            y[0]
+        } else {
+            state.modes.links[k].length
+        };
         v = add(v, scale(wk, l));
         if k == 0 {
             v = add(v, scale(uk, y[1]));
@@ -166,7 +170,7 @@ fn kin_from_y(state: &State, v_c: V3) -> Kin {
         mass.push(if k == 0 {
             RHO * y[0]
         } else {
-            state.links[k].mass
+            state.modes.links[k].mass
         });
         vel.push(v);
     }
@@ -250,7 +254,7 @@ fn run_case(rng: &mut ChaCha8Rng, tip: TipKind, base: BaseKind, n: usize) -> f64
     let sc = scenario(&pts, tip, base);
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
-    state.c_mode = CMode::Paying;
+    state.modes.c_mode = CMode::Paying;
     // random link rates u̇ ⊥ u (|u̇| up to 5 rad/s) and a pay-out rate L̇ of 2–20 m/s
     for j in 0..n {
         let i = Y_HEAD + Y_PER_LINK * j;
@@ -344,7 +348,7 @@ fn arrest_single_link_by_hand() {
     let sc = scenario(&pts, TipKind::Free, BaseKind::Rest);
     let model = Model::new(&sc).unwrap();
     let mut state = State::initial(&model);
-    state.c_mode = CMode::Paying;
+    state.modes.c_mode = CMode::Paying;
     let (vr, wt) = (7.0, 2.0); // L̇ and |u̇| (transverse speed L|u̇| = 3 m/s)
     state.y[1] = vr;
     state.y[Y_HEAD + 4] = wt; // u̇ = (0, 2, 0) ⊥ u = (1, 0, 0)

@@ -73,7 +73,7 @@ fn release_keeps_velocities_and_puts_the_new_tip_on_tp() {
         kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
         let (pos0, vel0) = (ws.pos.clone(), ws.vel.clone());
         let tip = pos0[n - 1];
-        let l_next = model.scheduled_length(state.released_p);
+        let l_next = model.scheduled_length(state.modes.released_p);
         // the instant t* of the chord criterion |P̄(t*) − tip| = L_next (bisection; Ĉ fixed,
         // so the cable's positions do not depend on t)
         let chord = |t: f64| (model.track.eval(model.release_param(t).0).pos - tip).norm();
@@ -89,11 +89,11 @@ fn release_keeps_velocities_and_puts_the_new_tip_on_tp() {
         }
         state.t = hi;
         release_p(&model, &mut state, &mut ws).unwrap();
-        assert_eq!(state.n_links(), n + 1);
-        let new = state.links.last().unwrap();
+        assert_eq!(state.modes.n_links(), n + 1);
+        let new = state.modes.links.last().unwrap();
         assert_eq!(new.origin, Origin::P);
         assert_eq!(new.length, l_next, "length from the schedule");
-        assert_eq!(state.released_p, 1);
+        assert_eq!(state.modes.released_p, 1);
         kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
         let vscale = vel0.iter().map(|v| v.norm()).fold(0.0, f64::max);
         // no other point moves or changes velocity: the release is impulse-free. 1e−12

@@ -35,13 +35,13 @@ pub fn arrest(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<Ar
     let t = state.t;
     let y = state.y.clone();
     kinematics(model, state, t, &y, ws);
-    let n = state.n_links();
+    let n = state.modes.n_links();
     let before = kinetic_energy(ws);
     let tip_k = n - 1;
     let v_tip = ws.vel[tip_k];
     let tip = match tip_mode_now(model, state) {
         TipModeNow::Track => {
-            let (s, _) = model.track.project(&ws.pos[tip_k], state.tip_hint);
+            let (s, _) = model.track.project(&ws.pos[tip_k], state.modes.tip_hint);
             let (nt, np1, np2) = track_frame(&model.track.eval(s).d1);
             Tip::Track {
                 nt,

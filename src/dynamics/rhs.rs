@@ -92,7 +92,7 @@ pub struct Evaluation {
 /// How the tip is held at time t in this state.
 pub fn tip_mode_now(model: &Model, state: &State) -> TipModeNow {
     match &model.tip {
-        TipMode::Track if state.p_connected => TipModeNow::Track,
+        TipMode::Track if state.modes.p_connected => TipModeNow::Track,
         TipMode::Track => TipModeNow::Free,
         TipMode::Fixed(_) => TipModeNow::Prescribed,
         TipMode::Path(_) => TipModeNow::Prescribed,
@@ -109,7 +109,7 @@ pub enum TipModeNow {
 
 /// Fills positions, velocities, u, u̇, lengths and masses from (t, y); returns Ĉ's jet.
 pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) -> Jet {
-    let n = state.n_links();
+    let n = state.modes.n_links();
     ws.u.resize(n, Vec3::zeros());
     ws.w.resize(n, Vec3::zeros());
     ws.len.resize(n, 0.0);
@@ -125,17 +125,17 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
         let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
         let (len, mass) = if k == 0 {
             // disconnected, or the elastic end element: it stretches, it gains no cable
-            let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
+            let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
             (
                 y[0],
                 if frozen {
-                    state.links[0].mass
+                    state.modes.links[0].mass
                 } else {
                     model.rho * y[0]
                 },
             )
         } else {
-            (state.links[k].length, state.links[k].mass)
+            (state.modes.links[k].length, state.modes.links[k].mass)
         };
         p += u * len;
         v += w * len
@@ -156,13 +156,13 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
 
 /// What is unknown at Ĉ in this mode, with the known base tension where L is free.
 pub fn base_of(model: &Model, state: &State, y: &[f64]) -> Base {
-    match state.c_mode {
+    match state.modes.c_mode {
         CMode::Paying => Base::Growing {
             tension: model.tension_limit,
         },
         CMode::Disconnected => Base::Growing { tension: 0.0 },
         CMode::Elastic => Base::Growing {
-            tension: state.elastic_tension(y[0]),
+            tension: state.modes.elastic_tension(y[0]),
         },
         CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
     }
@@ -196,17 +196,17 @@ pub fn evaluate_with_base(
     base: Base,
 ) -> Result<Evaluation, Singular> {
     let c = kinematics(model, state, t, y, ws);
-    let n = state.n_links();
+    let n = state.modes.n_links();
     // loads
-    let detached = state.c_mode == CMode::Disconnected;
+    let detached = state.modes.c_mode == CMode::Disconnected;
     ws.force.resize(n, Vec3::zeros());
     ws.rod.resize(n, 0.0);
     for k in 0..n {
-        let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
+        let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
         let drag_len = if k == 0 && !frozen {
             y[0]
         } else {
-            state.links[k].drag_length
+            state.modes.links[k].drag_length
         };
         // After disconnection from C the rod Ĉ→P_0 is fictitious: the free end's drag is split
         // along the cable's direction there, link 1's.
@@ -234,7 +234,7 @@ pub fn evaluate_with_base(
     let tip_k = n - 1;
     let tip = match tip_mode_now(model, state) {
         TipModeNow::Track => {
-            let (s, dist) = model.track.project(&ws.pos[tip_k], state.tip_hint);
+            let (s, dist) = model.track.project(&ws.pos[tip_k], state.modes.tip_hint);
             let jet = model.track.eval(s);
             let (nt, np1, np2) = track_frame(&jet.d1);
             let v_tip = ws.vel[tip_k];

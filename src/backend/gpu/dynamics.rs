@@ -130,7 +130,7 @@ impl RhsBatch {
         let mut packed: Vec<(*const Model, [u32; 5])> = vec![];
         for (d, inp) in inputs.iter().enumerate() {
             let (m, st) = (inp.model, inp.state);
-            let links = st.n_links();
+            let links = st.modes.n_links();
             if links == 0 || links > max_links {
                 return Err(GpuError::Layout(format!(
                     "deployment {d} has {links} links; the batch takes 1 to {max_links}"
@@ -170,17 +170,17 @@ impl RhsBatch {
                     SolverChoice::Auto => SOLVER_AUTO,
                 },
                 n_links: links as u32,
-                c_mode: match st.c_mode {
+                c_mode: match st.modes.c_mode {
                     CMode::Holding => C_HOLDING,
                     CMode::Paying => C_PAYING,
                     CMode::Exhausted => C_EXHAUSTED,
                     CMode::Disconnected => C_DISCONNECTED,
                     CMode::Elastic => C_ELASTIC,
                 },
-                p_connected: st.p_connected as u32,
+                p_connected: st.modes.p_connected as u32,
                 pad: [0; 3],
                 t: inp.t,
-                tip_hint: st.tip_hint,
+                tip_hint: st.modes.tip_hint,
                 rho: m.rho,
                 diameter: m.diameter,
                 drag_normal: m.drag_normal,
@@ -194,11 +194,11 @@ impl RhsBatch {
                 tension_limit: m.tension_limit,
                 three_pass_max_turning: m.sim.three_pass_max_turning_rad,
                 axial_stiffness_n: m.axial_stiffness_n.unwrap_or(0.0),
-                elastic_rest_length_m: st.elastic_rest_length_m,
-                elastic_stiffness_n_per_m: st.elastic_stiffness_n_per_m,
+                elastic_rest_length_m: st.modes.elastic_rest_length_m,
+                elastic_stiffness_n_per_m: st.modes.elastic_stiffness_n_per_m,
                 pad_r: 0.0,
             });
-            for (k, l) in st.links.iter().enumerate() {
+            for (k, l) in st.modes.links.iter().enumerate() {
                 b.link_data[(3 * k) * n + d] = l.length;
                 b.link_data[(3 * k + 1) * n + d] = l.mass;
                 b.link_data[(3 * k + 2) * n + d] = l.drag_length;

@@ -614,7 +614,7 @@ fn run_chunk(
     let sreal_buf = ctx.output_buffer("sreal", N_SREAL as u64 * nn * real);
     let mut suint = vec![0u32; N_SUINT * n];
     for (d, s) in states.iter().enumerate() {
-        suint[SU_NEXT_ID * n + d] = s.next_id as u32;
+        suint[SU_NEXT_ID * n + d] = s.modes.next_id as u32;
     }
     let suint_buf = ctx.storage_buffer("suint", bytemuck::cast_slice(&suint), true);
     let events_buf = ctx.output_buffer(
@@ -624,7 +624,7 @@ fn run_chunk(
     // the per-link records: [ (N_LR k + slot) n + d ]
     let mut records = vec![0.0; N_LR * capacity * n];
     for (d, s) in states.iter().enumerate() {
-        for (k, l) in s.links.iter().enumerate() {
+        for (k, l) in s.modes.links.iter().enumerate() {
             let mut set = |slot: usize, v: f64| records[(N_LR * k + slot) * n + d] = v;
             // no tension observed yet: 0 at the release (recorder.rs `peaks`)
             set(LR_PEAK, 0.0);
@@ -1045,9 +1045,10 @@ mod tests {
         ));
         assert!(!same_settings(&a, &m(&|s| s.simulation.max_step_s *= 0.5)));
         // the integrator is a batch-uniform setting: a sweep never mixes the two in a batch
-        assert!(!same_settings(
-            &a,
-            &m(&|s| s.simulation.integrator = IntegratorChoice::Tsit5)
-        ));
+        let other = match a.sim.integrator {
+            IntegratorChoice::Tsit5 => IntegratorChoice::Merson,
+            IntegratorChoice::Merson => IntegratorChoice::Tsit5,
+        };
+        assert!(!same_settings(&a, &m(&|s| s.simulation.integrator = other)));
     }
 }

@@ -97,7 +97,7 @@ pub fn run_stage_cases(
         .map(|c| {
             c.state
                 .n_links()
-                .max(c.model.sim.max_links.min(c.state.n_links() + 1))
+                .max(c.model.sim.max_links.min(c.state.modes.n_links() + 1))
         })
         .max()
         .unwrap_or(1)
@@ -154,12 +154,12 @@ pub fn run_stage_cases(
     for (d, c) in cases.iter().enumerate() {
         let s = c.state;
         sreal[soa(SR_T, d)] = s.t;
-        sreal[soa(SR_PAYOUT_COMMITTED, d)] = s.payout_committed;
+        sreal[soa(SR_PAYOUT_COMMITTED, d)] = s.modes.payout_committed;
         suint[soa(SU_STATUS, d)] = ST_RUNNING;
-        suint[soa(SU_RELEASED_P, d)] = s.released_p;
-        suint[soa(SU_RELEASED_C, d)] = s.released_c;
-        suint[soa(SU_NEXT_ID, d)] = s.next_id as u32;
-        for (k, l) in s.links.iter().enumerate() {
+        suint[soa(SU_RELEASED_P, d)] = s.modes.released_p;
+        suint[soa(SU_RELEASED_C, d)] = s.modes.released_c;
+        suint[soa(SU_NEXT_ID, d)] = s.modes.next_id as u32;
+        for (k, l) in s.modes.links.iter().enumerate() {
             let mut set = |slot: usize, v: f64| records[soa(N_LR * k + slot, d)] = v;
             // per-link peaks are the recorder's (not part of a State): none yet
             set(LR_PEAK, 0.0);
