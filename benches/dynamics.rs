@@ -1,9 +1,11 @@
 //! One right-hand-side evaluation vs the number of links (the cost must grow linearly), the
-//! three-pass vs the stable path, and the dense Lagrange-multiplier oracle vs the three-pass
+//! three-pass vs the stable path, new vs old formulas, AVX2 vs portable, and the dense Lagrange-multiplier oracle vs the three-pass
 //! at the paper's 172 links.
 
+use cablesweep::dynamics::reference::evaluate_reference;
+use cablesweep::dynamics::simd::{force_path, Path};
 use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
-use cablesweep::dynamics::three_pass::solve_three_pass;
+use cablesweep::dynamics::three_pass::solve_three_pass_with;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
 use cablesweep::scenario::{parse_override_value, SolverChoice};
 use cablesweep::state::State;
@@ -45,20 +47,45 @@ fn cable_model(n: usize) -> (Model, State) {
     (model, state)
 }
 
+/// `rhs_eval`: the evaluation per N (throughput in links), on the path the CPU selects (AVX2
+/// where present), the portable path forced, and the old formulas (`dynamics::reference`,
+/// compiled into the same binary), side by side.
 fn rhs_vs_links(c: &mut Criterion) {
     let mut g = c.benchmark_group("rhs_eval");
-    for &n in &[64usize, 128, 256, 512] {
+    g.warm_up_time(std::time::Duration::from_millis(800));
+    g.measurement_time(std::time::Duration::from_secs(2));
+    for &n in &[64usize, 128, 193, 256, 512] {
         let (model, state) = cable_model(n);
         let mut ws = Workspace::default();
+        let mut tri = Default::default();
         let mut dy = vec![0.0; state.y.len()];
         g.throughput(Throughput::Elements(n as u64));
         for (name, solver) in [
             ("three_pass", SolverChoice::ThreePass),
             ("stable", SolverChoice::Stable),
+            ("auto", SolverChoice::Auto),
         ] {
-            g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
+            for (variant, path) in [("", Path::Avx2), ("_portable", Path::Portable)] {
+                if variant == "_portable" && solver == SolverChoice::Auto {
+                    continue;
+                }
+                let label = format!("{name}{variant}");
+                g.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
+                    force_path(path);
+                    b.iter(|| {
+                        evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap()
+                    })
+                });
+            }
+            if solver == SolverChoice::Auto {
+                continue;
+            }
+            g.bench_with_input(BenchmarkId::new(format!("{name}_old"), n), &n, |b, _| {
                 b.iter(|| {
-                    evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap()
+                    evaluate_reference(
+                        &model, &state, 0.0, &state.y, &mut dy, &mut ws, &mut tri, solver,
+                    )
+                    .unwrap()
                 })
             });
         }
@@ -99,7 +126,7 @@ fn dense_vs_three_pass(c: &mut Criterion) {
     let mut sol = ChainSolution::default();
     let mut tri = Tridiagonal::default();
     g.bench_function("three_pass", |b| {
-        b.iter(|| solve_three_pass(&p, &mut sol).unwrap())
+        b.iter(|| solve_three_pass_with(&p, &mut tri, &mut sol).unwrap())
     });
     g.bench_function("stable", |b| {
         b.iter(|| solve_stable(&p, &mut tri, &mut sol).unwrap())

@@ -1,6 +1,7 @@
 //! Known forces on the point masses: gravity, aerodynamic drag, optional bending couples
 //! (comment 6, as transverse force pairs on the rods), and the tip's thrust T = ρv²n_t (Eq. 3).
 
+use super::soa::LinkArrays;
 use crate::model::Model;
 use crate::trajectory::Vec3;
 
@@ -56,4 +57,88 @@ pub fn bending_energy(model: &Model, u: &[Vec3], len: &[f64]) -> f64 {
             model.bending_stiffness / (0.5 * (len[j] + len[j + 1])) * (1.0 - u[j].dot(&u[j + 1]))
         })
         .sum()
+}
+
+/// Gravity and drag on every point, and each rod's velocity term, from the arrays (`drag` and
+/// the rod term −L|u̇|² of Eq. 5, written out per component so the loop packs).
+#[inline(always)]
+pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
+    let (wind, g) = (model.wind, model.gravity);
+    let half_rho_d = 0.5 * model.air_density * model.diameter;
+    let (c_n, c_t) = (
+        model.drag_normal,
+        std::f64::consts::PI * model.drag_tangential,
+    );
+    let (ux, uy, uz) = (&a.ux[..n], &a.uy[..n], &a.uz[..n]);
+    let (wx, wy, wz) = (&a.wx[..n], &a.wy[..n], &a.wz[..n]);
+    let (vx, vy, vz) = (&a.vx[..n], &a.vy[..n], &a.vz[..n]);
+    let (mass, len, drag_len) = (&a.mass[..n], &a.len[..n], &a.drag_len[..n]);
+    let (fx, fy, fz, rod) = (
+        &mut a.fx[..n],
+        &mut a.fy[..n],
+        &mut a.fz[..n],
+        &mut a.rod[..n],
+    );
+    for k in 0..n {
+        let f = drag_parts(
+            (wind.x - vx[k], wind.y - vy[k], wind.z - vz[k]),
+            (ux[k], uy[k], uz[k]),
+            half_rho_d * drag_len[k],
+            c_n,
+            c_t,
+        );
+        fx[k] = g.x * mass[k] + f.0;
+        fy[k] = g.y * mass[k] + f.1;
+        fz[k] = g.z * mass[k] + f.2;
+        rod[k] = -len[k] * (wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]);
+    }
+}
+
+/// The drag law of `drag` on components: relative air velocity w, direction u, ½ρ_air d L.
+#[inline(always)]
+pub fn drag_parts(
+    w: (f64, f64, f64),
+    u: (f64, f64, f64),
+    q: f64,
+    c_n: f64,
+    c_t_pi: f64,
+) -> (f64, f64, f64) {
+    let along = w.0 * u.0 + w.1 * u.1 + w.2 * u.2;
+    let (tx, ty, tz) = (u.0 * along, u.1 * along, u.2 * along);
+    let (nx, ny, nz) = (w.0 - tx, w.1 - ty, w.2 - tz);
+    let sn = c_n * (nx * nx + ny * ny + nz * nz).sqrt();
+    let st = c_t_pi * along.abs();
+    (
+        (nx * sn + tx * st) * q,
+        (ny * sn + ty * st) * q,
+        (nz * sn + tz * st) * q,
+    )
+}
+
+/// `add_bending` on the arrays (the same couples; rarely on, so left scalar).
+pub fn add_bending_arrays(model: &Model, a: &mut LinkArrays, n: usize, first_joint: usize) {
+    if model.bending_stiffness == 0.0 && model.bending_damping == 0.0 {
+        return;
+    }
+    let v = |x: &[f64], y: &[f64], z: &[f64], k: usize| Vec3::new(x[k], y[k], z[k]);
+    for j in first_joint..n.saturating_sub(1) {
+        let (ua, ub) = (v(&a.ux, &a.uy, &a.uz, j), v(&a.ux, &a.uy, &a.uz, j + 1));
+        let (wa, wb) = (v(&a.wx, &a.wy, &a.wz, j), v(&a.wx, &a.wy, &a.wz, j + 1));
+        let ell = 0.5 * (a.len[j] + a.len[j + 1]);
+        let cos = ua.dot(&ub);
+        let rate = wa.dot(&ub) + ua.dot(&wb);
+        let k = (model.bending_stiffness - model.bending_damping * rate) / ell;
+        let ga = (ub - ua * cos) * k / a.len[j];
+        let gb = (ua - ub * cos) * k / a.len[j + 1];
+        let mut add = |k: usize, f: Vec3| {
+            a.fx[k] += f.x;
+            a.fy[k] += f.y;
+            a.fz[k] += f.z;
+        };
+        add(j, ga - gb);
+        if j > 0 {
+            add(j - 1, -ga);
+        }
+        add(j + 1, gb);
+    }
 }

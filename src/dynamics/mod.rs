@@ -5,7 +5,11 @@ pub mod chain;
 pub mod impulse;
 pub mod loads;
 pub mod pass;
+#[doc(hidden)]
+pub mod reference;
 pub mod rhs;
+pub mod simd;
+pub mod soa;
 pub mod stable;
 pub mod three_pass;
 

@@ -1,10 +1,13 @@
 //! One evaluation of the state derivative: kinematics from y, loads, the constraint-force
-//! solve (three-pass or stable), then u̇ and ü per link and L̇, L̈.
+//! solve (three-pass or stable), then u̇ and ü per link and L̇, L̈, all on per-link arrays
+//! (soa.rs) so the passes without a loop-carried dependency pack.
 
 use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
-use super::loads::{add_bending, drag};
-use super::stable::{solve_stable, Tridiagonal};
-use super::three_pass::solve_three_pass;
+use super::loads::{add_bending_arrays, drag, loads_arrays};
+use super::simd;
+use super::soa::LinkArrays;
+use super::stable::{stable_arrays, Tridiagonal};
+use super::three_pass::{three_pass_arrays, RIGHT_ANGLE};
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
@@ -23,6 +26,8 @@ pub struct Workspace {
     pub rod: Vec<f64>,
     pub sol: ChainSolution,
     pub tri: Tridiagonal,
+    /// The per-link arrays `evaluate` works in.
+    pub arrays: LinkArrays,
     /// The trajectory values of the last evaluated time (a workspace serves one deployment).
     pub memo: TrajectoryMemo,
 }
@@ -59,7 +64,7 @@ impl TrajectoryMemo {
     }
 
     /// The velocity of TP's release point at t: r'(s_rel(t)) ṡ_rel(t).
-    fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
+    pub(crate) fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
         match self.release_velocity {
             Some((tm, v)) if tm.to_bits() == t.to_bits() => v,
             _ => {
@@ -183,7 +188,9 @@ pub fn evaluate(
 }
 
 /// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
-/// at two base tensions to measure the chain's effective inertia).
+/// at two base tensions to measure the chain's effective inertia). Fills the kinematics of
+/// `ws` as `kinematics` does (callers read them after an evaluation) and `ws.sol`; the loads
+/// live in the per-link arrays `ws.arrays` (`ws.force`, `ws.rod` are not used).
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_with_base(
     model: &Model,
@@ -195,39 +202,97 @@ pub fn evaluate_with_base(
     solver: SolverChoice,
     base: Base,
 ) -> Result<Evaluation, Singular> {
-    let c = kinematics(model, state, t, y, ws);
+    #[cfg(target_arch = "x86_64")]
+    if simd::active() == simd::Path::Avx2 {
+        // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
+        return unsafe { evaluate_avx2(model, state, t, y, dy, ws, solver, base) };
+    }
+    evaluate_body(model, state, t, y, dy, ws, solver, base)
+}
+
+/// The same body compiled for AVX2 (no FMA: the bits equal the portable copy's).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn evaluate_avx2(
+    model: &Model,
+    state: &State,
+    t: f64,
+    y: &[f64],
+    dy: &mut [f64],
+    ws: &mut Workspace,
+    solver: SolverChoice,
+    base: Base,
+) -> Result<Evaluation, Singular> {
+    evaluate_body(model, state, t, y, dy, ws, solver, base)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_body(
+    model: &Model,
+    state: &State,
+    t: f64,
+    y: &[f64],
+    dy: &mut [f64],
+    ws: &mut Workspace,
+    solver: SolverChoice,
+    base: Base,
+) -> Result<Evaluation, Singular> {
     let n = state.n_links();
-    // loads
-    let detached = state.c_mode == CMode::Disconnected;
-    ws.force.resize(n, Vec3::zeros());
-    ws.rod.resize(n, 0.0);
+    let c = ws.memo.c_jet(model, t);
+    ws.u.resize(n, Vec3::zeros());
+    ws.w.resize(n, Vec3::zeros());
+    ws.len.resize(n, 0.0);
+    ws.mass.resize(n, 0.0);
+    ws.pos.resize(n, Vec3::zeros());
+    ws.vel.resize(n, Vec3::zeros());
+    let a = &mut ws.arrays;
+    a.resize(n);
+    // kinematics: positions and velocities are prefix sums from Ĉ (serial, cheap)
+    let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
+    let (mut p, mut v) = (c.pos, c.d1);
     for k in 0..n {
-        let frozen = matches!(state.c_mode, CMode::Disconnected | CMode::Elastic);
-        let drag_len = if k == 0 && !frozen {
-            y[0]
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
+        let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
+        let link = &state.links[k];
+        let (len, mass, drag_len) = if k > 0 {
+            (link.length, link.mass, link.drag_length)
+        } else if frozen {
+            // disconnected, or the elastic end element: it stretches, it gains no cable
+            (y[0], link.mass, link.drag_length)
         } else {
-            state.links[k].drag_length
+            (y[0], model.rho * y[0], y[0])
         };
+        p += u * len;
+        v += w * len + if k == 0 { u * y[1] } else { Vec3::zeros() };
+        (a.ux[k], a.uy[k], a.uz[k]) = (u.x, u.y, u.z);
+        (a.wx[k], a.wy[k], a.wz[k]) = (w.x, w.y, w.z);
+        (a.vx[k], a.vy[k], a.vz[k]) = (v.x, v.y, v.z);
+        a.len[k] = len;
+        a.mass[k] = mass;
+        a.drag_len[k] = drag_len;
+        ws.u[k] = u;
+        ws.w[k] = w;
+        ws.len[k] = len;
+        ws.mass[k] = mass;
+        ws.pos[k] = p;
+        ws.vel[k] = v;
+    }
+    // loads (packed), then the cases the packed loop does not cover
+    loads_arrays(model, a, n);
+    let detached = state.c_mode == CMode::Disconnected;
+    if detached && n > 1 {
         // After disconnection from C the rod Ĉ→P_0 is fictitious: the free end's drag is split
         // along the cable's direction there, link 1's.
-        let along = if k == 0 && detached && n > 1 {
-            ws.u[1]
-        } else {
-            ws.u[k]
-        };
-        ws.force[k] = model.gravity * ws.mass[k] + drag(model, &along, drag_len, &ws.vel[k]);
-        // velocity part of (a_n − a_{n−1})·u_n (Eq. 5 along u_n): −L|u̇|²
-        ws.rod[k] = -ws.len[k] * ws.w[k].norm_squared();
+        let along = Vec3::new(a.ux[1], a.uy[1], a.uz[1]);
+        let vel = Vec3::new(a.vx[0], a.vy[0], a.vz[0]);
+        let f = model.gravity * a.mass[0] + drag(model, &along, a.drag_len[0], &vel);
+        (a.fx[0], a.fy[0], a.fz[0]) = (f.x, f.y, f.z);
     }
     // (no bending couple between the fictitious rod Ĉ→P_0 and the cable after disconnection)
-    add_bending(
-        model,
-        &ws.u,
-        &ws.w,
-        &ws.len,
-        usize::from(detached),
-        &mut ws.force,
-    );
+    add_bending_arrays(model, a, n, usize::from(detached));
 
     // the tip
     let mut info = Evaluation::default();
@@ -237,7 +302,7 @@ pub fn evaluate_with_base(
             let (s, dist) = model.track.project(&ws.pos[tip_k], state.tip_hint);
             let jet = model.track.eval(s);
             let (nt, np1, np2) = track_frame(&jet.d1);
-            let v_tip = ws.vel[tip_k];
+            let v_tip = Vec3::new(a.vx[tip_k], a.vy[tip_k], a.vz[tip_k]);
             let sdot = v_tip.dot(&jet.d1) / jet.d1.norm_squared();
             // a = s̈ r' + ṡ² r'': the normal parts are known (Eqs. 24–25, A8–A9)
             let (b1, b2) = (
@@ -246,7 +311,10 @@ pub fn evaluate_with_base(
             );
             let v_release = ws.memo.release_velocity(model, t);
             let v = (v_release - v_tip).dot(&nt);
-            ws.force[tip_k] += nt * (model.rho * v * v); // Eq. 3
+            let thrust = nt * (model.rho * v * v); // Eq. 3
+            a.fx[tip_k] += thrust.x;
+            a.fy[tip_k] += thrust.y;
+            a.fz[tip_k] += thrust.z;
             info.release_speed = v;
             info.tip_drift = dist;
             info.tip_param = s;
@@ -268,25 +336,20 @@ pub fn evaluate_with_base(
         TipModeNow::Free => Tip::Free,
     };
 
-    let problem = ChainProblem {
-        u: &ws.u,
-        mass: &ws.mass,
-        force: &ws.force,
-        rod: &ws.rod,
-        base_accel: c.d2,
+    let sol = &mut ws.sol;
+    sol.resize(n);
+    solve_arrays(
+        a,
+        n,
         base,
-        tip,
-    };
-    solve(
-        &problem,
+        c.d2,
+        &tip,
         solver,
         model.sim.three_pass_max_turning_rad,
-        &mut ws.tri,
-        &mut ws.sol,
+        sol,
     )?;
-    let sol = &ws.sol;
 
-    // derivatives
+    // derivatives: u̇ from y, ü = (a_n − a_{n−1})/L_n
     let growing = matches!(base, Base::Growing { .. });
     let (ldot, lddot) = if growing {
         (y[1], sol.lddot)
@@ -295,19 +358,28 @@ pub fn evaluate_with_base(
     };
     dy[0] = ldot;
     dy[1] = lddot;
+    let (ax, ay, az, len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.len[..n]);
+    let accel = &mut sol.accel[..n];
     let mut a_prev = c.d2;
+    if growing {
+        // d²(L u)/dt² = L̈ u + 2 L̇ u̇ + L ü
+        let u = Vec3::new(a.ux[0], a.uy[0], a.uz[0]);
+        let w = Vec3::new(a.wx[0], a.wy[0], a.wz[0]);
+        a_prev += u * lddot + w * (2.0 * ldot);
+    }
+    let derivs = &mut dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
+    let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
     for k in 0..n {
-        let i = Y_HEAD + Y_PER_LINK * k;
-        let (u, w, len) = (ws.u[k], ws.w[k], ws.len[k]);
-        let mut rel = sol.accel[k] - a_prev;
-        if k == 0 && growing {
-            // d²(L u)/dt² = L̈ u + 2 L̇ u̇ + L ü
-            rel -= u * lddot + w * (2.0 * ldot);
-        }
-        let udd = rel / len;
-        dy[i..i + 3].copy_from_slice(w.as_slice());
-        dy[i + 3..i + 6].copy_from_slice(udd.as_slice());
-        a_prev = sol.accel[k];
+        let i = Y_PER_LINK * k;
+        let ak = Vec3::new(ax[k], ay[k], az[k]);
+        let inv_len = 1.0 / len[k];
+        let udd = (ak - a_prev) * inv_len;
+        derivs[i..i + 3].copy_from_slice(&rates[i + 3..i + 6]);
+        derivs[i + 3] = udd.x;
+        derivs[i + 4] = udd.y;
+        derivs[i + 5] = udd.z;
+        accel[k] = ak;
+        a_prev = ak;
     }
     info.tension_c = sol.tension[0];
     info.lddot = lddot;
@@ -318,12 +390,69 @@ pub fn evaluate_with_base(
     Ok(info)
 }
 
-/// Post-pass residual above which the automatic choice redoes a three-pass solve on the
-/// stable path (in f64 a well-conditioned three-pass leaves ~1e-15).
+/// Estimated relative error of the three-pass's tensions (three_pass.rs) above which `auto`
+/// redoes the solve on the stable path.
 pub const AUTO_MAX_RESIDUAL: f64 = 1e-9;
 
-/// Solves the constraint-force problem with the requested algorithm. `auto`: the three-pass
-/// while Θ ≤ theta_max and its post-pass residual ≤ AUTO_MAX_RESIDUAL, else the stable path.
+/// Solves the problem held in the arrays with the requested algorithm, writing tensions, L̈,
+/// the tip force, the solver, Θ and the residual into `out` and the accelerations into
+/// `a.ax`…. `auto`: the three-pass while Θ ≤ theta_max and its conditioning estimate ≤
+/// AUTO_MAX_RESIDUAL, else the stable path. Θ comes from the same packed pass as the
+/// projections, so `auto` has no separate turning pass.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn solve_arrays(
+    a: &mut LinkArrays,
+    n: usize,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    choice: SolverChoice,
+    theta_max: f64,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    let shape = a.prepare(n);
+    out.turning = shape.turning;
+    let three_pass = |a: &mut LinkArrays, out: &mut ChainSolution| -> Result<(), Singular> {
+        if shape.right_angle {
+            return Err(Singular(RIGHT_ANGLE));
+        }
+        let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+        a.newton(n, &out.tension);
+        out.tip_force = s.tip_force;
+        out.lddot = s.lddot;
+        out.residual = s.residual;
+        out.solver = Some(SolverUsed::ThreePass);
+        Ok(())
+    };
+    let stable =
+        |a: &mut LinkArrays, out: &mut ChainSolution, residual: f64| -> Result<(), Singular> {
+            let (force, lddot) = stable_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+            out.tip_force = force;
+            out.lddot = lddot;
+            out.residual = residual;
+            out.solver = Some(SolverUsed::Stable);
+            Ok(())
+        };
+    match choice {
+        SolverChoice::ThreePass => three_pass(a, out),
+        SolverChoice::Stable => stable(a, out, 0.0),
+        SolverChoice::Auto => {
+            if shape.turning > theta_max {
+                return stable(a, out, 0.0);
+            }
+            let tried = three_pass(a, out);
+            if tried.is_ok() && out.residual <= AUTO_MAX_RESIDUAL {
+                return Ok(());
+            }
+            // a failed three-pass has no residual to report
+            let worst = if tried.is_ok() { out.residual } else { 0.0 };
+            stable(a, out, worst)
+        }
+    }
+}
+
+/// `solve_arrays` for an AoS problem (tests: the oracle comparisons of the automatic choice).
 pub fn solve(
     p: &ChainProblem,
     choice: SolverChoice,
@@ -331,29 +460,12 @@ pub fn solve(
     tri: &mut Tridiagonal,
     out: &mut ChainSolution,
 ) -> Result<(), Singular> {
-    match choice {
-        SolverChoice::ThreePass => solve_three_pass(p, out),
-        SolverChoice::Stable => solve_stable(p, tri, out),
-        SolverChoice::Auto => {
-            // the three-pass while Θ is small and its post-pass residual confirms it; else the
-            // stable path (Θ first, a sqrt per link, so a long folded cable costs one solve)
-            if super::chain::turning_angle(p.u) > theta_max {
-                solve_stable(p, tri, out)?;
-                return Ok(());
-            }
-            let three_pass = solve_three_pass(p, out);
-            if three_pass.is_ok() && out.turning <= theta_max && out.residual <= AUTO_MAX_RESIDUAL {
-                return Ok(());
-            }
-            // a failed three-pass has no residual to report
-            let worst_residual = if three_pass.is_ok() {
-                out.residual
-            } else {
-                0.0
-            };
-            solve_stable(p, tri, out)?;
-            out.residual = worst_residual;
-            Ok(())
-        }
+    let n = p.len();
+    out.resize(n);
+    tri.load(p);
+    solve_arrays(tri, n, p.base, p.base_accel, &p.tip, choice, theta_max, out)?;
+    for k in 0..n {
+        out.accel[k] = Vec3::new(tri.ax[k], tri.ay[k], tri.az[k]);
     }
+    Ok(())
 }
