@@ -917,9 +917,13 @@ fn advance(d: u32) -> bool {
                     dr.pc = P_SCAN_EVENTS;
                 } else {
                     var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
-                    if !(tc > dr.l_ta && tc < dr.l_tb) || dr.l_iter >= 40u {
+                    if !(tc >= dr.l_ta && tc <= dr.l_tb) || dr.l_iter >= 40u {
                         tc = Real(0.5) * (dr.l_ta + dr.l_tb);
                     }
+                    // Bracket::trial: tol/2 inside both ends (a secant on the root to
+                    // rounding would leave the bracket to bisection)
+                    let margin = Real(0.5) * consts.event_tol;
+                    tc = min(max(tc, dr.l_ta + margin), dr.l_tb - margin);
                     dr.l_tc = tc;
                     start_merson(tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
                 }

@@ -57,6 +57,63 @@ struct Counters {
     max_residual: f64,
 }
 
+/// The bracket of an event's root in Illinois iterations: g(ta) < 0 ≤ g(tb).
+#[derive(Debug, Clone, Copy)]
+struct Bracket {
+    ta: f64,
+    ga: f64,
+    tb: f64,
+    gb: f64,
+    /// +1 / −1: the last trial replaced tb / ta (0 before the first).
+    side: i8,
+}
+
+impl Bracket {
+    fn new(ta: f64, ga: f64, tb: f64, gb: f64) -> Self {
+        Bracket {
+            ta,
+            ga,
+            tb,
+            gb,
+            side: 0,
+        }
+    }
+
+    /// The next trial time (while tb − ta > tol): the secant root (bisection when it is not
+    /// in the bracket, NaN included, or after 40 iterations), kept tol/2 inside both ends.
+    /// Without that margin a secant that hits the root to rounding (g(tb) = 0, e.g. T_C
+    /// exactly T̄) leaves every later secant on tb, and the bracket shrinks by bisection
+    /// alone: 12 iterations where 6 do, a count that follows the last bit of g (the cause of
+    /// gpu_simulate's rhs_evals mismatch, issue 10). With it the trial tol/2 before the root
+    /// closes the bracket at once.
+    fn trial(&self, iter: usize, tol: f64) -> f64 {
+        let (ta, tb) = (self.ta, self.tb);
+        let mut tc = tb - self.gb * (tb - ta) / (self.gb - self.ga);
+        if !(tc >= ta && tc <= tb) || iter >= 40 {
+            tc = 0.5 * (ta + tb);
+        }
+        let margin = 0.5 * tol;
+        tc.max(ta + margin).min(tb - margin)
+    }
+
+    /// The bracket after g(tc) = gc (Illinois: the end kept twice has its g halved).
+    fn update(&mut self, tc: f64, gc: f64) {
+        if gc >= 0.0 {
+            (self.tb, self.gb) = (tc, gc);
+            if self.side == 1 {
+                self.ga *= 0.5;
+            }
+            self.side = 1;
+        } else {
+            (self.ta, self.ga) = (tc, gc);
+            if self.side == -1 {
+                self.gb *= 0.5;
+            }
+            self.side = -1;
+        }
+    }
+}
+
 /// One evaluation, counted.
 #[allow(clippy::too_many_arguments)]
 fn eval_counted(
@@ -431,19 +488,15 @@ impl<'m> Sim<'m> {
         g1: f64,
     ) -> Result<f64, Failure> {
         let tol = self.model.sim.event_time_tol_s;
-        let (mut ta, mut ga, mut tb, mut gb) = (t0, g0, t1, g1);
-        let mut side = 0;
+        let mut br = Bracket::new(t0, g0, t1, g1);
         let mut yc = vec![0.0; y0.len()];
         let mut err = vec![0.0; y0.len()];
         let mut dy = vec![0.0; y0.len()];
         for iter in 0..200 {
-            if tb - ta <= tol {
+            if br.tb - br.ta <= tol {
                 break;
             }
-            let mut tc = tb - gb * (tb - ta) / (gb - ga);
-            if !(tc > ta && tc < tb) || iter >= 40 {
-                tc = 0.5 * (ta + tb);
-            }
+            let tc = br.trial(iter, tol);
             if self.integrator == IntegratorChoice::Merson {
                 self.step(t0, y0, tc - t0, &mut yc, &mut err)?;
             } else {
@@ -456,22 +509,9 @@ impl<'m> Sim<'m> {
                 Evaluation::default()
             };
             let gc = event_function(self.model, &self.state, kind, tc, &yc, &ec);
-            if gc >= 0.0 {
-                tb = tc;
-                gb = gc;
-                if side == 1 {
-                    ga *= 0.5;
-                }
-                side = 1;
-            } else {
-                ta = tc;
-                ga = gc;
-                if side == -1 {
-                    gb *= 0.5;
-                }
-                side = -1;
-            }
+            br.update(tc, gc);
         }
+        let (ta, tb) = (br.ta, br.tb);
         if tb - ta > tol {
             return Err(Failure::new(
                 FailKind::EventLocation,
@@ -544,16 +584,12 @@ impl<'m> Sim<'m> {
         dy: &mut [f64],
     ) -> Result<(f64, f64, f64, f64), Failure> {
         let tol = self.model.sim.event_time_tol_s;
-        let (mut ta, mut ga, mut tb, mut gb) = (t0, g0, t1, g1);
-        let mut side = 0;
+        let mut br = Bracket::new(t0, g0, t1, g1);
         for iter in 0..200 {
-            if tb - ta <= tol {
+            if br.tb - br.ta <= tol {
                 break;
             }
-            let mut tc = tb - gb * (tb - ta) / (gb - ga);
-            if !(tc > ta && tc < tb) || iter >= 40 {
-                tc = 0.5 * (ta + tb);
-            }
+            let tc = br.trial(iter, tol);
             tsit5_dense(&self.ts, y0, tc, yc);
             State::project_links(yc, self.state.n_links());
             let ec = if kind == StateEvent::PayoutStart {
@@ -562,21 +598,9 @@ impl<'m> Sim<'m> {
                 Evaluation::default()
             };
             let gc = event_function(self.model, &self.state, kind, tc, yc, &ec);
-            if gc >= 0.0 {
-                (tb, gb) = (tc, gc);
-                if side == 1 {
-                    ga *= 0.5;
-                }
-                side = 1;
-            } else {
-                (ta, ga) = (tc, gc);
-                if side == -1 {
-                    gb *= 0.5;
-                }
-                side = -1;
-            }
+            br.update(tc, gc);
         }
-        Ok((ta, ga, tb, gb))
+        Ok((br.ta, br.ga, br.tb, br.gb))
     }
 
     /// The event function on the last exact sub-step's state (`self.sub_y` at tc).
@@ -1084,5 +1108,58 @@ impl<'m> Sim<'m> {
             s.min_clearance_p_m = f64::NAN;
         }
         run
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Bracket;
+
+    /// Illinois on g over (ta, tb] until the bracket is ≤ tol, as `Sim::locate` runs it:
+    /// (right end, iterations).
+    fn illinois(g: impl Fn(f64) -> f64, ta: f64, tb: f64, tol: f64) -> (f64, usize) {
+        let mut br = Bracket::new(ta, g(ta), tb, g(tb));
+        let mut iters = 0;
+        while br.tb - br.ta > tol && iters < 200 {
+            let tc = br.trial(iters, tol);
+            br.update(tc, g(tc));
+            iters += 1;
+        }
+        assert!(br.tb - br.ta <= tol, "bracket [{}, {}]", br.ta, br.tb);
+        (br.tb, iters)
+    }
+
+    /// A secant that lands on the root exactly (a linear g: the first secant is exact,
+    /// g(tc) = 0) closes the bracket with one more trial. Without the tol/2 margin every later
+    /// secant fell on tb and bisection took 28 iterations from a unit bracket to 1e−9.
+    #[test]
+    fn a_secant_on_the_root_closes_the_bracket_at_once() {
+        let tol = 1e-9;
+        let (t, iters) = illinois(|t| t - 0.25, 0.0, 1.0, tol);
+        // the root is in the final bracket, whose right end is returned: within tol of it
+        assert!(t >= 0.25 && t - 0.25 <= tol, "t = {t}");
+        assert!(iters <= 2, "{iters} iterations");
+    }
+
+    /// A root at rounding distance from the right end (g(tb) is a last-bit value) is found
+    /// as fast: the trial tol/2 to the left of tb decides.
+    #[test]
+    fn a_root_at_the_bracket_end_takes_two_trials() {
+        let tol = 1e-9;
+        let root = 1.0 - 1e-16;
+        let (t, iters) = illinois(|t| (t - root) * 3.0, 0.0, 1.0, tol);
+        assert!(t >= root && t - root <= tol, "t = {t}");
+        assert!(iters <= 3, "{iters} iterations");
+    }
+
+    /// A smooth nonlinear g still converges superlinearly (the margin only acts near the
+    /// ends): the root of t³ + t − 1 on (0, 1], ≈ 0.6823278, within the tolerance.
+    #[test]
+    fn a_nonlinear_root_is_located_within_the_tolerance() {
+        let tol = 1e-9;
+        let root = 0.682_327_803_828_019_3; // real root of t³ + t − 1 (Cardano)
+        let (t, iters) = illinois(|t| t * t * t + t - 1.0, 0.0, 1.0, tol);
+        assert!(t >= root - 1e-15 && t - root <= tol, "t = {t}");
+        assert!(iters <= 12, "{iters} iterations");
     }
 }
