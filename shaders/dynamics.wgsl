@@ -278,14 +278,14 @@ fn add_bending(d: u32, dep: DeploymentCoeffs, n: u32) {
         let cos_ab = v3_dot(ua, ub);
         let rate = v3_dot(y_w(d, j), ub) + v3_dot(ua, y_w(d, j + 1u));
         let k = (ei - damping * rate) / ell;
-        let ga = (ub - ua * cos_ab) * k;
-        let gb = (ua - ub * cos_ab) * k;
-        set_ws_force(d, j, ws_force(d, j) + ga / len_a);
+        // loads.rs add_bending_arrays, in its order
+        let ga = (ub - ua * cos_ab) * k / len_a;
+        let gb = (ua - ub * cos_ab) * k / len_b;
+        set_ws_force(d, j, ws_force(d, j) + (ga - gb));
         if j > 0u {
-            set_ws_force(d, j - 1u, ws_force(d, j - 1u) - ga / len_a);
+            set_ws_force(d, j - 1u, ws_force(d, j - 1u) + -ga);
         }
-        set_ws_force(d, j + 1u, ws_force(d, j + 1u) + gb / len_b);
-        set_ws_force(d, j, ws_force(d, j) - gb / len_b);
+        set_ws_force(d, j + 1u, ws_force(d, j + 1u) + gb);
     }
 }
 
@@ -357,11 +357,11 @@ struct Solution {
 // (evaluate(); u̇ = w was written by kinematics). A growing first link: ü = (a − a_prev − u L̈ −
 // 2 L̇ u̇)/L (sheet §6).
 fn write_link_udd(d: u32, k: u32, len: Real, a: Vec3, a_prev: Vec3, growing: bool, ldot: Real, lddot: Real) {
-    var rel = a - a_prev;
+    var start = a_prev;
     if k == 0u && growing {
-        rel -= y_u(d, 0u) * lddot + y_w(d, 0u) * (Real(2.0) * ldot);
+        start += y_u(d, 0u) * lddot + y_w(d, 0u) * (Real(2.0) * ldot);
     }
-    set_dy3(d, Y_HEAD + Y_PER_LINK * k + 3u, rel / len);
+    set_dy3(d, Y_HEAD + Y_PER_LINK * k + 3u, (a - start) * (Real(1.0) / len));
 }
 
 // ---- pass.rs ----
@@ -451,109 +451,161 @@ fn ws_ts(d: u32, k: u32) -> Real {
 
 // ---- three_pass.rs ----
 
-// The paper's three passes (§A, Eqs. 33–36; Eq. 52 for L̈) as one affine sweep and a final one
-// (sheet §6, "a cheaper way to run it"). Every line of the pass is affine in the base unknown τ
-// (T_0, or L̈ for a growing first link), so the sweep carries each quantity as its value at
-// τ = 0 and its derivative ∂/∂τ: the residual D(τ) = D0 + τ D_τ, its root τ* = −D0/D_τ, and the
-// tension of every link T_k = T0_k + τ* T_τ,k (the pieces stored per link). The final sweep
-// turns the tensions into accelerations by Newton, a_k = (T_{k+1} u_{k+1} − T_k u_k + f_k)/m_k,
-// and writes ü; at the tip it runs tip_step once more at the final tension, which gives the
-// tip's acceleration and force and the residual D left there: relative to |D| at the CPU's two
-// guesses (0 and `scale`, three_pass.rs) it is the conditioning monitor `auto` reads, 0 in
-// exact arithmetic, large where cancellation in T0 + τ* T_τ has eaten the digits.
+// three_pass_arrays' conditioning estimate: forward shooting loses the digits that cancel in
+// T = p + τq, so n·ε·max(max|p|, |τ|·max|q|)/max|T| (at most 1) estimates the tensions'
+// relative rounding error; `auto` switches to the stable path above AUTO_MAX_RESIDUAL.
+fn conditioning(n: u32, max_p: Real, max_tau_q: Real, max_t: Real) -> Real {
+    let before = max(max_p, max_tau_q);
+    if before == Real(0.0) {
+        return Real(0.0);
+    }
+    if max_t == Real(0.0) {
+        return Real(1.0);
+    }
+    return min(Real(n) * REAL_EPSILON * before / max_t, Real(1.0));
+}
+
+// three_pass_arrays: the paper's three passes (§A, Eqs. 33–36; Eq. 52 for L̈) as one affine
+// sweep and a final one. Every quantity of the forward pass is affine in the base unknown τ
+// (T_0, or L̈ for a growing first link), so the sweep carries the tension's value at τ = 0 (p)
+// and its sensitivity ∂/∂τ (q) side by side; the residual at the tip D(τ) = D_p + τ D_q gives
+// τ* = −D_p/D_q, and the final sweep is T = p + τ* q, then Newton and ü. The forward sweep is
+// the CPU's three-term recurrence in the tensions alone (three_pass.rs: the accelerations
+// eliminated), T_{j+1} = α_j T_j + β_j T_{j−1} + γ_j with r_j = m_j/m_{j−1},
+// α_j = (1 + r_j|u_j|²)/κ_j, β_j = −r_j κ_{j−1}/κ_j, γ_j = (r_j f_{j−1}·u_j − f_j·u_j + m_j rod_j)/κ_j,
+// κ_j = u_j·u_{j+1}; the same operations in the same order as the CPU (divisions as products
+// with reciprocals), so the two differ by the kernel's own rounding only (fma, sqrt).
 fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solution {
     var sol: Solution;
     sol.solver = USED_NONE;
     let growing = base.kind == BASE_GROWING;
-    // (value at τ = 0, ∂/∂τ) of the tension, the acceleration and the first rod term
-    var t = select(Real(0.0), base.tension, growing);
-    var t_s = select(Real(1.0), Real(0.0), growing);
-    let rod0_s = select(Real(0.0), Real(1.0), growing);
-    var a = base_accel;
-    var a_s = v3_zero();
-    // Σ|f_n|₁ for the guess scale
-    var load = Real(0.0);
+    // T_0 and the known part of link 0's rod equation; τ is T_0 or L̈ (Eq. 36 / Eq. 52)
+    let p0 = select(Real(0.0), base.tension, growing);
+    let q0 = select(Real(1.0), Real(0.0), growing);
+    let rod0_q = select(Real(0.0), Real(1.0), growing);
+    // (p, q) of links j − 1 (a) and j (b); u, f, m of link j (and j − 1: *_prev)
+    var pa = p0;
+    var qa = q0;
+    var pb = p0;
+    var qb = q0;
     var u = y_u(d, 0u);
-    for (var k = 0u; k + 1u < n; k++) {
-        let u_next = y_u(d, k + 1u);
-        let m = link_mass(d, co, k);
-        let f = ws_force(d, k);
-        load += abs(f.x) + abs(f.y) + abs(f.z);
-        let rod = ws_rod(d, k);
-        let rod_s = select(Real(0.0), rod0_s, k == 0u);
-        let kink = v3_dot(u, u_next);
-        if kink == Real(0.0) {
+    var u_prev = u;
+    var f_prev = v3_zero();
+    var inv_m_prev = Real(0.0);
+    if n > 1u {
+        // link 0: T_1 from T_0 and a^Ĉ (the only step that sees the base acceleration)
+        let u1 = y_u(d, 1u);
+        let kappa0 = v3_dot(u, u1);
+        if kappa0 == Real(0.0) {
             sol.status = STATUS_KINK;
             return sol;
         }
-        // pass.rs link_step: Eq. 16 as T_{n+1} = −(k_n·u_n)/(u_n·u_{n+1}), Newton for a_n
-        let t_next = (t - v3_dot(f, u) + m * (v3_dot(a, u) + rod)) / kink;
-        let t_next_s = (t_s + m * (v3_dot(a_s, u) + rod_s)) / kink;
-        a = (u_next * t_next - u * t + f) / m;
-        a_s = (u_next * t_next_s - u * t_s) / m;
-        t = t_next;
-        t_s = t_next_s;
-        ws[soa(WS_PER_LINK * (k + 1u) + WS_T0, d)] = t;
-        ws[soa(WS_PER_LINK * (k + 1u) + WS_TS, d)] = t_s;
-        u = u_next;
+        let ik = Real(1.0) / kappa0;
+        let m0 = link_mass(d, co, 0u);
+        let f0 = ws_force(d, 0u);
+        pb = (p0 - v3_dot(f0, u) + m0 * (v3_dot(base_accel, u) + ws_rod(d, 0u))) * ik;
+        qb = (q0 + m0 * rod0_q) * ik;
+        ws[soa(WS_PER_LINK + WS_T0, d)] = pb;
+        ws[soa(WS_PER_LINK + WS_TS, d)] = qb;
+        var kappa_prev = kappa0;
+        inv_m_prev = Real(1.0) / m0;
+        f_prev = f0;
+        u_prev = u;
+        u = u1;
+        // the loop-carried chain: value and sensitivity
+        for (var j = 1u; j + 1u < n; j++) {
+            let u_next = y_u(d, j + 1u);
+            let kappa = v3_dot(u, u_next);
+            if kappa == Real(0.0) {
+                sol.status = STATUS_KINK;
+                return sol;
+            }
+            let m = link_mass(d, co, j);
+            let f = ws_force(d, j);
+            let ikj = Real(1.0) / kappa;
+            let r = m * inv_m_prev;
+            let alpha = (Real(1.0) + r * v3_dot(u, u)) * ikj;
+            let beta = -(r * kappa_prev) * ikj;
+            let gamma = (r * v3_dot(f_prev, u) - v3_dot(f, u) + m * ws_rod(d, j)) * ikj;
+            let pn = alpha * pb + (beta * pa + gamma);
+            let qn = alpha * qb + beta * qa;
+            ws[soa(WS_PER_LINK * (j + 1u) + WS_T0, d)] = pn;
+            ws[soa(WS_PER_LINK * (j + 1u) + WS_TS, d)] = qn;
+            pa = pb;
+            pb = pn;
+            qa = qb;
+            qb = qn;
+            kappa_prev = kappa;
+            inv_m_prev = Real(1.0) / m;
+            f_prev = f;
+            u_prev = u;
+            u = u_next;
+        }
     }
-    // the tip
+    // the tip (Eqs. 19–30): its tension and a_{N2−1}, both affine in τ
     let tip_k = n - 1u;
+    var a_prev_p = base_accel;
+    var a_prev_q = v3_zero();
+    if n > 1u {
+        a_prev_p = (u * pb - u_prev * pa + f_prev) * inv_m_prev;
+        a_prev_q = (u * qb - u_prev * qa) * inv_m_prev;
+    }
     let m_tip = link_mass(d, co, tip_k);
     let f_tip = ws_force(d, tip_k);
-    load += abs(f_tip.x) + abs(f_tip.y) + abs(f_tip.z);
-    let rod_tip = ws_rod(d, tip_k);
-    let rod_tip_s = select(Real(0.0), rod0_s, n == 1u);
-    let residual = choose_residual(tip, u);
-    let p0 = tip_step(tip, residual, u, m_tip, f_tip - u * t, a, rod_tip, false);
-    let ps = tip_step(tip, residual, u, m_tip, -(u * t_s), a_s, rod_tip_s, true);
-    // D at the CPU's guesses 0 and T̄ + Σ|f_n|₁ (over m_0 for L̈), for the residual's scale
-    var scale = load;
-    if base.kind != BASE_TENSION_UNKNOWN {
-        scale = (abs(base.tension) + load) / link_mass(d, co, 0u);
-    }
-    scale = select(scale, Real(1e-12), scale < Real(1e-12));
-    let d1 = p0.d;
-    let d2 = p0.d + scale * ps.d;
-    if ps.d == Real(0.0) {
+    let rod_tip_q = select(Real(0.0), rod0_q, n == 1u);
+    let open = choose_residual(tip, u);
+    let g_p = f_tip - u * pb;
+    let g_q = v3_zero() - u * qb;
+    let tp = tip_step(tip, open, u, m_tip, g_p, a_prev_p, ws_rod(d, tip_k), false);
+    let tq = tip_step(tip, open, u, m_tip, g_q, a_prev_q, rod_tip_q, true);
+    if tq.d == Real(0.0) {
         sol.status = STATUS_SLOPE;
         return sol;
     }
-    // Eq. 36 / Eq. 52
-    let tau = -p0.d / ps.d;
+    let tau = -tp.d / tq.d;
     if !is_finite(tau) {
         sol.status = STATUS_NONFINITE;
         return sol;
     }
-    // the final sweep: T_k = T0_k + τ* T_τ,k, accelerations by Newton, ü written
+    // the final sweep: T = p + τ q, Newton a_k = (T_{k+1} u_{k+1} − T_k u_k + f_k)/m_k, ü;
+    // the maxima of the conditioning estimate on the way
     let ldot = select(Real(0.0), y_at(d, 1u), growing);
     let lddot = select(Real(0.0), tau, growing);
-    let t0 = select(tau, base.tension, growing);
+    let t0 = p0 + tau * q0;
+    var max_p = abs(p0);
+    var max_q = abs(q0);
+    var max_t = abs(t0);
     var t_k = t0;
     var a_prev = base_accel;
-    u = y_u(d, 0u);
+    var u_k = y_u(d, 0u);
     for (var k = 0u; k + 1u < n; k++) {
         let u_next = y_u(d, k + 1u);
-        let t_next = ws_t0(d, k + 1u) + tau * ws_ts(d, k + 1u);
+        let p_next = ws_t0(d, k + 1u);
+        let q_next = ws_ts(d, k + 1u);
+        let t_next = p_next + tau * q_next;
+        max_p = max(max_p, abs(p_next));
+        max_q = max(max_q, abs(q_next));
+        max_t = max(max_t, abs(t_next));
 #ifdef SIMULATE
         sim_note_link_tension(d, k + 1u, t_next);
 #endif
-        let a_k = (u_next * t_next - u * t_k + ws_force(d, k)) / link_mass(d, co, k);
+        let a_k = (u_next * t_next - u_k * t_k + ws_force(d, k)) * (Real(1.0) / link_mass(d, co, k));
         write_link_udd(d, k, link_len(d, k), a_k, a_prev, growing, ldot, lddot);
         a_prev = a_k;
         t_k = t_next;
-        u = u_next;
+        u_k = u_next;
     }
-    let g = f_tip - u * t_k;
-    let rod_final = rod_tip + select(Real(0.0), lddot, n == 1u);
-    let pf = tip_step(tip, residual, u, m_tip, g, a_prev, rod_final, false);
-    write_link_udd(d, tip_k, link_len(d, tip_k), pf.a, a_prev, growing, ldot, lddot);
+    // the tip's acceleration and constraint force, affine in τ as its tension is
+    let a_tip = tp.a + tq.a * tau;
+    write_link_udd(d, tip_k, link_len(d, tip_k), a_tip, a_prev, growing, ldot, lddot);
     sol.status = STATUS_OK;
     sol.solver = USED_THREE_PASS;
-    sol.residual = abs(pf.d) / (abs(d1) + abs(d2));
+    sol.residual = conditioning(n, max_p, abs(tau) * max_q, max_t);
     sol.tension0 = t0;
     sol.lddot = lddot;
-    sol.tip_force = pf.a * m_tip - g;
+    // a free tip has no constraint force: 0, not the rounding of m a − g
+    let force = (tp.a * m_tip - g_p) + (tq.a * m_tip - g_q) * tau;
+    sol.tip_force = select(force, v3_zero(), tip.kind == TIPC_FREE);
     return sol;
 }
 
@@ -566,28 +618,31 @@ fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, t
 #endif
     var sol: Solution;
     sol.solver = USED_NONE;
+    // stable.rs's rows, its operations in its order (1/m_k as a reciprocal)
     for (var k = 0u; k < n; k++) {
         let u = y_u(d, k);
-        let m = link_mass(d, co, k);
+        let inv_m = Real(1.0) / link_mass(d, co, k);
         let f = ws_force(d, k);
         var sub = Real(0.0);
-        var diag = Real(0.0);
+        var diag: Real;
         var sup = Real(0.0);
-        var rhs = ws_rod(d, k);
+        var rhs: Real;
         if k + 1u < n {
-            diag -= Real(1.0) / m;
-            sup = v3_dot(y_u(d, k + 1u), u) / m;
-            rhs -= v3_dot(f, u) / m;
+            diag = -inv_m;
+            sup = v3_dot(u, y_u(d, k + 1u)) * inv_m;
+            rhs = ws_rod(d, k) - v3_dot(f, u) * inv_m;
         } else {
+            // the tip row: a·u = (−T uᵀPu + (Pf)·u)/m + b·u
             let fp = tip_free_projection(tip, u, f);
-            diag -= fp.x / m;
-            rhs -= fp.y / m + fp.z;
+            diag = -fp.x * inv_m;
+            rhs = ws_rod(d, k) - (fp.y * inv_m + fp.z);
         }
         if k > 0u {
-            let mp = link_mass(d, co, k - 1u);
-            sub = v3_dot(y_u(d, k - 1u), u) / mp;
-            diag -= Real(1.0) / mp;
-            rhs += v3_dot(ws_force(d, k - 1u), u) / mp;
+            let u_prev = y_u(d, k - 1u);
+            let inv_mp = Real(1.0) / link_mass(d, co, k - 1u);
+            sub = v3_dot(u_prev, u) * inv_mp;
+            diag -= inv_mp;
+            rhs += v3_dot(ws_force(d, k - 1u), u) * inv_mp;
         } else {
             rhs += v3_dot(base_accel, u);
         }
@@ -604,25 +659,25 @@ fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, t
             set_tri(d, 1u, 0u, Real(0.0));
         }
     }
-    // Thomas
-    for (var k = 1u; k < n; k++) {
-        let piv = tri(d, k - 1u, 1u);
-        if piv == Real(0.0) {
-            sol.status = STATUS_PIVOT;
-            return sol;
-        }
-        let w = tri(d, k, 0u) / piv;
-        set_tri(d, k, 1u, tri(d, k, 1u) - w * tri(d, k - 1u, 2u));
-        set_tri(d, k, 3u, tri(d, k, 3u) - w * tri(d, k - 1u, 3u));
-    }
-    if tri(d, n - 1u, 1u) == Real(0.0) {
+    // Thomas with inverse pivots (stable.rs); the pivots' reciprocals are recomputed in the
+    // back substitution (the same bits)
+    if tri(d, 0u, 1u) == Real(0.0) {
         sol.status = STATUS_PIVOT;
         return sol;
     }
-    set_tri(d, n - 1u, 3u, tri(d, n - 1u, 3u) / tri(d, n - 1u, 1u));
+    for (var k = 1u; k < n; k++) {
+        let w = tri(d, k, 0u) * (Real(1.0) / tri(d, k - 1u, 1u));
+        set_tri(d, k, 1u, tri(d, k, 1u) - w * tri(d, k - 1u, 2u));
+        set_tri(d, k, 3u, tri(d, k, 3u) - w * tri(d, k - 1u, 3u));
+        if tri(d, k, 1u) == Real(0.0) {
+            sol.status = STATUS_PIVOT;
+            return sol;
+        }
+    }
+    set_tri(d, n - 1u, 3u, tri(d, n - 1u, 3u) * (Real(1.0) / tri(d, n - 1u, 1u)));
     for (var j = 1u; j < n; j++) {
         let k = n - 1u - j;
-        set_tri(d, k, 3u, (tri(d, k, 3u) - tri(d, k, 2u) * tri(d, k + 1u, 3u)) / tri(d, k, 1u));
+        set_tri(d, k, 3u, (tri(d, k, 3u) - tri(d, k, 2u) * tri(d, k + 1u, 3u)) * (Real(1.0) / tri(d, k, 1u)));
     }
     // the tensions are in the rhs slots; T_0 and L̈ for a growing first link
     var lddot = Real(0.0);
@@ -650,7 +705,7 @@ fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, t
         let g = pull - u * t_k + ws_force(d, k);
         var a: Vec3;
         if k + 1u < n {
-            a = g / link_mass(d, co, k);
+            a = g * (Real(1.0) / link_mass(d, co, k));
         } else {
             let r = tip_resolve(tip, g, link_mass(d, co, k));
             a = r.a;
