@@ -317,6 +317,19 @@ fn check(precision: Precision) {
                 );
                 if precision == Precision::F64 {
                     assert_eq!(gpu.solver, ev.solver, "{}", c.label);
+                    // the conditioning estimate `auto` reads (three_pass.rs): max|T| there is
+                    // off by about the estimate itself (within the factor 100 rhs_fused.rs
+                    // allows), so the two agree to 1e−6 plus 100× the estimate, relative
+                    let (r_gpu, r_cpu) = (gpu.residual, ev.residual);
+                    assert!(
+                        (r_gpu - r_cpu).abs() <= (1e-6 + 100.0 * r_cpu) * r_cpu,
+                        "{}: residual gpu {r_gpu:e} cpu {r_cpu:e}",
+                        c.label
+                    );
+                }
+                // a free tip has no constraint force: exactly 0 on both sides, not rounding
+                if ev.tip_force == Vec3::zeros() {
+                    assert_eq!(gpu.tip_force, Vec3::zeros(), "{}: tip force", c.label);
                 }
                 let scale = dy.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
                 let e = dy
