@@ -1,7 +1,10 @@
 // dynamics.wgsl: mirrors src/dynamics/ (same names where WGSL allows): loads.rs (drag,
-// add_bending), chain.rs (Tip::resolve, Tip::free_projection), pass.rs (choose_residual, the
-// pass as one affine sweep: affine_pass, tip_step), three_pass.rs (solve_three_pass), stable.rs
-// (solve_stable, accelerations_from_tensions), rhs.rs (kinematics, evaluate, solve).
+// add_bending_arrays), chain.rs (Tip::resolve, Tip::free_projection), pass.rs
+// (choose_residual, tip_step), three_pass.rs (three_pass_arrays: the affine sweep as the
+// three-term recurrence, the conditioning estimate), stable.rs (stable_arrays), soa.rs
+// (newton), rhs.rs (kinematics, evaluate, solve_arrays). Formulas are written with the CPU's
+// operations in the CPU's order (reciprocals included), so the two differ by the kernel's own
+// rounding (fma, sqrt) and not by reordering.
 //
 // One invocation is one deployment. Per-deployment data is structure-of-arrays: slot s of
 // deployment d is at [s * n_deployments + d], so neighbouring invocations touch neighbouring
@@ -483,15 +486,13 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
     let p0 = select(Real(0.0), base.tension, growing);
     let q0 = select(Real(1.0), Real(0.0), growing);
     let rod0_q = select(Real(0.0), Real(1.0), growing);
-    // (p, q) of links j − 1 (a) and j (b); u, f, m of link j (and j − 1: *_prev)
+    // (p, q) of links j − 1 (a) and j (b), u_j; of link j − 1 only the scalars the recurrence
+    // needs (κ_{j−1}, 1/m_{j−1}, f_{j−1}·u_j) are carried, so the loop holds 10 values
     var pa = p0;
     var qa = q0;
     var pb = p0;
     var qb = q0;
     var u = y_u(d, 0u);
-    var u_prev = u;
-    var f_prev = v3_zero();
-    var inv_m_prev = Real(0.0);
     if n > 1u {
         // link 0: T_1 from T_0 and a^Ĉ (the only step that sees the base acceleration)
         let u1 = y_u(d, 1u);
@@ -508,9 +509,8 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
         ws[soa(WS_PER_LINK + WS_T0, d)] = pb;
         ws[soa(WS_PER_LINK + WS_TS, d)] = qb;
         var kappa_prev = kappa0;
-        inv_m_prev = Real(1.0) / m0;
-        f_prev = f0;
-        u_prev = u;
+        var inv_m_prev = Real(1.0) / m0;
+        var fun_prev = v3_dot(f0, u1);
         u = u1;
         // the loop-carried chain: value and sensitivity
         for (var j = 1u; j + 1u < n; j++) {
@@ -526,7 +526,7 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
             let r = m * inv_m_prev;
             let alpha = (Real(1.0) + r * v3_dot(u, u)) * ikj;
             let beta = -(r * kappa_prev) * ikj;
-            let gamma = (r * v3_dot(f_prev, u) - v3_dot(f, u) + m * ws_rod(d, j)) * ikj;
+            let gamma = (r * fun_prev - v3_dot(f, u) + m * ws_rod(d, j)) * ikj;
             let pn = alpha * pb + (beta * pa + gamma);
             let qn = alpha * qb + beta * qa;
             ws[soa(WS_PER_LINK * (j + 1u) + WS_T0, d)] = pn;
@@ -537,8 +537,7 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
             qb = qn;
             kappa_prev = kappa;
             inv_m_prev = Real(1.0) / m;
-            f_prev = f;
-            u_prev = u;
+            fun_prev = v3_dot(f, u_next);
             u = u_next;
         }
     }
@@ -547,8 +546,12 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
     var a_prev_p = base_accel;
     var a_prev_q = v3_zero();
     if n > 1u {
-        a_prev_p = (u * pb - u_prev * pa + f_prev) * inv_m_prev;
-        a_prev_q = (u * qb - u_prev * qa) * inv_m_prev;
+        // the link below the tip, read again
+        let kb = n - 2u;
+        let u_b = y_u(d, kb);
+        let inv_m_b = Real(1.0) / link_mass(d, co, kb);
+        a_prev_p = (u * pb - u_b * pa + ws_force(d, kb)) * inv_m_b;
+        a_prev_q = (u * qb - u_b * qa) * inv_m_b;
     }
     let m_tip = link_mass(d, co, tip_k);
     let f_tip = ws_force(d, tip_k);
