@@ -122,7 +122,9 @@ pub struct ChainSolution {
     pub solver: Option<SolverUsed>,
     /// Σ_n 2 sin(θ_n/2) = Σ |u_{n+1} − u_n|: the cable's turning angle Θ (to O(θ³) per kink).
     pub turning: f64,
-    /// Three-pass only: |D(τ*)| / (|D(τ')| + |D(τ'')|) after the final pass.
+    /// Three-pass only: its conditioning estimate n·ε·max(max|p|, |τ|·max|q|)/max|T|, the
+    /// tensions' relative rounding error (three_pass.rs); after `auto` fell back to the stable
+    /// path, the estimate that made it.
     pub residual: f64,
 }
 
