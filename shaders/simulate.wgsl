@@ -153,6 +153,9 @@ const SING_PERPENDICULAR: u32 = 100u;
 // simulate.rs constants
 const SPLIT_SLACK_M: Real = 1e-6;
 const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
+// simulate.rs LOCATE_MARGIN: the fraction of the event tolerance an Illinois trial keeps
+// inside the bracket
+const LOCATE_MARGIN: Real = 0.01;
 
 // bank offsets of evaluate()'s y / dy accessors, and the largest link tension it noted
 var<private> y_bank: u32;
@@ -920,10 +923,14 @@ fn advance(d: u32) -> bool {
                     if !(tc >= dr.l_ta && tc <= dr.l_tb) || dr.l_iter >= 40u {
                         tc = Real(0.5) * (dr.l_ta + dr.l_tb);
                     }
-                    // Bracket::trial: tol/2 inside both ends (a secant on the root to
-                    // rounding would leave the bracket to bisection)
-                    let margin = Real(0.5) * consts.event_tol;
+                    // Bracket::trial: LOCATE_MARGIN·tol inside both ends (a secant on the
+                    // root to rounding would leave the bracket to bisection); bisection where
+                    // that sits on an end (the margin below the rounding of t)
+                    let margin = LOCATE_MARGIN * consts.event_tol;
                     tc = min(max(tc, dr.l_ta + margin), dr.l_tb - margin);
+                    if !(tc > dr.l_ta && tc < dr.l_tb) {
+                        tc = Real(0.5) * (dr.l_ta + dr.l_tb);
+                    }
                     dr.l_tc = tc;
                     start_merson(tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
                 }

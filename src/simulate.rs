@@ -57,6 +57,14 @@ struct Counters {
     max_residual: f64,
 }
 
+/// The fraction of the event tolerance a trial keeps inside the bracket (`Bracket::trial`).
+/// The located time (the bracket's right end) then lies at most this far past the root in
+/// the usual end, a secant on the root: small, because a located split overshoots by
+/// L̇·that, which the payout counts (60 splits at L̇ ≤ 100 m/s: ≤ 6e−8 m, against the
+/// micrometre `SPLIT_SLACK_M` allows when the last split coincides with the emptying; at tol/2
+/// the paper example's 60th split was lost).
+const LOCATE_MARGIN: f64 = 0.01;
+
 /// The bracket of an event's root in Illinois iterations: g(ta) < 0 ≤ g(tb).
 #[derive(Debug, Clone, Copy)]
 struct Bracket {
@@ -80,20 +88,25 @@ impl Bracket {
     }
 
     /// The next trial time (while tb − ta > tol): the secant root (bisection when it is not
-    /// in the bracket, NaN included, or after 40 iterations), kept tol/2 inside both ends.
-    /// Without that margin a secant that hits the root to rounding (g(tb) = 0, e.g. T_C
-    /// exactly T̄) leaves every later secant on tb, and the bracket shrinks by bisection
+    /// in the bracket, NaN included, or after 40 iterations), kept `LOCATE_MARGIN`·tol inside
+    /// both ends. Without that margin a secant that hits the root to rounding (g(tb) = 0, e.g.
+    /// T_C exactly T̄) leaves every later secant on tb, and the bracket shrinks by bisection
     /// alone: 12 iterations where 6 do, a count that follows the last bit of g (the cause of
-    /// gpu_simulate's rhs_evals mismatch, issue 10). With it the trial tol/2 before the root
-    /// closes the bracket at once.
+    /// gpu_simulate's rhs_evals mismatch, issue 10). With it the trial just past the root
+    /// closes the bracket at once. Where the margin is below the rounding of t (f32), the
+    /// clamped trial would sit on an end: bisection then, as before.
     fn trial(&self, iter: usize, tol: f64) -> f64 {
         let (ta, tb) = (self.ta, self.tb);
         let mut tc = tb - self.gb * (tb - ta) / (self.gb - self.ga);
         if !(tc >= ta && tc <= tb) || iter >= 40 {
             tc = 0.5 * (ta + tb);
         }
-        let margin = 0.5 * tol;
-        tc.max(ta + margin).min(tb - margin)
+        let margin = LOCATE_MARGIN * tol;
+        tc = tc.max(ta + margin).min(tb - margin);
+        if !(tc > ta && tc < tb) {
+            tc = 0.5 * (ta + tb);
+        }
+        tc
     }
 
     /// The bracket after g(tc) = gc (Illinois: the end kept twice has its g halved).
@@ -1113,7 +1126,7 @@ impl<'m> Sim<'m> {
 
 #[cfg(test)]
 mod tests {
-    use super::Bracket;
+    use super::{Bracket, LOCATE_MARGIN};
 
     /// Illinois on g over (ta, tb] until the bracket is ≤ tol, as `Sim::locate` runs it:
     /// (right end, iterations).
@@ -1136,8 +1149,9 @@ mod tests {
     fn a_secant_on_the_root_closes_the_bracket_at_once() {
         let tol = 1e-9;
         let (t, iters) = illinois(|t| t - 0.25, 0.0, 1.0, tol);
-        // the root is in the final bracket, whose right end is returned: within tol of it
-        assert!(t >= 0.25 && t - 0.25 <= tol, "t = {t}");
+        // the root is in the final bracket, whose right end is returned: within the margin
+        // of it (the trial past a root on which a secant landed)
+        assert!(t >= 0.25 && t - 0.25 <= LOCATE_MARGIN * tol, "t = {t}");
         assert!(iters <= 2, "{iters} iterations");
     }
 
@@ -1148,7 +1162,7 @@ mod tests {
         let tol = 1e-9;
         let root = 1.0 - 1e-16;
         let (t, iters) = illinois(|t| (t - root) * 3.0, 0.0, 1.0, tol);
-        assert!(t >= root && t - root <= tol, "t = {t}");
+        assert!(t >= root && t - root <= LOCATE_MARGIN * tol, "t = {t}");
         assert!(iters <= 3, "{iters} iterations");
     }
 
