@@ -1143,8 +1143,9 @@ mod tests {
     }
 
     /// A secant that lands on the root exactly (a linear g: the first secant is exact,
-    /// g(tc) = 0) closes the bracket with one more trial. Without the tol/2 margin every later
-    /// secant fell on tb and bisection took 28 iterations from a unit bracket to 1e−9.
+    /// g(tc) = 0) closes the bracket with one more trial. Without the margin (the old rule)
+    /// every later secant fell on tb and bisection took 29 iterations from a unit bracket to
+    /// 1e−9.
     #[test]
     fn a_secant_on_the_root_closes_the_bracket_at_once() {
         let tol = 1e-9;
@@ -1156,7 +1157,7 @@ mod tests {
     }
 
     /// A root at rounding distance from the right end (g(tb) is a last-bit value) is found
-    /// as fast: the trial tol/2 to the left of tb decides.
+    /// as fast: the trial a margin to the left of tb decides.
     #[test]
     fn a_root_at_the_bracket_end_takes_two_trials() {
         let tol = 1e-9;
