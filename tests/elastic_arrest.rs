@@ -65,10 +65,22 @@ fn run(sc: &Scenario) -> Run {
     )
 }
 
+/// Whether a row's event tag ("before:a+b") is `event` ("before:b"), alone or with others
+/// that fell on the same instant (the paper example's 60th split at C can coincide with the
+/// emptying to the last bits).
+fn is_event(tag: &str, event: &str) -> bool {
+    match (tag.split_once(':'), event.split_once(':')) {
+        (Some((side, kinds)), Some((want_side, want))) => {
+            side == want_side && kinds.split('+').any(|k| k == want)
+        }
+        _ => tag == event,
+    }
+}
+
 fn row<'a>(run: &'a Run, event: &str) -> &'a TimeseriesRow {
     run.timeseries
         .iter()
-        .find(|r| r.event == event)
+        .find(|r| is_event(&r.event, event))
         .unwrap_or_else(|| panic!("no {event} row"))
 }
 
@@ -76,7 +88,7 @@ fn row<'a>(run: &'a Run, event: &str) -> &'a TimeseriesRow {
 fn empty_index(run: &Run) -> usize {
     run.timeseries
         .iter()
-        .position(|r| r.event == "after:container_empty")
+        .position(|r| is_event(&r.event, "after:container_empty"))
         .expect("the container empties")
 }
 
@@ -205,7 +217,7 @@ fn rigid_and_elastic_agree_until_the_emptying() {
     let n = rigid
         .timeseries
         .iter()
-        .position(|r| r.event == "before:container_empty")
+        .position(|r| is_event(&r.event, "before:container_empty"))
         .unwrap();
     assert!(n > 1000);
     assert_eq!(rigid.timeseries[..=n], elastic.timeseries[..=n]);
