@@ -159,6 +159,9 @@ const SING_PERPENDICULAR: u32 = 100u;
 // simulate.rs constants
 const SPLIT_SLACK_M: Real = 1e-6;
 const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
+// simulate.rs LOCATE_MARGIN: the fraction of the event tolerance an Illinois trial keeps
+// inside the bracket
+const LOCATE_MARGIN: Real = 0.01;
 
 // bank offsets of evaluate()'s y / dy accessors, and the largest link tension it noted
 var<private> y_bank: u32;
@@ -788,9 +791,19 @@ fn illinois_update(gc: Real) {
 }
 
 // the next Illinois point in [l_ta, l_tb] (bisection when it falls outside, or after 40)
+// simulate.rs Bracket::trial: the secant root (bisection when it is not in the bracket or
+// after 40 iterations), kept LOCATE_MARGIN·tol inside both ends (a secant on the root to
+// rounding would leave the bracket to bisection); bisection where that sits on an end (the
+// margin below the rounding of t). Both locates use it, on exact sub-steps and on the dense
+// output, as the CPU's `locate` and `locate_on_dense` do.
 fn illinois_point() -> Real {
     var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
-    if !(tc > dr.l_ta && tc < dr.l_tb) || dr.l_iter >= 40u {
+    if !(tc >= dr.l_ta && tc <= dr.l_tb) || dr.l_iter >= 40u {
+        tc = Real(0.5) * (dr.l_ta + dr.l_tb);
+    }
+    let margin = LOCATE_MARGIN * consts.event_tol;
+    tc = min(max(tc, dr.l_ta + margin), dr.l_tb - margin);
+    if !(tc > dr.l_ta && tc < dr.l_tb) {
         tc = Real(0.5) * (dr.l_ta + dr.l_tb);
     }
     return tc;

@@ -33,7 +33,8 @@ struct Variant {
     disconnect_c: Option<f64>,
     disconnect_p: Option<f64>,
     max_links: usize,
-    /// `simulation.integrator = "tsit5"` (else Kutta–Merson, the default)
+    /// `simulation.integrator = "tsit5"` (the default), else Kutta–Merson: these tests were
+    /// written for Merson and keep it; the tsit5 ones say so
     tsit5: bool,
 }
 
@@ -58,9 +59,11 @@ fn model(v: Variant) -> Model {
     sc.platform_c.container_m = v.container;
     sc.events.disconnect_c_s = v.disconnect_c;
     sc.events.disconnect_p_s = v.disconnect_p;
-    if v.tsit5 {
-        sc.simulation.integrator = IntegratorChoice::Tsit5;
-    }
+    sc.simulation.integrator = if v.tsit5 {
+        IntegratorChoice::Tsit5
+    } else {
+        IntegratorChoice::Merson
+    };
     Model::new(&sc).expect("model")
 }
 
@@ -333,7 +336,10 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
     if skip_without_f64(ctx) {
         return;
     }
-    let m = Model::new(&Scenario::paper_example()).expect("model");
+    // Kutta–Merson (the tsit5 default has its own full-run test below)
+    let mut sc = Scenario::paper_example();
+    sc.simulation.integrator = IntegratorChoice::Merson;
+    let m = Model::new(&sc).expect("model");
     let started = std::time::Instant::now();
     let g = gpu(ctx, std::slice::from_ref(&m), 4096);
     eprintln!("gpu: {:.2} s", started.elapsed().as_secs_f64());

@@ -14,6 +14,7 @@ pub use super::layout::{
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;
 use crate::integrate::tsit5;
+pub use crate::simulate::{LOCATE_MARGIN, SPLIT_SLACK_M, THREE_PASS_FAIL_RESIDUAL};
 pub use crate::state::{Y_HEAD, Y_PER_LINK};
 
 // ---- dynamics.wgsl: DeploymentCoeffs::solver, ::c_mode; EvalInfo::status, ::solver ----
