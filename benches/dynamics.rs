@@ -73,7 +73,16 @@ fn rhs_vs_links(c: &mut Criterion) {
                 g.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
                     force_path(path);
                     b.iter(|| {
-                        evaluate(&model, &state, 0.0, &state.y, &mut dy, &mut ws, solver).unwrap()
+                        evaluate(
+                            &model,
+                            &state.modes,
+                            0.0,
+                            &state.y,
+                            &mut dy,
+                            &mut ws,
+                            solver,
+                        )
+                        .unwrap()
                     })
                 });
             }

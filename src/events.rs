@@ -194,7 +194,7 @@ pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result
         return Err(EventError::Capacity(model.sim.max_links));
     }
     let y = state.y.clone();
-    kinematics(model, state, state.t, &y, ws);
+    kinematics(model, &state.modes, state.t, &y, ws);
     let n = state.modes.n_links();
     let (tip, v_tip) = (ws.pos[n - 1], ws.vel[n - 1]);
     let (s, _) = model.release_param(state.t);
@@ -267,7 +267,7 @@ pub fn holding_tension(model: &Model, state: &State, ws: &mut Workspace) -> Resu
     let y = probe.y.clone();
     let e = evaluate(
         model,
-        &probe,
+        &probe.modes,
         probe.t,
         &y,
         &mut dy,
@@ -364,7 +364,7 @@ pub fn effective_inertia(
     let mut lddot = |tension: f64, ws: &mut Workspace| {
         evaluate_with_base(
             model,
-            &probe,
+            &probe.modes,
             probe.t,
             &y,
             &mut dy,
@@ -396,7 +396,7 @@ fn elastic_arrest(
 ) -> Result<Arrest, EventError> {
     let m_eff = effective_inertia(model, state, ws)?;
     let y = state.y.clone();
-    kinematics(model, state, state.t, &y, ws);
+    kinematics(model, &state.modes, state.t, &y, ws);
     let kinetic = kinetic_energy(ws);
     commit_growth(model, state);
     state.modes.elastic_rest_length_m = state.y[0];

@@ -140,7 +140,7 @@ fn eval_counted(
     y: &[f64],
     dy: &mut [f64],
 ) -> Result<Evaluation, Singular> {
-    let e = evaluate(model, state, t, y, dy, ws, solver)?;
+    let e = evaluate(model, &state.modes, t, y, dy, ws, solver)?;
     c.rhs_evals += 1;
     match e.solver {
         Some(SolverUsed::ThreePass) => c.three_pass += 1,

@@ -154,7 +154,7 @@ fn evaluate_at_rest(sc: &Scenario, choice: SolverChoice) -> (Vec<V3>, Vec<V3>, V
     let y = state.y.clone();
     let mut dy = vec![0.0; y.len()];
     let mut ws = Workspace::default();
-    evaluate(&model, &state, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
+    evaluate(&model, &state.modes, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
     let n = state.modes.n_links();
     let mut a = [0.0; 3];
     let mut from_dy = vec![];
@@ -273,7 +273,7 @@ fn pendulum_tension_and_acceleration() {
             let y = state.y.clone();
             let mut dy = vec![0.0; y.len()];
             let mut ws = Workspace::default();
-            evaluate(&model, &state, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
+            evaluate(&model, &state.modes, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
             let t = ws.sol.tension[0];
             let scale_t = m * (v2 / len + G);
             assert!(
@@ -321,7 +321,7 @@ fn growing_pendulum_through_evaluate() {
         let y = state.y.clone();
         let mut dy = vec![0.0; y.len()];
         let mut ws = Workspace::default();
-        let ev = evaluate(&model, &state, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
+        let ev = evaluate(&model, &state.modes, 0.0, &y, &mut dy, &mut ws, choice).unwrap();
         // a handful of flops on numbers of size T̄/m ≈ 27 m/s²: 1e-12 relative
         let sa = tbar / m + G;
         assert!((dy[0] - ldot).abs() <= 1e-15, "dL/dt");

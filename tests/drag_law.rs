@@ -119,7 +119,7 @@ fn one_link(m: &mut Model, len_m: f64) -> (Vec<f64>, f64) {
     let mut dy = vec![0.0; y.len()];
     let ev = evaluate(
         m,
-        &state,
+        &state.modes,
         0.0,
         &y,
         &mut dy,

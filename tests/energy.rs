@@ -63,7 +63,7 @@ fn bent_chain() -> (Vec<Vec3>, Vec<Vec3>) {
 /// Kinetic, gravitational and bending energy of the state (t, y), from the engine's
 /// kinematics (positions and velocities of the point masses; mass of link k at its end).
 fn energies(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) -> [f64; 3] {
-    kinematics(model, state, t, y, ws);
+    kinematics(model, &state.modes, t, y, ws);
     let n = state.modes.n_links();
     let ke: f64 = (0..n)
         .map(|k| 0.5 * ws.mass[k] * ws.vel[k].norm_squared())
@@ -104,7 +104,15 @@ fn integrate(
         "a tip on a moving path does work: give it from the prescribed motion"
     );
     let mut rhs = |tt: f64, yy: &[f64], dy: &mut [f64]| {
-        let e = evaluate(model, &state, tt, &yy[..n], &mut dy[..n], &mut ws_f, solver)?;
+        let e = evaluate(
+            model,
+            &state.modes,
+            tt,
+            &yy[..n],
+            &mut dy[..n],
+            &mut ws_f,
+            solver,
+        )?;
         let v_tip = ws_f.vel[state.modes.n_links() - 1];
         let thrust = if on_track {
             let nt = model.track.eval(e.tip_param).d1.normalize();
@@ -455,7 +463,7 @@ fn tip_sliding_on_a_fixed_track_exchanges_energy_only_with_the_thrust() {
         1e-13,
         2.0,
         |t, y, st, ws| {
-            kinematics(&model, st, t, y, ws);
+            kinematics(&model, &st.modes, t, y, ws);
             let tip = ws.pos[st.modes.n_links() - 1];
             max_drift = max_drift.max(model.track.project(&tip, tip.x).1);
             w_end = y[y.len() - 1];

@@ -152,15 +152,15 @@ fn split_is_impulse_free_and_conserves_mass() {
     let nominal = state.modes.links[0].length;
     state.y[0] = nominal + model.split_length; // the split is due
     state.t = 0.3; // Ĉ moving and accelerating
-    kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, state.t, &state.y.clone(), &mut ws);
     let v_c = model.c_path.eval(state.t).d1;
     let vels = rod_velocities(&ws, v_c, 7.0, 0.4, None);
     set_velocities(&mut state, v_c, 7.0, &vels, &ws);
-    kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, state.t, &state.y.clone(), &mut ws);
     let (pos0, vel0, mass0) = (ws.pos.clone(), ws.vel.clone(), ws.mass.clone());
     let n = pos0.len();
     split_c(&model, &mut state).unwrap();
-    kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, state.t, &state.y.clone(), &mut ws);
     assert_eq!(ws.pos.len(), n + 1);
     let vscale = vel0.iter().map(|v| v.norm()).fold(0.0, f64::max);
     // the old points keep position and velocity (1e−12 relative: only the first link's
@@ -278,14 +278,14 @@ fn arrest_of_a_single_link_removes_the_radial_velocity() {
     let mut ws = Workspace::default();
     state.modes.c_mode = CMode::Paying;
     state.modes.links[0].length = state.y[0] - 0.3;
-    kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
     let ldot = 6.0;
     let vels = rod_velocities(&ws, Vec3::zeros(), ldot, 0.9, None);
     set_velocities(&mut state, Vec3::zeros(), ldot, &vels, &ws);
-    kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
     let (v0, m, u) = (ws.vel[0], ws.mass[0], ws.u[0]);
     let a = container_empty(&model, &mut state, &mut ws).unwrap();
-    kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
     // round-off only: 1e−12 relative
     assert!(
         (a.impulse_c - m * ldot).abs() <= 1e-12 * m * ldot,
@@ -318,10 +318,10 @@ fn arrest_of_a_straight_chain_moving_out_stops_it() {
     state.modes.c_mode = CMode::Paying;
     let ldot = 4.0;
     state.y[1] = ldot;
-    kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
     let m_tot: f64 = ws.mass.iter().sum();
     let a = container_empty(&model, &mut state, &mut ws).unwrap();
-    kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
     assert!(
         (a.impulse_c - m_tot * ldot).abs() <= 1e-12 * m_tot * ldot,
         "J = {}",
@@ -352,7 +352,7 @@ fn check_track_arrest(c_path: PointPath, t: f64, c_at_rest: bool) {
     state.modes.c_mode = CMode::Paying;
     state.modes.links[0].length = state.y[0] - 0.25;
     state.t = t;
-    kinematics(&model, &state, t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, t, &state.y.clone(), &mut ws);
     let n = ws.u.len();
     let tip_s = model.track.project(&ws.pos[n - 1], 12.0).0;
     let (nt, np1, np2) = track_frame(&model.track.eval(tip_s).d1);
@@ -360,7 +360,7 @@ fn check_track_arrest(c_path: PointPath, t: f64, c_at_rest: bool) {
     let ldot = 9.0;
     let vels = rod_velocities(&ws, c.d1, ldot, 1.7, Some(nt));
     set_velocities(&mut state, c.d1, ldot, &vels, &ws);
-    kinematics(&model, &state, t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, t, &state.y.clone(), &mut ws);
     let (vel0, mass, u, len) = (
         ws.vel.clone(),
         ws.mass.clone(),
@@ -369,7 +369,7 @@ fn check_track_arrest(c_path: PointPath, t: f64, c_at_rest: bool) {
     );
     let ke0 = ke(&ws);
     let a = container_empty(&model, &mut state, &mut ws).unwrap();
-    kinematics(&model, &state, t, &state.y.clone(), &mut ws);
+    kinematics(&model, &state.modes, t, &state.y.clone(), &mut ws);
     let vel1 = ws.vel.clone();
     let vscale = vel0.iter().map(|v| v.norm()).fold(0.0, f64::max);
     // constraints after: L̇ = 0, every rod (the first from Ĉ) inextensible, tip along TP;

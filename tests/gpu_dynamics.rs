@@ -294,7 +294,7 @@ fn check(precision: Precision) {
         let mut dy = vec![0.0; c.y.len()];
         let cpu = evaluate(
             &c.model,
-            &c.state,
+            &c.state.modes,
             c.t,
             &c.y,
             &mut dy,

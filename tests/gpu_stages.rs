@@ -800,7 +800,7 @@ fn event_queries_match_the_cpu() {
         let mut c = StageCase::new(m, s, STAGE_EV_TIP_KINEMATICS);
         c.args[0] = t;
         cases.push(c);
-        kinematics(m, s, t, &s.y, &mut ws);
+        kinematics(m, &s.modes, t, &s.y, &mut ws);
         let pv: Vec<f64> = v3(ws.pos[n - 1])
             .into_iter()
             .chain(v3(ws.vel[n - 1]))

@@ -70,7 +70,7 @@ fn release_keeps_velocities_and_puts_the_new_tip_on_tp() {
         let model = Model::new(&sc).unwrap();
         let mut state = State::initial(&model);
         let mut ws = Workspace::default();
-        kinematics(&model, &state, 0.0, &state.y.clone(), &mut ws);
+        kinematics(&model, &state.modes, 0.0, &state.y.clone(), &mut ws);
         let (pos0, vel0) = (ws.pos.clone(), ws.vel.clone());
         let tip = pos0[n - 1];
         let l_next = model.scheduled_length(state.modes.released_p);
@@ -94,7 +94,7 @@ fn release_keeps_velocities_and_puts_the_new_tip_on_tp() {
         assert_eq!(new.origin, Origin::P);
         assert_eq!(new.length, l_next, "length from the schedule");
         assert_eq!(state.modes.released_p, 1);
-        kinematics(&model, &state, state.t, &state.y.clone(), &mut ws);
+        kinematics(&model, &state.modes, state.t, &state.y.clone(), &mut ws);
         let vscale = vel0.iter().map(|v| v.norm()).fold(0.0, f64::max);
         // no other point moves or changes velocity: the release is impulse-free. 1e−12
         // relative: the old links' y entries are untouched, so only round-off could differ.

@@ -142,7 +142,7 @@ fn derivatives_equal_the_old_formulas() {
                     let (mut ws_new, mut ws_old) = (Workspace::default(), Workspace::default());
                     let e_new = evaluate(
                         &model,
-                        &state,
+                        &state.modes,
                         0.1,
                         &state.y,
                         &mut dy_new,
@@ -190,7 +190,7 @@ fn derivatives_equal_the_old_formulas() {
                     let mut ws_st = Workspace::default();
                     evaluate(
                         &model,
-                        &state,
+                        &state.modes,
                         0.1,
                         &state.y,
                         &mut dy_st,

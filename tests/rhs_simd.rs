@@ -68,7 +68,7 @@ fn derivatives(path: Path, cases: &[(Model, State)]) -> Vec<Vec<u64>> {
         ] {
             let mut dy = vec![0.0; state.y.len()];
             let mut ws = Workspace::default();
-            let e = match evaluate(model, state, 0.1, &state.y, &mut dy, &mut ws, solver) {
+            let e = match evaluate(model, &state.modes, 0.1, &state.y, &mut dy, &mut ws, solver) {
                 Ok(e) => e,
                 // (one prescribed-tip link of fixed length is indeterminate: same failure)
                 Err(e) => {

@@ -34,12 +34,12 @@ pub fn kinetic_energy(ws: &Workspace) -> f64 {
 pub fn arrest(model: &Model, state: &mut State, ws: &mut Workspace) -> Result<Arrest, Singular> {
     let t = state.t;
     let y = state.y.clone();
-    kinematics(model, state, t, &y, ws);
+    kinematics(model, &state.modes, t, &y, ws);
     let n = state.modes.n_links();
     let before = kinetic_energy(ws);
     let tip_k = n - 1;
     let v_tip = ws.vel[tip_k];
-    let tip = match tip_mode_now(model, state) {
+    let tip = match tip_mode_now(model, &state.modes) {
         TipModeNow::Track => {
             let (s, _) = model.track.project(&ws.pos[tip_k], state.modes.tip_hint);
             let (nt, np1, np2) = track_frame(&model.track.eval(s).d1);

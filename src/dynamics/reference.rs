@@ -346,8 +346,8 @@ pub fn evaluate_reference(
     tri: &mut Tridiagonal,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
-    let base = base_of(model, state, y);
-    let c = kinematics(model, state, t, y, ws);
+    let base = base_of(model, &state.modes, y);
+    let c = kinematics(model, &state.modes, t, y, ws);
     let n = state.modes.n_links();
     // loads
     let detached = state.modes.c_mode == CMode::Disconnected;
@@ -384,7 +384,7 @@ pub fn evaluate_reference(
     // the tip
     let mut info = Evaluation::default();
     let tip_k = n - 1;
-    let tip = match tip_mode_now(model, state) {
+    let tip = match tip_mode_now(model, &state.modes) {
         TipModeNow::Track => {
             let (s, dist) = model.track.project(&ws.pos[tip_k], state.modes.tip_hint);
             let jet = model.track.eval(s);

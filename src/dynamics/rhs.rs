@@ -10,7 +10,7 @@ use super::stable::{stable_arrays, Tridiagonal};
 use super::three_pass::{three_pass_arrays, RIGHT_ANGLE};
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
-use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
+use crate::state::{CMode, Modes, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::{track_frame, Jet, Vec3};
 
 /// Reusable per-deployment storage, so an evaluation allocates nothing.
@@ -95,9 +95,9 @@ pub struct Evaluation {
 }
 
 /// How the tip is held at time t in this state.
-pub fn tip_mode_now(model: &Model, state: &State) -> TipModeNow {
+pub fn tip_mode_now(model: &Model, modes: &Modes) -> TipModeNow {
     match &model.tip {
-        TipMode::Track if state.modes.p_connected => TipModeNow::Track,
+        TipMode::Track if modes.p_connected => TipModeNow::Track,
         TipMode::Track => TipModeNow::Free,
         TipMode::Fixed(_) => TipModeNow::Prescribed,
         TipMode::Path(_) => TipModeNow::Prescribed,
@@ -113,8 +113,8 @@ pub enum TipModeNow {
 }
 
 /// Fills positions, velocities, u, u̇, lengths and masses from (t, y); returns Ĉ's jet.
-pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Workspace) -> Jet {
-    let n = state.modes.n_links();
+pub fn kinematics(model: &Model, modes: &Modes, t: f64, y: &[f64], ws: &mut Workspace) -> Jet {
+    let n = modes.n_links();
     ws.u.resize(n, Vec3::zeros());
     ws.w.resize(n, Vec3::zeros());
     ws.len.resize(n, 0.0);
@@ -130,17 +130,17 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
         let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
         let (len, mass) = if k == 0 {
             // disconnected, or the elastic end element: it stretches, it gains no cable
-            let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
+            let frozen = matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic);
             (
                 y[0],
                 if frozen {
-                    state.modes.links[0].mass
+                    modes.links[0].mass
                 } else {
                     model.rho * y[0]
                 },
             )
         } else {
-            (state.modes.links[k].length, state.modes.links[k].mass)
+            (modes.links[k].length, modes.links[k].mass)
         };
         p += u * len;
         v += w * len
@@ -160,31 +160,31 @@ pub fn kinematics(model: &Model, state: &State, t: f64, y: &[f64], ws: &mut Work
 }
 
 /// What is unknown at Ĉ in this mode, with the known base tension where L is free.
-pub fn base_of(model: &Model, state: &State, y: &[f64]) -> Base {
-    match state.modes.c_mode {
+pub fn base_of(model: &Model, modes: &Modes, y: &[f64]) -> Base {
+    match modes.c_mode {
         CMode::Paying => Base::Growing {
             tension: model.tension_limit,
         },
         CMode::Disconnected => Base::Growing { tension: 0.0 },
         CMode::Elastic => Base::Growing {
-            tension: state.modes.elastic_tension(y[0]),
+            tension: modes.elastic_tension(y[0]),
         },
         CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
     }
 }
 
-/// Evaluates dy/dt at (t, y) for the discrete state `state` (its y is not read).
+/// Evaluates dy/dt at (t, y) for the discrete modes `modes` (the integrator moves y alone).
 pub fn evaluate(
     model: &Model,
-    state: &State,
+    modes: &Modes,
     t: f64,
     y: &[f64],
     dy: &mut [f64],
     ws: &mut Workspace,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
-    let base = base_of(model, state, y);
-    evaluate_with_base(model, state, t, y, dy, ws, solver, base)
+    let base = base_of(model, modes, y);
+    evaluate_with_base(model, modes, t, y, dy, ws, solver, base)
 }
 
 /// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
@@ -194,7 +194,7 @@ pub fn evaluate(
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_with_base(
     model: &Model,
-    state: &State,
+    modes: &Modes,
     t: f64,
     y: &[f64],
     dy: &mut [f64],
@@ -205,9 +205,9 @@ pub fn evaluate_with_base(
     #[cfg(target_arch = "x86_64")]
     if simd::active() == simd::Path::Avx2 {
         // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
-        return unsafe { evaluate_avx2(model, state, t, y, dy, ws, solver, base) };
+        return unsafe { evaluate_avx2(model, modes, t, y, dy, ws, solver, base) };
     }
-    evaluate_body(model, state, t, y, dy, ws, solver, base)
+    evaluate_body(model, modes, t, y, dy, ws, solver, base)
 }
 
 /// The same body compiled for AVX2 (no FMA: the bits equal the portable copy's).
@@ -216,7 +216,7 @@ pub fn evaluate_with_base(
 #[allow(clippy::too_many_arguments)]
 unsafe fn evaluate_avx2(
     model: &Model,
-    state: &State,
+    modes: &Modes,
     t: f64,
     y: &[f64],
     dy: &mut [f64],
@@ -224,14 +224,14 @@ unsafe fn evaluate_avx2(
     solver: SolverChoice,
     base: Base,
 ) -> Result<Evaluation, Singular> {
-    evaluate_body(model, state, t, y, dy, ws, solver, base)
+    evaluate_body(model, modes, t, y, dy, ws, solver, base)
 }
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn evaluate_body(
     model: &Model,
-    state: &State,
+    modes: &Modes,
     t: f64,
     y: &[f64],
     dy: &mut [f64],
@@ -239,7 +239,7 @@ fn evaluate_body(
     solver: SolverChoice,
     base: Base,
 ) -> Result<Evaluation, Singular> {
-    let n = state.modes.n_links();
+    let n = modes.n_links();
     let c = ws.memo.c_jet(model, t);
     ws.u.resize(n, Vec3::zeros());
     ws.w.resize(n, Vec3::zeros());
@@ -250,13 +250,13 @@ fn evaluate_body(
     let a = &mut ws.arrays;
     a.resize(n);
     // kinematics: positions and velocities are prefix sums from Ĉ (serial, cheap)
-    let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
+    let frozen = matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic);
     let (mut p, mut v) = (c.pos, c.d1);
     for k in 0..n {
         let i = Y_HEAD + Y_PER_LINK * k;
         let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
         let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
-        let link = &state.modes.links[k];
+        let link = &modes.links[k];
         let (len, mass, drag_len) = if k > 0 {
             (link.length, link.mass, link.drag_length)
         } else if frozen {
@@ -282,7 +282,7 @@ fn evaluate_body(
     }
     // loads (packed), then the cases the packed loop does not cover
     loads_arrays(model, a, n);
-    let detached = state.modes.c_mode == CMode::Disconnected;
+    let detached = modes.c_mode == CMode::Disconnected;
     if detached && n > 1 {
         // After disconnection from C the rod Ĉ→P_0 is fictitious: the free end's drag is split
         // along the cable's direction there, link 1's.
@@ -297,9 +297,9 @@ fn evaluate_body(
     // the tip
     let mut info = Evaluation::default();
     let tip_k = n - 1;
-    let tip = match tip_mode_now(model, state) {
+    let tip = match tip_mode_now(model, modes) {
         TipModeNow::Track => {
-            let (s, dist) = model.track.project(&ws.pos[tip_k], state.modes.tip_hint);
+            let (s, dist) = model.track.project(&ws.pos[tip_k], modes.tip_hint);
             let jet = model.track.eval(s);
             let (nt, np1, np2) = track_frame(&jet.d1);
             let v_tip = Vec3::new(a.vx[tip_k], a.vy[tip_k], a.vz[tip_k]);
