@@ -339,6 +339,37 @@ fn shard_name(label: &Option<String>) -> String {
 }
 
 /// Why the earlier run in `dir` (its manifest `old`) cannot be continued by this one.
+/// Opens a run directory for writing, the same for every design: refused when it already
+/// holds results and `--resume` was not given (nothing is touched then); created and locked;
+/// the previous run's manifest read when there are results (the caller checks it resumable:
+/// [`check_resumable`]); a killed run's temporaries removed (ours: the directory is locked).
+pub(crate) fn open_run_dir(
+    dir: &Path,
+    resume: bool,
+) -> Result<(Lock, Option<Manifest>), SweepError> {
+    let csv_path = dir.join("results.csv");
+    if csv_path.exists() && !resume {
+        return Err(SweepError::spec(
+            "--out",
+            format!(
+                "{} already holds results: pass --resume to continue it, or choose another --out",
+                dir.display()
+            ),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let lock = Lock::acquire(dir, "sweep")?;
+    let previous = if csv_path.exists() {
+        Some(Manifest::read(dir)?)
+    } else {
+        None
+    };
+    for t in TEMP_FILES {
+        let _ = std::fs::remove_file(dir.join(t));
+    }
+    Ok((lock, previous))
+}
+
 pub(crate) fn check_resumable(
     dir: &Path,
     old: &Manifest,
@@ -415,29 +446,12 @@ pub fn run_sweep(
         None => None,
     };
 
-    if csv_path.exists() && !options.resume {
-        return Err(SweepError::spec(
-            "--out",
-            format!(
-                "{} already holds results: pass --resume to continue it, or choose another --out",
-                dir.display()
-            ),
-        ));
-    }
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let _lock = Lock::acquire(dir, "sweep")?;
-    let previous = if csv_path.exists() {
-        let m = Manifest::read(dir)?;
+    let (_lock, previous) = open_run_dir(dir, options.resume)?;
+    if let Some(m) = &previous {
         if let Some(s) = &m.stopped {
-            return already_stopped(dir, spec, s, &m, options);
+            return already_stopped(dir, spec, s, m, options);
         }
-        check_resumable(dir, &m, &manifest)?;
-        Some(m)
-    } else {
-        None
-    };
-    for t in TEMP_FILES {
-        let _ = std::fs::remove_file(dir.join(t));
+        check_resumable(dir, m, &manifest)?;
     }
 
     let sampler = Sampler::new(spec);

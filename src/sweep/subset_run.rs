@@ -19,10 +19,11 @@
 //! ones are not dimensions.
 
 use super::backend::Backend;
-use super::lock::Lock;
-use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TEMP_FILES};
+
+use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest};
 use super::runner::{
-    check_resumable, fresh_manifest, rows_of_samples, Shard, SweepOptions, SweepOutcome,
+    check_resumable, fresh_manifest, open_run_dir, rows_of_samples, Shard, SweepOptions,
+    SweepOutcome,
 };
 use super::sampling::Sample;
 use super::spec::{ParamKind, SweepSpec};
@@ -230,26 +231,9 @@ pub fn run_subset(
     let batch = backend.batch_size().max(1);
     let mut manifest = fresh_manifest(spec, backend, Shard::WHOLE, workers, batch);
 
-    if csv_path.exists() && !options.resume {
-        return Err(SweepError::spec(
-            "--out",
-            format!(
-                "{} already holds results: pass --resume to continue it, or choose another --out",
-                dir.display()
-            ),
-        ));
-    }
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let _lock = Lock::acquire(dir, "sweep")?;
-    let previous = if csv_path.exists() {
-        let m = Manifest::read(dir)?;
-        check_resumable(dir, &m, &manifest)?;
-        Some(m)
-    } else {
-        None
-    };
-    for t in TEMP_FILES {
-        let _ = std::fs::remove_file(dir.join(t));
+    let (_lock, previous) = open_run_dir(dir, options.resume)?;
+    if let Some(m) = &previous {
+        check_resumable(dir, m, &manifest)?;
     }
 
     let mut sub = Subset::new(settings(spec));

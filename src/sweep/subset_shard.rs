@@ -22,10 +22,10 @@
 
 use super::backend::Backend;
 use super::lock::{holder_gone, Claim, Lock};
-use super::results::{
-    csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TempFile, TEMP_FILES,
+use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, TempFile};
+use super::runner::{
+    check_resumable, fresh_manifest, open_run_dir, Shard, SweepOptions, SweepOutcome,
 };
-use super::runner::{check_resumable, fresh_manifest, Shard, SweepOptions, SweepOutcome};
 use super::spec::SweepSpec;
 use super::subset::{Candidate, Subset};
 use super::subset_run::{
@@ -329,27 +329,9 @@ pub fn run_shard(
     let workers = pool.current_num_threads();
     let batch = backend.batch_size().max(1);
     let mut manifest = fresh_manifest(spec, backend, shard, workers, batch);
-    if csv_path.exists() && !options.resume {
-        return Err(SweepError::spec(
-            "--out",
-            format!(
-                "{} already holds results: pass --resume to continue it, or choose another --out",
-                dir.display()
-            ),
-        ));
-    }
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let _lock = Lock::acquire(dir, "sweep")?;
-    let previous = if csv_path.exists() {
-        let m = Manifest::read(dir)?;
-        check_resumable(dir, &m, &manifest)?;
-        Some(m)
-    } else {
-        None
-    };
-    for t in TEMP_FILES {
-        // A killed run's temporaries (ours: this directory is locked).
-        let _ = std::fs::remove_file(dir.join(t));
+    let (_lock, previous) = open_run_dir(dir, options.resume)?;
+    if let Some(m) = &previous {
+        check_resumable(dir, m, &manifest)?;
     }
     if let Some(m) = previous.as_ref().filter(|m| m.complete) {
         // Nothing to redo (the work area may be gone after a merge).
