@@ -790,13 +790,13 @@ fn illinois_update(gc: Real) {
     dr.l_iter += 1u;
 }
 
-// the next Illinois point in [l_ta, l_tb] (bisection when it falls outside, or after 40)
-// simulate.rs Bracket::trial: the secant root (bisection when it is not in the bracket or
-// after 40 iterations), kept LOCATE_MARGIN·tol inside both ends (a secant on the root to
-// rounding would leave the bracket to bisection); bisection where that sits on an end (the
+// simulate.rs Bracket::trial (the same name): the next Illinois point in [l_ta, l_tb], the
+// secant root (bisection when it is not in the bracket or after 40 iterations), kept
+// LOCATE_MARGIN·tol inside both ends (a secant on the root to rounding would leave the
+// bracket to bisection); bisection where that sits on an end (the
 // margin below the rounding of t). Both locates use it, on exact sub-steps and on the dense
 // output, as the CPU's `locate` and `locate_on_dense` do.
-fn illinois_point() -> Real {
+fn bracket_trial() -> Real {
     var tc = dr.l_tb - dr.l_gb * (dr.l_tb - dr.l_ta) / (dr.l_gb - dr.l_ga);
     if !(tc >= dr.l_ta && tc <= dr.l_tb) || dr.l_iter >= 40u {
         tc = Real(0.5) * (dr.l_ta + dr.l_tb);
@@ -1093,7 +1093,7 @@ fn advance(d: u32) -> bool {
                     }
                     located(dr.l_tb);
                 } else {
-                    dr.l_tc = illinois_point();
+                    dr.l_tc = bracket_trial();
                     start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
                 }
             }
@@ -1123,7 +1123,7 @@ fn advance(d: u32) -> bool {
                     dr.l_sub = 0u;
                     start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
                 } else {
-                    dr.l_tc = illinois_point();
+                    dr.l_tc = bracket_trial();
                     ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.l_tc, YB_TMP);
                     project_links(YB_TMP, d);
                     if dr.kind == EV_PAYOUT_START {
