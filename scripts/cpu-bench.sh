@@ -11,15 +11,17 @@
 #        scripts/cpu-bench.sh HEAD~3 10
 #
 # Environment: CABLESWEEP_BENCH_CORE (default 0), CABLESWEEP_BENCH_OUT (the table file,
-# default target/cpu-bench/table.md). Timings are wall-clock of the whole process (start-up,
+# default <cargo's target directory>/cpu-bench/table.md). Timings are wall-clock of the whole process (start-up,
 # scenario parsing, simulation, the four CSVs, summary.json and the two PNGs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BASE_REV="${1:-57c4f3d}"
 RUNS="${2:-30}"
 CORE="${CABLESWEEP_BENCH_CORE:-0}"
-OUT_FILE="${CABLESWEEP_BENCH_OUT:-target/cpu-bench/table.md}"
-TARGET="${CARGO_TARGET_DIR:-$PWD/target}"
+# shellcheck source=lib/cargo-target.sh
+. scripts/lib/cargo-target.sh
+TARGET="$(cargo_target_dir)"
+OUT_FILE="${CABLESWEEP_BENCH_OUT:-$TARGET/cpu-bench/table.md}"
 WORK="$TARGET/cpu-bench"
 mkdir -p "$WORK" "$(dirname "$OUT_FILE")"
 
@@ -35,7 +37,7 @@ if [ ! -x "$base_bin" ]; then
     (cd "$wt" && CARGO_TARGET_DIR="$TARGET" cargo build --release --quiet --bin cablesweep)
     cp "$TARGET/release/cablesweep" "$base_bin"
     git worktree remove --force "$wt"
-    # leave target/release with HEAD's binary, as a plain build would
+    # leave \$TARGET/release with HEAD's binary, as a plain build would
     cargo build --release --quiet --bin cablesweep
 fi
 

@@ -12,7 +12,7 @@
 # CPU backend gets limit_s / (4 × number of sizes) per size and reports the rate over the
 # deployments it finished in that time (column `done`); each GPU batch runs whole. The build
 # and the tests come before and are not counted (a cold release build takes minutes).
-# Environment: CABLESWEEP_BENCH_OUT (the table file, default target/gpu-bench/table.md),
+# Environment: CABLESWEEP_BENCH_OUT (the table file, default <cargo's target directory>/gpu-bench/table.md),
 # CABLESWEEP_BENCH_PRECISIONS (f64, f32 or f64,f32; default f64), CABLESWEEP_BENCH_SKIP_TESTS=1,
 # CABLESWEEP_BENCH_PROFILE (default release; `test` reuses a debug test build for a quick check).
 set -euo pipefail
@@ -20,7 +20,9 @@ cd "$(dirname "$0")/.."
 SIZES="${1:-1000,10000,100000}"
 T_END="${2:-4.0}"
 LIMIT="${3:-1800}"
-OUT_FILE="${CABLESWEEP_BENCH_OUT:-target/gpu-bench/table.md}"
+# shellcheck source=lib/cargo-target.sh
+. scripts/lib/cargo-target.sh
+OUT_FILE="${CABLESWEEP_BENCH_OUT:-$(cargo_target_dir)/gpu-bench/table.md}"
 PROFILE="${CABLESWEEP_BENCH_PROFILE:-release}"
 n_sizes=$(awk -F, '{print NF}' <<<"$SIZES")
 CPU_LIMIT=$(awk -v l="$LIMIT" -v n="$n_sizes" 'BEGIN { printf "%.1f", l / (4 * n) }')

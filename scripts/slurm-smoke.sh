@@ -4,7 +4,8 @@
 # a small sweep, `merge`, and a byte-for-byte comparison with an unsharded run. Every process
 # it starts is ended on exit. Needs root (apt-get, daemons as root).
 #
-#   scripts/slurm-smoke.sh            # uses target/debug/cablesweep (built if missing)
+#   scripts/slurm-smoke.sh            # uses the debug cablesweep where cargo puts it
+#                                     # (CARGO_TARGET_DIR honoured; built if missing)
 #   CABLESWEEP_BIN=path/to/cablesweep scripts/slurm-smoke.sh
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,11 +17,18 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   apt-get update -qq
   apt-get install -y -qq slurm-wlm munge >/dev/null
 fi
-BIN=${CABLESWEEP_BIN:-$ROOT/target/debug/cablesweep}
-if [ ! -x "$BIN" ]; then
-  (cd "$ROOT" && cargo build --quiet --bin cablesweep)
+# shellcheck source=lib/cargo-target.sh
+. "$ROOT/scripts/lib/cargo-target.sh"
+if [ -n "${CABLESWEEP_BIN:-}" ]; then
+  BIN=$CABLESWEEP_BIN
+else
+  BIN=$(cd "$ROOT" && cargo_bin dev) || { echo "slurm-smoke: no cablesweep binary (see above)" >&2; exit 1; }
 fi
-BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
+case "$BIN" in /*) ;; *) BIN="$PWD/$BIN" ;; esac
+if [ ! -x "$BIN" ]; then
+  echo "slurm-smoke: $BIN is not an executable file" >&2
+  exit 1
+fi
 
 WORK=$(mktemp -d /tmp/slurm-smoke.XXXXXX)
 PIDS=()

@@ -1,8 +1,21 @@
 #!/usr/bin/env bash
 # Tries every bad sweep/merge input of docs/sweeps.md ("Bad input") and prints its table rows.
-# Usage: scripts/sweep-bad-inputs.sh path/to/cablesweep .   (the repository root)
-BIN=$1; W=$(mktemp -d); cd $W
-BASE=$(sed -e 's/^t_end_s = .*/t_end_s = 0.05/' -e '/^snapshot_times_s/d' $2/scenarios/paper-tbar4.toml)
+# Usage: scripts/sweep-bad-inputs.sh [path/to/cablesweep [repository root]]
+#   without a binary, the debug cablesweep where cargo puts it (built if missing); the root
+#   defaults to this script's repository.
+ROOT=$(cd "${2:-$(dirname "$0")/..}" && pwd)
+if [ -n "${1:-}" ]; then
+  BIN=$1
+else
+  # shellcheck source=lib/cargo-target.sh
+  . "$ROOT/scripts/lib/cargo-target.sh"
+  BIN=$(cd "$ROOT" && cargo_bin dev) || exit 1
+fi
+case "$BIN" in /*) ;; *) BIN="$PWD/$BIN" ;; esac
+[ -x "$BIN" ] || { echo "sweep-bad-inputs: $BIN is not an executable file" >&2; exit 1; }
+set -- "$BIN" "$ROOT"
+W=$(mktemp -d); cd $W
+BASE=$(sed -e 's/^t_end_s = .*/t_end_s = 0.05/' -e '/^snapshot_times_s/d' "$ROOT"/scenarios/paper-tbar4.toml)
 hdr() { printf 'samples = 2\nseed = 1\n%s\n[base]\ninline = """\n%s\n"""\n' "$1" "$BASE"; }
 P='[[parameter]]
 path = "environment.wind.speed_mps"
