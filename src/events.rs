@@ -13,7 +13,7 @@ use crate::trajectory::{track_frame, Vec3};
 
 /// Every kind of event a run records, the same on both backends: the discriminant is the
 /// kernel's code (shaders/events.wgsl `EV_*` for the state events, `REC_*` for the others,
-/// checked by tests/gpu_driver_layout.rs); the name (events.csv `kind`) is given at the
+/// checked by tests/event_kinds.rs); the name (events.csv `kind`) is given at the
 /// output boundary only, by [`EventKind::name`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum EventKind {

@@ -8,7 +8,9 @@
 //! ~N·eps·κ with κ ≲ N² for these chains: ≤ 1e-11 for N ≤ 50. 1e-9 leaves two decades of
 //! margin for that yet is ~10⁶ below any formula slip (a wrong sign or a dropped term changes
 //! the answer at O(1)). The three-pass is forward shooting whose rounding grows roughly like
-//! e^Θ; for Θ ≤ 5 that is ≤ 150 · 1e-16 · (cancellation in the secant) ≪ 1e-9.
+//! N·eps·e^Θ once its two guesses are on the answer's physical scale, so that the secant
+//! interpolates (three_pass.rs; before 62bb367 it extrapolated and lost up to 4 digits): for
+//! Θ ≤ 5 and N ≤ 172 that is ≤ 172 · 2.2e-16 · 150 ≈ 6e-12 ≪ 1e-9.
 
 // index loops over links read like the equations
 #![allow(clippy::needless_range_loop)]
@@ -277,16 +279,23 @@ fn three_pass_small_turning(seed: u64, growing: bool) -> (f64, f64, usize) {
         // kinks sized so that Θ spans 0 … ~5 rad
         let max_kink = rng.gen_range(0.0..10.0) / n.max(2) as f64;
         let p = random_problem(&mut rng, n, Shape::Smooth, max_kink, base, tip);
-        let s = engine(&p, Which::ThreePass)
-            .unwrap_or_else(|e| panic!("case {case}: three-pass failed: {e}"));
-        if s.turning > 5.0 {
+        // chosen by the problem's own turning, not by what the engine reports (issue 19 item 7)
+        let theta = turning_of(&p);
+        if theta > 5.0 {
             continue;
         }
+        let s = engine(&p, Which::ThreePass)
+            .unwrap_or_else(|e| panic!("case {case}: three-pass failed: {e}"));
+        assert!(
+            (s.turning - theta).abs() <= 1e-12 * theta.max(1.0),
+            "case {case}: the engine's turning {} is not the chain's {theta}",
+            s.turning
+        );
         // A prescribed tip on a nearly straight chain is nearly indeterminate (a uniform
         // pretension of a straight string between two prescribed points is free): κ ~ 1/Θ².
         // There every solver, the oracle included, has errors ~ κ·eps; 1e-9 is only meaningful
         // for κ ≤ 1e5 (κ·eps ≤ 2e-11), so such states are skipped (and counted).
-        if tip == 1 && s.turning < 1.0 && condition(&p) > 1e5 {
+        if tip == 1 && theta < 1.0 && condition(&p) > 1e5 {
             skipped += 1;
             continue;
         }
@@ -295,12 +304,12 @@ fn three_pass_small_turning(seed: u64, growing: bool) -> (f64, f64, usize) {
             e <= TOL,
             "case {case}: N={n} tip={} base={base:?} Θ={:.2}: three-pass vs oracle {e:e} (post-pass residual {:.1e})",
             TIP_NAMES[tip],
-            s.turning,
+            theta,
             s.residual
         );
         if e > worst {
             worst = e;
-            worst_theta = s.turning;
+            worst_theta = theta;
         }
         count += 1;
     }
@@ -374,14 +383,14 @@ fn three_pass_error_vs_turning_table() {
                 let es = diff(&o, &st);
                 assert!(es <= TOL, "stable at Θ={theta}: {es:e}");
                 stable_worst = stable_worst.max(es);
-                turning = st.turning;
+                turning = turning_of(&p);
                 match engine(&p, Which::ThreePass) {
                     Ok(s) => {
                         let e = diff(&o, &s);
-                        if s.turning <= 5.0 && e > TOL {
+                        if turning <= 5.0 && e > TOL {
                             violations.push(format!(
-                                "Θ={:.2} tip={} growing={growing} seed={seed}: {e:.2e}",
-                                s.turning, TIP_NAMES[tip]
+                                "Θ={turning:.2} tip={} growing={growing} seed={seed}: {e:.2e}",
+                                TIP_NAMES[tip]
                             ));
                         }
                         worst = worst.max(e);
@@ -413,13 +422,14 @@ fn three_pass_error_vs_turning_table() {
 fn auto_choice_switches_on_turning_and_matches_oracle() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for tip in 0..3 {
-        // the straight-ish chain has 40 links: at 172 links the three-pass itself misses 1e-9
-        // even at small Θ (the failing table test above), which is not what this test is about
+        // a short straight-ish chain that the automatic choice must leave to the three-pass,
+        // and a long, strongly turning one (Θ = 20 > θ_max = 5) that it must hand to the stable
+        // path; the three-pass's accuracy itself is the table test's business
         for (n, theta, expect) in [
             (40, 0.5, SolverUsed::ThreePass),
             (172, 20.0, SolverUsed::Stable),
         ] {
-            // T_0 unknown: the growing base has its own (failing) test above
+            // T_0 unknown: the growing base has its own test above
             let p = arc_problem_n(&mut rng, n, theta, OBase::TensionUnknown, tip);
             let d = engine_data(&p);
             let cp = problem(&p, &d);

@@ -53,12 +53,12 @@ fn is_shared_name(name: &str) -> bool {
     SHARED_PREFIXES.iter().any(|p| name.starts_with(p))
 }
 
-fn check_constants(precision: Precision) -> Vec<String> {
+fn check_constants(precision: Precision, modules: &[(&str, naga::Module)]) -> Vec<String> {
     let table: BTreeMap<&str, _> = SHARED_CONSTANTS.iter().map(|c| (c.name, c)).collect();
     assert_eq!(table.len(), SHARED_CONSTANTS.len(), "a name listed twice");
     let mut errors = Vec::new();
     let mut seen = BTreeSet::new();
-    for (label, module) in modules(precision) {
+    for (label, module) in modules {
         for (_, c) in module.constants.iter() {
             let Some(name) = c.name.as_deref() else {
                 continue;
@@ -72,7 +72,7 @@ fn check_constants(precision: Precision) -> Vec<String> {
                 continue;
             };
             seen.insert(name.to_string());
-            let Some(wgsl) = constant_value(&module, c) else {
+            let Some(wgsl) = constant_value(module, c) else {
                 errors.push(format!("{label}: {name} is not a literal"));
                 continue;
             };
@@ -141,13 +141,17 @@ fn bound_structs(module: &naga::Module) -> BTreeSet<String> {
     out
 }
 
-fn check_structs(precision: Precision, rust: &[SharedStruct]) -> Vec<String> {
+fn check_structs(
+    precision: Precision,
+    rust: &[SharedStruct],
+    modules: &[(&str, naga::Module)],
+) -> Vec<String> {
     let mut errors = Vec::new();
     let mut seen = BTreeSet::new();
     let known: BTreeSet<&str> = rust.iter().map(|s| s.name).collect();
-    for (label, module) in modules(precision) {
+    for (label, module) in modules {
         for s in rust {
-            let Some((size, members)) = wgsl_struct(&module, s.name) else {
+            let Some((size, members)) = wgsl_struct(module, s.name) else {
                 continue;
             };
             seen.insert(s.name);
@@ -173,7 +177,7 @@ fn check_structs(precision: Precision, rust: &[SharedStruct]) -> Vec<String> {
                 ));
             }
         }
-        for name in bound_structs(&module) {
+        for name in bound_structs(module) {
             if !known.contains(name.as_str()) {
                 errors.push(format!(
                     "{label} ({precision:?}): buffer struct {name} has no Rust twin in layout::shared_structs"
@@ -191,46 +195,75 @@ fn check_structs(precision: Precision, rust: &[SharedStruct]) -> Vec<String> {
 
 #[test]
 fn shared_constants_match_their_rust_definitions() {
-    let mut errors = check_constants(Precision::F32);
-    errors.extend(check_constants(Precision::F64));
+    let mut errors = check_constants(Precision::F32, &modules(Precision::F32));
+    errors.extend(check_constants(Precision::F64, &modules(Precision::F64)));
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
 
 #[test]
 fn shared_structs_match_their_rust_layouts() {
-    let mut errors = check_structs(Precision::F32, &shared_structs::<f32>());
-    errors.extend(check_structs(Precision::F64, &shared_structs::<f64>()));
+    let mut errors = check_structs(
+        Precision::F32,
+        &shared_structs::<f32>(),
+        &modules(Precision::F32),
+    );
+    errors.extend(check_structs(
+        Precision::F64,
+        &shared_structs::<f64>(),
+        &modules(Precision::F64),
+    ));
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
 
-/// The checks can fail: a WGSL source with one constant changed, one unknown shared constant
-/// and one struct member moved is caught on all three counts.
+/// The checks above can fail: the same two checkers, handed a WGSL module with one shared
+/// constant changed, one unknown shared constant, one struct member renamed and one buffer
+/// struct that Rust does not know, report each of them (issue 19 item 7: the test called its
+/// own copy of the check before).
 #[test]
 fn a_changed_constant_or_member_is_caught() {
     let src = "
-        const SR_T: u32 = 1u;
+        const SR_T: u32 = 4242u;
         const SR_NOT_IN_RUST: u32 = 99u;
-        struct Dims { max_links: u32, n_deployments: u32, pad0: u32, pad1: u32, }
+        struct Dims { max_links: u32, n_deployments_renamed: u32, pad0: u32, pad1: u32, }
+        struct Stranger { a: u32, }
         @group(0) @binding(0) var<uniform> dims: Dims;
-        @compute @workgroup_size(1) fn main() { _ = dims.max_links; _ = SR_T; }
+        @group(0) @binding(1) var<storage, read_write> stranger: array<Stranger>;
+        @compute @workgroup_size(1) fn main() { _ = dims.max_links; _ = SR_T; stranger[0].a = 1u; }
     ";
     let module = naga::front::wgsl::parse_str(src).expect("parses");
-    let table: BTreeMap<&str, f64> = SHARED_CONSTANTS.iter().map(|c| (c.name, c.value)).collect();
-    let mut wrong = Vec::new();
-    for (_, c) in module.constants.iter() {
-        let name = c.name.as_deref().unwrap();
-        match table.get(name) {
-            Some(&v) if constant_value(&module, c) != Some(v) => wrong.push(name),
-            None if is_shared_name(name) => wrong.push(name),
-            _ => {}
-        }
-    }
-    assert_eq!(wrong, ["SR_T", "SR_NOT_IN_RUST"]);
-    let dims = shared_structs::<f64>()
-        .into_iter()
-        .find(|s| s.name == "Dims")
-        .unwrap();
-    let (size, members) = wgsl_struct(&module, "Dims").unwrap();
-    assert_eq!(size, dims.size);
-    assert_ne!(members, dims.members);
+    let crafted = [("crafted", module)];
+    let sr_t = SHARED_CONSTANTS
+        .iter()
+        .find(|c| c.name == "SR_T")
+        .expect("SR_T is a shared constant");
+    assert_ne!(
+        sr_t.value, 4242.0,
+        "the crafted value must differ from Rust's"
+    );
+
+    let constants = check_constants(Precision::F64, &crafted);
+    let has = |errors: &[String], needle: &str| errors.iter().any(|e| e.contains(needle));
+    assert!(
+        has(&constants, "SR_T = 4242 in WGSL"),
+        "changed constant not reported: {constants:#?}"
+    );
+    assert!(
+        has(
+            &constants,
+            "SR_NOT_IN_RUST has a shared prefix but no Rust definition"
+        ),
+        "unknown shared constant not reported: {constants:#?}"
+    );
+    // every other shared constant is declared by no kernel of this one-module set
+    assert!(has(&constants, "but in no kernel"), "{constants:#?}");
+
+    let structs = check_structs(Precision::F64, &shared_structs::<f64>(), &crafted);
+    assert!(
+        has(&structs, "struct Dims members (name, offset, size) differ"),
+        "renamed member not reported: {structs:#?}"
+    );
+    assert!(
+        has(&structs, "buffer struct Stranger has no Rust twin"),
+        "unknown buffer struct not reported: {structs:#?}"
+    );
 }

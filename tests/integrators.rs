@@ -152,3 +152,85 @@ fn unknown_integrator_is_rejected() {
     );
     assert!(!out.exists(), "nothing may be written");
 }
+
+// ------------------------------------------------------------ step control (issue 19 item 7)
+
+/// The error norm is the max over components of |err| / (atol + rtol·max(|y0|, |y1|)) (Hairer's
+/// mixed scale, in the max norm): hand-computed values, with one component where only |y1|
+/// makes the scale (a norm scaled by |y0| alone would give 1 000 there) and one exactly at the
+/// boundary. Compared to 1e-15 relative: each component is one division of exact inputs.
+#[test]
+fn error_norm_is_the_mixed_max_norm() {
+    use cablesweep::integrate::error_norm;
+    let (rtol, atol) = (1e-3, 1e-6);
+    let y0 = [1.0, 0.0, 0.0, -4.0];
+    let y1 = [1.0, -3.0, 10.0, 2.0];
+    // scales: 1.001e-3, 3.001e-3, 1.0001e-2, 4.001e-3
+    let err = [1e-6, -2e-6, 1e-3, 4.001e-3];
+    let want: f64 = [
+        1e-6 / 1.001e-3,
+        2e-6 / 3.001e-3,
+        1e-3 / 1.0001e-2,
+        4.001e-3 / (atol + rtol * 4.0),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    let got = error_norm(&err, &y0, &y1, rtol, atol);
+    assert!((got - want).abs() <= 1e-15 * want, "{got} vs {want}");
+    assert!(
+        (got - 1.0).abs() < 1e-12,
+        "the last component sits on the boundary: {got}"
+    );
+    // the third component alone: scaled by |y1| = 10, not by |y0| = 0
+    let third = error_norm(&err[2..3], &y0[2..3], &y1[2..3], rtol, atol);
+    assert!((third - 1e-3 / 1.0001e-2).abs() < 1e-15, "{third}");
+    // nothing to measure → no error
+    assert_eq!(error_norm(&[], &[], &[], rtol, atol), 0.0);
+}
+
+/// A NaN or infinite error anywhere rejects the step: the norm is +∞ whatever the other
+/// components are (a NaN must not be lost by `max`, which ignores NaN operands).
+#[test]
+fn error_norm_of_a_nan_or_infinite_error_is_infinite() {
+    use cablesweep::integrate::error_norm;
+    let y = [1.0; 3];
+    for bad in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
+        for at in 0..3 {
+            let mut err = [1e-9; 3];
+            err[at] = bad;
+            let en = error_norm(&err, &y, &y, 1e-6, 1e-8);
+            assert_eq!(en, f64::INFINITY, "err[{at}] = {bad}: {en}");
+        }
+    }
+}
+
+/// The step factor 0.9·en^(−1/5) limited to [0.2, 5]: exact values where en^(−1/5) is exact
+/// (en = 1 → 0.9; en = 32 → 0.45; en = 1/32 → 1.8), the limits at both ends, the limit for a
+/// zero or infinite norm (from a NaN error, see above), and monotone in between.
+#[test]
+fn step_factor_is_the_limited_fifth_root() {
+    use cablesweep::integrate::step_factor;
+    // powf of exact powers of two is exact to an ulp or two: 4 ulps of slack
+    let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * b;
+    assert!(close(step_factor(1.0), 0.9), "{}", step_factor(1.0));
+    assert!(close(step_factor(32.0), 0.45), "{}", step_factor(32.0));
+    assert!(
+        close(step_factor(1.0 / 32.0), 1.8),
+        "{}",
+        step_factor(1.0 / 32.0)
+    );
+    // growth limited to 5 (reached below en = (0.9/5)^5 ≈ 1.9e-4), shrinking to 0.2
+    assert_eq!(step_factor(0.0), 5.0);
+    assert_eq!(step_factor(1e-6), 5.0);
+    assert_eq!(step_factor(1e6), 0.2);
+    assert_eq!(step_factor(f64::INFINITY), 0.2);
+    let mut last = f64::INFINITY;
+    for k in -40..=40 {
+        let f = step_factor(10f64.powf(k as f64 / 8.0));
+        assert!(
+            (0.2..=5.0).contains(&f) && f <= last,
+            "not monotone at 1e{k}/8: {f}"
+        );
+        last = f;
+    }
+}

@@ -465,6 +465,13 @@ pub fn arc_directions(n: usize, theta: f64, e: V3, f: V3) -> Vec<V3> {
         .collect()
 }
 
+/// Total turning of a chain, Σ_j |u_{j+1} − u_j| (the chord of each kink, ≈ its angle), taken
+/// from the problem's own directions: the tests choose their cases by it without asking the
+/// engine (whose solution also reports a turning).
+pub fn turning_of(p: &OProblem) -> f64 {
+    p.u.windows(2).map(|w| norm(sub(w[1], w[0]))).sum()
+}
+
 /// 2-norm condition number of the oracle's scaled matrix (debug aid).
 pub fn condition(p: &OProblem) -> f64 {
     let (a, _) = assemble(p);
