@@ -457,3 +457,49 @@ fn the_first_step_is_accepted() {
     );
     assert_eq!(run.summary.steps, 1);
 }
+
+/// The headline figures that the README and docs/paper-comparison.md quote (issue 19 item 7),
+/// pinned so that a change to the model or the integrator cannot move them unnoticed:
+/// - payout start 0.768 739 s and container empty 1.994 360 s within 1e-6 s: at the default
+///   tolerances both are within 1.1e-9 s of an rtol = 1e-12 reference (docs/performance.md,
+///   "Integrators"), so 1e-6 is three decades above the integration error, yet a 1 % change of
+///   the drag or of T̄ moves them by milliseconds;
+/// - 60 links from C, 132 from P, 193 at 4 s, exactly (link counts are integers);
+/// - 60 m paid out from C (the whole container) to 1e-9 m of summed link lengths;
+/// - the cable needed from C to hold T̄ = 4 N to 4 s with an unlimited container, 80.96 m,
+///   within 5 mm (it is the payout at 4 s: a time integral of the payout speed, whose relative
+///   error at these tolerances is ~1e-8; 5 mm is the rounding of the quoted figure).
+#[test]
+fn headline_figures_are_the_documented_ones() {
+    let (_, run) = tbar4();
+    let s = &run.summary;
+    let close = |name: &str, got: f64, want: f64, tol: f64| {
+        assert!(
+            (got - want).abs() <= tol,
+            "{name}: {got} against the documented {want} (± {tol})"
+        );
+    };
+    close(
+        "payout start (s)",
+        s.payout_start_s.unwrap(),
+        0.768_739,
+        1e-6,
+    );
+    close(
+        "container empty (s)",
+        s.container_empty_s.unwrap(),
+        1.994_360,
+        1e-6,
+    );
+    assert_eq!((s.links_c, s.links_p, s.n_links_end), (60, 132, 193));
+    close("payout from C (m)", s.payout_c_m, 60.0, 1e-9);
+
+    let (_, unlimited) = run_with("paper-tbar4.toml", &[("platform_c.container_m", "5000.0")]);
+    assert_eq!(unlimited.summary.container_empty_s, None);
+    close(
+        "cable needed from C to hold 4 N to 4 s (m)",
+        unlimited.summary.payout_c_m,
+        80.96,
+        5e-3,
+    );
+}
