@@ -14,6 +14,7 @@ pub mod integrate;
 pub mod model;
 pub mod output;
 pub mod recorder;
+pub mod replay;
 pub mod scenario;
 pub mod simulate;
 pub mod state;

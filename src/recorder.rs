@@ -22,6 +22,9 @@ pub struct Recorder {
     /// peak is 0 at the link's release).
     peaks: Vec<(f64, f64)>,
     pub run: Run,
+    /// Scratch of a replay frame's points and tensions (reused every sample).
+    frame_points: Vec<Vec3>,
+    frame_tension: Vec<f64>,
 }
 
 fn origin_name(o: Origin) -> &'static str {
@@ -53,7 +56,12 @@ impl Recorder {
             next_sample: 0,
             summary: SummaryBuilder::new(),
             peaks: Vec::new(),
-            run: Run::default(),
+            run: Run {
+                replay: crate::replay::ReplayFrames::new(model.sim.output_interval_s),
+                ..Run::default()
+            },
+            frame_points: Vec::new(),
+            frame_tension: Vec::new(),
         }
     }
 
@@ -212,6 +220,34 @@ impl Recorder {
                 });
             }
         }
+        if event.is_empty() {
+            self.offer_replay_frame(model, state, t, tc, ws, snapshot);
+        }
+    }
+
+    /// Offers the grid sample to the replay's frames: the snapshot's points (Ĉ first while
+    /// attached) and per point the tension of the link ending there (at Ĉ: the tension at Ĉ).
+    fn offer_replay_frame(
+        &mut self,
+        model: &Model,
+        state: &State,
+        t: f64,
+        tension_c: f64,
+        ws: &Workspace,
+        snapshot: bool,
+    ) {
+        let n = state.modes.n_links();
+        let detached = state.modes.c_mode == CMode::Disconnected;
+        let (points, tension) = (&mut self.frame_points, &mut self.frame_tension);
+        points.clear();
+        tension.clear();
+        if !detached {
+            points.push(ws.memo.c_pos(model, t));
+            tension.push(tension_c);
+        }
+        points.extend_from_slice(&ws.pos[..n]);
+        tension.extend_from_slice(&ws.sol.tension[..n]);
+        self.run.replay.offer(t, snapshot, points, tension);
     }
 
     pub fn event(&mut self, t: f64, kind: EventKind, state: &State, tension_c: f64) {

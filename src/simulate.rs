@@ -1075,6 +1075,7 @@ impl<'m> Sim<'m> {
             pb.finish_and_clear();
         }
         self.rec.finish_links(&self.state);
+        self.rec.run.replay.finish();
         let mut run = std::mem::take(&mut self.rec.run);
         let outcome = match outcome {
             Ok(()) => Outcome::Completed,

@@ -83,6 +83,7 @@ fn synthetic_run(model: &Model, t_end: f64, t_bar: f64) -> Run {
             n_links: 100,
             tension_c_n: 4.0,
         }],
+        replay: Default::default(),
     }
 }
 

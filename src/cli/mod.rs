@@ -348,8 +348,23 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
     let pairs: Vec<(&str, &Run)> = runs.iter().map(|(l, r)| (*l, r)).collect();
     crate::output::plots::tension_plot(&path, &pairs)
         .map_err(|e| CliError::io(format!("cannot write {}: {e}", path.display())))?;
+    // every run in one replay: one time slider over runs that share their trajectories is the
+    // comparison (each run's own page is in its directory)
+    let replay_path = args.out.join("replay.html");
+    let replay_runs: Vec<crate::replay::ReplayRun> = jobs
+        .iter()
+        .zip(&runs)
+        .map(|((model, ..), (label, run))| crate::replay::ReplayRun {
+            label: label.to_string(),
+            model,
+            run,
+        })
+        .collect();
+    crate::replay::write_replay(&replay_path, "comparison", &replay_runs)
+        .map_err(|e| CliError::io(format!("cannot write {}: {e}", replay_path.display())))?;
     if !args.quiet {
         println!("comparison: {}", path.display());
+        println!("replay: {}", replay_path.display());
     }
     Ok(code)
 }

@@ -1,8 +1,10 @@
 //! Outputs of a run: records, and their files (summary.json, CSVs, plots).
 
+pub mod base64;
 pub mod json;
 pub mod plots;
 pub mod records;
+pub mod report_html;
 pub mod summary;
 pub mod tables;
 
@@ -21,6 +23,7 @@ pub const RUN_FILES: &[&str] = &[
     "events.csv",
     "tension.png",
     "snapshots.png",
+    "replay.html",
 ];
 
 /// Writing a run's outputs failed: which file and why.
@@ -46,8 +49,8 @@ fn io_at(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
 }
 
 /// Writes every file of [`RUN_FILES`] into `dir` (created if missing, with its parents):
-/// the summary, the four tables and the two figures (`tension.png` with this run alone), for
-/// a run of the CPU engine.
+/// the summary, the four tables, the two figures (`tension.png` with this run alone) and the
+/// 3-D replay, for a run of the CPU engine.
 pub fn write_run_outputs(dir: &Path, model: &Model, run: &Run) -> Result<(), OutputError> {
     write_run_outputs_by(dir, model, run, &Engine::cpu())
 }
@@ -84,7 +87,24 @@ pub fn write_run_outputs_by(
         path: path.clone(),
         reason: e.0,
     })?;
+    let path = p("replay.html");
+    let title = run_title(model);
+    let one = crate::replay::ReplayRun {
+        label: title.clone(),
+        model,
+        run,
+    };
+    crate::replay::write_replay(&path, &title, &[one]).map_err(io_at(&path))?;
     Ok(())
+}
+
+/// A run's name on pages: the scenario's name, else "cablesweep run".
+pub fn run_title(model: &Model) -> String {
+    if model.scenario.name.is_empty() {
+        "cablesweep run".to_string()
+    } else {
+        model.scenario.name.clone()
+    }
 }
 
 /// The legend label of a run on the tension plot: "T̄ = 4 N".

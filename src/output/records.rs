@@ -156,6 +156,8 @@ pub struct Run {
     pub snapshots: Vec<SnapshotRow>,
     pub links: Vec<LinkRecord>,
     pub events: Vec<EventRecord>,
+    /// The cable frames of `replay.html` (empty where nothing is recorded).
+    pub replay: crate::replay::ReplayFrames,
 }
 
 /// The sample grid of a run, shared by both backends (the CPU recorder and the GPU kernel's

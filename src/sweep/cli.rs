@@ -61,6 +61,11 @@ pub struct SweepArgs {
     /// The probability of --target-cov: `METRIC>X` (a results column and a threshold).
     #[arg(long, requires = "target_cov", value_name = "METRIC>X")]
     pub target: Option<String>,
+    /// Do not sweep: re-run sample SAMPLE (its 0-based index, the `sample` column of
+    /// results.csv) on the CPU with everything recorded, into DIR/sample-SAMPLE/ (the outputs
+    /// of `run`, replay.html included). Give the --samples the sweep ran with.
+    #[arg(long, value_name = "SAMPLE", conflicts_with_all = ["shard", "resume", "target_cov"])]
+    pub replay: Option<u64>,
     #[command(flatten)]
     pub engine: EngineArgs,
 }
@@ -195,6 +200,9 @@ fn shard_arg(arg: Option<&str>, quiet: bool) -> Result<Shard, SweepError> {
 pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
     let shard = shard_arg(args.shard.as_deref(), args.engine.quiet)?;
     let spec = load_spec(&args.sweep, args.engine.samples)?;
+    if let Some(index) = args.replay {
+        return replay(&spec, index, args);
+    }
     let stop = match (&args.target, args.target_cov) {
         (Some(t), Some(c)) => {
             let rule = super::convergence::parse_target(t, c)?;
@@ -240,6 +248,24 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
         ),
         (None, None) => {}
     }
+    Ok(())
+}
+
+/// `cablesweep sweep --replay SAMPLE`.
+fn replay(spec: &SweepSpec, index: u64, args: &SweepArgs) -> Result<(), SweepError> {
+    let solver = args.engine.solver.map(SolverChoice::from).or(spec.solver);
+    let (dir, ok) = super::replay_sample::replay_sample(
+        spec,
+        index,
+        &args.out,
+        solver,
+        !args.engine.quiet,
+    )?;
+    eprintln!(
+        "sample {index} re-run on the CPU ({}): {}",
+        if ok { "ok" } else { "failed" },
+        dir.join("replay.html").display()
+    );
     Ok(())
 }
 

@@ -21,6 +21,7 @@ pub mod merge;
 pub mod parquet_out;
 pub mod quantile_design;
 pub mod reliability;
+pub mod replay_sample;
 pub mod report;
 pub mod report_convergence;
 pub mod report_data;

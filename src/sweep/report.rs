@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 /// The files `report` writes (removed before a new report is written).
 pub const REPORT_FILES: &[&str] = &[
     "report.md",
+    "report.html",
     "report.json",
     "peak_tension_hist.png",
     "exceedance.png",
@@ -106,7 +107,9 @@ pub fn report(dir: &Path, strengths: &[f64]) -> Result<PathBuf, SweepError> {
 pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, SweepError> {
     check_strengths(&options.strengths)?;
     if let Some(spec) = subset_spec(dir)? {
-        return super::report_subset::report_subset(dir, &spec);
+        let path = super::report_subset::report_subset(dir, &spec)?;
+        write_html(dir)?;
+        return Ok(path);
     }
     let mut rep = compute(dir, options)?;
     for f in REPORT_FILES {
@@ -132,7 +135,15 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     std::fs::write(&json, text).map_err(io_err(&json))?;
     let path = dir.join("report.md");
     std::fs::write(&path, markdown(&rep)).map_err(io_err(&path))?;
+    write_html(dir)?;
     Ok(path)
+}
+
+/// `report.html` from the `report.md` just written (`crate::output::report_html`).
+fn write_html(dir: &Path) -> Result<(), SweepError> {
+    crate::output::report_html::write_from_markdown(dir)
+        .map(|_| ())
+        .map_err(io_err(&dir.join("report.html")))
 }
 
 /// The sweep of `dir` if it is a subset simulation (its report is of another kind).

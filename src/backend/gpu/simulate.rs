@@ -265,6 +265,8 @@ impl GpuRun {
                     tension_c_n: e.tension_c_n,
                 })
                 .collect(),
+            // the kernel keeps no positions: the replay shows the tracks and series alone
+            replay: Default::default(),
         }
     }
 }
