@@ -390,6 +390,7 @@ async function main() {
   slider.step = String(tEnd / 4000 || 0.001);
   const frameIndex = (r, t) => lastAtOrBelow(r.frameT, t + 1e-9);
 
+  const linear = new THREE.Color();
   function showFrame(r, fi) {
     if (fi === r.shownFrame) return;
     r.shownFrame = fi;
@@ -405,9 +406,11 @@ async function main() {
           pos[6 * s + 3 + k] = r.xyz[3 * (a + s + 1) + k];
         }
         // segment s is the link ending at point s + 1
-        const c = colorOf(r.tension[a + s + 1] / scaleMax).map((v) => v / 255);
-        col.set(c, 6 * s);
-        col.set(c, 6 * s + 3);
+        // the colour map is sRGB (as the legend's CSS); vertex colours are linear
+        const [cr, cg, cb] = colorOf(r.tension[a + s + 1] / scaleMax);
+        linear.setRGB(cr / 255, cg / 255, cb / 255, THREE.SRGBColorSpace);
+        col.set([linear.r, linear.g, linear.b], 6 * s);
+        col.set([linear.r, linear.g, linear.b], 6 * s + 3);
       }
       if (nSeg) { g.setPositions(pos); g.setColors(col); }
     }

@@ -25,9 +25,12 @@ figcaption{font-size:13px;color:#5a6372}.missing{color:#b00020}";
 /// Nothing leaves the page; the one inline script checks that every figure decoded.
 const CSP: &str = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
 
-/// Counts the figures that decoded into `#report-probe` (read by the browser test).
-const PROBE_JS: &str = "addEventListener('load',()=>{const im=[...document.images];\
-document.getElementById('report-probe').textContent=JSON.stringify({ready:true,\
+/// Collects the page's errors and counts the figures that decoded into `#report-probe` (read
+/// by the browser test, tests/replay_browser.rs).
+const PROBE_JS: &str = "const errs=[];addEventListener('error',e=>errs.push('error: '+(e.message||e.type)),true);\
+document.addEventListener('securitypolicyviolation',e=>errs.push('blocked: '+e.blockedURI));\
+addEventListener('load',()=>{const im=[...document.images];\
+document.getElementById('report-probe').textContent=JSON.stringify({ready:true,errors:errs,\
 images:im.length,decoded:im.filter(i=>i.complete&&i.naturalWidth>0).length,\
 tables:document.querySelectorAll('table').length});});";
 
@@ -227,8 +230,8 @@ pub fn page(title: &str, md: &str, dir: &Path) -> String {
     format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta http-equiv=\"Content-Security-Policy\" content=\"{CSP}\">\n\
-         <title>{}</title>\n<style>{CSS}</style>\n</head>\n<body>\n{}\
-         <pre id=\"report-probe\" hidden>{{}}</pre>\n<script>{PROBE_JS}</script>\n</body>\n</html>\n",
+         <title>{}</title>\n<style>{CSS}</style>\n<script>{PROBE_JS}</script>\n</head>\n<body>\n{}\
+         <pre id=\"report-probe\" hidden>{{}}</pre>\n</body>\n</html>\n",
         escape(title),
         body(md, dir)
     )
