@@ -330,11 +330,15 @@ async function main() {
     return d;
   };
   const axisDivs = axisLabels.map(([p, name]) => [p, labelDiv(name, 'axis')]);
+  // runs on the same trajectories (compare's usual case) share one pair of platform labels
+  const sameArray = (a, b) => a.length === b.length && a.every((v, i) => v === b[i]);
+  for (const r of runs) r.sharesTracks = r.index > 0 && sameArray(r.cXyz, runs[0].cXyz) && sameArray(r.pXyz, runs[0].pXyz);
   for (const r of runs) {
-    const who = runs.length > 1 ? ` (${r.label})` : '';
-    r.cLabel = labelDiv(`Ĉ${who}`);
-    r.pLabel = labelDiv(`P̄${who}`);
-    r.tipLabel = runs.length > 1 ? labelDiv(r.label) : null;
+    const who = runs.length > 1 && !runs.every((q) => q.index === 0 || q.sharesTracks) ? ` (${r.label})` : '';
+    r.cLabel = labelDiv(r.sharesTracks ? '' : `Ĉ${who}`);
+    r.pLabel = labelDiv(r.sharesTracks ? '' : `P̄${who}`);
+    // several runs: each cable named along its length
+    r.cableLabel = runs.length > 1 ? labelDiv(r.label) : null;
   }
   const place = (div, p) => {
     const v = new THREE.Vector3(p[0], p[1], p[2]).project(camera);
@@ -446,13 +450,19 @@ async function main() {
       r.cMarker.position.set(...cp);
       r.pMarker.position.set(...pp);
       showFrame(r, show ? frameIndex(r, time) : -1);
-      r.cLabel.style.visibility = r.pLabel.style.visibility = show ? '' : 'hidden';
+      const shared = r.sharesTracks && runs[0].visible;
+      r.cLabel.style.visibility = r.pLabel.style.visibility = show && !r.sharesTracks ? '' : 'hidden';
+      for (const o of [r.cTrackAll, r.pTrackAll, r.cTrackDone, r.pTrackDone, r.cMarker, r.pMarker]) o.visible = show && !shared;
       place(r.cLabel, cp);
       place(r.pLabel, pp);
-      if (r.tipLabel) {
+      if (r.cableLabel) {
         const fi = frameIndex(r, time);
-        r.tipLabel.style.visibility = show && fi >= 0 ? '' : 'hidden';
-        if (fi >= 0) { const b = r.start[fi + 1] - 1; place(r.tipLabel, [r.xyz[3 * b], r.xyz[3 * b + 1], r.xyz[3 * b + 2]]); }
+        r.cableLabel.style.visibility = show && fi >= 0 ? '' : 'hidden';
+        if (fi >= 0) {
+          // run k of n at (k + 1)/(n + 1) of its points: the labels of cables side by side part
+          const b = r.start[fi] + Math.floor(((r.index + 1) / (runs.length + 1)) * (r.start[fi + 1] - r.start[fi] - 1));
+          place(r.cableLabel, [r.xyz[3 * b], r.xyz[3 * b + 1], r.xyz[3 * b + 2]]);
+        }
       }
     }
     for (const [p, d] of axisDivs) place(d, [p.x, p.y, p.z]);

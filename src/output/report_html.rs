@@ -20,7 +20,9 @@ th{background:#f0f2f6}td:first-child,th:first-child{text-align:left}\
 tr:nth-child(even) td{background:#f8f9fb}code{background:#f0f2f6;padding:0 3px;border-radius:3px;\
 font-size:.92em}pre{background:#f0f2f6;padding:.6em;overflow-x:auto}\
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #e3e6ec}\
-figcaption{font-size:13px;color:#5a6372}.missing{color:#b00020}";
+figcaption{font-size:13px;color:#5a6372}.missing{color:#b00020}\
+.toc{background:#f6f7f9;border:1px solid #e3e6ec;padding:.5em 1em;font-size:14px}\
+.toc ol{margin:.3em 0;columns:2}a{color:#1f5fbf}";
 
 /// Nothing leaves the page; the one inline script checks that every figure decoded.
 const CSP: &str = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
@@ -143,6 +145,7 @@ pub fn body(md: &str, dir: &Path) -> String {
             para.clear();
         }
     };
+    let mut sections: Vec<String> = Vec::new();
     let mut i = 0;
     while i < lines.len() {
         let line = lines[i];
@@ -164,7 +167,13 @@ pub fn body(md: &str, dir: &Path) -> String {
             t.starts_with(&"#".repeat(n)) && t[n..].starts_with(' ')
         }) {
             flush(&mut para, &mut html);
-            let _ = writeln!(html, "<h{level}>{}</h{level}>", inline(t[level..].trim()));
+            let text = inline(t[level..].trim());
+            if level == 2 {
+                sections.push(text.clone());
+                let _ = writeln!(html, "<h2 id=\"s{}\">{text}</h2>", sections.len());
+            } else {
+                let _ = writeln!(html, "<h{level}>{text}</h{level}>");
+            }
             i += 1;
         } else if let Some((alt, file)) = image(t) {
             flush(&mut para, &mut html);
@@ -222,6 +231,16 @@ pub fn body(md: &str, dir: &Path) -> String {
         }
     }
     flush(&mut para, &mut html);
+    // a table of contents of the sections, after the title
+    if sections.len() >= 3 {
+        let mut toc = String::from("<nav class=\"toc\"><strong>Contents</strong><ol>");
+        for (k, s) in sections.iter().enumerate() {
+            let _ = write!(toc, "<li><a href=\"#s{}\">{s}</a></li>", k + 1);
+        }
+        toc.push_str("</ol></nav>\n");
+        let at = html.find("</h1>\n").map_or(0, |a| a + 6);
+        html.insert_str(at, &toc);
+    }
     html
 }
 
@@ -266,6 +285,17 @@ mod tests {
         assert!(h.contains("<td>a | b</td>"), "{h}");
         assert!(h.contains("<li>one <code>a&lt;b</code></li>"), "{h}");
         assert_eq!(h.matches("<li>").count(), 2);
+        // fewer than three sections: no table of contents
+        assert!(!h.contains("toc"));
+    }
+
+    #[test]
+    fn sections_get_a_table_of_contents_after_the_title() {
+        let h = body("# T\n\n## A\n\nx\n\n## B\n\n## C `c`\n", Path::new("/nonexistent"));
+        let toc = h.find("<nav class=\"toc\">").expect("a toc");
+        assert!(toc > h.find("</h1>").unwrap() && toc < h.find("<h2").unwrap(), "{h}");
+        assert!(h.contains("<li><a href=\"#s3\">C <code>c</code></a></li>"), "{h}");
+        assert!(h.contains("<h2 id=\"s2\">B</h2>"), "{h}");
     }
 
     #[test]
