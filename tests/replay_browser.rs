@@ -83,7 +83,10 @@ fn chromium(browser: &Path, profile: &Path, mode: &str, url: &str) -> String {
         }
         if start.elapsed() > Duration::from_secs(120) {
             let _ = child.kill();
-            panic!("{} did not finish {mode} on {url} in 120 s", browser.display());
+            panic!(
+                "{} did not finish {mode} on {url} in 120 s",
+                browser.display()
+            );
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -107,7 +110,10 @@ fn probe(dom: &str, id: &str) -> Value {
 }
 
 fn file_url(path: &Path, fragment: &str) -> String {
-    format!("file://{}#{fragment}", path.canonicalize().unwrap().display())
+    format!(
+        "file://{}#{fragment}",
+        path.canonicalize().unwrap().display()
+    )
 }
 
 /// The snapshot points at time t, from `snapshots.csv` (read by header).
@@ -119,7 +125,13 @@ fn snapshot(dir: &Path, t: f64) -> Vec<[f64; 3]> {
     r.records()
         .map(|x| x.unwrap())
         .filter(|x| (x[it].parse::<f64>().unwrap() - t).abs() < 1e-9)
-        .map(|x| [x[ix].parse().unwrap(), x[iy].parse().unwrap(), x[iz].parse().unwrap()])
+        .map(|x| {
+            [
+                x[ix].parse().unwrap(),
+                x[iy].parse().unwrap(),
+                x[iz].parse().unwrap(),
+            ]
+        })
         .collect()
 }
 
@@ -174,7 +186,12 @@ fn cable_near(img: &image::RgbaImage, (x, y): (f64, f64), r: i64, stops: &[[f64;
 
 fn occluded(probe: &Value, (x, y): (f64, f64), margin: f64) -> bool {
     probe["occluders"].as_array().unwrap().iter().any(|r| {
-        let r: Vec<f64> = r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let r: Vec<f64> = r
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         x >= r[0] - margin && x <= r[2] + margin && y >= r[1] - margin && y <= r[3] + margin
     })
 }
@@ -209,7 +226,11 @@ fn the_replay_shows_the_cable_where_snapshots_csv_has_it() {
         ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let page = dir.join("replay.html");
     let size = std::fs::metadata(&page).unwrap().len();
     // three.js (0.75 MB) and 2.5 s of frames: well under the "few MB" the page may take
@@ -218,14 +239,30 @@ fn the_replay_shows_the_cable_where_snapshots_csv_has_it() {
 
     for (t_show, t_other) in [(1.5, 1.0), (1.0, 1.5)] {
         let url = file_url(&page, &format!("t={t_show}&size={W}x{H}"));
-        let p = probe(&chromium(&browser, &profile, "--dump-dom", &url), "replay-probe");
+        let p = probe(
+            &chromium(&browser, &profile, "--dump-dom", &url),
+            "replay-probe",
+        );
         assert_eq!(p["ready"], true, "{p}");
-        assert_eq!(p["errors"].as_array().unwrap().len(), 0, "console errors: {}", p["errors"]);
+        assert_eq!(
+            p["errors"].as_array().unwrap().len(),
+            0,
+            "console errors: {}",
+            p["errors"]
+        );
         assert_eq!(p["t_s"].as_f64(), Some(t_show), "{p}");
         // the frame shown is the snapshot itself (snapshot frames are pinned)
         assert_eq!(p["runs"][0]["frame_t_s"].as_f64(), Some(t_show), "{p}");
-        assert_eq!((p["width"].as_u64(), p["height"].as_u64()), (Some(W as u64), Some(H as u64)));
-        let m: Vec<f64> = p["view_projection"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(
+            (p["width"].as_u64(), p["height"].as_u64()),
+            (Some(W as u64), Some(H as u64))
+        );
+        let m: Vec<f64> = p["view_projection"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         let stops: Vec<[f64; 3]> = p["colormap"]
             .as_array()
             .unwrap()
@@ -237,7 +274,12 @@ fn the_replay_shows_the_cable_where_snapshots_csv_has_it() {
             .collect();
 
         let shot = tmp.path().join(format!("shot-{t_show}.png"));
-        chromium(&browser, &profile, &format!("--screenshot={}", shot.display()), &url);
+        chromium(
+            &browser,
+            &profile,
+            &format!("--screenshot={}", shot.display()),
+            &url,
+        );
         let img = image::open(&shot).expect("the screenshot").to_rgba8();
         assert_eq!((img.width(), img.height()), (W, H));
 
@@ -258,16 +300,35 @@ fn the_replay_shows_the_cable_where_snapshots_csv_has_it() {
                 && q.0 < W as f64 - 4.0
                 && q.1 < H as f64 - 4.0
                 && !occluded(&p, q, 4.0)
-                && markers.iter().all(|mk| ((mk.0 - q.0).powi(2) + (mk.1 - q.1).powi(2)).sqrt() > 14.0)
+                && markers
+                    .iter()
+                    .all(|mk| ((mk.0 - q.0).powi(2) + (mk.1 - q.1).powi(2)).sqrt() > 14.0)
         };
 
         // where snapshots.csv has the cable at t_show, the screenshot has cable colours
-        let shown: Vec<(f64, f64)> = snapshot(&dir, t_show).into_iter().filter_map(|q| project(&m, q)).collect();
-        assert!(shown.len() > 40, "{} snapshot points at {t_show}", shown.len());
+        let shown: Vec<(f64, f64)> = snapshot(&dir, t_show)
+            .into_iter()
+            .filter_map(|q| project(&m, q))
+            .collect();
+        assert!(
+            shown.len() > 40,
+            "{} snapshot points at {t_show}",
+            shown.len()
+        );
         let on: Vec<_> = shown.iter().copied().filter(|&q| judged(q)).collect();
-        let hits = on.iter().filter(|&&q| cable_near(&img, q, 1, &stops)).count();
-        eprintln!("t = {t_show} s: {hits} of {} judged snapshot points show cable colours", on.len());
-        assert!(on.len() >= 20, "only {} points of the cable at {t_show} s judged", on.len());
+        let hits = on
+            .iter()
+            .filter(|&&q| cable_near(&img, q, 1, &stops))
+            .count();
+        eprintln!(
+            "t = {t_show} s: {hits} of {} judged snapshot points show cable colours",
+            on.len()
+        );
+        assert!(
+            on.len() >= 20,
+            "only {} points of the cable at {t_show} s judged",
+            on.len()
+        );
         // all but a few: a track drawn over the cable may hide a pixel or two
         assert!(
             hits as f64 >= 0.95 * on.len() as f64,
@@ -283,8 +344,15 @@ fn the_replay_shows_the_cable_where_snapshots_csv_has_it() {
             .filter(|&q| judged(q))
             .filter(|&q| shown.windows(2).all(|s| seg_dist(q, s[0], s[1]) > 12.0))
             .collect();
-        assert!(away.len() >= 10, "only {} points of the cable at {t_other} s away from it at {t_show} s", away.len());
-        let false_hits = away.iter().filter(|&&q| cable_near(&img, q, 1, &stops)).count();
+        assert!(
+            away.len() >= 10,
+            "only {} points of the cable at {t_other} s away from it at {t_show} s",
+            away.len()
+        );
+        let false_hits = away
+            .iter()
+            .filter(|&&q| cable_near(&img, q, 1, &stops))
+            .count();
         eprintln!("t = {t_show} s: {false_hits} of {} points of the cable at {t_other} s show cable colours", away.len());
         assert!(
             false_hits as f64 <= 0.05 * away.len() as f64,
@@ -311,7 +379,10 @@ fn the_report_page_holds_every_figure_and_table() {
     cablesweep::sweep::run_sweep(&spec, &sweep_common::FakeBackend::new(), &o).unwrap();
     cablesweep::sweep::report::report(&dir, &[]).unwrap();
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    let figures = md.lines().filter(|l| l.trim_start().starts_with("![")).count();
+    let figures = md
+        .lines()
+        .filter(|l| l.trim_start().starts_with("!["))
+        .count();
     let tables = md
         .lines()
         .filter(|l| {
@@ -319,16 +390,27 @@ fn the_report_page_holds_every_figure_and_table() {
             t.starts_with("|-") || t.starts_with("|:-") || t.starts_with("| -")
         })
         .count();
-    assert!(figures >= 2 && tables >= 2, "{figures} figures, {tables} tables in report.md");
+    assert!(
+        figures >= 2 && tables >= 2,
+        "{figures} figures, {tables} tables in report.md"
+    );
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     // self-contained: no reference to the PNG files beside it
     assert!(!html.contains("src=\"peak_tension_hist.png\""));
 
     let url = file_url(&dir.join("report.html"), "");
     let profile = tmp.path().join("profile");
-    let p = probe(&chromium(&browser, &profile, "--dump-dom", &url), "report-probe");
+    let p = probe(
+        &chromium(&browser, &profile, "--dump-dom", &url),
+        "report-probe",
+    );
     assert_eq!(p["ready"], true, "{p}");
-    assert_eq!(p["errors"].as_array().unwrap().len(), 0, "errors: {}", p["errors"]);
+    assert_eq!(
+        p["errors"].as_array().unwrap().len(),
+        0,
+        "errors: {}",
+        p["errors"]
+    );
     assert_eq!(p["images"].as_u64(), Some(figures as u64), "{p}");
     assert_eq!(p["decoded"].as_u64(), Some(figures as u64), "{p}");
     assert_eq!(p["tables"].as_u64(), Some(tables as u64), "{p}");

@@ -85,8 +85,18 @@ fn the_frames_at_snapshot_times_are_the_snapshots() {
     let data = replay_data(&dir.join("replay.html"));
     let run = &data["runs"][0];
     let frames = &run["frames"];
-    let t: Vec<f64> = frames["t_s"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    let start: Vec<usize> = frames["start"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    let t: Vec<f64> = frames["t_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let start: Vec<usize> = frames["start"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as usize)
+        .collect();
     let xyz = f32s(frames["xyz_m"].as_str().unwrap());
     let tension = f32s(frames["tension_n"].as_str().unwrap());
     assert_eq!(start.len(), t.len() + 1);
@@ -97,7 +107,10 @@ fn the_frames_at_snapshot_times_are_the_snapshots() {
     assert!(t.contains(&0.3337));
     let snaps = snapshots(&dir);
     for ts in [0.3337, 1.0] {
-        let i = t.iter().position(|&x| (x - ts).abs() < 1e-12).expect("a frame at the snapshot");
+        let i = t
+            .iter()
+            .position(|&x| (x - ts).abs() < 1e-12)
+            .expect("a frame at the snapshot");
         let want: Vec<_> = snaps.iter().filter(|r| (r[0] - ts).abs() < 1e-12).collect();
         assert_eq!(start[i + 1] - start[i], want.len(), "points at {ts}");
         for (k, w) in want.iter().enumerate() {
@@ -140,7 +153,10 @@ fn compare_writes_every_run_into_one_replay() {
     let runs = data["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     let labels: Vec<&str> = runs.iter().map(|r| r["label"].as_str().unwrap()).collect();
-    assert!(labels[0].contains("4 N") && labels[1].contains("40 N"), "{labels:?}");
+    assert!(
+        labels[0].contains("4 N") && labels[1].contains("40 N"),
+        "{labels:?}"
+    );
     for (r, limit) in runs.iter().zip([4.0, 40.0]) {
         assert_eq!(r["tension_limit_n"].as_f64(), Some(limit));
         // 0 to 0.3 s every 20 ms
@@ -160,7 +176,10 @@ fn sweep_replay_reruns_the_rows_deployment() {
     // the paper example to 0.6 s (snapshot times within it), under random winds and T̄
     let base = sweep_common::BASE
         .replace("t_end_s = 4.0", "t_end_s = 0.6")
-        .replace("snapshot_times_s = [1.0, 2.0, 4.0]", "snapshot_times_s = [0.5]");
+        .replace(
+            "snapshot_times_s = [1.0, 2.0, 4.0]",
+            "snapshot_times_s = [0.5]",
+        );
     assert_ne!(base, sweep_common::BASE);
     let text = format!(
         "samples = 3\nseed = 9\n[base]\ninline = '''\n{base}\n'''\n\n{}\n",
@@ -171,14 +190,29 @@ fn sweep_replay_reruns_the_rows_deployment() {
     let o = out.to_str().unwrap();
     let (code, err) = cablesweep(&["sweep", s, "--out", o, "--backend", "cpu", "--quiet"]);
     assert_eq!(code, 0, "{err}");
-    let (code, err) = cablesweep(&["sweep", s, "--out", o, "--backend", "cpu", "--quiet", "--replay", "1"]);
+    let (code, err) = cablesweep(&[
+        "sweep",
+        s,
+        "--out",
+        o,
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--replay",
+        "1",
+    ]);
     assert_eq!(code, 0, "{err}");
     let sample = out.join("sample-1");
     assert!(sample.join("replay.html").is_file());
-    let summary: Value = serde_json::from_slice(&std::fs::read(sample.join("summary.json")).unwrap()).unwrap();
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(sample.join("summary.json")).unwrap()).unwrap();
     let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
     let h = r.headers().unwrap().clone();
-    let col = |n: &str| h.iter().position(|x| x == n).unwrap_or_else(|| panic!("no column {n}"));
+    let col = |n: &str| {
+        h.iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("no column {n}"))
+    };
     let row = r
         .records()
         .map(|x| x.unwrap())
@@ -192,8 +226,21 @@ fn sweep_replay_reruns_the_rows_deployment() {
     assert_eq!(&row[col("status")], summary["status"].as_str().unwrap());
 
     // a sample outside the sweep: exit 2 naming --replay, nothing written
-    let (code, err) = cablesweep(&["sweep", s, "--out", o, "--backend", "cpu", "--quiet", "--replay", "3"]);
+    let (code, err) = cablesweep(&[
+        "sweep",
+        s,
+        "--out",
+        o,
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--replay",
+        "3",
+    ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--replay") && err.contains("3 samples"), "{err}");
+    assert!(
+        err.contains("--replay") && err.contains("3 samples"),
+        "{err}"
+    );
     assert!(!out.join("sample-3").exists());
 }

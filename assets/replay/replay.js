@@ -92,7 +92,7 @@ function fmt(x, digits = 3) {
   if (x === null || x === undefined || !Number.isFinite(x)) return '–';
   const a = Math.abs(x);
   if (a !== 0 && (a >= 1e5 || a < 1e-3)) return x.toExponential(2);
-  return x.toFixed(a >= 100 ? 1 : digits);
+  return x.toFixed(a >= 100 ? Math.min(1, digits) : digits);
 }
 
 // index of the last element of the increasing array `a` at or below x (−1: none)
@@ -425,9 +425,9 @@ async function main() {
   function updateNow() {
     const visible = runs.filter((r) => r.visible);
     const rows = [
-      ['links', (r) => { const fi = frameIndex(r, time); return fi >= 0 ? String(r.start[fi + 1] - r.start[fi] - 1) : fmt(interp(r.series.t_s, r.series.n_links, time), 0); }],
+      ['links', (r) => { const fi = frameIndex(r, time); return fi >= 0 ? String(r.start[fi + 1] - r.start[fi] - 1) : fmt(Math.round(interp(r.series.t_s, r.series.n_links, time)), 0); }],
       ['tension at Ĉ (N)', (r) => fmt(interp(r.series.t_s, r.series.tension_c_n, time))],
-      ['largest link tension (N)', (r) => { const fi = frameIndex(r, time); if (fi < 0) return '–'; let m = 0; for (let i = r.start[fi] + 1; i < r.start[fi + 1]; i++) m = Math.max(m, r.tension[i]); return fmt(m); }],
+      ['largest link tension (N)', (r) => { const fi = frameIndex(r, time); if (fi < 0) return fmt(interp(r.series.t_s, r.series.max_tension_n, time)); let m = 0; for (let i = r.start[fi] + 1; i < r.start[fi + 1]; i++) m = Math.max(m, r.tension[i]); return fmt(m); }],
       ['paid out at C (m)', (r) => `${fmt(interp(r.series.t_s, r.series.payout_c_m, time), 2)} / ${fmt(r.container_m, 1)}`],
     ];
     let html = runs.length > 1 ? `<tr><td></td>${visible.map((r) => `<td class="v">${escapeHtml(r.label)}</td>`).join('')}</tr>` : '';

@@ -25,11 +25,13 @@ figcaption{font-size:13px;color:#5a6372}.missing{color:#b00020}\
 .toc ol{margin:.3em 0;columns:2}a{color:#1f5fbf}";
 
 /// Nothing leaves the page; the one inline script checks that every figure decoded.
-const CSP: &str = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
+const CSP: &str =
+    "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
 
 /// Collects the page's errors and counts the figures that decoded into `#report-probe` (read
 /// by the browser test, tests/replay_browser.rs).
-const PROBE_JS: &str = "const errs=[];addEventListener('error',e=>errs.push('error: '+(e.message||e.type)),true);\
+const PROBE_JS: &str =
+    "const errs=[];addEventListener('error',e=>errs.push('error: '+(e.message||e.type)),true);\
 document.addEventListener('securitypolicyviolation',e=>errs.push('blocked: '+e.blockedURI));\
 addEventListener('load',()=>{const im=[...document.images];\
 document.getElementById('report-probe').textContent=JSON.stringify({ready:true,errors:errs,\
@@ -131,7 +133,10 @@ fn data_uri(dir: &Path, file: &str) -> Option<String> {
     } else {
         return None;
     };
-    Some(format!("data:{mime};base64,{}", super::base64::encode(&bytes)))
+    Some(format!(
+        "data:{mime};base64,{}",
+        super::base64::encode(&bytes)
+    ))
 }
 
 /// The body of the page for Markdown `md` whose images are files of `dir`.
@@ -163,9 +168,9 @@ pub fn body(md: &str, dir: &Path) -> String {
             }
             let _ = writeln!(html, "<pre><code>{}</code></pre>", escape(&code.join("\n")));
             i += 1;
-        } else if let Some(level) = (1..=6).find(|&n| {
-            t.starts_with(&"#".repeat(n)) && t[n..].starts_with(' ')
-        }) {
+        } else if let Some(level) =
+            (1..=6).find(|&n| t.starts_with(&"#".repeat(n)) && t[n..].starts_with(' '))
+        {
             flush(&mut para, &mut html);
             let text = inline(t[level..].trim());
             if level == 2 {
@@ -187,7 +192,11 @@ pub fn body(md: &str, dir: &Path) -> String {
                     );
                 }
                 None => {
-                    let _ = writeln!(html, "<p class=\"missing\">figure {} is missing</p>", escape(file));
+                    let _ = writeln!(
+                        html,
+                        "<p class=\"missing\">figure {} is missing</p>",
+                        escape(file)
+                    );
                 }
             }
             i += 1;
@@ -280,7 +289,10 @@ mod tests {
         let h = body(md, Path::new("/nonexistent"));
         assert!(h.contains("<h1>Sweep report: x</h1>"), "{h}");
         assert!(h.contains("<p>Design <code>lhs</code>, <strong>bold</strong> and <em>it</em>. second line</p>"), "{h}");
-        assert!(h.contains("<thead><tr><th>status</th><th>count</th></tr></thead>"), "{h}");
+        assert!(
+            h.contains("<thead><tr><th>status</th><th>count</th></tr></thead>"),
+            "{h}"
+        );
         assert!(h.contains("<tr><td>ok</td><td>3</td></tr>"), "{h}");
         assert!(h.contains("<td>a | b</td>"), "{h}");
         assert!(h.contains("<li>one <code>a&lt;b</code></li>"), "{h}");
@@ -291,10 +303,19 @@ mod tests {
 
     #[test]
     fn sections_get_a_table_of_contents_after_the_title() {
-        let h = body("# T\n\n## A\n\nx\n\n## B\n\n## C `c`\n", Path::new("/nonexistent"));
+        let h = body(
+            "# T\n\n## A\n\nx\n\n## B\n\n## C `c`\n",
+            Path::new("/nonexistent"),
+        );
         let toc = h.find("<nav class=\"toc\">").expect("a toc");
-        assert!(toc > h.find("</h1>").unwrap() && toc < h.find("<h2").unwrap(), "{h}");
-        assert!(h.contains("<li><a href=\"#s3\">C <code>c</code></a></li>"), "{h}");
+        assert!(
+            toc > h.find("</h1>").unwrap() && toc < h.find("<h2").unwrap(),
+            "{h}"
+        );
+        assert!(
+            h.contains("<li><a href=\"#s3\">C <code>c</code></a></li>"),
+            "{h}"
+        );
         assert!(h.contains("<h2 id=\"s2\">B</h2>"), "{h}");
     }
 
@@ -302,7 +323,10 @@ mod tests {
     fn images_are_inlined_or_reported_missing() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("f.png"), [0x89, b'P', b'N', b'G']).unwrap();
-        let h = body("![a fig](f.png)\n\n![gone](g.png)\n\n![up](../x.png)\n", dir.path());
+        let h = body(
+            "![a fig](f.png)\n\n![gone](g.png)\n\n![up](../x.png)\n",
+            dir.path(),
+        );
         // 89 50 4e 47 in base64
         assert!(h.contains("src=\"data:image/png;base64,iVBORw==\""), "{h}");
         assert!(h.contains("figure g.png is missing"), "{h}");

@@ -68,7 +68,9 @@ impl ReplayFrames {
 
     /// Whether a grid sample at t starts a new bin (after the last frame).
     fn wants(&self, t: f64) -> bool {
-        self.t_s.last().is_none_or(|&last| self.bin(t) > self.bin(last))
+        self.t_s
+            .last()
+            .is_none_or(|&last| self.bin(t) > self.bin(last))
     }
 
     /// Offers one output-grid sample: `points` with `tension_n` per point (same length).
@@ -88,7 +90,12 @@ impl ReplayFrames {
             return;
         }
         self.tail = None;
-        self.push(t, snapshot, points.iter().map(to_f32), tension_n.iter().map(|&x| x as f32));
+        self.push(
+            t,
+            snapshot,
+            points.iter().map(to_f32),
+            tension_n.iter().map(|&x| x as f32),
+        );
         if self.xyz.len() > MAX_POINT_RECORDS || self.len() > MAX_FRAMES {
             self.thin();
         }

@@ -95,7 +95,11 @@ fn tracks_json(model: &Model, end_s: f64) -> (Value, Value) {
 /// The grid rows of the time series (not the rows around events), thinned to at most
 /// [`SERIES_POINTS`].
 fn series_json(run: &Run) -> Value {
-    let rows: Vec<_> = run.timeseries.iter().filter(|r| r.event.is_empty()).collect();
+    let rows: Vec<_> = run
+        .timeseries
+        .iter()
+        .filter(|r| r.event.is_empty())
+        .collect();
     let stride = rows.len().div_ceil(SERIES_POINTS).max(1);
     let kept: Vec<_> = rows.iter().step_by(stride).collect();
     json!({
@@ -236,7 +240,10 @@ mod tests {
             ("LICENSE", THREE_LICENSE),
             ("replay.js", APP_JS),
         ] {
-            assert!(script_embeddable(text), "{name} cannot be embedded verbatim");
+            assert!(
+                script_embeddable(text),
+                "{name} cannot be embedded verbatim"
+            );
         }
     }
 }

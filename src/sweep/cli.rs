@@ -254,13 +254,8 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
 /// `cablesweep sweep --replay SAMPLE`.
 fn replay(spec: &SweepSpec, index: u64, args: &SweepArgs) -> Result<(), SweepError> {
     let solver = args.engine.solver.map(SolverChoice::from).or(spec.solver);
-    let (dir, ok) = super::replay_sample::replay_sample(
-        spec,
-        index,
-        &args.out,
-        solver,
-        !args.engine.quiet,
-    )?;
+    let (dir, ok) =
+        super::replay_sample::replay_sample(spec, index, &args.out, solver, !args.engine.quiet)?;
     eprintln!(
         "sample {index} re-run on the CPU ({}): {}",
         if ok { "ok" } else { "failed" },

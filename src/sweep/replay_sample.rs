@@ -53,9 +53,8 @@ pub fn replay_sample(
             format!("sample {index} is no valid scenario (its row is `invalid`): {e}"),
         )
     })?;
-    let model = Model::from_valid(&scenario).map_err(|e| {
-        SweepError::spec("--replay", format!("sample {index}: invalid model: {e}"))
-    })?;
+    let model = Model::from_valid(&scenario)
+        .map_err(|e| SweepError::spec("--replay", format!("sample {index}: invalid model: {e}")))?;
     let run = simulate(
         &model,
         &RunOptions {
