@@ -524,6 +524,13 @@ async function main() {
   $('step-back').addEventListener('click', () => step(-1));
   $('step-fwd').addEventListener('click', () => step(1));
   slider.addEventListener('input', () => { pause(); setTime(Number(slider.value)); });
+  // a click on the tension series goes to that time
+  seriesCanvas.style.cursor = 'pointer';
+  seriesCanvas.addEventListener('click', (e) => {
+    const b = seriesCanvas.getBoundingClientRect();
+    pause();
+    setTime(((e.clientX - b.left) / b.width) * tEnd);
+  });
   for (const v of Object.keys(views)) $(`view-${v}`).addEventListener('click', () => setView(v));
   addEventListener('keydown', (e) => {
     if (e.target.tagName === 'SELECT' || e.target.tagName === 'INPUT' && e.target.type !== 'range') return;
