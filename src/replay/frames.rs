@@ -226,7 +226,7 @@ mod tests {
         f.finish();
         assert!(f.xyz.len() <= MAX_POINT_RECORDS + 100, "{}", f.xyz.len());
         assert!(f.interval_s >= 0.08 - 1e-12, "{}", f.interval_s);
-        assert!(f.t_s.iter().any(|&t| t == 25.0025));
+        assert!(f.t_s.contains(&25.0025));
         let gaps: Vec<f64> = f
             .t_s
             .windows(2)
