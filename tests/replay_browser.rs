@@ -38,9 +38,13 @@ fn browser() -> Option<PathBuf> {
              (apt-get install chromium) or set CABLESWEEP_CHROMIUM"
         ),
         None => {
-            eprintln!(
-                "skipped: no chromium on PATH (apt-get install chromium, or set \
-                 CABLESWEEP_CHROMIUM); CABLESWEEP_REQUIRE_BROWSER=1 makes this a failure"
+            // straight to stderr, past the test harness's capture: a plain `cargo test`
+            // shows why the browser tests did nothing
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "replay_browser: skipped, no chromium on PATH (apt-get install chromium, or \
+                 set CABLESWEEP_CHROMIUM); CABLESWEEP_REQUIRE_BROWSER=1 makes this a failure"
             );
             None
         }
