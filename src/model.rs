@@ -128,6 +128,16 @@ impl Model {
         };
         model.place_initial_cable()?;
         model.check_track_covers_mission()?;
+        check_path_speed(
+            "platform_c.path",
+            "Ĉ",
+            &model.c_path,
+            &model.breakpoints,
+            t_end,
+        )?;
+        if let TipMode::Path(p) = &model.tip {
+            check_path_speed("tip.path", "the tip", p, &model.breakpoints, t_end)?;
+        }
         Ok(model)
     }
 
@@ -228,6 +238,15 @@ impl Model {
                         format!("must be Ĉ(0) = {:?}", c0.pos.as_slice()),
                     ));
                 }
+                if velocities_mps.is_none() && c0.d1.norm() > 1e-9 {
+                    return Err(ScenarioError::new(
+                        "initial_cable.velocities_mps",
+                        format!(
+                            "is required here: its default (every point at rest) needs Ĉ at rest at t = 0, but Ĉ moves at {:?} m/s",
+                            c0.d1.as_slice()
+                        ),
+                    ));
+                }
                 if (vels[0] - c0.d1).norm() > 1e-9 * (1.0 + c0.d1.norm()) {
                     return Err(ScenarioError::new(
                         "initial_cable.velocities_mps.0",
@@ -319,4 +338,60 @@ impl Model {
         }
         Ok(())
     }
+}
+
+/// The fastest a prescribed point (Ĉ, a tip on a path) may move: the speed of sound in air at
+/// 20 °C. The drag law (docs/physics.md) is incompressible, and a path beyond it is a typo in
+/// its knots (1 000 m in 1 ms is 10⁶ m/s), which the run would otherwise meet only as
+/// thousands of links paid out at once ("link capacity exceeded").
+pub const MAX_PATH_SPEED_MPS: f64 = 343.0;
+
+/// Samples per interval between breakpoints in [`check_path_speed`]: a cubic spline segment's
+/// speed has at most two maxima inside, and an orbit's varies slowly, so 64 evenly spaced
+/// samples (and both ends) find a bad maximum to a few per cent.
+const SPEED_SAMPLES: usize = 64;
+
+/// Refuses a point path that moves faster than [`MAX_PATH_SPEED_MPS`] in [0, t_end], naming
+/// the speed and when.
+fn check_path_speed(
+    field: &str,
+    who: &str,
+    path: &PathCurve,
+    breakpoints: &[f64],
+    t_end: f64,
+) -> Result<(), ScenarioError> {
+    let mut knots: Vec<f64> = std::iter::once(0.0)
+        .chain(
+            breakpoints
+                .iter()
+                .copied()
+                .filter(|&t| t > 0.0 && t < t_end),
+        )
+        .chain(std::iter::once(t_end))
+        .collect();
+    if let PathCurve::Spline(sp) = path {
+        knots.extend(sp.knot.iter().copied().filter(|&k| k > 0.0 && k < t_end));
+    }
+    knots.sort_by(f64::total_cmp);
+    knots.dedup();
+    let mut fastest = (0.0_f64, 0.0_f64);
+    for w in knots.windows(2) {
+        for i in 0..=SPEED_SAMPLES {
+            let t = w[0] + (w[1] - w[0]) * i as f64 / SPEED_SAMPLES as f64;
+            let v = path.eval(t).d1.norm();
+            if v > fastest.0 || v.is_nan() {
+                fastest = (v, t);
+            }
+        }
+    }
+    if fastest.0 > MAX_PATH_SPEED_MPS || fastest.0.is_nan() {
+        return Err(ScenarioError::new(
+            field,
+            format!(
+                "{who} moves at {:.4e} m/s at t = {:.6} s, faster than sound in air ({MAX_PATH_SPEED_MPS} m/s), beyond the drag law and any platform: check the path's points and times",
+                fastest.0, fastest.1
+            ),
+        ));
+    }
+    Ok(())
 }

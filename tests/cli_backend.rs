@@ -248,3 +248,44 @@ fn f32_on_the_cpu() {
     assert!(stderr(&o).contains("`--precision`"), "{}", stderr(&o));
     assert!(!out.join("results.csv").exists());
 }
+
+/// Issue 22, defect 11: on a CPU adapter (lavapipe) the first compile of the kernel took
+/// minutes with nothing said. It is announced on stderr before the compile (and its time
+/// after); once this machine has compiled it (cablesweep's mark in `CABLESWEEP_CACHE_DIR`),
+/// nothing is said. A real GPU compiles in seconds: nothing is said there.
+#[test]
+fn a_kernel_compile_on_a_cpu_adapter_is_announced_once() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let run_in = |name: &str| {
+        Command::new(BIN)
+            .arg("run")
+            .arg("--out")
+            .arg(dir.path().join(name))
+            .args(SHORT)
+            .args(["--backend", "gpu", "--precision", "f64"])
+            .env("CABLESWEEP_CACHE_DIR", &cache)
+            .output()
+            .unwrap()
+    };
+    let first = run_in("first");
+    let err = stderr(&first);
+    assert_eq!(first.status.code(), Some(0), "{err}");
+    let note = err.find("note: compiling the GPU kernel `simulate");
+    if !ctx.report.is_cpu {
+        assert!(note.is_none(), "{err}");
+        return;
+    }
+    let note = note.unwrap_or_else(|| panic!("no compile note: {err}"));
+    let done = err.find("compiled in").expect("the compile's time");
+    assert!(note < done, "{err}");
+    assert!(err.contains("takes minutes"), "{err}");
+    let second = run_in("second");
+    let err2 = stderr(&second);
+    assert_eq!(second.status.code(), Some(0), "{err2}");
+    assert!(!err2.contains("note: compiling"), "said again: {err2}");
+}

@@ -338,3 +338,165 @@ fn bad_axial_stiffness() {
         "cable.axial_stiffness_n",
     );
 }
+
+/// Issue 22, defect 1: the output grid (t_end / output_interval + 1 rows) was built up front,
+/// so `t_end_s = 1e9` took gigabytes before running. Beyond 1 000 000 rows it is refused,
+/// naming the field, before anything is allocated. The binary runs under a 2 GB address-space
+/// limit: the old code aborts there (an allocation failure, not exit 2) instead of eating the
+/// machine's memory, and the new one exits 2 at once.
+#[test]
+fn an_output_grid_beyond_the_row_limit_is_refused() {
+    for set in [
+        "simulation.t_end_s=1e9",
+        "simulation.t_end_s=1e6",
+        "simulation.output_interval_s=1e-9",
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 2000000; exec \"$0\" run --quiet --out \"$1\" --set {set}"
+            ))
+            .arg(BIN)
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {stderr}");
+        assert!(
+            stderr.starts_with("error: invalid scenario field `simulation.output_interval_s`: "),
+            "{set}: {stderr}"
+        );
+        assert!(stderr.contains("1000000"), "the limit is stated: {stderr}");
+        assert!(!out.exists(), "{set}: the output dir was created");
+    }
+    // 4 s / 5 µs + 1 = 800 001 rows: within the limit (checked, not run)
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, _) = run(
+        dir.path(),
+        &["--check", "--set", "simulation.output_interval_s=5e-6"],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// Issue 22, defect 6: P̄ moves ahead along increasing s (docs/scenario.md); a negative
+/// release rate ran P̄ backwards through 328 links to 7.5 kN with status ok.
+#[test]
+fn a_negative_release_rate_is_refused() {
+    assert_rejected(
+        &[
+            "--set",
+            "platform_p.release_rate_mps={ t_s = [0, 1], value = [0, -100] }",
+        ],
+        "platform_p.release_rate_mps.value.1",
+    );
+    assert_file_rejected(
+        "value = [0.0, 100.0]",
+        "value = [-5.0, 100.0]",
+        "platform_p.release_rate_mps.value.0",
+    );
+    // zero is a rate (the paper starts from rest)
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, _) = run(
+        dir.path(),
+        &[
+            "--check",
+            "--set",
+            "platform_p.release_rate_mps={ t_s = [0, 1], value = [0, 0] }",
+        ],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// Issue 22, defect 9: a Ĉ path through 1 000 m in 1 ms failed at run time as "link capacity
+/// exceeded" (exit 3). It is refused before the run, naming the path and its speed.
+#[test]
+fn a_path_faster_than_sound_is_refused_naming_the_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, out) = run(
+        dir.path(),
+        &[
+            "--set",
+            "platform_c.path={ kind = \"spline\", t_s = [0, 1, 1.001, 4], points_m = [[0, 0, 0], [0, -4, 0], [1000, -4, 0], [1000, -16, 0]] }",
+        ],
+    );
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: invalid scenario field `platform_c.path`: Ĉ moves at "),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(" m/s at t = 1.0"),
+        "the speed and when: {stderr}"
+    );
+    assert!(!stderr.contains("link capacity"), "{stderr}");
+    assert!(!out.exists());
+    // the paper's orbit peaks near 98 m/s: accepted
+    let (code, stderr, _) = run(dir.path(), &["--check"]);
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// Issue 22, defect 10: an integer beyond 64 bits in `--set` became the string
+/// "99999999999999999999" and failed as a type mismatch; it is refused as a number TOML
+/// cannot hold, naming the field.
+#[test]
+fn an_oversized_number_in_set_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, out) = run(
+        dir.path(),
+        &["--set", "simulation.max_links=99999999999999999999"],
+    );
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: invalid scenario field `simulation.max_links`: `99999999999999999999` is not a number TOML can hold"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    // words are still strings: the solver's name
+    let (code, stderr, _) = run(
+        dir.path(),
+        &["--check", "--set", "simulation.solver=stable"],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// Issue 22, defect 12: a polyline's default velocities (all at rest) can never start with the
+/// paper's Ĉ, which moves at t = 0; the error says the field is required, not that its first
+/// (absent) entry is wrong.
+#[test]
+fn a_polyline_without_velocities_under_a_moving_c_says_they_are_required() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, stderr, _) = run(
+        dir.path(),
+        &[
+            "--set",
+            "initial_cable={ kind = \"polyline\", points_m = [[0, 0, 0], [0, 0, 1]] }",
+        ],
+    );
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with(
+            "error: invalid scenario field `initial_cable.velocities_mps`: is required here"
+        ),
+        "{stderr}"
+    );
+}
+
+/// Issue 22, defect 10: a file that is no TOML at all (prose with an `=` in it) had its words
+/// reported as a field: "invalid scenario field `This is some text`". It is "not valid TOML",
+/// with the line, and no field.
+#[test]
+fn text_that_is_not_toml_is_not_labelled_as_a_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("notes.md");
+    std::fs::write(&path, "# Notes\nThis is some text = yes\n").unwrap();
+    let (code, stderr, out) = run(dir.path(), &[path.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: invalid scenario: not valid TOML: "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("line 2"), "{stderr}");
+    assert!(!out.exists());
+}

@@ -172,3 +172,117 @@ fn compare_writes_one_figure_and_each_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!bad.exists());
 }
+
+/// Issue 22, defect 10: snapshot times after t_end were dropped without a word. They are
+/// still skipped (a shortened run needs no other change) but `run` names them on stderr.
+#[test]
+fn snapshots_after_t_end_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.t_end_s=0.05"])
+        .args(["--set", "simulation.snapshot_times_s=[0.05, 2, 4]"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains(
+            "note: simulation.snapshot_times_s 2 s, 4 s after t_end_s = 0.05 s: no snapshot taken there"
+        ),
+        "{stderr}"
+    );
+    // the one at t_end is taken
+    let snaps = std::fs::read_to_string(out.join("snapshots.csv")).unwrap();
+    assert!(
+        snaps.lines().skip(1).all(|l| l.starts_with("0.05,")),
+        "{snaps}"
+    );
+    assert!(snaps.lines().count() > 1, "{snaps}");
+}
+
+/// Issue 22, defect 10: a clearance with no cable to measure (summary.json's null) was
+/// printed as "NaN m". 0.05 s into the paper example the cable is ≈ 1 m long, inside the
+/// 5 m near field of both platforms.
+#[test]
+fn an_unmeasured_clearance_is_said_in_words() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .args(["--set", "simulation.t_end_s=0.05"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}");
+    assert!(!stdout.contains("NaN"), "{stdout}");
+    assert!(
+        stdout.contains("min clearance: P̄ n/a (no cable beyond 5 m of it along the cable), Ĉ n/a"),
+        "{stdout}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(s["min_clearance_p_m"].is_null(), "{s}");
+}
+
+/// Issue 22, defect 7: `compare a/x.toml b/x.toml` wrote both runs into `x/`, the second
+/// over the first. Files sharing a stem get their parent directory in the name; the same
+/// file twice is refused (exit 2, nothing written).
+#[test]
+fn compare_keeps_files_of_one_stem_apart() {
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-tbar4.toml"),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (sub, wind) in [("a", "[20.0, 0.0, 20.0]"), ("b", "[0.0, 0.0, 0.0]")] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+        let text = base.replacen(
+            "vector_mps = [20.0, 0.0, 20.0]",
+            &format!("vector_mps = {wind}"),
+            1,
+        );
+        std::fs::write(dir.path().join(sub).join("x.toml"), text).unwrap();
+    }
+    let out = dir.path().join("cmp");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&out)
+        .arg(dir.path().join("a/x.toml"))
+        .arg(dir.path().join("b/x.toml"))
+        .args(["--set", "simulation.t_end_s=0.1"])
+        .args(["--set", "simulation.snapshot_times_s=[]"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let limit = |sub: &str| {
+        let text = std::fs::read_to_string(out.join(sub).join("summary.json")).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()
+    };
+    // each run in its own directory, with its own wind (the paper's, still air)
+    assert!(out.join("a-x").is_dir() && out.join("b-x").is_dir());
+    assert!(!out.join("x").exists());
+    let (a, b) = (limit("a-x"), limit("b-x"));
+    assert_ne!(a["max_tension_c_n"], b["max_tension_c_n"], "{a} {b}");
+
+    let twice = dir.path().join("twice");
+    let o = Command::new(BIN)
+        .args(["compare", "--quiet", "--out"])
+        .arg(&twice)
+        .arg(dir.path().join("a/x.toml"))
+        .arg(dir.path().join("a/../a/x.toml"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is given twice"), "{stderr}");
+    assert!(!twice.exists());
+}

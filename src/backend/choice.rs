@@ -226,6 +226,8 @@ pub fn choose(
     quiet: bool,
 ) -> Result<Chosen, ChoiceError> {
     let ctx = if needs_adapter(backend) {
+        // a software adapter's first kernel compile takes minutes: said unless quiet
+        crate::backend::gpu::device::announce_compiles(!quiet);
         GpuContext::shared()
     } else {
         Err(GpuError::NoAdapter("not looked for".into()))

@@ -16,7 +16,7 @@ pub use crate::backend::choice::{BackendArg, PrecisionArg, SolverArg};
 use crate::backend::gpu::simulate::{simulate_batch, GpuSimOptions};
 use crate::model::Model;
 use crate::output::{write_run_outputs, write_run_outputs_by, Engine, Run, Summary};
-use crate::scenario::{parse_override_value, ScenarioError, SolverChoice, PAPER_EXAMPLE_TOML};
+use crate::scenario::{try_parse_override_value, ScenarioError, SolverChoice, PAPER_EXAMPLE_TOML};
 use crate::simulate::{simulate, RunOptions};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -54,13 +54,13 @@ pub enum Command {
     /// Simulate several scenarios and draw their tensions at Ĉ on one figure.
     ///
     /// The paper's Fig. 4 with T̄ = 4 N and 40 N; each run's outputs go to
-    /// DIR/<scenario file stem>/.
+    /// DIR/<scenario file stem>/ (files sharing a stem: DIR/<parent dir>-<stem>/).
     Compare(CompareArgs),
     /// Run a sweep of many deployments (see `src/sweep/`).
     Sweep(crate::sweep::cli::SweepArgs),
     /// Merge the shard directories of one sweep.
     Merge(crate::sweep::cli::MergeArgs),
-    /// Write the report of a complete sweep directory.
+    /// Write the report of a sweep directory (complete, partial, one shard, or merged).
     Report(crate::sweep::cli::ReportArgs),
     /// Search the design cases of a sweep file (e.g. minimal container against tension).
     Design(crate::sweep::cli::DesignArgs),
@@ -176,7 +176,10 @@ pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, toml::Value)>, CliErro
                     "invalid --set `{s}`: empty key before `=`"
                 )));
             }
-            Ok((key.to_string(), parse_override_value(value.trim())))
+            let value = try_parse_override_value(value.trim()).map_err(|reason| {
+                CliError::from(ScenarioError::new(key, format!("{reason} (in --set {s})")))
+            })?;
+            Ok((key.to_string(), value))
         })
         .collect()
 }
@@ -260,6 +263,9 @@ pub fn simulate_gpu(
 /// run with its exit code (Ok, or RunFailed when the summary's status is not "ok").
 pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
     let (model, options, chosen) = prepare(args)?;
+    if !args.quiet {
+        note_skipped_snapshots(&model);
+    }
     if args.check {
         if !args.quiet {
             println!(
@@ -295,12 +301,26 @@ pub fn run_command(args: &RunArgs) -> Result<(Run, ExitCode), CliError> {
     Ok((run, code))
 }
 
+/// Says on stderr which snapshot times lie after t_end (they are skipped, so a shortened
+/// run needs no other change, but never silently).
+fn note_skipped_snapshots(model: &Model) {
+    let after = model.scenario.snapshots_after_end();
+    if !after.is_empty() {
+        let times: Vec<String> = after.iter().map(|t| format!("{t} s")).collect();
+        eprintln!(
+            "note: simulation.snapshot_times_s {} after t_end_s = {} s: no snapshot taken there",
+            times.join(", "),
+            model.sim.t_end_s
+        );
+    }
+}
+
 /// `cablesweep compare`: validates every scenario first (nothing is written if one is
 /// invalid), then runs each into `out/<file stem>/` and draws `out/tension.png` with all of
 /// them. Returns RunFailed if any run failed.
 pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
     let mut jobs = vec![];
-    for (i, path) in args.scenarios.iter().enumerate() {
+    for path in &args.scenarios {
         let run_args = RunArgs {
             scenario: Some(path.clone()),
             out: PathBuf::new(),
@@ -312,16 +332,24 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
             check: false,
         };
         let (model, options, _) = prepare(&run_args)?;
-        let stem = path
-            .file_stem()
-            .map_or_else(|| format!("run{i}"), |s| s.to_string_lossy().into_owned());
-        let label = if model.scenario.name.is_empty() {
-            stem.clone()
-        } else {
-            model.scenario.name.clone()
-        };
-        jobs.push((model, options, stem, label));
+        if !args.quiet {
+            note_skipped_snapshots(&model);
+        }
+        jobs.push((model, options));
     }
+    let stems = run_dir_names(&args.scenarios)?;
+    let jobs: Vec<_> = jobs
+        .into_iter()
+        .zip(stems)
+        .map(|((model, options), stem)| {
+            let label = if model.scenario.name.is_empty() {
+                stem.clone()
+            } else {
+                model.scenario.name.clone()
+            };
+            (model, options, stem, label)
+        })
+        .collect();
     if args.out.exists() && !args.out.is_dir() {
         return Err(CliError::io(format!(
             "--out {} exists and is not a directory",
@@ -352,6 +380,57 @@ pub fn compare_command(args: &CompareArgs) -> Result<ExitCode, CliError> {
         println!("comparison: {}", path.display());
     }
     Ok(code)
+}
+
+/// The sub-directory of each run of `compare`: the scenario file's stem, or where two files
+/// share a stem (`a/x.toml`, `b/x.toml`) their parent directories joined in (`a-x`, `b-x`), so
+/// no run overwrites another; the same file given twice is refused (exit 2).
+pub fn run_dir_names(paths: &[PathBuf]) -> Result<Vec<String>, CliError> {
+    let stem = |i: usize, p: &Path| {
+        p.file_stem()
+            .map_or_else(|| format!("run{i}"), |s| s.to_string_lossy().into_owned())
+    };
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for p in paths {
+        let canonical = p.canonicalize().unwrap_or_else(|_| p.clone());
+        if seen.contains(&canonical) {
+            return Err(CliError::invalid(format!(
+                "compare: {} is given twice (its two runs would be the same and write one directory)",
+                p.display()
+            )));
+        }
+        seen.push(canonical);
+    }
+    let mut names: Vec<String> = paths.iter().enumerate().map(|(i, p)| stem(i, p)).collect();
+    let clash = |names: &[String], i: usize| names.iter().filter(|n| **n == names[i]).count() > 1;
+    // Prefix the parent directories of clashing names, one level at a time.
+    let mut depth = vec![0usize; paths.len()];
+    for _ in 0..8 {
+        let clashing: Vec<usize> = (0..names.len()).filter(|&i| clash(&names, i)).collect();
+        if clashing.is_empty() {
+            return Ok(names);
+        }
+        for i in clashing {
+            depth[i] += 1;
+            let abs = seen[i].clone();
+            let parents: Vec<String> = abs
+                .parent()
+                .into_iter()
+                .flat_map(|p| p.components().rev().take(depth[i]))
+                .map(|c| c.as_os_str().to_string_lossy().replace('/', ""))
+                .filter(|c| !c.is_empty())
+                .collect();
+            let mut parts: Vec<String> = parents.into_iter().rev().collect();
+            parts.push(stem(i, &paths[i]));
+            names[i] = parts.join("-");
+        }
+    }
+    // Still clashing (deep identical trees): the position decides.
+    let clashing: Vec<usize> = (0..names.len()).filter(|&i| clash(&names, i)).collect();
+    for i in clashing {
+        names[i] = format!("{}-{}", names[i], i + 1);
+    }
+    Ok(names)
 }
 
 fn opt_s(x: Option<f64>) -> String {
@@ -402,10 +481,26 @@ pub fn human_summary(model: &Model, s: &Summary, out: &Path) -> String {
             s.arrest_impulse_n_s, s.arrest_energy_loss_j
         );
     }
+    // NaN: not applicable (summary.json's null), said in words rather than "NaN m"
+    let near = model.sim.clearance_near_field_m;
+    let clearance = |x: f64, tip_on_tp: bool| {
+        if x.is_finite() {
+            format!("{x:.3} m")
+        } else if !tip_on_tp {
+            "n/a (no P̄: the tip is not on TP)".to_string()
+        } else {
+            format!("n/a (no cable beyond {near} m of it along the cable)")
+        }
+    };
     let _ = writeln!(
         t,
-        "min clearance: P̄ {:.3} m, Ĉ {:.3} m   max tip drift: {:.2e} m",
-        s.min_clearance_p_m, s.min_clearance_c_m, s.max_tip_drift_m
+        "min clearance: P̄ {}, Ĉ {}   max tip drift: {:.2e} m",
+        clearance(
+            s.min_clearance_p_m,
+            model.tip == crate::model::TipMode::Track
+        ),
+        clearance(s.min_clearance_c_m, true),
+        s.max_tip_drift_m
     );
     let _ = writeln!(
         t,

@@ -73,6 +73,17 @@ fn dotted_path_at(text: &str, offset: usize) -> Option<String> {
     }
 }
 
+/// Whether `path` is dotted bare TOML keys (`cable.diameter_m`, `platform_p.link_schedule.1`).
+fn is_bare_dotted_key(path: &str) -> bool {
+    !path.is_empty()
+        && path.split('.').all(|seg| {
+            !seg.is_empty()
+                && seg
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        })
+}
+
 /// Parses, overrides, deserialises and validates a scenario, every error naming the full
 /// dotted field path where it can be found. `source` names the text in syntax errors.
 /// The one loader: `run`, `Scenario::from_toml_str` and sweeps' base scenarios all come here.
@@ -89,11 +100,17 @@ pub fn load_scenario(
                 format!(" ({source}, line {l}, column {c})")
             })
             .unwrap_or_default();
-        let field = e.span().and_then(|s| dotted_path_at(text, s.start));
-        ScenarioError::new(
-            field.unwrap_or_default(),
-            format!("{}{at}", e.message().trim()),
-        )
+        // Only a key TOML could hold names a field: in text that is no TOML (a README), the
+        // words before an `=` are not one.
+        let field = e
+            .span()
+            .and_then(|s| dotted_path_at(text, s.start))
+            .filter(|f| is_bare_dotted_key(f));
+        let reason = match &field {
+            Some(_) => format!("{}{at}", e.message().trim()),
+            None => format!("not valid TOML: {}{at}", e.message().trim()),
+        };
+        ScenarioError::new(field.unwrap_or_default(), reason)
     })?;
     // The wind takes the form the paths address, as in a sweep (the same code).
     let paths: Vec<&str> = overrides.iter().map(|(p, _)| p.as_str()).collect();

@@ -9,12 +9,15 @@ mod error;
 pub mod load;
 pub mod overrides;
 mod validate;
+pub use validate::MAX_OUTPUT_ROWS;
 
 pub mod schema;
 
 pub use error::ScenarioError;
 pub use load::load_scenario;
-pub use overrides::{apply_override, apply_overrides, parse_override_value};
+pub use overrides::{
+    apply_override, apply_overrides, parse_override_value, try_parse_override_value,
+};
 pub use schema::*;
 
 /// The paper example (T̄ = 4 N), embedded so `cablesweep run` works with no file.

@@ -6,13 +6,32 @@ use super::ScenarioError;
 /// Parses the right-hand side of `--set key=value`: a TOML value (`40`, `[1, 2, 3]`,
 /// `"spline"`, `{ t_s = [0, 1], value = [0, 100] }`), or a bare string if that fails.
 pub fn parse_override_value(text: &str) -> toml::Value {
+    try_parse_override_value(text).unwrap_or_else(|_| toml::Value::String(text.to_string()))
+}
+
+/// As [`parse_override_value`], but text that reads as a number and is no TOML value (an
+/// integer beyond 64 bits, `1.2.3`) is an error, the reason: taken as a string it would be
+/// reported as a type mismatch far from its cause.
+pub fn try_parse_override_value(text: &str) -> Result<toml::Value, String> {
     let wrapped = format!("v = {text}");
     match toml::from_str::<toml::Table>(&wrapped) {
-        Ok(mut t) => t
+        Ok(mut t) => Ok(t
             .remove("v")
-            .unwrap_or(toml::Value::String(text.to_string())),
-        Err(_) => toml::Value::String(text.to_string()),
+            .unwrap_or(toml::Value::String(text.to_string()))),
+        Err(_) if looks_numeric(text) => Err(format!(
+            "`{text}` is not a number TOML can hold (integers are 64-bit, at most {}; a float needs digits on both sides of the point); to pass it as text, quote it",
+            i64::MAX
+        )),
+        Err(_) => Ok(toml::Value::String(text.to_string())),
     }
+}
+
+/// Whether `text` starts like a number: an optional sign, then a digit (or `.` and a digit).
+fn looks_numeric(text: &str) -> bool {
+    let t = text.trim();
+    let t = t.strip_prefix(['+', '-']).unwrap_or(t);
+    let t = t.strip_prefix('.').unwrap_or(t);
+    t.starts_with(|c: char| c.is_ascii_digit())
 }
 
 /// Sets `path` (dot-separated; a numeric segment indexes an array) in `tree` to `value`,

@@ -119,7 +119,55 @@ fn point_path(field: &str, p: &PointPath, t_end: f64) -> R {
     }
 }
 
+/// The output grid k·Δt over [0, t_end] is built before the run (both backends sample on it,
+/// the GPU kernel from a buffer) and every row is kept in memory: more than
+/// [`MAX_OUTPUT_ROWS`] rows are refused before anything is allocated.
+fn output_grid(t_end_s: f64, interval_s: f64) -> R {
+    let rows = (t_end_s / interval_s).floor() + 1.0;
+    if rows > MAX_OUTPUT_ROWS as f64 {
+        return Err(ScenarioError::new(
+            "simulation.output_interval_s",
+            format!(
+                "{interval_s} s over simulation.t_end_s = {t_end_s} s gives {rows:.3e} output rows, more than the limit of {MAX_OUTPUT_ROWS}: raise output_interval_s to at least {:.3e} s, or shorten t_end_s",
+                t_end_s / (MAX_OUTPUT_ROWS - 1) as f64
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// P̄ starts ahead of Ĉ on TP and moves on along increasing s (docs/scenario.md,
+/// `platform_p`): a negative ds/dt would run it back towards Ĉ, against the cable it pays
+/// out, which the release model (links released as P̄ moves away) does not describe.
+fn release_rate_not_negative(p: &PiecewiseLinear) -> R {
+    match p.value.iter().position(|&v| v < 0.0) {
+        Some(i) => Err(ScenarioError::new(
+            format!("platform_p.release_rate_mps.value.{i}"),
+            format!(
+                "must be ≥ 0, got {}: P̄ moves along TP in the direction of increasing s, away from Ĉ (a profile is linear between breakpoints, so a value ≥ 0 at each keeps it ≥ 0 throughout)",
+                p.value[i]
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Most rows of the output grid (`simulation.t_end_s / output_interval_s + 1`): a million
+/// `timeseries.csv` rows are ≈ 100 MB in memory and 150 MB on disk.
+pub const MAX_OUTPUT_ROWS: u64 = 1_000_000;
+
 impl Scenario {
+    /// The snapshot times after `simulation.t_end_s` (they are skipped; `run` says so).
+    pub fn snapshots_after_end(&self) -> Vec<f64> {
+        let t_end = self.simulation.t_end_s;
+        self.simulation
+            .snapshot_times_s
+            .iter()
+            .copied()
+            .filter(|&t| t > t_end)
+            .collect()
+    }
+
     /// Checks everything that can be checked without simulating. Geometry that needs the
     /// trajectories (initial placement, spline coverage of TP) is checked when the model is
     /// built (`Model::new`), with the same kind of error.
@@ -200,9 +248,11 @@ impl Scenario {
         if s.max_steps < 1 {
             return Err(ScenarioError::new("simulation.max_steps", "must be ≥ 1"));
         }
+        output_grid(s.t_end_s, s.output_interval_s)?;
         for (i, t) in s.snapshot_times_s.iter().enumerate() {
             let f = format!("simulation.snapshot_times_s.{i}");
-            // times after t_end_s are skipped, so shortening a run needs no other change
+            // times after t_end_s are skipped with a note (`Scenario::snapshots_after_end`),
+            // so shortening a run needs no other change
             non_negative(&f, *t)?;
         }
 
@@ -243,6 +293,7 @@ impl Scenario {
             }
         }
         piecewise("platform_p.release_rate_mps", &p.release_rate_mps)?;
+        release_rate_not_negative(&p.release_rate_mps)?;
         if p.link_schedule.is_empty() {
             return Err(ScenarioError::new(
                 "platform_p.link_schedule",

@@ -3,6 +3,7 @@
 //! storage buffers, build compute pipelines (validation errors captured, never a panic) and
 //! run one dispatch.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 use super::shader::{compose, Kernel, Precision};
@@ -83,6 +84,57 @@ pub fn ensure_xdg_runtime_dir() {
             std::env::set_var("XDG_RUNTIME_DIR", &dir);
         }
     });
+}
+
+/// Whether a pipeline compile on a CPU adapter is announced on stderr (the command line
+/// turns it on unless `--quiet`; the library is silent by default).
+static COMPILE_NOTES: AtomicBool = AtomicBool::new(false);
+
+/// Turns the compile notes of [`GpuContext::compute_pipeline_with`] on or off.
+pub fn announce_compiles(on: bool) {
+    COMPILE_NOTES.store(on, Ordering::Relaxed);
+}
+
+/// Where cablesweep remembers the kernels this machine has compiled on a CPU adapter:
+/// `$CABLESWEEP_CACHE_DIR`, else `$XDG_CACHE_HOME/cablesweep`, else `~/.cache/cablesweep`.
+fn compile_marks_dir() -> Option<std::path::PathBuf> {
+    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    env("CABLESWEEP_CACHE_DIR")
+        .map(std::path::PathBuf::from)
+        .or_else(|| env("XDG_CACHE_HOME").map(|d| std::path::Path::new(&d).join("cablesweep")))
+        .or_else(|| env("HOME").map(|h| std::path::Path::new(&h).join(".cache/cablesweep")))
+        .map(|d| d.join("compiled-kernels"))
+}
+
+/// The mark of one compile: the source, entry, constants and driver (Mesa's shader cache is
+/// keyed by as much).
+fn compile_mark(
+    report: &AdapterReport,
+    source: &str,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for part in [
+        report.name.as_str(),
+        report.driver.as_str(),
+        report.driver_info.as_str(),
+        entry,
+        source,
+    ] {
+        h.update(part.as_bytes());
+        h.update([0]);
+    }
+    for (k, v) in constants {
+        h.update(k.as_bytes());
+        h.update(v.to_le_bytes());
+    }
+    h.finalize()
+        .iter()
+        .take(16)
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 impl GpuContext {
@@ -185,6 +237,23 @@ impl GpuContext {
         }
         let source = compose(kernel, precision)?;
         super::shader::validate(label, &source, precision)?;
+        // A CPU implementation (lavapipe) compiles a large kernel for minutes the first time
+        // (Mesa caches it afterwards): say so before the wait, not after.
+        let mark = (self.report.is_cpu && COMPILE_NOTES.load(Ordering::Relaxed))
+            .then(|| compile_marks_dir())
+            .flatten()
+            .map(|d| d.join(compile_mark(&self.report, &source, entry, constants)));
+        let announced = match &mark {
+            Some(m) if !m.exists() => {
+                eprintln!(
+                    "note: compiling the GPU kernel `{label}` on {} (a CPU implementation of Vulkan): the first compile takes minutes on a few cores; later runs reuse Mesa's shader cache",
+                    self.report.name
+                );
+                true
+            }
+            _ => false,
+        };
+        let t0 = std::time::Instant::now();
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = self
             .device
@@ -210,6 +279,18 @@ impl GpuContext {
                 label: label.to_string(),
                 message: err.to_string(),
             });
+        }
+        if let Some(m) = &mark {
+            if announced {
+                eprintln!(
+                    "note: kernel `{label}` compiled in {:.0} s",
+                    t0.elapsed().as_secs_f64()
+                );
+            }
+            // best effort: without the mark the next run only says the note again
+            if let Some(d) = m.parent() {
+                let _ = std::fs::create_dir_all(d).and_then(|_| std::fs::write(m, label));
+            }
         }
         Ok(pipeline)
     }
