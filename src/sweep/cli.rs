@@ -78,7 +78,7 @@ pub struct MergeArgs {
 /// `cablesweep report DIR [--strength 5,6,8] [--weibull scale_n=…,modulus=…,reference_length_m=…]`
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
-    /// A complete sweep directory (or merged shards).
+    /// A sweep directory: complete, partial (said so), one shard (said so), or merged shards.
     pub dir: PathBuf,
     /// Deterministic strengths to tabulate, N, each ≥ 0 (default: the sweep file's, else
     /// quantiles). Recomputed from the stored results; nothing is re-run.
@@ -296,6 +296,13 @@ pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     super::quantile_design::check_args(&spec, &args.quantiles, args.max_p_empty, shard.n > 1)?;
     let backend = make_backend(&args.engine, &spec)?;
     let outcome = super::design::run_design(&spec, backend.as_ref(), &options)?;
+    if !args.engine.quiet {
+        // the answers, each with what it holds and what it does not (design.csv has them all)
+        let (_, metric) = super::design::check_options(&spec, &options)?;
+        for c in &outcome.cases {
+            println!("{}", super::design::headline(&spec, c, metric));
+        }
+    }
     if !args.quantiles.is_empty() || args.max_p_empty.is_some() {
         let confidence = spec.reliability.as_ref().map_or(0.95, |r| r.confidence);
         let tables = super::quantile_design::case_tables(

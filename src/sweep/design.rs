@@ -11,8 +11,9 @@ use super::backend::Backend;
 pub use super::design_search::{
     search_min_container, DesignMetric, Probe, SearchParams, SearchResult, LIMIT_RTOL,
 };
+use super::lock::Lock;
 use super::results::{fmt_f64, fmt_value, line_sample};
-use super::runner::Shard;
+use super::runner::{check_out_dir, RunKind, Shard};
 use super::sampling::{build_scenario, Sampler};
 use super::spec::SweepSpec;
 use super::{io_err, SweepError};
@@ -145,7 +146,7 @@ impl DesignManifest {
         fields.into_iter().find(|(_, a, b)| a != b)
     }
 
-    fn read(path: &Path) -> Result<DesignManifest, SweepError> {
+    pub fn read(path: &Path) -> Result<DesignManifest, SweepError> {
         let text = std::fs::read_to_string(path).map_err(io_err(path))?;
         serde_json::from_str(&text)
             .map_err(|e| SweepError::other(format!("{}: {e}", path.display())))
@@ -223,6 +224,8 @@ fn header(spec: &SweepSpec) -> Vec<String> {
             "peak_at_links_n",
             "feasible_interval",
             "lowest_feasible_m",
+            "max_tension_at_min_n",
+            "container_empty_at_min_s",
             "unlimited_payout_c_m",
             "unlimited_peak_n",
             "runs",
@@ -262,6 +265,8 @@ fn record(c: &DesignCase, metric: DesignMetric) -> Vec<String> {
             .map(|b| b.to_string())
             .unwrap_or_default(),
         opt(r.lowest_feasible_m),
+        opt(r.max_tension_at_min_n),
+        opt(r.container_empty_at_min_s),
         fmt_f64(r.unlimited_payout_c_m),
         opt(r.unlimited_peak_n),
         r.runs.to_string(),
@@ -270,6 +275,47 @@ fn record(c: &DesignCase, metric: DesignMetric) -> Vec<String> {
         r.note.replace(['\n', '\r'], " "),
     ]);
     rec
+}
+
+/// The answer of one case in one line (what `design` prints per case): the container, the
+/// metric it holds and what that metric measures, the smaller containers that also hold
+/// (0 m among them) and the case's notes, so no answer reads as more than it is.
+pub fn headline(spec: &SweepSpec, c: &DesignCase, metric: DesignMetric) -> String {
+    let r = &c.result;
+    let params: Vec<String> = spec
+        .parameters
+        .iter()
+        .zip(&c.values)
+        .map(|(p, v)| format!("{} = {}", p.path, fmt_value(v)))
+        .collect();
+    let mut line = format!("case {} ({})", c.case, params.join(", "));
+    match (r.status.as_str(), r.min_container_m) {
+        ("ok", Some(m)) => {
+            line += &format!(
+                ": {} m — from it up every container holds {} ≤ {} N ({})",
+                fmt_f64(m),
+                metric.name(),
+                fmt_f64(c.limit_n),
+                metric.meaning()
+            );
+            if let Some(low) = r.lowest_feasible_m.filter(|&l| l < m) {
+                line += &format!(
+                    "; {} m also holds{} (the feasible set is not an interval)",
+                    fmt_f64(low),
+                    if low == 0.0 {
+                        ": no container, the payout stops as it starts"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        (status, _) => line += &format!(": {status}: {}", r.reason),
+    }
+    if !r.note.is_empty() {
+        line += &format!(". Note: {}", r.note);
+    }
+    line
 }
 
 /// The rows of a partial `design.csv` that are this shard's first cases: (rows, bytes kept).
@@ -376,9 +422,13 @@ pub fn run_design(
         complete: false,
     };
 
-    // Everything that can fail on the directory fails here, before any deployment runs.
+    // Everything that can fail on the directory fails here, before any deployment runs: a
+    // directory of a sweep is refused, and the directory is locked (one writer, as a sweep's:
+    // two designs resuming at once would write each case twice).
     let out = &options.out;
+    check_out_dir(out, RunKind::Design)?;
     std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let _lock = Lock::acquire(out, "design")?;
     let csv_path = out.join("design.csv");
     let json_path = out.join("design.json");
     let head = csv_line(&header(spec));

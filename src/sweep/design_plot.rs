@@ -68,6 +68,7 @@ pub fn plot_design(
     let mut reader = csv::Reader::from_path(csv_path).map_err(err)?;
     let headers = reader.headers().map_err(err)?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
+    let low_col = col("lowest_feasible_m");
     let (Some(x_col), Some(y_col)) = (col("tension_limit_n"), col("min_container_m")) else {
         return Err(SweepError::other(format!(
             "{}: no tension_limit_n / min_container_m column",
@@ -85,12 +86,18 @@ pub fn plot_design(
         })
         .collect();
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    // Smaller containers that also hold (a feasible set that is no interval: 0 m under a
+    // limit above the no-container peak): marked, so the curve is not read as the minimum.
+    let mut also: Vec<(f64, f64)> = Vec::new();
     for rec in reader.records() {
         let rec = rec.map_err(err)?;
         let num = |c: usize| rec.get(c).and_then(|s| s.parse::<f64>().ok());
         let (Some(x), Some(y)) = (num(x_col), num(y_col)) else {
             continue;
         };
+        if let Some(low) = low_col.and_then(num).filter(|&l| l < y) {
+            also.push((x, low));
+        }
         let label = label_cols
             .iter()
             .map(|(n, c)| format!("{n}={}", rec.get(*c).unwrap_or("")))
@@ -104,10 +111,15 @@ pub fn plot_design(
     let curves: Vec<(String, Band)> = series.iter().map(|(l, p)| (l.clone(), bands(p))).collect();
     let title = match limit {
         None => format!(
-            "minimal container for {} ≤ the tension limit",
-            metric.name()
+            "container from which {} ≤ T-bar holds ({})",
+            metric.name(),
+            metric.meaning()
         ),
-        Some(l) => format!("minimal container for {} ≤ {l} N", metric.name()),
+        Some(l) => format!(
+            "container from which {} ≤ {l} N holds ({})",
+            metric.name(),
+            metric.meaning()
+        ),
     };
     // (the plot font draws T̄'s combining macron beside the T, so the axis is named in words)
     band_plot(
@@ -120,6 +132,7 @@ pub fn plot_design(
             "minimal container (m)"
         },
         &curves,
+        &also,
     )
 }
 
@@ -127,18 +140,23 @@ fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> SweepError + '_ {
     move |e| SweepError::other(format!("{}: {e}", path.display()))
 }
 
-/// Median lines with markers and shaded min–max bands, one colour per curve.
+/// Median lines with markers and shaded min–max bands, one colour per curve; `also`: points
+/// drawn as hollow black diamonds, "a smaller container also holds".
 pub fn band_plot(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
     curves: &[(String, Band)],
+    also: &[(f64, f64)],
 ) -> Result<(), SweepError> {
     crate::output::plots::register_fonts();
-    let all = curves.iter().flat_map(|c| c.1.iter());
+    let all = curves
+        .iter()
+        .flat_map(|c| c.1.iter().copied())
+        .chain(also.iter().map(|&(x, y)| (x, y, y, y)));
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 1.0f64);
-    for &(x, _, lo, hi) in all {
+    for (x, _, lo, hi) in all {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(lo);
@@ -197,7 +215,19 @@ pub fn band_plot(
             )
             .map_err(perr(path))?;
     }
-    if curves.iter().any(|c| !c.0.is_empty()) {
+    if !also.is_empty() {
+        let outline = |r: i32| vec![(0, -r), (r, 0), (0, r), (-r, 0), (0, -r)];
+        chart
+            .draw_series(also.iter().map(|&p| {
+                EmptyElement::at(p) + PathElement::new(outline(6), BLACK.stroke_width(2))
+            }))
+            .map_err(perr(path))?
+            .label("a smaller container also holds (feasible set not an interval)")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 9, y)) + PathElement::new(outline(5), BLACK.stroke_width(2))
+            });
+    }
+    if curves.iter().any(|c| !c.0.is_empty()) || !also.is_empty() {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))

@@ -57,6 +57,16 @@ impl DesignMetric {
         }
     }
 
+    /// What the metric measures, in words.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            DesignMetric::MaxTension => "any link, the whole mission",
+            DesignMetric::MaxTensionC => "the tension at Ĉ, the winch, alone",
+            DesignMetric::MaxTensionBeforeEmpty => "any link, before the container empties",
+            DesignMetric::MaxTensionAfterEmpty => "any link, from the emptying on",
+        }
+    }
+
     pub fn parse(name: &str) -> Option<DesignMetric> {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
@@ -97,6 +107,11 @@ pub struct Probe {
     /// The metric, N (None when the run failed).
     pub value_n: Option<f64>,
     pub holds: bool,
+    /// The largest tension in any link, N (None when the run failed): what the fibre sees
+    /// whatever the metric.
+    pub max_tension_n: Option<f64>,
+    /// When the container emptied, s (None: it never did, or the run failed).
+    pub container_empty_s: Option<f64>,
 }
 
 /// The answer for one scenario.
@@ -125,6 +140,11 @@ pub struct SearchResult {
     pub feasible_interval: Option<bool>,
     /// The smallest container seen to hold the limit, m.
     pub lowest_feasible_m: Option<f64>,
+    /// The largest tension in any link at `min_container_m`, N (what the fibre sees there,
+    /// whatever the metric held).
+    pub max_tension_at_min_n: Option<f64>,
+    /// When the container of `min_container_m` empties, s (None: it never does).
+    pub container_empty_at_min_s: Option<f64>,
     /// What the reader should know (a non-interval feasible set, a failed run, …).
     pub note: String,
     /// Deployments run.
@@ -190,28 +210,39 @@ struct Runs<'a> {
     count: u32,
 }
 
+/// Grid point k of the resolution grid k·R, m: k / (1/R) where 1/R is a whole number (1 cm:
+/// 5623 / 100 = 56.23, not the 56.230000000000004 of 5623 × 0.01).
+pub fn grid_point(k: u64, resolution_m: f64) -> f64 {
+    let inv = 1.0 / resolution_m;
+    if (inv - inv.round()).abs() < 1e-9 * inv {
+        k as f64 / inv.round()
+    } else {
+        k as f64 * resolution_m
+    }
+}
+
+/// The first grid point at or above `x_m` (a container that holds a payout of `x_m`).
+pub fn grid_ceil(x_m: f64, resolution_m: f64) -> f64 {
+    grid_point(
+        (x_m / resolution_m - 1e-9).ceil().max(0.0) as u64,
+        resolution_m,
+    )
+}
+
 impl Runs<'_> {
     fn container(&self, k: u64) -> f64 {
-        // k / (1/R) where 1/R is a whole number (1 cm: 5623 / 100 = 56.23, not the
-        // 56.230000000000004 of 5623 × 0.01)
-        let inv = 1.0 / self.params.resolution_m;
-        if (inv - inv.round()).abs() < 1e-9 * inv {
-            k as f64 / inv.round()
-        } else {
-            k as f64 * self.params.resolution_m
-        }
+        grid_point(k, self.params.resolution_m)
     }
 
     fn probe(&self, r: &DeploymentResult, container_m: f64) -> Probe {
-        let value_n = r
-            .summary
-            .status
-            .is_ok()
-            .then(|| self.params.metric.value(&r.summary));
+        let ok = r.summary.status.is_ok();
+        let value_n = ok.then(|| self.params.metric.value(&r.summary));
         Probe {
             container_m,
             value_n,
             holds: value_n.is_some_and(|v| v <= self.params.limit_n * (1.0 + LIMIT_RTOL)),
+            max_tension_n: ok.then_some(r.summary.max_tension_n),
+            container_empty_s: r.summary.container_empty_s.filter(|_| ok),
         }
     }
 
@@ -279,7 +310,7 @@ pub fn search_min_container(
             fmt_f64(params.limit_n)
         );
     } else {
-        search_grid(&mut runs, u.summary.payout_c_m, up.value_n, split, &mut out);
+        search_grid(&mut runs, u.summary.payout_c_m, &up, split, &mut out);
     }
     if !runs.failures.is_empty() {
         let n = runs.failures.len();
@@ -310,10 +341,11 @@ fn push_note(note: &mut String, s: &str) {
 fn search_grid(
     runs: &mut Runs,
     payout_m: f64,
-    unlimited_value_n: Option<f64>,
+    unlimited: &Probe,
     split: f64,
     out: &mut SearchResult,
 ) {
+    let unlimited_value_n = unlimited.value_n;
     let res = runs.params.resolution_m;
     // The first grid point at or above the payout needed (a container that never empties).
     let top = (payout_m / res - 1e-9).ceil().max(0.0) as u64;
@@ -368,6 +400,9 @@ fn search_grid(
     let c = runs.container(answer);
     out.min_container_m = Some(c);
     out.peak_at_min_n = runs.get(answer).value_n;
+    out.max_tension_at_min_n = runs.get(answer).max_tension_n;
+    out.container_empty_at_min_s = runs.get(answer).container_empty_s;
+    answer_notes(runs, answer, out);
     if answer > 0 {
         out.peak_below_min_n = runs.get(answer - 1).value_n;
     }
@@ -385,6 +420,8 @@ fn search_grid(
                 container_m: links_m,
                 value_n: unlimited_value_n,
                 holds: true,
+                max_tension_n: unlimited.max_tension_n,
+                container_empty_s: None,
             }
         } else {
             let r = run_all(runs.backend, runs.base, &[links_m]).remove(0);
@@ -408,4 +445,52 @@ fn search_grid(
         );
     }
     out.status = "ok".into();
+}
+
+/// What the answer means, where it is easy to misread (issue 22): the metric held is one
+/// tension (the winch's alone, or the time before the emptying alone) while the fibre peaks
+/// higher elsewhere; the answer's container empties at once, so a before-emptying metric
+/// holds trivially. (Smaller containers that also hold have their own note.)
+fn answer_notes(runs: &Runs, answer: u64, out: &mut SearchResult) {
+    let p = &runs.params;
+    let at = runs.get(answer);
+    let answer_m = runs.container(answer);
+    let limit = p.limit_n;
+    if p.metric != DesignMetric::MaxTension {
+        if let Some(peak) = at.max_tension_n.filter(|&t| t > limit * (1.0 + LIMIT_RTOL)) {
+            push_note(
+                &mut out.note,
+                &format!(
+                    "{} m holds {} ≤ {} N ({}) only: the fibre peaks at {} N there (max_tension_n; --metric max_tension_n holds every link)",
+                    fmt_f64(answer_m),
+                    p.metric.name(),
+                    fmt_f64(limit),
+                    p.metric.meaning(),
+                    fmt_f64(peak)
+                ),
+            );
+        }
+    }
+    if let Some(t) = at.container_empty_s {
+        let what = if p.metric == DesignMetric::MaxTensionBeforeEmpty {
+            format!(
+                ": {} covers only the time before it, so this answer says nothing of the arrest (max_tension_after_empty_n)",
+                p.metric.name()
+            )
+        } else {
+            String::new()
+        };
+        push_note(
+            &mut out.note,
+            &format!(
+                "{} m empties the container at t = {t:.4} s{}{what}",
+                fmt_f64(answer_m),
+                if answer_m <= runs.base.platform_c.split_length_m {
+                    ", at once (less than one link of cable)"
+                } else {
+                    ""
+                }
+            ),
+        );
+    }
 }

@@ -253,10 +253,27 @@ pub fn case_tables(
         e.2.push(rec[min_i].parse().unwrap_or(f64::INFINITY));
         e.3.push(rec[payout_i].parse().unwrap_or(f64::INFINITY));
     }
+    // The payouts needed are the engine's (76.13796068307617 m); a container holding one is
+    // the first point of the design's resolution grid at or above it (76.14 m at 1 cm).
+    let resolution_m = design_csv
+        .parent()
+        .map(|d| d.join("design.json"))
+        .and_then(|p| super::design::DesignManifest::read(&p).ok())
+        .map_or(super::design::DEFAULT_RESOLUTION_M, |m| m.resolution_m);
     Ok(groups
         .into_iter()
-        .map(|(group, (axes, tension_limit_n, mut need, mut payout))| {
+        .map(|(group, (axes, tension_limit_n, mut need, payout))| {
             need.sort_by(f64::total_cmp);
+            let mut payout: Vec<f64> = payout
+                .into_iter()
+                .map(|x| {
+                    if x.is_finite() {
+                        super::design_search::grid_ceil(x, resolution_m)
+                    } else {
+                        x
+                    }
+                })
+                .collect();
             payout.sort_by(f64::total_cmp);
             let p_empty = max_p_empty.map(|p| {
                 let hit = min_container_for_p_empty(&payout, p, confidence);
@@ -398,5 +415,6 @@ pub fn plot_bands(
             confidence * 100.0
         ),
         &curves,
+        &[],
     )
 }

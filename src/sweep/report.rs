@@ -105,6 +105,7 @@ pub fn report(dir: &Path, strengths: &[f64]) -> Result<PathBuf, SweepError> {
 /// Writes `DIR/report.md`, `DIR/report.json` and the plots under `options`.
 pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, SweepError> {
     check_strengths(&options.strengths)?;
+    check_sweep_dir(dir)?;
     if let Some(spec) = subset_spec(dir)? {
         return super::report_subset::report_subset(dir, &spec);
     }
@@ -135,6 +136,33 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     Ok(path)
 }
 
+/// Refuses (exit 2) a `DIR` that is no sweep's directory, saying what it is instead of
+/// naming the first file it lacks.
+fn check_sweep_dir(dir: &Path) -> Result<(), SweepError> {
+    if !dir.is_dir() {
+        return Err(SweepError::spec(
+            "DIR",
+            format!("{} is not a directory", dir.display()),
+        ));
+    }
+    let has = |f: &str| dir.join(f).is_file();
+    if has("manifest.json") && has("sweep.toml") {
+        return Ok(());
+    }
+    let reason = if has("design.json") || has("design.csv") {
+        format!(
+            "{} holds a `design` (design.csv, design.png), not a sweep: `report` reads the --out of a `sweep` or `merge`",
+            dir.display()
+        )
+    } else {
+        format!(
+            "{} is not a sweep directory (no manifest.json and sweep.toml): give the --out of a `sweep` or `merge`",
+            dir.display()
+        )
+    };
+    Err(SweepError::spec("DIR", reason))
+}
+
 /// The sweep of `dir` if it is a subset simulation (its report is of another kind).
 fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError> {
     let path = dir.join("sweep.toml");
@@ -149,7 +177,7 @@ fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError>
 fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
     let mut out = Vec::new();
     let strengths = &rep.parameters.strength_n;
-    let n_ok = rep.deployments.ok;
+    let n_ok = rep.deployments.independent_ok;
     // Distributions only where the samples are one (a grid is not a distribution).
     if rep.grid.is_none() && n_ok > 0 {
         let series: Vec<(String, Vec<f64>)> = rep

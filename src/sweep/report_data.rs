@@ -242,6 +242,10 @@ pub struct SweepInfo {
     pub solver: String,
     pub sweep_hash: String,
     pub rows: u64,
+    /// The shard (`K/N`) whose directory this is; None for a whole (or merged) sweep.
+    pub shard: Option<String>,
+    /// The rows this directory is to hold (a shard's share of `samples`).
+    pub rows_expected: u64,
     pub complete: bool,
     pub wall_s: f64,
     pub runs: u32,
@@ -264,6 +268,12 @@ pub struct Deployments {
     pub by_status: BTreeMap<String, u64>,
     pub failure_reasons: BTreeMap<String, u64>,
     pub ok: u64,
+    /// The ok deployments that are independent draws, over which P(container empties), the
+    /// distributions and the exceedance intervals are taken: all of them, except in a
+    /// saltelli design, whose AB_i (and BA_i) rows recombine the A and B rows' columns.
+    pub independent_ok: u64,
+    /// How the independent rows were chosen (None: every row is one).
+    pub independence: Option<String>,
 }
 
 /// Everything the report states.
@@ -485,6 +495,21 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             }),
         });
     }
+    let all_ok = rows.len() as u64;
+    // A saltelli design's rows are N blocks A, AB_1…AB_D, [BA_1…BA_D,] B: only the A and B
+    // rows are independent draws of the inputs (each AB_i shares all but one column with its
+    // A), so the proportions and their intervals are taken over those 2N alone.
+    let independence = spec.saltelli.map(|sal| {
+        let block = sal.block();
+        rows.retain(|r| {
+            let k = r.sample % block;
+            k == 0 || k == block - 1
+        });
+        format!(
+            "a saltelli design: only its A and B rows are independent draws (each AB_i row is its A row with one column from B), so P(container empties), the distributions and the exceedances are over the {} ok A and B rows of the {all_ok} ok rows; the Sobol indices use them all",
+            rows.len()
+        )
+    });
     let n_ok = rows.len() as u64;
 
     // Strengths: the command line's, the sweep file's, else quantiles of the metric.
@@ -684,7 +709,9 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             solver: manifest.solver.clone(),
             sweep_hash: manifest.sweep_hash.clone(),
             rows: n_rows,
-            complete: manifest.complete && n_rows == manifest.samples,
+            shard: manifest.shard.clone(),
+            rows_expected: manifest.rows_expected,
+            complete: manifest.complete && n_rows == manifest.rows_expected,
             wall_s: manifest.wall_s,
             runs: manifest.runs,
         },
@@ -699,7 +726,9 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         deployments: Deployments {
             by_status,
             failure_reasons: reasons,
-            ok: n_ok,
+            ok: all_ok,
+            independent_ok: n_ok,
+            independence,
         },
         axial_stiffness_n: ea,
         p_container_empty,

@@ -43,8 +43,24 @@ pub fn markdown(r: &Report) -> String {
         s.wall_s,
         s.runs
     );
-    if !s.complete {
+    if let Some(k_n) = &s.shard {
+        let (k, n) = k_n.split_once('/').unwrap_or((k_n.as_str(), "?"));
+        let _ = writeln!(
+            md,
+            "**One shard:** this directory is shard {k_n} of the sweep: {} of its {} samples (samples {k}, {k} + {n}, {k} + 2·{n}, …){}. Every figure below is of this shard's rows alone; `cablesweep merge` the {n} shards for the sweep's report.\n",
+            s.rows,
+            s.samples,
+            if s.complete {
+                String::new()
+            } else {
+                format!(", of the {} this shard is to hold", s.rows_expected)
+            }
+        );
+    } else if !s.complete {
         let _ = writeln!(md, "**Incomplete:** {} of {} rows.\n", s.rows, s.samples);
+    }
+    if let Some(why) = &r.deployments.independence {
+        let _ = writeln!(md, "**Independent rows:** {why}.\n");
     }
     let p = &r.parameters;
     let strengths: Vec<String> = p.strength_n.iter().map(|s| format!("{s}")).collect();
@@ -127,7 +143,7 @@ pub fn markdown(r: &Report) -> String {
         let _ = writeln!(
             md,
             "\n## P(metric > strength), deterministic strength\n\nOver all {} ok deployments (a deployment without a value, e.g. no emptying for `max_tension_after_empty_n`, does not exceed); {pct} % intervals.\n",
-            r.deployments.ok
+            r.deployments.independent_ok
         );
         for m in &r.metric_order {
             let _ = writeln!(

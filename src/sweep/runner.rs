@@ -347,6 +347,7 @@ pub(crate) fn open_run_dir(
     dir: &Path,
     resume: bool,
 ) -> Result<(Lock, Option<Manifest>), SweepError> {
+    check_out_dir(dir, RunKind::Sweep)?;
     let csv_path = dir.join("results.csv");
     if csv_path.exists() && !resume {
         return Err(SweepError::spec(
@@ -368,6 +369,59 @@ pub(crate) fn open_run_dir(
         let _ = std::fs::remove_file(dir.join(t));
     }
     Ok((lock, previous))
+}
+
+/// What writes a run directory: `sweep` (and `merge`) or `design`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RunKind {
+    Sweep,
+    Design,
+}
+
+impl RunKind {
+    fn name(self) -> &'static str {
+        match self {
+            RunKind::Sweep => "sweep",
+            RunKind::Design => "design",
+        }
+    }
+
+    /// The files that say a directory holds a run of this kind.
+    fn markers(self) -> &'static [&'static str] {
+        match self {
+            RunKind::Sweep => &["manifest.json", "results.csv"],
+            RunKind::Design => &["design.json", "design.csv"],
+        }
+    }
+}
+
+/// Refuses (exit 2, nothing touched) an `--out` that is not a directory, or that holds a run
+/// of the other kind: a `design` into a finished sweep's directory would overwrite its
+/// `sweep.toml`, and `report` would then read the sweep's rows as the design's sweep.
+pub(crate) fn check_out_dir(dir: &Path, kind: RunKind) -> Result<(), SweepError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(SweepError::spec(
+            "--out",
+            format!("{} exists and is not a directory", dir.display()),
+        ));
+    }
+    let other = match kind {
+        RunKind::Sweep => RunKind::Design,
+        RunKind::Design => RunKind::Sweep,
+    };
+    if let Some(m) = other.markers().iter().find(|m| dir.join(m).exists()) {
+        return Err(SweepError::spec(
+            "--out",
+            format!(
+                "{} holds a `{}` ({m}), not a `{}`: a {} there would overwrite its sweep.toml; choose another --out",
+                dir.display(),
+                other.name(),
+                kind.name(),
+                kind.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 pub(crate) fn check_resumable(

@@ -1077,13 +1077,24 @@ impl SweepSpec {
             let text =
                 toml::to_string(&tree).map_err(|e| err(join(&prefix, "path"), e.to_string()))?;
             if let Err(e) = toml::from_str::<Scenario>(&text) {
-                return Err(err(
-                    join(&prefix, "path"),
-                    format!(
-                        "`{path}` does not fit the scenario schema: {}",
-                        e.message().trim()
-                    ),
-                ));
+                let msg = e.message().trim().to_string();
+                // A path the schema lacks is the path's fault; a value of the wrong type (the
+                // path exists) is the value's: name the key that holds it.
+                let unknown =
+                    msg.starts_with("unknown field") || msg.starts_with("unknown variant");
+                let field = match &p.kind {
+                    _ if unknown => "path",
+                    ParamKind::Grid(_) => "grid",
+                    ParamKind::Dist(Distribution::Fixed(_)) => "value",
+                    ParamKind::Dist(Distribution::Choice { .. }) => "values",
+                    ParamKind::Dist(_) => "distribution",
+                };
+                let reason = if unknown {
+                    format!("`{path}` does not fit the scenario schema: {msg}")
+                } else {
+                    format!("the value `{rep}` does not fit `{path}`: {msg}")
+                };
+                return Err(err(join(&prefix, field), reason));
             }
             parameters.push(p);
         }
