@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Tries every bad sweep/merge input of docs/sweeps.md ("Bad input") and prints its table rows.
-# Usage: scripts/sweep-bad-inputs.sh path/to/cablesweep .   (the repository root)
+# Usage: scripts/sweep-bad-inputs.sh path/to/cablesweep "$PWD"   (the repository root, absolute)
 BIN=$1; W=$(mktemp -d); cd $W
 BASE=$(sed -e 's/^t_end_s = .*/t_end_s = 0.05/' -e '/^snapshot_times_s/d' $2/scenarios/paper-tbar4.toml)
 hdr() { printf 'samples = 2\nseed = 1\n%s\n[base]\ninline = """\n%s\n"""\n' "$1" "$BASE"; }
@@ -16,7 +16,7 @@ row() { # description, command...
   "$@" >/dev/null 2>"$W/stderr"; rc=$?
   err=$(grep -v '^$' "$W/stderr" | grep -v "For more information" | grep -v '^Usage' | head -1)
   err=${err//|/\\|}; err=${err//$W\//}
-  echo "| $d | $rc | \`${err}\` |"
+  echo "| $d | $rc | \`\` ${err} \`\` |"
 }
 S() { $BIN sweep "$@" --backend cpu --quiet; }
 row "unknown top-level key" S $(mk a "colour = 1" "$P") --out o1
@@ -94,4 +94,21 @@ row "merge --out onto an input" $BIN merge s0 s1b --out s0
 row "merge: an incomplete shard" bash -c "sed -i 's/\"complete\": true/\"complete\": false/' s1b/manifest.json; $BIN merge s0 s1b --out m1"
 row "run --set of a polar wind on a vector-wind scenario (now accepted)" $BIN run --check --set environment.wind.speed_mps=2
 row "run --set of an unknown path" $BIN run --check --set environment.wind.sped_mps=2
+# issue 22
+row "a fixed value of the wrong type" S $(mk v '' '[[parameter]]
+path = "environment.wind.vector_mps"
+distribution = "fixed"
+value = 5.0') --out o1
+printf 'x\n' > $W/afile; row "sweep --out an existing file" S $G --out afile
+mkdir -p $W/m1x; row "report of a directory that is no sweep" $BIN report m1x
+row "design into a sweep's directory" $BIN design $G --out done --samples 1 --backend cpu --quiet
+$BIN design $G --out dz --samples 1 --backend cpu --quiet >/dev/null 2>&1
+row "sweep into a design's directory" S $G --out dz
+row "run: an output grid over 1 000 000 rows" $BIN run --check --set simulation.t_end_s=1e9
+row "run: a negative release rate" $BIN run --check --set 'platform_p.release_rate_mps={ t_s = [0, 1], value = [0, -100] }'
+row "run: Ĉ 1 000 m in 1 ms" $BIN run --check --set 'platform_c.path={ kind = "spline", t_s = [0, 1, 1.001, 4], points_m = [[0, 0, 0], [0, -4, 0], [1000, -4, 0], [1000, -16, 0]] }'
+row "run --set of an integer beyond 64 bits" $BIN run --check --set simulation.max_links=99999999999999999999
+printf '# Notes\nThis is some text = yes\n' > $W/notes.md; row "run of a file that is no TOML" $BIN run --check $W/notes.md
+row "run: a polyline at rest under a moving Ĉ" $BIN run --check --set 'initial_cable={ kind = "polyline", points_m = [[0, 0, 0], [0, 0, 1]] }'
+row "compare: the same file twice" $BIN compare $2/scenarios/paper-tbar4.toml $2/scenarios/paper-tbar4.toml --out c1 --quiet
 rm -rf $W
