@@ -29,9 +29,11 @@ fn unknown_parameter_path() {
     assert_eq!(field_of("design = \"grid\"", p), "parameter.0.path");
     let p = "[[parameter]]\npath = \"platform_p.track.y_terms.7.amplitude_m\"\ndistribution = \"fixed\"\nvalue = 1.0\n";
     assert_eq!(field_of("samples = 3", p), "parameter.0.path");
-    // A value of the wrong type for the field.
+    // A value of the wrong type for the field: the value's fault, not the path's (issue 22).
     let p = "[[parameter]]\npath = \"platform_c.container_m\"\ndistribution = \"fixed\"\nvalue = \"long\"\n";
-    assert_eq!(field_of("samples = 3", p), "parameter.0.path");
+    assert_eq!(field_of("samples = 3", p), "parameter.0.value");
+    let p = "[[parameter]]\npath = \"platform_c.container_m\"\ngrid = [\"short\", \"long\"]\n";
+    assert_eq!(field_of("design = \"grid\"", p), "parameter.0.grid");
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Outputs of a run: records, and their files (summary.json, CSVs, plots).
 
 pub mod json;
+pub mod labels;
 pub mod plots;
 pub mod records;
 pub mod summary;

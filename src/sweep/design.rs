@@ -292,7 +292,7 @@ pub fn headline(spec: &SweepSpec, c: &DesignCase, metric: DesignMetric) -> Strin
     match (r.status.as_str(), r.min_container_m) {
         ("ok", Some(m)) => {
             line += &format!(
-                ": {} m — from it up every container holds {} ≤ {} N ({})",
+                ": {} m — every container tried from it up holds {} ≤ {} N ({})",
                 fmt_f64(m),
                 metric.name(),
                 fmt_f64(c.limit_n),

@@ -6,6 +6,7 @@
 use super::design_search::DesignMetric;
 use super::spec::{ParamKind, SweepSpec};
 use super::SweepError;
+use crate::output::labels::plain_label;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -80,10 +81,7 @@ pub fn plot_design(
         .parameters
         .iter()
         .filter(|p| p.path != "platform_c.tension_limit_n" && matches!(p.kind, ParamKind::Grid(_)))
-        .filter_map(|p| {
-            let short = p.path.rsplit('.').next().unwrap_or(&p.path).to_string();
-            col(&p.path).map(|c| (short, c))
-        })
+        .filter_map(|p| col(&p.path).map(|c| (plain_label(&p.path), c)))
         .collect();
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     // Smaller containers that also hold (a feasible set that is no interval: 0 m under a
@@ -100,7 +98,7 @@ pub fn plot_design(
         }
         let label = label_cols
             .iter()
-            .map(|(n, c)| format!("{n}={}", rec.get(*c).unwrap_or("")))
+            .map(|(n, c)| format!("{n} = {}", rec.get(*c).unwrap_or("")))
             .collect::<Vec<_>>()
             .join(", ");
         match series.iter_mut().find(|s| s.0 == label) {
@@ -125,11 +123,11 @@ pub fn plot_design(
     band_plot(
         png,
         &title,
-        "tension limit platform_c.tension_limit_n (N)",
+        &plain_label("platform_c.tension_limit_n"),
         if curves.iter().any(|c| c.1.iter().any(|b| b.3 > b.2)) {
-            "minimal container (m): median, band min–max"
+            "container, min_container_m (m): median, band min–max"
         } else {
-            "minimal container (m)"
+            "container, min_container_m (m)"
         },
         &curves,
         &also,

@@ -11,6 +11,7 @@ pub use super::report_plots::line_plot;
 use super::report_plots::{exceedance_plot, heatmap, tension_histogram, ExceedanceCurve};
 use super::spec::WeibullStrength;
 use super::{io_err, SweepError};
+use crate::output::labels::plain_label;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -183,7 +184,7 @@ fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
         let series: Vec<(String, Vec<f64>)> = rep
             .metric_order
             .iter()
-            .map(|m| (m.clone(), rep.metrics[m].sorted.clone()))
+            .map(|m| (plain_label(m), rep.metrics[m].sorted.clone()))
             .filter(|s| !s.1.is_empty())
             .collect();
         if !series.is_empty() {
@@ -201,7 +202,7 @@ fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
                 .map(|m| {
                     let r = &rep.metrics[m];
                     ExceedanceCurve {
-                        label: m.clone(),
+                        label: plain_label(m),
                         sorted: r.sorted.clone(),
                         n: n_ok,
                         at_strengths: r
@@ -240,12 +241,13 @@ fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
             .collect();
         if !cells.is_empty() {
             let name = "heatmap.png";
+            let (metric, x, y) = (plain_label(&h.metric), plain_label(&h.x), plain_label(&h.y));
             heatmap(
                 &dir.join(name),
-                &format!("mean {}", h.metric),
-                &h.metric,
-                (&h.x, &h.x_values),
-                (&h.y, &h.y_values),
+                &format!("mean {metric}"),
+                &metric,
+                (&x, &h.x_values),
+                (&y, &h.y_values),
                 &cells,
             )?;
             out.push(name.to_string());

@@ -8,6 +8,7 @@ use super::SweepError;
 use crate::output::plots::{register_fonts, Marked};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -550,6 +551,28 @@ pub fn heatmap(
             )
         }))
         .map_err(perr(path))?;
+    // The value in each cell, dark on the light end of the ramp and light on the dark end.
+    let value_font = |v: f64| {
+        let t = (v - lo) / span;
+        let c = if t.is_finite() && t > 0.55 {
+            BLACK
+        } else {
+            WHITE
+        };
+        (FAMILY, 14)
+            .into_font()
+            .color(&c)
+            .pos(Pos::new(HPos::Center, VPos::Center))
+    };
+    chart
+        .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
+            Text::new(
+                nice_value(v),
+                (SegmentValue::CenterOf(ix), SegmentValue::CenterOf(iy)),
+                value_font(v),
+            )
+        }))
+        .map_err(perr(path))?;
     // The colour bar: the ramp against the metric's values.
     let mut cb = ChartBuilder::on(&bar)
         .margin_top(50)
@@ -576,4 +599,17 @@ pub fn heatmap(
     .map_err(perr(path))?;
     root.present().map_err(perr(path))?;
     Ok(())
+}
+
+/// A cell's value in four significant figures (1266.7, 80.96, 0.5012).
+fn nice_value(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = if v == 0.0 {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize
+    };
+    format!("{v:.digits$}")
 }
