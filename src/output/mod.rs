@@ -2,6 +2,7 @@
 
 pub mod base64;
 pub mod json;
+pub mod labels;
 pub mod plots;
 pub mod records;
 pub mod report_html;

@@ -11,6 +11,7 @@ pub use super::report_plots::line_plot;
 use super::report_plots::{exceedance_plot, heatmap, tension_histogram, ExceedanceCurve};
 use super::spec::WeibullStrength;
 use super::{io_err, SweepError};
+use crate::output::labels::plain_label;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -106,6 +107,7 @@ pub fn report(dir: &Path, strengths: &[f64]) -> Result<PathBuf, SweepError> {
 /// Writes `DIR/report.md`, `DIR/report.json` and the plots under `options`.
 pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, SweepError> {
     check_strengths(&options.strengths)?;
+    check_sweep_dir(dir)?;
     if let Some(spec) = subset_spec(dir)? {
         let path = super::report_subset::report_subset(dir, &spec)?;
         write_html(dir)?;
@@ -146,6 +148,33 @@ fn write_html(dir: &Path) -> Result<(), SweepError> {
         .map_err(io_err(&dir.join("report.html")))
 }
 
+/// Refuses (exit 2) a `DIR` that is no sweep's directory, saying what it is instead of
+/// naming the first file it lacks.
+fn check_sweep_dir(dir: &Path) -> Result<(), SweepError> {
+    if !dir.is_dir() {
+        return Err(SweepError::spec(
+            "DIR",
+            format!("{} is not a directory", dir.display()),
+        ));
+    }
+    let has = |f: &str| dir.join(f).is_file();
+    if has("manifest.json") && has("sweep.toml") {
+        return Ok(());
+    }
+    let reason = if has("design.json") || has("design.csv") {
+        format!(
+            "{} holds a `design` (design.csv, design.png), not a sweep: `report` reads the --out of a `sweep` or `merge`",
+            dir.display()
+        )
+    } else {
+        format!(
+            "{} is not a sweep directory (no manifest.json and sweep.toml): give the --out of a `sweep` or `merge`",
+            dir.display()
+        )
+    };
+    Err(SweepError::spec("DIR", reason))
+}
+
 /// The sweep of `dir` if it is a subset simulation (its report is of another kind).
 fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError> {
     let path = dir.join("sweep.toml");
@@ -160,13 +189,13 @@ fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError>
 fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
     let mut out = Vec::new();
     let strengths = &rep.parameters.strength_n;
-    let n_ok = rep.deployments.ok;
+    let n_ok = rep.deployments.independent_ok;
     // Distributions only where the samples are one (a grid is not a distribution).
     if rep.grid.is_none() && n_ok > 0 {
         let series: Vec<(String, Vec<f64>)> = rep
             .metric_order
             .iter()
-            .map(|m| (m.clone(), rep.metrics[m].sorted.clone()))
+            .map(|m| (plain_label(m), rep.metrics[m].sorted.clone()))
             .filter(|s| !s.1.is_empty())
             .collect();
         if !series.is_empty() {
@@ -184,7 +213,7 @@ fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
                 .map(|m| {
                     let r = &rep.metrics[m];
                     ExceedanceCurve {
-                        label: m.clone(),
+                        label: plain_label(m),
                         sorted: r.sorted.clone(),
                         n: n_ok,
                         at_strengths: r
@@ -223,12 +252,13 @@ fn figures(dir: &Path, rep: &Report) -> Result<Vec<String>, SweepError> {
             .collect();
         if !cells.is_empty() {
             let name = "heatmap.png";
+            let (metric, x, y) = (plain_label(&h.metric), plain_label(&h.x), plain_label(&h.y));
             heatmap(
                 &dir.join(name),
-                &format!("mean {}", h.metric),
-                &h.metric,
-                (&h.x, &h.x_values),
-                (&h.y, &h.y_values),
+                &format!("mean {metric}"),
+                &metric,
+                (&x, &h.x_values),
+                (&y, &h.y_values),
                 &cells,
             )?;
             out.push(name.to_string());
