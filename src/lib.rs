@@ -9,6 +9,7 @@ pub mod backend;
 pub mod cli;
 pub mod dynamics;
 pub mod events;
+pub mod extremes;
 pub mod failure;
 pub mod integrate;
 pub mod model;

@@ -1,14 +1,17 @@
 //! Sampling a run: the output grid (plus snapshot times) by Hermite interpolation between
-//! accepted steps, rows just before and after each event, and the summary's running metrics.
-//! Maxima are taken on these samples, so they do not depend on where the steps fell.
+//! accepted steps, rows just before and after each event, and the summary's running
+//! extremes, observed on these samples, on every accepted step's end and on the probes that
+//! locate interior extremes (`crate::extremes`), so that they do not depend on the output
+//! interval.
 
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
+use crate::extremes::{tension_c_index, LinkExtremes, EXTRA_VALUES};
 use crate::model::{Model, TipMode};
 use crate::output::summary::SummaryBuilder;
-use crate::output::{EventRecord, LinkRecord, Run, SnapshotRow, TimeseriesRow};
-use crate::state::{CMode, Origin, State};
+use crate::output::{EnvelopeRow, EventRecord, LinkRecord, Run, SnapshotRow, TimeseriesRow};
+use crate::state::{CMode, Modes, Origin, State};
 use crate::trajectory::Vec3;
 
 pub struct Recorder {
@@ -18,9 +21,11 @@ pub struct Recorder {
     next_sample: usize,
     /// The summary's running metrics (the same rules as the kernel's).
     pub summary: SummaryBuilder,
-    /// Per link id: its peak tension so far and when (NaN: no positive tension seen, the
-    /// peak is 0 at the link's release).
-    peaks: Vec<(f64, f64)>,
+    /// Per link id: its running extremes over the run and from the emptying on (links.csv's
+    /// peaks, envelope.csv).
+    envelope: Vec<LinkExtremes>,
+    /// Scratch of one evaluation's values.
+    scratch: Vec<f64>,
     pub run: Run,
 }
 
@@ -44,6 +49,71 @@ fn segment_distance(q: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
     (a + ab * s - q).norm()
 }
 
+/// The least distances at time t between the cable and Ĉ / P̄ (+∞: none) from an
+/// evaluation's kinematics in `ws`: the cable more than `clearance_near_field_m` of arc
+/// length away from each platform's attachment (the links at the attachment are trivially
+/// close). After disconnection from C the force-free rod Ĉ→P_0 is not cable.
+pub fn clearances(model: &Model, modes: &Modes, t: f64, ws: &Workspace) -> (f64, f64) {
+    let n = modes.n_links();
+    let near = model.sim.clearance_near_field_m;
+    let c = ws.memo.c_pos(model, t);
+    let detached_c = modes.c_mode == CMode::Disconnected;
+    // segments k (from P_{k−1}, or Ĉ, to P_k) kept for C: past the near field of Ĉ
+    let mut first = usize::from(detached_c);
+    if !detached_c {
+        let mut arc = 0.0;
+        while first < n && arc < near {
+            arc += ws.len[first];
+            first += 1;
+        }
+    }
+    // … and for P: those with at least the near field of cable between them and the tip
+    let mut end = n;
+    if modes.p_connected {
+        let mut arc = 0.0;
+        while end > 0 && arc < near {
+            end -= 1;
+            arc += ws.len[end];
+        }
+    }
+    let seg = |k: usize| (if k == 0 { c } else { ws.pos[k - 1] }, ws.pos[k]);
+    let dist = |q: &Vec3, ks: std::ops::Range<usize>| {
+        ks.map(|k| {
+            let (a, b) = seg(k);
+            segment_distance(q, &a, &b)
+        })
+        .fold(f64::INFINITY, f64::min)
+    };
+    let clearance_c = dist(&c, first..n);
+    let clearance_p = if model.tip == TipMode::Track {
+        let release = model.track.eval(model.release_param(t).0).pos;
+        let from = usize::from(detached_c);
+        dist(&release, from..end.max(from))
+    } else {
+        f64::INFINITY
+    };
+    (clearance_c, clearance_p)
+}
+
+/// The observed values of an evaluation at t that filled `ws`, into `out`
+/// ([`crate::extremes`]): the link tensions T_0 … T_{n−1}, the tension at Ĉ, the clearances
+/// to Ĉ and P̄.
+pub fn values_of(
+    model: &Model,
+    modes: &Modes,
+    t: f64,
+    eval: &Evaluation,
+    ws: &Workspace,
+    out: &mut Vec<f64>,
+) {
+    let n = modes.n_links();
+    out.clear();
+    out.extend_from_slice(&ws.sol.tension[..n]);
+    let (c, p) = clearances(model, modes, t, ws);
+    out.extend_from_slice(&[eval.tension_c, c, p]);
+    debug_assert_eq!(out.len(), n + EXTRA_VALUES);
+}
+
 impl Recorder {
     pub fn new(model: &Model, record: bool) -> Self {
         let samples = crate::output::records::sample_grid(model);
@@ -52,7 +122,8 @@ impl Recorder {
             samples,
             next_sample: 0,
             summary: SummaryBuilder::new(),
-            peaks: Vec::new(),
+            envelope: Vec::new(),
+            scratch: Vec::new(),
             run: Run::default(),
         }
     }
@@ -75,9 +146,10 @@ impl Recorder {
         self.next_sample += n;
     }
 
-    /// Updates the summary's maxima, the per-link peak tensions and the clearances from an
+    /// Updates the summary's extremes, the per-link envelope and the clearances from an
     /// evaluation at time t that filled `ws` (kinematics and tensions). Called on every sample
-    /// (the output grid and the rows around events).
+    /// (the output grid and the rows around events); the accepted steps' ends and the probes
+    /// of located extremes go through [`Recorder::observe_values`].
     pub fn observe(
         &mut self,
         model: &Model,
@@ -86,62 +158,58 @@ impl Recorder {
         eval: &Evaluation,
         ws: &Workspace,
     ) {
-        let n = state.modes.n_links();
-        self.summary.observe_tension_c(t, eval.tension_c);
-        for (k, &tk) in ws.sol.tension[..n].iter().enumerate() {
+        let mut v = std::mem::take(&mut self.scratch);
+        values_of(model, &state.modes, t, eval, ws, &mut v);
+        self.observe_values(&state.modes, t, &v);
+        self.scratch = v;
+    }
+
+    /// Folds one evaluation's values ([`values_of`]: the link tensions in chain order, the
+    /// tension at Ĉ, the clearances) at time t into the running extremes.
+    pub fn observe_values(&mut self, modes: &Modes, t: f64, v: &[f64]) {
+        let n = modes.n_links();
+        let emptied = self.summary.emptied();
+        self.summary.observe_tension_c(t, v[tension_c_index(n)]);
+        for (k, &tk) in v[..n].iter().enumerate() {
             if !tk.is_finite() {
                 continue;
             }
-            self.summary.observe_link_tension(tk);
-            let id = state.modes.links[k].id;
-            if self.peaks.len() <= id {
-                self.peaks.resize(id + 1, (0.0, f64::NAN));
+            let id = modes.links[k].id;
+            self.summary.observe_link_tension(t, id as u64, tk);
+            if self.envelope.len() <= id {
+                self.envelope.resize(id + 1, LinkExtremes::default());
             }
-            if tk > self.peaks[id].0 {
-                self.peaks[id] = (tk, t);
-            }
+            self.envelope[id].observe(t, tk, emptied);
         }
-        // Clearances: the cable more than `clearance_near_field_m` of arc length away from
-        // each platform's attachment (the links at the attachment are trivially close). After
-        // disconnection from C the force-free rod Ĉ→P_0 is not cable.
-        let near = model.sim.clearance_near_field_m;
-        let c = ws.memo.c_pos(model, t);
-        let detached_c = state.modes.c_mode == CMode::Disconnected;
-        // segments k (from P_{k−1}, or Ĉ, to P_k) kept for C: past the near field of Ĉ
-        let mut first = usize::from(detached_c);
-        if !detached_c {
-            let mut arc = 0.0;
-            while first < n && arc < near {
-                arc += ws.len[first];
-                first += 1;
-            }
+        self.summary.observe_clearances(v[n + 1], v[n + 2]);
+    }
+
+    /// The running extreme of quantity `i` of the values of `modes`' links in sense `sense`,
+    /// signed (s·extreme): what an interior value must pass to change a recorded number
+    /// ([`crate::extremes::candidates`]).
+    pub fn running(&self, modes: &Modes, i: usize, sense: f64) -> f64 {
+        let n = modes.n_links();
+        let m = self.summary.metrics();
+        if i < n && sense < 0.0 {
+            // a link's least tension is located where it would set the run's least
+            // (min_tension_n, the compression); elsewhere the envelope's minima are those
+            // of the step ends, samples and probes: every link's record low on every wave
+            // cost 20 % more evaluations on the paper example for a curve no sweep reads
+            return -m.min_tension_n;
         }
-        // … and for P: those with at least the near field of cable between them and the tip
-        let mut end = n;
-        if state.modes.p_connected {
-            let mut arc = 0.0;
-            while end > 0 && arc < near {
-                end -= 1;
-                arc += ws.len[end];
-            }
+        if i < n {
+            let id = modes.links[i].id;
+            let emptied = self.summary.emptied();
+            return self
+                .envelope
+                .get(id)
+                .map_or(f64::NEG_INFINITY, |e| e.running(sense, emptied));
         }
-        let seg = |k: usize| (if k == 0 { c } else { ws.pos[k - 1] }, ws.pos[k]);
-        let dist = |q: &Vec3, ks: std::ops::Range<usize>| {
-            ks.map(|k| {
-                let (a, b) = seg(k);
-                segment_distance(q, &a, &b)
-            })
-            .fold(f64::INFINITY, f64::min)
-        };
-        let clearance_c = dist(&c, first..n);
-        let clearance_p = if model.tip == TipMode::Track {
-            let release = model.track.eval(model.release_param(t).0).pos;
-            let from = usize::from(detached_c);
-            dist(&release, from..end.max(from))
-        } else {
-            f64::INFINITY
-        };
-        self.summary.observe_clearances(clearance_c, clearance_p);
+        match i - n {
+            0 => m.max_tension_c_n,
+            1 => -m.min_clearance_c_m,
+            _ => -m.min_clearance_p_m,
+        }
     }
 
     /// Records one sample of the state at time t whose evaluation filled `ws` (kinematics and
@@ -227,29 +295,61 @@ impl Recorder {
         });
     }
 
-    /// The per-link records at the end of the run.
+    /// The per-link records at the end of the run (links.csv: the peak is 0 at the link's
+    /// release when it never carried tension) and the envelope, per link in chain order from
+    /// Ĉ with its arc length (envelope.csv); the summary's link and arc length of the overall
+    /// maximum.
     pub fn finish_links(&mut self, state: &State) {
         let mut out = Vec::with_capacity(state.modes.n_links());
+        let mut env = Vec::with_capacity(state.modes.n_links());
+        let mut arc = 0.0;
         for (k, l) in state.modes.links.iter().enumerate() {
-            let (peak, peak_s) = self.peaks.get(l.id).copied().unwrap_or((0.0, f64::NAN));
+            let e = self.envelope.get(l.id).copied().unwrap_or_default();
+            let (peak, peak_s) = if e.max.0 > 0.0 {
+                e.max
+            } else {
+                (0.0, l.released_s)
+            };
+            let length_m = if k == 0 && state.modes.c_mode != CMode::Disconnected {
+                state.y[0]
+            } else {
+                l.length
+            };
             out.push(LinkRecord {
                 link_id: l.id as u64,
                 origin: l.origin,
                 released_s: l.released_s,
-                length_m: if k == 0 && state.modes.c_mode != CMode::Disconnected {
-                    state.y[0]
-                } else {
-                    l.length
-                },
+                length_m,
                 peak_tension_n: peak,
-                peak_tension_s: if peak_s.is_nan() {
-                    l.released_s
-                } else {
-                    peak_s
-                },
+                peak_tension_s: peak_s,
             });
+            let none = |v: (f64, f64)| {
+                if v.0.is_finite() {
+                    v
+                } else {
+                    (f64::NAN, f64::NAN)
+                }
+            };
+            let (max, min) = (none(e.max), none(e.min));
+            let (max_a, min_a) = (none(e.max_after_empty), none(e.min_after_empty));
+            env.push(EnvelopeRow {
+                link_id: l.id as u64,
+                origin: l.origin,
+                arc_start_m: arc,
+                arc_end_m: arc + length_m,
+                max_tension_n: max.0,
+                t_max_tension_s: max.1,
+                min_tension_n: min.0,
+                t_min_tension_s: min.1,
+                max_tension_after_empty_n: max_a.0,
+                t_max_tension_after_empty_s: max_a.1,
+                min_tension_after_empty_n: min_a.0,
+                t_min_tension_after_empty_s: min_a.1,
+            });
+            arc += length_m;
         }
         out.sort_by_key(|r| r.link_id);
         self.run.links = out;
+        self.run.envelope = env;
     }
 }

@@ -10,6 +10,10 @@ use crate::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, event_function, is_active,
     release_p, split_c, EventError, EventKind, PayoutChange, StateEvent,
 };
+use crate::extremes::{
+    candidates, locate, Candidate, StepLog, StepPoints, MAX_PROBES_PER_CANDIDATE,
+    MAX_PROBES_PER_STEP,
+};
 use crate::integrate::{
     error_norm, hermite, merson_step, step_factor, tsit5_dense, tsit5_finish, tsit5_stages, Stages,
     Tsit5Stages,
@@ -17,7 +21,7 @@ use crate::integrate::{
 use crate::model::{Model, TipMode};
 use crate::output::summary::{Outcome, RunEnd};
 use crate::output::Run;
-use crate::recorder::Recorder;
+use crate::recorder::{values_of, Recorder};
 use crate::scenario::{IntegratorChoice, Scenario, ScenarioError, SolverChoice};
 use crate::state::{CMode, State};
 
@@ -30,6 +34,9 @@ pub struct RunOptions {
     pub record: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Take the extremes on the output grid and at the events alone, as the GPU kernel still
+    /// does (for comparing the two backends; the default locates them on the dense output).
+    pub sampled_extremes: bool,
 }
 
 /// Builds the model and simulates.
@@ -56,6 +63,13 @@ struct Counters {
     stable: u64,
     max_turning: f64,
     max_residual: f64,
+    /// Evaluations that probed the dense output for an interior extreme.
+    extreme_probes: u64,
+    /// The evaluations of the current step attempt with their values: where interior
+    /// extremes may be (`crate::extremes`). Not filled while probing.
+    log: StepLog,
+    logging: bool,
+    scratch: Vec<f64>,
 }
 
 /// The fraction of the event tolerance a trial keeps inside the bracket (`Bracket::trial`).
@@ -149,6 +163,10 @@ fn eval_counted(
     }
     c.max_turning = c.max_turning.max(e.turning);
     c.max_residual = c.max_residual.max(e.residual);
+    if c.logging {
+        values_of(model, &state.modes, t, &e, ws, &mut c.scratch);
+        c.log.push(t, &c.scratch);
+    }
     if solver == SolverChoice::ThreePass && e.residual > THREE_PASS_FAIL_RESIDUAL {
         return Err(Singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"));
     }
@@ -207,6 +225,12 @@ struct Sim<'m> {
     stage_cap: f64,
     /// The step size the next trial step tries (before the landing on a breakpoint).
     h: f64,
+    /// The observed values ([`values_of`]) at the current state (t, y): the start of the
+    /// next step, against which interior extremes are found.
+    values0: Vec<f64>,
+    candidates: Vec<Candidate>,
+    /// [`RunOptions::sampled_extremes`]: no step ends observed, nothing located.
+    sampled_extremes: bool,
 }
 
 /// One pass of the step loop: the trial step from (t, y) to t1 and what the stages after it
@@ -225,8 +249,9 @@ struct Pass {
     en: f64,
     /// Rod-length drift of the step taken (projection's size).
     drift: f64,
-    /// Evaluation at (t1, y1).
+    /// Evaluation at (t1, y1), and its observed values ([`values_of`]).
     e1: Evaluation,
+    values1: Vec<f64>,
     /// The located state events: (kind, time).
     fired: Vec<(StateEvent, f64)>,
     /// The step ends on a breakpoint (so scheduled disconnections are due).
@@ -275,7 +300,11 @@ impl<'m> Sim<'m> {
             sub_end: None,
             last_eval: Evaluation::default(),
             solver: options.solver.unwrap_or(model.solver),
-            counters: Counters::default(),
+            counters: Counters {
+                logging: !options.sampled_extremes,
+                ..Counters::default()
+            },
+            sampled_extremes: options.sampled_extremes,
             rec: Recorder::new(model, options.record),
             e0: Evaluation::default(),
             steps: 0,
@@ -290,6 +319,8 @@ impl<'m> Sim<'m> {
             progress,
             stage_cap: f64::INFINITY,
             h: 0.0,
+            values0: vec![],
+            candidates: vec![],
         }
     }
 
@@ -650,8 +681,9 @@ impl<'m> Sim<'m> {
             // f0 is lent out while the samples are recorded (they do not read it)
             let f0 = std::mem::take(&mut self.f0);
             let dense = self.integrator == IntegratorChoice::Tsit5;
-            let recorded =
-                self.record_samples(pass.t, &pass.y, &f0, pass.t1, &pass.y1, &pass.f1, dense);
+            let recorded = self
+                .record_samples(pass.t, &pass.y, &f0, pass.t1, &pass.y1, &pass.f1, dense)
+                .and_then(|()| self.locate_extremes(&pass, &f0, dense));
             self.f0 = f0;
             recorded?;
             self.accept(&pass)?;
@@ -698,6 +730,7 @@ impl<'m> Sim<'m> {
         let mut f0 = vec![0.0; self.state.y.len()];
         let y = self.state.y.clone();
         self.e0 = self.eval(0.0, &y, &mut f0)?;
+        self.note_values0();
         let recorded = self.record_samples(-1.0, &y, &f0, 0.0, &y, &f0, false);
         self.f0 = f0;
         recorded?;
@@ -723,6 +756,7 @@ impl<'m> Sim<'m> {
             ));
         }
         pass.t = t;
+        self.counters.log.clear();
         pass.y.clear();
         pass.y.extend_from_slice(&self.state.y);
         let n = pass.y.len();
@@ -798,6 +832,15 @@ impl<'m> Sim<'m> {
                 return Ok(Trial::Rejected);
             }
         };
+        // the workspace holds the evaluation at (t1, y1) (FSAL's k7, or the one just made)
+        values_of(
+            model,
+            &self.state.modes,
+            pass.t1,
+            &pass.e1,
+            &self.ws,
+            &mut pass.values1,
+        );
         Ok(Trial::Accepted)
     }
 
@@ -840,6 +883,15 @@ impl<'m> Sim<'m> {
                 )?;
                 pass.t1 = t_star;
                 pass.at_breakpoint = false;
+                // the workspace holds the evaluation at the event (step_onto's last)
+                values_of(
+                    self.model,
+                    &self.state.modes,
+                    t_star,
+                    &pass.e1,
+                    &self.ws,
+                    &mut pass.values1,
+                );
             }
         }
         Ok(())
@@ -868,6 +920,7 @@ impl<'m> Sim<'m> {
         self.state.y.copy_from_slice(&pass.y1);
         self.f0.copy_from_slice(&pass.f1);
         self.e0 = pass.e1;
+        self.values0.clone_from(&pass.values1);
         self.health(&pass.e1)?;
         if let Some(pb) = &self.progress {
             pb.set_position((t1 * 1000.0) as u64);
@@ -1042,7 +1095,102 @@ impl<'m> Sim<'m> {
         let mut f0 = vec![0.0; y.len()];
         self.e0 = self.eval(t, &y, &mut f0)?;
         self.f0 = f0;
+        self.note_values0();
         Ok(())
+    }
+
+    /// The observed values at the current state from the evaluation just made there
+    /// (`self.e0`, whose kinematics and tensions are in the workspace).
+    fn note_values0(&mut self) {
+        let (model, modes, t) = (self.model, &self.state.modes, self.state.t);
+        values_of(model, modes, t, &self.e0, &self.ws, &mut self.values0);
+    }
+
+    /// The extremes of the step just taken, (pass.t, pass.t1]: its end observed (exact), and
+    /// every interior extremum that the step's evaluations suggest and that would change a
+    /// recorded number located on the step's interpolant (Merson's cubic Hermite from
+    /// (y, f0) to (y1, f1), or Tsitouras' dense output: `dense`), each probe one evaluation
+    /// ([`crate::extremes`]).
+    fn locate_extremes(&mut self, pass: &Pass, f0: &[f64], dense: bool) -> Result<(), Failure> {
+        if self.sampled_extremes {
+            return Ok(());
+        }
+        let n = self.state.modes.n_links();
+        self.rec
+            .observe_values(&self.state.modes, pass.t1, &pass.values1);
+        let sim = &self.model.sim;
+        let (rtol, atol, time_tol) = (sim.rtol, sim.atol, sim.event_time_tol_s);
+        let tension_scale = self.model.tension_limit.abs();
+        // a tolerance in the quantity's own units: rtol of its size at the step's ends
+        // (tensions: at least of T̄), as the integration resolves it
+        let (v0, v1) = (&self.values0, &pass.values1);
+        let value_tol = |i: usize| {
+            let ends = v0[i].abs().max(v1[i].abs());
+            let scale = if i <= n {
+                ends.max(tension_scale)
+            } else {
+                ends
+            };
+            rtol * scale + atol
+        };
+        let mut cands = std::mem::take(&mut self.candidates);
+        {
+            let (rec, modes) = (&self.rec, &self.state.modes);
+            candidates(
+                n,
+                (pass.t, v0),
+                (pass.t1, v1),
+                &self.counters.log,
+                |i, s| rec.running(modes, i, s),
+                value_tol,
+                &mut cands,
+            );
+        }
+        if cands.is_empty() {
+            self.candidates = cands;
+            return Ok(());
+        }
+        let tols: Vec<f64> = cands.iter().map(|c| value_tol(c.index)).collect();
+        let mut pts = StepPoints::new(pass.t, &self.values0, pass.t1, &pass.values1);
+        let (mut y, mut dy) = (vec![0.0; pass.y.len()], vec![0.0; pass.y.len()]);
+        self.counters.logging = false;
+        let mut budget = MAX_PROBES_PER_STEP;
+        let mut result = Ok(());
+        for (c, &value_tol) in cands.iter().zip(&tols) {
+            if budget == 0 {
+                break;
+            }
+            let mut probe = |tp: f64| -> Result<Vec<f64>, Failure> {
+                if dense {
+                    tsit5_dense(&self.ts, &pass.y, tp, &mut y);
+                } else {
+                    hermite(pass.t, &pass.y, f0, pass.t1, &pass.y1, &pass.f1, tp, &mut y);
+                }
+                State::project_links(&mut y, n);
+                let e = self.eval(tp, &y, &mut dy)?;
+                self.counters.extreme_probes += 1;
+                let mut v = Vec::with_capacity(n + crate::extremes::EXTRA_VALUES);
+                values_of(self.model, &self.state.modes, tp, &e, &self.ws, &mut v);
+                self.rec.observe_values(&self.state.modes, tp, &v);
+                Ok(v)
+            };
+            let max = MAX_PROBES_PER_CANDIDATE.min(budget);
+            match locate(c, &mut pts, &mut probe, value_tol, time_tol, max) {
+                Ok(used) => {
+                    budget -= used;
+                    if std::env::var_os("CABLESWEEP_DEBUG_PROBES").is_some() {
+                        eprintln!("probe {} {} {} {} {used}", pass.t, c.index, n, c.sense);
+                    }
+                }
+                Err(f) => {
+                    result = Err(f);
+                    break;
+                }
+            }
+        }
+        self.counters.logging = !self.sampled_extremes;
+        self.candidates = cands;
+        result
     }
 
     /// The payout decision after the events at t (`crossing`: the payout-start crossing was
@@ -1104,6 +1252,7 @@ impl<'m> Sim<'m> {
             steps: self.steps,
             rejected_steps: self.rejected,
             rhs_evals: self.counters.rhs_evals,
+            extreme_probe_evals: self.counters.extreme_probes,
             three_pass_solves: self.counters.three_pass,
             stable_solves: self.counters.stable,
             max_turning_rad: self.counters.max_turning,
@@ -1111,6 +1260,12 @@ impl<'m> Sim<'m> {
             negative_release_speed_steps: self.negative_v_steps,
         };
         run.summary = self.rec.summary.finish(self.model, &end, outcome);
+        // where along the cable the largest tension was: its link's middle at the end
+        run.summary.max_tension_arc_m = run
+            .envelope
+            .iter()
+            .find(|r| Some(r.link_id) == run.summary.max_tension_link_id)
+            .map_or(f64::NAN, |r| 0.5 * (r.arc_start_m + r.arc_end_m));
         run
     }
 }

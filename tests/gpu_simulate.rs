@@ -88,8 +88,17 @@ fn gpu_budget(
     simulate_batch(ctx, &refs, &opts).expect("simulate_batch")
 }
 
+/// The CPU reference with its extremes taken as the kernel takes them, on the output grid and
+/// at the events (`RunOptions::sampled_extremes`): the CPU locates them on the dense output,
+/// which the kernel does not yet (issue 17 item 3, docs/scenario.md "Extremes").
 fn cpu(m: &Model) -> Run {
-    simulate(m, &RunOptions::default())
+    simulate(
+        m,
+        &RunOptions {
+            sampled_extremes: true,
+            ..RunOptions::default()
+        },
+    )
 }
 
 /// Compares one deployment; returns the worst relative metric error and event-time error.

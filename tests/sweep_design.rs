@@ -347,6 +347,7 @@ fn engine_metric(s: &Scenario, container_m: f64, metric: DesignMetric) -> f64 {
         solver: None,
         record: false,
         progress: false,
+        ..Default::default()
     };
     let run = cablesweep::run_scenario(&t, &options).expect("a valid scenario");
     assert_eq!(

@@ -226,6 +226,7 @@ pub fn prepare(args: &RunArgs) -> Result<(Model, RunOptions, Chosen), CliError> 
         solver: args.solver.map(SolverChoice::from),
         record: true,
         progress: !args.quiet,
+        sampled_extremes: false,
     };
     Ok((model, options, chosen))
 }
@@ -395,6 +396,29 @@ pub fn human_summary(model: &Model, s: &Summary, out: &Path) -> String {
         "max tension at Ĉ: {:.4} N at {:.4} s   max tension (any link): {:.4} N",
         s.max_tension_c_n, s.t_max_tension_c_s, s.max_tension_n
     );
+    if s.min_tension_n.is_finite() {
+        let at = |link: Option<u64>, t_s: f64, arc: Option<f64>| {
+            let link = link.map_or(String::new(), |k| format!(" in link {k}"));
+            let arc = arc
+                .filter(|a| a.is_finite())
+                .map_or(String::new(), |a| format!(" ({a:.2} m from Ĉ)"));
+            format!("{link}{arc} at {t_s:.4} s")
+        };
+        let _ = writeln!(
+            t,
+            "max tension{}   min tension: {:.4} N{}",
+            at(
+                s.max_tension_link_id,
+                s.t_max_tension_s,
+                Some(s.max_tension_arc_m)
+            ),
+            s.min_tension_n,
+            at(s.min_tension_link_id, s.t_min_tension_s, None)
+        );
+    }
+    if !s.health_note.is_empty() {
+        let _ = writeln!(t, "health note: {}", s.health_note);
+    }
     if s.arrest_impulse_n_s != 0.0 {
         let _ = writeln!(
             t,

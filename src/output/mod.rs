@@ -1,5 +1,6 @@
 //! Outputs of a run: records, and their files (summary.json, CSVs, plots).
 
+pub mod envelope_plot;
 pub mod json;
 pub mod plots;
 pub mod records;
@@ -7,7 +8,9 @@ pub mod summary;
 pub mod tables;
 
 pub use json::Engine;
-pub use records::{EventRecord, LinkRecord, Run, SnapshotRow, Status, Summary, TimeseriesRow};
+pub use records::{
+    EnvelopeRow, EventRecord, LinkRecord, Run, SnapshotRow, Status, Summary, TimeseriesRow,
+};
 
 use crate::model::Model;
 use std::path::{Path, PathBuf};
@@ -19,8 +22,10 @@ pub const RUN_FILES: &[&str] = &[
     "snapshots.csv",
     "links.csv",
     "events.csv",
+    "envelope.csv",
     "tension.png",
     "snapshots.png",
+    "envelope.png",
 ];
 
 /// Writing a run's outputs failed: which file and why.
@@ -46,15 +51,16 @@ fn io_at(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
 }
 
 /// Writes every file of [`RUN_FILES`] into `dir` (created if missing, with its parents):
-/// the summary, the four tables and the two figures (`tension.png` with this run alone), for
-/// a run of the CPU engine.
+/// the summary, the five tables and the three figures (`tension.png` with this run alone),
+/// for a run of the CPU engine.
 pub fn write_run_outputs(dir: &Path, model: &Model, run: &Run) -> Result<(), OutputError> {
     write_run_outputs_by(dir, model, run, &Engine::cpu())
 }
 
 /// [`write_run_outputs`] for a run computed by `engine` (recorded in `summary.json`). A GPU
-/// run has no snapshots (empty `snapshots.csv`, the tracks alone in `snapshots.png`) and may
-/// have NaN in the fields the kernel does not track.
+/// run has no snapshots (empty `snapshots.csv`, the tracks alone in `snapshots.png`) nor an
+/// envelope (`envelope.csv` with its header alone, `envelope.png` saying so) and may have NaN
+/// in the fields the kernel does not track.
 pub fn write_run_outputs_by(
     dir: &Path,
     model: &Model,
@@ -73,6 +79,8 @@ pub fn write_run_outputs_by(
     tables::write_links(&path, &run.links).map_err(io_at(&path))?;
     let path = p("events.csv");
     tables::write_events(&path, &run.events).map_err(io_at(&path))?;
+    let path = p("envelope.csv");
+    tables::write_envelope(&path, &run.envelope).map_err(io_at(&path))?;
     let label = tension_label(model);
     let path = p("tension.png");
     plots::tension_plot(&path, &[(label.as_str(), run)]).map_err(|e| OutputError {
@@ -81,6 +89,11 @@ pub fn write_run_outputs_by(
     })?;
     let path = p("snapshots.png");
     plots::snapshots_plot(&path, model, run).map_err(|e| OutputError {
+        path: path.clone(),
+        reason: e.0,
+    })?;
+    let path = p("envelope.png");
+    envelope_plot::envelope_plot(&path, model, run).map_err(|e| OutputError {
         path: path.clone(),
         reason: e.0,
     })?;

@@ -19,7 +19,7 @@ use std::path::Path;
 use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(super) const FAMILY: &str = "sans-serif";
 
 /// A plotting failure (message from plotters, with the file).
 #[derive(Debug, Clone, PartialEq)]
@@ -33,7 +33,7 @@ impl std::fmt::Display for PlotError {
 
 impl std::error::Error for PlotError {}
 
-fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
+pub(super) fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
     PlotError(format!("{e:?}"))
 }
 
@@ -44,7 +44,7 @@ fn perr<E: std::fmt::Debug>(e: E) -> PlotError {
 /// filter tries all five filters on each row and was most of the outputs' time; Sub and Up
 /// were as fast as Paeth but made files 2–5× larger; the default deflate level made files 3×
 /// smaller but cost ~30 ms more; issue 10).
-fn render_png(
+pub(super) fn render_png(
     path: &Path,
     (w, h): (u32, u32),
     draw: impl FnOnce(&DrawingArea<Marked<BitMapBackend<'_>>, Shift>) -> Result<(), PlotError>,

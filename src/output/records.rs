@@ -63,8 +63,23 @@ pub struct Summary {
     pub links_p: u32,
     pub max_tension_c_n: f64,
     pub t_max_tension_c_s: f64,
-    /// Largest tension in any link.
+    /// Largest tension in any link (located on the dense output, like every extreme here),
+    /// when and in which link; the arc length from Ĉ of that link's middle along the cable at
+    /// the end of the run (envelope.csv's abscissa; NaN where the backend does not know it).
     pub max_tension_n: f64,
+    pub t_max_tension_s: f64,
+    pub max_tension_link_id: Option<u64>,
+    pub max_tension_arc_m: f64,
+    /// Least tension in any link (negative: the rigid chain pushes), when and in which link
+    /// (NaN / None where the backend does not track it).
+    pub min_tension_n: f64,
+    pub t_min_tension_s: f64,
+    pub min_tension_link_id: Option<u64>,
+    /// The rigid chain carried compression beyond `COMPRESSION_TOLERANCE` (the model is
+    /// outside its validity there: a fibre cannot push); `health_note` says where.
+    pub compression: bool,
+    /// Health notes of a run that completed outside the model's validity ("" when none).
+    pub health_note: String,
     /// Whether the container emptied while paying out (the arrest).
     pub container_emptied: bool,
     /// Largest tension in any link before the container emptied (the whole run when it never
@@ -84,6 +99,8 @@ pub struct Summary {
     pub steps: u64,
     pub rejected_steps: u64,
     pub rhs_evals: u64,
+    /// Of `rhs_evals`, those that probed the dense output to locate an interior extreme.
+    pub extreme_probe_evals: u64,
     pub three_pass_solves: u64,
     pub stable_solves: u64,
     /// Largest Θ = Σ 2 sin(θ_n/2) seen, rad.
@@ -139,6 +156,26 @@ pub struct LinkRecord {
     pub peak_tension_s: f64,
 }
 
+/// `envelope.csv`: per link in chain order from Ĉ (at the end of the run), its arc length
+/// from Ĉ and its least and largest tension over the run and from the emptying on (NaN when
+/// the container never emptied), with their times: the range graph of the tension along the
+/// cable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvelopeRow {
+    pub link_id: u64,
+    pub origin: Origin,
+    pub arc_start_m: f64,
+    pub arc_end_m: f64,
+    pub max_tension_n: f64,
+    pub t_max_tension_s: f64,
+    pub min_tension_n: f64,
+    pub t_min_tension_s: f64,
+    pub max_tension_after_empty_n: f64,
+    pub t_max_tension_after_empty_s: f64,
+    pub min_tension_after_empty_n: f64,
+    pub t_min_tension_after_empty_s: f64,
+}
+
 /// One discrete event of the run (`events.csv`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EventRecord {
@@ -156,6 +193,8 @@ pub struct Run {
     pub snapshots: Vec<SnapshotRow>,
     pub links: Vec<LinkRecord>,
     pub events: Vec<EventRecord>,
+    /// The tension envelope per link (empty where the backend does not track it).
+    pub envelope: Vec<EnvelopeRow>,
 }
 
 /// The sample grid of a run, shared by both backends (the CPU recorder and the GPU kernel's

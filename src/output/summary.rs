@@ -23,12 +23,20 @@ pub enum Outcome {
     },
 }
 
-/// The running metrics taken on the samples (output grid and rows around events).
+/// The running metrics: on the CPU taken on the samples, the accepted steps' ends and the
+/// probes of located extremes; on the GPU on the samples alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampledMetrics {
     pub max_tension_c_n: f64,
     pub t_max_tension_c_s: f64,
     pub max_tension_n: f64,
+    /// When and in which link max_tension_n was (NaN / None: not tracked, or no tension).
+    pub t_max_tension_s: f64,
+    pub max_tension_link_id: Option<u64>,
+    /// +∞ until a tension is seen; NaN: not tracked.
+    pub min_tension_n: f64,
+    pub t_min_tension_s: f64,
+    pub min_tension_link_id: Option<u64>,
     pub max_tension_before_empty_n: f64,
     /// None until a sample after the container emptied.
     pub max_tension_after_empty_n: Option<f64>,
@@ -43,6 +51,11 @@ impl Default for SampledMetrics {
             max_tension_c_n: 0.0,
             t_max_tension_c_s: 0.0,
             max_tension_n: 0.0,
+            t_max_tension_s: f64::NAN,
+            max_tension_link_id: None,
+            min_tension_n: f64::INFINITY,
+            t_min_tension_s: f64::NAN,
+            min_tension_link_id: None,
             max_tension_before_empty_n: 0.0,
             max_tension_after_empty_n: None,
             min_clearance_p_m: f64::INFINITY,
@@ -74,6 +87,7 @@ pub struct RunEnd {
     pub steps: u64,
     pub rejected_steps: u64,
     pub rhs_evals: u64,
+    pub extreme_probe_evals: u64,
     pub three_pass_solves: u64,
     pub stable_solves: u64,
     pub max_turning_rad: f64,
@@ -88,6 +102,28 @@ pub fn payout_c_m(c_mode: CMode, committed_m: f64, link0_live_m: f64, link0_nomi
         CMode::Paying => committed_m + (link0_live_m - link0_nominal_m).max(0.0),
         _ => committed_m,
     }
+}
+
+/// A push is a finding (`compression`, the health note) when it exceeds
+/// max(`COMPRESSION_FLOOR_N`, `COMPRESSION_FRACTION_OF_TBAR` · T̄). Any push is outside the
+/// rigid chain's validity in principle (the Euler load of a 1 m link of coated fibre,
+/// EI ≈ 1e−6 N·m², is π²EI/L² ≈ 1e−5 N), and `min_tension_n` reports every one. The note is
+/// for pushes that change the answer: measured against T̄, the tension the deployment is run
+/// at (not against the largest tension, which an arrest peak would make hide everything). The
+/// paper example's own start of payout pushes 0.044 N (1.1 % of T̄ = 4 N) in one link for a
+/// moment (at 0.116 s); the planar example pushes 12.4 N (310 % of T̄) at Ĉ. 5 % of T̄ notes
+/// the second and not the first. The floor sits above the tensions' rounding where T̄ = 0.
+pub const COMPRESSION_FLOOR_N: f64 = 1e-6;
+pub const COMPRESSION_FRACTION_OF_TBAR: f64 = 0.05;
+
+/// The tolerance of [`is_compression`] for a deployment run at `tension_limit_n` (T̄).
+pub fn compression_tolerance_n(tension_limit_n: f64) -> f64 {
+    COMPRESSION_FLOOR_N.max(COMPRESSION_FRACTION_OF_TBAR * tension_limit_n.abs())
+}
+
+/// Whether the least tension is compression beyond the tolerance (NaN: not tracked, no).
+pub fn is_compression(min_tension_n: f64, tension_limit_n: f64) -> bool {
+    min_tension_n < -compression_tolerance_n(tension_limit_n)
 }
 
 /// Builds one run's summary (module docs).
@@ -125,13 +161,27 @@ impl SummaryBuilder {
         }
     }
 
-    /// One link's tension of a sample (non-finite values are skipped).
-    pub fn observe_link_tension(&mut self, tension_n: f64) {
+    /// Whether tensions count as after the emptying.
+    pub fn emptied(&self) -> bool {
+        self.emptied
+    }
+
+    /// The tension of link `link_id` at t (non-finite values are skipped).
+    pub fn observe_link_tension(&mut self, t_s: f64, link_id: u64, tension_n: f64) {
         if !tension_n.is_finite() {
             return;
         }
         let m = &mut self.metrics;
-        m.max_tension_n = m.max_tension_n.max(tension_n);
+        if tension_n > m.max_tension_n {
+            m.max_tension_n = tension_n;
+            m.t_max_tension_s = t_s;
+            m.max_tension_link_id = Some(link_id);
+        }
+        if tension_n < m.min_tension_n {
+            m.min_tension_n = tension_n;
+            m.t_min_tension_s = t_s;
+            m.min_tension_link_id = Some(link_id);
+        }
         if self.emptied {
             m.max_tension_after_empty_n =
                 Some(m.max_tension_after_empty_n.unwrap_or(0.0).max(tension_n));
@@ -163,6 +213,20 @@ impl SummaryBuilder {
         };
         // no cable beyond the near field ever (or no P̄): not applicable, null in summary.json
         let applicable = |v: f64| if v.is_finite() { v } else { f64::NAN };
+        let min_tension_n = applicable(m.min_tension_n);
+        let compression = is_compression(min_tension_n, model.tension_limit);
+        let health_note = if compression {
+            format!(
+                "compression: the rigid chain pushes with {:.4} N in link {} at t = {:.6} s \
+                 (tolerance {:.3e} N): a fibre cannot carry it, the model is outside its validity there",
+                -min_tension_n,
+                m.min_tension_link_id.map_or("?".to_string(), |k| k.to_string()),
+                m.t_min_tension_s,
+                compression_tolerance_n(model.tension_limit)
+            )
+        } else {
+            String::new()
+        };
         Summary {
             status,
             reason,
@@ -182,6 +246,15 @@ impl SummaryBuilder {
             max_tension_c_n: m.max_tension_c_n,
             t_max_tension_c_s: m.t_max_tension_c_s,
             max_tension_n: m.max_tension_n,
+            t_max_tension_s: m.t_max_tension_s,
+            max_tension_link_id: m.max_tension_link_id,
+            // the CPU's recorder sets it from the envelope
+            max_tension_arc_m: f64::NAN,
+            min_tension_n,
+            t_min_tension_s: m.t_min_tension_s,
+            min_tension_link_id: m.min_tension_link_id,
+            compression,
+            health_note,
             container_emptied: end.container_empty_s.is_some(),
             max_tension_before_empty_n: m.max_tension_before_empty_n,
             max_tension_after_empty_n: m.max_tension_after_empty_n,
@@ -196,6 +269,7 @@ impl SummaryBuilder {
             steps: end.steps,
             rejected_steps: end.rejected_steps,
             rhs_evals: end.rhs_evals,
+            extreme_probe_evals: end.extreme_probe_evals,
             three_pass_solves: end.three_pass_solves,
             stable_solves: end.stable_solves,
             max_turning_rad: end.max_turning_rad,
@@ -217,19 +291,38 @@ mod tests {
     #[test]
     fn tensions_are_split_at_the_emptying() {
         let mut b = SummaryBuilder::new();
-        b.observe_link_tension(3.0);
-        b.observe_link_tension(f64::NAN);
+        b.observe_link_tension(0.1, 0, 3.0);
+        b.observe_link_tension(0.2, 1, f64::NAN);
         b.observe_tension_c(0.5, 2.0);
         b.observe_tension_c(0.7, f64::INFINITY);
         assert_eq!(b.metrics().max_tension_after_empty_n, None);
         b.mark_emptied();
-        b.observe_link_tension(7.0);
-        b.observe_link_tension(5.0);
+        b.observe_link_tension(0.8, 2, 7.0);
+        b.observe_link_tension(0.9, 1, -5.0);
         let m = b.metrics();
         assert_eq!(m.max_tension_before_empty_n, 3.0);
         assert_eq!(m.max_tension_after_empty_n, Some(7.0));
         assert_eq!(m.max_tension_n, 7.0);
         assert_eq!((m.max_tension_c_n, m.t_max_tension_c_s), (2.0, 0.5));
+        assert_eq!((m.t_max_tension_s, m.max_tension_link_id), (0.8, Some(2)));
+        assert_eq!(
+            (m.min_tension_n, m.t_min_tension_s, m.min_tension_link_id),
+            (-5.0, 0.9, Some(1))
+        );
+    }
+
+    /// The compression note: −5 N at T̄ = 4 N is far beyond the tolerance (5 % of T̄ =
+    /// 0.2 N); a push of half the tolerance is no finding, nor is an untracked (NaN) minimum;
+    /// at T̄ = 0 the floor decides.
+    #[test]
+    fn compression_beyond_the_tolerance_is_noted() {
+        let tol = compression_tolerance_n(4.0);
+        assert_eq!(tol, 0.2);
+        assert!(is_compression(-5.0, 4.0));
+        assert!(!is_compression(-0.5 * tol, 4.0));
+        assert!(!is_compression(f64::NAN, 4.0));
+        assert!(!is_compression(0.0, 0.0));
+        assert!(is_compression(-2e-6, 0.0));
     }
 
     /// Link 0's growth counts while paying only, and never below its nominal length.
@@ -267,6 +360,7 @@ mod tests {
             steps: 1,
             rejected_steps: 0,
             rhs_evals: 6,
+            extreme_probe_evals: 0,
             three_pass_solves: 6,
             stable_solves: 0,
             max_turning_rad: 0.0,

@@ -1,8 +1,9 @@
-//! The CSV files of a run: `timeseries.csv`, `snapshots.csv`, `links.csv`, `events.csv`.
+//! The CSV files of a run: `timeseries.csv`, `snapshots.csv`, `links.csv`, `events.csv`,
+//! `envelope.csv`.
 //! Column names are the record fields (units in the names). The header row is written even
 //! when a table has no rows, so every file always has its columns.
 
-use super::records::{EventRecord, LinkRecord, SnapshotRow, TimeseriesRow};
+use super::records::{EnvelopeRow, EventRecord, LinkRecord, SnapshotRow, TimeseriesRow};
 use serde::Serialize;
 use std::path::Path;
 
@@ -30,6 +31,20 @@ pub const LINK_COLUMNS: &[&str] = &[
     "peak_tension_s",
 ];
 pub const EVENT_COLUMNS: &[&str] = &["t_s", "kind", "n_links", "tension_c_n"];
+pub const ENVELOPE_COLUMNS: &[&str] = &[
+    "link_id",
+    "origin",
+    "arc_start_m",
+    "arc_end_m",
+    "max_tension_n",
+    "t_max_tension_s",
+    "min_tension_n",
+    "t_min_tension_s",
+    "max_tension_after_empty_n",
+    "t_max_tension_after_empty_s",
+    "min_tension_after_empty_n",
+    "t_min_tension_after_empty_s",
+];
 
 /// Writes `rows` to `path` as CSV under the header `columns`.
 pub fn write_csv<T: Serialize>(path: &Path, columns: &[&str], rows: &[T]) -> std::io::Result<()> {
@@ -65,6 +80,10 @@ pub fn write_links(path: &Path, rows: &[LinkRecord]) -> std::io::Result<()> {
 
 pub fn write_events(path: &Path, rows: &[EventRecord]) -> std::io::Result<()> {
     write_csv(path, EVENT_COLUMNS, rows)
+}
+
+pub fn write_envelope(path: &Path, rows: &[EnvelopeRow]) -> std::io::Result<()> {
+    write_csv(path, ENVELOPE_COLUMNS, rows)
 }
 
 #[cfg(test)]
@@ -128,5 +147,20 @@ mod tests {
             tension_c_n: 0.0,
         };
         assert_eq!(header_of(&ev), EVENT_COLUMNS);
+        let en = EnvelopeRow {
+            link_id: 0,
+            origin: Origin::Initial,
+            arc_start_m: 0.0,
+            arc_end_m: 1.0,
+            max_tension_n: 1.0,
+            t_max_tension_s: 0.0,
+            min_tension_n: 0.0,
+            t_min_tension_s: 0.0,
+            max_tension_after_empty_n: f64::NAN,
+            t_max_tension_after_empty_s: f64::NAN,
+            min_tension_after_empty_n: f64::NAN,
+            t_min_tension_after_empty_s: f64::NAN,
+        };
+        assert_eq!(header_of(&en), ENVELOPE_COLUMNS);
     }
 }

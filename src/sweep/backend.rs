@@ -89,6 +89,7 @@ pub fn run_one_cpu(scenario: &ValidScenario, solver: Option<SolverChoice>) -> De
         solver,
         record: false,
         progress: false,
+        sampled_extremes: false,
     };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         Model::from_valid(scenario).map(|model| crate::simulate(&model, &options))

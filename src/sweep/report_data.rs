@@ -264,6 +264,9 @@ pub struct Deployments {
     pub by_status: BTreeMap<String, u64>,
     pub failure_reasons: BTreeMap<String, u64>,
     pub ok: u64,
+    /// Completed deployments whose rigid chain carried compression beyond the tolerance
+    /// (the `compression` column; outside the model's validity, issue 17 item 4).
+    pub compression: u64,
 }
 
 /// Everything the report states.
@@ -393,6 +396,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         need("reason", "results")?,
     );
     let i_emptied = col("container_emptied");
+    let i_compression = col("compression");
     let i_risk = col(WEIBULL_RISK_COLUMN);
     let axes = spec.grid_axes();
     let i_axes: Vec<usize> = axes.iter().filter_map(|a| col(a.0)).collect();
@@ -435,6 +439,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     };
 
     let mut by_status: BTreeMap<String, u64> = BTreeMap::new();
+    let mut compression = 0u64;
     let mut reasons: BTreeMap<String, u64> = BTreeMap::new();
     let mut rows: Vec<Row> = Vec::new();
     let mut n_rows = 0u64;
@@ -452,6 +457,9 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             };
             *reasons.entry(reason).or_default() += 1;
             continue;
+        }
+        if i_compression.and_then(|i| rec.get(i)) == Some("true") {
+            compression += 1;
         }
         let sample = rec
             .get(i_sample)
@@ -700,6 +708,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             by_status,
             failure_reasons: reasons,
             ok: n_ok,
+            compression,
         },
         axial_stiffness_n: ea,
         p_container_empty,

@@ -75,6 +75,15 @@ pub fn markdown(r: &Report) -> String {
             let _ = writeln!(md, "| {} | {c} |", why.replace('|', "\\|"));
         }
     }
+    // always stated, so that a reader sees it was checked
+    let _ = writeln!(
+        md,
+        "\n**Compression.** {} of the {} completed deployments had the rigid chain push \
+         (`compression`: least tension below −max(1e−6 N, 0.05 · T̄)); where it \
+         does, the model is outside its validity (a fibre cannot carry compression) and the \
+         tensions are the rigid chain's, not the cable's.",
+        r.deployments.compression, r.deployments.ok
+    );
 
     let _ = writeln!(md, "\n## What the tension metrics measure\n");
     for m in &r.metric_order {

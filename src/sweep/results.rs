@@ -26,6 +26,7 @@ pub enum Cell {
     U64(u64),
     F64(f64),
     OptF64(Option<f64>),
+    OptU64(Option<u64>),
     Bool(bool),
     Str(String),
 }
@@ -51,6 +52,11 @@ impl IntoCell for bool {
 impl IntoCell for Option<f64> {
     fn cell(&self) -> Cell {
         Cell::OptF64(*self)
+    }
+}
+impl IntoCell for Option<u64> {
+    fn cell(&self) -> Cell {
+        Cell::OptU64(*self)
     }
 }
 impl IntoCell for u32 {
@@ -84,6 +90,14 @@ metrics! {
     links_c: U64,
     links_p: U64,
     max_tension_n: F64,
+    t_max_tension_s: F64,
+    max_tension_link_id: U64,
+    max_tension_arc_m: F64,
+    min_tension_n: F64,
+    t_min_tension_s: F64,
+    min_tension_link_id: U64,
+    compression: Bool,
+    health_note: Str,
     container_emptied: Bool,
     max_tension_before_empty_n: F64,
     max_tension_after_empty_n: F64,
@@ -104,6 +118,7 @@ metrics! {
     steps: U64,
     rejected_steps: U64,
     rhs_evals: U64,
+    extreme_probe_evals: U64,
     three_pass_solves: U64,
     stable_solves: U64,
     negative_release_speed_steps: U64,
@@ -281,6 +296,7 @@ impl ResultRow {
                 Cell::U64(u) => u.to_string(),
                 Cell::F64(x) => fmt_f64(x),
                 Cell::OptF64(x) => x.map(fmt_f64).unwrap_or_default(),
+                Cell::OptU64(x) => x.map(|u| u.to_string()).unwrap_or_default(),
                 Cell::Bool(b) => b.to_string(),
                 Cell::Str(s) => s,
             })),

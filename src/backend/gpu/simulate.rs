@@ -255,6 +255,7 @@ impl GpuRun {
             timeseries: self.timeseries,
             snapshots: Vec::new(),
             links: self.links,
+            envelope: Vec::new(),
             events: self
                 .events
                 .into_iter()
@@ -790,6 +791,13 @@ fn run_chunk(
             max_tension_c_n: r(SR_MAX_TENSION_C),
             t_max_tension_c_s: r(SR_T_MAX_TENSION_C),
             max_tension_n: r(SR_MAX_TENSION),
+            // the kernel keeps neither the link nor the time of the largest tension, nor the
+            // least tension (not tracked: NaN / None; the CPU's summary has them)
+            t_max_tension_s: f64::NAN,
+            max_tension_link_id: None,
+            min_tension_n: f64::NAN,
+            t_min_tension_s: f64::NAN,
+            min_tension_link_id: None,
             max_tension_before_empty_n: r(SR_MAX_TENSION_BEFORE_EMPTY),
             max_tension_after_empty_n: time(r(SR_MAX_TENSION_AFTER_EMPTY)),
             min_clearance_p_m: clearance(r(SR_MIN_CLEAR_P)),
@@ -814,6 +822,7 @@ fn run_chunk(
             steps: u(SU_STEPS) as u64,
             rejected_steps: u(SU_REJECTED) as u64,
             rhs_evals: u(SU_RHS_EVALS) as u64,
+            extreme_probe_evals: 0,
             three_pass_solves: u(SU_THREE_PASS) as u64,
             stable_solves: u(SU_STABLE) as u64,
             max_turning_rad: r(SR_MAX_TURNING),
