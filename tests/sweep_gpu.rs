@@ -46,6 +46,33 @@ const DIFFERING: &[&str] = &[
     "negative_release_speed_steps",
     "min_clearance_p_m",
     "min_clearance_c_m",
+    // the extremes: the CPU locates them on the dense output, the kernel takes them on the
+    // output grid and at the events (issue 17 item 3, not yet in the kernel); compared apart
+    // below (LOCATED_MAXIMA: the CPU's at or above the kernel's), the rest the kernel lacks
+    "max_tension_c_n",
+    "t_max_tension_c_s",
+    "max_tension_n",
+    "max_tension_before_empty_n",
+    "max_tension_after_empty_n",
+    "weibull_risk",
+    "t_max_tension_s",
+    "max_tension_link_id",
+    "max_tension_arc_m",
+    "min_tension_n",
+    "t_min_tension_s",
+    "min_tension_link_id",
+    "compression",
+    "health_note",
+    "extreme_probe_evals",
+];
+
+/// Maxima the CPU locates between the kernel's samples: the CPU's is at least the kernel's
+/// (it observes the same grid and more), to the backends' 100 × rtol.
+const LOCATED_MAXIMA: &[&str] = &[
+    "max_tension_c_n",
+    "max_tension_n",
+    "max_tension_before_empty_n",
+    "max_tension_after_empty_n",
 ];
 
 type Rows = Vec<HashMap<String, String>>;
@@ -136,6 +163,13 @@ fn gpu_sweep_matches_the_cpu_sweep() {
         let sample = &c["sample"];
         for (name, cv) in c {
             let gv = &g[name];
+            if LOCATED_MAXIMA.contains(&name.as_str()) && !cv.is_empty() {
+                let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
+                assert!(
+                    a >= b * (1.0 - rtol),
+                    "sample {sample} {name}: cpu {a} < gpu {b}"
+                );
+            }
             if DIFFERING.contains(&name.as_str()) {
                 continue;
             }
@@ -245,7 +279,15 @@ fn the_peaks_kept_apart_agree_on_emptying_deployments() {
     let scenarios =
         [hanging(None), hanging(Some(900.0)), hanging(Some(14e3))].map(|s| s.validated().unwrap());
     let gpu = GpuBackend::new(ctx, Precision::F64, None).run_batch(&scenarios);
-    let cpu = cablesweep::sweep::CpuBackend::default().run_batch(&scenarios);
+    // the CPU with its extremes taken as the kernel takes them (RunOptions::sampled_extremes)
+    let options = cablesweep::RunOptions {
+        sampled_extremes: true,
+        ..Default::default()
+    };
+    let cpu: Vec<cablesweep::Run> = scenarios
+        .iter()
+        .map(|s| cablesweep::simulate(&cablesweep::Model::from_valid(s).unwrap(), &options))
+        .collect();
     let (rtol, floor) = (100.0 * 1e-6, 100.0 * 1e-8);
     let close = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol) <= rtol;
     for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {

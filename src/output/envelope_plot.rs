@@ -67,8 +67,17 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..x_hi, y_lo..y_hi)
             .map_err(perr)?;
+        let decimals = if span >= 20.0 {
+            0
+        } else if span >= 2.0 {
+            1
+        } else {
+            3
+        };
+        let y_fmt = move |v: &f64| format!("{v:.decimals$}");
         chart
             .configure_mesh()
+            .y_label_formatter(&y_fmt)
             .x_desc("arc length from Ĉ along the cable at the end of the run (m)")
             .y_desc("tension (N)")
             .label_style((FAMILY, 18))
@@ -117,10 +126,11 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
             .map_err(perr)?;
         let black = BLACK.to_rgba();
         let red = RGBColor(200, 30, 30).to_rgba();
+        // the run's curves wide beneath, the window's narrow on top: both show where they meet
         let solid = |color: RGBAColor| ShapeStyle {
             color,
             filled: false,
-            stroke_width: 2,
+            stroke_width: if color == black { 4 } else { 2 },
         };
         type Column = fn(&EnvelopeRow) -> f64;
         let curves: [(&str, Column, RGBAColor, bool); 4] = [
@@ -163,8 +173,13 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
                         .map_err(perr)?
                 };
                 if k == 0 {
-                    anno.label(label)
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                    anno.label(label).legend(move |(x, y)| {
+                        // a dashed entry as two dashes
+                        let (a, b) = if dashed { (9, 15) } else { (24, 0) };
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (a, 0)], style)
+                            + PathElement::new(vec![(b, 0), (24, 0)], style)
+                    });
                 }
             }
         }
