@@ -30,10 +30,11 @@ pub fn senses(i: usize, n: usize) -> &'static [f64] {
 }
 
 /// The probes one candidate may spend (its first probe at the hint, then parabolic steps).
-/// A parabola through three points of a smooth extremum gains about three correct digits
-/// per step from a bracket a tenth of a step wide: two refinements reach rtol = 1e−6 where
-/// the hint was already close; measured on the paper example, see docs/performance.md.
-pub const MAX_PROBES_PER_CANDIDATE: usize = 4;
+/// Near a smooth extremum each parabolic step roughly squares the relative error in time (the
+/// value's error is quadratic in it): from a hint a few tenths of the step off, five or six
+/// reach 1e−12 (tests below); where the hint is close (a stage near the extremum, as on the
+/// paper example, 1.1 probes per candidate) one or two suffice.
+pub const MAX_PROBES_PER_CANDIDATE: usize = 6;
 
 /// The probes of one step at most, whatever the number of candidates (a wave crossing many
 /// links at once): each probe observes every quantity, so later candidates mostly find their
@@ -187,13 +188,20 @@ pub fn parabola_vertex(
     v.is_finite().then_some(v)
 }
 
+/// The value at t of the parabola through (a, fa), (b, fb), (c, fc) (Lagrange).
+fn parabola_at((a, fa): (f64, f64), (b, fb): (f64, f64), (c, fc): (f64, f64), t: f64) -> f64 {
+    fa * (t - b) * (t - c) / ((a - b) * (a - c))
+        + fb * (t - a) * (t - c) / ((b - a) * (b - c))
+        + fc * (t - a) * (t - b) / ((c - a) * (c - b))
+}
+
 /// 1 − 1/φ: golden section, the fallback where the parabola's vertex is outside the bracket.
 const GOLDEN: f64 = 0.381_966_011_250_105;
 
 /// Locates candidate `c`'s extremum among `pts`: a probe at the hint unless a known interior
 /// point already passes both ends, then parabolic steps on the bracket around the best point
-/// (golden section where the vertex falls outside it or on a known point) until a step
-/// changes the extreme by at most `value_tol`, the bracket is narrower than `time_tol`, or
+/// (golden section where the vertex falls outside it) until the parabola promises no more
+/// than `value_tol` beyond the best point, the bracket is narrower than `time_tol`, or
 /// `max_probes` are spent. `probe(t)` evaluates the values at t on the interpolant (and
 /// records them). Returns the probes made.
 pub fn locate<E>(
@@ -242,10 +250,19 @@ pub fn locate<E>(
         if tr - tl <= time_tol {
             break;
         }
-        let vertex = parabola_vertex((tl, val(l)), (tm, val(&pts.points[best])), (tr, val(r)));
-        let min_gap = 1e-3 * (tr - tl);
-        let tv = match vertex {
-            Some(v) if v > tl + min_gap && v < tr - min_gap && (v - tm).abs() > min_gap => v,
+        let (pl, pm, pr) = ((tl, val(l)), (tm, val(&pts.points[best])), (tr, val(r)));
+        let tv = match parabola_vertex(pl, pm, pr) {
+            Some(v) if v > tl && v < tr => {
+                // converged: the parabola promises no more than the tolerance, or its vertex
+                // is the best point itself
+                if parabola_at(pl, pm, pr, v) - pm.1 <= value_tol
+                    || (v - tm).abs() <= 1e-9 * (tr - tl)
+                {
+                    break;
+                }
+                v
+            }
+            // the vertex outside the bracket (or none): golden section of the larger side
             _ if tr - tm > tm - tl => tm + GOLDEN * (tr - tm),
             _ => tm - GOLDEN * (tm - tl),
         };
@@ -258,9 +275,6 @@ pub fn locate<E>(
         }
         if val(&pts.points[at]) > before {
             best = at;
-        }
-        if (val(&pts.points[best]) - before).abs() <= value_tol {
-            break;
         }
     }
     Ok(used)
@@ -335,7 +349,7 @@ mod tests {
     }
 
     /// One quantity sin(ω t) over a step [0, 1] whose ends are below its peak 1 at
-    /// t* = π/(2ω) = 0.6: the search from a hint 0.1 off finds the peak to 1e−9 (a parabola
+    /// t* = π/(2ω) = 0.6: the search from a hint 0.1 off finds the peak to 1e−12 (a parabola
     /// near a smooth maximum converges superlinearly; the value error is quadratic in the
     /// time error) within the per-candidate probes.
     #[test]
@@ -359,7 +373,7 @@ mod tests {
             &c,
             &mut pts,
             &mut probe,
-            1e-12,
+            1e-13,
             1e-12,
             MAX_PROBES_PER_CANDIDATE,
         )
@@ -367,13 +381,13 @@ mod tests {
         let best = pts.points.iter().map(|p| p.1[0]).fold(f64::MIN, f64::max);
         assert!(used <= MAX_PROBES_PER_CANDIDATE);
         assert!(
-            1.0 - best < 1e-9,
+            1.0 - best < 1e-12,
             "peak {best} after {used} probes at {probes:?}"
         );
     }
 
     /// A minimum (sense −1) of cos over a step, with the hint at the far end of the bracket:
-    /// found to 1e−9.
+    /// found to 1e−12 (an independent run of the same iteration took 6 probes).
     #[test]
     fn locate_finds_an_interior_minimum() {
         let vals = |t: f64| vec![(4.0 * t).cos(), 0.0, 1.0, 1.0];
@@ -390,13 +404,13 @@ mod tests {
             &c,
             &mut pts,
             &mut probe,
-            1e-12,
+            1e-13,
             1e-12,
             MAX_PROBES_PER_CANDIDATE,
         )
         .unwrap();
         let best = pts.points.iter().map(|p| p.1[0]).fold(f64::MAX, f64::min);
-        assert!(best + 1.0 < 1e-9, "min {best}");
+        assert!(best + 1.0 < 1e-12, "min {best}");
     }
 
     /// A hint that the trajectory does not confirm (monotone over the step) costs one probe

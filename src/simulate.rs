@@ -1176,12 +1176,7 @@ impl<'m> Sim<'m> {
             };
             let max = MAX_PROBES_PER_CANDIDATE.min(budget);
             match locate(c, &mut pts, &mut probe, value_tol, time_tol, max) {
-                Ok(used) => {
-                    budget -= used;
-                    if std::env::var_os("CABLESWEEP_DEBUG_PROBES").is_some() {
-                        eprintln!("probe {} {} {} {} {used}", pass.t, c.index, n, c.sense);
-                    }
-                }
+                Ok(used) => budget -= used,
                 Err(f) => {
                     result = Err(f);
                     break;

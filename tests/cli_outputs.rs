@@ -83,6 +83,7 @@ fn synthetic_run(model: &Model, t_end: f64, t_bar: f64) -> Run {
             n_links: 100,
             tension_c_n: 4.0,
         }],
+        envelope: vec![],
     }
 }
 
@@ -131,6 +132,11 @@ fn writes_every_file_with_its_columns() {
     assert_eq!(
         header(&out.join("events.csv")),
         tables::EVENT_COLUMNS.join(",")
+    );
+    // a run without an envelope (the GPU's) still has envelope.csv's columns
+    assert_eq!(
+        header(&out.join("envelope.csv")),
+        tables::ENVELOPE_COLUMNS.join(",")
     );
     let links = std::fs::read_to_string(out.join("links.csv")).unwrap();
     assert!(
