@@ -274,6 +274,9 @@ pub struct Deployments {
     pub independent_ok: u64,
     /// How the independent rows were chosen (None: every row is one).
     pub independence: Option<String>,
+    /// Completed deployments whose rigid chain carried compression beyond the tolerance
+    /// (the `compression` column; outside the model's validity, issue 17 item 4).
+    pub compression: u64,
 }
 
 /// Everything the report states.
@@ -403,6 +406,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         need("reason", "results")?,
     );
     let i_emptied = col("container_emptied");
+    let i_compression = col("compression");
     let i_risk = col(WEIBULL_RISK_COLUMN);
     let axes = spec.grid_axes();
     let i_axes: Vec<usize> = axes.iter().filter_map(|a| col(a.0)).collect();
@@ -445,6 +449,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
     };
 
     let mut by_status: BTreeMap<String, u64> = BTreeMap::new();
+    let mut compression = 0u64;
     let mut reasons: BTreeMap<String, u64> = BTreeMap::new();
     let mut rows: Vec<Row> = Vec::new();
     let mut n_rows = 0u64;
@@ -462,6 +467,9 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             };
             *reasons.entry(reason).or_default() += 1;
             continue;
+        }
+        if i_compression.and_then(|i| rec.get(i)) == Some("true") {
+            compression += 1;
         }
         let sample = rec
             .get(i_sample)
@@ -729,6 +737,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
             ok: all_ok,
             independent_ok: n_ok,
             independence,
+            compression,
         },
         axial_stiffness_n: ea,
         p_container_empty,
