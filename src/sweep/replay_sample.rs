@@ -61,6 +61,7 @@ pub fn replay_sample(
             solver,
             record: true,
             progress,
+            sampled_extremes: false,
         },
     );
     let dir = out.join(format!("sample-{index}"));
