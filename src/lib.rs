@@ -19,6 +19,7 @@ pub mod simulate;
 pub mod state;
 pub mod sweep;
 pub mod trajectory;
+pub mod wind;
 
 pub use model::Model;
 pub use output::{Run, Summary};

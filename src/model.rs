@@ -31,7 +31,10 @@ pub struct Model {
     // environment
     pub gravity: Vec3,
     pub air_density: f64,
+    /// The mean wind at the reference height (the whole wind when `wind_field` is constant).
     pub wind: Vec3,
+    /// The wind as a function of position and time (mean × profile, turbulence, gusts).
+    pub wind_field: crate::wind::WindField,
     // platform P
     pub track: TrackCurve,
     pub release_rate: Profile,
@@ -108,6 +111,7 @@ impl Model {
             gravity: Vec3::new(0.0, -e.gravity_mps2, 0.0),
             air_density: e.air_density_kg_m3,
             wind: Vec3::from(e.wind.velocity()),
+            wind_field: crate::wind::WindField::new(&e.wind),
             track,
             release_rate,
             release_s0: 0.0,

@@ -186,6 +186,7 @@ impl Recorder {
             release_speed_mps: eval.release_speed,
             tip_drift_m: eval.tip_drift,
             event: event.to_string(),
+            wind_seen_mps: wind_seen(model, state, t, ws),
         });
         if snapshot {
             let detached = state.modes.c_mode == CMode::Disconnected;
@@ -252,4 +253,39 @@ impl Recorder {
         out.sort_by_key(|r| r.link_id);
         self.run.links = out;
     }
+}
+
+/// The wind at Ĉ, at the point half way along the cable (by arc length, from Ĉ, or from P_0
+/// after disconnection from C) and at the tip, exactly from the field (None when constant).
+fn wind_seen(model: &Model, state: &State, t: f64, ws: &Workspace) -> Option<[f64; 9]> {
+    let field = &model.wind_field;
+    if field.is_constant() {
+        return None;
+    }
+    let n = state.modes.n_links();
+    let c = ws.memo.c_pos(model, t);
+    let detached = state.modes.c_mode == CMode::Disconnected;
+    let first = usize::from(detached && n > 1);
+    let start = if first == 1 { ws.pos[0] } else { c };
+    let total: f64 = ws.len[first..n].iter().sum();
+    let (mut s, mut from, mut mid) = (0.0, start, ws.pos[n - 1]);
+    for k in first..n {
+        if s + ws.len[k] >= 0.5 * total {
+            let f = if ws.len[k] > 0.0 {
+                (0.5 * total - s) / ws.len[k]
+            } else {
+                0.0
+            };
+            mid = from + (ws.pos[k] - from) * f;
+            break;
+        }
+        s += ws.len[k];
+        from = ws.pos[k];
+    }
+    let mut out = [0.0; 9];
+    for (i, x) in [c, mid, ws.pos[n - 1]].iter().enumerate() {
+        let v = field.velocity(x, t);
+        out[3 * i..3 * i + 3].copy_from_slice(&[v.x, v.y, v.z]);
+    }
+    Some(out)
 }

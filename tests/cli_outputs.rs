@@ -33,6 +33,7 @@ fn synthetic_run(model: &Model, t_end: f64, t_bar: f64) -> Run {
             release_speed_mps: 0.0,
             tip_drift_m: 0.0,
             event: String::new(),
+            wind_seen_mps: None,
         });
     }
     let mut snapshots = vec![];

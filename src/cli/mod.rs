@@ -19,6 +19,8 @@ use crate::output::{write_run_outputs, write_run_outputs_by, Engine, Run, Summar
 use crate::scenario::{parse_override_value, ScenarioError, SolverChoice, PAPER_EXAMPLE_TOML};
 use crate::simulate::{simulate, RunOptions};
 use clap::{Args, Parser, Subcommand};
+
+pub mod wind;
 use std::path::{Path, PathBuf};
 
 /// The process exit codes of `cablesweep`.
@@ -64,6 +66,8 @@ pub enum Command {
     Report(crate::sweep::cli::ReportArgs),
     /// Search the design cases of a sweep file (e.g. minimal container against tension).
     Design(crate::sweep::cli::DesignArgs),
+    /// Write the scenario's wind (mean, profile, turbulence, gusts) at points over time.
+    Wind(wind::WindArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -431,6 +435,7 @@ pub fn main() -> std::process::ExitCode {
         Command::Merge(args) => return sweep_exit(crate::sweep::cli::merge(args)),
         Command::Report(args) => return sweep_exit(crate::sweep::cli::report(args)),
         Command::Design(args) => return sweep_exit(crate::sweep::cli::design(args)),
+        Command::Wind(args) => wind::wind_command(args),
     };
     match result {
         Ok(code) => code.into(),

@@ -8,7 +8,12 @@ use crate::trajectory::Vec3;
 /// Drag on P_n from the link ending at it (length `len`, direction `u`), velocity `v`:
 /// w = V_wind − v split along u; D = ½ ρ_air d L (C_n |w_n| w_n + π C_t |w_t| w_t).
 pub fn drag(model: &Model, u: &Vec3, len: f64, v: &Vec3) -> Vec3 {
-    let w = model.wind - v;
+    drag_in(model, &model.wind, u, len, v)
+}
+
+/// `drag` in the wind `wind` (the wind field's value at P_n) rather than the mean.
+pub fn drag_in(model: &Model, wind: &Vec3, u: &Vec3, len: f64, v: &Vec3) -> Vec3 {
+    let w = wind - v;
     let along = w.dot(u); // |w_t| = |w·u| since |u| = 1
     let w_t = u * along;
     let w_n = w - w_t;
@@ -91,6 +96,30 @@ pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
         fy[k] = g.y * mass[k] + f.1;
         fz[k] = g.z * mass[k] + f.2;
         rod[k] = -len[k] * (wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]);
+    }
+}
+
+/// `loads_arrays` with the wind `wind[k]` at each point (a wind field that is not constant).
+#[inline(always)]
+pub fn loads_arrays_in(model: &Model, a: &mut LinkArrays, n: usize, wind: &[Vec3]) {
+    let g = model.gravity;
+    let half_rho_d = 0.5 * model.air_density * model.diameter;
+    let (c_n, c_t) = (
+        model.drag_normal,
+        std::f64::consts::PI * model.drag_tangential,
+    );
+    for k in 0..n {
+        let f = drag_parts(
+            (wind[k].x - a.vx[k], wind[k].y - a.vy[k], wind[k].z - a.vz[k]),
+            (a.ux[k], a.uy[k], a.uz[k]),
+            half_rho_d * a.drag_len[k],
+            c_n,
+            c_t,
+        );
+        a.fx[k] = g.x * a.mass[k] + f.0;
+        a.fy[k] = g.y * a.mass[k] + f.1;
+        a.fz[k] = g.z * a.mass[k] + f.2;
+        a.rod[k] = -a.len[k] * (a.wx[k] * a.wx[k] + a.wy[k] * a.wy[k] + a.wz[k] * a.wz[k]);
     }
 }
 

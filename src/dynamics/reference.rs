@@ -3,7 +3,7 @@
 //! derivatives are compared against it (tests/rhs_fused.rs). Not used by the engine.
 
 use super::chain::{turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
-use super::loads::{add_bending, drag};
+use super::loads::{add_bending, drag, drag_in};
 use super::pass::{choose_residual, Residual};
 use super::rhs::{base_of, kinematics, tip_mode_now, Evaluation, TipModeNow, Workspace};
 use crate::model::{Model, TipMode};
@@ -353,6 +353,10 @@ pub fn evaluate_reference(
     let detached = state.modes.c_mode == CMode::Disconnected;
     ws.force.resize(n, Vec3::zeros());
     ws.rod.resize(n, 0.0);
+    let constant_wind = model.wind_field.is_constant();
+    if !constant_wind {
+        crate::dynamics::rhs::sample_wind(model, &state.modes, t, ws);
+    }
     for k in 0..n {
         let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
         let drag_len = if k == 0 && !frozen {
@@ -367,7 +371,12 @@ pub fn evaluate_reference(
         } else {
             ws.u[k]
         };
-        ws.force[k] = model.gravity * ws.mass[k] + drag(model, &along, drag_len, &ws.vel[k]);
+        let d = if constant_wind {
+            drag(model, &along, drag_len, &ws.vel[k])
+        } else {
+            drag_in(model, &ws.wind[k], &along, drag_len, &ws.vel[k])
+        };
+        ws.force[k] = model.gravity * ws.mass[k] + d;
         // velocity part of (a_n − a_{n−1})·u_n (Eq. 5 along u_n): −L|u̇|²
         ws.rod[k] = -ws.len[k] * ws.w[k].norm_squared();
     }

@@ -3,7 +3,7 @@
 //! (soa.rs) so the passes without a loop-carried dependency pack.
 
 use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
-use super::loads::{add_bending_arrays, drag, loads_arrays};
+use super::loads::{add_bending_arrays, drag, drag_in, loads_arrays, loads_arrays_in};
 use super::simd;
 use super::soa::LinkArrays;
 use super::stable::{stable_arrays, Tridiagonal};
@@ -30,6 +30,21 @@ pub struct Workspace {
     pub arrays: LinkArrays,
     /// The trajectory values of the last evaluated time (a workspace serves one deployment).
     pub memo: TrajectoryMemo,
+    /// The wind at each point (a wind field that is not constant) and its stations.
+    pub wind: Vec<Vec3>,
+    pub stations: crate::wind::Stations,
+}
+
+/// Fills `ws.wind` with the wind field's value at each point `ws.pos[k]` at time t: the
+/// turbulence at the stations of `stations.rs` (placed from the nominal lengths of `modes`).
+pub fn sample_wind(model: &Model, modes: &Modes, t: f64, ws: &mut Workspace) {
+    let field = &model.wind_field;
+    let n = modes.n_links();
+    if let Some(turb) = &field.turbulence {
+        ws.stations
+            .place(n, turb.station_spacing_m, |k| modes.links[k].length);
+    }
+    ws.stations.sample(field, &ws.pos[..n], t, &mut ws.wind);
 }
 
 /// Trajectory values at the time last asked, reused while the time is the same: two of a
@@ -281,14 +296,26 @@ fn evaluate_body(
         ws.vel[k] = v;
     }
     // loads (packed), then the cases the packed loop does not cover
-    loads_arrays(model, a, n);
+    let constant_wind = model.wind_field.is_constant();
+    if constant_wind {
+        loads_arrays(model, a, n);
+    } else {
+        sample_wind(model, modes, t, ws);
+        loads_arrays_in(model, &mut ws.arrays, n, &ws.wind);
+    }
+    let a = &mut ws.arrays;
     let detached = modes.c_mode == CMode::Disconnected;
     if detached && n > 1 {
         // After disconnection from C the rod Ĉ→P_0 is fictitious: the free end's drag is split
         // along the cable's direction there, link 1's.
         let along = Vec3::new(a.ux[1], a.uy[1], a.uz[1]);
         let vel = Vec3::new(a.vx[0], a.vy[0], a.vz[0]);
-        let f = model.gravity * a.mass[0] + drag(model, &along, a.drag_len[0], &vel);
+        let d = if constant_wind {
+            drag(model, &along, a.drag_len[0], &vel)
+        } else {
+            drag_in(model, &ws.wind[0], &along, a.drag_len[0], &vel)
+        };
+        let f = model.gravity * a.mass[0] + d;
         (a.fx[0], a.fy[0], a.fz[0]) = (f.x, f.y, f.z);
     }
     // (no bending couple between the fictitious rod Ĉ→P_0 and the cable after disconnection)

@@ -22,6 +22,7 @@ pub const RUN_FILES: &[&str] = &[
     "tension.png",
     "snapshots.png",
 ];
+// (and `wind.png` when the wind is not constant: `plots::wind_plot`)
 
 /// Writing a run's outputs failed: which file and why.
 #[derive(Debug)]
@@ -84,6 +85,14 @@ pub fn write_run_outputs_by(
         path: path.clone(),
         reason: e.0,
     })?;
+    // a wind that is not constant: its panel (the wind seen at Ĉ, mid-cable and the tip)
+    if run.timeseries.iter().any(|r| r.wind_seen_mps.is_some()) {
+        let path = p("wind.png");
+        plots::wind_plot(&path, run).map_err(|e| OutputError {
+            path: path.clone(),
+            reason: e.0,
+        })?;
+    }
     Ok(())
 }
 

@@ -779,3 +779,69 @@ mod tests {
         );
     }
 }
+
+/// `wind.png` (a wind that is not constant): the wind seen at Ĉ, at mid-cable and at the
+/// tip against time, one panel each, its n1, n2, n3 components (timeseries.csv's columns).
+pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
+    register_fonts();
+    let rows: Vec<(f64, [f64; 9])> = run
+        .timeseries
+        .iter()
+        .filter_map(|r| r.wind_seen_mps.map(|w| (r.t_s, w)))
+        .filter(|(t, w)| t.is_finite() && w.iter().all(|x| x.is_finite()))
+        .collect();
+    let t_max = rows.iter().map(|r| r.0).fold(0.0_f64, f64::max).max(1e-9);
+    let lo = rows.iter().flat_map(|r| r.1).fold(0.0_f64, f64::min);
+    let hi = rows.iter().flat_map(|r| r.1).fold(0.0_f64, f64::max);
+    let pad = 0.08 * (hi - lo).max(1e-9);
+    let (lo, hi) = (lo - pad, hi + pad);
+    render_png(path, (1200, 1000), |root| {
+        let panels = root.split_evenly((3, 1));
+        for (p, (area, title)) in panels
+            .iter()
+            .zip(["at Ĉ", "at mid-cable", "at the tip"])
+            .enumerate()
+        {
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("Wind {title}"), (FAMILY, 22))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..t_max, lo..hi)
+                .map_err(perr)?;
+            chart
+                .configure_mesh()
+                .x_desc("t (s)")
+                .y_desc("wind (m/s)")
+                .label_style((FAMILY, 15))
+                .axis_desc_style((FAMILY, 16))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(perr)?;
+            for (c, name) in ["n1", "n2", "n3"].iter().enumerate() {
+                let style = ShapeStyle {
+                    color: color(c).to_rgba(),
+                    filled: false,
+                    stroke_width: 2,
+                };
+                chart
+                    .draw_series(LineSeries::new(
+                        rows.iter().map(|(t, w)| (*t, w[3 * p + c])),
+                        style,
+                    ))
+                    .map_err(perr)?
+                    .label(format!("along {name}"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font((FAMILY, 15))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(perr)?;
+        }
+        Ok(())
+    })
+}

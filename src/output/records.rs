@@ -113,6 +113,11 @@ pub struct TimeseriesRow {
     pub tip_drift_m: f64,
     /// "" on the grid; "before:<event>" / "after:<event>" around events.
     pub event: String,
+    /// The wind (n1, n2, n3) at Ĉ, at mid-cable (half the arc length) and at the tip, when
+    /// the wind is not constant: then nine columns `wind_{c,mid,tip}_{x,y,z}_mps` follow
+    /// `event` (tables.rs); a constant wind writes none, as before.
+    #[serde(skip)]
+    pub wind_seen_mps: Option<[f64; 9]>,
 }
 
 /// `snapshots.csv`: the cable's points at the snapshot times (point 0 is Ĉ).

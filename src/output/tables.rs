@@ -51,8 +51,33 @@ fn csv_to_io(e: csv::Error) -> std::io::Error {
     }
 }
 
+/// The columns a wind that is not constant adds after `event` (`TimeseriesRow::wind_seen_mps`).
+pub const TIMESERIES_WIND_COLUMNS: &[&str] = &[
+    "wind_c_x_mps",
+    "wind_c_y_mps",
+    "wind_c_z_mps",
+    "wind_mid_x_mps",
+    "wind_mid_y_mps",
+    "wind_mid_z_mps",
+    "wind_tip_x_mps",
+    "wind_tip_y_mps",
+    "wind_tip_z_mps",
+];
+
 pub fn write_timeseries(path: &Path, rows: &[TimeseriesRow]) -> std::io::Result<()> {
-    write_csv(path, TIMESERIES_COLUMNS, rows)
+    if rows.iter().all(|r| r.wind_seen_mps.is_none()) {
+        return write_csv(path, TIMESERIES_COLUMNS, rows);
+    }
+    let columns: Vec<&str> = TIMESERIES_COLUMNS
+        .iter()
+        .chain(TIMESERIES_WIND_COLUMNS)
+        .copied()
+        .collect();
+    let rows: Vec<_> = rows
+        .iter()
+        .map(|r| (r, r.wind_seen_mps.unwrap_or([f64::NAN; 9])))
+        .collect();
+    write_csv(path, &columns, &rows)
 }
 
 pub fn write_snapshots(path: &Path, rows: &[SnapshotRow]) -> std::io::Result<()> {
@@ -100,6 +125,7 @@ mod tests {
             release_speed_mps: 0.0,
             tip_drift_m: 0.0,
             event: String::new(),
+            wind_seen_mps: None,
         };
         assert_eq!(header_of(&ts), TIMESERIES_COLUMNS);
         let sn = SnapshotRow {

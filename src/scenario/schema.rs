@@ -69,6 +69,91 @@ pub struct Wind {
     pub azimuth_deg: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elevation_deg: Option<f64>,
+    /// Shear: the mean wind above is the wind at the reference height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<WindProfile>,
+    /// Frozen turbulence carried by the mean wind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbulence: Option<WindTurbulence>,
+    /// Discrete gusts carried by the mean wind.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gusts: Vec<WindGust>,
+}
+
+/// `environment.wind.profile.law`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindProfileLaw {
+    /// V(h) = V_ref (h/h_ref)^exponent.
+    Power,
+    /// V(h) = V_ref ln(h/z0)/ln(h_ref/z0), z0 = roughness_length_m.
+    Log,
+}
+
+/// The mean wind's variation with height h = y − ground_height_m (n2 up).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindProfile {
+    pub law: WindProfileLaw,
+    /// Power law: α (e.g. 1/7 over open terrain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// Log law: z0, m (e.g. 0.03 m over open grassland).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roughness_length_m: Option<f64>,
+    /// The n2 coordinate at which the wind equals the mean wind given, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_height_m: Option<f64>,
+    /// The n2 coordinate of the ground, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_height_m: Option<f64>,
+}
+
+/// `environment.wind.turbulence.model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurbulenceModel {
+    /// Isotropic von Kármán (src/wind/turbulence.rs).
+    VonKarman,
+}
+
+/// Frozen homogeneous turbulence (src/wind/turbulence.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindTurbulence {
+    pub model: TurbulenceModel,
+    /// σ along the mean wind, "up" across it, and lateral (the wind frame, docs/scenario.md).
+    pub sigma_mps: Vec3Array,
+    /// L, the integral length scale of the along-wind component (the others: L/2), m.
+    pub length_scale_m: f64,
+    /// The realisation (a sweep draws it per sample unless it sets this path).
+    #[serde(default)]
+    pub seed: u64,
+    /// Arc length between the cable's turbulence stations (linear between), m; default L/8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub station_spacing_m: Option<f64>,
+}
+
+/// `environment.wind.gusts[].shape`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GustShape {
+    /// ½ A (1 − cos(2π ξ/ℓ)) over 0 < ξ < ℓ.
+    OneMinusCosine,
+}
+
+/// One discrete gust travelling with the mean wind (src/wind/gust.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindGust {
+    pub shape: GustShape,
+    /// Peak velocity, in the wind frame (along, up, lateral), m/s.
+    pub amplitude_mps: Vec3Array,
+    /// ℓ, the gust's whole length along the mean wind (the peak at ℓ/2), m.
+    pub length_m: f64,
+    /// When the gust's front crosses the plane through the origin normal to the mean wind, s.
+    #[serde(default)]
+    pub start_s: f64,
 }
 
 impl Wind {

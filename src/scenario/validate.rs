@@ -170,6 +170,8 @@ impl Scenario {
             }
         }
 
+        validate_wind_field(w)?;
+
         let s = &self.simulation;
         positive("simulation.t_end_s", s.t_end_s)?;
         positive("simulation.output_interval_s", s.output_interval_s)?;
@@ -326,4 +328,90 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// The profile, the turbulence and the gusts of `environment.wind` (the mean's form is
+/// checked above).
+fn validate_wind_field(w: &Wind) -> R {
+    const P: &str = "environment.wind";
+    if let Some(p) = &w.profile {
+        let href = p.reference_height_m.ok_or_else(|| {
+            ScenarioError::new(
+                format!("{P}.profile.reference_height_m"),
+                "required: the mean wind given is the wind at this height (n2)",
+            )
+        })?;
+        finite(&format!("{P}.profile.reference_height_m"), href)?;
+        let ground = p.ground_height_m.ok_or_else(|| {
+            ScenarioError::new(
+                format!("{P}.profile.ground_height_m"),
+                "required: the height of the ground (n2) the law is written from",
+            )
+        })?;
+        finite(&format!("{P}.profile.ground_height_m"), ground)?;
+        if href <= ground {
+            return Err(ScenarioError::new(
+                format!("{P}.profile.reference_height_m"),
+                format!("must be above the ground ({ground} m), got {href}"),
+            ));
+        }
+        match p.law {
+            WindProfileLaw::Power => {
+                let a = p.exponent.ok_or_else(|| {
+                    ScenarioError::new(format!("{P}.profile.exponent"), "required by law = \"power\"")
+                })?;
+                non_negative(&format!("{P}.profile.exponent"), a)?;
+                if p.roughness_length_m.is_some() {
+                    return Err(ScenarioError::new(
+                        format!("{P}.profile.roughness_length_m"),
+                        "belongs to law = \"log\", not \"power\"",
+                    ));
+                }
+            }
+            WindProfileLaw::Log => {
+                let z0 = p.roughness_length_m.ok_or_else(|| {
+                    ScenarioError::new(
+                        format!("{P}.profile.roughness_length_m"),
+                        "required by law = \"log\"",
+                    )
+                })?;
+                positive(&format!("{P}.profile.roughness_length_m"), z0)?;
+                if z0 >= href - ground {
+                    return Err(ScenarioError::new(
+                        format!("{P}.profile.roughness_length_m"),
+                        format!("must be below the reference height above ground ({} m), got {z0}", href - ground),
+                    ));
+                }
+                if p.exponent.is_some() {
+                    return Err(ScenarioError::new(
+                        format!("{P}.profile.exponent"),
+                        "belongs to law = \"power\", not \"log\"",
+                    ));
+                }
+            }
+        }
+    }
+    let carried = w.turbulence.is_some() || !w.gusts.is_empty();
+    if carried && crate::wind::WindFrame::of_mean(crate::trajectory::Vec3::from(w.velocity())).is_none() {
+        let what = if w.turbulence.is_some() { "turbulence" } else { "gusts" };
+        return Err(ScenarioError::new(
+            format!("{P}.{what}"),
+            "needs a mean wind that is not zero and not within 1° of vertical: the mean wind carries the frozen field and sets its frame",
+        ));
+    }
+    if let Some(t) = &w.turbulence {
+        for (i, s) in t.sigma_mps.iter().enumerate() {
+            non_negative(&format!("{P}.turbulence.sigma_mps.{i}"), *s)?;
+        }
+        positive(&format!("{P}.turbulence.length_scale_m"), t.length_scale_m)?;
+        if let Some(h) = t.station_spacing_m {
+            positive(&format!("{P}.turbulence.station_spacing_m"), h)?;
+        }
+    }
+    for (i, g) in w.gusts.iter().enumerate() {
+        finite_vec(&format!("{P}.gusts.{i}.amplitude_mps"), &g.amplitude_mps)?;
+        positive(&format!("{P}.gusts.{i}.length_m"), g.length_m)?;
+        finite(&format!("{P}.gusts.{i}.start_s"), g.start_s)?;
+    }
+    Ok(())
 }

@@ -6,6 +6,7 @@
 use super::spec::{apply_value, Design, ParamKind, SweepSpec};
 use crate::scenario::{Scenario, ValidScenario};
 use rand::{Rng, RngCore, SeedableRng};
+use crate::wind::sweep::{draw_turbulence_seed, TURBULENCE_SEED_PATH};
 use rand_chacha::ChaCha20Rng;
 
 /// Dimensions with built-in Sobol direction numbers (Joe & Kuo, new-joe-kuo-6.21201). Kept
@@ -289,6 +290,11 @@ pub fn build_scenario(
     }
     if let Some(f) = failure {
         return (applied, Err(f));
+    }
+    // each sample its own turbulence, unless a parameter sets the seed (src/wind/sweep.rs)
+    let seed_fixed = spec.parameters.iter().any(|p| p.path == TURBULENCE_SEED_PATH);
+    if !seed_fixed {
+        draw_turbulence_seed(&mut tree, sample.seed);
     }
     let scenario = Scenario::from_toml_value(tree).map_err(|e| e.to_string());
     (applied, scenario)

@@ -926,6 +926,8 @@ fn series_of(series: &[f64], n: usize, d: usize, n_samples: usize) -> Vec<Timese
             release_speed_mps: v(k, 9),
             tip_drift_m: v(k, 10),
             event: String::new(),
+            // the kernel does not record the cable's points: no wind columns
+            wind_seen_mps: None,
         })
         .collect()
 }

@@ -1,0 +1,133 @@
+//! The wind field's exact properties (issue 18's acceptance): frozen advection (a point Δx
+//! downstream sees the upstream series delayed by Δx/U), the profile's mean at two heights,
+//! a gust's peak and length; and the cable's stations (the field exactly at the stations,
+//! linear in arc length between them).
+
+use cablesweep::scenario::Wind;
+use cablesweep::trajectory::Vec3;
+use cablesweep::wind::{Stations, WindField};
+
+fn field(text: &str) -> WindField {
+    WindField::new(&toml::from_str::<Wind>(text).unwrap())
+}
+
+const TURBULENT_GUSTY: &str = "vector_mps = [12.0, 0.0, -5.0]\n\
+    turbulence = { model = \"von_karman\", sigma_mps = [2.0, 1.0, 1.5], length_scale_m = 80.0, seed = 11 }\n\
+    gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [3.0, 1.0, -2.0], length_m = 40.0, start_s = 0.3 }]\n\
+    profile = { law = \"power\", exponent = 0.2, reference_height_m = 10.0, ground_height_m = -30.0 }\n";
+
+#[test]
+fn frozen_advection_delays_the_upstream_series_by_dx_over_u() {
+    let f = field(TURBULENT_GUSTY);
+    let v = Vec3::new(12.0, 0.0, -5.0);
+    let (u, e1) = (v.norm(), v.normalize());
+    let x0 = Vec3::new(-20.0, 4.0, 7.0);
+    for dx in [0.5, 13.0, 130.0] {
+        // downstream along the (horizontal) mean wind: the same height, so the same mean
+        let x1 = x0 + e1 * dx;
+        let delay = dx / u;
+        for i in 0..200 {
+            let t = 0.05 * i as f64;
+            let up = f.velocity(&x0, t);
+            let down = f.velocity(&x1, t + delay);
+            // 1e-9 m/s (the issue's bound): the phases k·x − ωt agree to rounding of
+            // arguments of order |k||x| ≈ 1e3 rad, i.e. 1e-13 rad, times σ
+            assert!(
+                (down - up).norm() < 1e-9,
+                "Δx = {dx} m, t = {t} s: {down:?} vs {up:?}"
+            );
+        }
+    }
+    // and it is not trivially constant: the series moves
+    let a = f.velocity(&x0, 0.0);
+    let b = f.velocity(&x0, 1.0);
+    assert!((a - b).norm() > 1e-3);
+}
+
+#[test]
+fn the_profile_gives_the_mean_at_two_heights() {
+    let power = field(
+        "vector_mps = [8.0, 0.0, 6.0]\n\
+         profile = { law = \"power\", exponent = 0.2, reference_height_m = 10.0, ground_height_m = -5.0 }\n",
+    );
+    let v = Vec3::new(8.0, 0.0, 6.0);
+    // at the reference height the mean is the wind given, whatever x1, x3
+    let at_ref = power.velocity(&Vec3::new(100.0, 10.0, -40.0), 3.0);
+    assert_eq!(at_ref, v);
+    // at n2 = 40 (45 m above the ground, 15 m at the reference): (45/15)^0.2 = 3^0.2;
+    // 1e-14 relative: pow's rounding
+    let up = power.velocity(&Vec3::new(0.0, 40.0, 0.0), 0.0);
+    let want = v * 3f64.powf(0.2);
+    assert!((up - want).norm() < 1e-14 * want.norm(), "{up:?} vs {want:?}");
+    let log = field(
+        "vector_mps = [10.0, 0.0, 0.0]\n\
+         profile = { law = \"log\", roughness_length_m = 0.05, reference_height_m = 0.0, ground_height_m = -10.0 }\n",
+    );
+    assert_eq!(log.velocity(&Vec3::new(0.0, 0.0, 0.0), 0.0), Vec3::new(10.0, 0.0, 0.0));
+    let low = log.velocity(&Vec3::new(0.0, -8.0, 0.0), 0.0);
+    let want = 10.0 * (2.0f64 / 0.05).ln() / (10.0f64 / 0.05).ln();
+    assert!((low.x - want).abs() < 1e-13 * want, "{} vs {want}", low.x);
+    // nothing in the ground
+    assert_eq!(log.velocity(&Vec3::new(0.0, -11.0, 0.0), 0.0), Vec3::zeros());
+}
+
+#[test]
+fn a_gust_has_its_peak_and_its_length() {
+    // U = 10 along n1, so the wind frame is (n1, n2, n3); A = (3, 0, 1), ℓ = 20 m, the front
+    // crosses x1 = 0 at t = 2 s. At x1 = 5 it arrives at 2.5 s, peaks at 3.5 s, leaves at 4.5 s.
+    let f = field(
+        "vector_mps = [10.0, 0.0, 0.0]\n\
+         gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [3.0, 0.0, 1.0], length_m = 20.0, start_s = 2.0 }]\n",
+    );
+    let x = Vec3::new(5.0, 0.0, 0.0);
+    let gust = |t: f64| f.velocity(&x, t) - Vec3::new(10.0, 0.0, 0.0);
+    let peak = gust(3.5);
+    // 1e-14: the peak is ½A(1 − cos π) = A up to the rounding of the shape and of ξ
+    assert!((peak - Vec3::new(3.0, 0.0, 1.0)).norm() < 1e-14, "{peak:?}");
+    let eps = 1e-9;
+    assert_eq!(gust(2.5 - eps), Vec3::zeros());
+    assert_eq!(gust(4.5 + eps), Vec3::zeros());
+    assert!(gust(2.5 + eps).norm() > 0.0 && gust(4.5 - eps).norm() > 0.0);
+    // the peak is the maximum: a fine scan never exceeds it
+    let max = (0..=4000)
+        .map(|i| gust(2.0 + 0.001 * i as f64).x)
+        .fold(0.0_f64, f64::max);
+    assert!(max <= 3.0 + 1e-14);
+    // the length: the gust is felt for ℓ/U = 2 s, so a point 20 m further sees it 2 s later
+    let x2 = Vec3::new(25.0, 0.0, 0.0);
+    assert_eq!(f.velocity(&x2, 4.5 - eps) - Vec3::new(10.0, 0.0, 0.0), Vec3::zeros());
+    assert!((f.velocity(&x2, 5.5) - Vec3::new(13.0, 0.0, 1.0)).norm() < 1e-13);
+}
+
+#[test]
+fn the_cable_sees_the_field_at_its_stations_and_linear_between() {
+    let f = field(TURBULENT_GUSTY);
+    let n = 23;
+    // a wavy cable of 3 m links, stations every 10 m of arc length (link 0 excluded)
+    let pos: Vec<Vec3> = (0..n)
+        .map(|k| Vec3::new(3.0 * k as f64, 5.0 * (0.3 * k as f64).sin(), -0.5 * k as f64))
+        .collect();
+    let mut st = Stations::default();
+    st.place(n, 10.0, |_| 3.0);
+    let mut wind = vec![];
+    let t = 0.8;
+    st.sample(&f, &pos, t, &mut wind);
+    let stations: Vec<usize> = (0..n).filter(|&k| st.station[k]).collect();
+    // ends after P_0 at 3, 6, 9, 12, …: stations where ≥ 10 m has accumulated, and the tip
+    assert_eq!(stations, vec![0, 4, 8, 12, 16, 20, 22]);
+    for w in stations.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let ta = f.turbulence_at(&pos[a], t);
+        let tb = f.turbulence_at(&pos[b], t);
+        for k in a..=b {
+            let s = (k - a) as f64 / (b - a) as f64; // equal links: arc length ∝ index
+            let want = f.mean_at(&pos[k]) + f.gusts_at(&pos[k], t) + ta + (tb - ta) * s;
+            // 1e-12 m/s: the same sums in the same order, the weight to rounding
+            assert!((wind[k] - want).norm() < 1e-12, "link {k}: {:?} vs {want:?}", wind[k]);
+        }
+    }
+    // exactly the field at the stations
+    for &k in &stations {
+        assert!((wind[k] - f.velocity(&pos[k], t)).norm() < 1e-12);
+    }
+}
