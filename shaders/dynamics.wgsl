@@ -19,6 +19,7 @@
 // accepted solve is noted by sim_note_link_tension (simulate.wgsl: the recorder's max_t and,
 // in sample evaluations, the per-link peaks).
 #import trajectory
+#import wind
 
 const Y_HEAD: u32 = 2u;
 const Y_PER_LINK: u32 = 6u;
@@ -72,9 +73,10 @@ struct DeploymentCoeffs {
     n_links: u32,
     c_mode: u32,
     p_connected: u32,
+    // the wind pool's entry (wind.wgsl); 0: the wind is the constant `wind`
+    wind_field: u32,
     pad0: u32,
     pad1: u32,
-    pad2: u32,
     t: Real,
     tip_hint: Real,
     rho: Real,
@@ -134,6 +136,8 @@ struct Dims {
 @group(1) @binding(4) var<storage, read_write> dy_out: array<Real>;
 @group(1) @binding(5) var<storage, read_write> ws: array<Real>;
 @group(1) @binding(6) var<storage, read_write> info_out: array<EvalInfo>;
+// the wind fields (wind.wgsl, src/backend/gpu/wind.rs)
+@group(1) @binding(7) var<storage, read> winds: array<WindCoeffs>;
 
 fn soa(slot: u32, d: u32) -> u32 {
     return slot * dims.n_deployments + d;
@@ -261,6 +265,63 @@ fn drag(co: Coeffs, u: Vec3, len: Real, v: Vec3) -> Vec3 {
     let w_n = w - w_t;
     let q = co.drag_q * len;
     return (w_n * (co.drag_normal * v3_norm(w_n)) + w_t * (co.drag_tangential_pi * abs(along))) * q;
+}
+
+// drag_in(): drag() in the wind `wind` at P_n (a wind field that is not constant)
+fn drag_in(co: Coeffs, wind: Vec3, u: Vec3, len: Real, v: Vec3) -> Vec3 {
+    let w = wind - v;
+    let along = v3_dot(w, u);
+    let w_t = u * along;
+    let w_n = w - w_t;
+    let q = co.drag_q * len;
+    return (w_n * (co.drag_normal * v3_norm(w_n)) + w_t * (co.drag_tangential_pi * abs(along))) * q;
+}
+
+// rhs.rs sample_wind's turbulence (stations.rs Stations::place and ::sample): the field at
+// the stations — P_0, the tip, and every end at least station_spacing_m of nominal arc length
+// (links 1… only) past the previous one — linear in arc length between them, into the
+// scratch slots WS_T0… of each link (free until the solve). Slot WS_T0 + 3 holds each end's
+// arc length until its span is known.
+const WS_WIND: u32 = 4u;
+fn sample_turbulence(d: u32, wf: u32, n: u32, c_pos: Vec3, t: Real) {
+    let spacing = winds[wf].station_spacing_m;
+    var p = c_pos;
+    var s = Real(0.0);
+    var last_s = Real(0.0);
+    var last = 0u;
+    for (var k = 0u; k < n; k++) {
+        p += y_u(d, k) * link_len(d, k);
+        if k == 0u {
+            set_ws_wind(d, 0u, wind_turbulence_at(wf, p, t));
+            continue;
+        }
+        s += link_data[soa(3u * k, d)];
+        ws[soa(WS_PER_LINK * k + WS_WIND + 3u, d)] = s;
+        if s - last_s >= spacing || k == n - 1u {
+            let b = wind_turbulence_at(wf, p, t);
+            set_ws_wind(d, k, b);
+            let a = ws_wind(d, last);
+            let span = s - last_s;
+            for (var j = last + 1u; j < k; j++) {
+                let weight = (ws[soa(WS_PER_LINK * j + WS_WIND + 3u, d)] - last_s) / span;
+                set_ws_wind(d, j, a + (b - a) * weight);
+            }
+            last = k;
+            last_s = s;
+        }
+    }
+}
+
+fn ws_wind(d: u32, k: u32) -> Vec3 {
+    let i = WS_PER_LINK * k + WS_WIND;
+    return Vec3(ws[soa(i, d)], ws[soa(i + 1u, d)], ws[soa(i + 2u, d)]);
+}
+
+fn set_ws_wind(d: u32, k: u32, v: Vec3) {
+    let i = WS_PER_LINK * k + WS_WIND;
+    ws[soa(i, d)] = v.x;
+    ws[soa(i + 1u, d)] = v.y;
+    ws[soa(i + 2u, d)] = v.z;
 }
 
 // add_bending() on the forces in the scratch buffer
@@ -786,6 +847,12 @@ fn kinematics(d: u32, co: Coeffs, dep: DeploymentCoeffs, n: u32, t: Real) -> Kin
     let split_drag = dep.c_mode == C_DISCONNECTED && n > 1u;
     var turning = Real(0.0);
     var u_prev = v3_zero();
+    // a wind field: its turbulence at the stations first (the positions are a prefix sum)
+    let wf = dep.wind_field;
+    let turbulent = wf != 0u && winds[wf].n_modes > 0u;
+    if turbulent {
+        sample_turbulence(d, wf, n, c.pos, t);
+    }
     for (var k = 0u; k < n; k++) {
         let u = y_u(d, k);
         let w = y_w(d, k);
@@ -799,7 +866,19 @@ fn kinematics(d: u32, co: Coeffs, dep: DeploymentCoeffs, n: u32, t: Real) -> Kin
         if k == 0u && split_drag {
             along = y_u(d, 1u);
         }
-        set_ws_force(d, k, gravity * link_mass(d, co, k) + drag(co, along, link_drag_len(d, co, k), v));
+        var drag_k: Vec3;
+        if wf == 0u {
+            drag_k = drag(co, along, link_drag_len(d, co, k), v);
+        } else {
+            // stations.rs sample: mean and gusts at P_k, plus the stations' turbulence
+            var turb = v3_zero();
+            if turbulent {
+                turb = ws_wind(d, k);
+            }
+            let wind = wind_mean_at(wf, p) + wind_gusts_at(wf, p, t) + turb;
+            drag_k = drag_in(co, wind, along, link_drag_len(d, co, k), v);
+        }
+        set_ws_force(d, k, gravity * link_mass(d, co, k) + drag_k);
         ws[soa(WS_PER_LINK * k + WS_ROD, d)] = -len * v3_norm_squared(w);
         set_dy3(d, Y_HEAD + Y_PER_LINK * k, w);
         u_prev = u;

@@ -213,3 +213,59 @@ fn real_atan2(y: Real, x: Real) -> Real {
     }
     return select(z, -z, y < Real(0.0));
 }
+
+// ln 2 = LN2_HI + LN2_LO (fdlibm's split: LN2_HI has 32 significant bits, so k·LN2_HI is exact
+// for the |k| ≤ 1100 of finite arguments)
+const LN2_HI: Real = 6.93147180369123816490e-01;
+const LN2_LO: Real = 1.90821492927058770002e-10;
+const SQRT_HALF: Real = 0.70710678118654752440;
+
+// ln x for finite x > 0 (the wind's log law and power law): x = m·2^e with m in [√½, √2)
+// (by exact halvings and doublings: no frexp, whose f64 form needs 64-bit integers), ln m =
+// 2 atanh(s), s = (m − 1)/(m + 1), |s| ≤ 0.172, by its series to s^23 (the next term is
+// below 2^−58 of the result), then e·ln 2 added in two parts.
+fn real_ln(x: Real) -> Real {
+    var m = x;
+    var e = 0;
+    for (var i = 0; i < 1100 && m >= Real(2.0) * SQRT_HALF; i++) {
+        m = m * Real(0.5);
+        e = e + 1;
+    }
+    for (var i = 0; i < 1100 && m < SQRT_HALF; i++) {
+        m = m * Real(2.0);
+        e = e - 1;
+    }
+    let s = (m - Real(1.0)) / (m + Real(1.0));
+    let z = s * s;
+    var p = Real(1.0) / Real(23.0);
+    for (var k = 21; k >= 1; k -= 2) {
+        p = p * z + Real(1.0) / Real(k);
+    }
+    let ef = Real(e);
+    return ef * LN2_HI + (ef * LN2_LO + Real(2.0) * s * p);
+}
+
+// e^x for finite x (below overflow): x = k ln 2 + r, |r| ≤ ln 2 / 2 (Cody–Waite in two parts),
+// e^r by its Taylor series to r^18/18! (the next term is below 2^−60), then ·2^k by exact
+// squarings (no ldexp).
+fn real_exp(x: Real) -> Real {
+    let half = select(Real(-0.5), Real(0.5), x >= Real(0.0));
+    let k = i32(x / (LN2_HI + LN2_LO) + half);
+    let kf = Real(k);
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    var p = Real(1.0);
+    for (var n = 18; n >= 1; n -= 1) {
+        p = Real(1.0) + p * r / Real(n);
+    }
+    var base = select(Real(2.0), Real(0.5), k < 0);
+    var bits = abs(k);
+    var scale = Real(1.0);
+    for (var i = 0; i < 12 && bits > 0; i++) {
+        if (bits & 1) == 1 {
+            scale = scale * base;
+        }
+        base = base * base;
+        bits = bits >> 1u;
+    }
+    return p * scale;
+}

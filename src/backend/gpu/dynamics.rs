@@ -39,6 +39,8 @@ pub struct DeploymentInput<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct RhsBatch {
     pub pool: TrajectoryPool,
+    /// The wind fields (group 1, binding 7; entry 0 for a constant wind).
+    pub winds: super::wind::WindPool,
     pub deployments: Vec<DeploymentCoeffs<f64>>,
     /// SoA, 3 slots per link
     pub link_data: Vec<f64>,
@@ -127,7 +129,7 @@ impl RhsBatch {
             y: vec![0.0; y_slots(max_links) * n],
             ..Default::default()
         };
-        let mut packed: Vec<(*const Model, [u32; 5])> = vec![];
+        let mut packed: Vec<(*const Model, [u32; 6])> = vec![];
         for (d, inp) in inputs.iter().enumerate() {
             let (m, st) = (inp.model, inp.state);
             let links = st.modes.n_links();
@@ -152,12 +154,13 @@ impl RhsBatch {
                         TipMode::Path(p) => (TIP_PATH, b.pool.push_path(p)?),
                         TipMode::Free => (TIP_FREE, 0),
                     };
-                    let ix = [c_path, track, release_rate, tip_kind, tip_path];
+                    let wind_field = b.winds.push(&m.wind_field)?;
+                    let ix = [c_path, track, release_rate, tip_kind, tip_path, wind_field];
                     packed.push((key, ix));
                     ix
                 }
             };
-            let [c_path, track, release_rate, tip_kind, tip_path] = ix;
+            let [c_path, track, release_rate, tip_kind, tip_path, wind_field] = ix;
             b.deployments.push(DeploymentCoeffs {
                 c_path,
                 track,
@@ -178,7 +181,8 @@ impl RhsBatch {
                     CMode::Elastic => C_ELASTIC,
                 },
                 p_connected: st.modes.p_connected as u32,
-                pad: [0; 3],
+                wind_field,
+                pad: [0; 2],
                 t: inp.t,
                 tip_hint: st.modes.tip_hint,
                 rho: m.rho,
@@ -267,6 +271,7 @@ pub fn eval_rhs(
         Precision::F32 => std::mem::size_of::<EvalInfo<f32>>(),
     };
     let info_buf = ctx.output_buffer("info", (info_size * n) as u64);
+    let winds_buf = ctx.storage_buffer("winds", &batch.winds.to_bytes(precision), false);
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let out = ctx.dispatch_and_read_many(
         &pipeline,
@@ -274,6 +279,7 @@ pub fn eval_rhs(
             &pool_refs,
             &[
                 &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+                &winds_buf,
             ],
         ],
         (n as u32).div_ceil(64),

@@ -375,7 +375,9 @@ pub struct DeploymentCoeffs<R> {
     /// 0 holding, 1 paying, 2 exhausted, 3 disconnected, 4 elastic
     pub c_mode: u32,
     pub p_connected: u32,
-    pub pad: [u32; 3],
+    /// The deployment's entry in the wind pool (`wind.rs`); 0: the wind is `wind`, constant.
+    pub wind_field: u32,
+    pub pad: [u32; 2],
     pub t: R,
     pub tip_hint: R,
     pub rho: R,
@@ -450,6 +452,7 @@ impl DeploymentCoeffs<f64> {
             n_links: self.n_links,
             c_mode: self.c_mode,
             p_connected: self.p_connected,
+            wind_field: self.wind_field,
             pad: self.pad,
             t: c(self.t),
             tip_hint: c(self.tip_hint),
@@ -542,6 +545,8 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     FAIL_ROD_DRIFT, FAIL_TIP_DRIFT, FAIL_THREE_PASS, FAIL_LOCATE, FAIL_LOOP_LIMIT,
     FAIL_ELASTIC_INERTIA, FAIL_ELASTIC_COLLAPSE, SING_PERPENDICULAR,
     MAX_PROFILE_POINTS, MAX_SPLINE_KNOTS, MAX_SINE_TERMS,
+    TURBULENCE_MODES, MAX_GUSTS, WIND_MODE_REALS, WIND_GUST_REALS,
+    WIND_PROFILE_NONE, WIND_PROFILE_POWER, WIND_PROFILE_LOG,
     PATH_FIXED, PATH_ORBIT, PATH_SPLINE, TRACK_SINES, TRACK_SPLINE,
     STAGE_ARGS, STAGE_OUT, STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK, STAGE_OP_PROJECT_LINKS,
     STAGE_OP_ERROR_NORM, STAGE_OP_FIFTH_ROOT, STAGE_OP_STEP_FACTOR, STAGE_OP_STAGE_DT,
@@ -595,6 +600,8 @@ pub const SHARED_PREFIXES: &[&str] = &[
     "PAYOUT_",
     "INTEGRATOR_",
     "TS5_",
+    "TURBULENCE_",
+    "WIND_",
 ];
 
 /// One member of a shared struct: byte offset and size in the kernel precision.
@@ -653,6 +660,7 @@ macro_rules! shared_struct {
 pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
     use super::driver::DriverState;
     use super::simulate::{SimConstants, SimParams};
+    use super::wind::WindCoeffs;
     // the driver's saved state lists its members from its own declaration (driver.rs)
     let driver_state = SharedStruct {
         name: "DriverState",
@@ -671,7 +679,7 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
         shared_struct!(TrackCoeffs, TrackCoeffs<R>; kind, spline, n_y, n_z, y_terms, z_terms),
         shared_struct!(DeploymentCoeffs, DeploymentCoeffs<R>;
             c_path, track, release_rate, tip_kind, tip_path, solver, n_links, c_mode,
-            p_connected, pad, t, tip_hint, rho, diameter, drag_normal, drag_tangential,
+            p_connected, wind_field, pad, t, tip_hint, rho, diameter, drag_normal, drag_tangential,
             bending_stiffness, bending_damping, gravity, air_density, wind, release_s0,
             tension_limit, three_pass_max_turning, axial_stiffness_n, elastic_rest_length_m,
             elastic_stiffness_n_per_m, pad_r),
@@ -679,6 +687,9 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
             status, solver, pad, tension_c, lddot, turning, residual, release_speed, tip_drift,
             tip_param, tip_force),
         shared_struct!(Dims, Dims; n_deployments, max_links, pad),
+        shared_struct!(WindCoeffs, WindCoeffs<R>;
+            n_modes, n_gusts, profile, pad, mean, profile_param, reference_height_m,
+            ground_height_m, station_spacing_m, gust_speed, gusts, modes),
         shared_struct!(SimConstants, SimConstants<R>;
             n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
             loop_cost_fixed, loop_cost_per_link, integrator, pad, rtol, atol, event_tol, initial_step, min_step,

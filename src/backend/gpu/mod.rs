@@ -13,6 +13,7 @@ pub mod preprocess;
 pub mod shader;
 pub mod simulate;
 pub mod stage_kernels;
+pub mod wind;
 
 pub use device::{
     ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,

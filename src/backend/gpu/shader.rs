@@ -39,6 +39,11 @@ pub const SOURCES: &[(&str, &str)] = &[
         "kernel_trajectory",
         include_str!("../../../shaders/kernel_trajectory.wgsl"),
     ),
+    ("wind", include_str!("../../../shaders/wind.wgsl")),
+    (
+        "kernel_wind",
+        include_str!("../../../shaders/kernel_wind.wgsl"),
+    ),
     ("dynamics", include_str!("../../../shaders/dynamics.wgsl")),
     (
         "kernel_dynamics",
@@ -86,6 +91,13 @@ pub const TRAJECTORY_KERNEL: &Kernel = &Kernel {
     defines: &[],
     entry: "main",
 };
+/// The wind test kernel (`tests/gpu_wind.rs`): the wind field at query points.
+pub const WIND_KERNEL: &Kernel = &Kernel {
+    name: "wind",
+    root: "kernel_wind",
+    defines: &[],
+    entry: "main",
+};
 /// The state-derivative kernel: `evaluate` for every deployment of a batch.
 pub const DYNAMICS_KERNEL: &Kernel = &Kernel {
     name: "dynamics",
@@ -121,6 +133,7 @@ pub const STAGE_EVENTS_KERNEL: &Kernel = &Kernel {
 pub const ALL_KERNELS: &[&Kernel] = &[
     MATH_KERNEL,
     TRAJECTORY_KERNEL,
+    WIND_KERNEL,
     DYNAMICS_KERNEL,
     SIMULATE_KERNEL,
     STAGE_INTEGRATE_KERNEL,

@@ -645,11 +645,13 @@ fn run_chunk(
     let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
     let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
 
+    let winds_buf = ctx.storage_buffer("winds", &packed.winds.to_bytes(precision), false);
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let groups: [&[&wgpu::Buffer]; 3] = [
         &pool_refs,
         &[
             &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+            &winds_buf,
         ],
         &[
             &consts_buf,

@@ -210,11 +210,13 @@ pub fn run_stage_cases(
     let op_buf = ctx.storage_buffer("stage_op", bytemuck::cast_slice(&ops), false);
     let args_buf = ctx.storage_buffer("stage_args", &bytes(&args), false);
     let out_buf = ctx.storage_buffer("stage_out", &bytes(&vec![f64::NAN; STAGE_OUT * n]), true);
+    let winds_buf = ctx.storage_buffer("winds", &packed.winds.to_bytes(precision), false);
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let groups: [&[&wgpu::Buffer]; 4] = [
         &pool_refs,
         &[
             &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+            &winds_buf,
         ],
         &[
             &consts_buf,
