@@ -56,11 +56,7 @@ fn f64_wind_field_matches_the_cpu_to_1e_9() {
             let s = i as f64;
             // points over a few hundred metres, heights across the ground (0 wind below it),
             // times over 20 s
-            let x = [
-                -150.0 + 1.37 * s,
-                -60.0 + 0.41 * s,
-                80.0 - 0.93 * s,
-            ];
+            let x = [-150.0 + 1.37 * s, -60.0 + 0.41 * s, 80.0 - 0.93 * s];
             queries.push((f, 0.067 * s, x));
         }
     }
@@ -72,9 +68,18 @@ fn f64_wind_field_matches_the_cpu_to_1e_9() {
         worst = worst.max(err);
         // 1e-9 m/s (the bound): the kernel's cos/sin/ln/exp are within a few ulp of
         // the CPU's and the sums are in the same order, so errors are ~1e-14 m/s
-        assert!(err < 1e-9, "field {} at t = {}, x = {:?}: cpu {c:?} gpu {g:?}", q.0, q.1, q.2);
+        assert!(
+            err < 1e-9,
+            "field {} at t = {}, x = {:?}: cpu {c:?} gpu {g:?}",
+            q.0,
+            q.1,
+            q.2
+        );
     }
-    eprintln!("wind field: worst |cpu − gpu| = {worst:.2e} m/s over {} points", queries.len());
+    eprintln!(
+        "wind field: worst |cpu − gpu| = {worst:.2e} m/s over {} points",
+        queries.len()
+    );
     // not vacuous: the field varies over the queries
     let spread = gpu.iter().map(|g| g[1]).fold(f64::MIN, f64::max)
         - gpu.iter().map(|g| g[1]).fold(f64::MAX, f64::min);
@@ -99,13 +104,19 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
         precision: Precision::F64,
         ..Default::default()
     };
-    let g = simulate_batch(ctx, &[&m], &opts).expect("simulate_batch").remove(0);
+    let g = simulate_batch(ctx, &[&m], &opts)
+        .expect("simulate_batch")
+        .remove(0);
     let (cs, gs) = (&c.summary, &g.summary);
     assert_eq!(cs.status, gs.status, "{} / {}", cs.reason, gs.reason);
     assert!(cs.status.is_ok(), "{}", cs.reason);
     assert_eq!(cs.events, gs.events);
     assert_eq!((cs.links_c, cs.links_p), (gs.links_c, gs.links_p));
-    assert!(cs.events > 10, "{} events: the run releases links", cs.events);
+    assert!(
+        cs.events > 10,
+        "{} events: the run releases links",
+        cs.events
+    );
     // 1e-6 relative (the bound; tests/gpu_simulate.rs sees ~1e-8 on constant winds)
     let check = |name: &str, a: f64, b: f64| {
         let err = (a - b).abs() / a.abs().max(b.abs()).max(1e-6);
@@ -130,6 +141,12 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
     sc.environment.wind = toml::from_str("vector_mps = [20.0, 0.0, 20.0]").unwrap();
     let plain = simulate(&Model::new(&sc).unwrap(), &RunOptions::default());
     let moved = (plain.summary.max_tension_n - cs.max_tension_n).abs() / cs.max_tension_n;
-    assert!(moved > 1e-3, "the wind field changed max_tension_n by only {moved:e}");
-    eprintln!("turbulent deployment: {} events, worst metric rel err {worst:.2e}", cs.events);
+    assert!(
+        moved > 1e-3,
+        "the wind field changed max_tension_n by only {moved:e}"
+    );
+    eprintln!(
+        "turbulent deployment: {} events, worst metric rel err {worst:.2e}",
+        cs.events
+    );
 }

@@ -17,7 +17,10 @@ fn assert_invalid(o: std::process::Output, field: &str, written: &Path) {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
     let expected = format!("error: invalid scenario field `{field}`: ");
-    assert!(stderr.starts_with(&expected), "expected {expected:?}…, got {stderr:?}");
+    assert!(
+        stderr.starts_with(&expected),
+        "expected {expected:?}…, got {stderr:?}"
+    );
     assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr:?}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!written.exists(), "{} was written", written.display());
@@ -83,7 +86,10 @@ fn bad_turbulence_is_rejected_naming_the_field() {
         .args(["run", "--quiet", "--out"])
         .arg(&out)
         .args(["--set", "environment.wind.vector_mps=[0.0, 0.0, 0.0]"])
-        .args(["--set", &turbulence("[2.0, 1.0, 1.0]", "100.0", "von_karman")])
+        .args([
+            "--set",
+            &turbulence("[2.0, 1.0, 1.0]", "100.0", "von_karman"),
+        ])
         .output()
         .unwrap();
     assert_invalid(o, TURB, &out);
@@ -131,7 +137,12 @@ fn the_wind_command_writes_the_field_at_every_point_and_time() {
         ])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t_s,point,u_mps,v_mps,w_mps"));

@@ -58,17 +58,26 @@ fn the_profile_gives_the_mean_at_two_heights() {
     // 1e-14 relative: pow's rounding
     let up = power.velocity(&Vec3::new(0.0, 40.0, 0.0), 0.0);
     let want = v * 3f64.powf(0.2);
-    assert!((up - want).norm() < 1e-14 * want.norm(), "{up:?} vs {want:?}");
+    assert!(
+        (up - want).norm() < 1e-14 * want.norm(),
+        "{up:?} vs {want:?}"
+    );
     let log = field(
         "vector_mps = [10.0, 0.0, 0.0]\n\
          profile = { law = \"log\", roughness_length_m = 0.05, reference_height_m = 0.0, ground_height_m = -10.0 }\n",
     );
-    assert_eq!(log.velocity(&Vec3::new(0.0, 0.0, 0.0), 0.0), Vec3::new(10.0, 0.0, 0.0));
+    assert_eq!(
+        log.velocity(&Vec3::new(0.0, 0.0, 0.0), 0.0),
+        Vec3::new(10.0, 0.0, 0.0)
+    );
     let low = log.velocity(&Vec3::new(0.0, -8.0, 0.0), 0.0);
     let want = 10.0 * (2.0f64 / 0.05).ln() / (10.0f64 / 0.05).ln();
     assert!((low.x - want).abs() < 1e-13 * want, "{} vs {want}", low.x);
     // nothing in the ground
-    assert_eq!(log.velocity(&Vec3::new(0.0, -11.0, 0.0), 0.0), Vec3::zeros());
+    assert_eq!(
+        log.velocity(&Vec3::new(0.0, -11.0, 0.0), 0.0),
+        Vec3::zeros()
+    );
 }
 
 #[test]
@@ -95,7 +104,10 @@ fn a_gust_has_its_peak_and_its_length() {
     assert!(max <= 3.0 + 1e-14);
     // the length: the gust is felt for ℓ/U = 2 s, so a point 20 m further sees it 2 s later
     let x2 = Vec3::new(25.0, 0.0, 0.0);
-    assert_eq!(f.velocity(&x2, 4.5 - eps) - Vec3::new(10.0, 0.0, 0.0), Vec3::zeros());
+    assert_eq!(
+        f.velocity(&x2, 4.5 - eps) - Vec3::new(10.0, 0.0, 0.0),
+        Vec3::zeros()
+    );
     assert!((f.velocity(&x2, 5.5) - Vec3::new(13.0, 0.0, 1.0)).norm() < 1e-13);
 }
 
@@ -105,7 +117,13 @@ fn the_cable_sees_the_field_at_its_stations_and_linear_between() {
     let n = 23;
     // a wavy cable of 3 m links, stations every 10 m of arc length (link 0 excluded)
     let pos: Vec<Vec3> = (0..n)
-        .map(|k| Vec3::new(3.0 * k as f64, 5.0 * (0.3 * k as f64).sin(), -0.5 * k as f64))
+        .map(|k| {
+            Vec3::new(
+                3.0 * k as f64,
+                5.0 * (0.3 * k as f64).sin(),
+                -0.5 * k as f64,
+            )
+        })
         .collect();
     let mut st = Stations::default();
     st.place(n, 10.0, |_| 3.0);
@@ -123,7 +141,11 @@ fn the_cable_sees_the_field_at_its_stations_and_linear_between() {
             let s = (k - a) as f64 / (b - a) as f64; // equal links: arc length ∝ index
             let want = f.mean_at(&pos[k]) + f.gusts_at(&pos[k], t) + ta + (tb - ta) * s;
             // 1e-12 m/s: the same sums in the same order, the weight to rounding
-            assert!((wind[k] - want).norm() < 1e-12, "link {k}: {:?} vs {want:?}", wind[k]);
+            assert!(
+                (wind[k] - want).norm() < 1e-12,
+                "link {k}: {:?} vs {want:?}",
+                wind[k]
+            );
         }
     }
     // exactly the field at the stations

@@ -110,7 +110,11 @@ fn one_point_spectra_and_variances_are_von_karman() {
     let realisations = 96;
     let n = 4 * nseg; // seven half-overlapping segments
     let x0 = Vec3::new(3.0, 20.0, -7.0);
-    let mut psd = [vec![0.0; nseg / 2 + 1], vec![0.0; nseg / 2 + 1], vec![0.0; nseg / 2 + 1]];
+    let mut psd = [
+        vec![0.0; nseg / 2 + 1],
+        vec![0.0; nseg / 2 + 1],
+        vec![0.0; nseg / 2 + 1],
+    ];
     let mut var = [0.0; 3];
     for seed in 0..realisations {
         let field = WindField::new(&wind(azimuth, sigma, l, 1000 + seed));
@@ -136,7 +140,12 @@ fn one_point_spectra_and_variances_are_von_karman() {
         // energy sits in a dozen modes); over 96 the mean's scatter is about 3 %, so 10 % is
         // three standard deviations; a 41 s × 4 record also sees all but the slowest modes.
         let rel = var[c] / (sigma[c] * sigma[c]) - 1.0;
-        assert!(rel.abs() < 0.10, "component {c}: variance {} vs σ² {}", var[c], sigma[c] * sigma[c]);
+        assert!(
+            rel.abs() < 0.10,
+            "component {c}: variance {} vs σ² {}",
+            var[c],
+            sigma[c] * sigma[c]
+        );
         for p in psd[c].iter_mut() {
             *p /= realisations as f64;
         }
@@ -145,7 +154,10 @@ fn one_point_spectra_and_variances_are_von_karman() {
     // the bins in a band against the average of the von Kármán form over the same bins
     let df = 1.0 / (nseg as f64 * dt);
     for b in 0..6 {
-        let (lo, hi) = (0.1 * 10f64.powf(b as f64 / 3.0), 0.1 * 10f64.powf((b + 1) as f64 / 3.0));
+        let (lo, hi) = (
+            0.1 * 10f64.powf(b as f64 / 3.0),
+            0.1 * 10f64.powf((b + 1) as f64 / 3.0),
+        );
         let (flo, fhi) = (lo * speed / l, hi * speed / l);
         let bins: Vec<usize> = (1..=nseg / 2)
             .filter(|&j| j as f64 * df >= flo && (j as f64 * df) < fhi)

@@ -57,7 +57,10 @@ pub fn wind_command(args: &WindArgs) -> Result<ExitCode, CliError> {
         .map(|p| parse_point(p))
         .collect::<Result<Vec<_>, _>>()?;
     if !(args.dt.is_finite() && args.dt > 0.0) {
-        return Err(CliError::invalid(format!("--dt must be > 0, got {}", args.dt)));
+        return Err(CliError::invalid(format!(
+            "--dt must be > 0, got {}",
+            args.dt
+        )));
     }
     if !(args.t_end.is_finite() && args.t_end >= 0.0) {
         return Err(CliError::invalid(format!(

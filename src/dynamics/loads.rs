@@ -110,7 +110,11 @@ pub fn loads_arrays_in(model: &Model, a: &mut LinkArrays, n: usize, wind: &[Vec3
     );
     for k in 0..n {
         let f = drag_parts(
-            (wind[k].x - a.vx[k], wind[k].y - a.vy[k], wind[k].z - a.vz[k]),
+            (
+                wind[k].x - a.vx[k],
+                wind[k].y - a.vy[k],
+                wind[k].z - a.vz[k],
+            ),
             (a.ux[k], a.uy[k], a.uz[k]),
             half_rho_d * a.drag_len[k],
             c_n,

@@ -37,6 +37,7 @@ pub struct Workspace {
 
 /// Fills `ws.wind` with the wind field's value at each point `ws.pos[k]` at time t: the
 /// turbulence at the stations of `stations.rs` (placed from the nominal lengths of `modes`).
+#[inline(always)]
 pub fn sample_wind(model: &Model, modes: &Modes, t: f64, ws: &mut Workspace) {
     let field = &model.wind_field;
     let n = modes.n_links();

@@ -129,7 +129,7 @@ pub struct WindTurbulence {
     /// The realisation (a sweep draws it per sample unless it sets this path).
     #[serde(default)]
     pub seed: u64,
-    /// Arc length between the cable's turbulence stations (linear between), m; default L/8.
+    /// Arc length between the cable's turbulence stations (linear between), m; default L/2.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub station_spacing_m: Option<f64>,
 }

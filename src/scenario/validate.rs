@@ -358,7 +358,10 @@ fn validate_wind_field(w: &Wind) -> R {
         match p.law {
             WindProfileLaw::Power => {
                 let a = p.exponent.ok_or_else(|| {
-                    ScenarioError::new(format!("{P}.profile.exponent"), "required by law = \"power\"")
+                    ScenarioError::new(
+                        format!("{P}.profile.exponent"),
+                        "required by law = \"power\"",
+                    )
                 })?;
                 non_negative(&format!("{P}.profile.exponent"), a)?;
                 if p.roughness_length_m.is_some() {
@@ -379,7 +382,10 @@ fn validate_wind_field(w: &Wind) -> R {
                 if z0 >= href - ground {
                     return Err(ScenarioError::new(
                         format!("{P}.profile.roughness_length_m"),
-                        format!("must be below the reference height above ground ({} m), got {z0}", href - ground),
+                        format!(
+                            "must be below the reference height above ground ({} m), got {z0}",
+                            href - ground
+                        ),
                     ));
                 }
                 if p.exponent.is_some() {
@@ -392,8 +398,14 @@ fn validate_wind_field(w: &Wind) -> R {
         }
     }
     let carried = w.turbulence.is_some() || !w.gusts.is_empty();
-    if carried && crate::wind::WindFrame::of_mean(crate::trajectory::Vec3::from(w.velocity())).is_none() {
-        let what = if w.turbulence.is_some() { "turbulence" } else { "gusts" };
+    if carried
+        && crate::wind::WindFrame::of_mean(crate::trajectory::Vec3::from(w.velocity())).is_none()
+    {
+        let what = if w.turbulence.is_some() {
+            "turbulence"
+        } else {
+            "gusts"
+        };
         return Err(ScenarioError::new(
             format!("{P}.{what}"),
             "needs a mean wind that is not zero and not within 1° of vertical: the mean wind carries the frozen field and sets its frame",

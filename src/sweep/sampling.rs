@@ -5,8 +5,8 @@
 
 use super::spec::{apply_value, Design, ParamKind, SweepSpec};
 use crate::scenario::{Scenario, ValidScenario};
-use rand::{Rng, RngCore, SeedableRng};
 use crate::wind::sweep::{draw_turbulence_seed, TURBULENCE_SEED_PATH};
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
 /// Dimensions with built-in Sobol direction numbers (Joe & Kuo, new-joe-kuo-6.21201). Kept
@@ -292,7 +292,10 @@ pub fn build_scenario(
         return (applied, Err(f));
     }
     // each sample its own turbulence, unless a parameter sets the seed (src/wind/sweep.rs)
-    let seed_fixed = spec.parameters.iter().any(|p| p.path == TURBULENCE_SEED_PATH);
+    let seed_fixed = spec
+        .parameters
+        .iter()
+        .any(|p| p.path == TURBULENCE_SEED_PATH);
     if !seed_fixed {
         draw_turbulence_seed(&mut tree, sample.seed);
     }

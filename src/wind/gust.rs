@@ -34,6 +34,7 @@ impl Gust {
         s * s
     }
 
+    #[inline(always)]
     pub fn velocity(&self, x: &Vec3, t: f64) -> Vec3 {
         self.amplitude * self.shape(self.penetration(x, t))
     }

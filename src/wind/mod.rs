@@ -62,7 +62,7 @@ impl WindField {
                 t.seed,
                 &f,
                 mean,
-                t.station_spacing_m.unwrap_or(t.length_scale_m / 8.0),
+                t.station_spacing_m.unwrap_or(0.5 * t.length_scale_m),
             )
         });
         let gusts = match frame {
@@ -93,6 +93,7 @@ impl WindField {
     }
 
     /// The mean wind at `x` (the profile's factor at its height).
+    #[inline(always)]
     pub fn mean_at(&self, x: &Vec3) -> Vec3 {
         match &self.profile {
             Some(p) => self.mean * p.factor(x.y),
@@ -101,6 +102,7 @@ impl WindField {
     }
 
     /// The gusts' sum at (x, t).
+    #[inline(always)]
     pub fn gusts_at(&self, x: &Vec3, t: f64) -> Vec3 {
         let mut v = Vec3::zeros();
         for g in &self.gusts {
@@ -110,6 +112,7 @@ impl WindField {
     }
 
     /// The turbulence u′ at (x, t) (zero without turbulence).
+    #[inline(always)]
     pub fn turbulence_at(&self, x: &Vec3, t: f64) -> Vec3 {
         match &self.turbulence {
             Some(turb) => turb.velocity(x, t),

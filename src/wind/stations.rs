@@ -20,6 +20,7 @@ pub struct Stations {
 impl Stations {
     /// Places the stations on links whose nominal lengths are `len(k)`, k in 0..n (link 0's
     /// own length is left out: it grows; its end P_0 is always a station).
+    #[inline(always)]
     pub fn place(&mut self, n: usize, spacing: f64, len: impl Fn(usize) -> f64) {
         self.station.clear();
         self.weight.clear();
@@ -48,6 +49,7 @@ impl Stations {
 
     /// The wind at each link's end `pos[k]` at time t: the mean and the gusts there, plus the
     /// turbulence evaluated at the stations and interpolated between them.
+    #[inline(always)]
     pub fn sample(&self, field: &WindField, pos: &[Vec3], t: f64, out: &mut Vec<Vec3>) {
         let n = pos.len();
         out.clear();

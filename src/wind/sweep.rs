@@ -44,7 +44,8 @@ mod tests {
         draw_turbulence_seed(&mut tree, 5);
         let got = tree["environment"]["wind"]["turbulence"]["seed"].as_integer();
         assert_eq!(got, Some(turbulence_seed(5) as i64));
-        let mut plain: toml::Value = toml::from_str("[environment.wind]\nspeed_mps = 1.0\n").unwrap();
+        let mut plain: toml::Value =
+            toml::from_str("[environment.wind]\nspeed_mps = 1.0\n").unwrap();
         draw_turbulence_seed(&mut plain, 5);
         assert!(plain["environment"]["wind"].get("turbulence").is_none());
     }

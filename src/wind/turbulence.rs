@@ -28,11 +28,17 @@
 //!   so the truncation must sit well above the highest frequency of interest: at fL/U = 10
 //!   (k₁L_e = 84) the kept part is 97 % (u) and 99 % (v, w) of the von Kármán value, and the
 //!   variance kept is 98.5 % (restored by scaling, see above).
-//! - **Cost per evaluation**: per point, 64 × (one dot product, one cosine, three
-//!   multiply-adds) ≈ 64 × 25 flops plus the cosines. On the cable the turbulence is evaluated
-//!   only at stations spaced by `station_spacing_m` (default L/8, see [`super::stations`])
-//!   and interpolated linearly in arc length between them: the energy of the field lies at
-//!   scales L/2 and above, far longer than a link.
+//! - **Cost per evaluation**: per point, 64 × (a dot product, one cosine, three
+//!   multiply-adds); the cosines are branch-free polynomials ([`cos_packed`]) so the mode loop
+//!   packs (≈ 0.5 µs per point on one core). On the cable the turbulence is evaluated only at
+//!   stations `station_spacing_m` apart in arc length (default L/2, see [`super::stations`])
+//!   and interpolated linearly between them, as the issue suggests: the field's energy lies
+//!   at scales L/2 and up (the energy-containing eddies, k L_e ≈ 1, are ≈ 8 L long, sixteen
+//!   stations a wavelength), far longer than a link, so a cable of a few hundred 1–4 m links
+//!   costs a handful of station evaluations (the paper example: 1.5× the constant wind's
+//!   time, docs/performance.md "Turbulent wind"). Scales shorter than two stations (λ < L,
+//!   ≈ 1.45 (2π L_e/L)^{−2/3} ≈ 35 % of σ²) are felt exactly at the stations and linearly
+//!   between them; `station_spacing_m` refines this at its cost (L/4: 1.55×, L/8: 1.9×).
 
 use crate::trajectory::Vec3;
 use rand::{Rng, SeedableRng};
@@ -79,10 +85,13 @@ pub struct Mode {
     pub amplitude: Vec3,
 }
 
-/// The scenario's turbulence, compiled: its modes.
+/// The scenario's turbulence, compiled: its modes (and the same as arrays, for the packed
+/// evaluation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Turbulence {
     pub modes: Vec<Mode>,
+    /// k_x, k_y, k_z, ω, φ, a_x, a_y, a_z of every mode, mode-major per component.
+    packed: [[f64; TURBULENCE_MODES]; 8],
     /// L, the along-wind integral length scale (m).
     pub length_scale_m: f64,
     /// Where the cable samples it (m of arc length between stations).
@@ -141,21 +150,107 @@ impl Turbulence {
                     amplitude: frame.to_n(amp) * size,
                 }
             })
-            .collect();
+            .collect::<Vec<Mode>>();
+        let mut packed = [[0.0; TURBULENCE_MODES]; 8];
+        for (i, m) in modes.iter().enumerate() {
+            let row = [
+                m.k.x,
+                m.k.y,
+                m.k.z,
+                m.omega,
+                m.phase,
+                m.amplitude.x,
+                m.amplitude.y,
+                m.amplitude.z,
+            ];
+            for (c, v) in row.into_iter().enumerate() {
+                packed[c][i] = v;
+            }
+        }
         Turbulence {
             modes,
+            packed,
             length_scale_m,
             station_spacing_m,
         }
     }
 
-    /// u′ at point `x` and time `t` (n-frame).
+    /// u′ at point `x` and time `t` (n-frame): Σ a cos(k·x − ω t + φ), the cosines in one
+    /// packed pass ([`cos_packed`]), then summed mode by mode (the kernel's order).
+    #[inline(always)]
     pub fn velocity(&self, x: &Vec3, t: f64) -> Vec3 {
+        let [kx, ky, kz, omega, phase, ax, ay, az] = &self.packed;
+        let mut c = [0.0; TURBULENCE_MODES];
+        for m in 0..TURBULENCE_MODES {
+            c[m] = cos_packed(kx[m] * x.x + ky[m] * x.y + kz[m] * x.z - omega[m] * t + phase[m]);
+        }
         let mut u = Vec3::zeros();
-        for m in &self.modes {
-            let arg = m.k.x * x.x + m.k.y * x.y + m.k.z * x.z - m.omega * t + m.phase;
-            u += m.amplitude * arg.cos();
+        for m in 0..TURBULENCE_MODES {
+            u += Vec3::new(ax[m], ay[m], az[m]) * c[m];
         }
         u
+    }
+}
+
+/// 1.5·2⁵²: adding and subtracting it rounds an f64 below 2⁵¹ to the nearest integer.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+// π/2 in three 33-bit parts (fdlibm's pio2_1, pio2_2, pio2_3): k·part is exact for |k| < 2²⁰
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_6e-11;
+const PIO2_3: f64 = 2.022_266_248_711_166_455_8e-21;
+// fdlibm's __kernel_sin and __kernel_cos coefficients on [−π/4, π/4]
+const S: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-1,
+    8.333_333_333_322_489_461_24e-3,
+    -1.984_126_982_985_794_931_34e-4,
+    2.755_731_370_707_006_767_89e-6,
+    -2.505_076_025_340_686_341_95e-8,
+    1.589_690_995_211_550_102_21e-10,
+];
+const C: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-2,
+    -1.388_888_888_887_410_957_49e-3,
+    2.480_158_728_947_672_941_78e-5,
+    -2.755_731_435_139_066_330_35e-7,
+    2.087_572_321_298_174_827_90e-9,
+    -1.135_964_755_778_819_482_65e-11,
+];
+
+/// cos x for |x| < 2²⁰·π/2 without branches or library calls, so a loop of them packs:
+/// x = k·π/2 + r (Cody–Waite, three parts), fdlibm's polynomials on r, the quadrant by
+/// arithmetic on q = k − 4·round(k/4) ∈ {−2, …, 2}. Within a few ulp of `f64::cos` (the
+/// kernel's `real_cos` is the same method: tests/gpu_wind.rs).
+#[inline(always)]
+pub fn cos_packed(x: f64) -> f64 {
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    let sin_r = r + r * z * (S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])))));
+    let cos_r = 1.0 - 0.5 * z
+        + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+    let q = k - 4.0 * ((0.25 * k + ROUND) - ROUND);
+    let q2 = q * q;
+    // q = 0: cos r; ±2: −cos r; 1: −sin r; −1 (≡ 3): sin r
+    let odd = q2 * (4.0 - q2) / 3.0;
+    odd * (-q * sin_r) + (1.0 - odd) * (1.0 - 0.5 * q2) * cos_r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cos_packed_is_cos() {
+        // across quadrants, signs and the phases the modes see (|arg| up to 1e5 rad); 4e-16:
+        // a few ulp of |cos| ≤ 1 (the reduction's residue and the polynomials')
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = (i as f64 - 100_000.0) * 0.7310585786300049;
+            worst = worst.max((cos_packed(x) - x.cos()).abs());
+        }
+        assert!(worst < 4e-16, "worst {worst:e}");
+        for x in [0.0, 1e-300, -1e-9, std::f64::consts::FRAC_PI_4, 1e5] {
+            assert!((cos_packed(x) - x.cos()).abs() < 4e-16, "{x}");
+        }
     }
 }

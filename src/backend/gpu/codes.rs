@@ -11,14 +11,14 @@ pub use super::layout::{
     MAX_PROFILE_POINTS, MAX_SINE_TERMS, MAX_SPLINE_KNOTS, PATH_FIXED, PATH_ORBIT, PATH_SPLINE,
     TIP_FIXED, TIP_FREE, TIP_PATH, TIP_TRACK, TRACK_SINES, TRACK_SPLINE,
 };
-pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
-pub use crate::events::CROSSING_MARGIN;
-use crate::integrate::tsit5;
-pub use crate::simulate::{LOCATE_MARGIN, SPLIT_SLACK_M, THREE_PASS_FAIL_RESIDUAL};
 pub use super::wind::{
     MAX_GUSTS, WIND_GUST_REALS, WIND_MODE_REALS, WIND_PROFILE_LOG, WIND_PROFILE_NONE,
     WIND_PROFILE_POWER,
 };
+pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
+pub use crate::events::CROSSING_MARGIN;
+use crate::integrate::tsit5;
+pub use crate::simulate::{LOCATE_MARGIN, SPLIT_SLACK_M, THREE_PASS_FAIL_RESIDUAL};
 pub use crate::state::{Y_HEAD, Y_PER_LINK};
 pub use crate::wind::TURBULENCE_MODES;
 

@@ -278,8 +278,7 @@ pub fn eval_rhs(
         &[
             &pool_refs,
             &[
-                &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
-                &winds_buf,
+                &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
             ],
         ],
         (n as u32).div_ceil(64),

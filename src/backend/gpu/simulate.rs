@@ -650,8 +650,7 @@ fn run_chunk(
     let groups: [&[&wgpu::Buffer]; 3] = [
         &pool_refs,
         &[
-            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
-            &winds_buf,
+            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
         ],
         &[
             &consts_buf,

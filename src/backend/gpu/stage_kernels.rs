@@ -215,8 +215,7 @@ pub fn run_stage_cases(
     let groups: [&[&wgpu::Buffer]; 4] = [
         &pool_refs,
         &[
-            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
-            &winds_buf,
+            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
         ],
         &[
             &consts_buf,
