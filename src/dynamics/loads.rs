@@ -101,6 +101,7 @@ pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
 
 /// `loads_arrays` with the wind `wind[k]` at each point (a wind field that is not constant).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)]
 pub fn loads_arrays_in(model: &Model, a: &mut LinkArrays, n: usize, wind: &[Vec3]) {
     let g = model.gravity;
     let half_rho_d = 0.5 * model.air_density * model.diameter;

@@ -21,7 +21,7 @@ impl WindFrame {
     /// The frame of mean wind `v` (None: zero, or within 1° of vertical).
     pub fn of_mean(v: Vec3) -> Option<WindFrame> {
         let speed = v.norm();
-        if !(speed > 0.0) {
+        if speed.is_nan() || speed <= 0.0 {
             return None;
         }
         let e1 = v / speed;

@@ -50,6 +50,7 @@ impl Stations {
     /// The wind at each link's end `pos[k]` at time t: the mean and the gusts there, plus the
     /// turbulence evaluated at the stations and interpolated between them.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     pub fn sample(&self, field: &WindField, pos: &[Vec3], t: f64, out: &mut Vec<Vec3>) {
         let n = pos.len();
         out.clear();

@@ -40,6 +40,9 @@
 //!   ≈ 1.45 (2π L_e/L)^{−2/3} ≈ 35 % of σ²) are felt exactly at the stations and linearly
 //!   between them; `station_spacing_m` refines this at its cost (L/4: 1.55×, L/8: 1.9×).
 
+// fdlibm's constants as published (more digits than an f64 holds)
+#![allow(clippy::excessive_precision)]
+
 use crate::trajectory::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
