@@ -99,6 +99,7 @@ fn frame(azimuth_deg: f64) -> [Vec3; 3] {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)] // three component series filled in step
 fn one_point_spectra_and_variances_are_von_karman() {
     // U = 10 m/s, L = 10 m: L/U = 1 s, so fL/U = 0.1–10 is 0.1–10 Hz. dt = 0.01 s puts the
     // Nyquist frequency at 50 Hz, where S_u is 2 % of its value at 10 Hz (little aliasing);

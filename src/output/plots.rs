@@ -722,64 +722,6 @@ fn draw_view(
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The inked pixels (dark enough) of `text` drawn at 40 px into a 100 × 70 bitmap.
-    fn ink(text: &str) -> Vec<(u32, u32)> {
-        register_fonts();
-        let (w, h) = (100u32, 70u32);
-        let mut buf = vec![255u8; (w * h * 3) as usize];
-        {
-            let root = Marked(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
-            root.draw_text(text, &(FAMILY, 40).into_font().color(&BLACK), (20, 15))
-                .unwrap();
-            root.present().unwrap();
-        }
-        (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .filter(|&(x, y)| buf[((y * w + x) * 3) as usize] < 128)
-            .collect()
-    }
-
-    #[test]
-    fn a_combining_macron_is_drawn_over_its_letter() {
-        let t = ink("T x");
-        let tbar = ink("T\u{304} x");
-        let (x0, x1) = (
-            t.iter().filter(|p| p.0 < 50).map(|p| p.0).min().unwrap(),
-            t.iter().filter(|p| p.0 < 50).map(|p| p.0).max().unwrap(),
-        );
-        let top = t.iter().map(|p| p.1).min().unwrap();
-        // The macron: the ink of T̄ above the T's own top row, and nothing else changed.
-        let bar: Vec<_> = tbar.iter().filter(|p| p.1 < top).collect();
-        assert!(
-            bar.len() > 10,
-            "no macron above the T: {} pixels",
-            bar.len()
-        );
-        assert_eq!(
-            tbar.iter().filter(|p| p.1 >= top).collect::<Vec<_>>(),
-            t.iter().collect::<Vec<_>>()
-        );
-        // Over the T (±1 px of anti-aliasing): plotters alone draws it after the T and
-        // inside its top bar.
-        let (b0, b1) = (
-            bar.iter().map(|p| p.0).min().unwrap(),
-            bar.iter().map(|p| p.0).max().unwrap(),
-        );
-        assert!(
-            b0 + 1 >= x0 && b1 <= x1 + 1,
-            "macron {b0}..{b1}, T {x0}..{x1}"
-        );
-        assert!(
-            b1 - b0 + 2 >= (x1 - x0) * 3 / 4,
-            "macron {b0}..{b1}, T {x0}..{x1}"
-        );
-    }
-}
-
 /// `wind.png` (a wind that is not constant): the wind seen at Ĉ, at mid-cable and at the
 /// tip against time, one panel each, its n1, n2, n3 components (timeseries.csv's columns).
 pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
@@ -844,4 +786,62 @@ pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The inked pixels (dark enough) of `text` drawn at 40 px into a 100 × 70 bitmap.
+    fn ink(text: &str) -> Vec<(u32, u32)> {
+        register_fonts();
+        let (w, h) = (100u32, 70u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = Marked(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
+            root.draw_text(text, &(FAMILY, 40).into_font().color(&BLACK), (20, 15))
+                .unwrap();
+            root.present().unwrap();
+        }
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| buf[((y * w + x) * 3) as usize] < 128)
+            .collect()
+    }
+
+    #[test]
+    fn a_combining_macron_is_drawn_over_its_letter() {
+        let t = ink("T x");
+        let tbar = ink("T\u{304} x");
+        let (x0, x1) = (
+            t.iter().filter(|p| p.0 < 50).map(|p| p.0).min().unwrap(),
+            t.iter().filter(|p| p.0 < 50).map(|p| p.0).max().unwrap(),
+        );
+        let top = t.iter().map(|p| p.1).min().unwrap();
+        // The macron: the ink of T̄ above the T's own top row, and nothing else changed.
+        let bar: Vec<_> = tbar.iter().filter(|p| p.1 < top).collect();
+        assert!(
+            bar.len() > 10,
+            "no macron above the T: {} pixels",
+            bar.len()
+        );
+        assert_eq!(
+            tbar.iter().filter(|p| p.1 >= top).collect::<Vec<_>>(),
+            t.iter().collect::<Vec<_>>()
+        );
+        // Over the T (±1 px of anti-aliasing): plotters alone draws it after the T and
+        // inside its top bar.
+        let (b0, b1) = (
+            bar.iter().map(|p| p.0).min().unwrap(),
+            bar.iter().map(|p| p.0).max().unwrap(),
+        );
+        assert!(
+            b0 + 1 >= x0 && b1 <= x1 + 1,
+            "macron {b0}..{b1}, T {x0}..{x1}"
+        );
+        assert!(
+            b1 - b0 + 2 >= (x1 - x0) * 3 / 4,
+            "macron {b0}..{b1}, T {x0}..{x1}"
+        );
+    }
 }
