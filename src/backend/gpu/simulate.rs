@@ -648,11 +648,12 @@ fn run_chunk(
     let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
     let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
 
+    let winds_buf = ctx.storage_buffer("winds", &packed.winds.to_bytes(precision), false);
     let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
     let groups: [&[&wgpu::Buffer]; 3] = [
         &pool_refs,
         &[
-            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf,
+            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
         ],
         &[
             &consts_buf,
@@ -937,6 +938,8 @@ fn series_of(series: &[f64], n: usize, d: usize, n_samples: usize) -> Vec<Timese
             release_speed_mps: v(k, 9),
             tip_drift_m: v(k, 10),
             event: String::new(),
+            // the kernel does not record the cable's points: no wind columns
+            wind_seen_mps: None,
         })
         .collect()
 }
