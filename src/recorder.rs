@@ -2,6 +2,7 @@
 //! accepted steps, rows just before and after each event, and the summary's running metrics.
 //! Maxima are taken on these samples, so they do not depend on where the steps fell.
 
+use crate::dynamics::elastic_line::slack_links;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
@@ -21,6 +22,9 @@ pub struct Recorder {
     /// Per link id: its peak tension so far and when (NaN: no positive tension seen, the
     /// peak is 0 at the link's release).
     peaks: Vec<(f64, f64)>,
+    /// Per link id: the time it spent slack in the elastic line, s.
+    slack_s: Vec<f64>,
+    slack_scratch: Vec<bool>,
     pub run: Run,
 }
 
@@ -53,6 +57,8 @@ impl Recorder {
             next_sample: 0,
             summary: SummaryBuilder::new(),
             peaks: Vec::new(),
+            slack_s: Vec::new(),
+            slack_scratch: Vec::new(),
             run: Run::default(),
         }
     }
@@ -214,6 +220,24 @@ impl Recorder {
         }
     }
 
+    /// An accepted step of the elastic line of length `h` ending at (t, y): every link with
+    /// a slack segment there has been slack for the step (to the step size: the steps are
+    /// a wave transit of a segment, ~0.1 ms, where the line is slack for tens of ms).
+    pub fn observe_slack(&mut self, model: &Model, state: &State, h: f64, t: f64, y: &[f64]) {
+        let mut slack = std::mem::take(&mut self.slack_scratch);
+        slack_links(model, &state.modes, t, y, &mut slack);
+        for (k, &is_slack) in slack.iter().enumerate() {
+            let id = state.modes.links[k].id;
+            if self.slack_s.len() <= id {
+                self.slack_s.resize(id + 1, 0.0);
+            }
+            if is_slack {
+                self.slack_s[id] += h;
+            }
+        }
+        self.slack_scratch = slack;
+    }
+
     pub fn event(&mut self, t: f64, kind: EventKind, state: &State, tension_c: f64) {
         if kind == EventKind::ContainerEmpty {
             // the emptying's own rows: "before:" counted before, "after:" from here on
@@ -247,6 +271,7 @@ impl Recorder {
                 } else {
                     peak_s
                 },
+                slack_s: self.slack_s.get(l.id).copied().unwrap_or(0.0),
             });
         }
         out.sort_by_key(|r| r.link_id);

@@ -30,6 +30,13 @@ pub struct Workspace {
     pub arrays: LinkArrays,
     /// The trajectory values of the last evaluated time (a workspace serves one deployment).
     pub memo: TrajectoryMemo,
+    /// The elastic line's per-segment direction, its rate, length and tension, and the
+    /// per-node force (`elastic_line::evaluate`).
+    pub seg_dir: Vec<Vec3>,
+    pub seg_rate: Vec<Vec3>,
+    pub seg_len: Vec<f64>,
+    pub seg_tension: Vec<f64>,
+    pub node_force: Vec<Vec3>,
 }
 
 /// Trajectory values at the time last asked, reused while the time is the same: two of a
@@ -169,7 +176,8 @@ pub fn base_of(model: &Model, modes: &Modes, y: &[f64]) -> Base {
         CMode::Elastic => Base::Growing {
             tension: modes.elastic_tension(y[0]),
         },
-        CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
+        // (the elastic line has no chain solve: `evaluate` hands it to elastic_line)
+        CMode::Holding | CMode::Exhausted | CMode::ElasticLine => Base::TensionUnknown,
     }
 }
 
@@ -183,6 +191,9 @@ pub fn evaluate(
     ws: &mut Workspace,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
+    if modes.c_mode == CMode::ElasticLine {
+        return super::elastic_line::evaluate(model, modes, t, y, dy, ws);
+    }
     let base = base_of(model, modes, y);
     evaluate_with_base(model, modes, t, y, dy, ws, solver, base)
 }

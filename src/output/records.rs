@@ -137,6 +137,9 @@ pub struct LinkRecord {
     pub length_m: f64,
     pub peak_tension_n: f64,
     pub peak_tension_s: f64,
+    /// Time the link spent slack (some segment at zero tension) in the elastic line, s
+    /// (0 in the rigid modes, where links do not slacken).
+    pub slack_s: f64,
 }
 
 /// One discrete event of the run (`events.csv`).
