@@ -599,6 +599,11 @@ fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, EventKind)>) {
     // NaN (not applicable) compares unequal to itself
     s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
     s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
+    // the located extremes the kernel does not track yet are NaN there (issue 17 item 3)
+    s.t_max_tension_s = s.t_max_tension_s.to_bits() as f64;
+    s.max_tension_arc_m = s.max_tension_arc_m.to_bits() as f64;
+    s.min_tension_n = s.min_tension_n.to_bits() as f64;
+    s.t_min_tension_s = s.t_min_tension_s.to_bits() as f64;
     (s, r.events.iter().map(|e| (e.t_s, e.kind)).collect())
 }
 

@@ -240,7 +240,7 @@ impl GpuContext {
         // A CPU implementation (lavapipe) compiles a large kernel for minutes the first time
         // (Mesa caches it afterwards): say so before the wait, not after.
         let mark = (self.report.is_cpu && COMPILE_NOTES.load(Ordering::Relaxed))
-            .then(|| compile_marks_dir())
+            .then(compile_marks_dir)
             .flatten()
             .map(|d| d.join(compile_mark(&self.report, &source, entry, constants)));
         let announced = match &mark {
