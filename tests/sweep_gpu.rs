@@ -235,6 +235,11 @@ fn results_do_not_depend_on_the_batch() {
         // NaN (a clearance not applicable) compares unequal to itself
         s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
         s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
+        // and so do the located extremes the kernel does not track yet (issue 17 item 3)
+        s.t_max_tension_s = s.t_max_tension_s.to_bits() as f64;
+        s.max_tension_arc_m = s.max_tension_arc_m.to_bits() as f64;
+        s.min_tension_n = s.min_tension_n.to_bits() as f64;
+        s.t_min_tension_s = s.t_min_tension_s.to_bits() as f64;
         (s, r.links.clone())
     };
     assert_eq!(strip(&together[2]), strip(&alone[0]));
