@@ -404,7 +404,7 @@ fn tip_free_projection(tip: Tip, u: Vec3, f: Vec3) -> Vec3 {
     if tip.kind == TIPC_PRESCRIBED {
         return Vec3(Real(0.0), Real(0.0), v3_dot(tip.accel, u));
     }
-    return Vec3(Real(1.0), v3_dot(f, u), Real(0.0));
+    return Vec3(v3_dot(u, u), v3_dot(f, u), Real(0.0));
 }
 
 // What one solve produced besides dy (chain::ChainSolution's scalars).
@@ -565,8 +565,9 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
         let ik = Real(1.0) / kappa0;
         let m0 = link_mass(d, co, 0u);
         let f0 = ws_force(d, 0u);
-        pb = (p0 - v3_dot(f0, u) + m0 * (v3_dot(base_accel, u) + ws_rod(d, 0u))) * ik;
-        qb = (q0 + m0 * rod0_q) * ik;
+        let uu0 = v3_dot(u, u);
+        pb = (p0 * uu0 - v3_dot(f0, u) + m0 * (v3_dot(base_accel, u) + ws_rod(d, 0u))) * ik;
+        qb = (q0 * uu0 + m0 * rod0_q) * ik;
         ws[soa(WS_PER_LINK + WS_T0, d)] = pb;
         ws[soa(WS_PER_LINK + WS_TS, d)] = qb;
         var kappa_prev = kappa0;
@@ -585,7 +586,7 @@ fn solve_three_pass(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, ti
             let f = ws_force(d, j);
             let ikj = Real(1.0) / kappa;
             let r = m * inv_m_prev;
-            let alpha = (Real(1.0) + r * v3_dot(u, u)) * ikj;
+            let alpha = ((Real(1.0) + r) * v3_dot(u, u)) * ikj;
             let beta = -(r * kappa_prev) * ikj;
             let gamma = (r * fun_prev - v3_dot(f, u) + m * ws_rod(d, j)) * ikj;
             let pn = alpha * pb + (beta * pa + gamma);
@@ -691,8 +692,9 @@ fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, t
         var diag: Real;
         var sup = Real(0.0);
         var rhs: Real;
+        let uu = v3_dot(u, u);
         if k + 1u < n {
-            diag = -inv_m;
+            diag = -(uu * inv_m);
             sup = v3_dot(u, y_u(d, k + 1u)) * inv_m;
             rhs = ws_rod(d, k) - v3_dot(f, u) * inv_m;
         } else {
@@ -705,7 +707,7 @@ fn solve_stable_with(d: u32, co: Coeffs, n: u32, base: Base, base_accel: Vec3, t
             let u_prev = y_u(d, k - 1u);
             let inv_mp = Real(1.0) / link_mass(d, co, k - 1u);
             sub = v3_dot(u_prev, u) * inv_mp;
-            diag -= inv_mp;
+            diag -= uu * inv_mp;
             rhs += v3_dot(ws_force(d, k - 1u), u) * inv_mp;
         } else {
             rhs += v3_dot(base_accel, u);

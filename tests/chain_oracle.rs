@@ -457,3 +457,61 @@ fn auto_choice_switches_on_turning_and_matches_oracle() {
         }
     }
 }
+
+// ------------------------------------------------------------------ directions off |u| = 1
+
+/// The integrated state drifts off |u_j| = 1 between projections, and both solvers must solve
+/// the equations (Newton at every node, the rods (a_j − a_{j−1})·u_j = rod_j) for the directions
+/// as they are, as the oracle does. Failed before the fix of this test's commit: the three-pass
+/// recurrence carried |u_j|² in one of link j's two Newton terms only (α_j = (1 + r_j|u_j|²)/κ_j
+/// instead of (1 + r_j)|u_j|²/κ_j, and T_1 without |u_0|²), and the stable rows and the free
+/// tip's uᵀPu assumed |u| = 1: both missed the oracle by O(δ) (≈ 1e-3 at δ = 1e-4). The drift
+/// here, |δ| ≤ 1e-4, is far above what the integrator leaves (its error per step, ~1e-9) so that
+/// a missing |u|² shows at ~1e-4 against the 1e-9 tolerance of the unit-state tests (the
+/// module's header derives that tolerance; the drift changes no conditioning).
+#[test]
+fn both_solvers_match_oracle_on_drifted_directions() {
+    let mut rng = ChaCha8Rng::seed_from_u64(20261224);
+    let (mut worst_stable, mut worst_three, mut count): (f64, f64, usize) = (0.0, 0.0, 0);
+    for case in 0..300 {
+        let n = if case % 5 == 0 {
+            1
+        } else {
+            rng.gen_range(2..=40)
+        };
+        let tip = case % 3;
+        let base = random_base(&mut rng, (case / 3) % 2 == 1);
+        if !determinate(n, base, tip) {
+            continue;
+        }
+        // small turning, so the three-pass is well inside its Θ ≤ 5 accuracy range
+        let max_kink = rng.gen_range(0.0..3.0) / n.max(2) as f64;
+        let mut p = random_problem(&mut rng, n, Shape::Smooth, max_kink, base, tip);
+        for u in p.u.iter_mut() {
+            *u = scale(*u, 1.0 + rng.gen_range(-1e-4..1e-4));
+        }
+        if tip == 1 && condition(&p) > 1e5 {
+            continue; // nearly indeterminate (see three_pass_small_turning)
+        }
+        let o = solve_dense(&p);
+        for (which, worst) in [
+            (Which::Stable, &mut worst_stable),
+            (Which::ThreePass, &mut worst_three),
+        ] {
+            let s = engine(&p, which).unwrap_or_else(|e| panic!("case {case}: {e}"));
+            let e = diff(&o, &s);
+            assert!(
+                e <= TOL,
+                "case {case}: N={n} tip={} base={base:?}: {:?} vs oracle {e:e} on drifted directions",
+                TIP_NAMES[tip],
+                s.solver
+            );
+            *worst = worst.max(e);
+        }
+        count += 1;
+    }
+    assert!(count > 150, "too few drifted cases ({count})");
+    eprintln!(
+        "drifted directions (|δ| ≤ 1e-4), {count} chains: stable worst {worst_stable:.2e}, three-pass worst {worst_three:.2e}"
+    );
+}

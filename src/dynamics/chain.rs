@@ -75,7 +75,7 @@ impl Tip {
                 )
             }
             Tip::Prescribed { accel } => (0.0, 0.0, accel.dot(u)),
-            Tip::Free => (1.0, f.dot(u), 0.0),
+            Tip::Free => (u.dot(u), f.dot(u), 0.0),
         }
     }
 }

@@ -25,16 +25,18 @@ pub fn stable_arrays(
     tension: &mut [f64],
 ) -> Result<(Vec3, f64), Singular> {
     // Row k: (a_k − a_{k−1})·u_k = rod_k with a_k from Newton (the tip: its free part only):
-    //   a_k·u_k = (−T_k + κ_k T_{k+1} + f_k·u_k)/m_k,
-    //   a_{k−1}·u_k = (−κ_{k−1} T_{k−1} + T_k + f_{k−1}·u_k)/m_{k−1}.
+    //   a_k·u_k = (−T_k|u_k|² + κ_k T_{k+1} + f_k·u_k)/m_k,
+    //   a_{k−1}·u_k = (−κ_{k−1} T_{k−1} + T_k|u_k|² + f_{k−1}·u_k)/m_{k−1}
+    // (|u_k|² kept: the state drifts off |u| = 1 between projections).
     let m1 = n - 1;
     {
-        let (inv_m, kappa, fu, fun, rod) = (
+        let (inv_m, kappa, fu, fun, rod, uu) = (
             &a.inv_m[..n],
             &a.kappa[..n],
             &a.fu[..n],
             &a.fun[..n],
             &a.rod[..n],
+            &a.uu[..n],
         );
         let (sub, diag, sup, rhs) = (
             &mut a.sub[..n],
@@ -44,7 +46,7 @@ pub fn stable_arrays(
         );
         for k in 1..m1 {
             sub[k] = kappa[k - 1] * inv_m[k - 1];
-            diag[k] = -inv_m[k] - inv_m[k - 1];
+            diag[k] = -(uu[k] * inv_m[k]) - uu[k] * inv_m[k - 1];
             sup[k] = kappa[k] * inv_m[k];
             rhs[k] = rod[k] - fu[k] * inv_m[k] + fun[k - 1] * inv_m[k - 1];
         }
@@ -57,10 +59,10 @@ pub fn stable_arrays(
         sup[m1] = 0.0;
         if n > 1 {
             sub[m1] = kappa[m1 - 1] * inv_m[m1 - 1];
-            diag[m1] -= inv_m[m1 - 1];
+            diag[m1] -= uu[m1] * inv_m[m1 - 1];
             rhs[m1] += fun[m1 - 1] * inv_m[m1 - 1];
             // row 0 (not the tip): its start is Ĉ
-            diag[0] = -inv_m[0];
+            diag[0] = -(uu[0] * inv_m[0]);
             sup[0] = kappa[0] * inv_m[0];
             rhs[0] = rod[0] - fu[0] * inv_m[0];
         }

@@ -4,11 +4,13 @@
 //! replaces the secant of Eq. 36, and the third pass is T = p + τ q, link by link.
 //!
 //! The recurrence. Link n's rod equation and Newton at P_n (Eqs. 13–18 in vector form) give
-//! T_{n+1} = (T_n − f_n·u_n + m_n (a_{n−1}·u_n + rod_n))/κ_n, κ_n = u_n·u_{n+1}, and
+//! T_{n+1} = (T_n|u_n|² − f_n·u_n + m_n (a_{n−1}·u_n + rod_n))/κ_n, κ_n = u_n·u_{n+1}, and
 //! a_n·u_{n+1} = (T_{n+1}|u_{n+1}|² − κ_n T_n + f_n·u_{n+1})/m_n. Eliminating a leaves a
 //! three-term scalar recurrence in the tensions alone,
 //!   T_{j+1} = α_j T_j + β_j T_{j−1} + γ_j,   r_j = m_j/m_{j−1},
-//!   α_j = (1 + r_j|u_j|²)/κ_j (|u|² is kept: the state drifts off |u| = 1 between projections),  β_j = −r_j κ_{j−1}/κ_j,  γ_j = (r_j f_{j−1}·u_j − f_j·u_j + m_j rod_j)/κ_j,
+//!   α_j = (1 + r_j)|u_j|²/κ_j,  β_j = −r_j κ_{j−1}/κ_j,  γ_j = (r_j f_{j−1}·u_j − f_j·u_j + m_j rod_j)/κ_j,
+//! with |u_j|² kept in both of link j's Newton terms: the state drifts off |u| = 1 between
+//! projections, and the equations (Newton, rods) hold for the directions as they are.
 //! whose coefficients are computed for all links at once (packed), leaving one multiply-add per
 //! link on the loop-carried chain.
 //!
@@ -63,8 +65,9 @@ pub fn three_pass_arrays(
         let ik = 1.0 / a.kappa[0];
         let s0 = base_accel.dot(&u0);
         let m0 = a.mass[0];
-        p[1] = (p0 - a.fu[0] + m0 * (s0 + a.rod[0])) * ik;
-        q[1] = (q0 + m0 * rod0_q) * ik;
+        let uu0 = a.uu[0];
+        p[1] = (p0 * uu0 - a.fu[0] + m0 * (s0 + a.rod[0])) * ik;
+        q[1] = (q0 * uu0 + m0 * rod0_q) * ik;
         // the coefficients of the three-term recurrence, packed
         let m1 = n - 1;
         let (kappa, fu, fun) = (&a.kappa[..m1], &a.fu[..m1], &a.fun[..m1]);
@@ -73,7 +76,7 @@ pub fn three_pass_arrays(
         for j in 1..m1 {
             let ik = 1.0 / kappa[j];
             let r = mass[j] * inv_m[j - 1];
-            alpha[j] = (1.0 + r * uu[j]) * ik;
+            alpha[j] = ((1.0 + r) * uu[j]) * ik;
             beta[j] = -(r * kappa[j - 1]) * ik;
             gamma[j] = (r * fun[j - 1] - fu[j] + mass[j] * rod[j]) * ik;
         }
