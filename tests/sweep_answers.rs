@@ -13,7 +13,7 @@ mod sweep_common;
 use cablesweep::output::{Status, Summary};
 use cablesweep::scenario::ValidScenario;
 use cablesweep::sweep::design::{headline, run_design, DesignMetric, DesignOptions};
-use cablesweep::sweep::lock::Lock;
+use cablesweep::sweep::run::lock::Lock;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepOptions, SweepSpec};
 use cablesweep::Scenario;
 use serde_json::Value;
@@ -320,7 +320,7 @@ fn the_p_empty_container_is_on_the_resolution_grid() {
     let mut o = DesignOptions::new(tmp.path());
     o.resolution_m = 0.01;
     run_design(&spec, &FakeBackend::new(), &o).unwrap();
-    let t = cablesweep::sweep::quantile_design::case_tables(
+    let t = cablesweep::sweep::design::quantile::case_tables(
         &spec,
         &tmp.path().join("design.csv"),
         &[],

@@ -1,5 +1,5 @@
 //! `cablesweep design`: the smallest container holding a tension limit, found by a scan and a
-//! bisection on a resolution grid (src/sweep/design_search.rs).
+//! bisection on a resolution grid (src/sweep/design/search.rs).
 //!
 //! - A fake backend with a known non-monotone peak-vs-container curve (a hump from the arrest
 //!   snap, like the rigid arrest's 0 m → 23 N, 28 m → 2 790 N): the answer against the
@@ -315,7 +315,7 @@ fn bad_arguments_exit_2_and_write_nothing() {
 
 #[test]
 fn bands_take_median_and_range_per_abscissa() {
-    use cablesweep::sweep::design_plot::bands;
+    use cablesweep::sweep::design::plot::bands;
     let b = bands(&[(1.0, 2.0), (2.0, 5.0), (1.0, 4.0), (1.0, 3.0)]);
     assert_eq!(b, vec![(1.0, 3.0, 2.0, 4.0), (2.0, 5.0, 5.0, 5.0)]);
     // A random abscissa (100 distinct values) is binned into 12 bands, not 100 points.

@@ -4,8 +4,8 @@
 //! analytic when the wind speed is uniform.
 
 mod sweep_common;
+use cablesweep::sweep::design::quantile::{case_tables, check_args};
 use cablesweep::sweep::design::{run_design, DesignOptions};
-use cablesweep::sweep::quantile_design::{case_tables, check_args};
 use cablesweep::sweep::SweepSpec;
 use std::path::Path;
 use std::process::Command;

@@ -3,7 +3,7 @@
 
 mod sweep_common;
 use cablesweep::scenario::ValidScenario;
-use cablesweep::sweep::merge::merge;
+use cablesweep::sweep::run::merge::merge;
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions};
 use std::time::Duration;
 use sweep_common::*;

@@ -8,7 +8,7 @@
 mod sweep_common;
 
 use cablesweep::backend::gpu::{gpu_or_skip, Precision};
-use cablesweep::sweep::results::{ColKind, METRIC_COLUMNS, WEIBULL_RISK_COLUMN};
+use cablesweep::sweep::plan::columns::{ColKind, METRIC_COLUMNS, WEIBULL_RISK_COLUMN};
 use cablesweep::sweep::{Backend, GpuBackend};
 use std::collections::HashMap;
 use std::path::Path;

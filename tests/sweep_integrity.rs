@@ -4,8 +4,8 @@
 
 mod sweep_common;
 use cablesweep::scenario::ValidScenario;
-use cablesweep::sweep::merge::merge;
-use cablesweep::sweep::results::Manifest;
+use cablesweep::sweep::run::merge::merge;
+use cablesweep::sweep::store::results::Manifest;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, Shard, SweepError, SweepOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -241,7 +241,7 @@ fn a_live_lock_refuses_and_a_stale_one_is_taken_over() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("d");
     std::fs::create_dir_all(&dir).unwrap();
-    let lock = cablesweep::sweep::lock::Lock::acquire(&dir, "sweep").unwrap();
+    let lock = cablesweep::sweep::run::lock::Lock::acquire(&dir, "sweep").unwrap();
     let e = run_sweep(&the_spec(5), &labelled("auto"), &opts(&dir)).unwrap_err();
     assert_eq!(spec_field(&e), "--out");
     assert!(
@@ -255,9 +255,9 @@ fn a_live_lock_refuses_and_a_stale_one_is_taken_over() {
     let mut child = std::process::Command::new("true").spawn().unwrap();
     let pid = child.id();
     child.wait().unwrap();
-    let holder = cablesweep::sweep::lock::Holder {
+    let holder = cablesweep::sweep::run::lock::Holder {
         pid,
-        host: cablesweep::sweep::lock::host_name(),
+        host: cablesweep::sweep::run::lock::host_name(),
         proc_start_ticks: Some(1),
         started_unix_s: 0.0,
         command: "sweep".into(),

@@ -4,7 +4,7 @@
 //! the first runs. The child is this test binary (the ignored `child_kill_process`).
 
 mod sweep_common;
-use cablesweep::sweep::merge::merge;
+use cablesweep::sweep::run::merge::merge;
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -217,7 +217,7 @@ fn a_second_sweep_is_refused_while_the_first_runs_then_resumes_after_a_kill() {
     let t0 = Instant::now();
     // Until the manifest shows progress (it is rewritten every 0.5 s while rows land).
     let progress = || {
-        cablesweep::sweep::results::Manifest::read(&dir)
+        cablesweep::sweep::store::results::Manifest::read(&dir)
             .map(|m| (m.rows_done, m.wall_s))
             .unwrap_or((0, 0.0))
     };

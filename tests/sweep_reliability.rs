@@ -2,11 +2,11 @@
 //! intervals over repeated seeds.
 
 mod sweep_common;
-use cablesweep::sweep::reliability::{
+use cablesweep::sweep::estimate::reliability::WeibullStrength;
+use cablesweep::sweep::estimate::reliability::{
     exceedance, failure_probability, mean_probability, weibull_risk,
 };
-use cablesweep::sweep::sampling::{build_scenario, Sampler};
-use cablesweep::sweep::spec::WeibullStrength;
+use cablesweep::sweep::plan::sampler::{build_scenario, Sampler};
 use cablesweep::sweep::{run_sweep, SweepOptions};
 use sweep_common::*;
 

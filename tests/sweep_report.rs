@@ -619,7 +619,7 @@ fn merged_shards_give_the_links_of_one_run() {
     // Given out of order: merge sorts them by shard.
     shards.reverse();
     let all = tmp.path().join("all");
-    cablesweep::sweep::merge::merge(&shards, &all).unwrap();
+    cablesweep::sweep::run::merge::merge(&shards, &all).unwrap();
     for f in ["links.csv", "links.parquet"] {
         assert_eq!(read(&all.join(f)), read(&whole.join(f)), "{f}");
     }

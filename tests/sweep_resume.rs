@@ -80,7 +80,7 @@ fn resume_after_sigkill() {
         partial < SAMPLES as usize,
         "killed after completion ({partial} rows)"
     );
-    let m = cablesweep::sweep::results::Manifest::read(&killed).unwrap();
+    let m = cablesweep::sweep::store::results::Manifest::read(&killed).unwrap();
     assert!(!m.complete);
     // A torn last line (as a kill in mid-write could leave) is dropped on resume.
     use std::io::Write;
@@ -117,7 +117,7 @@ fn resume_after_sigkill() {
             resumed.manifest.invalid
         ),
         {
-            let c = cablesweep::sweep::results::Manifest::read(&clean).unwrap();
+            let c = cablesweep::sweep::store::results::Manifest::read(&clean).unwrap();
             (c.ok, c.failed, c.invalid)
         }
     );

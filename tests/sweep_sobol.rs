@@ -3,8 +3,8 @@
 //! the design is deterministic over threads, shards and resume.
 
 mod sweep_common;
-use cablesweep::sweep::analytic::AnalyticBackend;
-use cablesweep::sweep::merge::merge;
+use cablesweep::sweep::backend::analytic::AnalyticBackend;
+use cablesweep::sweep::run::merge::merge;
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions, SweepSpec};
 use std::collections::HashMap;
 use std::path::Path;

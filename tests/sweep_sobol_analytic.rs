@@ -1,7 +1,7 @@
 //! The analytic base (`[base] kind = "analytic"`): rows carry the closed-form value `y` of
 //! their sampled parameters, through the ordinary sweep machinery.
 
-use cablesweep::sweep::analytic::AnalyticBackend;
+use cablesweep::sweep::backend::analytic::AnalyticBackend;
 use cablesweep::sweep::{run_sweep, SweepOptions, SweepSpec};
 use std::path::Path;
 

@@ -3,8 +3,8 @@
 //! byte-identical to a `--samples` run of that many rows, whatever the thread count, and
 //! the same after a resume.
 
-use cablesweep::sweep::analytic::AnalyticBackend;
-use cablesweep::sweep::convergence::{parse_target, CHECK_EVERY};
+use cablesweep::sweep::backend::analytic::AnalyticBackend;
+use cablesweep::sweep::estimate::convergence::{parse_target, CHECK_EVERY};
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions, SweepSpec};
 use std::path::Path;
 

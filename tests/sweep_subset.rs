@@ -6,7 +6,7 @@ mod sweep_common;
 
 use cablesweep::output::{Status, Summary};
 use cablesweep::scenario::ValidScenario;
-use cablesweep::sweep::subset::phi;
+use cablesweep::sweep::estimate::subset::phi;
 use cablesweep::sweep::{run_sweep, Backend, DeploymentResult, SweepOptions, SweepSpec};
 use cablesweep::Scenario;
 use std::path::Path;

@@ -3,7 +3,7 @@
 //! impossible matrices.
 
 mod sweep_common;
-use cablesweep::sweep::sampling::Sampler;
+use cablesweep::sweep::plan::sampler::Sampler;
 use cablesweep::sweep::SweepSpec;
 use std::path::Path;
 

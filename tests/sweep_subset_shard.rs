@@ -4,8 +4,8 @@
 //! shard's chunks (a stale claim, a lost rows file) are redone, and a cut shard resumes.
 //! The analytic base y = (u1 + u2 + u3)/√3 of three standard normals: P(y > β) = Φ(−β).
 
-use cablesweep::sweep::analytic::AnalyticBackend;
-use cablesweep::sweep::subset::phi;
+use cablesweep::sweep::backend::analytic::AnalyticBackend;
+use cablesweep::sweep::estimate::subset::phi;
 use cablesweep::sweep::{run_sweep, Shard, SweepOptions, SweepSpec};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
@@ -218,7 +218,7 @@ fn claim_text(pid: u32, host: &str) -> String {
 }
 
 fn this_host() -> String {
-    cablesweep::sweep::lock::host_name()
+    cablesweep::sweep::run::lock::host_name()
 }
 
 /// The pid of a process that has ended.

@@ -2,11 +2,11 @@
 //! `design`. The binary wires them in; every entry point returns a [`SweepError`] whose
 //! [`SweepError::exit_code`] is 2 for a bad sweep file or argument and 1 otherwise.
 
+use super::backend::gpu::GpuBackend;
 use super::backend::{Backend, CpuBackend};
-use super::gpu_backend::GpuBackend;
-use super::runner::{run_sweep, Shard, SweepOptions};
-use super::spec::SweepSpec;
-use super::SweepError;
+use super::error::SweepError;
+use super::plan::{Shard, SweepSpec};
+use super::run::{run_sweep, SweepOptions};
 use crate::backend::choice::{choose, ChoiceError, Chosen};
 pub use crate::backend::choice::{BackendArg, PrecisionArg, SolverArg};
 use crate::scenario::SolverChoice;
@@ -149,7 +149,7 @@ pub fn make_backend(engine: &EngineArgs, spec: &SweepSpec) -> Result<Box<dyn Bac
                 "an analytic base runs no deployments: use --backend auto or cpu",
             ));
         }
-        return Ok(Box::new(super::analytic::AnalyticBackend));
+        return Ok(Box::new(super::backend::analytic::AnalyticBackend));
     }
     let solver = engine.solver.map(SolverChoice::from).or(spec.solver);
     match choose(engine.backend, engine.precision, engine.quiet) {
@@ -205,7 +205,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
     }
     let stop = match (&args.target, args.target_cov) {
         (Some(t), Some(c)) => {
-            let rule = super::convergence::parse_target(t, c)?;
+            let rule = super::estimate::convergence::parse_target(t, c)?;
             rule.check(&spec, shard.n)?;
             Some(rule)
         }
@@ -255,7 +255,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
 fn replay(spec: &SweepSpec, index: u64, args: &SweepArgs) -> Result<(), SweepError> {
     let solver = args.engine.solver.map(SolverChoice::from).or(spec.solver);
     let (dir, ok) =
-        super::replay_sample::replay_sample(spec, index, &args.out, solver, !args.engine.quiet)?;
+        super::run::replay::replay_sample(spec, index, &args.out, solver, !args.engine.quiet)?;
     eprintln!(
         "sample {index} re-run on the CPU ({}): {}",
         if ok { "ok" } else { "failed" },
@@ -266,7 +266,7 @@ fn replay(spec: &SweepSpec, index: u64, args: &SweepArgs) -> Result<(), SweepErr
 
 /// `cablesweep merge`.
 pub fn merge(args: &MergeArgs) -> Result<(), SweepError> {
-    let m = super::merge::merge(&args.dirs, &args.out)?;
+    let m = super::run::merge::merge(&args.dirs, &args.out)?;
     eprintln!(
         "{}: merged {} rows from {} shards",
         args.out.display(),
@@ -314,7 +314,7 @@ pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     };
     // The arguments are checked before a backend is chosen (a GPU can take seconds to open).
     super::design::check_options(&spec, &options)?;
-    super::quantile_design::check_args(&spec, &args.quantiles, args.max_p_empty, shard.n > 1)?;
+    super::design::quantile::check_args(&spec, &args.quantiles, args.max_p_empty, shard.n > 1)?;
     let backend = make_backend(&args.engine, &spec)?;
     let outcome = super::design::run_design(&spec, backend.as_ref(), &options)?;
     if !args.engine.quiet {
@@ -326,16 +326,16 @@ pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
     }
     if !args.quantiles.is_empty() || args.max_p_empty.is_some() {
         let confidence = spec.reliability.as_ref().map_or(0.95, |r| r.confidence);
-        let tables = super::quantile_design::case_tables(
+        let tables = super::design::quantile::case_tables(
             &spec,
             &args.out.join("design.csv"),
             &args.quantiles,
             args.max_p_empty,
             confidence,
         )?;
-        super::quantile_design::write_tables(&args.out, &tables, confidence)?;
+        super::design::quantile::write_tables(&args.out, &tables, confidence)?;
         if !args.quantiles.is_empty() {
-            super::quantile_design::plot_bands(&args.out.join("design.png"), &tables, confidence)?;
+            super::design::quantile::plot_bands(&args.out.join("design.png"), &tables, confidence)?;
         }
     }
     eprintln!(

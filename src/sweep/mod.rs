@@ -5,120 +5,36 @@
 //! Results are deterministic: each sample's values depend only on (sweep seed, sample index)
 //! and its deployment only on its scenario, so thread count, batching and sharding do not
 //! change a byte of `results.csv`.
+//!
+//! The parts, each importing only those listed before it:
+//! - [`error`]: [`SweepError`] and its exit code;
+//! - [`estimate`]: the estimators and their statistics (intervals, Sobol indices, subset
+//!   simulation, Weibull risk, the stopping rule), on plain numbers;
+//! - [`random`]: the random numbers samples are made of (seeded streams, Sobol points, the
+//!   Gaussian copula);
+//! - [`plan`]: the sweep as data ([`SweepSpec`]) — its file read and checked, the samples it
+//!   plans and their shards, its results columns, its analytic base;
+//! - [`store`]: the results table, `links.csv`, Parquet, `manifest.json`;
+//! - [`backend`]: what runs a batch of deployments (CPU, GPU, none for an analytic base);
+//! - [`run`]: `sweep` into a run directory (plain, subset simulation, subset shards), with
+//!   its lock, resume and `merge`;
+//! - [`design`]: `cablesweep design` (minimal container, quantile design);
+//! - [`report`]: `cablesweep report`;
+//! - [`cli`]: the commands' arguments.
 
-pub mod analytic;
 pub mod backend;
 pub mod cli;
-pub mod convergence;
-pub mod copula;
 pub mod design;
-pub mod design_plot;
-pub mod design_search;
-pub mod gpu_backend;
-pub mod links;
-pub mod lock;
-pub mod merge;
-pub mod parquet_out;
-pub mod quantile_design;
-pub mod reliability;
-pub mod replay_sample;
+pub mod error;
+pub mod estimate;
+pub mod plan;
+pub mod random;
 pub mod report;
-pub mod report_convergence;
-pub mod report_data;
-pub mod report_md;
-pub mod report_plots;
-pub mod report_sensitivity;
-pub mod report_subset;
-pub mod results;
-pub mod resume;
-pub mod runner;
-pub mod sampling;
-pub mod sensitivity;
-pub mod spec;
-pub mod stats;
-pub mod subset;
-pub mod subset_run;
-pub mod subset_shard;
-pub mod uq_math;
+pub mod run;
+pub mod store;
 
+pub use backend::gpu::GpuBackend;
 pub use backend::{Backend, CpuBackend, DeploymentResult};
-pub use gpu_backend::GpuBackend;
-pub use runner::{run_sweep, Shard, SweepOptions, SweepOutcome};
-pub use spec::SweepSpec;
-
-use std::fmt;
-use std::path::Path;
-
-/// An error of the sweep commands. `Spec` is a user error in a sweep file or argument (the
-/// CLI maps it to exit code 2); the rest are run-time failures (exit code 1).
-#[derive(Debug)]
-pub enum SweepError {
-    /// `field` is the dotted path of the offending key (`parameter.2.std`), or an argument
-    /// name (`--shard`).
-    Spec {
-        field: String,
-        reason: String,
-    },
-    Io {
-        path: String,
-        error: std::io::Error,
-    },
-    Other(String),
-}
-
-impl SweepError {
-    pub fn spec(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        SweepError::Spec {
-            field: field.into(),
-            reason: reason.into(),
-        }
-    }
-
-    pub fn io(path: &Path, error: std::io::Error) -> Self {
-        SweepError::Io {
-            path: path.display().to_string(),
-            error,
-        }
-    }
-
-    pub fn other(msg: impl Into<String>) -> Self {
-        SweepError::Other(msg.into())
-    }
-
-    /// 2 for a bad sweep file or argument, 1 otherwise.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            SweepError::Spec { .. } => 2,
-            _ => 1,
-        }
-    }
-
-    /// The offending field of a `Spec` error.
-    pub fn field(&self) -> Option<&str> {
-        match self {
-            SweepError::Spec { field, .. } => Some(field),
-            _ => None,
-        }
-    }
-}
-
-impl fmt::Display for SweepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SweepError::Spec { field, reason } if field.is_empty() => {
-                write!(f, "invalid sweep: {reason}")
-            }
-            SweepError::Spec { field, reason } => {
-                write!(f, "invalid sweep field `{field}`: {reason}")
-            }
-            SweepError::Io { path, error } => write!(f, "{path}: {error}"),
-            SweepError::Other(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for SweepError {}
-
-pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
-    move |e| SweepError::io(path, e)
-}
+pub use error::SweepError;
+pub use plan::{Shard, SweepSpec};
+pub use run::{run_sweep, SweepOptions, SweepOutcome};

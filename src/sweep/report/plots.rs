@@ -1,0 +1,615 @@
+//! The report's figures (PNG, plotters): a line plot (also `design.png`), the peak-tension
+//! histogram and the exceedance curves (log tension axis where the values span decades, the
+//! strengths marked), and a heatmap with its colour bar. Every figure is drawn
+//! through `Marked`, so T̄ renders as T̄.
+
+use crate::output::plots::{register_fonts, Marked};
+use crate::sweep::error::SweepError;
+use crate::sweep::estimate::stats::wilson;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const FAMILY: &str = "sans-serif";
+
+fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> SweepError + '_ {
+    move |e| SweepError::other(format!("{}: {e}", path.display()))
+}
+
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    if hi > lo {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    } else {
+        (lo - 0.5 - lo.abs() * 0.05, hi + 0.5 + hi.abs() * 0.05)
+    }
+}
+
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// Line plot with markers, one curve per series (legend from the labels).
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), SweepError> {
+    register_fonts();
+    let pts = series.iter().flat_map(|s| s.1.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let (x0, x1) = padded(x0, x1);
+    let (y0, y1) = padded(y0, y1);
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(perr(path))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FAMILY, 14))
+        .draw()
+        .map_err(perr(path))?;
+    for (i, (label, data)) in series.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(data.iter().copied(), color.stroke_width(2)))
+            .map_err(perr(path))?
+            .label(label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        if data.len() <= 40 {
+            chart
+                .draw_series(data.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(perr(path))?;
+        }
+    }
+    if series.iter().any(|s| !s.0.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, 13))
+            .draw()
+            .map_err(perr(path))?;
+    }
+    root.present().map_err(perr(path))?;
+    Ok(())
+}
+
+/// The tension axis of a figure: log where the positive values span more than a decade.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TensionAxis {
+    pub lo: f64,
+    pub hi: f64,
+    pub log: bool,
+}
+
+impl TensionAxis {
+    /// Covers the values and the strengths.
+    pub fn new<'a>(values: impl Iterator<Item = &'a f64>, strengths: &'a [f64]) -> TensionAxis {
+        let (mut lo, mut hi, mut lo_pos) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY);
+        for &v in values.chain(strengths.iter()).filter(|v| v.is_finite()) {
+            lo = lo.min(v);
+            hi = hi.max(v);
+            if v > 0.0 {
+                lo_pos = lo_pos.min(v);
+            }
+        }
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+            let (lo, hi) = padded(lo, hi);
+            return TensionAxis { lo, hi, log: false };
+        }
+        if lo_pos.is_finite() && hi / lo_pos > 10.0 {
+            // Values ≤ 0 (a slack fibre) sit at the left edge of a log axis.
+            TensionAxis {
+                lo: lo_pos / 1.1,
+                hi: hi * 1.1,
+                log: true,
+            }
+        } else {
+            let (lo, hi) = padded(lo.min(0.0).max(lo), hi);
+            TensionAxis { lo, hi, log: false }
+        }
+    }
+
+    /// `n + 1` points from lo to hi, geometric on a log axis.
+    pub fn points(&self, n: usize) -> Vec<f64> {
+        (0..=n)
+            .map(|i| {
+                let f = i as f64 / n as f64;
+                if self.log {
+                    self.lo * (self.hi / self.lo).powf(f)
+                } else {
+                    self.lo + (self.hi - self.lo) * f
+                }
+            })
+            .collect()
+    }
+
+    fn clamp(&self, v: f64) -> f64 {
+        v.clamp(self.lo, self.hi)
+    }
+}
+
+/// Draws `draw` on a chart with the tension axis `x` (linear or log) and y in `y`.
+fn with_tension_chart<F>(
+    root: &DrawingArea<Marked<BitMapBackend<'_>>, Shift>,
+    path: &Path,
+    title: &str,
+    x: TensionAxis,
+    y: (f64, f64),
+    y_label: &str,
+    draw: F,
+) -> Result<(), SweepError>
+where
+    F: FnOnce(&mut dyn FnMut(TensionDraw) -> Result<(), SweepError>) -> Result<(), SweepError>,
+{
+    let counts = y_label == "deployments";
+    macro_rules! body {
+        ($chart:expr, $log:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc("tension (N)")
+                .y_desc(y_label)
+                // plotters labels a log axis at the powers of ten only: 1-2-5 ticks below.
+                .x_label_formatter(&|v: &f64| if $log { String::new() } else { nice(*v) })
+                .y_label_formatter(&|v: &f64| {
+                    // Counts are whole deployments.
+                    if counts && v.fract() != 0.0 {
+                        String::new()
+                    } else {
+                        nice(*v)
+                    }
+                })
+                .label_style((FAMILY, 14))
+                .draw()
+                .map_err(perr(path))?;
+            if $log {
+                let ticks = log_ticks(x.lo, x.hi);
+                let grid = RGBColor(200, 200, 200);
+                chart
+                    .draw_series(
+                        ticks.iter().map(|&t| {
+                            PathElement::new(vec![(t, y.0), (t, y.1)], grid.stroke_width(1))
+                        }),
+                    )
+                    .map_err(perr(path))?;
+                let font = (FAMILY, 14).into_font().color(&BLACK);
+                for &t in &ticks {
+                    let (px, py) = chart.backend_coord(&(t, y.0));
+                    let label = format!("{t}");
+                    let (w, _) = root.estimate_text_size(&label, &font).map_err(perr(path))?;
+                    root.draw(&Text::new(label, (px - w as i32 / 2, py + 6), font.clone()))
+                        .map_err(perr(path))?;
+                }
+            }
+            let mut legend = false;
+            draw(&mut |d: TensionDraw| {
+                match d {
+                    TensionDraw::Line(pts, color, label, width) => {
+                        let s = chart
+                            .draw_series(LineSeries::new(pts, color.stroke_width(width)))
+                            .map_err(perr(path))?;
+                        if let Some(label) = label {
+                            legend = true;
+                            s.label(label).legend(move |(x, y)| {
+                                PathElement::new(
+                                    vec![(x, y), (x + 18, y)],
+                                    color.stroke_width(width),
+                                )
+                            });
+                        }
+                    }
+                    TensionDraw::Band(pts, color) => {
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(pts, color.mix(0.2))))
+                            .map_err(perr(path))?;
+                    }
+                    TensionDraw::Bars(bars, color) => {
+                        chart
+                            .draw_series(bars.into_iter().map(|(a, b, h)| {
+                                Rectangle::new([(a, 0.0), (b, h)], color.mix(0.35).filled())
+                            }))
+                            .map_err(perr(path))?;
+                    }
+                    TensionDraw::Dots(pts, color) => {
+                        chart
+                            .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                            .map_err(perr(path))?;
+                    }
+                    TensionDraw::Strength(s) => {
+                        let c = RGBColor(90, 90, 90);
+                        chart
+                            .draw_series(DashedLineSeries::new(
+                                [(s, y.0), (s, y.1)],
+                                6,
+                                4,
+                                c.stroke_width(1),
+                            ))
+                            .map_err(perr(path))?;
+                        chart
+                            .draw_series(std::iter::once(Text::new(
+                                format!("{s} N"),
+                                (s, y.1),
+                                (FAMILY, 13).into_font().color(&c),
+                            )))
+                            .map_err(perr(path))?;
+                    }
+                }
+                Ok(())
+            })?;
+            if legend {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font((FAMILY, 13))
+                    .draw()
+                    .map_err(perr(path))?;
+            }
+        }};
+    }
+    let mut b = ChartBuilder::on(root);
+    b.caption(title, (FAMILY, 20))
+        .margin(14)
+        .x_label_area_size(45)
+        .y_label_area_size(65);
+    if x.log {
+        body!(
+            b.build_cartesian_2d((x.lo..x.hi).log_scale(), y.0..y.1)
+                .map_err(perr(path))?,
+            true
+        )
+    } else {
+        body!(
+            b.build_cartesian_2d(x.lo..x.hi, y.0..y.1)
+                .map_err(perr(path))?,
+            false
+        )
+    }
+    Ok(())
+}
+
+/// Stroke widths: the first curve (max_tension_n, the others' maximum) wide, so that it
+/// still shows where another curve runs on it.
+fn width(i: usize) -> u32 {
+    if i == 0 {
+        5
+    } else {
+        2
+    }
+}
+
+/// A tick label: at most 6 decimals, no float noise.
+fn nice(v: f64) -> String {
+    format!("{}", (v * 1e6).round() / 1e6)
+}
+
+/// The 1-2-5 ticks (×10^k) inside [lo, hi] (lo > 0).
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powf(lo.log10().floor());
+    while decade <= hi {
+        for m in [1.0, 2.0, 5.0] {
+            // Rounded to the decade's digits, so labels print as 0.2, not 0.20000000000000001.
+            let t = format!("{:.12e}", m * decade)
+                .parse::<f64>()
+                .unwrap_or(m * decade);
+            if t >= lo && t <= hi {
+                out.push(t);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
+/// One drawing command on a tension chart.
+pub enum TensionDraw {
+    /// A curve, its legend label and its stroke width (px).
+    Line(Vec<(f64, f64)>, RGBColor, Option<String>, u32),
+    Band(Vec<(f64, f64)>, RGBColor),
+    /// (from, to, height) bars.
+    Bars(Vec<(f64, f64, f64)>, RGBColor),
+    Dots(Vec<(f64, f64)>, RGBColor),
+    /// A strength: a dashed vertical line, labelled.
+    Strength(f64),
+}
+
+/// Histograms of several tension metrics on one axis (log where they span decades), the
+/// strengths marked.
+pub fn tension_histogram(
+    path: &Path,
+    title: &str,
+    series: &[(String, Vec<f64>)],
+    strengths: &[f64],
+) -> Result<TensionAxis, SweepError> {
+    register_fonts();
+    let axis = TensionAxis::new(series.iter().flat_map(|s| s.1.iter()), strengths);
+    let edges = axis.points(40);
+    let counts: Vec<Vec<f64>> = series
+        .iter()
+        .map(|(_, v)| {
+            let mut c = vec![0.0; edges.len() - 1];
+            for &x in v {
+                let x = axis.clamp(x);
+                let b = edges.partition_point(|&e| e <= x).clamp(1, edges.len() - 1) - 1;
+                c[b] += 1.0;
+            }
+            c
+        })
+        .collect();
+    let top = counts
+        .iter()
+        .flatten()
+        .copied()
+        .fold(1.0, f64::max)
+        .max(1.0)
+        * 1.12;
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    with_tension_chart(&root, path, title, axis, (0.0, top), "deployments", |d| {
+        for (i, ((label, _), c)) in series.iter().zip(&counts).enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let bars = c
+                .iter()
+                .enumerate()
+                .filter(|(_, &h)| h > 0.0)
+                .map(|(b, &h)| (edges[b], edges[b + 1], h))
+                .collect();
+            d(TensionDraw::Bars(bars, color))?;
+            // The outline as a step line (carries the legend entry).
+            let mut step = vec![(edges[0], 0.0)];
+            for (b, &h) in c.iter().enumerate() {
+                step.push((edges[b], h));
+                step.push((edges[b + 1], h));
+            }
+            step.push((edges[edges.len() - 1], 0.0));
+            d(TensionDraw::Line(
+                step,
+                color,
+                Some(label.clone()),
+                width(i),
+            ))?;
+        }
+        for &s in strengths {
+            d(TensionDraw::Strength(s))?;
+        }
+        Ok(())
+    })?;
+    root.present().map_err(perr(path))?;
+    Ok(axis)
+}
+
+/// A metric's exceedance curve: its finite values (sorted) out of `n` deployments (the
+/// others count as not exceeding), and the estimates tabulated at the strengths.
+pub struct ExceedanceCurve {
+    pub label: String,
+    pub sorted: Vec<f64>,
+    pub n: u64,
+    pub at_strengths: Vec<(f64, f64)>,
+}
+
+/// P(metric > T) against T for each curve, with its Wilson band at `confidence`, the
+/// strengths marked and the tabulated estimates as dots.
+pub fn exceedance_plot(
+    path: &Path,
+    title: &str,
+    curves: &[ExceedanceCurve],
+    strengths: &[f64],
+    confidence: f64,
+) -> Result<TensionAxis, SweepError> {
+    register_fonts();
+    let axis = TensionAxis::new(curves.iter().flat_map(|c| c.sorted.iter()), strengths);
+    let ts = axis.points(240);
+    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    with_tension_chart(
+        &root,
+        path,
+        title,
+        axis,
+        (0.0, 1.05),
+        "P(metric > tension)",
+        |d| {
+            for (i, c) in curves.iter().enumerate() {
+                let color = PALETTE[i % PALETTE.len()];
+                let (mut est, mut lo, mut hi) = (vec![], vec![], vec![]);
+                for &t in &ts {
+                    let k = (c.sorted.len() - c.sorted.partition_point(|&v| v <= t)) as u64;
+                    let w = wilson(k, c.n, confidence);
+                    est.push((t, k as f64 / c.n.max(1) as f64));
+                    lo.push((t, w.lo));
+                    hi.push((t, w.hi));
+                }
+                let band: Vec<(f64, f64)> = hi.into_iter().chain(lo.into_iter().rev()).collect();
+                d(TensionDraw::Band(band, color))?;
+                d(TensionDraw::Line(
+                    est,
+                    color,
+                    Some(c.label.clone()),
+                    width(i),
+                ))?;
+                let dots = c
+                    .at_strengths
+                    .iter()
+                    .map(|&(s, p)| (axis.clamp(s), p))
+                    .collect();
+                d(TensionDraw::Dots(dots, color))?;
+            }
+            for &s in strengths {
+                d(TensionDraw::Strength(s))?;
+            }
+            Ok(())
+        },
+    )?;
+    root.present().map_err(perr(path))?;
+    Ok(axis)
+}
+
+fn ramp(t: f64) -> RGBColor {
+    // A blue → yellow ramp (viridis-like endpoints).
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let lerp = |a: f64, b: f64| (a + (b - a) * t) as u8;
+    RGBColor(lerp(68.0, 253.0), lerp(1.0, 231.0), lerp(84.0, 37.0))
+}
+
+/// Heatmap of `cells[(ix, iy)]` over categorical axes, with a colour bar of `metric`.
+pub fn heatmap(
+    path: &Path,
+    title: &str,
+    metric: &str,
+    x: (&str, &[String]),
+    y: (&str, &[String]),
+    cells: &BTreeMap<(usize, usize), f64>,
+) -> Result<(), SweepError> {
+    register_fonts();
+    let lo = cells.values().copied().fold(f64::INFINITY, f64::min);
+    let hi = cells.values().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if hi > lo { (lo, hi) } else { padded(lo, hi) };
+    let root = Marked(BitMapBackend::new(path, (1000, 600))).into_drawing_area();
+    root.fill(&WHITE).map_err(perr(path))?;
+    let (main, bar) = root.split_horizontally(860);
+    let (nx, ny) = (x.1.len(), y.1.len());
+    let xs = x.1.to_vec();
+    let ys = y.1.to_vec();
+    let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, (FAMILY, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(30 + 8 * longest.min(30))
+        .build_cartesian_2d(
+            (0..nx.saturating_sub(1)).into_segmented(),
+            (0..ny.saturating_sub(1)).into_segmented(),
+        )
+        .map_err(perr(path))?;
+    let label = |names: &[String], v: &SegmentValue<usize>| match v {
+        SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x.0)
+        .y_desc(y.0)
+        .x_labels(nx + 1)
+        .y_labels(ny + 1)
+        .x_label_formatter(&|v| label(&xs, v))
+        .y_label_formatter(&|v| label(&ys, v))
+        .label_style((FAMILY, 13))
+        .draw()
+        .map_err(perr(path))?;
+    let span = hi - lo;
+    chart
+        .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
+            Rectangle::new(
+                [
+                    (SegmentValue::Exact(ix), SegmentValue::Exact(iy)),
+                    (SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy + 1)),
+                ],
+                ramp((v - lo) / span).filled(),
+            )
+        }))
+        .map_err(perr(path))?;
+    // The value in each cell, dark on the light end of the ramp and light on the dark end.
+    let value_font = |v: f64| {
+        let t = (v - lo) / span;
+        let c = if t.is_finite() && t > 0.55 {
+            BLACK
+        } else {
+            WHITE
+        };
+        (FAMILY, 14)
+            .into_font()
+            .color(&c)
+            .pos(Pos::new(HPos::Center, VPos::Center))
+    };
+    chart
+        .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
+            Text::new(
+                nice_value(v),
+                (SegmentValue::CenterOf(ix), SegmentValue::CenterOf(iy)),
+                value_font(v),
+            )
+        }))
+        .map_err(perr(path))?;
+    // The colour bar: the ramp against the metric's values.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(57)
+        .margin_right(10)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(perr(path))?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(metric)
+        .label_style((FAMILY, 12))
+        .draw()
+        .map_err(perr(path))?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|i| {
+        let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
+        Rectangle::new(
+            [(0.0, lo + a * span), (1.0, lo + b * span)],
+            ramp((a + b) / 2.0).filled(),
+        )
+    }))
+    .map_err(perr(path))?;
+    root.present().map_err(perr(path))?;
+    Ok(())
+}
+
+/// A cell's value in four significant figures (1266.7, 80.96, 0.5012).
+fn nice_value(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = if v == 0.0 {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize
+    };
+    format!("{v:.digits$}")
+}
