@@ -4,7 +4,40 @@
 //! `fail_kind` / `fail_t_s` fields and results columns. The GPU kernel reports a
 //! [`FailCause`] by its stable codes; [`FailReason`]'s `Display` is its one message.
 
-use crate::backend::gpu::codes::*;
+use crate::events::EventKind;
+
+// The kernel's codes of a failure (simulate.wgsl SU_REASON, its detail SU_FAIL_DETAIL, and
+// dynamics.wgsl EvalInfo::status): owned here, where they are decoded ([`FailCause`]), and
+// handed to the kernels by `backend::gpu::codes`.
+pub const FAIL_NONE: u32 = 0;
+/// detail: the EvalInfo status, or SING_*
+pub const FAIL_SINGULAR: u32 = 1;
+pub const FAIL_CAPACITY: u32 = 2;
+/// x: h
+pub const FAIL_UNDERFLOW: u32 = 3;
+pub const FAIL_MAX_STEPS: u32 = 4;
+pub const FAIL_NONFINITE: u32 = 5;
+/// x: the drift
+pub const FAIL_ROD_DRIFT: u32 = 6;
+/// x: the drift
+pub const FAIL_TIP_DRIFT: u32 = 7;
+pub const FAIL_THREE_PASS: u32 = 8;
+/// detail: the event kind; t, x: the final bracket
+pub const FAIL_LOCATE: u32 = 9;
+/// detail: the driver phase
+pub const FAIL_LOOP_LIMIT: u32 = 10;
+/// x: M_eff
+pub const FAIL_ELASTIC_INERTIA: u32 = 11;
+pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
+/// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
+pub const SING_PERPENDICULAR: u32 = 100;
+
+/// The chain solve's outcome (EvalInfo::status; a [`Singularity`]'s detail code).
+pub const STATUS_OK: u32 = 0;
+pub const STATUS_KINK: u32 = 1;
+pub const STATUS_SLOPE: u32 = 2;
+pub const STATUS_NONFINITE: u32 = 3;
+pub const STATUS_PIVOT: u32 = 4;
 
 /// The kinds of numerical failure, with their stable names (results column `fail_kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -108,7 +141,8 @@ impl std::fmt::Display for Failure {
 }
 
 /// What stopped a deployment, typed: each cause has a stable code and detail (the kernel's
-/// `FAIL_*` / `SING_*` / `STATUS_*` of `backend::gpu::codes`, checked against their WGSL
+/// `FAIL_*` / `SING_*` / `STATUS_*` above, shared with the kernels through `backend::gpu::codes` and
+/// checked against their WGSL
 /// twins by `tests/gpu_layout.rs`), its [`FailKind`], and the figures its message names.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FailCause {
@@ -357,7 +391,7 @@ impl std::fmt::Display for FailReason {
             } => write!(
                 f,
                 "event {} not located to {tol_s:e} s within [{t:.12}, {t_hi_s:.12}] s",
-                crate::events::EventKind::from_code(event).map_or("unknown", |k| k.name())
+                EventKind::from_code(event).map_or("unknown", |k| k.name())
             ),
             FailCause::LoopGuard { phase } => write!(
                 f,
@@ -429,7 +463,7 @@ mod tests {
             },
             FailCause::ThreePassIllConditioned,
             FailCause::EventLocation {
-                event: EV_SPLIT_C,
+                event: EventKind::SplitC.code(),
                 t_hi_s: 1.5,
                 tol_s: 1e-10,
             },
@@ -479,7 +513,7 @@ mod tests {
         );
         let e = FailReason {
             cause: FailCause::EventLocation {
-                event: EV_PAYOUT_START,
+                event: EventKind::PayoutStart.code(),
                 t_hi_s: 0.5,
                 tol_s: 1e-10,
             },

@@ -99,6 +99,15 @@ pub struct State {
     pub modes: Modes,
 }
 
+/// Cable paid out from C beyond the initial cable, m: the committed payout, plus link 0's
+/// growth while C pays out (its live length is then beyond its nominal one).
+pub fn payout_c_m(c_mode: CMode, committed_m: f64, link0_live_m: f64, link0_nominal_m: f64) -> f64 {
+    match c_mode {
+        CMode::Paying => committed_m + (link0_live_m - link0_nominal_m).max(0.0),
+        _ => committed_m,
+    }
+}
+
 impl State {
     pub fn n_links(&self) -> usize {
         self.modes.n_links()
@@ -118,12 +127,7 @@ impl State {
     /// Cable paid out from C beyond the initial cable, m.
     pub fn payout_c(&self) -> f64 {
         let m = &self.modes;
-        crate::output::summary::payout_c_m(
-            m.c_mode,
-            m.payout_committed,
-            self.y[0],
-            m.links[0].length,
-        )
+        payout_c_m(m.c_mode, m.payout_committed, self.y[0], m.links[0].length)
     }
 
     /// The initial state from the model's initial cable.

@@ -8,7 +8,7 @@
 use super::records::{Status, Summary};
 use crate::failure::FailKind;
 use crate::model::Model;
-use crate::state::CMode;
+use crate::state::{payout_c_m, CMode};
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,15 +93,6 @@ pub struct RunEnd {
     pub max_turning_rad: f64,
     pub max_three_pass_residual: f64,
     pub negative_release_speed_steps: u64,
-}
-
-/// Cable paid out from C beyond the initial cable, m: the committed payout, plus link 0's
-/// growth while C pays out (its live length is then beyond its nominal one).
-pub fn payout_c_m(c_mode: CMode, committed_m: f64, link0_live_m: f64, link0_nominal_m: f64) -> f64 {
-    match c_mode {
-        CMode::Paying => committed_m + (link0_live_m - link0_nominal_m).max(0.0),
-        _ => committed_m,
-    }
 }
 
 /// A push is a finding (`compression`, the health note) when it exceeds

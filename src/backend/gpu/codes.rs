@@ -17,12 +17,19 @@ pub use super::wind::{
 };
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;
+pub use crate::failure::{
+    FAIL_CAPACITY, FAIL_ELASTIC_COLLAPSE, FAIL_ELASTIC_INERTIA, FAIL_LOCATE, FAIL_LOOP_LIMIT,
+    FAIL_MAX_STEPS, FAIL_NONE, FAIL_NONFINITE, FAIL_ROD_DRIFT, FAIL_SINGULAR, FAIL_THREE_PASS,
+    FAIL_TIP_DRIFT, FAIL_UNDERFLOW, SING_PERPENDICULAR, STATUS_KINK, STATUS_NONFINITE, STATUS_OK,
+    STATUS_PIVOT, STATUS_SLOPE,
+};
 use crate::integrate::tsit5;
 pub use crate::simulate::{LOCATE_MARGIN, SPLIT_SLACK_M, THREE_PASS_FAIL_RESIDUAL};
 pub use crate::state::{Y_HEAD, Y_PER_LINK};
 pub use crate::wind::TURBULENCE_MODES;
 
-// ---- dynamics.wgsl: DeploymentCoeffs::solver, ::c_mode; EvalInfo::status, ::solver ----
+// ---- dynamics.wgsl: DeploymentCoeffs::solver, ::c_mode; EvalInfo::solver (EvalInfo::status:
+// `STATUS_*`, owned by crate::failure) ----
 pub const SOLVER_THREE_PASS: u32 = 0;
 pub const SOLVER_STABLE: u32 = 1;
 pub const SOLVER_AUTO: u32 = 2;
@@ -31,11 +38,6 @@ pub const C_PAYING: u32 = 1;
 pub const C_EXHAUSTED: u32 = 2;
 pub const C_DISCONNECTED: u32 = 3;
 pub const C_ELASTIC: u32 = 4;
-pub const STATUS_OK: u32 = 0;
-pub const STATUS_KINK: u32 = 1;
-pub const STATUS_SLOPE: u32 = 2;
-pub const STATUS_NONFINITE: u32 = 3;
-pub const STATUS_PIVOT: u32 = 4;
 pub const USED_NONE: u32 = 0;
 pub const USED_THREE_PASS: u32 = 1;
 pub const USED_STABLE: u32 = 2;
@@ -211,29 +213,8 @@ pub const ST_RUNNING: u32 = 1;
 pub const ST_OK: u32 = 2;
 pub const ST_FAILED: u32 = 3;
 
-// ---- simulate.wgsl: SU_REASON (and its detail, SU_FAIL_DETAIL), see failure::FailReason ----
-pub const FAIL_NONE: u32 = 0;
-/// detail: the EvalInfo status, or SING_*
-pub const FAIL_SINGULAR: u32 = 1;
-pub const FAIL_CAPACITY: u32 = 2;
-/// x: h
-pub const FAIL_UNDERFLOW: u32 = 3;
-pub const FAIL_MAX_STEPS: u32 = 4;
-pub const FAIL_NONFINITE: u32 = 5;
-/// x: the drift
-pub const FAIL_ROD_DRIFT: u32 = 6;
-/// x: the drift
-pub const FAIL_TIP_DRIFT: u32 = 7;
-pub const FAIL_THREE_PASS: u32 = 8;
-/// detail: the event kind; t, x: the final bracket
-pub const FAIL_LOCATE: u32 = 9;
-/// detail: the driver phase
-pub const FAIL_LOOP_LIMIT: u32 = 10;
-/// x: M_eff
-pub const FAIL_ELASTIC_INERTIA: u32 = 11;
-pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
-/// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
-pub const SING_PERPENDICULAR: u32 = 100;
+// ---- simulate.wgsl: SU_REASON (and its detail, SU_FAIL_DETAIL): `FAIL_*`, `SING_*`, owned by
+// crate::failure (re-exported above) ----
 
 // ---- the stage test kernels (kernel_integrate.wgsl, kernel_events.wgsl) ----
 /// Real arguments and results per case.
