@@ -2,7 +2,6 @@
 //! three-pass vs the stable path, new vs old formulas, AVX2 vs portable, and the dense Lagrange-multiplier oracle vs the three-pass
 //! at the paper's 172 links.
 
-use cablesweep::dynamics::reference::evaluate_reference;
 use cablesweep::dynamics::simd::{force_path, Path};
 use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
 use cablesweep::dynamics::three_pass::solve_three_pass_with;
@@ -12,6 +11,12 @@ use cablesweep::state::State;
 use cablesweep::trajectory::Vec3;
 use cablesweep::{Model, Scenario};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use reference_rhs::evaluate_reference;
+
+// The pre-rewrite right-hand side, a test fixture (tests/common/).
+#[allow(dead_code)]
+#[path = "../tests/common/reference_rhs.rs"]
+mod reference_rhs;
 
 #[path = "../tests/oracle/mod.rs"]
 mod oracle;

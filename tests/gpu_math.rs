@@ -2,8 +2,11 @@
 //! (random, tiny, and next to multiples of π/2), atan2 over all quadrants and ratios, sqrt.
 //! Errors in ulps of the kernel precision (the f32 reference is the f64 value rounded to f32).
 
-use cablesweep::backend::gpu::{gpu_or_skip, kernels::eval_math, Precision};
+use cablesweep::backend::gpu::{gpu_or_skip, Precision};
+use common::gpu_kernels::eval_math;
 use rand::{Rng, SeedableRng};
+
+mod common;
 
 fn ordered64(x: f64) -> i128 {
     let b = x.to_bits() as i64;

@@ -7,12 +7,14 @@
 //! f32 (ε = 6e−8) and the phases k·s + φ reach ~30 rad, the spline parameters ~3000 m, so
 //! the inherent f32 error is a few 1e−6 of the quantity's scale; 1e−4 leaves margin.
 
-use cablesweep::backend::gpu::kernels::{eval_trajectories, TrajectoryQuery, QUERY_OUT};
 use cablesweep::backend::gpu::layout::TrajectoryPool;
 use cablesweep::backend::gpu::{gpu_or_skip, Precision};
 use cablesweep::scenario::{PiecewiseLinear, SineTerm, Track};
 use cablesweep::trajectory::{track_frame, CubicSpline, PathCurve, Profile, TrackCurve, Vec3};
+use common::gpu_kernels::{eval_trajectories, TrajectoryQuery, QUERY_OUT};
 use rand::{Rng, SeedableRng};
+
+mod common;
 
 fn profile(t: &[f64], v: &[f64]) -> Profile {
     Profile::new(&PiecewiseLinear {

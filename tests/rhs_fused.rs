@@ -2,7 +2,6 @@
 //! against the formulas it replaced (`dynamics::reference`, the old code kept verbatim), and
 //! its conditioning estimate against the dense oracle.
 
-use cablesweep::dynamics::reference::evaluate_reference;
 use cablesweep::dynamics::rhs::solve;
 use cablesweep::dynamics::stable::Tridiagonal;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
@@ -11,9 +10,11 @@ use cablesweep::scenario::{parse_override_value, SolverChoice};
 use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::Vec3;
 use cablesweep::{Model, Scenario};
+use common::reference_rhs::evaluate_reference;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+mod common;
 #[path = "oracle/mod.rs"]
 mod oracle;
 

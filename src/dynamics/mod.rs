@@ -5,8 +5,6 @@ pub mod chain;
 pub mod impulse;
 pub mod loads;
 pub mod pass;
-#[doc(hidden)]
-pub mod reference;
 pub mod rhs;
 pub mod simd;
 pub mod soa;

@@ -80,7 +80,7 @@ impl TrajectoryMemo {
     }
 
     /// The velocity of TP's release point at t: r'(s_rel(t)) ṡ_rel(t).
-    pub(crate) fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
+    pub fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
         match self.release_velocity {
             Some((tm, v)) if tm.to_bits() == t.to_bits() => v,
             _ => {

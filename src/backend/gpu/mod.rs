@@ -1,13 +1,12 @@
 //! The GPU backend: device plumbing ([`device`]), shader composition ([`preprocess`]) and
 //! validation ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`], one
-//! definition in [`codes`]), host-side drivers of the test kernels ([`kernels`]), the simulate
+//! definition in [`codes`]), the simulate
 //! kernel's host side ([`simulate`]) and its saved driver state ([`driver`]).
 
 pub mod codes;
 pub mod device;
 pub mod driver;
 pub mod dynamics;
-pub mod kernels;
 pub mod layout;
 pub mod preprocess;
 pub mod shader;

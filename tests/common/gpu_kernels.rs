@@ -1,9 +1,11 @@
-//! Host-side drivers of the test kernels: pack inputs, dispatch, unpack outputs (in f64
-//! whatever the kernel precision).
+//! Host-side drivers of the math and trajectory test kernels (`shaders/kernel_math.wgsl`,
+//! `kernel_trajectory.wgsl`): pack inputs, dispatch, unpack outputs (in f64 whatever the
+//! kernel precision). Test fixtures (tests/gpu_math.rs, gpu_trajectory.rs), not the engine's:
+//! they use only the backend's public device and layout API.
 
-use super::device::{GpuContext, GpuError};
-use super::layout::{reals_from_bytes, reals_to_bytes, TrajectoryPool};
-use super::shader::{Precision, MATH_KERNEL, TRAJECTORY_KERNEL};
+use cablesweep::backend::gpu::layout::{reals_from_bytes, reals_to_bytes, TrajectoryPool};
+use cablesweep::backend::gpu::shader::{MATH_KERNEL, TRAJECTORY_KERNEL};
+use cablesweep::backend::gpu::{GpuContext, GpuError, Precision};
 
 const WORKGROUP: u32 = 64;
 

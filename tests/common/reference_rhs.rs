@@ -1,15 +1,20 @@
 //! The right-hand side as it was before the structure-of-arrays rewrite (two guesses side by
 //! side, a final pass, AoS vectors), kept verbatim as a test-only reference: the rewritten
-//! derivatives are compared against it (tests/rhs_fused.rs). Not used by the engine.
+//! derivatives are compared against it (tests/rhs_fused.rs, benches/dynamics.rs). A test
+//! fixture, not the engine's: it uses only the crate's public dynamics API.
 
-use super::chain::{turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
-use super::loads::{add_bending, drag, drag_in};
-use super::pass::{choose_residual, Residual};
-use super::rhs::{base_of, kinematics, tip_mode_now, Evaluation, TipModeNow, Workspace};
-use crate::model::{Model, TipMode};
-use crate::scenario::SolverChoice;
-use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
-use crate::trajectory::{track_frame, Vec3};
+use cablesweep::dynamics::chain::{
+    turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip,
+};
+use cablesweep::dynamics::loads::{add_bending, drag, drag_in};
+use cablesweep::dynamics::pass::{choose_residual, Residual};
+use cablesweep::dynamics::rhs::{
+    base_of, kinematics, tip_mode_now, Evaluation, TipModeNow, Workspace,
+};
+use cablesweep::model::{Model, TipMode};
+use cablesweep::scenario::SolverChoice;
+use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};
+use cablesweep::trajectory::{track_frame, Vec3};
 
 /// The trial value τ split into the base tension T_0 and L̈ (Eq. 36 or Eq. 52).
 fn base_unknowns(base: Base, tau: f64) -> (f64, f64) {
@@ -355,7 +360,7 @@ pub fn evaluate_reference(
     ws.rod.resize(n, 0.0);
     let constant_wind = model.wind_field.is_constant();
     if !constant_wind {
-        crate::dynamics::rhs::sample_wind(model, &state.modes, t, ws);
+        cablesweep::dynamics::rhs::sample_wind(model, &state.modes, t, ws);
     }
     for k in 0..n {
         let frozen = matches!(state.modes.c_mode, CMode::Disconnected | CMode::Elastic);
@@ -498,7 +503,7 @@ pub fn solve(
         SolverChoice::Auto => {
             // the three-pass while Θ is small and its post-pass residual confirms it; else the
             // stable path (Θ first, a sqrt per link, so a long folded cable costs one solve)
-            if super::chain::turning_angle(p.u) > theta_max {
+            if turning_angle(p.u) > theta_max {
                 solve_stable(p, tri, out)?;
                 return Ok(());
             }
