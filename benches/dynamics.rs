@@ -53,7 +53,7 @@ fn cable_model(n: usize) -> (Model, State) {
 }
 
 /// `rhs_eval`: the evaluation per N (throughput in links), on the path the CPU selects (AVX2
-/// where present), the portable path forced, and the old formulas (`dynamics::reference`,
+/// where present), the portable path forced, and the old formulas (`common::reference_rhs`,
 /// compiled into the same binary), side by side.
 fn rhs_vs_links(c: &mut Criterion) {
     let mut g = c.benchmark_group("rhs_eval");

@@ -1,5 +1,5 @@
 //! The structure-of-arrays right-hand side (one affine pass, packed loads and final pass)
-//! against the formulas it replaced (`dynamics::reference`, the old code kept verbatim), and
+//! against the formulas it replaced (`common::reference_rhs`, the old code kept verbatim), and
 //! its conditioning estimate against the dense oracle.
 
 use cablesweep::dynamics::rhs::solve;
