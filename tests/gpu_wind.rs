@@ -150,3 +150,41 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
         cs.events
     );
 }
+
+#[test]
+fn f64_gpu_run_writes_the_cpus_wind_columns_where_its_series_knows_the_point() {
+    // `cablesweep run --backend gpu`: the kernel's series holds no cable points, so the wind
+    // columns are computed on the host from time alone (Ĉ on its path); the tip on TP and
+    // mid-cable are NaN. Ĉ's columns must be the CPU run's at every grid time.
+    let _turn = serial();
+    let Some(ctx) = f64_ctx() else { return };
+    let m = turbulent_model();
+    let opts = RunOptions {
+        record: true,
+        ..RunOptions::default()
+    };
+    let cpu = simulate(&m, &opts);
+    let gpu = cablesweep::cli::simulate_gpu(ctx, Precision::F64, &m, &opts).expect("gpu run");
+    let cpu_grid: Vec<_> = cpu.timeseries.iter().filter(|r| r.event.is_empty()).collect();
+    assert_eq!(cpu_grid.len(), gpu.timeseries.len(), "grid rows");
+    assert!(gpu.timeseries.len() > 100, "{} rows", gpu.timeseries.len());
+    let mut worst: f64 = 0.0;
+    for (c, g) in cpu_grid.iter().zip(&gpu.timeseries) {
+        assert_eq!(c.t_s, g.t_s, "the shared output grid");
+        let (cw, gw) = (c.wind_seen_mps.unwrap(), g.wind_seen_mps.expect("GPU wind columns"));
+        for i in 0..3 {
+            // 1e-9 m/s, the field bound; the same function at the same (x, t) gives
+            // the same bits
+            worst = worst.max((cw[i] - gw[i]).abs());
+            assert!((cw[i] - gw[i]).abs() < 1e-9, "Ĉ at t = {}", c.t_s);
+        }
+        assert!(gw[3..].iter().all(|x| x.is_nan()), "mid and tip unknown");
+    }
+    // and timeseries.csv carries the nine columns
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("timeseries.csv");
+    cablesweep::output::tables::write_timeseries(&path, &gpu.timeseries).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.lines().next().unwrap().ends_with("wind_tip_z_mps"));
+    eprintln!("GPU run's wind at Ĉ: worst |cpu − gpu| = {worst:.2e} m/s");
+}

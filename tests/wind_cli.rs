@@ -79,6 +79,19 @@ fn bad_turbulence_is_rejected_naming_the_field() {
         &turbulence("[2.0, 1.0, 1.0]", "100.0", "dryden_typo"),
         &format!("{TURB}.model"),
     );
+    // σ as an intensity: each ≥ 0, and exactly one of the two forms
+    assert_rejected(
+        &format!("{TURB}={{ model = \"von_karman\", intensity = [0.15, -0.1, 0.1], length_scale_m = 100.0 }}"),
+        &format!("{TURB}.intensity.1"),
+    );
+    assert_rejected(
+        &format!("{TURB}={{ model = \"von_karman\", sigma_mps = [2.0, 1.0, 1.0], intensity = [0.15, 0.1, 0.1], length_scale_m = 100.0 }}"),
+        &format!("{TURB}.intensity"),
+    );
+    assert_rejected(
+        &format!("{TURB}={{ model = \"von_karman\", length_scale_m = 100.0 }}"),
+        &format!("{TURB}.sigma_mps"),
+    );
     // turbulence needs a mean wind to carry it
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

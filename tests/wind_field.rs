@@ -153,3 +153,121 @@ fn the_cable_sees_the_field_at_its_stations_and_linear_between() {
         assert!((wind[k] - f.velocity(&pos[k], t)).norm() < 1e-12);
     }
 }
+
+/// A hanging arc of ten 5 m links between a fixed Ĉ and a fixed tip, in turbulent gusty
+/// sheared wind, no payout: both ends are known functions of time.
+fn fixed_ends_scenario() -> cablesweep::scenario::Scenario {
+    use cablesweep::scenario::{InitialCable, PointPath, Scenario, TipCondition};
+    let mut sc = Scenario::paper_example();
+    // points on a circular arc of radius 30 m through (0, 0, 0) and (40, 0, 0), sagging
+    let (r, n) = (30.0_f64, 10);
+    let half = (20.0_f64 / r).asin();
+    let pts: Vec<[f64; 3]> = (0..=n)
+        .map(|k| {
+            let a = -half + 2.0 * half * k as f64 / n as f64;
+            [20.0 + r * a.sin(), -(r * a.cos() - r * half.cos()), 0.0]
+        })
+        .collect();
+    sc.platform_c.path = PointPath::Fixed { point_m: pts[0] };
+    sc.platform_c.container_m = 0.0;
+    sc.platform_c.tension_limit_n = 1e9;
+    sc.tip = TipCondition::Fixed;
+    sc.initial_cable = InitialCable::Polyline {
+        points_m: pts,
+        velocities_mps: None,
+    };
+    sc.events = Default::default();
+    sc.simulation.t_end_s = 0.5;
+    sc.simulation.snapshot_times_s.clear();
+    sc.environment.wind = toml::from_str(TURBULENT_GUSTY).unwrap();
+    sc
+}
+
+#[test]
+fn the_gpu_runs_wind_columns_are_the_cpu_recorders_where_the_points_are_known() {
+    // The kernel's series holds no cable points, so a GPU run's wind columns are computed on
+    // the host from time alone (`wind_seen_of_series`): checked here against the CPU
+    // recorder's columns on two scenarios, the paper's (tip on TP: only Ĉ known) and one
+    // with both ends fixed (Ĉ and the tip known); mid-cable is never known.
+    use cablesweep::backend::gpu::wind::wind_seen_of_series;
+    use cablesweep::model::Model;
+    use cablesweep::scenario::Scenario;
+    use cablesweep::simulate::{simulate, RunOptions};
+    let mut paper = Scenario::paper_example();
+    paper.simulation.t_end_s = 0.3;
+    paper.simulation.snapshot_times_s.clear();
+    paper.environment.wind = toml::from_str(
+        "vector_mps = [20.0, 0.0, 20.0]\n\
+         turbulence = { model = \"von_karman\", sigma_mps = [4.1, 2.0, 3.3], length_scale_m = 60.0, seed = 7 }\n\
+         gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [5.0, 1.0, -2.0], length_m = 30.0, start_s = 0.1 }]\n",
+    )
+    .unwrap();
+    for (sc, tip_known) in [(paper, false), (fixed_ends_scenario(), true)] {
+        let model = Model::new(&sc).unwrap();
+        let opts = RunOptions {
+            record: true,
+            ..RunOptions::default()
+        };
+        let run = simulate(&model, &opts);
+        assert!(run.summary.status.is_ok(), "{}", run.summary.reason);
+        // the GPU's series: the grid rows, no wind
+        let mut series: Vec<_> = run
+            .timeseries
+            .iter()
+            .filter(|r| r.event.is_empty())
+            .cloned()
+            .map(|mut r| {
+                r.wind_seen_mps = None;
+                r
+            })
+            .collect();
+        assert!(series.len() > 50, "{} grid rows", series.len());
+        wind_seen_of_series(&model, &mut series);
+        let cpu = run.timeseries.iter().filter(|r| r.event.is_empty());
+        let (mut worst_tip, mut spread) = (0.0_f64, (f64::MAX, f64::MIN));
+        for (host, cpu) in series.iter().zip(cpu) {
+            let (h, c) = (host.wind_seen_mps.unwrap(), cpu.wind_seen_mps.unwrap());
+            // Ĉ: the same function of the same (position, time), bit for bit
+            assert_eq!(&h[..3], &c[..3], "Ĉ at t = {}", host.t_s);
+            spread = (spread.0.min(c[0]), spread.1.max(c[0]));
+            assert!(h[3..6].iter().all(|x| x.is_nan()), "mid-cable is not known");
+            if tip_known {
+                // the CPU's tip is the end of the link sum, held on the fixed point by the
+                // constraint to its drift (≲ 1e-12 m); the field's gradient there is below
+                // Σ|a||k| ≈ 10 s⁻¹: 1e-9 m/s is far above that and far below the field's
+                // variation (the spread asserted below)
+                for i in 6..9 {
+                    worst_tip = worst_tip.max((h[i] - c[i]).abs());
+                    assert!((h[i] - c[i]).abs() < 1e-9, "tip at t = {}", host.t_s);
+                }
+            } else {
+                assert!(h[6..9].iter().all(|x| x.is_nan()), "the tip on TP is not known");
+            }
+        }
+        // not vacuous: the wind at Ĉ varies over the run (turbulence and gust)
+        assert!(spread.1 - spread.0 > 0.5, "Ĉ's wind spread {spread:?}");
+        eprintln!("tip known: {tip_known}, worst |host − cpu| at the tip {worst_tip:.2e} m/s");
+    }
+}
+
+#[test]
+fn an_intensity_is_sigma_over_the_mean_speed() {
+    // |V| = 13 m/s (12, 0, −5): intensity I gives σ = 13·I, the same realisation as the σ form
+    let by_sigma = field(
+        "vector_mps = [12.0, 0.0, -5.0]\n\
+         turbulence = { model = \"von_karman\", sigma_mps = [1.95, 0.65, 1.3], length_scale_m = 80.0, seed = 11 }\n",
+    );
+    let by_intensity = field(
+        "vector_mps = [12.0, 0.0, -5.0]\n\
+         turbulence = { model = \"von_karman\", intensity = [0.15, 0.05, 0.1], length_scale_m = 80.0, seed = 11 }\n",
+    );
+    let mut spread: f64 = 0.0;
+    for i in 0..200 {
+        let (x, t) = (Vec3::new(3.0 * i as f64, 1.0, -2.0), 0.05 * i as f64);
+        let (a, b) = (by_sigma.velocity(&x, t), by_intensity.velocity(&x, t));
+        // 1e-12 m/s: 13 × 0.15 and 1.95 differ by rounding at most
+        assert!((a - b).norm() < 1e-12, "{a:?} vs {b:?}");
+        spread = spread.max((a - by_sigma.mean).norm());
+    }
+    assert!(spread > 0.5, "the turbulence is there: {spread}");
+}

@@ -259,7 +259,12 @@ pub fn simulate_gpu(
     let mut runs = simulate_batch(ctx, &[&model], &opts)
         .map_err(|e| CliError::io(format!("GPU backend: {e}")))?;
     match runs.pop() {
-        Some(run) if runs.is_empty() => Ok(run.into_run()),
+        Some(run) if runs.is_empty() => {
+            let mut run = run.into_run();
+            // the kernel's series holds no cable points: the wind columns from the host
+            crate::backend::gpu::wind::wind_seen_of_series(&model, &mut run.timeseries);
+            Ok(run)
+        }
         _ => Err(CliError::io("GPU backend: not one run for one deployment")),
     }
 }

@@ -724,17 +724,26 @@ fn draw_view(
 
 /// `wind.png` (a wind that is not constant): the wind seen at Ĉ, at mid-cable and at the
 /// tip against time, one panel each, its n1, n2, n3 components (timeseries.csv's columns).
+/// A point whose wind is NaN (a position the GPU's series does not hold) draws no line, and
+/// its panel says so.
 pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
     register_fonts();
     let rows: Vec<(f64, [f64; 9])> = run
         .timeseries
         .iter()
         .filter_map(|r| r.wind_seen_mps.map(|w| (r.t_s, w)))
-        .filter(|(t, w)| t.is_finite() && w.iter().all(|x| x.is_finite()))
+        .filter(|(t, _)| t.is_finite())
         .collect();
+    let finite = |w: &[f64; 9], p: usize| w[3 * p..3 * p + 3].iter().all(|x| x.is_finite());
     let t_max = rows.iter().map(|r| r.0).fold(0.0_f64, f64::max).max(1e-9);
-    let lo = rows.iter().flat_map(|r| r.1).fold(0.0_f64, f64::min);
-    let hi = rows.iter().flat_map(|r| r.1).fold(0.0_f64, f64::max);
+    let mut values = vec![];
+    for (_, w) in &rows {
+        for p in (0..3).filter(|&p| finite(w, p)) {
+            values.extend_from_slice(&w[3 * p..3 * p + 3]);
+        }
+    }
+    let lo = values.iter().copied().fold(0.0_f64, f64::min);
+    let hi = values.iter().copied().fold(0.0_f64, f64::max);
     let pad = 0.08 * (hi - lo).max(1e-9);
     let (lo, hi) = (lo - pad, hi + pad);
     render_png(path, (1200, 1000), |root| {
@@ -744,8 +753,14 @@ pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
             .zip(["at Ĉ", "at mid-cable", "at the tip"])
             .enumerate()
         {
+            let known = rows.iter().any(|(_, w)| finite(w, p));
+            let caption = if known {
+                format!("Wind {title}")
+            } else {
+                format!("Wind {title} (not recorded: the position is not in this run's series)")
+            };
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("Wind {title}"), (FAMILY, 22))
+                .caption(caption, (FAMILY, 22))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(70)
@@ -768,7 +783,9 @@ pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
                 };
                 chart
                     .draw_series(LineSeries::new(
-                        rows.iter().map(|(t, w)| (*t, w[3 * p + c])),
+                        rows.iter()
+                            .filter(|(_, w)| finite(w, p))
+                            .map(|(t, w)| (*t, w[3 * p + c])),
                         style,
                     ))
                     .map_err(perr)?

@@ -122,8 +122,14 @@ pub enum TurbulenceModel {
 #[serde(deny_unknown_fields)]
 pub struct WindTurbulence {
     pub model: TurbulenceModel,
-    /// σ along the mean wind, "up" across it, and lateral (the wind frame, docs/scenario.md).
-    pub sigma_mps: Vec3Array,
+    /// σ along the mean wind, "up" across it, and lateral (the wind frame, docs/scenario.md),
+    /// m/s; or `intensity` (one of the two).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_mps: Option<Vec3Array>,
+    /// σ / |V| per component (V the mean wind at the reference height), so that a sweep over
+    /// the wind speed keeps the terrain's turbulence intensity; or `sigma_mps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intensity: Option<Vec3Array>,
     /// L, the integral length scale of the along-wind component (the others: L/2), m.
     pub length_scale_m: f64,
     /// The realisation (a sweep draws it per sample unless it sets this path).
@@ -132,6 +138,18 @@ pub struct WindTurbulence {
     /// Arc length between the cable's turbulence stations (linear between), m; default L/2.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub station_spacing_m: Option<f64>,
+}
+
+impl WindTurbulence {
+    /// σ per component (m/s) for a mean wind of speed `mean_speed_mps` at the reference
+    /// height: `sigma_mps`, or `intensity` × the speed (validation gives exactly one).
+    pub fn sigma(&self, mean_speed_mps: f64) -> Vec3Array {
+        match (self.sigma_mps, self.intensity) {
+            (Some(s), _) => s,
+            (None, Some(i)) => i.map(|i| i * mean_speed_mps),
+            (None, None) => [0.0; 3],
+        }
+    }
 }
 
 /// `environment.wind.gusts[].shape`.

@@ -463,8 +463,24 @@ fn validate_wind_field(w: &Wind) -> R {
         ));
     }
     if let Some(t) = &w.turbulence {
-        for (i, s) in t.sigma_mps.iter().enumerate() {
-            non_negative(&format!("{P}.turbulence.sigma_mps.{i}"), *s)?;
+        let (key, values) = match (t.sigma_mps, t.intensity) {
+            (Some(s), None) => ("sigma_mps", s),
+            (None, Some(i)) => ("intensity", i),
+            (Some(_), Some(_)) => {
+                return Err(ScenarioError::new(
+                    format!("{P}.turbulence.intensity"),
+                    "give sigma_mps or intensity, not both",
+                ))
+            }
+            (None, None) => {
+                return Err(ScenarioError::new(
+                    format!("{P}.turbulence.sigma_mps"),
+                    "is required (or intensity = [I1, I2, I3], σ = I·|V|)",
+                ))
+            }
+        };
+        for (i, s) in values.iter().enumerate() {
+            non_negative(&format!("{P}.turbulence.{key}.{i}"), *s)?;
         }
         positive(&format!("{P}.turbulence.length_scale_m"), t.length_scale_m)?;
         if let Some(h) = t.station_spacing_m {

@@ -57,7 +57,7 @@ impl WindField {
         // validation guarantees a frame wherever turbulence or gusts are given
         let turbulence = wind.turbulence.as_ref().zip(frame).map(|(t, f)| {
             Turbulence::new(
-                t.sigma_mps,
+                t.sigma(mean.norm()),
                 t.length_scale_m,
                 t.seed,
                 &f,

@@ -7,6 +7,8 @@ use bytemuck::{Pod, Zeroable};
 
 use super::device::GpuError;
 use super::layout::GpuReal;
+use crate::model::{Model, TipMode};
+use crate::output::TimeseriesRow;
 use crate::wind::{ShearProfile, WindField, TURBULENCE_MODES};
 
 /// Gusts per deployment the kernel takes.
@@ -204,4 +206,33 @@ pub fn eval_wind(
     Ok((0..queries.len())
         .map(|i| [out[3 * i], out[3 * i + 1], out[3 * i + 2]])
         .collect())
+}
+
+/// Fills the wind columns of timeseries.csv (`TimeseriesRow::wind_seen_mps`) of a run whose
+/// series the kernel recorded (scalars only, no cable points), on the host with the CPU
+/// recorder's function of position and time (`WindField::velocity`): at Ĉ, whose position is
+/// `platform_c.path` at t, and at the tip where it is prescribed (`tip.condition` fixed or a
+/// path). The tip sliding on TP or free and the mid-cable point are positions of the state,
+/// which the series does not hold: NaN there. A constant wind writes no columns (None), as on
+/// the CPU.
+pub fn wind_seen_of_series(model: &Model, rows: &mut [TimeseriesRow]) {
+    let field = &model.wind_field;
+    if field.is_constant() {
+        return;
+    }
+    let nan = crate::trajectory::Vec3::repeat(f64::NAN);
+    for r in rows {
+        let t = r.t_s;
+        let c = model.c_path.eval(t).pos;
+        let tip = match &model.tip {
+            TipMode::Fixed(p) => Some(*p),
+            TipMode::Path(path) => Some(path.eval(t).pos),
+            TipMode::Track | TipMode::Free => None,
+        };
+        let at = |x: Option<crate::trajectory::Vec3>| x.map_or(nan, |x| field.velocity(&x, t));
+        let (wc, wm, wt) = (at(Some(c)), nan, at(tip));
+        r.wind_seen_mps = Some([
+            wc.x, wc.y, wc.z, wm.x, wm.y, wm.z, wt.x, wt.y, wt.z,
+        ]);
+    }
 }
