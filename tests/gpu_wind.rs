@@ -86,19 +86,37 @@ fn f64_wind_field_matches_the_cpu_to_1e_9() {
     assert!(spread > 1.0, "spread {spread}");
 }
 
-fn turbulent_model() -> Model {
+/// Gusts alone on the paper's mean wind (no turbulence, no shear).
+const GUSTY: &str = "vector_mps = [20.0, 0.0, 20.0]\n\
+    gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [6.0, 2.0, -3.0], length_m = 40.0, start_s = 0.05 }]\n";
+
+/// Turbulence alone on the paper's mean wind (no gusts, no shear).
+const TURBULENT: &str = "vector_mps = [20.0, 0.0, 20.0]\n\
+    turbulence = { model = \"von_karman\", intensity = [0.145, 0.0725, 0.116], length_scale_m = 60.0, seed = 99 }\n";
+
+fn model_in(wind: &str) -> Model {
     let mut sc = Scenario::paper_example();
     sc.simulation.t_end_s = 0.6;
     sc.simulation.snapshot_times_s.clear();
-    sc.environment.wind = toml::from_str(SHEARED).unwrap();
+    sc.environment.wind = toml::from_str(wind).unwrap();
     Model::new(&sc).expect("model")
 }
 
+fn turbulent_model() -> Model {
+    model_in(SHEARED)
+}
+
 #[test]
-fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
+fn f64_kernel_matches_the_cpu_on_turbulent_and_gusty_deployments() {
     let _turn = serial();
     let Some(ctx) = f64_ctx() else { return };
-    let m = turbulent_model();
+    for wind in [SHEARED, TURBULENT, GUSTY] {
+        deployment_matches(ctx, &model_in(wind));
+    }
+}
+
+fn deployment_matches(ctx: &cablesweep::backend::gpu::GpuContext, m: &Model) {
+    let m = m.clone();
     let c = simulate(&m, &RunOptions::default());
     let opts = GpuSimOptions {
         precision: Precision::F64,
@@ -136,7 +154,7 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
     for (a, b) in c.links.iter().zip(&g.links) {
         check("link peak_tension_n", a.peak_tension_n, b.peak_tension_n);
     }
-    // the wind matters here: the same deployment in the mean wind alone differs
+    // the wind field matters here: the same deployment in the mean wind alone differs
     let mut sc = m.scenario.clone();
     sc.environment.wind = toml::from_str("vector_mps = [20.0, 0.0, 20.0]").unwrap();
     let plain = simulate(&Model::new(&sc).unwrap(), &RunOptions::default());
@@ -146,7 +164,7 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
         "the wind field changed max_tension_n by only {moved:e}"
     );
     eprintln!(
-        "turbulent deployment: {} events, worst metric rel err {worst:.2e}",
+        "deployment in a wind field: {} events, worst metric rel err {worst:.2e}",
         cs.events
     );
 }

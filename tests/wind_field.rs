@@ -178,7 +178,7 @@ fn fixed_ends_scenario() -> cablesweep::scenario::Scenario {
     };
     sc.events = Default::default();
     sc.simulation.t_end_s = 0.5;
-    sc.simulation.snapshot_times_s.clear();
+    sc.simulation.snapshot_times_s = (1..=10).map(|i| 0.05 * i as f64).collect();
     sc.environment.wind = toml::from_str(TURBULENT_GUSTY).unwrap();
     sc
 }
@@ -233,16 +233,41 @@ fn the_gpu_runs_wind_columns_are_the_cpu_recorders_where_the_points_are_known() 
             assert!(h[3..6].iter().all(|x| x.is_nan()), "mid-cable is not known");
             if tip_known {
                 // the CPU's tip is the end of the link sum, held on the fixed point by the
-                // constraint to its drift (≲ 1e-12 m); the field's gradient there is below
-                // Σ|a||k| ≈ 10 s⁻¹: 1e-9 m/s is far above that and far below the field's
-                // variation (the spread asserted below)
+                // acceleration-level constraint up to the integrator's drift (≈ 1e-8 m here,
+                // bounded below on the snapshots: the tolerances' scale, rtol × 40 m); the
+                // field's gradient is ≲ 10 s⁻¹ (the shortest modes: Σ|a||k|), so the
+                // columns may differ by ~1e-7 m/s: 1e-6 m/s bounds that, and is below the
+                // issue's deployment agreement (1e-6 relative of a ~13 m/s wind, 1.3e-5 m/s)
+                // and far below the field's variation (the spread asserted below)
                 for i in 6..9 {
                     worst_tip = worst_tip.max((h[i] - c[i]).abs());
-                    assert!((h[i] - c[i]).abs() < 1e-9, "tip at t = {}", host.t_s);
+                    assert!(
+                        (h[i] - c[i]).abs() < 1e-6,
+                        "tip at t = {}: host {} cpu {}",
+                        host.t_s,
+                        h[i],
+                        c[i]
+                    );
                 }
             } else {
                 assert!(h[6..9].iter().all(|x| x.is_nan()), "the tip on TP is not known");
             }
+        }
+        if tip_known {
+            // the tip's drift off the fixed point, at the snapshots (the columns' difference
+            // above is the field's change over it)
+            let fixed = match &sc.initial_cable {
+                cablesweep::scenario::InitialCable::Polyline { points_m, .. } => points_m[10],
+                _ => unreachable!("fixed_ends_scenario is a polyline"),
+            };
+            let drift = run
+                .snapshots
+                .iter()
+                .filter(|p| p.point as usize == 10)
+                .map(|p| (Vec3::new(p.x_m, p.y_m, p.z_m) - Vec3::from(fixed)).norm())
+                .fold(0.0_f64, f64::max);
+            assert!(drift < 1e-7, "the tip drifted {drift:e} m off its fixed point");
+            eprintln!("tip drift at the snapshots: {drift:.2e} m");
         }
         // not vacuous: the wind at Ĉ varies over the run (turbulence and gust)
         assert!(spread.1 - spread.0 > 0.5, "Ĉ's wind spread {spread:?}");

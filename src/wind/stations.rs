@@ -15,6 +15,13 @@ use crate::trajectory::Vec3;
 pub struct Stations {
     pub station: Vec<bool>,
     pub weight: Vec<f64>,
+    /// The stations' link indices, in order (0 first, the tip last).
+    pub index: Vec<usize>,
+    /// The spacing and the nominal lengths of links 1.. the stations were placed for: placing
+    /// again with the same is skipped (they change only at events, the evaluations between
+    /// events, thousands of them, find the stations in place).
+    placed_spacing: f64,
+    placed_lengths: Vec<f64>,
 }
 
 impl Stations {
@@ -22,21 +29,38 @@ impl Stations {
     /// own length is left out: it grows; its end P_0 is always a station).
     #[inline(always)]
     pub fn place(&mut self, n: usize, spacing: f64, len: impl Fn(usize) -> f64) {
+        let same = self.station.len() == n
+            && self.placed_spacing == spacing
+            && self.placed_lengths.len() == n.saturating_sub(1)
+            && self
+                .placed_lengths
+                .iter()
+                .enumerate()
+                .all(|(i, l)| *l == len(i + 1));
+        if same {
+            return;
+        }
+        self.placed_spacing = spacing;
+        self.placed_lengths.clear();
+        self.placed_lengths.extend((1..n).map(&len));
         self.station.clear();
         self.weight.clear();
+        self.index.clear();
         self.station.resize(n, false);
         self.weight.resize(n, 0.0);
         if n == 0 {
             return;
         }
         self.station[0] = true;
+        self.index.push(0);
         // `weight` holds each end's arc length after P_0 until its span is known
         let (mut s, mut last_s, mut last) = (0.0, 0.0, 0);
         for k in 1..n {
-            s += len(k);
+            s += self.placed_lengths[k - 1];
             self.weight[k] = s;
             if s - last_s >= spacing || k == n - 1 {
                 self.station[k] = true;
+                self.index.push(k);
                 let span = s - last_s;
                 for j in last + 1..k {
                     self.weight[j] = (self.weight[j] - last_s) / span;
@@ -48,29 +72,39 @@ impl Stations {
     }
 
     /// The wind at each link's end `pos[k]` at time t: the mean and the gusts there, plus the
-    /// turbulence evaluated at the stations and interpolated between them.
+    /// turbulence evaluated at the stations and interpolated between them (the stations
+    /// placed for `pos.len()` links).
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)]
     pub fn sample(&self, field: &WindField, pos: &[Vec3], t: f64, out: &mut Vec<Vec3>) {
         let n = pos.len();
         out.clear();
         out.resize(n, Vec3::zeros());
-        if field.turbulence.is_some() {
-            // turbulence first (out[k] at stations, then between them)
-            let mut last = 0;
-            for k in 0..n {
-                if self.station[k] {
-                    out[k] = field.turbulence_at(&pos[k], t);
-                    let (a, b) = (out[last], out[k]);
-                    for j in last + 1..k {
-                        out[j] = a + (b - a) * self.weight[j];
-                    }
-                    last = k;
+        if let (Some(turb), Some((&first, rest))) = (&field.turbulence, self.index.split_first())
+        {
+            // turbulence first (at the stations, then linear between them)
+            let mut a = turb.velocity(&pos[first], t);
+            out[first] = a;
+            let mut last = first;
+            for &k in rest {
+                let b = turb.velocity(&pos[k], t);
+                out[k] = b;
+                let d = b - a;
+                for (o, w) in out[last + 1..k].iter_mut().zip(&self.weight[last + 1..k]) {
+                    *o = a + d * *w;
                 }
+                (a, last) = (b, k);
             }
         }
-        for k in 0..n {
-            out[k] = field.mean_at(&pos[k]) + field.gusts_at(&pos[k], t) + out[k];
+        if field.profile.is_none() && field.gusts.is_empty() {
+            // the mean alone: mean_at + gusts_at is mean + 0 at every point
+            let m = field.mean + Vec3::zeros();
+            for o in out.iter_mut() {
+                *o = m + *o;
+            }
+        } else {
+            for (o, x) in out.iter_mut().zip(pos) {
+                *o = field.mean_at(x) + field.gusts_at(x, t) + *o;
+            }
         }
     }
 }
