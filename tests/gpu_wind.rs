@@ -183,13 +183,20 @@ fn f64_gpu_run_writes_the_cpus_wind_columns_where_its_series_knows_the_point() {
     };
     let cpu = simulate(&m, &opts);
     let gpu = cablesweep::cli::simulate_gpu(ctx, Precision::F64, &m, &opts).expect("gpu run");
-    let cpu_grid: Vec<_> = cpu.timeseries.iter().filter(|r| r.event.is_empty()).collect();
+    let cpu_grid: Vec<_> = cpu
+        .timeseries
+        .iter()
+        .filter(|r| r.event.is_empty())
+        .collect();
     assert_eq!(cpu_grid.len(), gpu.timeseries.len(), "grid rows");
     assert!(gpu.timeseries.len() > 100, "{} rows", gpu.timeseries.len());
     let mut worst: f64 = 0.0;
     for (c, g) in cpu_grid.iter().zip(&gpu.timeseries) {
         assert_eq!(c.t_s, g.t_s, "the shared output grid");
-        let (cw, gw) = (c.wind_seen_mps.unwrap(), g.wind_seen_mps.expect("GPU wind columns"));
+        let (cw, gw) = (
+            c.wind_seen_mps.unwrap(),
+            g.wind_seen_mps.expect("GPU wind columns"),
+        );
         for i in 0..3 {
             // 1e-9 m/s, the field bound; the same function at the same (x, t) gives
             // the same bits

@@ -250,7 +250,10 @@ fn the_gpu_runs_wind_columns_are_the_cpu_recorders_where_the_points_are_known() 
                     );
                 }
             } else {
-                assert!(h[6..9].iter().all(|x| x.is_nan()), "the tip on TP is not known");
+                assert!(
+                    h[6..9].iter().all(|x| x.is_nan()),
+                    "the tip on TP is not known"
+                );
             }
         }
         if tip_known {
@@ -266,7 +269,10 @@ fn the_gpu_runs_wind_columns_are_the_cpu_recorders_where_the_points_are_known() 
                 .filter(|p| p.point as usize == 10)
                 .map(|p| (Vec3::new(p.x_m, p.y_m, p.z_m) - Vec3::from(fixed)).norm())
                 .fold(0.0_f64, f64::max);
-            assert!(drift < 1e-7, "the tip drifted {drift:e} m off its fixed point");
+            assert!(
+                drift < 1e-7,
+                "the tip drifted {drift:e} m off its fixed point"
+            );
             eprintln!("tip drift at the snapshots: {drift:.2e} m");
         }
         // not vacuous: the wind at Ĉ varies over the run (turbulence and gust)

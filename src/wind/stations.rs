@@ -79,8 +79,7 @@ impl Stations {
         let n = pos.len();
         out.clear();
         out.resize(n, Vec3::zeros());
-        if let (Some(turb), Some((&first, rest))) = (&field.turbulence, self.index.split_first())
-        {
+        if let (Some(turb), Some((&first, rest))) = (&field.turbulence, self.index.split_first()) {
             // turbulence first (at the stations, then linear between them)
             let mut a = turb.velocity(&pos[first], t);
             out[first] = a;

@@ -231,8 +231,6 @@ pub fn wind_seen_of_series(model: &Model, rows: &mut [TimeseriesRow]) {
         };
         let at = |x: Option<crate::trajectory::Vec3>| x.map_or(nan, |x| field.velocity(&x, t));
         let (wc, wm, wt) = (at(Some(c)), nan, at(tip));
-        r.wind_seen_mps = Some([
-            wc.x, wc.y, wc.z, wm.x, wm.y, wm.z, wt.x, wt.y, wt.z,
-        ]);
+        r.wind_seen_mps = Some([wc.x, wc.y, wc.z, wm.x, wm.y, wm.z, wt.x, wt.y, wt.z]);
     }
 }
