@@ -86,19 +86,37 @@ fn f64_wind_field_matches_the_cpu_to_1e_9() {
     assert!(spread > 1.0, "spread {spread}");
 }
 
-fn turbulent_model() -> Model {
+/// Gusts alone on the paper's mean wind (no turbulence, no shear).
+const GUSTY: &str = "vector_mps = [20.0, 0.0, 20.0]\n\
+    gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [6.0, 2.0, -3.0], length_m = 40.0, start_s = 0.05 }]\n";
+
+/// Turbulence alone on the paper's mean wind (no gusts, no shear).
+const TURBULENT: &str = "vector_mps = [20.0, 0.0, 20.0]\n\
+    turbulence = { model = \"von_karman\", intensity = [0.145, 0.0725, 0.116], length_scale_m = 60.0, seed = 99 }\n";
+
+fn model_in(wind: &str) -> Model {
     let mut sc = Scenario::paper_example();
     sc.simulation.t_end_s = 0.6;
     sc.simulation.snapshot_times_s.clear();
-    sc.environment.wind = toml::from_str(SHEARED).unwrap();
+    sc.environment.wind = toml::from_str(wind).unwrap();
     Model::new(&sc).expect("model")
 }
 
+fn turbulent_model() -> Model {
+    model_in(SHEARED)
+}
+
 #[test]
-fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
+fn f64_kernel_matches_the_cpu_on_turbulent_and_gusty_deployments() {
     let _turn = serial();
     let Some(ctx) = f64_ctx() else { return };
-    let m = turbulent_model();
+    for wind in [SHEARED, TURBULENT, GUSTY] {
+        deployment_matches(ctx, &model_in(wind));
+    }
+}
+
+fn deployment_matches(ctx: &cablesweep::backend::gpu::GpuContext, m: &Model) {
+    let m = m.clone();
     let c = simulate(&m, &RunOptions::default());
     let opts = GpuSimOptions {
         precision: Precision::F64,
@@ -136,7 +154,7 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
     for (a, b) in c.links.iter().zip(&g.links) {
         check("link peak_tension_n", a.peak_tension_n, b.peak_tension_n);
     }
-    // the wind matters here: the same deployment in the mean wind alone differs
+    // the wind field matters here: the same deployment in the mean wind alone differs
     let mut sc = m.scenario.clone();
     sc.environment.wind = toml::from_str("vector_mps = [20.0, 0.0, 20.0]").unwrap();
     let plain = simulate(&Model::new(&sc).unwrap(), &RunOptions::default());
@@ -146,7 +164,52 @@ fn f64_kernel_matches_the_cpu_on_a_turbulent_gusty_deployment() {
         "the wind field changed max_tension_n by only {moved:e}"
     );
     eprintln!(
-        "turbulent deployment: {} events, worst metric rel err {worst:.2e}",
+        "deployment in a wind field: {} events, worst metric rel err {worst:.2e}",
         cs.events
     );
+}
+
+#[test]
+fn f64_gpu_run_writes_the_cpus_wind_columns_where_its_series_knows_the_point() {
+    // `cablesweep run --backend gpu`: the kernel's series holds no cable points, so the wind
+    // columns are computed on the host from time alone (Ĉ on its path); the tip on TP and
+    // mid-cable are NaN. Ĉ's columns must be the CPU run's at every grid time.
+    let _turn = serial();
+    let Some(ctx) = f64_ctx() else { return };
+    let m = turbulent_model();
+    let opts = RunOptions {
+        record: true,
+        ..RunOptions::default()
+    };
+    let cpu = simulate(&m, &opts);
+    let gpu = cablesweep::cli::simulate_gpu(ctx, Precision::F64, &m, &opts).expect("gpu run");
+    let cpu_grid: Vec<_> = cpu
+        .timeseries
+        .iter()
+        .filter(|r| r.event.is_empty())
+        .collect();
+    assert_eq!(cpu_grid.len(), gpu.timeseries.len(), "grid rows");
+    assert!(gpu.timeseries.len() > 100, "{} rows", gpu.timeseries.len());
+    let mut worst: f64 = 0.0;
+    for (c, g) in cpu_grid.iter().zip(&gpu.timeseries) {
+        assert_eq!(c.t_s, g.t_s, "the shared output grid");
+        let (cw, gw) = (
+            c.wind_seen_mps.unwrap(),
+            g.wind_seen_mps.expect("GPU wind columns"),
+        );
+        for i in 0..3 {
+            // 1e-9 m/s, the issue's field bound; the same function at the same (x, t) gives
+            // the same bits
+            worst = worst.max((cw[i] - gw[i]).abs());
+            assert!((cw[i] - gw[i]).abs() < 1e-9, "Ĉ at t = {}", c.t_s);
+        }
+        assert!(gw[3..].iter().all(|x| x.is_nan()), "mid and tip unknown");
+    }
+    // and timeseries.csv carries the nine columns
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("timeseries.csv");
+    cablesweep::output::tables::write_timeseries(&path, &gpu.timeseries).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.lines().next().unwrap().ends_with("wind_tip_z_mps"));
+    eprintln!("GPU run's wind at Ĉ: worst |cpu − gpu| = {worst:.2e} m/s");
 }
