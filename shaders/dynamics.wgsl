@@ -21,106 +21,21 @@
 #import trajectory
 #import wind
 
-const Y_HEAD: u32 = 2u;
-const Y_PER_LINK: u32 = 6u;
 // scratch slots per link: force xyz, the rod term −L|u̇|², then either the tension pieces
 // (T(0), ∂T/∂τ) of the three-pass or the tridiagonal row (sub, diag, sup, rhs) of the stable
 // path (the stable path runs after a rejected three-pass and overwrites them)
-const WS_PER_LINK: u32 = 8u;
 const WS_ROD: u32 = 3u;
 const WS_T0: u32 = 4u;
 const WS_TS: u32 = 5u;
 const WS_TRI: u32 = 4u;
 
-// DeploymentCoeffs.tip_kind (model::TipMode)
-const TIP_TRACK: u32 = 0u;
-const TIP_FIXED: u32 = 1u;
-const TIP_PATH: u32 = 2u;
-const TIP_FREE: u32 = 3u;
-// DeploymentCoeffs.solver (SolverChoice)
-const SOLVER_THREE_PASS: u32 = 0u;
-const SOLVER_STABLE: u32 = 1u;
-const SOLVER_AUTO: u32 = 2u;
-// DeploymentCoeffs.c_mode (state::CMode)
-const C_HOLDING: u32 = 0u;
-const C_PAYING: u32 = 1u;
-const C_EXHAUSTED: u32 = 2u;
-const C_DISCONNECTED: u32 = 3u;
-// the container emptied with EA given: link 0 is the elastic end element (state.rs Elastic)
-const C_ELASTIC: u32 = 4u;
-// EvalInfo.status (chain::Singular reasons)
-const STATUS_OK: u32 = 0u;
-const STATUS_KINK: u32 = 1u;
-const STATUS_SLOPE: u32 = 2u;
-const STATUS_NONFINITE: u32 = 3u;
-const STATUS_PIVOT: u32 = 4u;
-// EvalInfo.solver (SolverUsed)
-const USED_NONE: u32 = 0u;
-const USED_THREE_PASS: u32 = 1u;
-const USED_STABLE: u32 = 2u;
+// the codes of DeploymentCoeffs.solver (SOLVER_*), .c_mode (C_*), EvalInfo.status (STATUS_*)
+// and .solver (USED_*): generated from src/backend/gpu/codes.rs
 
-// rhs::AUTO_MAX_RESIDUAL
-const AUTO_MAX_RESIDUAL: Real = 1e-9;
+// structs DeploymentCoeffs (the model parameters and discrete state of one deployment),
+// EvalInfo (rhs::Evaluation and the status of the solve) and Dims: generated from their Rust
+// twins (src/backend/gpu/layout.rs)
 
-// Model parameters and the discrete state of one deployment (layout.rs DeploymentCoeffs).
-struct DeploymentCoeffs {
-    c_path: u32,
-    track: u32,
-    release_rate: u32,
-    tip_kind: u32,
-    tip_path: u32,
-    solver: u32,
-    n_links: u32,
-    c_mode: u32,
-    p_connected: u32,
-    // the wind pool's entry (wind.wgsl); 0: the wind is the constant `wind`
-    wind_field: u32,
-    pad0: u32,
-    pad1: u32,
-    t: Real,
-    tip_hint: Real,
-    rho: Real,
-    diameter: Real,
-    drag_normal: Real,
-    drag_tangential: Real,
-    bending_stiffness: Real,
-    bending_damping: Real,
-    gravity: array<Real, 3>,
-    air_density: Real,
-    wind: array<Real, 3>,
-    release_s0: Real,
-    tension_limit: Real,
-    three_pass_max_turning: Real,
-    // EA (N); 0: absent, the rigid arrest (EA given is > 0)
-    axial_stiffness_n: Real,
-    // the elastic end element, set at the emptying (state.rs)
-    elastic_rest_length_m: Real,
-    elastic_stiffness_n_per_m: Real,
-    pad_r: Real,
-}
-
-// rhs::Evaluation, plus the status of the solve
-struct EvalInfo {
-    status: u32,
-    solver: u32,
-    pad0: u32,
-    pad1: u32,
-    tension_c: Real,
-    lddot: Real,
-    turning: Real,
-    residual: Real,
-    release_speed: Real,
-    tip_drift: Real,
-    tip_param: Real,
-    tip_force: array<Real, 3>,
-}
-
-struct Dims {
-    n_deployments: u32,
-    max_links: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 @group(1) @binding(0) var<uniform> dims: Dims;
 #ifdef SIMULATE

@@ -3,22 +3,6 @@
 // src/dynamics/impulse.rs::arrest or the elastic arrest, disconnect_c, disconnect_p) on bank
 // YB_Y of a deployment.
 
-// EventKind, in the order they are applied when several fall on one instant
-const EV_RELEASE_P: u32 = 0u;
-const EV_SPLIT_C: u32 = 1u;
-const EV_CONTAINER_EMPTY: u32 = 2u;
-const EV_PAYOUT_STOP: u32 = 3u;
-const EV_PAYOUT_START: u32 = 4u;
-const N_STATE_EVENTS: u32 = 5u;
-// recorded kinds beyond the state events (names in src/backend/gpu/simulate.rs)
-const REC_PAYOUT_FREEZE: u32 = 5u;
-const REC_DISCONNECT_C: u32 = 6u;
-const REC_DISCONNECT_P: u32 = 7u;
-
-// PayoutChange
-const PAYOUT_NONE: u32 = 0u;
-const PAYOUT_STARTED: u32 = 1u;
-const PAYOUT_STOPPED: u32 = 2u;
 
 fn link_length(d: u32, k: u32) -> Real {
     return link_data[soa(3u * k, d)];
@@ -231,10 +215,6 @@ fn holding_restore(d: u32, saved: vec2<u32>) {
     deployments[d].c_mode = saved.x;
     deployments[d].solver = saved.y;
 }
-
-// pay out if and only if holding L would need more than T̄ (`ht`); more than
-// T̄(1 − CROSSING_MARGIN) when the payout-start crossing was just located (events.rs)
-const CROSSING_MARGIN: Real = 1e-9;
 
 fn decide_payout(d: u32, ht: Real, crossing: bool) -> u32 {
     let mode = deployments[d].c_mode;

@@ -12,7 +12,6 @@ const YB_Y: u32 = 0u;
 const YB_TMP: u32 = 1u; // stage argument; also the interpolated sample
 const YB_Y1: u32 = 2u;
 const YB_YC: u32 = 3u; // Illinois trial sub-step; also the payout probe and the arrest
-const N_YBANKS: u32 = 4u;
 const FB_F0: u32 = 0u;
 const FB_K2: u32 = 1u; // k2, then k5; also the scratch derivative of samples and probes
 const FB_K3: u32 = 2u;
@@ -20,10 +19,8 @@ const FB_K4: u32 = 3u;
 const FB_F1: u32 = 4u;
 const FB_K5: u32 = 1u;
 const FB_FS: u32 = 1u;
-const N_FBANKS: u32 = 5u;
 // Tsitouras: FB_F0 (k1 of both stage sets), FB_FS, FB_F1 and two sets of k2…k7 in the other
 // twelve banks (ts5_bank); the host allocates N_FBANKS_TSIT5 banks for a Tsitouras batch
-const N_FBANKS_TSIT5: u32 = 15u;
 
 fn bank_slots() -> u32 {
     return Y_HEAD + Y_PER_LINK * dims.max_links;
@@ -228,73 +225,6 @@ fn hermite(d: u32, ta: Real, tb: Real, t: Real) {
         yset(YB_TMP, i, d, h00 * yget(YB_Y, i, d) + h10 * h * fget(FB_F0, i, d) + h01 * yget(YB_Y1, i, d) + h11 * h * fget(FB_F1, i, d));
     }
 }
-
-// ---- Tsitouras 5(4): src/integrate.rs tsit5_stages, tsit5_finish, tsit5_dense ----
-//
-// The tableau, from src/integrate.rs `tsit5` through src/backend/gpu/codes.rs (checked there
-// by tests/gpu_layout.rs): nodes c₂…c₆ (c₇ = 1), stage rows a_ij, solution weights b_j,
-// error weights b_j − b̂_j (BT), dense-output polynomials b_i(θ) = Σ_j R_ij θ^(j+1).
-const TS5_C2: Real = 0.161;
-const TS5_C3: Real = 0.327;
-const TS5_C4: Real = 0.9;
-const TS5_C5: Real = 0.9800255409045097;
-const TS5_C6: Real = 1.0;
-const TS5_A21: Real = 0.161;
-const TS5_A31: Real = -0.008480655492356989;
-const TS5_A32: Real = 0.335480655492357;
-const TS5_A41: Real = 2.8971530571054935;
-const TS5_A42: Real = -6.359448489975075;
-const TS5_A43: Real = 4.3622954328695815;
-const TS5_A51: Real = 5.325864828439257;
-const TS5_A52: Real = -11.748883564062828;
-const TS5_A53: Real = 7.4955393428898365;
-const TS5_A54: Real = -0.09249506636175525;
-const TS5_A61: Real = 5.86145544294642;
-const TS5_A62: Real = -12.92096931784711;
-const TS5_A63: Real = 8.159367898576159;
-const TS5_A64: Real = -0.071584973281401;
-const TS5_A65: Real = -0.028269050394068383;
-const TS5_B1: Real = 0.09646076681806523;
-const TS5_B2: Real = 0.01;
-const TS5_B3: Real = 0.4798896504144996;
-const TS5_B4: Real = 1.379008574103742;
-const TS5_B5: Real = -3.290069515436081;
-const TS5_B6: Real = 2.324710524099774;
-const TS5_BT1: Real = -0.001780011052225777;
-const TS5_BT2: Real = -0.0008164344596567469;
-const TS5_BT3: Real = 0.007880878010261995;
-const TS5_BT4: Real = -0.1447110071732629;
-const TS5_BT5: Real = 0.5823571654525552;
-const TS5_BT6: Real = -0.45808210592918697;
-const TS5_BT7: Real = 0.015151515151515152;
-const TS5_R10: Real = 1.0;
-const TS5_R11: Real = -2.763706197274826;
-const TS5_R12: Real = 2.9132554618219126;
-const TS5_R13: Real = -1.0530884977290216;
-const TS5_R20: Real = 0.0;
-const TS5_R21: Real = 0.13169999999999998;
-const TS5_R22: Real = -0.2234;
-const TS5_R23: Real = 0.1017;
-const TS5_R30: Real = 0.0;
-const TS5_R31: Real = 3.9302962368947516;
-const TS5_R32: Real = -5.941033872131505;
-const TS5_R33: Real = 2.490627285651253;
-const TS5_R40: Real = 0.0;
-const TS5_R41: Real = -12.411077166933676;
-const TS5_R42: Real = 30.33818863028232;
-const TS5_R43: Real = -16.548102889244902;
-const TS5_R50: Real = 0.0;
-const TS5_R51: Real = 37.50931341651104;
-const TS5_R52: Real = -88.1789048947664;
-const TS5_R53: Real = 47.37952196281928;
-const TS5_R60: Real = 0.0;
-const TS5_R61: Real = -27.896526289197286;
-const TS5_R62: Real = 65.09189467479366;
-const TS5_R63: Real = -34.87065786149661;
-const TS5_R70: Real = 0.0;
-const TS5_R71: Real = 1.5;
-const TS5_R72: Real = -4.0;
-const TS5_R73: Real = 2.5;
 
 // The dy bank of stage s = 1…7 in stage set `ks` (0 or 1): k1 is f0 for both sets (the CPU
 // copies f0 into k[0] of Sim::ts and Sim::ts_sub alike); k2…k7 of set 0 in banks 2, 3, 5…8,

@@ -3,32 +3,27 @@
 // stage_touch, stage_begin); the same case layout.
 #import kernel_integrate
 
-const STAGE_EV_LINK_LENGTH: u32 = 101u; // link a; out 0
-const STAGE_EV_SET_LINK: u32 = 102u; // link a, (length, mass, drag length) = args 0..3
-const STAGE_EV_RELEASE_S: u32 = 103u; // t = args 0; out 0
-const STAGE_EV_SCHEDULED_LENGTH: u32 = 104u; // k = a; out 0
-const STAGE_EV_PAYOUT_C: u32 = 105u; // out 0
-const STAGE_EV_TIP_POSITION: u32 = 106u; // t = args 0, bank a; out 0..3
-const STAGE_EV_IS_ACTIVE: u32 = 107u; // out k: 1 if kind k is active, else 0
-const STAGE_EV_EVENT_FUNCTION: u32 = 108u; // t, tension_c = args 0, 1, bank a; out k: g_k
-const STAGE_EV_TIP_KINEMATICS: u32 = 109u; // t = args 0, bank a; out 0..3 pos, 3..6 vel
-const STAGE_EV_CAPACITY_OK: u32 = 110u; // out 0: 1 if ok
-const STAGE_EV_RELEASE_P: u32 = 111u;
-const STAGE_EV_SPLIT_C: u32 = 112u;
-const STAGE_EV_COMMIT_GROWTH: u32 = 113u;
-const STAGE_EV_PAYOUT_UNDECIDED: u32 = 114u; // out 0
-// holding_probe, then holding_restore: out 0..2 the saved (c_mode, solver), 2..4 the probe's
-const STAGE_EV_HOLDING_PROBE: u32 = 115u;
-const STAGE_EV_DECIDE_PAYOUT: u32 = 116u; // ht = args 0, crossing = a; out 0: the change
-const STAGE_EV_ARREST: u32 = 117u; // out 0: impulse, 1: dissipated
-const STAGE_EV_CONTAINER_EMPTY: u32 = 118u; // out 0: impulse, 1: dissipated
-const STAGE_EV_ELASTIC_PROBE_DELTA: u32 = 119u; // t̄ = args 0; out 0
-// elastic_probe, then elastic_probe_restore: out 0..2 saved, 2..5 the probe's (c_mode,
-// solver, SR_ELASTIC_PROBE_TBAR)
-const STAGE_EV_ELASTIC_PROBE: u32 = 120u;
-const STAGE_EV_ELASTIC_ARREST: u32 = 121u; // m_eff, t = args 0, 1
-const STAGE_EV_DISCONNECT_C: u32 = 122u;
-const STAGE_EV_DISCONNECT_P: u32 = 123u;
+// the cases (codes generated from src/backend/gpu/codes.rs), their arguments and outputs:
+//   STAGE_EV_LINK_LENGTH: link a; out 0
+//   STAGE_EV_SET_LINK: link a, (length, mass, drag length) = args 0..3
+//   STAGE_EV_RELEASE_S: t = args 0; out 0
+//   STAGE_EV_SCHEDULED_LENGTH: k = a; out 0
+//   STAGE_EV_PAYOUT_C: out 0
+//   STAGE_EV_TIP_POSITION: t = args 0, bank a; out 0..3
+//   STAGE_EV_IS_ACTIVE: out k: 1 if kind k is active, else 0
+//   STAGE_EV_EVENT_FUNCTION: t, tension_c = args 0, 1, bank a; out k: g_k
+//   STAGE_EV_TIP_KINEMATICS: t = args 0, bank a; out 0..3 pos, 3..6 vel
+//   STAGE_EV_CAPACITY_OK: out 0: 1 if ok
+//   STAGE_EV_PAYOUT_UNDECIDED: out 0
+//   STAGE_EV_DECIDE_PAYOUT: ht = args 0, crossing = a; out 0: the change
+//   STAGE_EV_ARREST: out 0: impulse, 1: dissipated
+//   STAGE_EV_CONTAINER_EMPTY: out 0: impulse, 1: dissipated
+//   STAGE_EV_ELASTIC_PROBE_DELTA: t̄ = args 0; out 0
+//   STAGE_EV_ELASTIC_ARREST: m_eff, t = args 0, 1
+//   STAGE_EV_HOLDING_PROBE: holding_probe, then holding_restore: out 0..2 the saved (c_mode,
+//     solver), 2..4 the probe's
+//   STAGE_EV_ELASTIC_PROBE: elastic_probe, then elastic_probe_restore: out 0..2 saved, 2..5
+//     the probe's (c_mode, solver, SR_ELASTIC_PROBE_TBAR)
 
 @compute @workgroup_size(1)
 fn events_main(@builtin(global_invocation_id) gid: vec3<u32>) {

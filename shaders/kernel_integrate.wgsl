@@ -11,28 +11,24 @@
 @group(3) @binding(1) var<storage, read> stage_args: array<Real>;
 @group(3) @binding(2) var<storage, read_write> stage_out: array<Real>;
 
-const STAGE_ARGS: u32 = 8u;
-const STAGE_OUT: u32 = 16u;
-
-const STAGE_OP_COPY_YBANK: u32 = 1u; // a → b
-const STAGE_OP_COPY_FBANK: u32 = 2u; // a → b
-const STAGE_OP_PROJECT_LINKS: u32 = 3u; // bank a; out 0: the largest correction
-const STAGE_OP_ERROR_NORM: u32 = 4u; // h = args 0, y1 = bank a; out 0
-const STAGE_OP_FIFTH_ROOT: u32 = 5u; // x = args 0; out 0
-const STAGE_OP_STEP_FACTOR: u32 = 6u; // en = args 0; out 0
-const STAGE_OP_STAGE_DT: u32 = 7u; // h = args 0; out s−2: dt of stage s, out 4 + s−2: its bank
-const STAGE_OP_STAGE_ARG: u32 = 8u; // h = args 0, stage a: into YB_TMP
-const STAGE_OP_MERSON_FINISH: u32 = 9u; // h = args 0, into bank a; out 0: en, 1: drift
-const STAGE_OP_HERMITE: u32 = 10u; // ta, tb, t = args 0..3: into YB_TMP
-const STAGE_OP_Y_LEN: u32 = 11u; // out 0: y_len, 1: bank_slots
-const STAGE_OP_TS5_STAGE_TIME: u32 = 12u; // t, h = args 0, 1; out s−2: the time of stage s = 2…7
-const STAGE_OP_TS5_STAGE_ARG: u32 = 13u; // h = args 0, stage set a, stage b: into YB_TMP
-const STAGE_OP_TS5_SOLUTION: u32 = 14u; // h = args 0, stage set a, into bank b; out 0: drift
-const STAGE_OP_TS5_ERROR_NORM: u32 = 15u; // h = args 0, stage set a, y1 = bank b; out 0
-const STAGE_OP_TS5_DENSE: u32 = 16u; // t0, h, t = args 0..3, stage set a, into bank b
-const STAGE_OP_TS5_BANK: u32 = 17u; // out 6 ks + s − 2: the bank of stage s = 2…7; out 12: s = 1
-// never issued: the branch that names every binding (see stage_touch)
-const STAGE_OP_NEVER: u32 = 0xffffffffu;
+// the cases (codes generated from src/backend/gpu/codes.rs), their arguments and outputs:
+//   STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK: a → b
+//   STAGE_OP_PROJECT_LINKS: bank a; out 0: the largest correction
+//   STAGE_OP_ERROR_NORM: h = args 0, y1 = bank a; out 0
+//   STAGE_OP_FIFTH_ROOT: x = args 0; out 0
+//   STAGE_OP_STEP_FACTOR: en = args 0; out 0
+//   STAGE_OP_STAGE_DT: h = args 0; out s−2: dt of stage s, out 4 + s−2: its bank
+//   STAGE_OP_STAGE_ARG: h = args 0, stage a: into YB_TMP
+//   STAGE_OP_MERSON_FINISH: h = args 0, into bank a; out 0: en, 1: drift
+//   STAGE_OP_HERMITE: ta, tb, t = args 0..3: into YB_TMP
+//   STAGE_OP_Y_LEN: out 0: y_len, 1: bank_slots
+//   STAGE_OP_TS5_STAGE_TIME: t, h = args 0, 1; out s−2: the time of stage s = 2…7
+//   STAGE_OP_TS5_STAGE_ARG: h = args 0, stage set a, stage b: into YB_TMP
+//   STAGE_OP_TS5_SOLUTION: h = args 0, stage set a, into bank b; out 0: drift
+//   STAGE_OP_TS5_ERROR_NORM: h = args 0, stage set a, y1 = bank b; out 0
+//   STAGE_OP_TS5_DENSE: t0, h, t = args 0..3, stage set a, into bank b
+//   STAGE_OP_TS5_BANK: out 6 ks + s − 2: the bank of stage s = 2…7; out 12: s = 1
+//   STAGE_OP_NEVER: never issued: the branch that names every binding (see stage_touch)
 
 fn stage_arg(d: u32, i: u32) -> Real {
     return stage_args[STAGE_ARGS * d + i];

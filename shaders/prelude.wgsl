@@ -21,6 +21,10 @@ const REAL_MAX: Real = 3.4028234663852886e38;
 
 alias Vec3 = vec3<Real>;
 
+// every constant, code and slot shared with the host, generated from Rust
+// (src/backend/gpu/shader.rs generated_codes)
+#import codes
+
 fn v3_dot(a: Vec3, b: Vec3) -> Real {
     // the order of nalgebra's dot: x·x + y·y + z·z, left to right
     return a.x * b.x + a.y * b.y + a.z * b.z;

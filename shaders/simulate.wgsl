@@ -1,5 +1,5 @@
-// simulate.wgsl: mirrors src/simulate.rs (Sim::run, locate, record_samples, apply_events,
-// health) and the summary half of src/recorder.rs, one invocation per deployment. Each
+// simulate.wgsl: mirrors src/simulate/ (the driver's phases, `advance` below) and the summary
+// half of src/recorder.rs, one invocation per deployment. Each
 // dispatch advances every unfinished deployment by at most `consts.steps_per_dispatch` step
 // attempts; everything the driver needs between attempts is in the buffers, so the result does
 // not depend on the chunking. The kernel defines SIMULATE: dynamics.wgsl then binds its group 1
@@ -8,57 +8,8 @@
 #import integrate
 #import events
 
-struct SimConstants {
-    n_samples: u32,
-    max_events: u32,
-    steps_per_dispatch: u32,
-    max_steps: u32,
-    // 1: record the output-grid series of every deployment (`series`)
-    record_series: u32,
-    // loop iterations one dispatch may spend (estimated): llvmpipe ends every loop of an
-    // invocation after 65 535 iterations in all, so on a CPU adapter a dispatch stops at an
-    // evaluation boundary before that (the driver's state is saved, see DriverState)
-    loop_budget: u32,
-    // the estimated loop iterations of one evaluation: loop_cost_fixed + loop_cost_per_link · n
-    loop_cost_fixed: u32,
-    loop_cost_per_link: u32,
-    // simulation.integrator: INTEGRATOR_MERSON or INTEGRATOR_TSIT5 (uniform for the batch)
-    integrator: u32,
-    pad: u32,
-    rtol: Real,
-    atol: Real,
-    event_tol: Real,
-    initial_step: Real,
-    min_step: Real,
-    max_step: Real,
-    t_end: Real,
-    max_tip_drift: Real,
-    clearance_near_field: Real,
-    // ROD_DRIFT_LIMIT or rtol, the larger (simulate.rs)
-    rod_drift_limit: Real,
-}
-
-const INTEGRATOR_MERSON: u32 = 0u;
-const INTEGRATOR_TSIT5: u32 = 1u;
-
-const MAX_SCHEDULE: u32 = 4u;
-const MAX_BREAKPOINTS: u32 = 16u;
-
-// the per-deployment model data evaluate() does not already take (layout in simulate.rs)
-struct SimParams {
-    max_links: u32,
-    n_schedule: u32,
-    n_breakpoints: u32,
-    // bit 0: disconnect_c set, bit 1: disconnect_p set
-    flags: u32,
-    container: Real,
-    split_length: Real,
-    disconnect_c: Real,
-    disconnect_p: Real,
-    // (count, length) pairs
-    schedule: array<Real, 8>,
-    breakpoints: array<Real, 16>,
-}
+// structs SimConstants and SimParams (the per-deployment model data evaluate() does not
+// already take): generated from their Rust twins (src/backend/gpu/simulate.rs)
 
 @group(2) @binding(0) var<uniform> consts: SimConstants;
 @group(2) @binding(1) var<storage, read> params: array<SimParams>;
@@ -73,95 +24,9 @@ struct SimParams {
 // the driver's state of an unfinished pass, saved when a dispatch stops inside it
 @group(2) @binding(8) var<storage, read_write> driver: array<DriverState>;
 
-// event log entries: (kind, t, links after, tension at Ĉ)
-const EVENT_FIELDS: u32 = 4u;
-// link_records slots of link k: [soa(N_LR * k + slot, d)]
-const LR_PEAK: u32 = 0u;
-const LR_PEAK_S: u32 = 1u;
-const LR_RELEASED_S: u32 = 2u;
-const LR_ID: u32 = 3u;
-const LR_ORIGIN: u32 = 4u; // 0 initial, 1 C, 2 P (state.rs Origin)
-const LR_TENSION: u32 = 5u; // the link's tension in the last sample evaluation
-const N_LR: u32 = 6u;
-const ORIGIN_C: u32 = 1u;
-const ORIGIN_P: u32 = 2u;
-// series fields of one sample (TimeseriesRow without the event label)
-const SERIES_FIELDS: u32 = 11u;
-
-// real state slots (SoA: [slot * n + d])
-const SR_T: u32 = 0u;
-const SR_H: u32 = 1u;
-const SR_PAYOUT_COMMITTED: u32 = 2u;
-const SR_E0_TENSION_C: u32 = 3u;
-const SR_MAX_TIP_DRIFT: u32 = 4u;
-const SR_MAX_ROD_DRIFT: u32 = 5u;
-const SR_PAYOUT_START: u32 = 6u;
-const SR_CONTAINER_EMPTY: u32 = 7u;
-const SR_ARREST_IMPULSE: u32 = 8u;
-const SR_ARREST_LOSS: u32 = 9u;
-const SR_MAX_TENSION_C: u32 = 10u;
-const SR_T_MAX_TENSION_C: u32 = 11u;
-const SR_MAX_TENSION: u32 = 12u;
-const SR_MIN_CLEAR_C: u32 = 13u;
-const SR_MIN_CLEAR_P: u32 = 14u;
-const SR_MAX_TURNING: u32 = 15u;
-const SR_MAX_RESIDUAL: u32 = 16u;
-const SR_FAIL_T: u32 = 17u;
-const SR_FAIL_X: u32 = 18u;
-// recorder.rs: the largest link tension before the emptying (the whole run when it never
-// empties) and from it on (< 0: none recorded yet, the CPU's None)
-const SR_MAX_TENSION_BEFORE_EMPTY: u32 = 19u;
-const SR_MAX_TENSION_AFTER_EMPTY: u32 = 20u;
-// the elastic arrest's probes (events.wgsl elastic_probe): T̄, and L̈ at T̄
-const SR_ELASTIC_PROBE_TBAR: u32 = 21u;
-const SR_ELASTIC_PROBE_LDDOT: u32 = 22u;
-const N_SREAL: u32 = 23u;
-// u32 state slots
-const SU_STATUS: u32 = 0u;
-const SU_REASON: u32 = 1u;
-const SU_STEPS: u32 = 2u;
-const SU_REJECTED: u32 = 3u;
-const SU_RHS_EVALS: u32 = 4u;
-const SU_THREE_PASS: u32 = 5u;
-const SU_STABLE: u32 = 6u;
-const SU_NEGATIVE_V: u32 = 7u;
-const SU_RELEASED_P: u32 = 8u;
-const SU_RELEASED_C: u32 = 9u;
-const SU_NEXT_SAMPLE: u32 = 10u;
-const SU_EVENTS: u32 = 11u;
-const SU_FAIL_DETAIL: u32 = 12u;
-const SU_NEXT_ID: u32 = 13u;
-// 1: the dispatch stopped inside a pass; the driver's state is saved in `driver`
-const SU_RESUME: u32 = 14u;
-const N_SUINT: u32 = 15u;
-
-// SU_STATUS
-const ST_NEW: u32 = 0u;
-const ST_RUNNING: u32 = 1u;
-const ST_OK: u32 = 2u;
-const ST_FAILED: u32 = 3u;
-// SU_REASON
-const FAIL_NONE: u32 = 0u;
-const FAIL_SINGULAR: u32 = 1u; // detail: EvalInfo status, or SING_*
-const FAIL_CAPACITY: u32 = 2u;
-const FAIL_UNDERFLOW: u32 = 3u; // x: h
-const FAIL_MAX_STEPS: u32 = 4u;
-const FAIL_NONFINITE: u32 = 5u;
-const FAIL_ROD_DRIFT: u32 = 6u; // x: drift
-const FAIL_TIP_DRIFT: u32 = 7u; // x: drift
-const FAIL_THREE_PASS: u32 = 8u;
-const FAIL_LOCATE: u32 = 9u; // detail: the event kind; t, x: the final bracket
-const FAIL_LOOP_LIMIT: u32 = 10u; // the driver's loop was ended by the implementation
-const FAIL_ELASTIC_INERTIA: u32 = 11u; // x: M_eff
-const FAIL_ELASTIC_COLLAPSE: u32 = 12u;
-const SING_PERPENDICULAR: u32 = 100u;
-
-// simulate.rs constants
-const SPLIT_SLACK_M: Real = 1e-6;
-const THREE_PASS_FAIL_RESIDUAL: Real = 1e-3;
-// simulate.rs LOCATE_MARGIN: the fraction of the event tolerance an Illinois trial keeps
-// inside the bracket
-const LOCATE_MARGIN: Real = 0.01;
+// the slots of sreal (SR_*), suint (SU_*), link_records (LR_*: link k's slot s at
+// [soa(N_LR * k + s, d)]) and series (SERIES_FIELDS per sample), the status, failure and event
+// codes, the tolerances: generated from src/backend/gpu/codes.rs (shader.rs generated_codes)
 
 // bank offsets of evaluate()'s y / dy accessors, and the largest link tension it noted
 var<private> y_bank: u32;
@@ -177,7 +42,7 @@ fn sim_note_tension(t: Real) {
     }
 }
 
-// the final solve's tension in link j ≥ 1 (dynamics.wgsl calls it, see simulate.rs)
+// the final solve's tension in link j ≥ 1 (dynamics.wgsl calls it)
 fn sim_note_link_tension(d: u32, j: u32, t: Real) {
     sim_note_tension(t);
     if sim_sampling && j < deployments[d].n_links {
@@ -223,18 +88,7 @@ fn sim_fail(code: u32, t: Real, x: Real, detail: u32) {
     sset(fail_d, SR_FAIL_X, x);
 }
 
-struct Eval {
-    status: u32,
-    solver: u32,
-    tension_c: Real,
-    turning: Real,
-    residual: Real,
-    release_speed: Real,
-    tip_drift: Real,
-    tip_param: Real,
-    // max(0, finite link tensions): the recorder's max_t
-    max_t: Real,
-}
+// struct Eval: generated from its Rust twin (layout::shared_structs)
 
 // Recorder::event: the kind, its time, the links after it and the tension at Ĉ given
 fn log_event(d: u32, kind: u32, t: Real, tension_c: Real) {
@@ -394,7 +248,7 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     series[soa(row + 10u, d)] = e.tip_drift;
 }
 
-// ---- simulate.rs ----
+// ---- src/simulate/ ----
 
 // Sim::health at the accepted state with its evaluation e
 fn health(d: u32, e: Eval) {
@@ -424,71 +278,19 @@ fn health(d: u32, e: Eval) {
     }
 }
 
-
 // ---- the driver as a state machine around one evaluate() call site ----
 //
-// Mesa (and GPU compilers generally) inline every function, so each call site of evaluate()
-// would be a full copy of the chain solvers. The driver of Sim::run is therefore written as
-// phases: `advance` runs from the current phase until it needs an evaluation (it fills the
-// request and returns true) or until one pass of Sim::run's loop is over (false, at P_TOP);
-// `main` makes the evaluations. A dispatch ends only at P_TOP, where everything the driver
-// needs is in the buffers.
-
-// The phases, in the order of Sim::run's stages (src/simulate.rs), whose names they carry: a
-// stage that needs evaluations is a phase that requests one and `_GOT` phases that take its
-// result (`_DONE`: a Merson step it started has finished).
-//   Sim::start           P_START, P_START_HOLD_GOT, P_START_F0_GOT, P_START_DONE
-//   Sim::trial_step      P_TRIAL_STEP, P_TRIAL_STEP_DONE, P_TRIAL_STEP_GOT (reject_trial)
-//   Sim::step            P_MERSON_STAGE, P_MERSON_STAGE_GOT (integrate.wgsl's Merson stages), or
-//   Sim::sub_step        P_TSIT5_STAGE, P_TSIT5_STAGE_GOT (Tsitouras: k2…k7, a sub-step k2…k6)
-//   Sim::scan_events     P_SCAN_EVENTS
-//   Sim::locate_on_dense P_LOCATE_DENSE, P_LOCATE_DENSE_GOT (Tsitouras)
-//   Sim::locate_dense    P_LOCATE_EXACT_STEP_DONE, P_LOCATE_EXACT_GOT (Tsitouras' exact
-//                        sub-steps onto the root; it falls back to Sim::locate)
-//   Sim::locate          P_LOCATE, P_LOCATE_STEP_DONE, P_LOCATE_GOT
-//   Sim::step_to_event   P_STEP_TO_EVENT, P_STEP_TO_EVENT_DONE, P_STEP_TO_EVENT_GOT (with
-//                        Sim::step_onto: Tsitouras reuses the last sub-step's stages there)
-//   Sim::record_samples  P_RECORD_SAMPLES, P_RECORD_SAMPLES_GOT
-//   Sim::accept          P_ACCEPT
-//   Sim::apply_events    P_APPLY_EVENTS, P_APPLY_EVENTS_GOT, P_ARREST_PROBE0_GOT,
-//                        P_ARREST_PROBE1_GOT (events.rs elastic_arrest's two probes)
-//   Sim::decide_payout   P_DECIDE_PAYOUT, P_DECIDE_PAYOUT_GOT
-//   Sim::after_events    P_AFTER_EVENTS, P_AFTER_EVENTS_GOT, P_AFTER_EVENTS_F0_GOT
-//   Sim::next_step_size  next_step_size(), back to P_TRIAL_STEP
-const P_TRIAL_STEP: u32 = 0u;
-const P_START: u32 = 1u;
-const P_START_HOLD_GOT: u32 = 2u;
-const P_START_F0_GOT: u32 = 3u;
-const P_START_DONE: u32 = 4u;
-const P_TRIAL_STEP_DONE: u32 = 5u;
-const P_TRIAL_STEP_GOT: u32 = 6u;
-const P_MERSON_STAGE: u32 = 7u; // request k_{m_stage}
-const P_MERSON_STAGE_GOT: u32 = 8u;
-const P_SCAN_EVENTS: u32 = 9u;
-const P_LOCATE: u32 = 10u;
-const P_LOCATE_STEP_DONE: u32 = 11u;
-const P_LOCATE_GOT: u32 = 12u;
-const P_STEP_TO_EVENT: u32 = 13u;
-const P_STEP_TO_EVENT_DONE: u32 = 14u;
-const P_STEP_TO_EVENT_GOT: u32 = 15u;
-const P_RECORD_SAMPLES: u32 = 16u;
-const P_RECORD_SAMPLES_GOT: u32 = 17u;
-const P_ACCEPT: u32 = 18u;
-const P_APPLY_EVENTS: u32 = 19u;
-const P_APPLY_EVENTS_GOT: u32 = 20u; // the "before" row came back: apply
-const P_ARREST_PROBE0_GOT: u32 = 21u; // the elastic arrest: L̈ at T̄ came back
-const P_ARREST_PROBE1_GOT: u32 = 22u; // … and at T̄ + δ
-const P_DECIDE_PAYOUT: u32 = 23u;
-const P_DECIDE_PAYOUT_GOT: u32 = 24u;
-const P_AFTER_EVENTS: u32 = 25u;
-const P_AFTER_EVENTS_GOT: u32 = 26u;
-const P_AFTER_EVENTS_F0_GOT: u32 = 27u;
-const P_TSIT5_STAGE: u32 = 28u; // request k_{m_stage}
-const P_TSIT5_STAGE_GOT: u32 = 29u;
-const P_LOCATE_DENSE: u32 = 30u;
-const P_LOCATE_DENSE_GOT: u32 = 31u;
-const P_LOCATE_EXACT_STEP_DONE: u32 = 32u;
-const P_LOCATE_EXACT_GOT: u32 = 33u;
+// The CPU driver's phase machine (src/simulate/phase.rs), transliterated: the CPU phase
+// `Sim::x` is the function `sim_x` here, run by `advance`'s `case P_X` (the codes generated
+// from `Phase::ALL`, src/backend/gpu/codes.rs kernel_phases). Mesa (and GPU compilers
+// generally) inline every function, so each call site of evaluate() would be a full copy of
+// the chain solvers: the kernel has one, in `main`. A phase that needs an evaluation fills
+// the request, names its continuation (`P_X_GOT`: the evaluation came back; `P_X_DONE`: an
+// integrator step it started is over; `P_MERSON_STAGE`, `P_TSIT5_STAGE`: that step's stages,
+// the CPU's Sim::step / Sim::sub_step) and returns EVALUATE; `advance` then returns to `main`,
+// which evaluates and calls it again. One pass of the CPU's loop ends at P_TRIAL_STEP
+// (END_PASS), where a dispatch may end with everything the driver needs in the buffers; one
+// stopped at an evaluation boundary (loop_budget) saves DriverState.
 
 // the evaluation request (consumed by `evaluate_request` within the dispatch that makes it)
 var<private> rq_t: Real;
@@ -504,92 +306,7 @@ var<private> rq_none: bool;
 // `driver[d]` at the start of `main`, saved whole at its end. Its host twin, with the layout
 // checked member by member against this declaration, is src/backend/gpu/driver.rs
 // `DriverState` (host-shareable: the flags are u32, as bool is not).
-struct DriverState {
-    // a soft request's failure (code, detail): the stages and end of a trial step reject the
-    // step instead of failing the run (Sim::trial_step)
-    rq_fail: vec2<u32>,
-    // holding_tension's (or the elastic probes') saved (c_mode, solver)
-    hold_saved: vec2<u32>,
-    // the phase to run next (P_*)
-    pc: u32,
-    // 1: the evaluation requested is soft (see rq_fail)
-    rq_soft: u32,
-    // ---- the pass (simulate.rs `Pass`) ----
-    // 1: the trial step lands on t_stop
-    landing: u32,
-    // 1: the step taken ends on a breakpoint (scheduled disconnections are due)
-    at_breakpoint: u32,
-    // bit k: state event k was located in (t, t1], at fired_tk
-    fired: u32,
-    // the state event being scanned or located
-    kind: u32,
-    // bit 0: disconnect_c due, bit 1: disconnect_p due (apply_events)
-    time_events: u32,
-    // bit k: state event k due at t1 (apply_events)
-    due: u32,
-    // ---- the Merson step in progress: from (t, YB_Y, FB_F0), size m_h, into bank m_out,
-    // then phase m_ret; m_failed: a stage failed (soft) and m_en, m_drift are not set ----
-    m_out: u32,
-    m_ret: u32,
-    m_stage: u32,
-    m_failed: u32,
-    // ---- locate (Illinois): the bracket's side kept last, iterations ----
-    l_side: i32,
-    l_iter: u32,
-    // ---- record_samples of (s_ta, s_tb] ending in bank s_yb, then phase s_ret; the
-    // sample's time s_ts and bank s_b ----
-    s_yb: u32,
-    s_ret: u32,
-    s_b: u32,
-    // ---- Tsitouras: the stage set (0/1, see integrate.wgsl ts5_bank) holding Sim::ts (the
-    // other is Sim::ts_sub); 1: Sim::sub_end is set (the last exact sub-step ended at sub_tc,
-    // its state in YB_YC, its stages in the other set) ----
-    ts_cur: u32,
-    sub_valid: u32,
-    // the dy bank of f1 (FB_F1, or Tsitouras' k7 of the step taken: FSAL)
-    f1_bank: u32,
-    // locate_dense: exact sub-steps made
-    l_sub: u32,
-    // explicit, so that the host twin has no implicit padding before the reals
-    pad: u32,
-    t: Real,
-    // the next breakpoint (or t_end) after t
-    t_stop: Real,
-    h_try: Real,
-    t1: Real,
-    // the trial step's error norm, and the rod drift of the step taken
-    en: Real,
-    drift: Real,
-    // the located time of each fired state event (scalars: no dynamically indexed array)
-    fired_t0: Real,
-    fired_t1: Real,
-    fired_t2: Real,
-    fired_t3: Real,
-    fired_t4: Real,
-    m_h: Real,
-    m_en: Real,
-    m_drift: Real,
-    // Sim::stage_cap: stages of a breakpoint-landing step are evaluated at most here
-    m_cap: Real,
-    l_ta: Real,
-    l_ga: Real,
-    l_tb: Real,
-    l_gb: Real,
-    l_tc: Real,
-    s_ta: Real,
-    s_tb: Real,
-    s_ts: Real,
-    // Tsitouras: the size of the step in ts_cur (its start is t), Sim::sub_end's (time, drift),
-    // locate_dense's slope of g
-    ts_h: Real,
-    sub_tc: Real,
-    sub_drift: Real,
-    l_slope: Real,
-    // the last evaluation's result
-    ev: Eval,
-    // the evaluation at (t1, y1)
-    e1: Eval,
-}
+// struct DriverState: generated from its Rust twin (layout::shared_structs)
 
 var<private> dr: DriverState;
 
@@ -647,7 +364,7 @@ fn keep_e1() {
     dr.e1.max_t = dr.ev.max_t;
 }
 
-fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
+fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> u32 {
     rq_none = false;
     rq_t = t;
     rq_yb = yb;
@@ -655,20 +372,20 @@ fn request(t: Real, yb: u32, fb: u32, counted: bool, next: u32) -> bool {
     rq_counted = counted;
     dr.rq_soft = 0u;
     dr.pc = next;
-    return true;
+    return EVALUATE;
 }
 
-fn request_none(next: u32) -> bool {
+fn request_none(next: u32) -> u32 {
     rq_none = true;
     dr.pc = next;
-    return true;
+    return EVALUATE;
 }
 
-fn request_soft(t: Real, yb: u32, fb: u32, next: u32) -> bool {
+fn request_soft(t: Real, yb: u32, fb: u32, next: u32) -> u32 {
     request(t, yb, fb, true, next);
     dr.rq_soft = 1u;
     dr.rq_fail = vec2<u32>(FAIL_NONE, 0u);
-    return true;
+    return EVALUATE;
 }
 
 // the single call site of evaluate(): eval_counted (or the uncounted holding probe)
@@ -770,7 +487,7 @@ fn scan_g(d: u32) -> vec2<Real> {
     return vec2<Real>(g0, g1);
 }
 
-// one Illinois update of the bracket [l_ta, l_tb] with g(l_tc) = gc (Sim::locate's loop body)
+// one Illinois update of the bracket [l_ta, l_tb] with g(l_tc) = gc (Sim::locate_on_steps' loop body)
 fn illinois_update(gc: Real) {
     if gc >= Real(0.0) {
         dr.l_tb = dr.l_tc;
@@ -790,7 +507,7 @@ fn illinois_update(gc: Real) {
     dr.l_iter += 1u;
 }
 
-// simulate.rs Bracket::trial (the same name): the next Illinois point in [l_ta, l_tb], the
+// src/simulate/bracket.rs Bracket::trial (the same name): the next Illinois point in [l_ta, l_tb], the
 // secant root (bisection when it is not in the bracket or after 40 iterations), kept
 // LOCATE_MARGIN·tol inside both ends (a secant on the root to rounding would leave the
 // bracket to bisection); bisection where that sits on an end (the
@@ -828,9 +545,9 @@ fn log_payout_change(d: u32, change: u32, t: Real) {
     }
 }
 
-// the end of a pass: the next step size (Sim::run's last lines); a step shortened to land on
-// a breakpoint says nothing about the step size after it
-fn next_step_size(d: u32) -> bool {
+// Sim::next_step_size: the end of a pass, the next step size from the pass's error norm; a
+// step shortened to land on a breakpoint says nothing about the step size after it
+fn sim_next_step_size(d: u32) -> u32 {
     let h_next = max(dr.h_try * step_factor(dr.en), consts.min_step);
     if dr.landing != 0u {
         sset(d, SR_H, max(h_next, min(sget(d, SR_H), consts.max_step)));
@@ -838,15 +555,640 @@ fn next_step_size(d: u32) -> bool {
         sset(d, SR_H, h_next);
     }
     dr.pc = P_TRIAL_STEP;
-    return false;
+    return END_PASS;
 }
 
 // Sim::run's rejection of a trial step with the new step size h_new
-fn reject_trial(d: u32, h_new: Real) -> bool {
+fn reject_trial(d: u32, h_new: Real) -> u32 {
     su_inc(d, SU_REJECTED);
     sset(d, SR_H, h_new);
     dr.pc = P_TRIAL_STEP;
-    return false;
+    return END_PASS;
+}
+
+// what a phase function asks of `advance`: run the phase now in dr.pc, return to `main` for
+// the evaluation requested, or end the pass (next_step_size, a rejected trial step, a failure)
+const NEXT_PHASE: u32 = 0u;
+const EVALUATE: u32 = 1u;
+const END_PASS: u32 = 2u;
+
+// Sim::start: before the first step
+fn sim_start(d: u32) -> u32 {
+    deployments[d].t = Real(0.0);
+    sset(d, SR_T, Real(0.0));
+    sset(d, SR_PAYOUT_START, Real(-1.0));
+    sset(d, SR_CONTAINER_EMPTY, Real(-1.0));
+    sset(d, SR_MAX_TENSION_AFTER_EMPTY, Real(-1.0));
+    sset(d, SR_MIN_CLEAR_C, REAL_MAX);
+    sset(d, SR_MIN_CLEAR_P, REAL_MAX);
+    // disconnections scheduled at t = 0 happen before anything moves
+    let p = params[d];
+    if (p.flags & 1u) != 0u && p.disconnect_c == Real(0.0) {
+        disconnect_c(d);
+        log_event(d, REC_DISCONNECT_C, Real(0.0), Real(0.0));
+    }
+    if (p.flags & 2u) != 0u && p.disconnect_p == Real(0.0) {
+        disconnect_p(d);
+        log_event(d, REC_DISCONNECT_P, Real(0.0), Real(0.0));
+    }
+    if payout_undecided(d) {
+        dr.hold_saved = holding_probe(d);
+        return request(Real(0.0), YB_YC, FB_FS, false, P_START_HOLD_GOT);
+    }
+    return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
+}
+
+fn sim_start_hold_got(d: u32) -> u32 {
+    holding_restore(d, dr.hold_saved);
+    if dr.ev.status != STATUS_OK {
+        sim_fail(FAIL_SINGULAR, Real(0.0), Real(0.0), dr.ev.status);
+        return END_PASS;
+    }
+    log_payout_change(d, decide_payout(d, dr.ev.tension_c, false), Real(0.0));
+    return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
+}
+
+fn sim_start_f0_got(d: u32) -> u32 {
+    sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
+    // record_samples(−1, y, f0, 0, y, f0): the samples at t ≤ 0 are y itself
+    start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE);
+    return NEXT_PHASE;
+}
+
+fn sim_start_done(d: u32) -> u32 {
+    sset(d, SR_H, min(consts.initial_step, consts.max_step));
+    su_set(d, SU_STATUS, ST_RUNNING);
+    dr.pc = P_TRIAL_STEP;
+    return END_PASS;
+}
+
+// Sim::trial_step: from (t, y) to t1, landing on the next breakpoint in reach
+fn sim_trial_step(d: u32) -> u32 {
+    let t = sget(d, SR_T);
+    dr.t = t;
+    if su_get(d, SU_STEPS) + su_get(d, SU_REJECTED) >= consts.max_steps {
+        sim_fail(FAIL_MAX_STEPS, t, Real(0.0), 0u);
+        return END_PASS;
+    }
+    var t_stop = consts.t_end;
+    let n_breakpoints = params[d].n_breakpoints;
+    for (var i = 0u; i < n_breakpoints; i++) {
+        let b = params[d].breakpoints[i];
+        if b > t {
+            t_stop = b;
+            break;
+        }
+    }
+    t_stop = min(t_stop, consts.t_end);
+    dr.t_stop = t_stop;
+    dr.h_try = min(sget(d, SR_H), consts.max_step);
+    dr.landing = select(0u, 1u, t + dr.h_try >= t_stop - Real(1e-12) * (Real(1.0) + abs(t_stop)));
+    var cap = REAL_MAX;
+    if dr.landing != 0u {
+        dr.h_try = t_stop - t;
+        cap = t_stop - abs(t_stop) * Real(4.0) * REAL_EPSILON;
+    }
+    // a sub-step of an earlier pass is never the final step onto an event
+    dr.sub_valid = 0u;
+    start_step(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
+    return NEXT_PHASE;
+}
+
+// Sim::step: a Merson stage (integrate.wgsl)
+fn sim_merson_stage(d: u32) -> u32 {
+    merson_stage_arg(d, dr.m_h, dr.m_stage);
+    let ts = min(dr.t + merson_stage_dt(dr.m_h, dr.m_stage), dr.m_cap);
+    let bank = merson_stage_bank(dr.m_stage);
+    // only the trial step's stages are soft (Sim::run); located sub-steps are not
+    if dr.m_ret == P_TRIAL_STEP_DONE {
+        return request_soft(ts, YB_TMP, bank, P_MERSON_STAGE_GOT);
+    }
+    return request(ts, YB_TMP, bank, true, P_MERSON_STAGE_GOT);
+}
+
+fn sim_merson_stage_got(d: u32) -> u32 {
+    if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
+        dr.m_failed = 1u;
+        dr.pc = dr.m_ret;
+    } else if dr.m_stage < 5u {
+        dr.m_stage += 1u;
+        dr.pc = P_MERSON_STAGE;
+    } else {
+        let r = merson_finish(d, dr.m_h, dr.m_out);
+        dr.m_en = r.en;
+        dr.m_drift = r.drift;
+        dr.pc = dr.m_ret;
+    }
+    return NEXT_PHASE;
+}
+
+// Sim::step / Sim::sub_step: a Tsitouras stage (integrate.wgsl); k7's argument is
+// the projected solution in m_out
+fn sim_tsit5_stage(d: u32) -> u32 {
+    let ks = ts5_step_set();
+    let st = dr.m_stage;
+    var yb = dr.m_out;
+    if st <= 6u {
+        ts5_stage_arg(d, dr.m_h, ks, st);
+        yb = YB_TMP;
+    }
+    let ts = min(ts5_stage_time(dr.t, dr.m_h, st), dr.m_cap);
+    // only the trial step's stages are soft (Sim::trial_step)
+    if dr.m_ret == P_TRIAL_STEP_DONE {
+        return request_soft(ts, yb, ts5_bank(ks, st), P_TSIT5_STAGE_GOT);
+    }
+    return request(ts, yb, ts5_bank(ks, st), true, P_TSIT5_STAGE_GOT);
+}
+
+fn sim_tsit5_stage_got(d: u32) -> u32 {
+    if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
+        dr.m_failed = 1u;
+        dr.pc = dr.m_ret;
+    } else if dr.m_stage < 6u {
+        dr.m_stage += 1u;
+        dr.pc = P_TSIT5_STAGE;
+    } else if dr.m_stage == 6u {
+        dr.m_drift = ts5_solution(d, dr.m_h, ts5_step_set(), dr.m_out);
+        if dr.m_out == YB_YC {
+            // Sim::sub_step: the state only, remembered for Sim::step_onto
+            dr.sub_valid = 1u;
+            dr.sub_tc = dr.l_tc;
+            dr.sub_drift = dr.m_drift;
+            dr.pc = dr.m_ret;
+        } else {
+            dr.m_stage = 7u;
+            dr.pc = P_TSIT5_STAGE;
+        }
+    } else {
+        // tsit5_finish: k7 = f(t + h, y1) is in; the trial step's error norm
+        if dr.m_ret == P_TRIAL_STEP_DONE {
+            dr.m_en = ts5_error_norm(d, dr.m_h, ts5_step_set(), dr.m_out);
+        }
+        dr.ts_h = dr.m_h;
+        dr.pc = dr.m_ret;
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_trial_step_done(d: u32) -> u32 {
+    // a trial step whose stages hit a singular configuration is rejected like an
+    // inaccurate one; the run fails only if the step size underflows
+    if dr.m_failed != 0u {
+        if dr.h_try * Real(0.25) < consts.min_step {
+            fail_soft(dr.t);
+            return END_PASS;
+        }
+        return reject_trial(d, dr.h_try * Real(0.25));
+    }
+    dr.en = dr.m_en;
+    dr.drift = dr.m_drift;
+    let en = dr.en;
+    if en > Real(1.0) {
+        let h_new = dr.h_try * step_factor(en);
+        if h_new < consts.min_step {
+            sim_fail(FAIL_UNDERFLOW, dr.t, h_new, 0u);
+        }
+        return reject_trial(d, h_new);
+    }
+    dr.t1 = dr.t + dr.h_try;
+    if dr.landing != 0u {
+        dr.t1 = dr.t_stop;
+    }
+    // Tsitouras' last stage is f(t1, y1) (FSAL), except on a breakpoint, where the
+    // stages saw the piece left of it and the next step needs the right one
+    if is_tsit5() && dr.landing == 0u {
+        dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
+        // dr.ev is still k7's evaluation
+        keep_e1();
+        dr.fired = 0u;
+        dr.kind = 0u;
+        dr.pc = P_SCAN_EVENTS;
+    } else {
+        dr.f1_bank = FB_F1;
+        return request_soft(dr.t1, YB_Y1, FB_F1, P_TRIAL_STEP_GOT);
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_trial_step_got(d: u32) -> u32 {
+    if dr.rq_fail.x != FAIL_NONE {
+        if dr.h_try * Real(0.25) < consts.min_step {
+            fail_soft(dr.t1);
+            return END_PASS;
+        }
+        return reject_trial(d, dr.h_try * Real(0.25));
+    }
+    keep_e1();
+    dr.fired = 0u;
+    dr.kind = 0u;
+    dr.pc = P_SCAN_EVENTS;
+    return NEXT_PHASE;
+}
+
+// Sim::scan_events: the state events crossing zero upwards in (t, t1]
+fn sim_scan_events(d: u32) -> u32 {
+    var found = false;
+    loop {
+        if dr.kind >= N_STATE_EVENTS {
+            break;
+        }
+        if is_active(d, dr.kind) {
+            let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
+            let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
+            if g0 < Real(0.0) && g1 >= Real(0.0) {
+                dr.l_ta = dr.t;
+                dr.l_ga = g0;
+                dr.l_tb = dr.t1;
+                dr.l_gb = g1;
+                dr.l_side = 0;
+                dr.l_iter = 0u;
+                found = true;
+                break;
+            }
+        }
+        dr.kind += 1u;
+    }
+    if found && is_tsit5() {
+        dr.pc = P_LOCATE_DENSE;
+    } else if found {
+        dr.pc = P_LOCATE;
+    } else {
+        dr.pc = P_STEP_TO_EVENT;
+    }
+    return NEXT_PHASE;
+}
+
+// Sim::locate (Sim::locate_on_steps): Illinois iterations, each on an exact sub-step from (t, y) (Merson's,
+// or Tsitouras' k2…k6 when locate_dense falls back to it)
+fn sim_locate(d: u32) -> u32 {
+    if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
+        if dr.l_tb - dr.l_ta > consts.event_tol {
+            sim_fail(FAIL_LOCATE, dr.l_ta, dr.l_tb, dr.kind);
+            return END_PASS;
+        }
+        located(dr.l_tb);
+    } else {
+        dr.l_tc = bracket_trial();
+        start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_locate_step_done(d: u32) -> u32 {
+    if dr.kind == EV_PAYOUT_START {
+        return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_GOT);
+    }
+    dr.ev.tension_c = Real(0.0);
+    dr.pc = P_LOCATE_GOT;
+    return NEXT_PHASE;
+}
+
+fn sim_locate_got(d: u32) -> u32 {
+    illinois_update(event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c));
+    dr.pc = P_LOCATE;
+    return NEXT_PHASE;
+}
+
+// Sim::locate_dense (Sim::locate_on_dense, then Sim::locate_exact): Illinois on the trial step's dense output (no sub-steps)
+fn sim_locate_dense(d: u32) -> u32 {
+    if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
+        // Sim::locate_exact: the bracket's slope (else the step's), then exact
+        // sub-steps from the bracket's right end
+        if dr.l_gb > dr.l_ga && dr.l_tb > dr.l_ta {
+            dr.l_slope = (dr.l_gb - dr.l_ga) / (dr.l_tb - dr.l_ta);
+        } else {
+            let g = scan_g(d);
+            dr.l_slope = (g.y - g.x) / (dr.t1 - dr.t);
+        }
+        dr.l_tc = dr.l_tb;
+        dr.l_sub = 0u;
+        start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
+    } else {
+        dr.l_tc = bracket_trial();
+        ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.l_tc, YB_TMP);
+        project_links(YB_TMP, d);
+        if dr.kind == EV_PAYOUT_START {
+            return request(dr.l_tc, YB_TMP, FB_FS, true, P_LOCATE_DENSE_GOT);
+        }
+        dr.ev.tension_c = Real(0.0);
+        return request_none(P_LOCATE_DENSE_GOT);
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_locate_dense_got(d: u32) -> u32 {
+    illinois_update(event_function(d, dr.kind, dr.l_tc, YB_TMP, dr.ev.tension_c));
+    dr.pc = P_LOCATE_DENSE;
+    return NEXT_PHASE;
+}
+
+fn sim_locate_exact_step_done(d: u32) -> u32 {
+    if dr.kind == EV_PAYOUT_START {
+        return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_EXACT_GOT);
+    }
+    dr.ev.tension_c = Real(0.0);
+    dr.pc = P_LOCATE_EXACT_GOT;
+    return NEXT_PHASE;
+}
+
+// the exact trajectory's g at l_tc: located when g ≥ 0 with its root within the
+// tolerance below, else the next sub-step aimed a quarter tolerance past the root
+// by the slope; after six, or when the aim stalls, Illinois on sub-steps
+fn sim_locate_exact_got(d: u32) -> u32 {
+    let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
+    if gc >= Real(0.0) && gc <= dr.l_slope * consts.event_tol {
+        located(dr.l_tc);
+    } else {
+        let next = min(dr.l_tc - gc / dr.l_slope + Real(0.25) * consts.event_tol, dr.t1);
+        dr.l_sub += 1u;
+        if !(next > dr.t) || next == dr.l_tc || dr.l_sub >= 6u {
+            let g = scan_g(d);
+            dr.l_ta = dr.t;
+            dr.l_ga = g.x;
+            dr.l_tb = dr.t1;
+            dr.l_gb = g.y;
+            dr.l_side = 0;
+            dr.l_iter = 0u;
+            dr.pc = P_LOCATE;
+        } else {
+            dr.l_tc = next;
+            start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
+        }
+    }
+    return NEXT_PHASE;
+}
+
+// Sim::step_to_event: the step shortened to the earliest located event
+fn sim_step_to_event(d: u32) -> u32 {
+    dr.at_breakpoint = dr.landing;
+    var t_star = REAL_MAX;
+    for (var k = 0u; k < N_STATE_EVENTS; k++) {
+        if (dr.fired & (1u << k)) != 0u {
+            t_star = min(t_star, fired_t(k));
+        }
+    }
+    if dr.fired != 0u && t_star < dr.t1 {
+        dr.t1 = t_star;
+        if is_tsit5() && dr.sub_valid != 0u && dr.sub_tc == t_star {
+            // Sim::step_onto: the last sub-step of location ended there, its stages
+            // become the step's (the sets swap) and only k7 is new
+            dr.ts_cur = 1u - dr.ts_cur;
+            copy_ybank(YB_YC, YB_Y1, d);
+            dr.m_h = dr.sub_tc - dr.t;
+            dr.m_out = YB_Y1;
+            dr.m_ret = P_STEP_TO_EVENT_DONE;
+            dr.m_cap = REAL_MAX;
+            dr.m_failed = 0u;
+            dr.m_drift = dr.sub_drift;
+            dr.m_stage = 7u;
+            dr.pc = P_TSIT5_STAGE;
+        } else {
+            start_step(t_star - dr.t, YB_Y1, P_STEP_TO_EVENT_DONE, REAL_MAX);
+        }
+        dr.sub_valid = 0u;
+    } else {
+        start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_step_to_event_done(d: u32) -> u32 {
+    dr.drift = dr.m_drift;
+    if !is_tsit5() {
+        return request(dr.t1, YB_Y1, FB_F1, true, P_STEP_TO_EVENT_GOT);
+    }
+    // Tsitouras: f1 is the step's k7, e1 its evaluation (still in dr.ev)
+    dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
+    keep_e1();
+    dr.at_breakpoint = 0u;
+    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+    return NEXT_PHASE;
+}
+
+fn sim_step_to_event_got(d: u32) -> u32 {
+    keep_e1();
+    dr.at_breakpoint = 0u;
+    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+    return NEXT_PHASE;
+}
+
+// Sim::record_samples: the samples of (ta, tb] from the step's interpolant: Merson's
+// cubic Hermite, Tsitouras' dense output (not for the samples at t ≤ 0 of start)
+fn sim_record_samples(d: u32) -> u32 {
+    let k = su_get(d, SU_NEXT_SAMPLE);
+    if k >= consts.n_samples || sample_times[k] > dr.s_tb {
+        dr.pc = dr.s_ret;
+    } else {
+        dr.s_ts = sample_times[k];
+        dr.s_b = dr.s_yb;
+        if dr.s_ts < dr.s_tb {
+            if is_tsit5() && dr.s_ret == P_LOCATE_EXTREMES {
+                ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.s_ts, YB_TMP);
+            } else {
+                hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
+            }
+            project_links(YB_TMP, d);
+            dr.s_b = YB_TMP;
+        }
+        return request(dr.s_ts, dr.s_b, FB_FS, true, P_RECORD_SAMPLES_GOT);
+    }
+    return NEXT_PHASE;
+}
+
+fn sim_record_samples_got(d: u32) -> u32 {
+    record_sample(d, dr.s_ts, dr.s_b, dr.ev, true);
+    su_inc(d, SU_NEXT_SAMPLE);
+    dr.pc = P_RECORD_SAMPLES;
+    return NEXT_PHASE;
+}
+
+// Sim::locate_extremes: the kernel takes the extremes on the output grid and at the events
+// alone (the CPU's RunOptions::sampled_extremes, where this phase locates nothing)
+fn sim_locate_extremes(d: u32) -> u32 {
+    dr.pc = P_ACCEPT;
+    return NEXT_PHASE;
+}
+
+// Sim::accept: the step is taken
+fn sim_accept(d: u32) -> u32 {
+    su_inc(d, SU_STEPS);
+    let t1 = dr.t1;
+    sset(d, SR_MAX_ROD_DRIFT, max(sget(d, SR_MAX_ROD_DRIFT), dr.drift));
+    if dr.drift > consts.rod_drift_limit {
+        sim_fail(FAIL_ROD_DRIFT, t1, dr.drift, 0u);
+        return END_PASS;
+    }
+    sset(d, SR_T, t1);
+    deployments[d].t = t1;
+    copy_ybank(YB_Y1, YB_Y, d);
+    copy_fbank(dr.f1_bank, FB_F0, d);
+    sset(d, SR_E0_TENSION_C, dr.e1.tension_c);
+    health(d, dr.e1);
+    if sim_failed() {
+        return END_PASS;
+    }
+    dr.pc = P_APPLY_EVENTS;
+    return NEXT_PHASE;
+}
+
+// Sim::apply_events: the discrete events at t1, if any is due
+fn sim_apply_events(d: u32) -> u32 {
+    let t1 = dr.t1;
+    dr.due = 0u;
+    for (var k = 0u; k < N_STATE_EVENTS; k++) {
+        if (dr.fired & (1u << k)) != 0u && fired_t(k) <= t1 + consts.event_tol {
+            dr.due |= 1u << k;
+        }
+    }
+    dr.time_events = 0u;
+    if dr.at_breakpoint != 0u {
+        let p = params[d];
+        if (p.flags & 1u) != 0u && p.disconnect_c == t1 && deployments[d].c_mode != C_DISCONNECTED {
+            dr.time_events |= 1u;
+        }
+        if (p.flags & 2u) != 0u && p.disconnect_p == t1 && deployments[d].p_connected != 0u {
+            dr.time_events |= 2u;
+        }
+    }
+    // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
+    // edge-triggered event missed by rounding, or a jump at an event) decides now
+    let dep = deployments[d];
+    let above = dep.c_mode == C_HOLDING && dr.e1.tension_c > dep.tension_limit * (Real(1.0) + Real(1e-9)) && payout_c(d) < params[d].container;
+    if dr.due == 0u && dr.time_events == 0u && !above {
+        return sim_next_step_size(d);
+    }
+    // the "before" row
+    return request(t1, YB_Y, FB_FS, true, P_APPLY_EVENTS_GOT);
+}
+
+fn sim_apply_events_got(d: u32) -> u32 {
+    let t = dr.t1;
+    record_sample(d, t, YB_Y, dr.ev, false);
+    let e0_tc = sget(d, SR_E0_TENSION_C);
+    if (dr.time_events & 1u) != 0u {
+        disconnect_c(d);
+        log_event(d, REC_DISCONNECT_C, t, e0_tc);
+    }
+    if (dr.time_events & 2u) != 0u {
+        disconnect_p(d);
+        log_event(d, REC_DISCONNECT_P, t, e0_tc);
+    }
+    // only what is applied is recorded (a release due at the instant of
+    // disconnection from P, say, is not)
+    if (dr.due & (1u << EV_RELEASE_P)) != 0u && is_active(d, EV_RELEASE_P) {
+        release_p(d);
+        if sim_failed() {
+            return END_PASS;
+        }
+        log_event(d, EV_RELEASE_P, t, e0_tc);
+    }
+    var split_done = false;
+    if (dr.due & (1u << EV_SPLIT_C)) != 0u && deployments[d].c_mode == C_PAYING {
+        split_c(d);
+        if sim_failed() {
+            return END_PASS;
+        }
+        split_done = true;
+        log_event(d, EV_SPLIT_C, t, e0_tc);
+    }
+    if (dr.due & (1u << EV_CONTAINER_EMPTY)) != 0u && deployments[d].c_mode == C_PAYING {
+        // exhaustion coinciding with a split: split first, then arrest, up to a
+        // micrometre of cable (src/simulate/apply.rs)
+        let due_split = yget(YB_Y, 0u, d) >= link_length(d, 0u) + params[d].split_length - SPLIT_SLACK_M;
+        if !split_done && due_split {
+            split_c(d);
+            if sim_failed() {
+                return END_PASS;
+            }
+            log_event(d, EV_SPLIT_C, t, e0_tc);
+        }
+        if deployments[d].axial_stiffness_n > Real(0.0) {
+            // the elastic arrest: the two probes of M_eff first
+            dr.hold_saved = elastic_probe(d);
+            return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0_GOT);
+        }
+        let a = container_empty(d);
+        if sim_failed() {
+            return END_PASS;
+        }
+        sset(d, SR_CONTAINER_EMPTY, t);
+        sset(d, SR_ARREST_IMPULSE, sget(d, SR_ARREST_IMPULSE) + a.impulse_c);
+        sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
+        log_event(d, EV_CONTAINER_EMPTY, t, e0_tc);
+    }
+    dr.pc = P_DECIDE_PAYOUT;
+    return NEXT_PHASE;
+}
+
+fn sim_arrest_probe0_got(d: u32) -> u32 {
+    if dr.ev.status != STATUS_OK {
+        elastic_probe_restore(d, dr.hold_saved);
+        sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
+        return END_PASS;
+    }
+    let t_bar = sget(d, SR_ELASTIC_PROBE_TBAR);
+    sset(d, SR_ELASTIC_PROBE_LDDOT, info_out[d].lddot);
+    deployments[d].tension_limit = t_bar + elastic_probe_delta(t_bar);
+    return request(dr.t1, YB_Y, FB_FS, false, P_ARREST_PROBE1_GOT);
+}
+
+fn sim_arrest_probe1_got(d: u32) -> u32 {
+    elastic_probe_restore(d, dr.hold_saved);
+    if dr.ev.status != STATUS_OK {
+        sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
+        return END_PASS;
+    }
+    let delta = elastic_probe_delta(deployments[d].tension_limit);
+    let m_eff = -delta / (info_out[d].lddot - sget(d, SR_ELASTIC_PROBE_LDDOT));
+    elastic_arrest(d, m_eff, dr.t1);
+    if sim_failed() {
+        return END_PASS;
+    }
+    // no impulse, nothing dissipated: the arrest sums stay as they are
+    sset(d, SR_CONTAINER_EMPTY, dr.t1);
+    log_event(d, EV_CONTAINER_EMPTY, dr.t1, sget(d, SR_E0_TENSION_C));
+    dr.pc = P_DECIDE_PAYOUT;
+    return NEXT_PHASE;
+}
+
+// Sim::decide_payout: after the events, if the payout is undecided
+fn sim_decide_payout(d: u32) -> u32 {
+    let t = dr.t1;
+    if payout_undecided(d) {
+        dr.hold_saved = holding_probe(d);
+        return request(t, YB_YC, FB_FS, false, P_DECIDE_PAYOUT_GOT);
+    }
+    dr.pc = P_AFTER_EVENTS;
+    return NEXT_PHASE;
+}
+
+fn sim_decide_payout_got(d: u32) -> u32 {
+    holding_restore(d, dr.hold_saved);
+    if dr.ev.status != STATUS_OK {
+        sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
+        return END_PASS;
+    }
+    let crossing = (dr.due & (1u << EV_PAYOUT_START)) != 0u;
+    log_payout_change(d, decide_payout(d, dr.ev.tension_c, crossing), dr.t1);
+    dr.pc = P_AFTER_EVENTS;
+    return NEXT_PHASE;
+}
+
+// Sim::after_events: the "after" row and the new derivative at t1
+fn sim_after_events(d: u32) -> u32 {
+    // the "after" row
+    return request(dr.t1, YB_Y, FB_FS, true, P_AFTER_EVENTS_GOT);
+}
+
+fn sim_after_events_got(d: u32) -> u32 {
+    record_sample(d, dr.t1, YB_Y, dr.ev, false);
+    // the state changed size or mode: new derivative at t
+    return request(dr.t1, YB_Y, FB_F0, true, P_AFTER_EVENTS_F0_GOT);
+}
+
+fn sim_after_events_f0_got(d: u32) -> u32 {
+    sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
+    return sim_next_step_size(d);
 }
 
 // Runs phases until an evaluation is needed (true) or the pass is over (false).
@@ -855,564 +1197,117 @@ fn advance(d: u32) -> bool {
         if sim_failed() {
             return false;
         }
+        var next = END_PASS;
         switch dr.pc {
-            // Sim::start: before the first step
             case P_START: {
-                deployments[d].t = Real(0.0);
-                sset(d, SR_T, Real(0.0));
-                sset(d, SR_PAYOUT_START, Real(-1.0));
-                sset(d, SR_CONTAINER_EMPTY, Real(-1.0));
-                sset(d, SR_MAX_TENSION_AFTER_EMPTY, Real(-1.0));
-                sset(d, SR_MIN_CLEAR_C, REAL_MAX);
-                sset(d, SR_MIN_CLEAR_P, REAL_MAX);
-                // disconnections scheduled at t = 0 happen before anything moves
-                let p = params[d];
-                if (p.flags & 1u) != 0u && p.disconnect_c == Real(0.0) {
-                    disconnect_c(d);
-                    log_event(d, REC_DISCONNECT_C, Real(0.0), Real(0.0));
-                }
-                if (p.flags & 2u) != 0u && p.disconnect_p == Real(0.0) {
-                    disconnect_p(d);
-                    log_event(d, REC_DISCONNECT_P, Real(0.0), Real(0.0));
-                }
-                if payout_undecided(d) {
-                    dr.hold_saved = holding_probe(d);
-                    return request(Real(0.0), YB_YC, FB_FS, false, P_START_HOLD_GOT);
-                }
-                return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
+                next = sim_start(d);
             }
             case P_START_HOLD_GOT: {
-                holding_restore(d, dr.hold_saved);
-                if dr.ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, Real(0.0), Real(0.0), dr.ev.status);
-                    return false;
-                }
-                log_payout_change(d, decide_payout(d, dr.ev.tension_c, false), Real(0.0));
-                return request(Real(0.0), YB_Y, FB_F0, true, P_START_F0_GOT);
+                next = sim_start_hold_got(d);
             }
             case P_START_F0_GOT: {
-                sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
-                // record_samples(−1, y, f0, 0, y, f0): the samples at t ≤ 0 are y itself
-                start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE);
+                next = sim_start_f0_got(d);
             }
             case P_START_DONE: {
-                sset(d, SR_H, min(consts.initial_step, consts.max_step));
-                su_set(d, SU_STATUS, ST_RUNNING);
-                dr.pc = P_TRIAL_STEP;
-                return false;
+                next = sim_start_done(d);
             }
-            // Sim::trial_step: from (t, y) to t1, landing on the next breakpoint in reach
             case P_TRIAL_STEP: {
-                let t = sget(d, SR_T);
-                dr.t = t;
-                if su_get(d, SU_STEPS) + su_get(d, SU_REJECTED) >= consts.max_steps {
-                    sim_fail(FAIL_MAX_STEPS, t, Real(0.0), 0u);
-                    return false;
-                }
-                var t_stop = consts.t_end;
-                let n_breakpoints = params[d].n_breakpoints;
-                for (var i = 0u; i < n_breakpoints; i++) {
-                    let b = params[d].breakpoints[i];
-                    if b > t {
-                        t_stop = b;
-                        break;
-                    }
-                }
-                t_stop = min(t_stop, consts.t_end);
-                dr.t_stop = t_stop;
-                dr.h_try = min(sget(d, SR_H), consts.max_step);
-                dr.landing = select(0u, 1u, t + dr.h_try >= t_stop - Real(1e-12) * (Real(1.0) + abs(t_stop)));
-                var cap = REAL_MAX;
-                if dr.landing != 0u {
-                    dr.h_try = t_stop - t;
-                    cap = t_stop - abs(t_stop) * Real(4.0) * REAL_EPSILON;
-                }
-                // a sub-step of an earlier pass is never the final step onto an event
-                dr.sub_valid = 0u;
-                start_step(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
+                next = sim_trial_step(d);
             }
-            // Sim::step: a Merson stage (integrate.wgsl)
             case P_MERSON_STAGE: {
-                merson_stage_arg(d, dr.m_h, dr.m_stage);
-                let ts = min(dr.t + merson_stage_dt(dr.m_h, dr.m_stage), dr.m_cap);
-                let bank = merson_stage_bank(dr.m_stage);
-                // only the trial step's stages are soft (Sim::run); located sub-steps are not
-                if dr.m_ret == P_TRIAL_STEP_DONE {
-                    return request_soft(ts, YB_TMP, bank, P_MERSON_STAGE_GOT);
-                }
-                return request(ts, YB_TMP, bank, true, P_MERSON_STAGE_GOT);
+                next = sim_merson_stage(d);
             }
             case P_MERSON_STAGE_GOT: {
-                if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
-                    dr.m_failed = 1u;
-                    dr.pc = dr.m_ret;
-                } else if dr.m_stage < 5u {
-                    dr.m_stage += 1u;
-                    dr.pc = P_MERSON_STAGE;
-                } else {
-                    let r = merson_finish(d, dr.m_h, dr.m_out);
-                    dr.m_en = r.en;
-                    dr.m_drift = r.drift;
-                    dr.pc = dr.m_ret;
-                }
+                next = sim_merson_stage_got(d);
             }
-            // Sim::step / Sim::sub_step: a Tsitouras stage (integrate.wgsl); k7's argument is
-            // the projected solution in m_out
             case P_TSIT5_STAGE: {
-                let ks = ts5_step_set();
-                let st = dr.m_stage;
-                var yb = dr.m_out;
-                if st <= 6u {
-                    ts5_stage_arg(d, dr.m_h, ks, st);
-                    yb = YB_TMP;
-                }
-                let ts = min(ts5_stage_time(dr.t, dr.m_h, st), dr.m_cap);
-                // only the trial step's stages are soft (Sim::trial_step)
-                if dr.m_ret == P_TRIAL_STEP_DONE {
-                    return request_soft(ts, yb, ts5_bank(ks, st), P_TSIT5_STAGE_GOT);
-                }
-                return request(ts, yb, ts5_bank(ks, st), true, P_TSIT5_STAGE_GOT);
+                next = sim_tsit5_stage(d);
             }
             case P_TSIT5_STAGE_GOT: {
-                if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
-                    dr.m_failed = 1u;
-                    dr.pc = dr.m_ret;
-                } else if dr.m_stage < 6u {
-                    dr.m_stage += 1u;
-                    dr.pc = P_TSIT5_STAGE;
-                } else if dr.m_stage == 6u {
-                    dr.m_drift = ts5_solution(d, dr.m_h, ts5_step_set(), dr.m_out);
-                    if dr.m_out == YB_YC {
-                        // Sim::sub_step: the state only, remembered for Sim::step_onto
-                        dr.sub_valid = 1u;
-                        dr.sub_tc = dr.l_tc;
-                        dr.sub_drift = dr.m_drift;
-                        dr.pc = dr.m_ret;
-                    } else {
-                        dr.m_stage = 7u;
-                        dr.pc = P_TSIT5_STAGE;
-                    }
-                } else {
-                    // tsit5_finish: k7 = f(t + h, y1) is in; the trial step's error norm
-                    if dr.m_ret == P_TRIAL_STEP_DONE {
-                        dr.m_en = ts5_error_norm(d, dr.m_h, ts5_step_set(), dr.m_out);
-                    }
-                    dr.ts_h = dr.m_h;
-                    dr.pc = dr.m_ret;
-                }
+                next = sim_tsit5_stage_got(d);
             }
             case P_TRIAL_STEP_DONE: {
-                // a trial step whose stages hit a singular configuration is rejected like an
-                // inaccurate one; the run fails only if the step size underflows
-                if dr.m_failed != 0u {
-                    if dr.h_try * Real(0.25) < consts.min_step {
-                        fail_soft(dr.t);
-                        return false;
-                    }
-                    return reject_trial(d, dr.h_try * Real(0.25));
-                }
-                dr.en = dr.m_en;
-                dr.drift = dr.m_drift;
-                let en = dr.en;
-                if en > Real(1.0) {
-                    let h_new = dr.h_try * step_factor(en);
-                    if h_new < consts.min_step {
-                        sim_fail(FAIL_UNDERFLOW, dr.t, h_new, 0u);
-                    }
-                    return reject_trial(d, h_new);
-                }
-                dr.t1 = dr.t + dr.h_try;
-                if dr.landing != 0u {
-                    dr.t1 = dr.t_stop;
-                }
-                // Tsitouras' last stage is f(t1, y1) (FSAL), except on a breakpoint, where the
-                // stages saw the piece left of it and the next step needs the right one
-                if is_tsit5() && dr.landing == 0u {
-                    dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
-                    // dr.ev is still k7's evaluation
-                    keep_e1();
-                    dr.fired = 0u;
-                    dr.kind = 0u;
-                    dr.pc = P_SCAN_EVENTS;
-                } else {
-                    dr.f1_bank = FB_F1;
-                    return request_soft(dr.t1, YB_Y1, FB_F1, P_TRIAL_STEP_GOT);
-                }
+                next = sim_trial_step_done(d);
             }
             case P_TRIAL_STEP_GOT: {
-                if dr.rq_fail.x != FAIL_NONE {
-                    if dr.h_try * Real(0.25) < consts.min_step {
-                        fail_soft(dr.t1);
-                        return false;
-                    }
-                    return reject_trial(d, dr.h_try * Real(0.25));
-                }
-                keep_e1();
-                dr.fired = 0u;
-                dr.kind = 0u;
-                dr.pc = P_SCAN_EVENTS;
+                next = sim_trial_step_got(d);
             }
-            // Sim::scan_events: the state events crossing zero upwards in (t, t1]
             case P_SCAN_EVENTS: {
-                var found = false;
-                loop {
-                    if dr.kind >= N_STATE_EVENTS {
-                        break;
-                    }
-                    if is_active(d, dr.kind) {
-                        let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
-                        let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
-                        if g0 < Real(0.0) && g1 >= Real(0.0) {
-                            dr.l_ta = dr.t;
-                            dr.l_ga = g0;
-                            dr.l_tb = dr.t1;
-                            dr.l_gb = g1;
-                            dr.l_side = 0;
-                            dr.l_iter = 0u;
-                            found = true;
-                            break;
-                        }
-                    }
-                    dr.kind += 1u;
-                }
-                if found && is_tsit5() {
-                    dr.pc = P_LOCATE_DENSE;
-                } else if found {
-                    dr.pc = P_LOCATE;
-                } else {
-                    dr.pc = P_STEP_TO_EVENT;
-                }
+                next = sim_scan_events(d);
             }
-            // Sim::locate: Illinois iterations, each on an exact sub-step from (t, y) (Merson's,
-            // or Tsitouras' k2…k6 when locate_dense falls back to it)
             case P_LOCATE: {
-                if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
-                    if dr.l_tb - dr.l_ta > consts.event_tol {
-                        sim_fail(FAIL_LOCATE, dr.l_ta, dr.l_tb, dr.kind);
-                        return false;
-                    }
-                    located(dr.l_tb);
-                } else {
-                    dr.l_tc = bracket_trial();
-                    start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_STEP_DONE, REAL_MAX);
-                }
+                next = sim_locate(d);
             }
             case P_LOCATE_STEP_DONE: {
-                if dr.kind == EV_PAYOUT_START {
-                    return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_GOT);
-                }
-                dr.ev.tension_c = Real(0.0);
-                dr.pc = P_LOCATE_GOT;
+                next = sim_locate_step_done(d);
             }
             case P_LOCATE_GOT: {
-                illinois_update(event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c));
-                dr.pc = P_LOCATE;
+                next = sim_locate_got(d);
             }
-            // Sim::locate_on_dense: Illinois on the trial step's dense output (no sub-steps)
             case P_LOCATE_DENSE: {
-                if dr.l_iter >= 200u || dr.l_tb - dr.l_ta <= consts.event_tol {
-                    // Sim::locate_dense: the bracket's slope (else the step's), then exact
-                    // sub-steps from the bracket's right end
-                    if dr.l_gb > dr.l_ga && dr.l_tb > dr.l_ta {
-                        dr.l_slope = (dr.l_gb - dr.l_ga) / (dr.l_tb - dr.l_ta);
-                    } else {
-                        let g = scan_g(d);
-                        dr.l_slope = (g.y - g.x) / (dr.t1 - dr.t);
-                    }
-                    dr.l_tc = dr.l_tb;
-                    dr.l_sub = 0u;
-                    start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
-                } else {
-                    dr.l_tc = bracket_trial();
-                    ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.l_tc, YB_TMP);
-                    project_links(YB_TMP, d);
-                    if dr.kind == EV_PAYOUT_START {
-                        return request(dr.l_tc, YB_TMP, FB_FS, true, P_LOCATE_DENSE_GOT);
-                    }
-                    dr.ev.tension_c = Real(0.0);
-                    return request_none(P_LOCATE_DENSE_GOT);
-                }
+                next = sim_locate_dense(d);
             }
             case P_LOCATE_DENSE_GOT: {
-                illinois_update(event_function(d, dr.kind, dr.l_tc, YB_TMP, dr.ev.tension_c));
-                dr.pc = P_LOCATE_DENSE;
+                next = sim_locate_dense_got(d);
             }
             case P_LOCATE_EXACT_STEP_DONE: {
-                if dr.kind == EV_PAYOUT_START {
-                    return request(dr.l_tc, YB_YC, FB_FS, true, P_LOCATE_EXACT_GOT);
-                }
-                dr.ev.tension_c = Real(0.0);
-                dr.pc = P_LOCATE_EXACT_GOT;
+                next = sim_locate_exact_step_done(d);
             }
-            // the exact trajectory's g at l_tc: located when g ≥ 0 with its root within the
-            // tolerance below, else the next sub-step aimed a quarter tolerance past the root
-            // by the slope; after six, or when the aim stalls, Illinois on sub-steps
             case P_LOCATE_EXACT_GOT: {
-                let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
-                if gc >= Real(0.0) && gc <= dr.l_slope * consts.event_tol {
-                    located(dr.l_tc);
-                } else {
-                    let next = min(dr.l_tc - gc / dr.l_slope + Real(0.25) * consts.event_tol, dr.t1);
-                    dr.l_sub += 1u;
-                    if !(next > dr.t) || next == dr.l_tc || dr.l_sub >= 6u {
-                        let g = scan_g(d);
-                        dr.l_ta = dr.t;
-                        dr.l_ga = g.x;
-                        dr.l_tb = dr.t1;
-                        dr.l_gb = g.y;
-                        dr.l_side = 0;
-                        dr.l_iter = 0u;
-                        dr.pc = P_LOCATE;
-                    } else {
-                        dr.l_tc = next;
-                        start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
-                    }
-                }
+                next = sim_locate_exact_got(d);
             }
-            // Sim::step_to_event: the step shortened to the earliest located event
             case P_STEP_TO_EVENT: {
-                dr.at_breakpoint = dr.landing;
-                var t_star = REAL_MAX;
-                for (var k = 0u; k < N_STATE_EVENTS; k++) {
-                    if (dr.fired & (1u << k)) != 0u {
-                        t_star = min(t_star, fired_t(k));
-                    }
-                }
-                if dr.fired != 0u && t_star < dr.t1 {
-                    dr.t1 = t_star;
-                    if is_tsit5() && dr.sub_valid != 0u && dr.sub_tc == t_star {
-                        // Sim::step_onto: the last sub-step of location ended there, its stages
-                        // become the step's (the sets swap) and only k7 is new
-                        dr.ts_cur = 1u - dr.ts_cur;
-                        copy_ybank(YB_YC, YB_Y1, d);
-                        dr.m_h = dr.sub_tc - dr.t;
-                        dr.m_out = YB_Y1;
-                        dr.m_ret = P_STEP_TO_EVENT_DONE;
-                        dr.m_cap = REAL_MAX;
-                        dr.m_failed = 0u;
-                        dr.m_drift = dr.sub_drift;
-                        dr.m_stage = 7u;
-                        dr.pc = P_TSIT5_STAGE;
-                    } else {
-                        start_step(t_star - dr.t, YB_Y1, P_STEP_TO_EVENT_DONE, REAL_MAX);
-                    }
-                    dr.sub_valid = 0u;
-                } else {
-                    start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
-                }
+                next = sim_step_to_event(d);
             }
             case P_STEP_TO_EVENT_DONE: {
-                dr.drift = dr.m_drift;
-                if !is_tsit5() {
-                    return request(dr.t1, YB_Y1, FB_F1, true, P_STEP_TO_EVENT_GOT);
-                }
-                // Tsitouras: f1 is the step's k7, e1 its evaluation (still in dr.ev)
-                dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
-                keep_e1();
-                dr.at_breakpoint = 0u;
-                start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
+                next = sim_step_to_event_done(d);
             }
             case P_STEP_TO_EVENT_GOT: {
-                keep_e1();
-                dr.at_breakpoint = 0u;
-                start_samples(dr.t, dr.t1, YB_Y1, P_ACCEPT);
+                next = sim_step_to_event_got(d);
             }
-            // Sim::record_samples: the samples of (ta, tb] from the step's interpolant: Merson's
-            // cubic Hermite, Tsitouras' dense output (not for the samples at t ≤ 0 of start)
             case P_RECORD_SAMPLES: {
-                let k = su_get(d, SU_NEXT_SAMPLE);
-                if k >= consts.n_samples || sample_times[k] > dr.s_tb {
-                    dr.pc = dr.s_ret;
-                } else {
-                    dr.s_ts = sample_times[k];
-                    dr.s_b = dr.s_yb;
-                    if dr.s_ts < dr.s_tb {
-                        if is_tsit5() && dr.s_ret == P_ACCEPT {
-                            ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.s_ts, YB_TMP);
-                        } else {
-                            hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
-                        }
-                        project_links(YB_TMP, d);
-                        dr.s_b = YB_TMP;
-                    }
-                    return request(dr.s_ts, dr.s_b, FB_FS, true, P_RECORD_SAMPLES_GOT);
-                }
+                next = sim_record_samples(d);
             }
             case P_RECORD_SAMPLES_GOT: {
-                record_sample(d, dr.s_ts, dr.s_b, dr.ev, true);
-                su_inc(d, SU_NEXT_SAMPLE);
-                dr.pc = P_RECORD_SAMPLES;
+                next = sim_record_samples_got(d);
             }
-            // Sim::accept: the step is taken
+            case P_LOCATE_EXTREMES: {
+                next = sim_locate_extremes(d);
+            }
             case P_ACCEPT: {
-                su_inc(d, SU_STEPS);
-                let t1 = dr.t1;
-                sset(d, SR_MAX_ROD_DRIFT, max(sget(d, SR_MAX_ROD_DRIFT), dr.drift));
-                if dr.drift > consts.rod_drift_limit {
-                    sim_fail(FAIL_ROD_DRIFT, t1, dr.drift, 0u);
-                    return false;
-                }
-                sset(d, SR_T, t1);
-                deployments[d].t = t1;
-                copy_ybank(YB_Y1, YB_Y, d);
-                copy_fbank(dr.f1_bank, FB_F0, d);
-                sset(d, SR_E0_TENSION_C, dr.e1.tension_c);
-                health(d, dr.e1);
-                if sim_failed() {
-                    return false;
-                }
-                dr.pc = P_APPLY_EVENTS;
+                next = sim_accept(d);
             }
-            // Sim::apply_events: the discrete events at t1, if any is due
             case P_APPLY_EVENTS: {
-                let t1 = dr.t1;
-                dr.due = 0u;
-                for (var k = 0u; k < N_STATE_EVENTS; k++) {
-                    if (dr.fired & (1u << k)) != 0u && fired_t(k) <= t1 + consts.event_tol {
-                        dr.due |= 1u << k;
-                    }
-                }
-                dr.time_events = 0u;
-                if dr.at_breakpoint != 0u {
-                    let p = params[d];
-                    if (p.flags & 1u) != 0u && p.disconnect_c == t1 && deployments[d].c_mode != C_DISCONNECTED {
-                        dr.time_events |= 1u;
-                    }
-                    if (p.flags & 2u) != 0u && p.disconnect_p == t1 && deployments[d].p_connected != 0u {
-                        dr.time_events |= 2u;
-                    }
-                }
-                // level check: holding while the tension at Ĉ is above T̄ (a crossing that the
-                // edge-triggered event missed by rounding, or a jump at an event) decides now
-                let dep = deployments[d];
-                let above = dep.c_mode == C_HOLDING && dr.e1.tension_c > dep.tension_limit * (Real(1.0) + Real(1e-9)) && payout_c(d) < params[d].container;
-                if dr.due == 0u && dr.time_events == 0u && !above {
-                    return next_step_size(d);
-                }
-                // the "before" row
-                return request(t1, YB_Y, FB_FS, true, P_APPLY_EVENTS_GOT);
+                next = sim_apply_events(d);
             }
             case P_APPLY_EVENTS_GOT: {
-                let t = dr.t1;
-                record_sample(d, t, YB_Y, dr.ev, false);
-                let e0_tc = sget(d, SR_E0_TENSION_C);
-                if (dr.time_events & 1u) != 0u {
-                    disconnect_c(d);
-                    log_event(d, REC_DISCONNECT_C, t, e0_tc);
-                }
-                if (dr.time_events & 2u) != 0u {
-                    disconnect_p(d);
-                    log_event(d, REC_DISCONNECT_P, t, e0_tc);
-                }
-                // only what is applied is recorded (a release due at the instant of
-                // disconnection from P, say, is not)
-                if (dr.due & (1u << EV_RELEASE_P)) != 0u && is_active(d, EV_RELEASE_P) {
-                    release_p(d);
-                    if sim_failed() {
-                        return false;
-                    }
-                    log_event(d, EV_RELEASE_P, t, e0_tc);
-                }
-                var split_done = false;
-                if (dr.due & (1u << EV_SPLIT_C)) != 0u && deployments[d].c_mode == C_PAYING {
-                    split_c(d);
-                    if sim_failed() {
-                        return false;
-                    }
-                    split_done = true;
-                    log_event(d, EV_SPLIT_C, t, e0_tc);
-                }
-                if (dr.due & (1u << EV_CONTAINER_EMPTY)) != 0u && deployments[d].c_mode == C_PAYING {
-                    // exhaustion coinciding with a split: split first, then arrest, up to a
-                    // micrometre of cable (simulate.rs)
-                    let due_split = yget(YB_Y, 0u, d) >= link_length(d, 0u) + params[d].split_length - SPLIT_SLACK_M;
-                    if !split_done && due_split {
-                        split_c(d);
-                        if sim_failed() {
-                            return false;
-                        }
-                        log_event(d, EV_SPLIT_C, t, e0_tc);
-                    }
-                    if deployments[d].axial_stiffness_n > Real(0.0) {
-                        // the elastic arrest: the two probes of M_eff first
-                        dr.hold_saved = elastic_probe(d);
-                        return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0_GOT);
-                    }
-                    let a = container_empty(d);
-                    if sim_failed() {
-                        return false;
-                    }
-                    sset(d, SR_CONTAINER_EMPTY, t);
-                    sset(d, SR_ARREST_IMPULSE, sget(d, SR_ARREST_IMPULSE) + a.impulse_c);
-                    sset(d, SR_ARREST_LOSS, sget(d, SR_ARREST_LOSS) + a.dissipated);
-                    log_event(d, EV_CONTAINER_EMPTY, t, e0_tc);
-                }
-                dr.pc = P_DECIDE_PAYOUT;
+                next = sim_apply_events_got(d);
             }
             case P_ARREST_PROBE0_GOT: {
-                if dr.ev.status != STATUS_OK {
-                    elastic_probe_restore(d, dr.hold_saved);
-                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
-                    return false;
-                }
-                let t_bar = sget(d, SR_ELASTIC_PROBE_TBAR);
-                sset(d, SR_ELASTIC_PROBE_LDDOT, info_out[d].lddot);
-                deployments[d].tension_limit = t_bar + elastic_probe_delta(t_bar);
-                return request(dr.t1, YB_Y, FB_FS, false, P_ARREST_PROBE1_GOT);
+                next = sim_arrest_probe0_got(d);
             }
             case P_ARREST_PROBE1_GOT: {
-                elastic_probe_restore(d, dr.hold_saved);
-                if dr.ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
-                    return false;
-                }
-                let delta = elastic_probe_delta(deployments[d].tension_limit);
-                let m_eff = -delta / (info_out[d].lddot - sget(d, SR_ELASTIC_PROBE_LDDOT));
-                elastic_arrest(d, m_eff, dr.t1);
-                if sim_failed() {
-                    return false;
-                }
-                // no impulse, nothing dissipated: the arrest sums stay as they are
-                sset(d, SR_CONTAINER_EMPTY, dr.t1);
-                log_event(d, EV_CONTAINER_EMPTY, dr.t1, sget(d, SR_E0_TENSION_C));
-                dr.pc = P_DECIDE_PAYOUT;
+                next = sim_arrest_probe1_got(d);
             }
-            // Sim::decide_payout: after the events, if the payout is undecided
             case P_DECIDE_PAYOUT: {
-                let t = dr.t1;
-                if payout_undecided(d) {
-                    dr.hold_saved = holding_probe(d);
-                    return request(t, YB_YC, FB_FS, false, P_DECIDE_PAYOUT_GOT);
-                }
-                dr.pc = P_AFTER_EVENTS;
+                next = sim_decide_payout(d);
             }
             case P_DECIDE_PAYOUT_GOT: {
-                holding_restore(d, dr.hold_saved);
-                if dr.ev.status != STATUS_OK {
-                    sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
-                    return false;
-                }
-                let crossing = (dr.due & (1u << EV_PAYOUT_START)) != 0u;
-                log_payout_change(d, decide_payout(d, dr.ev.tension_c, crossing), dr.t1);
-                dr.pc = P_AFTER_EVENTS;
+                next = sim_decide_payout_got(d);
             }
-            // Sim::after_events: the "after" row and the new derivative at t1
             case P_AFTER_EVENTS: {
-                // the "after" row
-                return request(dr.t1, YB_Y, FB_FS, true, P_AFTER_EVENTS_GOT);
+                next = sim_after_events(d);
             }
             case P_AFTER_EVENTS_GOT: {
-                record_sample(d, dr.t1, YB_Y, dr.ev, false);
-                // the state changed size or mode: new derivative at t
-                return request(dr.t1, YB_Y, FB_F0, true, P_AFTER_EVENTS_F0_GOT);
+                next = sim_after_events_got(d);
             }
             case P_AFTER_EVENTS_F0_GOT: {
-                sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
-                return next_step_size(d);
+                next = sim_after_events_f0_got(d);
             }
-            default: {
-                return false;
-            }
+            default: {}
+        }
+        if next != NEXT_PHASE {
+            return next == EVALUATE;
         }
     }
     return false;

@@ -7,16 +7,6 @@
 // into a pool: WGSL cannot pass pointers to storage, and copying a spline would be 3.6 KB.
 #import math
 
-const MAX_PROFILE_POINTS: u32 = 16u;
-const MAX_SPLINE_KNOTS: u32 = 64u;
-const MAX_SINE_TERMS: u32 = 8u;
-
-const PATH_FIXED: u32 = 0u;
-const PATH_ORBIT: u32 = 1u;
-const PATH_SPLINE: u32 = 2u;
-const TRACK_SINES: u32 = 0u;
-const TRACK_SPLINE: u32 = 1u;
-
 // Newton on the projection stops when |step| ≤ tol (1 + |s|) (track.rs uses 1e-15 in f64).
 #ifdef F64
 const PROJECT_TOL: Real = 1e-15;
@@ -24,46 +14,13 @@ const PROJECT_TOL: Real = 1e-15;
 const PROJECT_TOL: Real = 2.4e-7;
 #endif
 
-struct ProfileCoeffs {
-    n: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-    t: array<Real, MAX_PROFILE_POINTS>,
-    value: array<Real, MAX_PROFILE_POINTS>,
-}
+// struct ProfileCoeffs: generated from its Rust twin (layout::shared_structs)
 
-struct SplineCoeffs {
-    n: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-    knot: array<Real, MAX_SPLINE_KNOTS>,
-    // xyz triples
-    point: array<Real, 192>,
-    m: array<Real, 192>,
-}
+// struct SplineCoeffs: generated from its Rust twin (layout::shared_structs)
 
-struct PathCoeffs {
-    kind: u32,
-    profile: u32,
-    spline: u32,
-    pad: u32,
-    origin: array<Real, 3>,
-    radius_a: array<Real, 3>,
-    radius_b: array<Real, 3>,
-    climb: array<Real, 3>,
-}
+// struct PathCoeffs: generated from its Rust twin (layout::shared_structs)
 
-struct TrackCoeffs {
-    kind: u32,
-    spline: u32,
-    n_y: u32,
-    n_z: u32,
-    // (amplitude, wavenumber, phase) triples
-    y_terms: array<Real, 24>,
-    z_terms: array<Real, 24>,
-}
+// struct TrackCoeffs: generated from its Rust twin (layout::shared_structs)
 
 @group(0) @binding(0) var<storage, read> profiles: array<ProfileCoeffs>;
 @group(0) @binding(1) var<storage, read> splines: array<SplineCoeffs>;

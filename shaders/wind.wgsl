@@ -7,31 +7,7 @@
 // that imports this file declares the pool `winds` (dynamics.wgsl: group 1, binding 7).
 #import math
 
-const TURBULENCE_MODES: u32 = 64u;
-const MAX_GUSTS: u32 = 4u;
-const WIND_MODE_REALS: u32 = 8u;
-const WIND_GUST_REALS: u32 = 8u;
-const WIND_PROFILE_NONE: u32 = 0u;
-const WIND_PROFILE_POWER: u32 = 1u;
-const WIND_PROFILE_LOG: u32 = 2u;
-
-struct WindCoeffs {
-    n_modes: u32,
-    n_gusts: u32,
-    profile: u32,
-    pad: u32,
-    mean: array<Real, 3>,
-    // the power law's exponent or the log law's z0
-    profile_param: Real,
-    reference_height_m: Real,
-    ground_height_m: Real,
-    station_spacing_m: Real,
-    gust_speed: Real,
-    // per gust: amplitude (3), ℓ, t_start, e1 (3)
-    gusts: array<Real, 32>,
-    // per mode: k (3), ω, φ, amplitude (3)
-    modes: array<Real, 512>,
-}
+// struct WindCoeffs: generated from its Rust twin (layout::shared_structs)
 
 // ShearProfile::factor at n2 coordinate y (0 at and below the ground; log: below z0)
 fn shear_factor(wf: u32, y: Real) -> Real {

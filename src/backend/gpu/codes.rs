@@ -1,7 +1,9 @@
 //! The codes and slot numbers the kernels share with the host: the single source of every
-//! WGSL `const` of these names (`shaders/*.wgsl` repeat them, and `tests/gpu_layout.rs`
-//! checks every repetition against this file by naga reflection, in both directions, through
-//! the table [`super::layout::SHARED_CONSTANTS`]).
+//! WGSL `const` of these names, generated into every composed kernel through the table
+//! [`super::layout::SHARED_CONSTANTS`] (`shader::generated_codes`; no `.wgsl` file writes
+//! one, `tests/gpu_definitions.rs` lists any that does, `tests/gpu_layout.rs` reads the
+//! values back by naga reflection). Every enum that crosses the boundary maps to its codes
+//! here, and back with an error for a code that is none.
 //!
 //! Slots index the per-deployment driver stores of the simulate kernel (`sreal`, `suint`,
 //! `link_records`), structure-of-arrays: slot s of deployment d at `[s * n + d]`.
@@ -15,10 +17,13 @@ pub use super::wind::{
     MAX_GUSTS, WIND_GUST_REALS, WIND_MODE_REALS, WIND_PROFILE_LOG, WIND_PROFILE_NONE,
     WIND_PROFILE_POWER,
 };
+use super::GpuError;
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;
 use crate::integrate::tsit5;
+use crate::simulate::phase::Phase;
 pub use crate::simulate::{LOCATE_MARGIN, SPLIT_SLACK_M, THREE_PASS_FAIL_RESIDUAL};
+use crate::state::{CMode, Origin};
 pub use crate::state::{Y_HEAD, Y_PER_LINK};
 pub use crate::wind::TURBULENCE_MODES;
 
@@ -156,6 +161,7 @@ pub const LR_ORIGIN: usize = 4;
 /// The link's tension in the last sample evaluation.
 pub const LR_TENSION: usize = 5;
 pub const N_LR: usize = 6;
+pub const ORIGIN_INITIAL: u32 = 0;
 pub const ORIGIN_C: u32 = 1;
 pub const ORIGIN_P: u32 = 2;
 pub const SERIES_FIELDS: usize = 11;
@@ -289,3 +295,116 @@ const _: () = {
     assert!(LR_TENSION < N_LR);
     assert!(REC_PAYOUT_FREEZE == N_STATE_EVENTS);
 };
+
+// ---- the maps between the Rust enums and their codes: each code decodes, or is an error ----
+
+fn unknown(what: &str, code: u32) -> GpuError {
+    GpuError::Layout(format!(
+        "the kernel returned {what} code {code}, which is none"
+    ))
+}
+
+/// The kernel code of a container mode (`DeploymentCoeffs::c_mode`).
+pub fn c_mode_code(m: CMode) -> u32 {
+    match m {
+        CMode::Holding => C_HOLDING,
+        CMode::Paying => C_PAYING,
+        CMode::Exhausted => C_EXHAUSTED,
+        CMode::Disconnected => C_DISCONNECTED,
+        CMode::Elastic => C_ELASTIC,
+    }
+}
+
+/// The container mode of a kernel code ([`c_mode_code`]'s inverse).
+pub fn c_mode_of(code: u32) -> Result<CMode, GpuError> {
+    Ok(match code {
+        C_HOLDING => CMode::Holding,
+        C_PAYING => CMode::Paying,
+        C_EXHAUSTED => CMode::Exhausted,
+        C_DISCONNECTED => CMode::Disconnected,
+        C_ELASTIC => CMode::Elastic,
+        _ => return Err(unknown("a container mode", code)),
+    })
+}
+
+/// The kernel code of a link's origin (`LR_ORIGIN`).
+pub fn origin_code(o: Origin) -> u32 {
+    match o {
+        Origin::Initial => ORIGIN_INITIAL,
+        Origin::C => ORIGIN_C,
+        Origin::P => ORIGIN_P,
+    }
+}
+
+/// The origin of a kernel code ([`origin_code`]'s inverse).
+pub fn origin_of(code: u32) -> Result<Origin, GpuError> {
+    Ok(match code {
+        ORIGIN_INITIAL => Origin::Initial,
+        ORIGIN_C => Origin::C,
+        ORIGIN_P => Origin::P,
+        _ => return Err(unknown("a link origin", code)),
+    })
+}
+
+// ---- simulate.wgsl: the driver's phase codes (`DriverState::pc`, `P_*`) ----
+
+/// The kernel driver's continuations of the CPU driver's phases, after [`Phase::ALL`] in
+/// code order. The kernel has one evaluate() call site, so a phase that needs an evaluation
+/// returns to it and goes on in a continuation named after it: `_GOT` (the evaluation came
+/// back), `_DONE` (an integrator step the phase started is over). `None`: the stages of such a
+/// step (`Sim::step`, `Sim::sub_step`), which several phases start.
+pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
+    ("START_HOLD_GOT", Some(Phase::Start)),
+    ("START_F0_GOT", Some(Phase::Start)),
+    ("START_DONE", Some(Phase::Start)),
+    ("TRIAL_STEP_DONE", Some(Phase::TrialStep)),
+    ("TRIAL_STEP_GOT", Some(Phase::TrialStep)),
+    ("MERSON_STAGE", None),
+    ("MERSON_STAGE_GOT", None),
+    ("TSIT5_STAGE", None),
+    ("TSIT5_STAGE_GOT", None),
+    ("LOCATE_STEP_DONE", Some(Phase::Locate)),
+    ("LOCATE_GOT", Some(Phase::Locate)),
+    ("LOCATE_DENSE_GOT", Some(Phase::LocateDense)),
+    ("LOCATE_EXACT_STEP_DONE", Some(Phase::LocateDense)),
+    ("LOCATE_EXACT_GOT", Some(Phase::LocateDense)),
+    ("STEP_TO_EVENT_DONE", Some(Phase::StepToEvent)),
+    ("STEP_TO_EVENT_GOT", Some(Phase::StepToEvent)),
+    ("RECORD_SAMPLES_GOT", Some(Phase::RecordSamples)),
+    ("APPLY_EVENTS_GOT", Some(Phase::ApplyEvents)),
+    ("ARREST_PROBE0_GOT", Some(Phase::ApplyEvents)),
+    ("ARREST_PROBE1_GOT", Some(Phase::ApplyEvents)),
+    ("DECIDE_PAYOUT_GOT", Some(Phase::DecidePayout)),
+    ("AFTER_EVENTS_GOT", Some(Phase::AfterEvents)),
+    ("AFTER_EVENTS_F0_GOT", Some(Phase::AfterEvents)),
+];
+
+/// A phase of the kernel's driver: its code's name (`P_` + this) and the CPU phase it runs or
+/// continues (see [`KERNEL_CONTINUATIONS`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KernelPhase {
+    pub name: String,
+    pub of: Option<Phase>,
+}
+
+/// Every kernel phase, its code the index: the CPU's phases ([`Phase::ALL`], `P_START`,
+/// `P_TRIAL_STEP`, …), then their continuations.
+pub fn kernel_phases() -> Vec<KernelPhase> {
+    let own = Phase::ALL.iter().map(|&p| KernelPhase {
+        name: p.name().to_uppercase(),
+        of: Some(p),
+    });
+    let continued = KERNEL_CONTINUATIONS.iter().map(|&(name, of)| KernelPhase {
+        name: name.to_string(),
+        of,
+    });
+    own.chain(continued).collect()
+}
+
+/// The kernel phase of a code (`DriverState::pc`, a loop-guard failure's detail).
+pub fn kernel_phase(code: u32) -> Result<KernelPhase, GpuError> {
+    kernel_phases()
+        .into_iter()
+        .nth(code as usize)
+        .ok_or_else(|| unknown("a driver phase", code))
+}

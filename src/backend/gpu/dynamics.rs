@@ -7,9 +7,8 @@
 //! and the kernel's scratch (`WS_PER_LINK` per link).
 
 use super::codes::{
-    C_DISCONNECTED, C_ELASTIC, C_EXHAUSTED, C_HOLDING, C_PAYING, SOLVER_AUTO, SOLVER_STABLE,
-    SOLVER_THREE_PASS, STATUS_KINK, STATUS_NONFINITE, STATUS_OK, STATUS_PIVOT, STATUS_SLOPE,
-    USED_STABLE, USED_THREE_PASS,
+    SOLVER_AUTO, SOLVER_STABLE, SOLVER_THREE_PASS, STATUS_KINK, STATUS_NONFINITE, STATUS_OK,
+    STATUS_PIVOT, STATUS_SLOPE, USED_STABLE, USED_THREE_PASS,
 };
 use super::device::{GpuContext, GpuError};
 use super::layout::{
@@ -20,7 +19,7 @@ use super::shader::{Precision, DYNAMICS_KERNEL};
 use crate::dynamics::SolverUsed;
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
-use crate::state::{CMode, State, Y_HEAD, Y_PER_LINK};
+use crate::state::{State, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::Vec3;
 
 /// Scratch reals per link (dynamics.wgsl `WS_PER_LINK`).
@@ -173,13 +172,7 @@ impl RhsBatch {
                     SolverChoice::Auto => SOLVER_AUTO,
                 },
                 n_links: links as u32,
-                c_mode: match st.modes.c_mode {
-                    CMode::Holding => C_HOLDING,
-                    CMode::Paying => C_PAYING,
-                    CMode::Exhausted => C_EXHAUSTED,
-                    CMode::Disconnected => C_DISCONNECTED,
-                    CMode::Elastic => C_ELASTIC,
-                },
+                c_mode: super::codes::c_mode_code(st.modes.c_mode),
                 p_connected: st.modes.p_connected as u32,
                 wind_field,
                 pad: [0; 2],

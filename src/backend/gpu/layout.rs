@@ -25,7 +25,7 @@ pub const MAX_SINE_TERMS: usize = 8;
 
 /// The kernel's real type on the host side.
 pub trait GpuReal:
-    Pod + Zeroable + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + 'static
+    Pod + Zeroable + Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + WgslType + 'static
 {
     const PRECISION: Precision;
     fn from_f64(x: f64) -> Self;
@@ -496,7 +496,8 @@ impl<R: GpuReal> EvalInfo<R> {
 
 // ---- the reflection tables: every constant and struct shared with the WGSL ----
 
-/// A constant the WGSL repeats (`tests/gpu_layout.rs` checks its value in every kernel).
+/// A constant shared with the WGSL, generated there (`shader::generated_codes`;
+/// `tests/gpu_layout.rs` reads its value back from every kernel).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SharedConst {
     pub name: &'static str,
@@ -530,7 +531,7 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     N_YBANKS, N_FBANKS, N_FBANKS_TSIT5, INTEGRATOR_MERSON, INTEGRATOR_TSIT5,
     MAX_SCHEDULE, MAX_BREAKPOINTS, EVENT_FIELDS,
     LR_PEAK, LR_PEAK_S, LR_RELEASED_S, LR_ID, LR_ORIGIN, LR_TENSION, N_LR,
-    ORIGIN_C, ORIGIN_P, SERIES_FIELDS,
+    ORIGIN_INITIAL, ORIGIN_C, ORIGIN_P, SERIES_FIELDS,
     SR_T, SR_H, SR_PAYOUT_COMMITTED, SR_E0_TENSION_C, SR_MAX_TIP_DRIFT, SR_MAX_ROD_DRIFT,
     SR_PAYOUT_START, SR_CONTAINER_EMPTY, SR_ARREST_IMPULSE, SR_ARREST_LOSS, SR_MAX_TENSION_C,
     SR_T_MAX_TENSION_C, SR_MAX_TENSION, SR_MIN_CLEAR_C, SR_MIN_CLEAR_P, SR_MAX_TURNING,
@@ -618,6 +619,60 @@ pub struct SharedStruct {
     pub name: &'static str,
     pub size: usize,
     pub members: Vec<SharedMember>,
+    /// Its WGSL declaration's members, (name, type): the generated declaration
+    /// (`shader::generated_codes`).
+    pub fields: Vec<(String, String)>,
+}
+
+/// A Rust type with a WGSL twin: its name there (the generated struct declarations).
+pub trait WgslType {
+    fn wgsl() -> String;
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+impl WgslType for i32 {
+    fn wgsl() -> String {
+        "i32".into()
+    }
+}
+
+/// The kernel's real type is the alias `Real` (prelude.wgsl).
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "Real".into()
+    }
+}
+
+impl WgslType for f64 {
+    fn wgsl() -> String {
+        "Real".into()
+    }
+}
+
+impl<T: WgslType, const N: usize> WgslType for [T; N] {
+    fn wgsl() -> String {
+        format!("array<{}, {N}>", T::wgsl())
+    }
+}
+
+/// The WGSL type of a value's Rust type.
+pub fn wgsl_of<T: WgslType>(_: &T) -> String {
+    T::wgsl()
+}
+
+/// The WGSL members of a Rust member (as [`shared_member`] names them): (name, type).
+pub fn wgsl_fields(name: &str, ty: String, size: usize) -> Vec<(String, String)> {
+    if name == "pad" && size > 4 {
+        return (0..size / 4)
+            .map(|i| (format!("pad{i}"), "u32".to_string()))
+            .collect();
+    }
+    vec![(name.to_string(), ty)]
 }
 
 /// A Rust `pad: [u32; k]` is WGSL's `pad0` … `pad{k−1}` (WGSL has no arrays of u32 that
@@ -646,19 +701,25 @@ macro_rules! shared_struct {
         // the build
         let $name { $($f: _),* } = z;
         let mut members = Vec::new();
+        let mut fields = Vec::new();
         $( members.extend(shared_member(
             stringify!($f),
             std::mem::offset_of!($t, $f),
             std::mem::size_of_val(&z.$f),
+        ));
+        fields.extend(wgsl_fields(
+            stringify!($f),
+            wgsl_of(&z.$f),
+            std::mem::size_of_val(&z.$f),
         )); )*
-        SharedStruct { name: stringify!($name), size: std::mem::size_of::<$t>(), members }
+        SharedStruct { name: stringify!($name), size: std::mem::size_of::<$t>(), members, fields }
     }};
 }
 
 /// Every struct shared with the WGSL, laid out for the real type `R`, member by member
 /// (`std::mem::offset_of!` on the `#[repr(C)]` Rust structs).
 pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
-    use super::driver::DriverState;
+    use super::driver::{DriverEval, DriverState};
     use super::simulate::{SimConstants, SimParams};
     use super::wind::WindCoeffs;
     // the driver's saved state lists its members from its own declaration (driver.rs)
@@ -669,9 +730,20 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
             .into_iter()
             .flat_map(|(name, offset, size)| shared_member(name, offset, size))
             .collect(),
+        fields: DriverState::<R>::fields(),
+    };
+    let eval = SharedStruct {
+        name: "Eval",
+        size: std::mem::size_of::<DriverEval<R>>(),
+        members: DriverEval::<R>::members()
+            .into_iter()
+            .flat_map(|(name, offset, size)| shared_member(name, offset, size))
+            .collect(),
+        fields: DriverEval::<R>::fields(),
     };
     vec![
         driver_state,
+        eval,
         shared_struct!(ProfileCoeffs, ProfileCoeffs<R>; n, pad, t, value),
         shared_struct!(SplineCoeffs, SplineCoeffs<R>; n, pad, knot, point, m),
         shared_struct!(PathCoeffs, PathCoeffs<R>;

@@ -140,8 +140,52 @@ pub const ALL_KERNELS: &[&Kernel] = &[
     STAGE_EVENTS_KERNEL,
 ];
 
+/// The name under which the generated definitions are imported (`#import codes`, in
+/// prelude.wgsl): [`generated_codes`].
+pub const GENERATED: &str = "codes";
+
 fn source_named(name: &str) -> Option<&'static str> {
+    if name == GENERATED {
+        return Some(generated_codes());
+    }
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}
+
+/// The WGSL definitions generated from Rust, one module every kernel imports (through
+/// prelude.wgsl, after `Real`): every shared constant of [`super::layout::SHARED_CONSTANTS`]
+/// (`u32` codes, slots and sizes; `Real` tolerances and tableaux, written with the shortest
+/// decimal that reads back as the same f64), every shared struct of
+/// [`super::layout::shared_structs`] (members as Rust declares them) and the driver's phase codes
+/// ([`super::codes::kernel_phases`]). No `.wgsl` file declares one of these by hand
+/// (`tests/gpu_layout.rs` lists any that does).
+pub fn generated_codes() -> &'static str {
+    static CODES: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    CODES.get_or_init(|| {
+        use std::fmt::Write;
+        let mut out = String::from(
+            "// generated from Rust by src/backend/gpu/shader.rs generated_codes(): not a file\n",
+        );
+        for c in super::layout::SHARED_CONSTANTS {
+            if c.real {
+                // {:?} is the shortest decimal that parses back to the same f64
+                writeln!(out, "const {}: Real = {:?};", c.name, c.value).unwrap();
+            } else {
+                writeln!(out, "const {}: u32 = {}u;", c.name, c.value as u32).unwrap();
+            }
+        }
+        for st in super::layout::shared_structs::<f64>() {
+            writeln!(out, "struct {} {{", st.name).unwrap();
+            for (name, ty) in &st.fields {
+                writeln!(out, "    {name}: {ty},").unwrap();
+            }
+            out.push_str("}\n");
+        }
+        out.push_str("// the driver's phases (DriverState::pc): codes::kernel_phases\n");
+        for (code, p) in super::codes::kernel_phases().iter().enumerate() {
+            writeln!(out, "const P_{}: u32 = {code}u;", p.name).unwrap();
+        }
+        out
+    })
 }
 
 fn precision_symbol(precision: Precision) -> &'static str {

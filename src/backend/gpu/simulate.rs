@@ -38,7 +38,7 @@ use crate::model::Model;
 use crate::output::summary::{Outcome, RunEnd, SampledMetrics, SummaryBuilder};
 use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::scenario::IntegratorChoice;
-use crate::state::{CMode, Origin, State, Y_HEAD, Y_PER_LINK};
+use crate::state::{State, Y_HEAD, Y_PER_LINK};
 
 // the slots and codes shared with the WGSL (one definition, checked by tests/gpu_layout.rs)
 use super::codes::*;
@@ -85,6 +85,7 @@ pub struct SimConstants<R> {
     pub max_events: u32,
     pub steps_per_dispatch: u32,
     pub max_steps: u32,
+    /// 1: record the output-grid series of every deployment (`series`)
     pub record_series: u32,
     /// Loop iterations one dispatch may spend (simulate.wgsl `loop_budget`).
     pub loop_budget: u32,
@@ -105,6 +106,7 @@ pub struct SimConstants<R> {
     pub t_end: R,
     pub max_tip_drift: R,
     pub clearance_near_field: R,
+    /// ROD_DRIFT_LIMIT or rtol, the larger (simulate.rs)
     pub rod_drift_limit: R,
 }
 
@@ -115,11 +117,13 @@ pub struct SimParams<R> {
     pub max_links: u32,
     pub n_schedule: u32,
     pub n_breakpoints: u32,
+    /// bit 0: disconnect_c set, bit 1: disconnect_p set
     pub flags: u32,
     pub container: R,
     pub split_length: R,
     pub disconnect_c: R,
     pub disconnect_p: R,
+    /// (count, length) pairs
     pub schedule: [R; 2 * MAX_SCHEDULE],
     pub breakpoints: [R; MAX_BREAKPOINTS],
 }
@@ -634,7 +638,7 @@ fn run_chunk(
             set(LR_PEAK_S, l.released_s);
             set(LR_RELEASED_S, l.released_s);
             set(LR_ID, l.id as f64);
-            set(LR_ORIGIN, origin_code(l.origin));
+            set(LR_ORIGIN, origin_code(l.origin) as f64);
         }
     }
     let records_buf =
@@ -810,7 +814,7 @@ fn run_chunk(
             t_s: r(SR_T),
             payout_start_s: time(r(SR_PAYOUT_START)),
             container_empty_s: time(r(SR_CONTAINER_EMPTY)),
-            c_mode: c_mode_of(c_mode),
+            c_mode: c_mode_of(c_mode).map_err(|e| layout_err(format!("deployment {d}: {e}")))?,
             payout_committed_m: r(SR_PAYOUT_COMMITTED),
             link0_live_m: y0[d],
             link0_nominal_m: link0[d],
@@ -851,7 +855,7 @@ fn run_chunk(
                 })
             })
             .collect::<Result<_, GpuError>>()?;
-        let links = link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode);
+        let links = link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode)?;
         let timeseries = if opts.record_series {
             series_of(&series, n, d, samples.len())
         } else {
@@ -868,25 +872,6 @@ fn run_chunk(
     Ok(runs)
 }
 
-/// The container mode of a kernel code (`C_*`, the inverse of `dynamics.rs`'s map).
-fn c_mode_of(code: u32) -> CMode {
-    match code {
-        C_PAYING => CMode::Paying,
-        C_EXHAUSTED => CMode::Exhausted,
-        C_DISCONNECTED => CMode::Disconnected,
-        C_ELASTIC => CMode::Elastic,
-        _ => CMode::Holding,
-    }
-}
-
-pub(super) fn origin_code(o: Origin) -> f64 {
-    match o {
-        Origin::Initial => 0.0,
-        Origin::C => ORIGIN_C as f64,
-        Origin::P => ORIGIN_P as f64,
-    }
-}
-
 /// The `links.csv` records of deployment d (as `Recorder::finish_links`: link 0's length is
 /// L while C holds or pays, sorted by id).
 fn link_records_of(
@@ -897,28 +882,27 @@ fn link_records_of(
     n_links: usize,
     y0: f64,
     c_mode: u32,
-) -> Vec<LinkRecord> {
+) -> Result<Vec<LinkRecord>, GpuError> {
     let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
     let mut out: Vec<LinkRecord> = (0..n_links)
-        .map(|k| LinkRecord {
-            link_id: rec(k, LR_ID) as u64,
-            origin: match rec(k, LR_ORIGIN) as u32 {
-                ORIGIN_C => Origin::C,
-                ORIGIN_P => Origin::P,
-                _ => Origin::Initial,
-            },
-            released_s: rec(k, LR_RELEASED_S),
-            length_m: if k == 0 && c_mode != C_DISCONNECTED {
-                y0
-            } else {
-                link_data[3 * k * n + d]
-            },
-            peak_tension_n: rec(k, LR_PEAK),
-            peak_tension_s: rec(k, LR_PEAK_S),
+        .map(|k| -> Result<LinkRecord, GpuError> {
+            Ok(LinkRecord {
+                link_id: rec(k, LR_ID) as u64,
+                origin: origin_of(rec(k, LR_ORIGIN) as u32)
+                    .map_err(|e| layout_err(format!("deployment {d}, link {k}: {e}")))?,
+                released_s: rec(k, LR_RELEASED_S),
+                length_m: if k == 0 && c_mode != C_DISCONNECTED {
+                    y0
+                } else {
+                    link_data[3 * k * n + d]
+                },
+                peak_tension_n: rec(k, LR_PEAK),
+                peak_tension_s: rec(k, LR_PEAK_S),
+            })
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     out.sort_by_key(|r| r.link_id);
-    out
+    Ok(out)
 }
 
 /// The output-grid series of deployment d (`record_series`).

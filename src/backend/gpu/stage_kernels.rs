@@ -8,12 +8,13 @@
 //! Outputs are poisoned before the call: `stage_out` is NaN, and so is every bank of the y
 //! and dy stores that the case does not fill.
 
+use super::codes::origin_code;
 use super::codes::*;
 use super::device::{GpuContext, GpuError};
 use super::dynamics::{DeploymentInput, RhsBatch};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo};
 use super::shader::{Kernel, Precision, STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
-use super::simulate::{constants, origin_code, params, read_buffer, sample_times, GpuSimOptions};
+use super::simulate::{constants, params, read_buffer, sample_times, GpuSimOptions};
 use crate::model::Model;
 use crate::state::State;
 
@@ -166,7 +167,7 @@ pub fn run_stage_cases(
             set(LR_PEAK_S, 0.0);
             set(LR_RELEASED_S, l.released_s);
             set(LR_ID, l.id as f64);
-            set(LR_ORIGIN, origin_code(l.origin));
+            set(LR_ORIGIN, origin_code(l.origin) as f64);
         }
         ops[4 * d] = c.op;
         ops[4 * d + 1..4 * d + 4].copy_from_slice(&c.ints);
