@@ -204,9 +204,10 @@ pub fn evaluate(
 }
 
 /// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
-/// at two base tensions to measure the chain's effective inertia). Fills the kinematics of
-/// `ws` as `kinematics` does (callers read them after an evaluation) and `ws.sol`; the loads
-/// live in the per-link arrays `ws.arrays` (`ws.force`, `ws.rod` are not used).
+/// at two base tensions to measure the chain's effective inertia). Fills the per-link arrays
+/// `ws.arrays`, the positions `ws.pos` and lengths `ws.len` (callers read them after an
+/// evaluation) and `ws.sol`; `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are left empty (call
+/// `kinematics` for them) and `ws.force`, `ws.rod` are not used.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_with_base(
     model: &Model,
@@ -257,49 +258,11 @@ fn evaluate_body(
 ) -> Result<Evaluation, Singular> {
     let n = modes.n_links();
     let c = ws.memo.c_jet(model, t);
-    ws.u.resize(n, Vec3::zeros());
-    ws.w.resize(n, Vec3::zeros());
-    ws.len.resize(n, 0.0);
-    ws.mass.resize(n, 0.0);
-    ws.pos.resize(n, Vec3::zeros());
-    ws.vel.resize(n, Vec3::zeros());
-    let a = &mut ws.arrays;
-    a.resize(n);
-    // kinematics: positions and velocities are prefix sums from Ĉ (serial, cheap)
-    let frozen = matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic);
-    let (mut p, mut v) = (c.pos, c.d1);
-    for k in 0..n {
-        let i = Y_HEAD + Y_PER_LINK * k;
-        let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
-        let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
-        let link = &modes.links[k];
-        let (len, mass, drag_len) = if k > 0 {
-            (link.length, link.mass, link.drag_length)
-        } else if frozen {
-            // disconnected, or the elastic end element: it stretches, it gains no cable
-            (y[0], link.mass, link.drag_length)
-        } else {
-            (y[0], model.rho * y[0], y[0])
-        };
-        p += u * len;
-        v += w * len + if k == 0 { u * y[1] } else { Vec3::zeros() };
-        (a.ux[k], a.uy[k], a.uz[k]) = (u.x, u.y, u.z);
-        (a.wx[k], a.wy[k], a.wz[k]) = (w.x, w.y, w.z);
-        (a.vx[k], a.vy[k], a.vz[k]) = (v.x, v.y, v.z);
-        a.len[k] = len;
-        a.mass[k] = mass;
-        a.drag_len[k] = drag_len;
-        ws.u[k] = u;
-        ws.w[k] = w;
-        ws.len[k] = len;
-        ws.mass[k] = mass;
-        ws.pos[k] = p;
-        ws.vel[k] = v;
-    }
+    kinematics_arrays(model, modes, &c, y, ws, n);
     // loads (packed), then the cases the packed loop does not cover
     let constant_wind = model.wind_field.is_constant();
     if constant_wind {
-        loads_arrays(model, a, n);
+        loads_arrays(model, &mut ws.arrays, n);
     } else {
         sample_wind(model, modes, t, ws);
         loads_arrays_in(model, &mut ws.arrays, n, &ws.wind);
@@ -416,6 +379,59 @@ fn evaluate_body(
     info.residual = sol.residual;
     info.tip_force = sol.tip_force;
     Ok(info)
+}
+
+/// The kinematics of `evaluate`: u, u̇, velocities, lengths, masses and drag lengths into
+/// the per-link arrays, positions and lengths into `ws.pos` / `ws.len` (what the recorder
+/// reads after an evaluation). Every array is sliced to n first, so the stores carry no
+/// bounds checks and need not reload each Vec's pointer; link 0 (whose length is y[0]) is
+/// peeled. The AoS copies `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are `kinematics`' alone: they
+/// are emptied here, so a reader that skipped `kinematics` fails rather than reads stale data.
+#[inline(always)]
+fn kinematics_arrays(model: &Model, modes: &Modes, c: &Jet, y: &[f64], ws: &mut Workspace, n: usize) {
+    ws.u.clear();
+    ws.w.clear();
+    ws.mass.clear();
+    ws.vel.clear();
+    ws.pos.resize(n, Vec3::zeros());
+    ws.len.resize(n, 0.0);
+    let a = &mut ws.arrays;
+    a.resize(n);
+    if n == 0 {
+        return;
+    }
+    let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
+    let links = &modes.links[..n];
+    let (ux, uy, uz) = (&mut a.ux[..n], &mut a.uy[..n], &mut a.uz[..n]);
+    let (wx, wy, wz) = (&mut a.wx[..n], &mut a.wy[..n], &mut a.wz[..n]);
+    let (vx, vy, vz) = (&mut a.vx[..n], &mut a.vy[..n], &mut a.vz[..n]);
+    let (len, mass, drag_len) = (&mut a.len[..n], &mut a.mass[..n], &mut a.drag_len[..n]);
+    let (pos, lens) = (&mut ws.pos[..n], &mut ws.len[..n]);
+    // positions and velocities are prefix sums from Ĉ (serial, cheap)
+    let (mut p, mut v) = (c.pos, c.d1);
+    for (k, (yk, link)) in rates.chunks_exact(Y_PER_LINK).zip(links).enumerate() {
+        let u = Vec3::new(yk[0], yk[1], yk[2]);
+        let w = Vec3::new(yk[3], yk[4], yk[5]);
+        let (l, m, dl) = if k > 0 {
+            (link.length, link.mass, link.drag_length)
+        } else if matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
+            // disconnected, or the elastic end element: it stretches, it gains no cable
+            (y[0], link.mass, link.drag_length)
+        } else {
+            (y[0], model.rho * y[0], y[0])
+        };
+        p += u * l;
+        // (+ 0 off link 0 kept: it is what makes −0 +0, so the bits stay those of before)
+        v += w * l + if k == 0 { u * y[1] } else { Vec3::zeros() };
+        (ux[k], uy[k], uz[k]) = (u.x, u.y, u.z);
+        (wx[k], wy[k], wz[k]) = (w.x, w.y, w.z);
+        (vx[k], vy[k], vz[k]) = (v.x, v.y, v.z);
+        len[k] = l;
+        mass[k] = m;
+        drag_len[k] = dl;
+        lens[k] = l;
+        pos[k] = p;
+    }
 }
 
 /// Estimated relative error of the three-pass's tensions (three_pass.rs) above which `auto`
