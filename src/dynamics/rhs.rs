@@ -457,43 +457,69 @@ pub fn solve_arrays(
 ) -> Result<(), Singular> {
     let shape = a.prepare(n);
     out.turning = shape.turning;
-    let three_pass = |a: &mut LinkArrays, out: &mut ChainSolution| -> Result<(), Singular> {
-        if shape.right_angle {
-            return Err(Singular(RIGHT_ANGLE));
-        }
-        let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
-        a.newton(n, &out.tension);
-        out.tip_force = s.tip_force;
-        out.lddot = s.lddot;
-        out.residual = s.residual;
-        out.solver = Some(SolverUsed::ThreePass);
-        Ok(())
-    };
-    let stable =
-        |a: &mut LinkArrays, out: &mut ChainSolution, residual: f64| -> Result<(), Singular> {
-            let (force, lddot) = stable_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
-            out.tip_force = force;
-            out.lddot = lddot;
-            out.residual = residual;
-            out.solver = Some(SolverUsed::Stable);
-            Ok(())
-        };
+    // the two solvers are functions, not closures: a closure does not inherit the caller's
+    // `#[target_feature(enable = "avx2")]` and ran SSE2 code inside `evaluate_avx2`
+    let right_angle = shape.right_angle;
     match choice {
-        SolverChoice::ThreePass => three_pass(a, out),
-        SolverChoice::Stable => stable(a, out, 0.0),
+        SolverChoice::ThreePass => {
+            solve_three_pass_arrays(a, n, base, base_accel, tip, right_angle, out)
+        }
+        SolverChoice::Stable => solve_stable_arrays(a, n, base, base_accel, tip, 0.0, out),
         SolverChoice::Auto => {
             if shape.turning > theta_max {
-                return stable(a, out, 0.0);
+                return solve_stable_arrays(a, n, base, base_accel, tip, 0.0, out);
             }
-            let tried = three_pass(a, out);
+            let tried = solve_three_pass_arrays(a, n, base, base_accel, tip, right_angle, out);
             if tried.is_ok() && out.residual <= AUTO_MAX_RESIDUAL {
                 return Ok(());
             }
             // a failed three-pass has no residual to report
             let worst = if tried.is_ok() { out.residual } else { 0.0 };
-            stable(a, out, worst)
+            solve_stable_arrays(a, n, base, base_accel, tip, worst, out)
         }
     }
+}
+
+/// The three-pass of `solve_arrays`, with Newton for the accelerations.
+#[inline(always)]
+fn solve_three_pass_arrays(
+    a: &mut LinkArrays,
+    n: usize,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    right_angle: bool,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    if right_angle {
+        return Err(Singular(RIGHT_ANGLE));
+    }
+    let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+    a.newton(n, &out.tension);
+    out.tip_force = s.tip_force;
+    out.lddot = s.lddot;
+    out.residual = s.residual;
+    out.solver = Some(SolverUsed::ThreePass);
+    Ok(())
+}
+
+/// The stable path of `solve_arrays`, reporting `residual` (the three-pass's it replaced).
+#[inline(always)]
+fn solve_stable_arrays(
+    a: &mut LinkArrays,
+    n: usize,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    residual: f64,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    let (force, lddot) = stable_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+    out.tip_force = force;
+    out.lddot = lddot;
+    out.residual = residual;
+    out.solver = Some(SolverUsed::Stable);
+    Ok(())
 }
 
 /// `solve_arrays` for an AoS problem (tests: the oracle comparisons of the automatic choice).
