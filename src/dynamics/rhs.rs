@@ -349,7 +349,8 @@ fn evaluate_body(
     };
     dy[0] = ldot;
     dy[1] = lddot;
-    let (ax, ay, az, len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.len[..n]);
+    a.inv_lengths(n);
+    let (ax, ay, az, inv_len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.inv_len[..n]);
     let accel = &mut sol.accel[..n];
     let mut a_prev = c.d2;
     if growing {
@@ -360,15 +361,17 @@ fn evaluate_body(
     }
     let derivs = &mut dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
     let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
-    for k in 0..n {
-        let i = Y_PER_LINK * k;
+    for (k, (dk, yk)) in derivs
+        .chunks_exact_mut(Y_PER_LINK)
+        .zip(rates.chunks_exact(Y_PER_LINK))
+        .enumerate()
+    {
         let ak = Vec3::new(ax[k], ay[k], az[k]);
-        let inv_len = 1.0 / len[k];
-        let udd = (ak - a_prev) * inv_len;
-        derivs[i..i + 3].copy_from_slice(&rates[i + 3..i + 6]);
-        derivs[i + 3] = udd.x;
-        derivs[i + 4] = udd.y;
-        derivs[i + 5] = udd.z;
+        let udd = (ak - a_prev) * inv_len[k];
+        dk[..3].copy_from_slice(&yk[3..]);
+        dk[3] = udd.x;
+        dk[4] = udd.y;
+        dk[5] = udd.z;
         accel[k] = ak;
         a_prev = ak;
     }

@@ -27,6 +27,9 @@ pub struct LinkArrays {
     pub vz: Vec<f64>,
     pub len: Vec<f64>,
     pub drag_len: Vec<f64>,
+    /// 1/L_n for ü (`inv_lengths`: one packed pass, not a scalar division per link in the
+    /// stride-6 assembly of dy).
+    pub inv_len: Vec<f64>,
     // projections (`prepare`): 1/m_n, κ_n = u_n·u_{n+1}, f_n·u_n, f_n·u_{n+1}, |u_{n+1} − u_n|
     pub inv_m: Vec<f64>,
     pub kappa: Vec<f64>,
@@ -52,6 +55,9 @@ pub struct LinkArrays {
     pub ax: Vec<f64>,
     pub ay: Vec<f64>,
     pub az: Vec<f64>,
+    /// The length every array has (`resize` is a no-op while n stays: 36 Vec resizes per
+    /// evaluation otherwise).
+    sized: usize,
 }
 
 /// What `prepare` learned about the chain's shape.
@@ -65,6 +71,10 @@ pub struct Shape {
 
 impl LinkArrays {
     pub fn resize(&mut self, n: usize) {
+        if self.sized == n && self.ux.len() == n {
+            return;
+        }
+        self.sized = n;
         for v in [
             &mut self.ux,
             &mut self.uy,
@@ -82,6 +92,7 @@ impl LinkArrays {
             &mut self.vz,
             &mut self.len,
             &mut self.drag_len,
+            &mut self.inv_len,
             &mut self.inv_m,
             &mut self.kappa,
             &mut self.fu,
@@ -155,6 +166,15 @@ impl LinkArrays {
         Shape {
             turning,
             right_angle,
+        }
+    }
+
+    /// 1/L_n for every link (after the kinematics).
+    #[inline(always)]
+    pub fn inv_lengths(&mut self, n: usize) {
+        let (len, inv_len) = (&self.len[..n], &mut self.inv_len[..n]);
+        for k in 0..n {
+            inv_len[k] = 1.0 / len[k];
         }
     }
 
