@@ -150,5 +150,33 @@ fn dense_vs_three_pass(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs_vs_links, dense_vs_three_pass);
+/// `integrator_193_links`: the integrator's own work of one Tsitouras step at the paper's 193
+/// links (stages 2–6, the solution, k7's error estimate, the error norm; the right-hand side
+/// does nothing), on each path. Per link-evaluation: the time / (6 ×
+/// 193) (six evaluations a step: five stages and the FSAL k7).
+fn integrator_work(c: &mut Criterion) {
+    use cablesweep::integrate::{error_norm, tsit5_finish, tsit5_stages, Tsit5Stages};
+    let (_, state) = cable_model(193);
+    let n = state.y.len();
+    // a right-hand side that leaves its output as it was: what is timed is the integrator's
+    let mut f = |_t: f64, _y: &[f64], _dy: &mut [f64]| -> Result<(), ()> { Ok(()) };
+    let mut g = c.benchmark_group("integrator_193_links");
+    g.throughput(Throughput::Elements(6 * 193));
+    for (label, path) in [("tsit5_step", Path::Avx2), ("tsit5_step_portable", Path::Portable)] {
+        let mut s = Tsit5Stages::default();
+        s.k[0] = state.y.iter().map(|v| 1e-3 * v).collect();
+        let (mut y1, mut err) = (vec![0.0; n], vec![0.0; n]);
+        g.bench_function(label, |b| {
+            force_path(path);
+            b.iter(|| {
+                tsit5_stages(&mut f, 0.0, &state.y, 1e-3, &mut y1, &mut s).unwrap();
+                tsit5_finish(&mut f, &y1, &mut err, &mut s).unwrap();
+                error_norm(&err, &state.y, &y1, 1e-6, 1e-8)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs_vs_links, dense_vs_three_pass, integrator_work);
 criterion_main!(benches);

@@ -2,6 +2,8 @@
 //! estimate, cubic Hermite output between steps) and Tsitouras 5(4) (seven stages, the last
 //! reused as the next step's first, with its own fourth-order dense output).
 
+use crate::dynamics::simd;
+
 /// Stage storage for one system size.
 #[derive(Debug, Default, Clone)]
 pub struct Stages {
@@ -53,17 +55,49 @@ pub fn merson_step<E>(
 }
 
 /// The error norm of both integrators: max_i |err_i| / (atol + rtol · max(|y0_i|, |y1_i|)); ≤ 1 accepts the step.
+/// A NaN anywhere gives +∞. Four independent maxima (max is exact, so the lanes give the
+/// number a sequential scan gives) and the NaN test folded into a flag, so the loop packs.
 pub fn error_norm(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
-    let mut worst: f64 = 0.0;
-    for i in 0..err.len() {
-        let scale = atol + rtol * y0[i].abs().max(y1[i].abs());
-        let r = err[i].abs() / scale;
-        if r.is_nan() {
-            return f64::INFINITY;
-        }
-        worst = worst.max(r);
+    #[cfg(target_arch = "x86_64")]
+    if simd::active() == simd::Path::Avx2 {
+        // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
+        return unsafe { error_norm_avx2(err, y0, y1, rtol, atol) };
     }
-    worst
+    error_norm_body(err, y0, y1, rtol, atol)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn error_norm_avx2(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
+    error_norm_body(err, y0, y1, rtol, atol)
+}
+
+#[inline(always)]
+fn error_norm_body(err: &[f64], y0: &[f64], y1: &[f64], rtol: f64, atol: f64) -> f64 {
+    let n = err.len();
+    let (y0, y1) = (&y0[..n], &y1[..n]);
+    let mut lanes = [0.0f64; 4];
+    let mut nan = [false; 4];
+    let (e4, a4, b4) = (err.chunks_exact(4), y0.chunks_exact(4), y1.chunks_exact(4));
+    let (e_rest, a_rest, b_rest) = (e4.remainder(), a4.remainder(), b4.remainder());
+    for ((e, a), b) in e4.zip(a4).zip(b4) {
+        for l in 0..4 {
+            let scale = atol + rtol * a[l].abs().max(b[l].abs());
+            let r = e[l].abs() / scale;
+            nan[l] |= r.is_nan();
+            lanes[l] = lanes[l].max(r);
+        }
+    }
+    for ((e, a), b) in e_rest.iter().zip(a_rest).zip(b_rest) {
+        let scale = atol + rtol * a.abs().max(b.abs());
+        let r = e.abs() / scale;
+        nan[0] |= r.is_nan();
+        lanes[0] = lanes[0].max(r);
+    }
+    if nan.iter().any(|&x| x) {
+        return f64::INFINITY;
+    }
+    lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]))
 }
 
 /// Step-size factor for the next step after an error norm `en` (both estimates are treated
@@ -175,6 +209,79 @@ impl Tsit5Stages {
     }
 }
 
+/// How `combine` forms its output from the stage sum acc = Σⱼ wⱼ kⱼ.
+const BASE_PLUS_SCALED: u8 = 0; // out = base + h·acc (a stage's argument, the solution)
+const SCALED: u8 = 1; // out = h·acc (the error estimate)
+const BASE_PLUS: u8 = 2; // out = base + acc (the dense output, h already in w)
+
+/// out_i = (base_i +) (h ·) Σⱼ wⱼ k_{j,i} over S stages, the sum from 0 in stage order (the
+/// operations of the plain loops this replaced, so the bits are theirs). S and the form are
+/// compile-time constants, so the stage loop unrolls; every row is sliced to n first, so no
+/// row-length check is left in the loop; the AVX2 copy packs four components (no FMA).
+#[inline(always)]
+fn combine<const S: usize, const FORM: u8>(
+    out: &mut [f64],
+    base: &[f64],
+    h: f64,
+    w: &[f64; S],
+    k: [&[f64]; S],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if simd::active() == simd::Path::Avx2 {
+        // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
+        return unsafe { combine_avx2::<S, FORM>(out, base, h, w, k) };
+    }
+    combine_body::<S, FORM>(out, base, h, w, k)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn combine_avx2<const S: usize, const FORM: u8>(
+    out: &mut [f64],
+    base: &[f64],
+    h: f64,
+    w: &[f64; S],
+    k: [&[f64]; S],
+) {
+    combine_body::<S, FORM>(out, base, h, w, k)
+}
+
+#[inline(always)]
+fn combine_body<const S: usize, const FORM: u8>(
+    out: &mut [f64],
+    base: &[f64],
+    h: f64,
+    w: &[f64; S],
+    k: [&[f64]; S],
+) {
+    let n = out.len();
+    let base = if FORM == SCALED { &[][..] } else { &base[..n] };
+    let k = k.map(|row| &row[..n]);
+    for i in 0..n {
+        let mut acc = 0.0;
+        for j in 0..S {
+            acc += w[j] * k[j][i];
+        }
+        out[i] = match FORM {
+            BASE_PLUS_SCALED => base[i] + h * acc,
+            SCALED => h * acc,
+            _ => base[i] + acc,
+        };
+    }
+}
+
+/// The first S rows of `k` as slices.
+fn rows<const S: usize>(k: &[Vec<f64>]) -> [&[f64]; S] {
+    std::array::from_fn(|j| &k[j][..])
+}
+
+/// Row `stage` of tsit5::A as an array of its length.
+fn a_row<const S: usize>(stage: usize) -> [f64; S] {
+    tsit5::A[stage]
+        .try_into()
+        .expect("tsit5::A row length is its stage")
+}
+
 /// Stages 2–6 of a Tsitouras 5(4) step of size h from (t, y) with k1 = f(t, y) given in
 /// `s.k[0]`, and the fifth-order solution y(t + h) in `y_out`. The step is finished (k7, error)
 /// by [`tsit5_finish`] once the caller has projected `y_out` onto its constraints.
@@ -191,25 +298,23 @@ pub fn tsit5_stages<E>(
         v.resize(n, 0.0);
     }
     (s.t, s.h) = (t, h);
-    for (stage, row) in tsit5::A.iter().enumerate().take(5) {
-        let (done, rest) = s.k.split_at_mut(stage + 1);
-        for i in 0..n {
-            let mut acc = 0.0;
-            for (j, a) in row.iter().enumerate() {
-                acc += a * done[j][i];
-            }
-            s.tmp[i] = y[i] + h * acc;
-        }
-        f(t + tsit5::C[stage] * h, &s.tmp, &mut rest[0])?;
-    }
-    let b = tsit5::A[5];
-    for i in 0..n {
-        let mut acc = 0.0;
-        for (j, bj) in b.iter().enumerate() {
-            acc += bj * s.k[j][i];
-        }
-        y_out[i] = y[i] + h * acc;
-    }
+    let c = tsit5::C;
+    let (done, rest) = s.k.split_at_mut(1);
+    combine::<1, BASE_PLUS_SCALED>(&mut s.tmp, y, h, &a_row(0), rows(done));
+    f(t + c[0] * h, &s.tmp, &mut rest[0])?;
+    let (done, rest) = s.k.split_at_mut(2);
+    combine::<2, BASE_PLUS_SCALED>(&mut s.tmp, y, h, &a_row(1), rows(done));
+    f(t + c[1] * h, &s.tmp, &mut rest[0])?;
+    let (done, rest) = s.k.split_at_mut(3);
+    combine::<3, BASE_PLUS_SCALED>(&mut s.tmp, y, h, &a_row(2), rows(done));
+    f(t + c[2] * h, &s.tmp, &mut rest[0])?;
+    let (done, rest) = s.k.split_at_mut(4);
+    combine::<4, BASE_PLUS_SCALED>(&mut s.tmp, y, h, &a_row(3), rows(done));
+    f(t + c[3] * h, &s.tmp, &mut rest[0])?;
+    let (done, rest) = s.k.split_at_mut(5);
+    combine::<5, BASE_PLUS_SCALED>(&mut s.tmp, y, h, &a_row(4), rows(done));
+    f(t + c[4] * h, &s.tmp, &mut rest[0])?;
+    combine::<6, BASE_PLUS_SCALED>(&mut y_out[..n], y, h, &a_row(5), rows(&s.k));
     Ok(())
 }
 
@@ -226,13 +331,7 @@ pub fn tsit5_finish<E>(
     let r = f(t + h, y1, &mut k7);
     s.k[6] = k7;
     r?;
-    for (i, e) in err.iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for (j, bt) in tsit5::BTILDE.iter().enumerate() {
-            acc += bt * s.k[j][i];
-        }
-        *e = h * acc;
-    }
+    combine::<7, SCALED>(err, &[], h, &tsit5::BTILDE, rows(&s.k));
     Ok(())
 }
 
@@ -245,13 +344,7 @@ pub fn tsit5_dense(s: &Tsit5Stages, y0: &[f64], t: f64, out: &mut [f64]) {
         // Horner in θ: θ (r0 + θ (r1 + θ (r2 + θ r3)))
         *wi = s.h * th * (r[0] + th * (r[1] + th * (r[2] + th * r[3])));
     }
-    for (i, o) in out.iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for (j, wj) in w.iter().enumerate() {
-            acc += wj * s.k[j][i];
-        }
-        *o = y0[i] + acc;
-    }
+    combine::<7, BASE_PLUS>(out, y0, 0.0, &w, rows(&s.k));
 }
 
 /// Cubic Hermite interpolation on [ta, tb] from values and derivatives at both ends.
@@ -421,6 +514,76 @@ mod tests {
                 "midpoint ratios {ratios:?} ({mid:?})"
             );
         }
+    }
+
+    /// The stage combinations and the error norm reproduce the plain loops they replaced bit
+    /// for bit, on both compiled copies: sums from 0 in stage order (signed zeros included,
+    /// which an unrolled sum without the leading 0 would not keep), and the four-lane norm
+    /// equals the sequential scan, a NaN in any lane or in the remainder giving +∞.
+    #[test]
+    fn combinations_and_norm_equal_the_plain_loops_bit_for_bit() {
+        use crate::dynamics::simd::{force_path, Path};
+        let n = 23; // five lanes of four and a remainder of three
+        let val = |i: usize, j: usize| -> f64 {
+            match (i * 7 + j * 3) % 11 {
+                0 => -0.0,
+                1 => 0.0,
+                r => ((i as f64 + 1.3) * (j as f64 + 0.7)).sin() * 10f64.powi(r as i32 - 5),
+            }
+        };
+        let k: Vec<Vec<f64>> = (0..7).map(|j| (0..n).map(|i| val(i, j)).collect()).collect();
+        let y: Vec<f64> = (0..n).map(|i| val(i, 9)).collect();
+        let h = 0.37;
+        let plain = |w: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    let mut acc = 0.0;
+                    for (j, wj) in w.iter().enumerate() {
+                        acc += wj * k[j][i];
+                    }
+                    y[i] + h * acc
+                })
+                .collect()
+        };
+        for path in [Path::Portable, Path::Avx2] {
+            force_path(path);
+            let mut out = vec![0.0; n];
+            combine::<5, BASE_PLUS_SCALED>(&mut out, &y, h, &a_row(4), rows(&k));
+            let want = plain(tsit5::A[4]);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&out), bits(&want), "{path:?}");
+            let mut err = vec![0.0; n];
+            combine::<7, SCALED>(&mut err, &[], h, &tsit5::BTILDE, rows(&k));
+            let want: Vec<f64> = (0..n)
+                .map(|i| {
+                    let mut acc = 0.0;
+                    for (j, b) in tsit5::BTILDE.iter().enumerate() {
+                        acc += b * k[j][i];
+                    }
+                    h * acc
+                })
+                .collect();
+            assert_eq!(bits(&err), bits(&want), "{path:?}");
+            let sequential = |e: &[f64]| {
+                let mut worst: f64 = 0.0;
+                for i in 0..n {
+                    let r = e[i].abs() / (1e-8 + 1e-6 * y[i].abs().max(out[i].abs()));
+                    if r.is_nan() {
+                        return f64::INFINITY;
+                    }
+                    worst = worst.max(r);
+                }
+                worst
+            };
+            let en = error_norm(&err, &y, &out, 1e-6, 1e-8);
+            assert_eq!(en.to_bits(), sequential(&err).to_bits(), "{path:?}");
+            for at in [0, 6, 21] {
+                let mut e = err.clone();
+                e[at] = f64::NAN;
+                assert_eq!(error_norm(&e, &y, &out, 1e-6, 1e-8), f64::INFINITY);
+            }
+        }
+        force_path(Path::Avx2);
     }
 
     #[test]
