@@ -121,16 +121,23 @@ pub fn candidates(
     if log.is_empty() || v0.len() != width || v1.len() != width {
         return;
     }
-    for i in 0..width {
-        for &s in senses(i, n) {
-            let mut best = f64::NEG_INFINITY;
-            let mut t_best = f64::NAN;
-            for (t, v) in log.inside(t0, t1, width) {
-                let x = s * v[i];
-                if x.is_finite() && x > best {
-                    (best, t_best) = (x, t);
+    // The best s·v of each value and sense and its time, the log's rows outer (it is
+    // row-major: one contiguous pass, where a pass per value strode through all of it), the
+    // first of equal bests kept as before.
+    let mut bests = vec![[(f64::NEG_INFINITY, f64::NAN); 2]; width];
+    for (t, v) in log.inside(t0, t1, width) {
+        for ((i, b), &x) in bests.iter_mut().enumerate().zip(&v[..width]) {
+            for (j, &s) in senses(i, n).iter().enumerate() {
+                let x = s * x;
+                if x.is_finite() && x > b[j].0 {
+                    b[j] = (x, t);
                 }
             }
+        }
+    }
+    for i in 0..width {
+        for (j, &s) in senses(i, n).iter().enumerate() {
+            let (best, t_best) = bests[i][j];
             if !best.is_finite() {
                 continue;
             }

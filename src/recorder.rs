@@ -40,16 +40,16 @@ fn origin_name(o: Origin) -> &'static str {
     }
 }
 
-/// Distance from point q to the segment [a, b].
-fn segment_distance(q: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
+/// Squared distance from point q to the segment [a, a + ab] (|ab|² = len2 given); its square
+/// root is the distance (nalgebra's norm is the square root of norm_squared).
+#[inline(always)]
+fn segment_distance_squared(q: &Vec3, a: &Vec3, ab: &Vec3, len2: f64) -> f64 {
     let s = if len2 > 0.0 {
-        ((q - a).dot(&ab) / len2).clamp(0.0, 1.0)
+        ((q - a).dot(ab) / len2).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    (a + ab * s - q).norm()
+    (a + ab * s - q).norm_squared()
 }
 
 /// The least distances at time t between the cable and Ĉ / P̄ (+∞: none) from an
@@ -79,19 +79,32 @@ pub fn clearances(model: &Model, modes: &Modes, t: f64, ws: &Workspace) -> (f64,
             arc += ws.len[end];
         }
     }
-    let seg = |k: usize| (if k == 0 { c } else { ws.pos[k - 1] }, ws.pos[k]);
-    let dist = |q: &Vec3, ks: std::ops::Range<usize>| {
-        ks.map(|k| {
-            let (a, b) = seg(k);
-            segment_distance(q, &a, &b)
-        })
-        .fold(f64::INFINITY, f64::min)
-    };
-    let clearance_c = dist(&c, first..n);
-    let clearance_p = if model.tip == TipMode::Track {
-        let release = model.track.eval(model.release_param(t).0).pos;
-        let from = usize::from(detached_c);
-        dist(&release, from..end.max(from))
+    // One pass over the segments for both points, squared distances, one square root at the
+    // end: sqrt is monotone and correctly rounded, so √(min d²) is min √(d²) bit for bit, and
+    // each segment's b − a and |b − a|² serve both points (a third of the former cost).
+    let release = (model.tip == TipMode::Track).then(|| ws.memo.release_pos(model, t));
+    let from = usize::from(detached_c);
+    let (for_c, for_p) = (first..n, from..end.max(from));
+    let (mut least_c, mut least_p) = (f64::INFINITY, f64::INFINITY);
+    let pos = &ws.pos[..n];
+    for k in for_c.start.min(for_p.start)..n {
+        let (want_c, want_p) = (for_c.contains(&k), release.is_some() && for_p.contains(&k));
+        if !(want_c || want_p) {
+            continue;
+        }
+        let a = if k == 0 { c } else { pos[k - 1] };
+        let ab = pos[k] - a;
+        let len2 = ab.norm_squared();
+        if want_c {
+            least_c = least_c.min(segment_distance_squared(&c, &a, &ab, len2));
+        }
+        if let (true, Some(q)) = (want_p, release.as_ref()) {
+            least_p = least_p.min(segment_distance_squared(q, &a, &ab, len2));
+        }
+    }
+    let clearance_c = least_c.sqrt();
+    let clearance_p = if release.is_some() {
+        least_p.sqrt()
     } else {
         f64::INFINITY
     };

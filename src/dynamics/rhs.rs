@@ -55,7 +55,8 @@ pub fn sample_wind(model: &Model, modes: &Modes, t: f64, ws: &mut Workspace) {
 #[derive(Debug, Default, Clone)]
 pub struct TrajectoryMemo {
     c: Option<(f64, Jet)>,
-    release_velocity: Option<(f64, Vec3)>,
+    /// TP's release point at t: (t, position, velocity r'(s_rel) ṡ_rel).
+    release: Option<(f64, Vec3, Vec3)>,
 }
 
 impl TrajectoryMemo {
@@ -81,14 +82,24 @@ impl TrajectoryMemo {
 
     /// The velocity of TP's release point at t: r'(s_rel(t)) ṡ_rel(t).
     pub(crate) fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
-        match self.release_velocity {
-            Some((tm, v)) if tm.to_bits() == t.to_bits() => v,
+        match self.release {
+            Some((tm, _, v)) if tm.to_bits() == t.to_bits() => v,
             _ => {
                 let (s_rel, rate) = model.release_param(t);
-                let v = model.track.eval(s_rel).d1 * rate;
-                self.release_velocity = Some((t, v));
+                let jet = model.track.eval(s_rel);
+                let v = jet.d1 * rate;
+                self.release = Some((t, jet.pos, v));
                 v
             }
+        }
+    }
+
+    /// The position of TP's release point at t, r(s_rel(t)) (the memo's when it is for t; for
+    /// readers that hold the workspace shared: the clearances after an evaluation).
+    pub fn release_pos(&self, model: &Model, t: f64) -> Vec3 {
+        match self.release {
+            Some((tm, p, _)) if tm.to_bits() == t.to_bits() => p,
+            _ => model.track.eval(model.release_param(t).0).pos,
         }
     }
 }
