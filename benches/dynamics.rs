@@ -162,7 +162,10 @@ fn integrator_work(c: &mut Criterion) {
     let mut f = |_t: f64, _y: &[f64], _dy: &mut [f64]| -> Result<(), ()> { Ok(()) };
     let mut g = c.benchmark_group("integrator_193_links");
     g.throughput(Throughput::Elements(6 * 193));
-    for (label, path) in [("tsit5_step", Path::Avx2), ("tsit5_step_portable", Path::Portable)] {
+    for (label, path) in [
+        ("tsit5_step", Path::Avx2),
+        ("tsit5_step_portable", Path::Portable),
+    ] {
         let mut s = Tsit5Stages::default();
         s.k[0] = state.y.iter().map(|v| 1e-3 * v).collect();
         let (mut y1, mut err) = (vec![0.0; n], vec![0.0; n]);

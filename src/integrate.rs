@@ -531,7 +531,9 @@ mod tests {
                 r => ((i as f64 + 1.3) * (j as f64 + 0.7)).sin() * 10f64.powi(r as i32 - 5),
             }
         };
-        let k: Vec<Vec<f64>> = (0..7).map(|j| (0..n).map(|i| val(i, j)).collect()).collect();
+        let k: Vec<Vec<f64>> = (0..7)
+            .map(|j| (0..n).map(|i| val(i, j)).collect())
+            .collect();
         let y: Vec<f64> = (0..n).map(|i| val(i, 9)).collect();
         let h = 0.37;
         let plain = |w: &[f64]| -> Vec<f64> {

@@ -402,7 +402,14 @@ fn evaluate_body(
 /// peeled. The AoS copies `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are `kinematics`' alone: they
 /// are emptied here, so a reader that skipped `kinematics` fails rather than reads stale data.
 #[inline(always)]
-fn kinematics_arrays(model: &Model, modes: &Modes, c: &Jet, y: &[f64], ws: &mut Workspace, n: usize) {
+fn kinematics_arrays(
+    model: &Model,
+    modes: &Modes,
+    c: &Jet,
+    y: &[f64],
+    ws: &mut Workspace,
+    n: usize,
+) {
     ws.u.clear();
     ws.w.clear();
     ws.mass.clear();
