@@ -113,7 +113,11 @@ fn integrate(
             &mut ws_f,
             solver,
         )?;
-        let v_tip = ws_f.vel[state.modes.n_links() - 1];
+        // after an evaluation the kinematics are in the per-link arrays (`evaluate` leaves the
+        // AoS copies ws.u, ws.vel… to `kinematics`)
+        let (a, tip) = (&ws_f.arrays, state.modes.n_links() - 1);
+        let v_tip = Vec3::new(a.vx[tip], a.vy[tip], a.vz[tip]);
+        let u_0 = Vec3::new(a.ux[0], a.uy[0], a.uz[0]);
         let thrust = if on_track {
             let nt = model.track.eval(e.tip_param).d1.normalize();
             model.rho * e.release_speed * e.release_speed * nt.dot(&v_tip)
@@ -121,7 +125,7 @@ fn integrate(
             0.0
         };
         let v_c = model.c_path.eval(tt).d1;
-        dy[n] = thrust - e.tension_c * ws_f.u[0].dot(&v_c);
+        dy[n] = thrust - e.tension_c * u_0.dot(&v_c);
         Ok::<(), cablesweep::dynamics::Singular>(())
     };
     let mut y = state.y.clone();
