@@ -9,10 +9,11 @@
 # and compares every file they write (CSV, JSON, Parquet, PNG, Markdown, TOML) by `cmp`.
 #
 # Wall-clock figures are not outputs: JSON files are compared with the keys `wall_s`,
-# `started_unix_s` and `updated_unix_s` removed (summary.json, manifest.json), Markdown with
-# its "wall time X s" made "wall time … s" (report.md), everything else as written. HEAD's
-# set is run twice first: a file that differs between two runs of the same binary is reported
-# as not deterministic and left out of the comparison (none is, today).
+# `started_unix_s` and `updated_unix_s` removed (summary.json, manifest.json), Markdown and
+# HTML with their "wall time X s" made "wall time … s" (report.md, report.html), everything
+# else as written. HEAD's set is run twice first: a file that differs between two runs of
+# the same binary is reported as not deterministic and left out of the comparison (none is,
+# today).
 #
 #   scripts/check-outputs.sh [BASE_REV]      # default: git merge-base HEAD main
 #
@@ -91,7 +92,7 @@ def strip(v):
 json.dump(strip(json.load(open(sys.argv[1]))), sys.stdout, indent=1, sort_keys=False)
 EOF
         ;;
-    *.md) sed -E 's/wall time [0-9.]+ s/wall time … s/g' "$1" ;;
+    *.md | *.html) sed -E 's/wall time [0-9.]+ s/wall time … s/g' "$1" ;;
     *) cat "$1" ;;
     esac
 }
