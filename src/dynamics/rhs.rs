@@ -55,7 +55,8 @@ pub fn sample_wind(model: &Model, modes: &Modes, t: f64, ws: &mut Workspace) {
 #[derive(Debug, Default, Clone)]
 pub struct TrajectoryMemo {
     c: Option<(f64, Jet)>,
-    release_velocity: Option<(f64, Vec3)>,
+    /// TP's release point at t: (t, position, velocity r'(s_rel) ṡ_rel).
+    release: Option<(f64, Vec3, Vec3)>,
 }
 
 impl TrajectoryMemo {
@@ -81,14 +82,24 @@ impl TrajectoryMemo {
 
     /// The velocity of TP's release point at t: r'(s_rel(t)) ṡ_rel(t).
     pub fn release_velocity(&mut self, model: &Model, t: f64) -> Vec3 {
-        match self.release_velocity {
-            Some((tm, v)) if tm.to_bits() == t.to_bits() => v,
+        match self.release {
+            Some((tm, _, v)) if tm.to_bits() == t.to_bits() => v,
             _ => {
                 let (s_rel, rate) = model.release_param(t);
-                let v = model.track.eval(s_rel).d1 * rate;
-                self.release_velocity = Some((t, v));
+                let jet = model.track.eval(s_rel);
+                let v = jet.d1 * rate;
+                self.release = Some((t, jet.pos, v));
                 v
             }
+        }
+    }
+
+    /// The position of TP's release point at t, r(s_rel(t)) (the memo's when it is for t; for
+    /// readers that hold the workspace shared: the clearances after an evaluation).
+    pub fn release_pos(&self, model: &Model, t: f64) -> Vec3 {
+        match self.release {
+            Some((tm, p, _)) if tm.to_bits() == t.to_bits() => p,
+            _ => model.track.eval(model.release_param(t).0).pos,
         }
     }
 }
@@ -204,9 +215,10 @@ pub fn evaluate(
 }
 
 /// `evaluate` with the base condition given (the elastic arrest probes the paying-mode solve
-/// at two base tensions to measure the chain's effective inertia). Fills the kinematics of
-/// `ws` as `kinematics` does (callers read them after an evaluation) and `ws.sol`; the loads
-/// live in the per-link arrays `ws.arrays` (`ws.force`, `ws.rod` are not used).
+/// at two base tensions to measure the chain's effective inertia). Fills the per-link arrays
+/// `ws.arrays`, the positions `ws.pos` and lengths `ws.len` (callers read them after an
+/// evaluation) and `ws.sol`; `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are left empty (call
+/// `kinematics` for them) and `ws.force`, `ws.rod` are not used.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_with_base(
     model: &Model,
@@ -257,49 +269,11 @@ fn evaluate_body(
 ) -> Result<Evaluation, Singular> {
     let n = modes.n_links();
     let c = ws.memo.c_jet(model, t);
-    ws.u.resize(n, Vec3::zeros());
-    ws.w.resize(n, Vec3::zeros());
-    ws.len.resize(n, 0.0);
-    ws.mass.resize(n, 0.0);
-    ws.pos.resize(n, Vec3::zeros());
-    ws.vel.resize(n, Vec3::zeros());
-    let a = &mut ws.arrays;
-    a.resize(n);
-    // kinematics: positions and velocities are prefix sums from Ĉ (serial, cheap)
-    let frozen = matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic);
-    let (mut p, mut v) = (c.pos, c.d1);
-    for k in 0..n {
-        let i = Y_HEAD + Y_PER_LINK * k;
-        let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
-        let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
-        let link = &modes.links[k];
-        let (len, mass, drag_len) = if k > 0 {
-            (link.length, link.mass, link.drag_length)
-        } else if frozen {
-            // disconnected, or the elastic end element: it stretches, it gains no cable
-            (y[0], link.mass, link.drag_length)
-        } else {
-            (y[0], model.rho * y[0], y[0])
-        };
-        p += u * len;
-        v += w * len + if k == 0 { u * y[1] } else { Vec3::zeros() };
-        (a.ux[k], a.uy[k], a.uz[k]) = (u.x, u.y, u.z);
-        (a.wx[k], a.wy[k], a.wz[k]) = (w.x, w.y, w.z);
-        (a.vx[k], a.vy[k], a.vz[k]) = (v.x, v.y, v.z);
-        a.len[k] = len;
-        a.mass[k] = mass;
-        a.drag_len[k] = drag_len;
-        ws.u[k] = u;
-        ws.w[k] = w;
-        ws.len[k] = len;
-        ws.mass[k] = mass;
-        ws.pos[k] = p;
-        ws.vel[k] = v;
-    }
+    kinematics_arrays(model, modes, &c, y, ws, n);
     // loads (packed), then the cases the packed loop does not cover
     let constant_wind = model.wind_field.is_constant();
     if constant_wind {
-        loads_arrays(model, a, n);
+        loads_arrays(model, &mut ws.arrays, n);
     } else {
         sample_wind(model, modes, t, ws);
         loads_arrays_in(model, &mut ws.arrays, n, &ws.wind);
@@ -386,7 +360,8 @@ fn evaluate_body(
     };
     dy[0] = ldot;
     dy[1] = lddot;
-    let (ax, ay, az, len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.len[..n]);
+    a.inv_lengths(n);
+    let (ax, ay, az, inv_len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.inv_len[..n]);
     let accel = &mut sol.accel[..n];
     let mut a_prev = c.d2;
     if growing {
@@ -397,15 +372,17 @@ fn evaluate_body(
     }
     let derivs = &mut dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
     let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
-    for k in 0..n {
-        let i = Y_PER_LINK * k;
+    for (k, (dk, yk)) in derivs
+        .chunks_exact_mut(Y_PER_LINK)
+        .zip(rates.chunks_exact(Y_PER_LINK))
+        .enumerate()
+    {
         let ak = Vec3::new(ax[k], ay[k], az[k]);
-        let inv_len = 1.0 / len[k];
-        let udd = (ak - a_prev) * inv_len;
-        derivs[i..i + 3].copy_from_slice(&rates[i + 3..i + 6]);
-        derivs[i + 3] = udd.x;
-        derivs[i + 4] = udd.y;
-        derivs[i + 5] = udd.z;
+        let udd = (ak - a_prev) * inv_len[k];
+        dk[..3].copy_from_slice(&yk[3..]);
+        dk[3] = udd.x;
+        dk[4] = udd.y;
+        dk[5] = udd.z;
         accel[k] = ak;
         a_prev = ak;
     }
@@ -416,6 +393,66 @@ fn evaluate_body(
     info.residual = sol.residual;
     info.tip_force = sol.tip_force;
     Ok(info)
+}
+
+/// The kinematics of `evaluate`: u, u̇, velocities, lengths, masses and drag lengths into
+/// the per-link arrays, positions and lengths into `ws.pos` / `ws.len` (what the recorder
+/// reads after an evaluation). Every array is sliced to n first, so the stores carry no
+/// bounds checks and need not reload each Vec's pointer; link 0 (whose length is y[0]) is
+/// peeled. The AoS copies `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are `kinematics`' alone: they
+/// are emptied here, so a reader that skipped `kinematics` fails rather than reads stale data.
+#[inline(always)]
+fn kinematics_arrays(
+    model: &Model,
+    modes: &Modes,
+    c: &Jet,
+    y: &[f64],
+    ws: &mut Workspace,
+    n: usize,
+) {
+    ws.u.clear();
+    ws.w.clear();
+    ws.mass.clear();
+    ws.vel.clear();
+    ws.pos.resize(n, Vec3::zeros());
+    ws.len.resize(n, 0.0);
+    let a = &mut ws.arrays;
+    a.resize(n);
+    if n == 0 {
+        return;
+    }
+    let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
+    let links = &modes.links[..n];
+    let (ux, uy, uz) = (&mut a.ux[..n], &mut a.uy[..n], &mut a.uz[..n]);
+    let (wx, wy, wz) = (&mut a.wx[..n], &mut a.wy[..n], &mut a.wz[..n]);
+    let (vx, vy, vz) = (&mut a.vx[..n], &mut a.vy[..n], &mut a.vz[..n]);
+    let (len, mass, drag_len) = (&mut a.len[..n], &mut a.mass[..n], &mut a.drag_len[..n]);
+    let (pos, lens) = (&mut ws.pos[..n], &mut ws.len[..n]);
+    // positions and velocities are prefix sums from Ĉ (serial, cheap)
+    let (mut p, mut v) = (c.pos, c.d1);
+    for (k, (yk, link)) in rates.chunks_exact(Y_PER_LINK).zip(links).enumerate() {
+        let u = Vec3::new(yk[0], yk[1], yk[2]);
+        let w = Vec3::new(yk[3], yk[4], yk[5]);
+        let (l, m, dl) = if k > 0 {
+            (link.length, link.mass, link.drag_length)
+        } else if matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
+            // disconnected, or the elastic end element: it stretches, it gains no cable
+            (y[0], link.mass, link.drag_length)
+        } else {
+            (y[0], model.rho * y[0], y[0])
+        };
+        p += u * l;
+        // (+ 0 off link 0 kept: it is what makes −0 +0, so the bits stay those of before)
+        v += w * l + if k == 0 { u * y[1] } else { Vec3::zeros() };
+        (ux[k], uy[k], uz[k]) = (u.x, u.y, u.z);
+        (wx[k], wy[k], wz[k]) = (w.x, w.y, w.z);
+        (vx[k], vy[k], vz[k]) = (v.x, v.y, v.z);
+        len[k] = l;
+        mass[k] = m;
+        drag_len[k] = dl;
+        lens[k] = l;
+        pos[k] = p;
+    }
 }
 
 /// Estimated relative error of the three-pass's tensions (three_pass.rs) above which `auto`
@@ -441,43 +478,69 @@ pub fn solve_arrays(
 ) -> Result<(), Singular> {
     let shape = a.prepare(n);
     out.turning = shape.turning;
-    let three_pass = |a: &mut LinkArrays, out: &mut ChainSolution| -> Result<(), Singular> {
-        if shape.right_angle {
-            return Err(Singular(RIGHT_ANGLE));
-        }
-        let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
-        a.newton(n, &out.tension);
-        out.tip_force = s.tip_force;
-        out.lddot = s.lddot;
-        out.residual = s.residual;
-        out.solver = Some(SolverUsed::ThreePass);
-        Ok(())
-    };
-    let stable =
-        |a: &mut LinkArrays, out: &mut ChainSolution, residual: f64| -> Result<(), Singular> {
-            let (force, lddot) = stable_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
-            out.tip_force = force;
-            out.lddot = lddot;
-            out.residual = residual;
-            out.solver = Some(SolverUsed::Stable);
-            Ok(())
-        };
+    // the two solvers are functions, not closures: a closure does not inherit the caller's
+    // `#[target_feature(enable = "avx2")]` and ran SSE2 code inside `evaluate_avx2`
+    let right_angle = shape.right_angle;
     match choice {
-        SolverChoice::ThreePass => three_pass(a, out),
-        SolverChoice::Stable => stable(a, out, 0.0),
+        SolverChoice::ThreePass => {
+            solve_three_pass_arrays(a, n, base, base_accel, tip, right_angle, out)
+        }
+        SolverChoice::Stable => solve_stable_arrays(a, n, base, base_accel, tip, 0.0, out),
         SolverChoice::Auto => {
             if shape.turning > theta_max {
-                return stable(a, out, 0.0);
+                return solve_stable_arrays(a, n, base, base_accel, tip, 0.0, out);
             }
-            let tried = three_pass(a, out);
+            let tried = solve_three_pass_arrays(a, n, base, base_accel, tip, right_angle, out);
             if tried.is_ok() && out.residual <= AUTO_MAX_RESIDUAL {
                 return Ok(());
             }
             // a failed three-pass has no residual to report
             let worst = if tried.is_ok() { out.residual } else { 0.0 };
-            stable(a, out, worst)
+            solve_stable_arrays(a, n, base, base_accel, tip, worst, out)
         }
     }
+}
+
+/// The three-pass of `solve_arrays`, with Newton for the accelerations.
+#[inline(always)]
+fn solve_three_pass_arrays(
+    a: &mut LinkArrays,
+    n: usize,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    right_angle: bool,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    if right_angle {
+        return Err(Singular(RIGHT_ANGLE));
+    }
+    let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+    a.newton(n, &out.tension);
+    out.tip_force = s.tip_force;
+    out.lddot = s.lddot;
+    out.residual = s.residual;
+    out.solver = Some(SolverUsed::ThreePass);
+    Ok(())
+}
+
+/// The stable path of `solve_arrays`, reporting `residual` (the three-pass's it replaced).
+#[inline(always)]
+fn solve_stable_arrays(
+    a: &mut LinkArrays,
+    n: usize,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    residual: f64,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
+    let (force, lddot) = stable_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
+    out.tip_force = force;
+    out.lddot = lddot;
+    out.residual = residual;
+    out.solver = Some(SolverUsed::Stable);
+    Ok(())
 }
 
 /// `solve_arrays` for an AoS problem (tests: the oracle comparisons of the automatic choice).
