@@ -55,8 +55,10 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: bool,
     /// Stop a monte-carlo or sobol sweep once the coefficient of variation of P(METRIC > X)
-    /// (--target) is at most this, checked every 128 rows (the rows kept are a prefix).
-    #[arg(long, requires = "target", allow_negative_numbers = true)]
+    /// (--target) is at most this, checked every 128 rows (the rows kept are a prefix); an
+    /// importance sweep after the first round of samples at or below it; a subset sweep
+    /// after the first whole simulation whose replicas' mean has it (--target optional).
+    #[arg(long, allow_negative_numbers = true)]
     pub target_cov: Option<f64>,
     /// The probability of --target-cov: `METRIC>X` (a results column and a threshold).
     #[arg(long, requires = "target_cov", value_name = "METRIC>X")]
@@ -203,14 +205,24 @@ pub fn sweep(args: &SweepArgs) -> Result<(), SweepError> {
     if let Some(index) = args.replay {
         return replay(&spec, index, args);
     }
-    let stop = match (&args.target, args.target_cov) {
-        (Some(t), Some(c)) => {
-            let rule = super::convergence::parse_target(t, c)?;
-            rule.check(&spec, shard.n)?;
-            Some(rule)
-        }
-        _ => None,
-    };
+    let stop =
+        match (&args.target, args.target_cov) {
+            (t, Some(c)) if spec.design.is_adaptive() => {
+                let rule = super::convergence::adaptive_rule(&spec, t.as_deref(), c)?;
+                rule.check(&spec, shard.n)?;
+                Some(rule)
+            }
+            (Some(t), Some(c)) => {
+                let rule = super::convergence::parse_target(t, c)?;
+                rule.check(&spec, shard.n)?;
+                Some(rule)
+            }
+            (None, Some(_)) => return Err(SweepError::spec(
+                "--target",
+                "is required with --target-cov (METRIC>X: the probability whose CoV is watched)",
+            )),
+            _ => None,
+        };
     let backend = make_backend(&args.engine, &spec)?;
     let options = SweepOptions {
         stop,

@@ -89,10 +89,37 @@ pub fn parse_target(text: &str, target_cov: f64) -> Result<StopRule, SweepError>
     })
 }
 
+/// `--target-cov C [--target 'METRIC>X']` of an adaptive (subset, importance) sweep: its
+/// own event P(metric > threshold), which `--target` may repeat but not change.
+pub fn adaptive_rule(
+    spec: &SweepSpec,
+    target: Option<&str>,
+    target_cov: f64,
+) -> Result<StopRule, SweepError> {
+    let (metric, threshold) = super::subset_run::event(spec);
+    let own = format!("{metric}>{threshold}");
+    parse_target(target.unwrap_or(&own), target_cov)
+}
+
 impl StopRule {
     /// A stopping rule needs a design whose prefix is itself a design (Monte Carlo, Sobol),
     /// the whole sweep (not a shard), and a numeric metric.
     pub fn check(&self, spec: &SweepSpec, shard_n: u64) -> Result<usize, SweepError> {
+        if spec.design.is_adaptive() {
+            // Its own event; shards see every round whole, so they stop together.
+            let (metric, threshold) = super::subset_run::event(spec);
+            if self.metric != metric || self.threshold != threshold {
+                return Err(SweepError::spec(
+                    "--target",
+                    format!(
+                        "a {} sweep estimates P({metric} > {threshold}) only: give that or leave --target out",
+                        spec.design.name()
+                    ),
+                ));
+            }
+            let columns = Columns::for_spec(spec);
+            return Ok(columns.index(metric).expect("the metric is checked"));
+        }
         if !matches!(spec.design, Design::MonteCarlo | Design::Sobol) {
             return Err(SweepError::spec(
                 "--target-cov",

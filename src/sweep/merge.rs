@@ -106,7 +106,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
         std::fs::read_to_string(parts[0].0.join("sweep.toml")).map_err(io_err(&parts[0].0))?;
     let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?;
     // A subset sweep's `samples` is its bound, not a cut (which it refuses).
-    let spec = if spec.design == super::spec::Design::Subset {
+    let spec = if spec.design.is_adaptive() {
         spec
     } else {
         spec.with_samples(first.samples)?
@@ -114,7 +114,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     let columns = Columns::for_spec(&spec);
     // A subset simulation's size is known only at its end (`samples` bounds it): its
     // shards' rows together.
-    let total = if spec.design == super::spec::Design::Subset {
+    let total = if spec.design.is_adaptive() {
         parts.iter().map(|p| p.1.rows_done).sum()
     } else {
         first.samples

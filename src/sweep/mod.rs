@@ -15,6 +15,7 @@ pub mod design;
 pub mod design_plot;
 pub mod design_search;
 pub mod gpu_backend;
+pub mod importance;
 pub mod links;
 pub mod lock;
 pub mod merge;

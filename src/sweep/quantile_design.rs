@@ -147,10 +147,10 @@ pub fn check_args(
     sharded: bool,
 ) -> Result<(), super::SweepError> {
     use super::SweepError;
-    if spec.design == super::spec::Design::Subset {
+    if spec.design.is_adaptive() {
         return Err(SweepError::spec(
             "design",
-            "a subset sweep's points are conditional samples, not design cases: give design a grid, monte-carlo, latin-hypercube or sobol sweep",
+            "an adaptive (subset or importance) sweep's points are conditional samples, not design cases: give design a grid, monte-carlo, latin-hypercube or sobol sweep",
         ));
     }
     for &q in quantiles {

@@ -6,7 +6,7 @@
 //! a Latin hypercube's or Sobol' points depend on the sample count.
 
 use super::sampling::{build_scenario, Sampler};
-use super::spec::{Design, SweepSpec};
+use super::spec::SweepSpec;
 use super::SweepError;
 use crate::model::Model;
 use crate::scenario::SolverChoice;
@@ -22,11 +22,11 @@ pub fn replay_sample(
     solver: Option<SolverChoice>,
     progress: bool,
 ) -> Result<(PathBuf, bool), SweepError> {
-    if spec.design == Design::Subset {
+    if spec.design.is_adaptive() {
         return Err(SweepError::spec(
             "--replay",
-            "a subset simulation's samples are drawn level by level from the previous \
-             level's; they have no index to re-run",
+            "an adaptive (subset or importance) sweep's samples are drawn round by round from \
+             the rows before; they have no index to re-run",
         ));
     }
     if spec.analytic.is_some() {

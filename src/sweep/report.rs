@@ -182,7 +182,7 @@ fn subset_spec(dir: &Path) -> Result<Option<super::spec::SweepSpec>, SweepError>
         return Ok(None); // `compute` reports the missing file
     };
     let spec = super::spec::SweepSpec::from_toml_str(&text, Path::new("."))?;
-    Ok((spec.design == super::spec::Design::Subset).then_some(spec))
+    Ok(spec.design.is_adaptive().then_some(spec))
 }
 
 /// Draws the report's figures; returns their file names.

@@ -191,7 +191,7 @@ impl Columns {
             names.push(super::analytic::VALUE_COLUMN.into());
             kinds.push(ColKind::F64);
             // A subset sweep's bookkeeping follows the metrics here too.
-            if spec.design == super::spec::Design::Subset {
+            if spec.design.is_adaptive() {
                 for n in SUBSET_COLUMNS {
                     names.push(n.to_string());
                     kinds.push(ColKind::U64);
@@ -217,7 +217,7 @@ impl Columns {
             names.push(WEIBULL_RISK_COLUMN.into());
             kinds.push(ColKind::F64);
         }
-        if spec.design == super::spec::Design::Subset {
+        if spec.design.is_adaptive() {
             for n in SUBSET_COLUMNS {
                 names.push(n.to_string());
                 kinds.push(ColKind::U64);

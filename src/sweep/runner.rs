@@ -467,7 +467,7 @@ pub fn run_sweep(
     backend: &dyn Backend,
     options: &SweepOptions,
 ) -> Result<SweepOutcome, SweepError> {
-    if spec.design == super::spec::Design::Subset {
+    if spec.design.is_adaptive() {
         return super::subset_run::run_subset(spec, backend, options);
     }
     let t0 = std::time::Instant::now();

@@ -34,6 +34,8 @@ pub enum Design {
     Subset,
     /// Saltelli's design for Sobol indices (SALib's order; `super::sensitivity`).
     Saltelli,
+    /// Importance sampling at the FORM design point (`[importance]`, `super::importance`).
+    Importance,
 }
 
 impl Design {
@@ -45,7 +47,15 @@ impl Design {
             Design::Sobol => "sobol",
             Design::Subset => "subset",
             Design::Saltelli => "saltelli",
+            Design::Importance => "importance",
         }
+    }
+
+    /// A design whose rows are chosen in rounds from the rows before (subset simulation,
+    /// importance sampling): run by `super::subset_run`, no prefix design, no sample index
+    /// to replay.
+    pub fn is_adaptive(&self) -> bool {
+        matches!(self, Design::Subset | Design::Importance)
     }
 }
 
@@ -192,6 +202,21 @@ pub struct SubsetSpec {
     pub max_levels: u64,
 }
 
+/// `[importance]`: importance sampling of P(metric > threshold) at the FORM design point
+/// (`super::importance`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportanceSpec {
+    /// A numeric results column.
+    pub metric: String,
+    pub threshold: f64,
+    /// Samples around the design point (the FORM rows come on top).
+    pub samples: u64,
+    /// HL-RF iterations at most (default 20), each D + 1 evaluations.
+    pub max_form_iterations: u64,
+    /// The finite-difference step in standard-normal units (default 0.05).
+    pub form_step: f64,
+}
+
 /// `[report]`: heatmap axes (default: the first two grid axes) and metric.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReportSpec {
@@ -253,6 +278,7 @@ pub struct SweepSpec {
     pub reliability: Option<ReliabilitySpec>,
     pub design_search: Option<DesignSearchSpec>,
     pub subset: Option<SubsetSpec>,
+    pub importance: Option<ImportanceSpec>,
     /// `[[correlation]]`: the Gaussian copula and the indices of the parameters it couples.
     pub copula: Option<(super::copula::Copula, Vec<usize>)>,
     pub report: ReportSpec,
@@ -932,6 +958,7 @@ impl SweepSpec {
                 "design_search",
                 "report",
                 "subset",
+                "importance",
                 "correlation",
                 "second_order",
                 "sensitivity",
@@ -945,10 +972,11 @@ impl SweepSpec {
             Some("sobol") => Design::Sobol,
             Some("subset") => Design::Subset,
             Some("saltelli") => Design::Saltelli,
+            Some("importance") => Design::Importance,
             Some(other) => {
                 return Err(err(
                     "design",
-                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol, saltelli or subset)"),
+                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol, saltelli, subset or importance)"),
                 ))
             }
         };
@@ -1134,6 +1162,19 @@ impl SweepSpec {
                 // Filled in from [subset] below (an upper bound: levels × n).
                 (0, 1)
             }
+            Design::Importance => {
+                if replicates.is_some() {
+                    return Err(err("replicates", "only for design = \"grid\""));
+                }
+                if samples.is_some() {
+                    return Err(err(
+                        "samples",
+                        "not used by design = \"importance\" (its size is [importance] samples)",
+                    ));
+                }
+                // Filled in from [importance] below (an upper bound: FORM + samples).
+                (0, 1)
+            }
             _ => {
                 if replicates.is_some() {
                     return Err(err("replicates", "only for design = \"grid\""));
@@ -1191,9 +1232,18 @@ impl SweepSpec {
         };
         let subset = parse_subset(&root, design, &parameters)?;
         let copula = super::copula::parse(&root, design, &parameters)?;
-        let samples = match &subset {
-            Some(s) => s.samples_per_level.saturating_mul(s.max_levels),
-            None => samples,
+        let importance = parse_importance(&root, design, &parameters)?;
+        let samples = match (&subset, &importance) {
+            (Some(s), _) => s.samples_per_level.saturating_mul(s.max_levels),
+            (_, Some(i)) => {
+                let dims = parameters
+                    .iter()
+                    .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+                    .count() as u64;
+                i.samples
+                    .saturating_add(i.max_form_iterations.saturating_mul(dims + 1))
+            }
+            _ => samples,
         };
         let report = match get_table(&root, "", "report")? {
             None => ReportSpec::default(),
@@ -1245,6 +1295,7 @@ impl SweepSpec {
             reliability,
             design_search,
             subset,
+            importance,
             copula,
             report,
             resolved_text,
@@ -1310,6 +1361,15 @@ impl SweepSpec {
             }
             check("subset.metric", &s.metric)?;
         }
+        if let Some(s) = &self.importance {
+            if super::results::SUBSET_COLUMNS.contains(&s.metric.as_str()) {
+                return Err(err(
+                    "importance.metric",
+                    format!("`{}` is a bookkeeping column, not a metric", s.metric),
+                ));
+            }
+            check("importance.metric", &s.metric)?;
+        }
         Ok(())
     }
 
@@ -1324,6 +1384,12 @@ impl SweepSpec {
             return Err(err(
                 "samples",
                 "a subset simulation cannot be cut: its levels depend on whole earlier levels (set [subset] samples_per_level)",
+            ));
+        }
+        if self.design == Design::Importance {
+            return Err(err(
+                "samples",
+                "an importance sampling starts with its FORM search, no prefix design (set [importance] samples)",
             ));
         }
         let full = match self.design {
@@ -1447,6 +1513,7 @@ fn parse_subset(
         level_probability,
         threshold,
         max_levels: max_levels as usize,
+        target_cov: None,
         seed: 0,
     };
     settings.check().map_err(|(field, reason)| {
@@ -1463,6 +1530,81 @@ fn parse_subset(
         level_probability,
         samples_per_level,
         max_levels,
+    }))
+}
+
+/// `[importance]`: required by (and only for) design = "importance"; settings checked by
+/// [`super::importance::ImportanceSettings::check`].
+fn parse_importance(
+    root: &toml::Table,
+    design: Design,
+    parameters: &[Parameter],
+) -> Result<Option<ImportanceSpec>, SweepError> {
+    let pre = "importance";
+    let t =
+        match (get_table(root, "", pre)?, design) {
+            (None, Design::Importance) => return Err(err(
+                pre,
+                "is required by design = \"importance\" ([importance] metric, threshold, samples)",
+            )),
+            (None, _) => return Ok(None),
+            (Some(_), d) if d != Design::Importance => {
+                return Err(err(
+                    pre,
+                    format!(
+                        "only for design = \"importance\" (this sweep is {})",
+                        d.name()
+                    ),
+                ))
+            }
+            (Some(t), _) => t,
+        };
+    check_keys(
+        t,
+        pre,
+        &[
+            "metric",
+            "threshold",
+            "samples",
+            "max_form_iterations",
+            "form_step",
+        ],
+    )?;
+    let metric = get_str(t, pre, "metric")?
+        .ok_or_else(|| err("importance.metric", "is required"))?
+        .to_string();
+    let threshold = get_f64(t, pre, "threshold")?;
+    let samples =
+        get_count(t, pre, "samples")?.ok_or_else(|| err("importance.samples", "is required"))?;
+    let max_form_iterations = get_count(t, pre, "max_form_iterations")?.unwrap_or(20);
+    let form_step = get_f64_or(t, pre, "form_step", 0.05)?;
+    let dims = parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count();
+    let settings = super::importance::ImportanceSettings {
+        dims,
+        threshold,
+        samples: samples as usize,
+        max_form_iterations: max_form_iterations as usize,
+        form_step,
+        target_cov: None,
+        seed: 0,
+    };
+    settings.check().map_err(|(field, reason)| {
+        let field = if field == "parameter" {
+            field.to_string()
+        } else {
+            join(pre, field)
+        };
+        err(field, reason)
+    })?;
+    Ok(Some(ImportanceSpec {
+        metric,
+        threshold,
+        samples,
+        max_form_iterations,
+        form_step,
     }))
 }
 

@@ -5,17 +5,27 @@
 //!
 //! Level 0 is plain Monte Carlo of `n` points. Each later level keeps the `n·p` highest
 //! points of the one before (its threshold b_i is the lowest of them) as chain seeds and grows
-//! each seed into a chain of `1/p` states by the modified (component-wise) Metropolis
-//! algorithm: each coordinate's candidate ξ_k = z_k + N(0, 1) is kept with probability
-//! min(1, φ(ξ_k)/φ(z_k)), and the whole candidate only if g(candidate) ≥ b_i, else the chain
-//! stays. A level is done when at least `n·p` of its points exceed the threshold (or at
-//! `max_levels`).
+//! each seed into a chain of `1/p` *new* states (the seed moves before anything counts, so a
+//! level is n fresh points, as in Papaioannou et al. 2015 and OpenTURNS) by adaptive
+//! conditional sampling (aCS; Papaioannou, Betz, Zwirglmaier & Straub 2015, "MCMC algorithms
+//! for subset simulation", Prob. Eng. Mech. 41, Algorithm 5): the candidate
+//! ξ_k = ρ_k z_k + σ_k w_k, w_k ~ N(0, 1), ρ_k = √(1 − σ_k²), leaves the standard normal
+//! invariant, so it is kept iff g(ξ) ≥ b_i, else the chain stays. Every coordinate moves,
+//! so no candidate equals its parent (none is evaluated twice). The spread is
+//! σ_k = min(1, λ σ̂_k), σ̂_k the seeds' standard deviation in coordinate k; after each step
+//! of all chains log λ moves by (â − 0.44)/√j (â that step's acceptance rate, j the step),
+//! towards the acceptance rate 0.44 that the paper finds best; λ starts at 0.6 and carries
+//! over from one level to the next. A level is done when at least `n·p` of its points
+//! exceed the threshold (or at `max_levels`).
+//!
+//! The CoV is Au & Beck's per level, δ_i² = (1 − p_i)/(n p_i) (1 + γ_i) with γ_i from the
+//! chains' indicator correlations (their eq. 29), combined as [`combined_cov`] explains.
 //!
 //! The driver is a pure function of the settings and the metric values fed back to it: it
 //! hands out one round of candidates (all of level 0, or one step of every chain), takes
 //! their metrics, and so on. Every random number comes from a ChaCha20 stream per
-//! (level, chain), so any evaluation order, thread count or a replay of stored rows
-//! (`--resume`, `report`) gives the same candidates bit for bit.
+//! (level, chain), and λ from the rows before, so any evaluation order, thread count or a
+//! replay of stored rows (`--resume`, `report`) gives the same candidates bit for bit.
 
 use super::sampling::open_unit;
 pub use super::uq_math::phi;
@@ -37,8 +47,14 @@ pub struct SubsetSettings {
     pub threshold: f64,
     /// The last level run even if it has fewer than n·p failures.
     pub max_levels: usize,
+    /// `--target-cov`: independent simulations (replicas) are run until the CoV of their
+    /// mean is at or below it, at most [`MAX_REPLICAS`] (None: one simulation).
+    pub target_cov: Option<f64>,
     pub seed: u64,
 }
+
+/// The most replicas a target CoV runs.
+pub const MAX_REPLICAS: usize = 64;
 
 impl SubsetSettings {
     /// Chains per level, n·p (the spec checks that it is a whole number ≥ 1).
@@ -84,12 +100,18 @@ impl SubsetSettings {
     }
 }
 
+/// The acceptance rate aCS steers its spread towards (Papaioannou et al. 2015, §4.2).
+pub const TARGET_ACCEPTANCE: f64 = 0.44;
+/// λ of the first level (Papaioannou et al. 2015: 0.6).
+pub const INITIAL_SCALE: f64 = 0.6;
+
 /// One point to evaluate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Candidate {
     pub level: u32,
     pub chain: u32,
-    /// 0 for level 0 and for a chain's seed (never a candidate); 1.. for chain steps.
+    /// 0 on level 0; 1 ..= 1/p for the states of a chain (its seed is a row of the level
+    /// before, never a candidate).
     pub step: u32,
     /// The row whose state the candidate was proposed from (None on level 0).
     pub parent: Option<u64>,
@@ -113,12 +135,15 @@ pub struct Row {
 /// The figures of one level.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LevelSummary {
+    /// The level's number over the whole run (a replica's levels follow the one before's).
     pub level: u32,
+    /// The independent simulation it belongs to (0 without a target CoV).
+    pub replica: u32,
     /// The level's conditioning threshold b_i (None on level 0: unconditional).
     pub conditioning: Option<f64>,
     /// The next level's threshold (None on the final level).
     pub next_threshold: Option<f64>,
-    /// Its points (n) and new evaluations (n on level 0, n − n·p after).
+    /// Its points (n) and new evaluations (n: every point is new).
     pub points: usize,
     pub runs: usize,
     /// Points whose metric exceeds the failure threshold.
@@ -131,20 +156,52 @@ pub struct LevelSummary {
     pub cov: f64,
     /// Accepted chain moves / chain steps (None on level 0).
     pub acceptance: Option<f64>,
+    /// aCS's scale λ at the level's start and end (None on level 0).
+    pub scale_start: Option<f64>,
+    pub scale_end: Option<f64>,
+}
+
+/// One complete simulation of a run with a target CoV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplicaEstimate {
+    pub p_f: f64,
+    pub cov: f64,
+    pub runs: usize,
 }
 
 /// The estimate so far.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Estimate {
-    /// Π p_i.
+    /// Π p_i (with replicas: their mean).
     pub p_f: f64,
-    /// √Σ δ_i² (Au & Beck's estimate, levels taken as uncorrelated: a lower bound).
+    /// The reported CoV ([`combined_cov`]).
     pub cov: f64,
+    /// √Σ δ_i²: the levels taken as uncorrelated (Au & Beck's lower estimate).
+    pub cov_uncorrelated: f64,
+    /// Σ δ_i: the levels taken as fully correlated (Au & Beck's upper bound).
+    pub cov_correlated_bound: f64,
     pub levels: Vec<LevelSummary>,
+    /// The complete simulations (one without a target CoV).
+    pub replicas: Vec<ReplicaEstimate>,
     pub runs: usize,
-    /// Whether the last level reached the threshold (else max_levels stopped it).
+    /// Whether the last level of every replica reached the threshold (else max_levels
+    /// stopped it).
     pub converged: bool,
     pub complete: bool,
+}
+
+/// The reported CoV of P_f = Π p_i from the levels' δ_i.
+///
+/// Au & Beck (2001, eq. 33 and after) bound δ² between Σ δ_i² (levels uncorrelated) and
+/// (Σ δ_i)² (fully correlated). The levels are positively correlated (each level's chains
+/// start from the one before), so Σ δ_i² under-covers; the full bound over-covers by up to
+/// √m. The seed study (examples/rare_seed_study.rs, ≥ 200 seeds, docs/sweeps.md) finds the
+/// real scatter near their mean, which is what is reported: within 1.3× of the real
+/// scatter at β = 3, 4, 4.75 and on the two-mode Ishigami case.
+pub fn combined_cov(deltas: &[f64]) -> f64 {
+    let unc = deltas.iter().map(|d| d * d).sum::<f64>().sqrt();
+    let full: f64 = deltas.iter().sum();
+    0.5 * (unc + full)
 }
 
 fn splitmix64(mut z: u64) -> u64 {
@@ -196,15 +253,24 @@ pub struct Subset {
     s: SubsetSettings,
     rows: Vec<Row>,
     levels: Vec<LevelSummary>,
+    /// The level being run (numbered over the whole run), and the current replica's
+    /// level 0 and first row.
     level: u32,
-    /// Level ≥ 1: the conditioning threshold, each chain's seed row, current state row and
-    /// stream, the next step, and accepted moves.
+    replica_level0: u32,
+    replica_row0: usize,
+    replicas: Vec<ReplicaEstimate>,
+    /// Level ≥ 1: the conditioning threshold, each chain's current state row and stream,
+    /// the next step (1 ..= 1/p), accepted moves of the level and of the step.
     b: f64,
-    seeds: Vec<u64>,
     current: Vec<u64>,
     rngs: Vec<ChaCha20Rng>,
     step: u32,
     accepted: usize,
+    accepted_step: usize,
+    /// aCS: the scale λ now and at the level's start, and the seeds' spread σ̂_k.
+    scale: f64,
+    scale_start: f64,
+    seed_spread: Vec<f64>,
     /// The candidates handed out and not yet fed back.
     pending: Option<Vec<Candidate>>,
     done: bool,
@@ -219,12 +285,18 @@ impl Subset {
             rows: Vec::new(),
             levels: Vec::new(),
             level: 0,
+            replica_level0: 0,
+            replica_row0: 0,
+            replicas: Vec::new(),
             b: f64::NEG_INFINITY,
-            seeds: Vec::new(),
             current: Vec::new(),
             rngs: Vec::new(),
             step: 0,
             accepted: 0,
+            accepted_step: 0,
+            scale: INITIAL_SCALE,
+            scale_start: INITIAL_SCALE,
+            seed_spread: Vec::new(),
             pending: None,
             done: false,
             converged: false,
@@ -249,13 +321,13 @@ impl Subset {
         if let Some(p) = &self.pending {
             return Some(p.clone());
         }
-        let round: Vec<Candidate> = if self.level == 0 {
+        let round: Vec<Candidate> = if self.level == self.replica_level0 {
             (0..self.s.samples_per_level as u32)
                 .map(|j| {
-                    let seed = stream_seed(self.s.seed, 0, j);
+                    let seed = stream_seed(self.s.seed, self.level, j);
                     let mut rng = ChaCha20Rng::seed_from_u64(seed);
                     Candidate {
-                        level: 0,
+                        level: self.level,
                         chain: j,
                         step: 0,
                         parent: None,
@@ -265,6 +337,12 @@ impl Subset {
                 })
                 .collect()
         } else {
+            // aCS spreads: σ_k = min(1, λ σ̂_k), ρ_k = √(1 − σ_k²) (Papaioannou et al. eq. 27).
+            let sigma: Vec<f64> = self
+                .seed_spread
+                .iter()
+                .map(|&s| (self.scale * s).min(1.0))
+                .collect();
             (0..self.current.len())
                 .map(|c| {
                     let from = self.current[c];
@@ -273,17 +351,8 @@ impl Subset {
                         .cand
                         .z
                         .iter()
-                        .map(|&zk| {
-                            // Both draws always, so the stream does not depend on the outcome.
-                            let xi = zk + std_normal(rng);
-                            let u = open_unit(rng);
-                            let ratio = (-0.5 * (xi * xi - zk * zk)).exp();
-                            if u < ratio {
-                                xi
-                            } else {
-                                zk
-                            }
-                        })
+                        .zip(&sigma)
+                        .map(|(&zk, &sk)| (1.0 - sk * sk).sqrt() * zk + sk * std_normal(rng))
                         .collect();
                     Candidate {
                         level: self.level,
@@ -304,13 +373,14 @@ impl Subset {
     pub fn feed(&mut self, metrics: &[f64]) {
         let round = self.pending.take().expect("feed after next_round");
         assert_eq!(round.len(), metrics.len(), "one metric per candidate");
+        self.accepted_step = 0;
         for (c, (cand, &g)) in round.into_iter().zip(metrics).enumerate() {
             let g = if g.is_nan() { f64::NEG_INFINITY } else { g };
             let index = self.rows.len() as u64;
-            let state = if cand.level == 0 {
+            let state = if cand.step == 0 {
                 index
             } else if g >= self.b {
-                self.accepted += 1;
+                self.accepted_step += 1;
                 self.current[c] = index;
                 index
             } else {
@@ -318,18 +388,25 @@ impl Subset {
             };
             self.rows.push(Row { cand, g, state });
         }
-        if self.level == 0 {
-            let states: Vec<u64> = (0..self.rows.len() as u64).collect();
+        if self.level == self.replica_level0 {
+            let states: Vec<u64> = (self.replica_row0 as u64..self.rows.len() as u64).collect();
             self.close_level(&states, 1);
-        } else if self.step as usize + 1 == self.s.chain_len() {
-            // Each chain's states: its seed, then the state after each step.
+            return;
+        }
+        self.accepted += self.accepted_step;
+        // Adapt λ after every step of all chains (Papaioannou et al. Algorithm 5, with the
+        // chains' step j as the adaptation index): log λ += (â − a*)/√j.
+        let rate = self.accepted_step as f64 / self.current.len() as f64;
+        self.scale =
+            (self.scale.ln() + (rate - TARGET_ACCEPTANCE) / (self.step as f64).sqrt()).exp();
+        if self.step as usize == self.s.chain_len() {
+            // Each chain's states after each step, chain-major.
             let len = self.s.chain_len();
             let chains = self.current.len();
-            let start = self.rows.len() - chains * (len - 1);
+            let start = self.rows.len() - chains * len;
             let mut states = Vec::with_capacity(chains * len);
             for c in 0..chains {
-                states.push(self.seeds[c]);
-                for l in 0..len - 1 {
+                for l in 0..len {
                     states.push(self.rows[start + l * chains + c].state);
                 }
             }
@@ -348,7 +425,8 @@ impl Subset {
         // Rank by metric, highest first; ties by position (deterministic).
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| g(states[b]).total_cmp(&g(states[a])).then(a.cmp(&b)));
-        let last = failures >= nc || self.level as usize + 1 >= self.s.max_levels;
+        let depth = (self.level - self.replica_level0) as usize;
+        let last = failures >= nc || depth + 1 >= self.s.max_levels;
         let (p, ind, next): (f64, Vec<bool>, Option<f64>) = if last {
             let ind = states.iter().map(|&r| g(r) > self.s.threshold).collect();
             (failures as f64 / n as f64, ind, None)
@@ -359,64 +437,135 @@ impl Subset {
             }
             (nc as f64 / n as f64, ind, Some(g(states[order[nc - 1]])))
         };
-        let gam = if self.level == 0 {
-            0.0
-        } else {
+        let conditional = depth > 0;
+        let gam = if conditional {
             gamma(&ind, n / len, len)
+        } else {
+            0.0
         };
         let cov = if p > 0.0 {
             ((1.0 - p) / (n as f64 * p) * (1.0 + gam)).sqrt()
         } else {
             f64::INFINITY
         };
-        let steps = (n / len) * (len - 1);
         self.levels.push(LevelSummary {
             level: self.level,
-            conditioning: (self.level > 0).then_some(self.b),
+            replica: self.replicas.len() as u32,
+            conditioning: conditional.then_some(self.b),
             next_threshold: next,
             points: n,
-            runs: if self.level == 0 { n } else { steps },
+            runs: n,
             failures,
             p,
             gamma: gam,
             cov,
-            acceptance: (self.level > 0).then(|| self.accepted as f64 / steps as f64),
+            acceptance: conditional.then(|| self.accepted as f64 / n as f64),
+            scale_start: conditional.then_some(self.scale_start),
+            scale_end: conditional.then_some(self.scale),
         });
         match next {
             None => {
-                self.done = true;
-                self.converged = failures >= nc;
+                let own = &self.levels[self.levels.len() - depth - 1..];
+                let deltas: Vec<f64> = own.iter().map(|l| l.cov).collect();
+                self.replicas.push(ReplicaEstimate {
+                    p_f: own.iter().map(|l| l.p).product(),
+                    cov: combined_cov(&deltas),
+                    runs: self.rows.len() - self.replica_row0,
+                });
+                self.converged = (self.replicas.len() == 1 || self.converged) && failures >= nc;
+                let more = self.s.target_cov.is_some_and(|t| {
+                    self.replicas.len() < MAX_REPLICAS && replicas_cov(&self.replicas) > t
+                });
+                if more {
+                    // A fresh simulation: its streams are those of its (new) level numbers.
+                    self.level += 1;
+                    self.replica_level0 = self.level;
+                    self.replica_row0 = self.rows.len();
+                    self.b = f64::NEG_INFINITY;
+                    self.step = 0;
+                } else {
+                    self.done = true;
+                }
             }
             Some(b) => {
                 self.level += 1;
                 self.b = b;
-                self.seeds = order[..nc].iter().map(|&i| states[i]).collect();
-                self.current = self.seeds.clone();
+                self.current = order[..nc].iter().map(|&i| states[i]).collect();
+                self.seed_spread = (0..self.s.dims)
+                    .map(|k| {
+                        let z: Vec<f64> = self
+                            .current
+                            .iter()
+                            .map(|&r| self.rows[r as usize].cand.z[k])
+                            .collect();
+                        spread(&z)
+                    })
+                    .collect();
                 self.rngs = (0..nc as u32)
                     .map(|c| ChaCha20Rng::seed_from_u64(stream_seed(self.s.seed, self.level, c)))
                     .collect();
                 self.step = 1;
                 self.accepted = 0;
+                self.scale_start = self.scale;
             }
         }
     }
 
-    /// P_f = Π p_i and its CoV over the levels closed so far.
+    /// Whether the rows so far end a replica (and another would start): where a replay
+    /// of a run stopped on its target CoV ends.
+    pub fn at_replica_start(&self) -> bool {
+        !self.replicas.is_empty() && self.rows.len() == self.replica_row0 && !self.done
+    }
+
+    /// P_f and its CoV: over the levels closed so far while the first simulation runs, then
+    /// the mean of the complete replicas.
     pub fn estimate(&self) -> Estimate {
+        let (p_f, cov, unc, full) = if self.replicas.len() > 1 {
+            let r = self.replicas.len() as f64;
+            let p = self.replicas.iter().map(|x| x.p_f).sum::<f64>() / r;
+            let c = replicas_cov(&self.replicas);
+            (p, c, c, c)
+        } else {
+            let first = self.levels.iter().take_while(|l| l.replica == 0);
+            let deltas: Vec<f64> = first.clone().map(|l| l.cov).collect();
+            (
+                first.map(|l| l.p).product(),
+                combined_cov(&deltas),
+                deltas.iter().map(|d| d * d).sum::<f64>().sqrt(),
+                deltas.iter().sum(),
+            )
+        };
         Estimate {
-            p_f: self.levels.iter().map(|l| l.p).product(),
-            cov: self
-                .levels
-                .iter()
-                .map(|l| l.cov * l.cov)
-                .sum::<f64>()
-                .sqrt(),
+            p_f,
+            cov,
+            cov_uncorrelated: unc,
+            cov_correlated_bound: full,
             levels: self.levels.clone(),
+            replicas: self.replicas.clone(),
             runs: self.rows.len(),
             converged: self.converged,
             complete: self.done,
         }
     }
+}
+
+/// The CoV of the mean of independent replicas: each one's CoV is an estimate of the same
+/// relative error (their P_f differ by sampling only), so Var(mean) ≈ (mean CoV · P̄)²/R:
+/// mean CoV / √R. (Their own P_f · CoV would weight high estimates more, biasing the stop.)
+fn replicas_cov(r: &[ReplicaEstimate]) -> f64 {
+    let n = r.len() as f64;
+    r.iter().map(|x| x.cov).sum::<f64>() / n / n.sqrt()
+}
+
+/// The seeds' sample standard deviation in one coordinate, σ̂_k of aCS (1 for a single
+/// seed, where it is undefined: the unconditional spread).
+fn spread(z: &[f64]) -> f64 {
+    if z.len() < 2 {
+        return 1.0;
+    }
+    let m = z.iter().sum::<f64>() / z.len() as f64;
+    let v = z.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (z.len() - 1) as f64;
+    v.sqrt()
 }
 
 /// Runs a subset simulation of `metric` over standard-normal points to the end.
@@ -440,6 +589,7 @@ mod tests {
             level_probability: 0.1,
             threshold: beta,
             max_levels: 20,
+            target_cov: None,
             seed,
         }
     }

@@ -1,4 +1,4 @@
-//! Runs a `design = "subset"` sweep into a directory: the [`Subset`] driver hands out one
+//! Runs an adaptive sweep — `design = "subset"` or `"importance"` — into a directory: the [`Subset`] driver hands out one
 //! round at a time (all of level 0, then one Metropolis step of every chain); its
 //! deployments run in batches on the backend over the thread pool, and the round's rows
 //! are appended to `results.csv` in (level, step, chain) order and flushed before the next
@@ -20,6 +20,7 @@
 
 use super::backend::Backend;
 
+use super::importance::{Importance, ImportanceEstimate, ImportanceSettings};
 use super::results::{csv_line_of, csv_to_parquet, unix_now, Columns, Manifest};
 use super::runner::{
     check_resumable, fresh_manifest, open_run_dir, rows_of_samples, Shard, SweepOptions,
@@ -27,13 +28,13 @@ use super::runner::{
 };
 use super::sampling::Sample;
 use super::spec::{ParamKind, SweepSpec};
-use super::subset::{phi, Candidate, Subset, SubsetSettings};
+use super::subset::{phi, Candidate, Row, Subset, SubsetSettings};
 use super::{io_err, SweepError};
 use rayon::prelude::*;
 use std::io::{Seek, Write};
 
-/// The driver's settings of a subset sweep.
-pub fn settings(spec: &SweepSpec) -> SubsetSettings {
+/// The driver's settings of a subset sweep (`target_cov`: `--target-cov`).
+pub fn settings(spec: &SweepSpec, target_cov: Option<f64>) -> SubsetSettings {
     let s = spec.subset.as_ref().expect("a subset sweep has [subset]");
     SubsetSettings {
         dims: random_dims(spec),
@@ -41,7 +42,100 @@ pub fn settings(spec: &SweepSpec) -> SubsetSettings {
         level_probability: s.level_probability,
         threshold: s.threshold,
         max_levels: s.max_levels as usize,
+        target_cov,
         seed: spec.seed,
+    }
+}
+
+/// The driver's settings of an importance sweep (`target_cov`: `--target-cov`).
+pub fn importance_settings(spec: &SweepSpec, target_cov: Option<f64>) -> ImportanceSettings {
+    let s = spec
+        .importance
+        .as_ref()
+        .expect("an importance sweep has [importance]");
+    ImportanceSettings {
+        dims: random_dims(spec),
+        threshold: s.threshold,
+        samples: s.samples as usize,
+        max_form_iterations: s.max_form_iterations as usize,
+        form_step: s.form_step,
+        target_cov,
+        seed: spec.seed,
+    }
+}
+
+/// The metric and threshold an adaptive sweep estimates P(metric > threshold) of.
+pub fn event(spec: &SweepSpec) -> (&str, f64) {
+    match (&spec.subset, &spec.importance) {
+        (Some(s), _) => (&s.metric, s.threshold),
+        (_, Some(i)) => (&i.metric, i.threshold),
+        _ => panic!("an adaptive sweep has [subset] or [importance]"),
+    }
+}
+
+/// The driver of an adaptive sweep: rounds of candidates, each chosen from the rows before.
+pub enum Driver {
+    Subset(Subset),
+    Importance(Importance),
+}
+
+/// Its estimate.
+pub enum DriverEstimate {
+    Subset(super::subset::Estimate),
+    Importance(ImportanceEstimate),
+}
+
+impl Driver {
+    pub fn for_spec(spec: &SweepSpec, target_cov: Option<f64>) -> Driver {
+        match spec.design {
+            super::spec::Design::Importance => {
+                Driver::Importance(Importance::new(importance_settings(spec, target_cov)))
+            }
+            _ => Driver::Subset(Subset::new(settings(spec, target_cov))),
+        }
+    }
+
+    pub fn next_round(&mut self) -> Option<Vec<Candidate>> {
+        match self {
+            Driver::Subset(d) => d.next_round(),
+            Driver::Importance(d) => d.next_round(),
+        }
+    }
+
+    pub fn feed(&mut self, metrics: &[f64]) {
+        match self {
+            Driver::Subset(d) => d.feed(metrics),
+            Driver::Importance(d) => d.feed(metrics),
+        }
+    }
+
+    pub fn rows(&self) -> &[Row] {
+        match self {
+            Driver::Subset(d) => d.rows(),
+            Driver::Importance(d) => d.rows(),
+        }
+    }
+
+    pub fn estimate(&self) -> DriverEstimate {
+        match self {
+            Driver::Subset(d) => DriverEstimate::Subset(d.estimate()),
+            Driver::Importance(d) => DriverEstimate::Importance(d.estimate()),
+        }
+    }
+
+    /// The progress line's message.
+    pub fn progress_message(&self) -> String {
+        match self.estimate() {
+            DriverEstimate::Subset(e) => {
+                format!("level {}: P_f so far {:.3e}", e.levels.len(), e.p_f)
+            }
+            DriverEstimate::Importance(e) if e.samples == 0 => {
+                format!("FORM iteration {}", e.form_iterations + 1)
+            }
+            DriverEstimate::Importance(e) => {
+                format!("{} samples: P_f {:.3e}, CoV {:.3}", e.samples, e.p_f, e.cov)
+            }
+        }
     }
 }
 
@@ -216,9 +310,9 @@ pub fn run_subset(
         ));
     }
     if let Some(rule) = &options.stop {
-        // Refused (`--target-cov`): a subset simulation's rows are no prefix design.
         rule.check(spec, options.shard.n)?;
     }
+    let target_cov = options.stop.as_ref().map(|r| r.target_cov);
     if options.shard != Shard::WHOLE {
         return super::subset_shard::run_shard(spec, backend, options);
     }
@@ -236,10 +330,10 @@ pub fn run_subset(
         check_resumable(dir, m, &manifest)?;
     }
 
-    let mut sub = Subset::new(settings(spec));
+    let mut sub = Driver::for_spec(spec, target_cov);
     let status_i = columns.index("status").expect("status column");
     let metric_i = columns
-        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .index(event(spec).0)
         .expect("the metric is checked against the columns");
     let state_i = columns.names.len() - 1;
     let mut counts = [0u64; 3];
@@ -361,13 +455,8 @@ pub fn run_subset(
             .and_then(|_| file.flush())
             .map_err(io_err(&csv_path))?;
         new_rows += round.len() as u64;
-        let e = sub.estimate();
         progress.set_position(sub.rows().len() as u64);
-        progress.set_message(format!(
-            "level {}: P_f so far {:.3e}",
-            e.levels.len(),
-            e.p_f
-        ));
+        progress.set_message(sub.progress_message());
         set_counts(&mut manifest, &counts, sub.rows().len() as u64);
         manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
         manifest.updated_unix_s = unix_now();
@@ -382,6 +471,7 @@ pub fn run_subset(
     if options.parquet {
         csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
     }
+    manifest.stopped = stop_record(options, &sub);
     manifest.complete = true;
     manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
     manifest.updated_unix_s = unix_now();
@@ -395,34 +485,53 @@ pub fn run_subset(
     })
 }
 
-/// Replays a complete subset directory's rows through the driver: the estimate `report`
+/// The manifest's record of the `--target-cov` an adaptive run ran under (its estimate and
+/// CoV at the end, reached or not): `report` replays the rows with the same target.
+pub(super) fn stop_record(
+    options: &SweepOptions,
+    sub: &Driver,
+) -> Option<super::convergence::Stopped> {
+    let rule = options.stop.as_ref()?;
+    let (estimate, cov) = match sub.estimate() {
+        DriverEstimate::Subset(e) => (e.p_f, e.cov),
+        DriverEstimate::Importance(e) => (e.p_f, e.cov),
+    };
+    Some(super::convergence::Stopped {
+        rule: rule.clone(),
+        rows: sub.rows().len() as u64,
+        estimate,
+        cov,
+    })
+}
+
+/// Replays a complete adaptive directory's rows through the driver: the estimate `report`
 /// shows (the same code that chose the rows, so the levels cannot disagree with them).
-pub fn estimate_from_dir(
-    spec: &SweepSpec,
-    dir: &std::path::Path,
-) -> Result<super::subset::Estimate, SweepError> {
-    if let Some(k) = Manifest::read(dir)?.shard {
+pub fn estimate_from_dir(spec: &SweepSpec, dir: &std::path::Path) -> Result<Driver, SweepError> {
+    let manifest = Manifest::read(dir)?;
+    if let Some(k) = manifest.shard {
         // Every N-th row of the simulation replays as a different (wrong) one.
         return Err(SweepError::spec(
             "DIR",
             format!(
-                "{} holds shard {k} of a subset simulation (every N-th row): merge the shards first (cablesweep merge)",
-                dir.display()
+                "{} holds shard {k} of an adaptive ({}) sweep (every N-th row): merge the shards first (cablesweep merge)",
+                dir.display(),
+                spec.design.name()
             ),
         ));
     }
+    let target_cov = manifest.stopped.as_ref().map(|s| s.rule.target_cov);
     let columns = Columns::for_spec(spec);
     let csv_path = dir.join("results.csv");
     let (_, stored) = read_stored(&csv_path, &columns.header_line())?;
     let metric_i = columns
-        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .index(event(spec).0)
         .expect("the metric is checked against the columns");
-    let mut sub = Subset::new(settings(spec));
+    let mut sub = Driver::for_spec(spec, target_cov);
     let mut next = 0;
     while let Some(round) = sub.next_round() {
         if stored.len() < next + round.len() {
             return Err(SweepError::other(format!(
-                "{}: {} rows end inside level {} (finish it with --resume)",
+                "{}: {} rows end inside the round of row {next} (level {}; finish it with --resume)",
                 csv_path.display(),
                 stored.len(),
                 round[0].level
@@ -435,5 +544,5 @@ pub fn estimate_from_dir(
         sub.feed(&g);
         next += round.len();
     }
-    Ok(sub.estimate())
+    Ok(sub)
 }

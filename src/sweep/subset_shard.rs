@@ -27,10 +27,9 @@ use super::runner::{
     check_resumable, fresh_manifest, open_run_dir, Shard, SweepOptions, SweepOutcome,
 };
 use super::spec::SweepSpec;
-use super::subset::{Candidate, Subset};
-use super::subset_run::{
-    computed_rows, metric_value, row_matches, settings, subset_cells, worker_pool,
-};
+use super::subset::Candidate;
+use super::subset_run::{computed_rows, metric_value, row_matches, subset_cells, worker_pool};
+use super::subset_run::{event, stop_record, Driver};
 use super::{io_err, SweepError};
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
@@ -375,7 +374,7 @@ pub fn run_shard(
 
     let status_i = columns.index("status").expect("status column");
     let metric_i = columns
-        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .index(event(spec).0)
         .expect("the metric is checked against the columns");
     let progress = if options.progress {
         let pb = indicatif::ProgressBar::new_spinner();
@@ -387,7 +386,7 @@ pub fn run_shard(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut sub = Subset::new(settings(spec));
+    let mut sub = Driver::for_spec(spec, options.stop.as_ref().map(|r| r.target_cov));
     let mut counts = [0u64; 3];
     let mut mine = 0u64;
     while let Some(round) = sub.next_round() {
@@ -413,13 +412,8 @@ pub fn run_shard(
         file.write_all(buf.as_bytes())
             .and_then(|_| file.flush())
             .map_err(io_err(&csv_path))?;
-        let e = sub.estimate();
         progress.set_position(sub.rows().len() as u64);
-        progress.set_message(format!(
-            "level {}: P_f so far {:.3e}",
-            e.levels.len(),
-            e.p_f
-        ));
+        progress.set_message(sub.progress_message());
         manifest.rows_done = mine;
         (manifest.ok, manifest.failed, manifest.invalid) = (counts[0], counts[1], counts[2]);
         manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
@@ -432,6 +426,7 @@ pub fn run_shard(
         csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
     }
     manifest.rows_expected = mine;
+    manifest.stopped = stop_record(options, &sub);
     manifest.complete = true;
     manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
     manifest.updated_unix_s = unix_now();
