@@ -53,7 +53,7 @@ fn cases() -> Vec<Case> {
     out
 }
 
-/// (estimate, reported CoV, evaluations, the two bounds of subset's CoV).
+/// (estimate, reported CoV, evaluations, subset's uncorrelated and bootstrap CoVs).
 type Outcome = (f64, f64, usize, f64, f64);
 
 fn row(name: &str, method: &str, truth: f64, out: &[Outcome]) {
@@ -71,7 +71,7 @@ fn row(name: &str, method: &str, truth: f64, out: &[Outcome]) {
         / n;
     let evals = out.iter().map(|o| o.2 as f64).sum::<f64>() / n;
     println!(
-        "| {name} | {method} | {truth:.3e} | {mean:.3e} | {:+.2} | {real:.3} | {reported:.3} ({unc:.3}–{full:.3}) | {:.2} | {:.2} | {evals:.0} | {:.0} |",
+        "| {name} | {method} | {truth:.3e} | {mean:.3e} | {:+.2} | {real:.3} | {reported:.3} ({unc:.3}; {full:.3}) | {:.2} | {:.2} | {evals:.0} | {:.0} |",
         (mean - truth) / (sd / n.sqrt()),
         reported / real,
         cover,
@@ -85,7 +85,7 @@ fn main() {
         .map(|s| s.parse().expect("SEEDS: a whole number"))
         .unwrap_or(200);
     println!("{seeds} seeds each.\n");
-    println!("| case | method | truth | mean estimate | bias (std. errors) | real CoV | mean reported CoV (uncorrelated–bound) | reported / real | coverage of 95 % | evaluations | work for CoV 1 |");
+    println!("| case | method | truth | mean estimate | bias (std. errors) | real CoV | mean reported CoV (Au & Beck uncorrelated; lineage bootstrap) | reported / real | coverage of 95 % | evaluations | work for CoV 1 |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for c in cases() {
         let g = |z: &[f64]| c.sign * c.f.eval(z);
@@ -107,7 +107,7 @@ fn main() {
                     e.cov,
                     e.runs,
                     e.cov_uncorrelated,
-                    e.cov_correlated_bound,
+                    e.cov_bootstrap,
                 )
             })
             .collect();

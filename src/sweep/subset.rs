@@ -166,6 +166,8 @@ pub struct LevelSummary {
 pub struct ReplicaEstimate {
     pub p_f: f64,
     pub cov: f64,
+    pub cov_uncorrelated: f64,
+    pub cov_bootstrap: f64,
     pub runs: usize,
 }
 
@@ -178,6 +180,8 @@ pub struct Estimate {
     pub cov: f64,
     /// √Σ δ_i²: the levels taken as uncorrelated (Au & Beck's lower estimate).
     pub cov_uncorrelated: f64,
+    /// The bootstrap over lineages ([`lineage_bootstrap_cov`]).
+    pub cov_bootstrap: f64,
     /// Σ δ_i: the levels taken as fully correlated (Au & Beck's upper bound).
     pub cov_correlated_bound: f64,
     pub levels: Vec<LevelSummary>,
@@ -190,18 +194,75 @@ pub struct Estimate {
     pub complete: bool,
 }
 
-/// The reported CoV of P_f = Π p_i from the levels' δ_i.
+/// Bootstrap resamples of the lineage bootstrap (its CoV known to ≈ 1/√(2B) = 3.5 %).
+pub const BOOTSTRAP_RESAMPLES: usize = 400;
+
+/// The reported CoV of P_f = Π p_i: the larger of Au & Beck's Σ δ_i² (their eq. 33, the
+/// levels taken as uncorrelated) and the lineage bootstrap ([`lineage_bootstrap_cov`]).
 ///
-/// Au & Beck (2001, eq. 33 and after) bound δ² between Σ δ_i² (levels uncorrelated) and
-/// (Σ δ_i)² (fully correlated). The levels are positively correlated (each level's chains
-/// start from the one before), so Σ δ_i² under-covers; the full bound over-covers by up to
-/// √m. The seed study (examples/rare_seed_study.rs, ≥ 200 seeds, docs/sweeps.md) finds the
-/// real scatter near their mean, which is what is reported: within 1.3× of the real
-/// scatter at β = 3, 4, 4.75 and on the two-mode Ishigami case.
-pub fn combined_cov(deltas: &[f64]) -> f64 {
-    let unc = deltas.iter().map(|d| d * d).sum::<f64>().sqrt();
-    let full: f64 = deltas.iter().sum();
-    0.5 * (unc + full)
+/// Au & Beck bound δ² between Σ δ_i² and (Σ δ_i)² (fully correlated levels). The seed study
+/// (examples/rare_seed_study.rs, 200 seeds, docs/sweeps.md) finds Σ δ_i² within 1.3× of the
+/// real scatter on a linear limit state but 0.63× on a two-mode one, where chains cannot
+/// cross between the modes and each level inherits the previous level's share of them; the
+/// full bound over-covers by up to √m. The bootstrap over lineages sees that inheritance.
+pub fn combined_cov(uncorrelated: f64, bootstrap: f64) -> f64 {
+    uncorrelated.max(bootstrap)
+}
+
+/// One level's points grouped by lineage: per root (a chain of the first conditional
+/// level, whose descendants every later chain is), its points and those above the level's
+/// next threshold (or the failure threshold on the last level). Level 0 has one group.
+#[derive(Debug, Clone, PartialEq)]
+struct LevelLineages {
+    points: Vec<u32>,
+    hits: Vec<u32>,
+}
+
+/// The CoV of Π p_i by a bootstrap over lineages: each resample draws the first
+/// conditional level's chains with replacement, and every later level's points come with
+/// the chains they descend from, so a resample that draws more chains of one failure mode
+/// carries that share through all the levels, as a rerun would; the thresholds are held at
+/// their values; level 0's points are resampled on their own (iid). Deterministic (its own
+/// ChaCha20 stream from `seed`).
+fn lineage_bootstrap_cov(levels: &[LevelLineages], seed: u64) -> f64 {
+    let Some(first) = levels.first() else {
+        return f64::INFINITY;
+    };
+    let estimate = |w: &[u32], l0: f64| -> f64 {
+        let mut p = l0;
+        for l in &levels[1..] {
+            let (mut h, mut n) = (0u64, 0u64);
+            for (r, &wr) in w.iter().enumerate() {
+                h += wr as u64 * l.hits[r] as u64;
+                n += wr as u64 * l.points[r] as u64;
+            }
+            p *= if n > 0 { h as f64 / n as f64 } else { 0.0 };
+        }
+        p
+    };
+    let (n0, h0) = (first.points[0], first.hits[0]);
+    let roots = levels.get(1).map_or(0, |l| l.points.len());
+    let p_hat = estimate(&vec![1; roots], h0 as f64 / n0 as f64);
+    if p_hat <= 0.0 {
+        return f64::INFINITY;
+    }
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let mut w = vec![0u32; roots];
+    let (mut sum, mut sum_sq) = (0.0, 0.0);
+    let f0 = h0 as f64 / n0 as f64;
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        let k0 = (0..n0).filter(|_| open_unit(&mut rng) < f0).count();
+        w.iter_mut().for_each(|x| *x = 0);
+        for _ in 0..roots {
+            w[((open_unit(&mut rng) * roots as f64) as usize).min(roots - 1)] += 1;
+        }
+        let p = estimate(&w, k0 as f64 / n0 as f64);
+        sum += p;
+        sum_sq += p * p;
+    }
+    let b = BOOTSTRAP_RESAMPLES as f64;
+    let mean = sum / b;
+    ((sum_sq - b * mean * mean).max(0.0) / (b - 1.0)).sqrt() / p_hat
 }
 
 fn splitmix64(mut z: u64) -> u64 {
@@ -259,6 +320,9 @@ pub struct Subset {
     replica_level0: u32,
     replica_row0: usize,
     replicas: Vec<ReplicaEstimate>,
+    /// The current replica's levels by lineage, and each current chain's root.
+    lineages: Vec<LevelLineages>,
+    chain_root: Vec<u32>,
     /// Level ≥ 1: the conditioning threshold, each chain's current state row and stream,
     /// the next step (1 ..= 1/p), accepted moves of the level and of the step.
     b: f64,
@@ -288,6 +352,8 @@ impl Subset {
             replica_level0: 0,
             replica_row0: 0,
             replicas: Vec::new(),
+            lineages: Vec::new(),
+            chain_root: Vec::new(),
             b: f64::NEG_INFINITY,
             current: Vec::new(),
             rngs: Vec::new(),
@@ -448,6 +514,22 @@ impl Subset {
         } else {
             f64::INFINITY
         };
+        // The level's points by lineage (chain-major: chain c's are states[c·len ..]).
+        let groups = if conditional { nc } else { 1 };
+        let mut lin = LevelLineages {
+            points: vec![0; groups],
+            hits: vec![0; groups],
+        };
+        for (i, &hit) in ind.iter().enumerate() {
+            let r = if conditional {
+                self.chain_root[i / len] as usize
+            } else {
+                0
+            };
+            lin.points[r] += 1;
+            lin.hits[r] += hit as u32;
+        }
+        self.lineages.push(lin);
         self.levels.push(LevelSummary {
             level: self.level,
             replica: self.replicas.len() as u32,
@@ -466,10 +548,13 @@ impl Subset {
         match next {
             None => {
                 let own = &self.levels[self.levels.len() - depth - 1..];
-                let deltas: Vec<f64> = own.iter().map(|l| l.cov).collect();
+                let unc = own.iter().map(|l| l.cov * l.cov).sum::<f64>().sqrt();
+                let boot = self.bootstrap();
                 self.replicas.push(ReplicaEstimate {
                     p_f: own.iter().map(|l| l.p).product(),
-                    cov: combined_cov(&deltas),
+                    cov: combined_cov(unc, boot),
+                    cov_uncorrelated: unc,
+                    cov_bootstrap: boot,
                     runs: self.rows.len() - self.replica_row0,
                 });
                 self.converged = (self.replicas.len() == 1 || self.converged) && failures >= nc;
@@ -483,6 +568,8 @@ impl Subset {
                     self.replica_row0 = self.rows.len();
                     self.b = f64::NEG_INFINITY;
                     self.step = 0;
+                    self.lineages.clear();
+                    self.chain_root.clear();
                 } else {
                     self.done = true;
                 }
@@ -491,6 +578,15 @@ impl Subset {
                 self.level += 1;
                 self.b = b;
                 self.current = order[..nc].iter().map(|&i| states[i]).collect();
+                // Lineages: the first conditional level's chains are the roots.
+                self.chain_root = if conditional {
+                    order[..nc]
+                        .iter()
+                        .map(|&i| self.chain_root[i / len])
+                        .collect()
+                } else {
+                    (0..nc as u32).collect()
+                };
                 self.seed_spread = (0..self.s.dims)
                     .map(|k| {
                         let z: Vec<f64> = self
@@ -511,6 +607,12 @@ impl Subset {
         }
     }
 
+    /// The lineage bootstrap's CoV of the current replica's levels so far.
+    fn bootstrap(&self) -> f64 {
+        let seed = stream_seed(self.s.seed ^ 0xB007_0000_0000_0000, self.replica_level0, 0);
+        lineage_bootstrap_cov(&self.lineages, seed)
+    }
+
     /// Whether the rows so far end a replica (and another would start): where a replay
     /// of a run stopped on its target CoV ends.
     pub fn at_replica_start(&self) -> bool {
@@ -520,25 +622,28 @@ impl Subset {
     /// P_f and its CoV: over the levels closed so far while the first simulation runs, then
     /// the mean of the complete replicas.
     pub fn estimate(&self) -> Estimate {
-        let (p_f, cov, unc, full) = if self.replicas.len() > 1 {
-            let r = self.replicas.len() as f64;
-            let p = self.replicas.iter().map(|x| x.p_f).sum::<f64>() / r;
-            let c = replicas_cov(&self.replicas);
-            (p, c, c, c)
-        } else {
-            let first = self.levels.iter().take_while(|l| l.replica == 0);
-            let deltas: Vec<f64> = first.clone().map(|l| l.cov).collect();
-            (
-                first.map(|l| l.p).product(),
-                combined_cov(&deltas),
-                deltas.iter().map(|d| d * d).sum::<f64>().sqrt(),
-                deltas.iter().sum(),
-            )
+        let first: Vec<&LevelSummary> =
+            self.levels.iter().take_while(|l| l.replica == 0).collect();
+        let full = first.iter().map(|l| l.cov).sum();
+        let (p_f, cov, unc, boot, full) = match self.replicas.as_slice() {
+            [] => {
+                let unc = first.iter().map(|l| l.cov * l.cov).sum::<f64>().sqrt();
+                let boot = self.bootstrap();
+                let p = first.iter().map(|l| l.p).product();
+                (p, combined_cov(unc, boot), unc, boot, full)
+            }
+            [r] => (r.p_f, r.cov, r.cov_uncorrelated, r.cov_bootstrap, full),
+            all => {
+                let p = all.iter().map(|x| x.p_f).sum::<f64>() / all.len() as f64;
+                let c = replicas_cov(all);
+                (p, c, c, c, c)
+            }
         };
         Estimate {
             p_f,
             cov,
             cov_uncorrelated: unc,
+            cov_bootstrap: boot,
             cov_correlated_bound: full,
             levels: self.levels.clone(),
             replicas: self.replicas.clone(),
