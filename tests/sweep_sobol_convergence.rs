@@ -194,6 +194,8 @@ fn the_command_line_refuses_bad_targets_with_exit_2() {
         ),
         (vec!["--target-cov", "0.1", "--target", "y>NaN"], "--target"),
         (vec!["--target-cov", "0.1", "--target", "y<1"], "--target"),
+        // Only a subset or importance sweep has an event of its own to watch.
+        (vec!["--target-cov", "0.1"], "--target"),
     ] {
         let out_dir = tmp.path().join("out");
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_cablesweep"))

@@ -376,15 +376,17 @@ fn bad_shard_input_exits_2_naming_the_field_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let file = sweep_file(tmp.path());
     let cases: [Case; 3] = [
+        // A target CoV stops a subset sweep (tests/rare_events.rs), sharded or not, on its
+        // own event only.
         (
-            &["--shard", "0/2", "--target-cov", "0.05", "--target", "y>3"],
+            &["--shard", "0/2", "--target-cov", "0.05", "--target", "y>2"],
             &[],
-            "--target-cov",
+            "--target",
         ),
         (
-            &["--target-cov", "0.05", "--target", "y>3"],
+            &["--target-cov", "0.05", "--target", "u1>3"],
             &[],
-            "--target-cov",
+            "--target",
         ),
         (
             &["--shard", "1/2"],
