@@ -124,4 +124,13 @@ row "run --set of an integer beyond 64 bits" $BIN run --check --set simulation.m
 printf '# Notes\nThis is some text = yes\n' > $W/notes.md; row "run of a file that is no TOML" $BIN run --check $W/notes.md
 row "run: a polyline at rest under a moving Ĉ" $BIN run --check --set 'initial_cable={ kind = "polyline", points_m = [[0, 0, 0], [0, 0, 1]] }'
 row "compare: the same file twice" $BIN compare $2/scenarios/paper-tbar4.toml $2/scenarios/paper-tbar4.toml --out c1 --quiet
+# issue 21: importance sampling's [importance] table (analytic base: nothing to deploy)
+IS() { printf 'design = "importance"\nseed = 1\n[base]\nkind = "analytic"\nfunction = "linear"\nbeta = 0.0\ncoefficients = { u1 = -1.0 }\n[importance]\nmetric = "y"\nthreshold = 3.0\n%s\n[[parameter]]\npath = "u1"\ndistribution = "normal"\nmean = 0.0\nstd = 1.0\n' "$1" > $W/is-$2.toml; echo $W/is-$2.toml; }
+row "importance: samples = 0" S $(IS 'samples = 0' a) --out o1
+row "importance: no samples" S $(IS '' b) --out o1
+row "importance: form_step ≤ 0" S $(IS $'samples = 100\nform_step = 0.0' c) --out o1
+row "importance: max_form_iterations = 0" S $(IS $'samples = 100\nmax_form_iterations = 0' d) --out o1
+row "importance: an unknown metric" S $(IS 'samples = 100' e | xargs sed -i 's/^metric = "y"/metric = "x"/'; echo $W/is-e.toml) --out o1
+row "importance: an unknown key" S $(IS $'samples = 100\nwobble = 1' f) --out o1
+row "importance: --target other than its event" S $(IS 'samples = 100' g) --out o1 --target-cov 0.1 --target 'y>2'
 rm -rf $W

@@ -112,7 +112,7 @@ impl StopRule {
                 return Err(SweepError::spec(
                     "--target",
                     format!(
-                        "a {} sweep estimates P({metric} > {threshold}) only: give that or leave --target out",
+                        "this {} sweep estimates P({metric} > {threshold}) only: give that or leave --target out",
                         spec.design.name()
                     ),
                 ));
