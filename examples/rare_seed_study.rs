@@ -102,13 +102,7 @@ fn main() {
                     seed,
                 };
                 let e = subset::run_closure(s, g);
-                (
-                    e.p_f,
-                    e.cov,
-                    e.runs,
-                    e.cov_uncorrelated,
-                    e.cov_bootstrap,
-                )
+                (e.p_f, e.cov, e.runs, e.cov_uncorrelated, e.cov_bootstrap)
             })
             .collect();
         row(&c.name, "subset", c.truth, &sub);

@@ -377,6 +377,11 @@ impl Subset {
         self.done
     }
 
+    /// The levels closed so far (all replicas).
+    pub fn levels(&self) -> &[LevelSummary] {
+        &self.levels
+    }
+
     /// The next round's candidates (their rows will be numbered from `rows().len()`), or
     /// None when the simulation is done. Calling it again before [`Subset::feed`] returns the
     /// same round.
@@ -622,8 +627,7 @@ impl Subset {
     /// P_f and its CoV: over the levels closed so far while the first simulation runs, then
     /// the mean of the complete replicas.
     pub fn estimate(&self) -> Estimate {
-        let first: Vec<&LevelSummary> =
-            self.levels.iter().take_while(|l| l.replica == 0).collect();
+        let first: Vec<&LevelSummary> = self.levels.iter().take_while(|l| l.replica == 0).collect();
         let full = first.iter().map(|l| l.cov).sum();
         let (p_f, cov, unc, boot, full) = match self.replicas.as_slice() {
             [] => {

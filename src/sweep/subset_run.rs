@@ -125,6 +125,17 @@ impl Driver {
 
     /// The progress line's message.
     pub fn progress_message(&self) -> String {
+        if let Driver::Subset(d) = self {
+            // Without the bootstrap of a full estimate: this runs every round.
+            let l = d.levels();
+            let replica = l.last().map_or(0, |x| x.replica);
+            let p: f64 = l
+                .iter()
+                .filter(|x| x.replica == replica)
+                .map(|x| x.p)
+                .product();
+            return format!("level {}: P_f so far {p:.3e}", l.len());
+        }
         match self.estimate() {
             DriverEstimate::Subset(e) => {
                 format!("level {}: P_f so far {:.3e}", e.levels.len(), e.p_f)
