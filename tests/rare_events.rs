@@ -90,13 +90,27 @@ fn subset_over_seeds_is_unbiased_and_its_cov_is_honest() {
     // acceptance band 1/1.3 … 1.3 is widened by 2 of those: 0.65 … 1.5; the bias bound is the
     // issue's 3 standard errors.
     let seeds = 60;
-    let cases: Vec<(String, f64, Box<dyn Fn(&[f64]) -> f64 + Sync>)> = vec![
-        ("β = 3".into(), phi(-3.0), Box::new(linear(3.0))),
-        ("β = 4".into(), phi(-4.0), Box::new(linear(4.0))),
-        ("β = 4.75".into(), phi(-4.75), Box::new(linear(4.75))),
-        ("Ishigami".into(), ishigami_truth(), Box::new(ishigami)),
+    // The last number is OpenTURNS 1.28's work for equal accuracy (evaluations × real CoV²)
+    // on the same case, p0 and N, over 200 seeds, measured by
+    // scripts/rare-openturns-reference.py (OpenTURNS is no dependency of the suite).
+    type Case = (String, f64, Box<dyn Fn(&[f64]) -> f64 + Sync>, f64);
+    let cases: Vec<Case> = vec![
+        ("β = 3".into(), phi(-3.0), Box::new(linear(3.0)), 244.2),
+        ("β = 4".into(), phi(-4.0), Box::new(linear(4.0)), 719.1),
+        (
+            "β = 4.75".into(),
+            phi(-4.75),
+            Box::new(linear(4.75)),
+            1687.9,
+        ),
+        (
+            "Ishigami".into(),
+            ishigami_truth(),
+            Box::new(ishigami),
+            5030.7,
+        ),
     ];
-    for (name, truth, g) in &cases {
+    for (name, truth, g, openturns_work) in &cases {
         let runs: Vec<(f64, f64, usize)> = (0..seeds)
             .into_par_iter()
             .map(|seed| {
@@ -111,6 +125,13 @@ fn subset_over_seeds_is_unbiased_and_its_cov_is_honest() {
         assert!(
             (0.65..1.5).contains(&ratio),
             "{name}: reported/real {ratio:.3}"
+        );
+        // ≤ 1.2× OpenTURNS's work for the same accuracy (measured 0.39–0.71× over 200
+        // seeds; 60 seeds know the work to ≈ ±20 %, inside that margin).
+        let work = evals * real * real;
+        assert!(
+            work <= 1.2 * openturns_work,
+            "{name}: work {work:.0} vs OpenTURNS's {openturns_work}"
         );
     }
 }
