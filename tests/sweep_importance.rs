@@ -152,7 +152,7 @@ fn importance_sweep_estimates_phi_and_shards_resume_and_stop_identically() {
     assert!(e["stopped_on_target"].as_bool().unwrap(), "{msg}");
     assert!(e["cov"].as_f64().unwrap() <= 0.1);
     let n = e["samples"].as_u64().unwrap();
-    assert!(n < 1000 && n % 250 == 0, "{n} samples");
+    assert!(n < 1000 && n.is_multiple_of(250), "{n} samples");
     let rows = std::fs::read(stop.join("results.csv")).unwrap();
     assert!(
         full.starts_with(&rows),

@@ -434,7 +434,7 @@ mod tests {
         assert!(e.stopped_on_target && e.cov <= 0.1);
         // CoV 0.074 at 1000 → ≈ 550 samples for 0.1: stopped at 500 or 750, well before 5000.
         assert!(
-            e.samples <= 1000 && e.samples % SAMPLE_BLOCK == 0,
+            e.samples <= 1000 && e.samples.is_multiple_of(SAMPLE_BLOCK),
             "{}",
             e.samples
         );
