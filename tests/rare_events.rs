@@ -24,8 +24,8 @@ fn ishigami(z: &[f64]) -> f64 {
 
 /// P(ishigami(x) > 30), x ~ N(0, I3), by the midpoint rule over (x1, x2) of the exact tail
 /// in x3 (|x3| > r with r⁴ = (30 − sin x1 − 7 sin² x2)/(0.1 sin x1) where sin x1 > 0): an
-/// oracle independent of every sampler (the step 0.02 over ±8 is converged to 1e−4
-/// relative, checked against 0.01 when written).
+/// oracle independent of every sampler (step 0.02 over ±8; the script's step 0.01 gives
+/// 9.293046e−6, and the test below holds the two within 1e−3).
 fn ishigami_truth() -> f64 {
     let (n, lim) = (800, 8.0);
     let h = 2.0 * lim / n as f64;
