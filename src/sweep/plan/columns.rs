@@ -2,7 +2,7 @@
 //! values, status and reason, then the metrics (the engine's summary, or an analytic base's
 //! value), with their types (for Parquet) and how a cell is written.
 
-use super::types::{Design, Distribution, Mode, ParamKind, SweepSpec};
+use super::types::{Distribution, Mode, ParamKind, SweepSpec};
 use crate::output::Summary;
 
 /// The type of a results column (for Parquet).
@@ -189,7 +189,7 @@ impl Columns {
             names.push(super::analytic::VALUE_COLUMN.into());
             kinds.push(ColKind::F64);
             // A subset sweep's bookkeeping follows the metrics here too.
-            if spec.design == Design::Subset {
+            if spec.design.is_adaptive() {
                 for n in SUBSET_COLUMNS {
                     names.push(n.to_string());
                     kinds.push(ColKind::U64);
@@ -215,7 +215,7 @@ impl Columns {
             names.push(WEIBULL_RISK_COLUMN.into());
             kinds.push(ColKind::F64);
         }
-        if spec.design == Design::Subset {
+        if spec.design.is_adaptive() {
             for n in SUBSET_COLUMNS {
                 names.push(n.to_string());
                 kinds.push(ColKind::U64);

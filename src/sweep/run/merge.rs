@@ -4,7 +4,7 @@
 use super::lock::Lock;
 use crate::sweep::error::{io_err, SweepError};
 use crate::sweep::plan::columns::Columns;
-use crate::sweep::plan::{Design, Shard, SweepSpec};
+use crate::sweep::plan::{Shard, SweepSpec};
 use crate::sweep::store::links;
 use crate::sweep::store::parquet::csv_to_parquet;
 use crate::sweep::store::results::{line_sample, unix_now, Manifest, TempFile, TEMP_FILES};
@@ -107,7 +107,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
         std::fs::read_to_string(parts[0].0.join("sweep.toml")).map_err(io_err(&parts[0].0))?;
     let spec = SweepSpec::from_toml_str(&spec_text, Path::new("."))?;
     // A subset sweep's `samples` is its bound, not a cut (which it refuses).
-    let spec = if spec.design == Design::Subset {
+    let spec = if spec.design.is_adaptive() {
         spec
     } else {
         spec.with_samples(first.samples)?
@@ -115,7 +115,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Manifest, SweepError> {
     let columns = Columns::for_spec(&spec);
     // A subset simulation's size is known only at its end (`samples` bounds it): its
     // shards' rows together.
-    let total = if spec.design == Design::Subset {
+    let total = if spec.design.is_adaptive() {
         parts.iter().map(|p| p.1.rows_done).sum()
     } else {
         first.samples

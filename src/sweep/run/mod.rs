@@ -1,6 +1,7 @@
 //! `cablesweep sweep`: a sweep run into its directory. [`run_sweep`] is the one entry: it
-//! picks the plain run ([`plain`]: every design but subset, whole or one shard), the subset
-//! simulation ([`subset`]) or one shard of it ([`subset_shard`]). They share the options
+//! picks the plain run ([`plain`]: every design but the adaptive ones, whole or one shard),
+//! the adaptive run — subset simulation or importance sampling ([`subset`]) — or one shard
+//! of it ([`subset_shard`]). They share the options
 //! ([`options`]), the run directory and its lock ([`run_dir`], [`lock`]) and the rows of
 //! samples ([`rows`]); a plain run resumes through [`resume`]; [`merge`] joins shards;
 //! [`replay`] re-runs one sample with everything recorded (`sweep --replay`).
@@ -20,10 +21,11 @@ pub use options::{SweepOptions, SweepOutcome};
 
 use crate::sweep::backend::Backend;
 use crate::sweep::error::SweepError;
-use crate::sweep::plan::{Design, Shard, SweepSpec};
+use crate::sweep::plan::{Shard, SweepSpec};
 
-/// Runs `spec` (the shard of `options`) on `backend` into `options.out`: a subset design as
-/// a subset simulation (whole or one shard), every other design as a plain run.
+/// Runs `spec` (the shard of `options`) on `backend` into `options.out`: an adaptive design
+/// (subset, importance) round by round (whole or one shard), every other design as a plain
+/// run.
 pub fn run_sweep(
     spec: &SweepSpec,
     backend: &dyn Backend,
@@ -35,11 +37,10 @@ pub fn run_sweep(
             "must be ≥ 1 (0 threads cannot run a sweep)",
         ));
     }
-    if spec.design != Design::Subset {
+    if !spec.design.is_adaptive() {
         return plain::run_plain(spec, backend, options);
     }
     if let Some(rule) = &options.stop {
-        // Refused (`--target-cov`): a subset simulation's rows are no prefix design.
         rule.check(spec, options.shard.n)?;
     }
     if options.shard == Shard::WHOLE {

@@ -10,7 +10,7 @@ use crate::scenario::SolverChoice;
 use crate::simulate::{simulate, RunOptions};
 use crate::sweep::error::SweepError;
 use crate::sweep::plan::sampler::{build_scenario, Sampler};
-use crate::sweep::plan::{Design, SweepSpec};
+use crate::sweep::plan::SweepSpec;
 use std::path::{Path, PathBuf};
 
 /// Re-runs sample `index` of `spec` and writes its run outputs under `out`; returns the
@@ -22,11 +22,11 @@ pub fn replay_sample(
     solver: Option<SolverChoice>,
     progress: bool,
 ) -> Result<(PathBuf, bool), SweepError> {
-    if spec.design == Design::Subset {
+    if spec.design.is_adaptive() {
         return Err(SweepError::spec(
             "--replay",
-            "a subset simulation's samples are drawn level by level from the previous \
-             level's; they have no index to re-run",
+            "an adaptive (subset or importance) sweep's samples are drawn round by round from \
+             the rows before; they have no index to re-run",
         ));
     }
     if spec.analytic.is_some() {
