@@ -148,10 +148,10 @@ pub fn check_args(
     max_p_empty: Option<f64>,
     sharded: bool,
 ) -> Result<(), SweepError> {
-    if spec.design == plan::Design::Subset {
+    if spec.design.is_adaptive() {
         return Err(SweepError::spec(
             "design",
-            "a subset sweep's points are conditional samples, not design cases: give design a grid, monte-carlo, latin-hypercube or sobol sweep",
+            "an adaptive (subset or importance) sweep's points are conditional samples, not design cases: give design a grid, monte-carlo, latin-hypercube or sobol sweep",
         ));
     }
     for &q in quantiles {

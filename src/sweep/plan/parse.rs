@@ -18,15 +18,15 @@
 //! See `docs/sweeps.md` for the full reference.
 
 use super::types::{
-    apply_value, Design, DesignSearchSpec, Distribution, Mode, ParamKind, Parameter,
-    ReliabilitySpec, ReportSpec, SaltelliSpec, SensitivitySpec, SubsetSpec, SweepSpec,
+    apply_value, Design, DesignSearchSpec, Distribution, ImportanceSpec, Mode, ParamKind,
+    Parameter, ReliabilitySpec, ReportSpec, SaltelliSpec, SensitivitySpec, SubsetSpec, SweepSpec,
     DEFAULT_SENSITIVITY_METRICS,
 };
 use crate::scenario::overrides::adapt_wind;
 use crate::scenario::{Scenario, SolverChoice};
 use crate::sweep::error::SweepError;
 use crate::sweep::estimate::reliability::WeibullStrength;
-use crate::sweep::estimate::{sensitivity, subset};
+use crate::sweep::estimate::{importance, sensitivity, subset};
 use crate::sweep::random::copula::{Copula, Pair};
 use crate::sweep::random::sequence;
 use std::path::Path;
@@ -658,6 +658,7 @@ impl SweepSpec {
                 "design_search",
                 "report",
                 "subset",
+                "importance",
                 "correlation",
                 "second_order",
                 "sensitivity",
@@ -671,10 +672,11 @@ impl SweepSpec {
             Some("sobol") => Design::Sobol,
             Some("subset") => Design::Subset,
             Some("saltelli") => Design::Saltelli,
+            Some("importance") => Design::Importance,
             Some(other) => {
                 return Err(err(
                     "design",
-                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol, saltelli or subset)"),
+                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol, saltelli, subset or importance)"),
                 ))
             }
         };
@@ -860,6 +862,19 @@ impl SweepSpec {
                 // Filled in from [subset] below (an upper bound: levels × n).
                 (0, 1)
             }
+            Design::Importance => {
+                if replicates.is_some() {
+                    return Err(err("replicates", "only for design = \"grid\""));
+                }
+                if samples.is_some() {
+                    return Err(err(
+                        "samples",
+                        "not used by design = \"importance\" (its size is [importance] samples)",
+                    ));
+                }
+                // Filled in from [importance] below (an upper bound: FORM + samples).
+                (0, 1)
+            }
             _ => {
                 if replicates.is_some() {
                     return Err(err("replicates", "only for design = \"grid\""));
@@ -917,9 +932,18 @@ impl SweepSpec {
         };
         let subset = parse_subset(&root, design, &parameters)?;
         let copula = parse_correlation(&root, design, &parameters)?;
-        let samples = match &subset {
-            Some(s) => s.samples_per_level.saturating_mul(s.max_levels),
-            None => samples,
+        let importance = parse_importance(&root, design, &parameters)?;
+        let samples = match (&subset, &importance) {
+            (Some(s), _) => s.samples_per_level.saturating_mul(s.max_levels),
+            (_, Some(i)) => {
+                let dims = parameters
+                    .iter()
+                    .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+                    .count() as u64;
+                i.samples
+                    .saturating_add(i.max_form_iterations.saturating_mul(dims + 1))
+            }
+            _ => samples,
         };
         let report = match get_table(&root, "", "report")? {
             None => ReportSpec::default(),
@@ -971,6 +995,7 @@ impl SweepSpec {
             reliability,
             design_search,
             subset,
+            importance,
             copula,
             report,
             resolved_text,
@@ -1036,6 +1061,15 @@ impl SweepSpec {
             }
             check("subset.metric", &s.metric)?;
         }
+        if let Some(s) = &self.importance {
+            if super::columns::SUBSET_COLUMNS.contains(&s.metric.as_str()) {
+                return Err(err(
+                    "importance.metric",
+                    format!("`{}` is a bookkeeping column, not a metric", s.metric),
+                ));
+            }
+            check("importance.metric", &s.metric)?;
+        }
         Ok(())
     }
 
@@ -1050,6 +1084,12 @@ impl SweepSpec {
             return Err(err(
                 "samples",
                 "a subset simulation cannot be cut: its levels depend on whole earlier levels (set [subset] samples_per_level)",
+            ));
+        }
+        if self.design == Design::Importance {
+            return Err(err(
+                "samples",
+                "an importance sampling starts with its FORM search, no prefix design (set [importance] samples)",
             ));
         }
         let full = match self.design {
@@ -1144,6 +1184,7 @@ fn parse_subset(
         level_probability,
         threshold,
         max_levels: max_levels as usize,
+        target_cov: None,
         seed: 0,
     };
     settings.check().map_err(|(field, reason)| {
@@ -1160,6 +1201,81 @@ fn parse_subset(
         level_probability,
         samples_per_level,
         max_levels,
+    }))
+}
+
+/// `[importance]`: required by (and only for) design = "importance"; settings checked by
+/// [`importance::ImportanceSettings::check`].
+fn parse_importance(
+    root: &toml::Table,
+    design: Design,
+    parameters: &[Parameter],
+) -> Result<Option<ImportanceSpec>, SweepError> {
+    let pre = "importance";
+    let t =
+        match (get_table(root, "", pre)?, design) {
+            (None, Design::Importance) => return Err(err(
+                pre,
+                "is required by design = \"importance\" ([importance] metric, threshold, samples)",
+            )),
+            (None, _) => return Ok(None),
+            (Some(_), d) if d != Design::Importance => {
+                return Err(err(
+                    pre,
+                    format!(
+                        "only for design = \"importance\" (this sweep is {})",
+                        d.name()
+                    ),
+                ))
+            }
+            (Some(t), _) => t,
+        };
+    check_keys(
+        t,
+        pre,
+        &[
+            "metric",
+            "threshold",
+            "samples",
+            "max_form_iterations",
+            "form_step",
+        ],
+    )?;
+    let metric = get_str(t, pre, "metric")?
+        .ok_or_else(|| err("importance.metric", "is required"))?
+        .to_string();
+    let threshold = get_f64(t, pre, "threshold")?;
+    let samples =
+        get_count(t, pre, "samples")?.ok_or_else(|| err("importance.samples", "is required"))?;
+    let max_form_iterations = get_count(t, pre, "max_form_iterations")?.unwrap_or(20);
+    let form_step = get_f64_or(t, pre, "form_step", 0.05)?;
+    let dims = parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count();
+    let settings = importance::ImportanceSettings {
+        dims,
+        threshold,
+        samples: samples as usize,
+        max_form_iterations: max_form_iterations as usize,
+        form_step,
+        target_cov: None,
+        seed: 0,
+    };
+    settings.check().map_err(|(field, reason)| {
+        let field = if field == "parameter" {
+            field.to_string()
+        } else {
+            join(pre, field)
+        };
+        err(field, reason)
+    })?;
+    Ok(Some(ImportanceSpec {
+        metric,
+        threshold,
+        samples,
+        max_form_iterations,
+        form_step,
     }))
 }
 

@@ -19,6 +19,9 @@ pub enum Design {
     Subset,
     /// Saltelli's design for Sobol indices (SALib's order; `estimate::sensitivity`).
     Saltelli,
+    /// Importance sampling at the FORM design point (`[importance]`,
+    /// `crate::sweep::estimate::importance`).
+    Importance,
 }
 
 impl Design {
@@ -30,7 +33,15 @@ impl Design {
             Design::Sobol => "sobol",
             Design::Subset => "subset",
             Design::Saltelli => "saltelli",
+            Design::Importance => "importance",
         }
+    }
+
+    /// A design whose rows are chosen in rounds from the rows before (subset simulation,
+    /// importance sampling): run by `crate::sweep::run::subset`, no prefix design, no sample
+    /// index to replay.
+    pub fn is_adaptive(&self) -> bool {
+        matches!(self, Design::Subset | Design::Importance)
     }
 }
 
@@ -167,6 +178,21 @@ pub struct SubsetSpec {
     pub max_levels: u64,
 }
 
+/// `[importance]`: importance sampling of P(metric > threshold) at the FORM design point
+/// (`crate::sweep::estimate::importance`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportanceSpec {
+    /// A numeric results column.
+    pub metric: String,
+    pub threshold: f64,
+    /// Samples around the design point (the FORM rows come on top).
+    pub samples: u64,
+    /// HL-RF iterations at most (default 20), each D + 1 evaluations.
+    pub max_form_iterations: u64,
+    /// The finite-difference step in standard-normal units (default 0.05).
+    pub form_step: f64,
+}
+
 /// `[report]`: heatmap axes (default: the first two grid axes) and metric.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReportSpec {
@@ -228,6 +254,7 @@ pub struct SweepSpec {
     pub reliability: Option<ReliabilitySpec>,
     pub design_search: Option<DesignSearchSpec>,
     pub subset: Option<SubsetSpec>,
+    pub importance: Option<ImportanceSpec>,
     /// `[[correlation]]`: the Gaussian copula and the indices of the parameters it couples.
     pub copula: Option<(Copula, Vec<usize>)>,
     pub report: ReportSpec,
@@ -243,6 +270,16 @@ pub struct SweepSpec {
 }
 
 impl SweepSpec {
+    /// The metric and threshold an adaptive (subset, importance) sweep estimates
+    /// P(metric > threshold) of.
+    pub fn adaptive_event(&self) -> (&str, f64) {
+        match (&self.subset, &self.importance) {
+            (Some(s), _) => (&s.metric, s.threshold),
+            (_, Some(i)) => (&i.metric, i.threshold),
+            _ => panic!("an adaptive sweep has [subset] or [importance]"),
+        }
+    }
+
     /// Number of grid points (1 without grid axes).
     pub fn grid_points(&self) -> u64 {
         self.grid_axes()

@@ -15,7 +15,7 @@ pub mod subset;
 use crate::output::labels::plain_label;
 use crate::sweep::error::{io_err, SweepError};
 use crate::sweep::estimate::reliability::WeibullStrength;
-use crate::sweep::plan::{Design, SweepSpec};
+use crate::sweep::plan::SweepSpec;
 pub use data::ReportOptions;
 use data::{compute, Report};
 use files::remove_report_files;
@@ -174,7 +174,7 @@ fn subset_spec(dir: &Path) -> Result<Option<SweepSpec>, SweepError> {
         return Ok(None); // `compute` reports the missing file
     };
     let spec = SweepSpec::from_toml_str(&text, Path::new("."))?;
-    Ok((spec.design == Design::Subset).then_some(spec))
+    Ok(spec.design.is_adaptive().then_some(spec))
 }
 
 /// Draws the report's figures; returns their file names.

@@ -24,11 +24,11 @@ use super::lock::{self, holder_gone, Claim, Lock};
 use super::options::{SweepOptions, SweepOutcome};
 use super::run_dir::{check_resumable, fresh_manifest, open_run_dir};
 use super::subset::{
-    computed_rows, metric_value, row_matches, settings, subset_cells, worker_pool,
+    computed_rows, metric_value, row_matches, stop_record, subset_cells, worker_pool, Driver,
 };
 use crate::sweep::backend::Backend;
 use crate::sweep::error::{io_err, SweepError};
-use crate::sweep::estimate::subset::{Candidate, Subset};
+use crate::sweep::estimate::subset::Candidate;
 use crate::sweep::plan::columns::Columns;
 use crate::sweep::plan::{Shard, SweepSpec};
 use crate::sweep::store::parquet::csv_to_parquet;
@@ -376,7 +376,7 @@ pub fn run_shard(
 
     let status_i = columns.index("status").expect("status column");
     let metric_i = columns
-        .index(&spec.subset.as_ref().expect("[subset]").metric)
+        .index(spec.adaptive_event().0)
         .expect("the metric is checked against the columns");
     let progress = if options.progress {
         let pb = indicatif::ProgressBar::new_spinner();
@@ -388,7 +388,7 @@ pub fn run_shard(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut sub = Subset::new(settings(spec));
+    let mut sub = Driver::for_spec(spec, options.stop.as_ref().map(|r| r.target_cov));
     let mut counts = [0u64; 3];
     let mut mine = 0u64;
     while let Some(round) = sub.next_round() {
@@ -414,13 +414,8 @@ pub fn run_shard(
         file.write_all(buf.as_bytes())
             .and_then(|_| file.flush())
             .map_err(io_err(&csv_path))?;
-        let e = sub.estimate();
         progress.set_position(sub.rows().len() as u64);
-        progress.set_message(format!(
-            "level {}: P_f so far {:.3e}",
-            e.levels.len(),
-            e.p_f
-        ));
+        progress.set_message(sub.progress_message());
         manifest.rows_done = mine;
         (manifest.ok, manifest.failed, manifest.invalid) = (counts[0], counts[1], counts[2]);
         manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
@@ -433,6 +428,7 @@ pub fn run_shard(
         csv_to_parquet(&csv_path, &dir.join("results.parquet"), &columns)?;
     }
     manifest.rows_expected = mine;
+    manifest.stopped = stop_record(options, &sub);
     manifest.complete = true;
     manifest.wall_s = prior_wall + t0.elapsed().as_secs_f64();
     manifest.updated_unix_s = unix_now();
