@@ -4,7 +4,7 @@
 //! between shaded) and from the container's emptying on (red), a zero line (below it the
 //! rigid chain pushes) and the overall maximum marked.
 
-use super::plots::{perr, register_fonts, render_png, PlotError, FAMILY};
+use super::figure::{legend, perr, render_png, Axes, PlotError, FAMILY};
 use super::records::{EnvelopeRow, Run};
 use crate::model::Model;
 use plotters::prelude::*;
@@ -32,7 +32,6 @@ fn steps(rows: &[EnvelopeRow], value: impl Fn(&EnvelopeRow) -> f64) -> Vec<Vec<(
 
 /// Draws `envelope.png` of `run` (a figure saying so where the backend kept no envelope).
 pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotError> {
-    register_fonts();
     let rows = &run.envelope;
     render_png(path, (1200, 700), |root| {
         let caption = format!(
@@ -60,13 +59,6 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
         let span = if hi > lo { hi - lo } else { 1.0 };
         // room above for the legend
         let (y_lo, y_hi) = (lo - 0.05 * span, hi + 0.3 * span);
-        let mut chart = ChartBuilder::on(root)
-            .caption(caption, (FAMILY, 26))
-            .margin(20)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..x_hi, y_lo..y_hi)
-            .map_err(perr)?;
         let decimals = if span >= 20.0 {
             0
         } else if span >= 2.0 {
@@ -75,14 +67,19 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
             3
         };
         let y_fmt = move |v: &f64| format!("{v:.decimals$}");
-        chart
-            .configure_mesh()
+        let axes = Axes::new(
+            "arc length from Ĉ along the cable at the end of the run (m)",
+            "tension (N)",
+        )
+        .caption(caption, 26)
+        .fonts(18, 20)
+        .areas(20, 50, 80);
+        let mut chart = axes
+            .builder(root)
+            .build_cartesian_2d(0.0..x_hi, y_lo..y_hi)
+            .map_err(perr)?;
+        axes.mesh(&mut chart)
             .y_label_formatter(&y_fmt)
-            .x_desc("arc length from Ĉ along the cable at the end of the run (m)")
-            .y_desc("tension (N)")
-            .label_style((FAMILY, 18))
-            .axis_desc_style((FAMILY, 20))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(perr)?;
         if rows.is_empty() {
@@ -207,14 +204,7 @@ pub fn envelope_plot(path: &Path, model: &Model, run: &Run) -> Result<(), PlotEr
                 )))
                 .map_err(perr)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FAMILY, 17))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(perr)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 17)?;
         Ok(())
     })
 }

@@ -100,6 +100,28 @@ pub fn plain_label(name: &str) -> String {
     }
 }
 
+/// The plain label split into its words and its unit: ("peak tension at Ĉ", Some("N")), for a
+/// sentence that puts the unit after a number ("P(peak tension at Ĉ > 40 N)").
+pub fn plain_name_and_unit(name: &str) -> (String, Option<String>) {
+    let label = plain_label(name);
+    match label.rsplit_once(" (") {
+        Some((words, unit)) if unit.ends_with(')') => {
+            (words.to_string(), Some(unit[..unit.len() - 1].to_string()))
+        }
+        _ => (label, None),
+    }
+}
+
+/// "P(words > threshold unit)": the probability that the metric `name` exceeds `threshold`.
+pub fn exceedance_phrase(name: &str, threshold: f64) -> String {
+    match plain_name_and_unit(name) {
+        (words, Some(unit)) if unit.chars().next().is_some_and(|c| !c.is_ascii_digit()) => {
+            format!("P({words} > {threshold} {unit})")
+        }
+        (words, _) => format!("P({words} > {threshold})"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,6 +142,14 @@ mod tests {
             "bending stiffness (N·m²)"
         );
         assert_eq!(plain_label("simulation.max_links"), "max links");
+        assert_eq!(
+            exceedance_phrase("max_tension_c_n", 40.0),
+            "P(peak tension at Ĉ > 40 N)"
+        );
+        assert_eq!(
+            exceedance_phrase("container_emptied", 0.5),
+            "P(container emptied > 0.5)"
+        );
         // every table entry's unit agrees with its name's suffix
         for (name, label) in LABELS {
             if let Some((_, u)) = unit_of(name.rsplit('.').next().unwrap()) {

@@ -2,6 +2,7 @@
 
 pub mod base64;
 pub mod envelope_plot;
+pub mod figure;
 pub mod json;
 pub mod labels;
 pub mod plots;

@@ -334,8 +334,20 @@ pub fn design(args: &DesignArgs) -> Result<(), SweepError> {
             confidence,
         )?;
         super::quantile_design::write_tables(&args.out, &tables, confidence)?;
+        let png = args.out.join("design.png");
         if !args.quantiles.is_empty() {
-            super::quantile_design::plot_bands(&args.out.join("design.png"), &tables, confidence)?;
+            super::quantile_design::plot_bands(&png, &tables, confidence)?;
+        } else if let Some(curve) = super::quantile_design::p_empty_curve(&tables, confidence) {
+            // --max-p-empty alone: its answers over the design's own curves
+            let (limit, metric) = super::design::check_options(&spec, &options)?;
+            super::design_plot::plot_design(
+                &spec,
+                &args.out.join("design.csv"),
+                &png,
+                limit,
+                metric,
+                Some(&curve),
+            )?;
         }
     }
     eprintln!(

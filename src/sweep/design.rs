@@ -523,7 +523,14 @@ pub fn run_design(
     }
     progress.finish_and_clear();
     file.sync_all().map_err(io_err(&csv_path))?;
-    super::design_plot::plot_design(spec, &csv_path, &out.join("design.png"), limit, metric)?;
+    super::design_plot::plot_design(
+        spec,
+        &csv_path,
+        &out.join("design.png"),
+        limit,
+        metric,
+        None,
+    )?;
     Ok(DesignOutcome {
         cases,
         resumed_cases: done,

@@ -1,12 +1,17 @@
 //! `design.png`: the minimal container against T̄, one curve per combination of the other grid
 //! axes. Where several cases share a curve and a T̄ (replicates, random parameters) the curve
 //! is their median with a min–max band; a random T̄ is binned (12 equal bins) first, so the
-//! figure never zig-zags between draws.
+//! figure never zig-zags between draws. Where a smaller container also holds (the feasible
+//! set is no interval) it is marked, with the gap between; `--max-p-empty`'s answers are
+//! drawn as their own curve, the quantiles of `--quantiles` as bands (`quantile_design`).
 
 use super::design_search::DesignMetric;
 use super::spec::{ParamKind, SweepSpec};
 use super::SweepError;
-use crate::output::labels::plain_label;
+use crate::output::figure::{
+    legend_row, perr, pick, render_png, tint, Axes, Frame, Mark, CATEGORY_COLOURS, FAMILY,
+};
+use crate::output::labels::{plain_label, plain_name_and_unit};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -57,13 +62,17 @@ pub fn bands(points: &[(f64, f64)]) -> Band {
         .collect()
 }
 
-/// Reads `design.csv` and draws `design.png`.
+/// The answers of `--max-p-empty`: the label and (T̄, container) per case.
+pub type PEmptyCurve = (String, Vec<(f64, f64)>);
+
+/// Reads `design.csv` and draws `design.png` (with `p_empty`'s answers over it, if any).
 pub fn plot_design(
     spec: &SweepSpec,
     csv_path: &Path,
     png: &Path,
     limit: Option<f64>,
     metric: DesignMetric,
+    p_empty: Option<&PEmptyCurve>,
 ) -> Result<(), SweepError> {
     let err = |e: csv::Error| SweepError::other(format!("{}: {e}", csv_path.display()));
     let mut reader = csv::Reader::from_path(csv_path).map_err(err)?;
@@ -86,7 +95,7 @@ pub fn plot_design(
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     // Smaller containers that also hold (a feasible set that is no interval: 0 m under a
     // limit above the no-container peak): marked, so the curve is not read as the minimum.
-    let mut also: Vec<(f64, f64)> = Vec::new();
+    let mut also: Vec<(f64, f64, f64)> = Vec::new();
     for rec in reader.records() {
         let rec = rec.map_err(err)?;
         let num = |c: usize| rec.get(c).and_then(|s| s.parse::<f64>().ok());
@@ -94,7 +103,7 @@ pub fn plot_design(
             continue;
         };
         if let Some(low) = low_col.and_then(num).filter(|&l| l < y) {
-            also.push((x, low));
+            also.push((x, low, y));
         }
         let label = label_cols
             .iter()
@@ -107,52 +116,67 @@ pub fn plot_design(
         }
     }
     let curves: Vec<(String, Band)> = series.iter().map(|(l, p)| (l.clone(), bands(p))).collect();
+    let (words, _) = plain_name_and_unit(metric.name());
     let title = match limit {
-        None => format!(
-            "container from which {} ≤ T-bar holds ({})",
-            metric.name(),
-            metric.meaning()
-        ),
-        Some(l) => format!(
-            "container from which {} ≤ {l} N holds ({})",
-            metric.name(),
-            metric.meaning()
-        ),
+        None => format!("smallest container from which {words} ≤ T̄ holds"),
+        Some(l) => format!("smallest container from which {words} ≤ {l} N holds"),
     };
-    // (the plot font draws T̄'s combining macron beside the T, so the axis is named in words)
+    let banded = curves.iter().any(|c| c.1.iter().any(|b| b.3 > b.2));
     band_plot(
         png,
-        &title,
-        &plain_label("platform_c.tension_limit_n"),
-        if curves.iter().any(|c| c.1.iter().any(|b| b.3 > b.2)) {
-            "container, min_container_m (m): median, band min–max"
-        } else {
-            "container, min_container_m (m)"
+        &DesignFigure {
+            title: &title,
+            subtitle: metric.meaning(),
+            x_label: &plain_label("platform_c.tension_limit_n"),
+            y_label: if banded {
+                "smallest container (m): median, band min–max"
+            } else {
+                "smallest container (m)"
+            },
+            curves: &curves,
+            also: &also,
+            p_empty,
         },
-        &curves,
-        &also,
-    )
+    )?;
+    Ok(())
 }
 
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> SweepError + '_ {
-    move |e| SweepError::other(format!("{}: {e}", path.display()))
+/// What `design.png` shows.
+pub struct DesignFigure<'a> {
+    pub title: &'a str,
+    /// A line under the title (what the metric measures).
+    pub subtitle: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    /// Median lines with markers and shaded bands (min–max, or a quantile's interval).
+    pub curves: &'a [(String, Band)],
+    /// (T̄, the smallest container that holds, the container from which every larger one
+    /// holds) where the two differ: the feasible set is no interval.
+    pub also: &'a [(f64, f64, f64)],
+    /// `--max-p-empty`'s answers.
+    pub p_empty: Option<&'a PEmptyCurve>,
 }
 
-/// Median lines with markers and shaded min–max bands, one colour per curve; `also`: points
-/// drawn as hollow black diamonds, "a smaller container also holds".
-pub fn band_plot(
-    path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    curves: &[(String, Band)],
-    also: &[(f64, f64)],
-) -> Result<(), SweepError> {
-    crate::output::plots::register_fonts();
-    let all = curves
+/// The colour of `--max-p-empty`'s answers (none of the curves' palette).
+pub const P_EMPTY_COLOUR: RGBColor = RGBColor(170, 0, 120);
+/// The colour of the marks of a feasible set that is no interval.
+pub const GAP_COLOUR: RGBColor = RGBColor(0, 0, 0);
+
+/// Draws `design.png`: the curves with their bands, hollow diamonds at the smaller containers
+/// that also hold with a dashed line over the gap up to the curve, `--max-p-empty`'s answers
+/// as filled squares on a line; the legend in rows under the title, outside the plot.
+/// Returns the plot's frame.
+pub fn band_plot(path: &Path, fig: &DesignFigure<'_>) -> Result<Frame, SweepError> {
+    let all = fig
+        .curves
         .iter()
         .flat_map(|c| c.1.iter().copied())
-        .chain(also.iter().map(|&(x, y)| (x, y, y, y)));
+        .chain(fig.also.iter().map(|&(x, lo, hi)| (x, lo, lo, hi)))
+        .chain(
+            fig.p_empty
+                .iter()
+                .flat_map(|p| p.1.iter().map(|&(x, y)| (x, y, y, y))),
+        );
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 1.0f64);
     for (x, _, lo, hi) in all {
         x0 = x0.min(x);
@@ -171,69 +195,97 @@ pub fn band_plot(
     let pad = 0.05 * (x1 - x0);
     let (x0, x1) = (x0 - pad, x1 + pad);
     let y1 = y1 * 1.05;
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(65)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(perr(path))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(perr(path))?;
-    for (i, (label, band)) in curves.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        if band.iter().any(|b| b.3 > b.2) {
-            let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.0, b.3)).collect();
-            poly.extend(band.iter().rev().map(|b| (b.0, b.2)));
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))
-                .map_err(perr(path))?;
+    let colour = |i: usize| pick(&CATEGORY_COLOURS, i);
+    let mut entries: Vec<(String, Mark)> = fig
+        .curves
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| !c.0.is_empty())
+        .map(|(i, c)| (c.0.clone(), Mark::Line(colour(i), 2)))
+        .collect();
+    if !fig.also.is_empty() {
+        entries.push((
+            "a smaller container also holds (feasible set not an interval; dashed: the gap, where some container fails)".into(),
+            Mark::Diamond(GAP_COLOUR, 5),
+        ));
+    }
+    if let Some((label, _)) = fig.p_empty {
+        entries.push((label.clone(), Mark::Swatch(P_EMPTY_COLOUR)));
+    }
+    let mut frame = None;
+    render_png(path, (900, 600), |root| {
+        let root = root.titled(fig.title, (FAMILY, 21)).map_err(perr)?;
+        let (w, _) = root.dim_in_pixel();
+        root.draw(&Text::new(
+            fig.subtitle.to_string(),
+            (80, 0),
+            (FAMILY, 14).into_font().color(&RGBColor(70, 70, 70)),
+        ))
+        .map_err(perr)?;
+        let (h, _) = legend_row(&root, (80, 22), w as i32 - 100, &entries, 13)?;
+        let (_, plot) = root.split_vertically(h + 26);
+        let mut chart = Axes::new(fig.x_label, fig.y_label).linear(&plot, x0..x1, y0..y1)?;
+        for (i, (_, band)) in fig.curves.iter().enumerate() {
+            let color = colour(i);
+            if band.iter().any(|b| b.3 > b.2) {
+                let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.0, b.3)).collect();
+                poly.extend(band.iter().rev().map(|b| (b.0, b.2)));
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        poly,
+                        tint(color, 0.2).filled(),
+                    )))
+                    .map_err(perr)?;
+            }
         }
-        chart
-            .draw_series(LineSeries::new(
-                band.iter().map(|b| (b.0, b.1)),
-                color.stroke_width(2),
-            ))
-            .map_err(perr(path))?
-            .label(label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(
-                band.iter()
-                    .map(|b| Circle::new((b.0, b.1), 3, color.filled())),
-            )
-            .map_err(perr(path))?;
-    }
-    if !also.is_empty() {
+        for (i, (_, band)) in fig.curves.iter().enumerate() {
+            let color = colour(i);
+            chart
+                .draw_series(LineSeries::new(
+                    band.iter().map(|b| (b.0, b.1)),
+                    color.stroke_width(2),
+                ))
+                .map_err(perr)?;
+            chart
+                .draw_series(
+                    band.iter()
+                        .map(|b| Circle::new((b.0, b.1), 3, color.filled())),
+                )
+                .map_err(perr)?;
+        }
         let outline = |r: i32| vec![(0, -r), (r, 0), (0, r), (-r, 0), (0, -r)];
-        chart
-            .draw_series(also.iter().map(|&p| {
-                EmptyElement::at(p) + PathElement::new(outline(6), BLACK.stroke_width(2))
-            }))
-            .map_err(perr(path))?
-            .label("a smaller container also holds (feasible set not an interval)")
-            .legend(move |(x, y)| {
-                EmptyElement::at((x + 9, y)) + PathElement::new(outline(5), BLACK.stroke_width(2))
-            });
-    }
-    if curves.iter().any(|c| !c.0.is_empty()) || !also.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(perr(path))?;
-    }
-    root.present().map_err(perr(path))?;
-    Ok(())
+        for &(x, low, high) in fig.also {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(x, low), (x, high)],
+                    5,
+                    4,
+                    GAP_COLOUR.stroke_width(1),
+                ))
+                .map_err(perr)?;
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at((x, low))
+                        + PathElement::new(outline(6), GAP_COLOUR.stroke_width(2)),
+                ))
+                .map_err(perr)?;
+        }
+        if let Some((_, pts)) = fig.p_empty {
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().copied(),
+                    P_EMPTY_COLOUR.stroke_width(2),
+                ))
+                .map_err(perr)?;
+            chart
+                .draw_series(pts.iter().map(|&p| {
+                    EmptyElement::at(p)
+                        + Rectangle::new([(-5, -5), (5, 5)], P_EMPTY_COLOUR.filled())
+                }))
+                .map_err(perr)?;
+        }
+        frame = Some(Frame::of(&chart));
+        Ok(())
+    })?;
+    Ok(frame.expect("drawn"))
 }

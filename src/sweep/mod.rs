@@ -27,6 +27,7 @@ pub mod report_convergence;
 pub mod report_data;
 pub mod report_md;
 pub mod report_plots;
+pub mod report_scatter;
 pub mod report_sensitivity;
 pub mod report_subset;
 pub mod results;
@@ -64,6 +65,13 @@ pub enum SweepError {
         error: std::io::Error,
     },
     Other(String),
+}
+
+/// A figure that could not be drawn or written (the message names the file).
+impl From<crate::output::figure::PlotError> for SweepError {
+    fn from(e: crate::output::figure::PlotError) -> Self {
+        SweepError::Other(e.0)
+    }
 }
 
 impl SweepError {

@@ -368,26 +368,56 @@ pub fn write_tables(
     std::fs::write(&json, text).map_err(super::io_err(&json))
 }
 
+/// `--max-p-empty`'s answers as a curve of `design.png`: per case (T̄, the smallest container
+/// whose P(container empties) is at most P at the confidence); None without the flag or
+/// where no case has an answer (too few replicates for that P).
+pub fn p_empty_curve(
+    tables: &[CaseUq],
+    confidence: f64,
+) -> Option<super::design_plot::PEmptyCurve> {
+    let p = tables.iter().find_map(|t| t.p_empty.map(|p| p.0))?;
+    let mut pts: Vec<(f64, f64)> = tables
+        .iter()
+        .filter_map(|t| {
+            let c = t.p_empty?.1?;
+            c.is_finite().then_some((t.tension_limit_n, c))
+        })
+        .collect();
+    if pts.is_empty() {
+        return None;
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Some((
+        format!(
+            "--max-p-empty: smallest container with P(container empties) ≤ {p} at {} % confidence",
+            confidence * 100.0
+        ),
+        pts,
+    ))
+}
+
 /// Redraws `design.png` as bands: per quantile (and combination of the other grid axes) the
-/// needed container against T̄, shaded over its order-statistic interval.
+/// needed container against T̄, shaded over its order-statistic interval; `--max-p-empty`'s
+/// answers over them.
 pub fn plot_bands(
     png: &std::path::Path,
     tables: &[CaseUq],
     confidence: f64,
 ) -> Result<(), super::SweepError> {
+    use crate::output::labels::plain_label;
     let mut curves: Vec<(String, super::design_plot::Band)> = Vec::new();
     for t in tables {
         let others: Vec<String> = t
             .axes
             .iter()
             .filter(|a| a.0 != "platform_c.tension_limit_n")
-            .map(|a| format!("{}={}", a.0.rsplit('.').next().unwrap_or(&a.0), a.1))
+            .map(|a| format!("{} = {}", plain_label(&a.0), a.1))
             .collect();
         for q in &t.quantiles {
             if !q.container_m.is_finite() {
                 continue;
             }
-            let mut label = format!("q = {}", q.quantile);
+            let mut label = format!("quantile {}", q.quantile);
             if !others.is_empty() {
                 label = format!("{label}, {}", others.join(", "));
             }
@@ -406,15 +436,21 @@ pub fn plot_bands(
     for c in &mut curves {
         c.1.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
+    let p_empty = p_empty_curve(tables, confidence);
     super::design_plot::band_plot(
         png,
-        "container needed at quantiles of the random inputs",
-        "tension limit platform_c.tension_limit_n (N)",
-        &format!(
-            "container (m): quantile, band {} % order-statistic interval",
-            confidence * 100.0
-        ),
-        &curves,
-        &[],
-    )
+        &super::design_plot::DesignFigure {
+            title: "container needed at quantiles of the random inputs",
+            subtitle: &format!(
+                "each quantile's band: its {} % order-statistic interval",
+                confidence * 100.0
+            ),
+            x_label: &plain_label("platform_c.tension_limit_n"),
+            y_label: "container (m)",
+            curves: &curves,
+            also: &[],
+            p_empty: p_empty.as_ref(),
+        },
+    )?;
+    Ok(())
 }

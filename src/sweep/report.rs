@@ -7,7 +7,6 @@
 pub use super::report_data::ReportOptions;
 use super::report_data::{compute, Report};
 use super::report_md::markdown;
-pub use super::report_plots::line_plot;
 use super::report_plots::{exceedance_plot, heatmap, tension_histogram, ExceedanceCurve};
 use super::spec::WeibullStrength;
 use super::{io_err, SweepError};
@@ -26,6 +25,7 @@ pub const REPORT_FILES: &[&str] = &[
     "sensitivity.csv",
     "sensitivity.png",
     "convergence.png",
+    "scatter_matrix.png",
 ];
 
 /// Checks `--strength` values: finite and ≥ 0, N.
@@ -121,6 +121,17 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
         }
     }
     rep.figures = figures(dir, &rep)?;
+    if let Some((data, left_out)) = super::report_scatter::read(
+        dir,
+        &spec_of(dir)?,
+        &rep.parameters.metric,
+        &rep.parameters.strength_n,
+    )? {
+        let name = "scatter_matrix.png";
+        super::report_scatter::plot(&dir.join(name), &data)?;
+        rep.figures.push(name.into());
+        rep.scatter_matrix = Some(data.summary(left_out));
+    }
     if let Some(c) = &rep.convergence {
         let name = "convergence.png";
         super::report_convergence::plot(&dir.join(name), c, rep.parameters.confidence)?;
@@ -128,7 +139,7 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     }
     if let Some(s) = &rep.sensitivity {
         super::report_sensitivity::write_csv(&dir.join("sensitivity.csv"), s)?;
-        if super::report_sensitivity::write_plot(&dir.join("sensitivity.png"), s)? {
+        if super::report_sensitivity::write_plot(&dir.join("sensitivity.png"), s)?.is_some() {
             rep.figures.push("sensitivity.png".into());
         }
     }
@@ -173,6 +184,13 @@ fn check_sweep_dir(dir: &Path) -> Result<(), SweepError> {
         )
     };
     Err(SweepError::spec("DIR", reason))
+}
+
+/// The sweep file of `dir`.
+fn spec_of(dir: &Path) -> Result<super::spec::SweepSpec, SweepError> {
+    let path = dir.join("sweep.toml");
+    let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+    super::spec::SweepSpec::from_toml_str(&text, Path::new("."))
 }
 
 /// The sweep of `dir` if it is a subset simulation (its report is of another kind).

@@ -5,10 +5,11 @@
 
 use super::convergence::{cell_value, running_curve, Stopped};
 use super::report_data::Report;
-use super::report_plots::line_plot;
+use super::report_plots::{band_plot, EstimateBand};
 use super::results::Manifest;
 use super::spec::{Design, SweepSpec};
 use super::SweepError;
+use crate::output::labels::exceedance_phrase;
 use serde::Serialize;
 use std::path::Path;
 
@@ -84,27 +85,28 @@ pub fn compute(
     }))
 }
 
-/// Draws `convergence.png`.
+/// Draws `convergence.png`: the running estimate as a line over its Wilson interval as a band.
 pub fn plot(path: &Path, c: &ConvergenceReport, confidence: f64) -> Result<(), SweepError> {
-    let pick = |f: fn(&(u64, f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
-        c.points.iter().map(|p| (p.0 as f64, f(p))).collect()
-    };
-    line_plot(
+    let points: Vec<(f64, f64, f64, f64)> = c
+        .points
+        .iter()
+        .map(|p| (p.0 as f64, p.1, p.2, p.3))
+        .collect();
+    band_plot(
         path,
         &format!(
-            "running P({} > {}) with {} % Wilson interval",
-            c.metric,
-            c.threshold,
-            confidence * 100.0
+            "running {} in sample order",
+            exceedance_phrase(&c.metric, c.threshold)
         ),
         "rows (sample order)",
         "probability",
-        &[
-            ("estimate".into(), pick(|p| p.1)),
-            ("interval low".into(), pick(|p| p.2)),
-            ("interval high".into(), pick(|p| p.3)),
-        ],
-    )
+        &EstimateBand {
+            label: "estimate",
+            band_label: &format!("{} % Wilson interval", confidence * 100.0),
+            points: &points,
+        },
+    )?;
+    Ok(())
 }
 
 /// The report.md lines.

@@ -301,6 +301,8 @@ pub struct Report {
     pub sensitivity: Option<super::report_sensitivity::SensitivityReport>,
     /// The running estimate (a monte-carlo or sobol design; `super::report_convergence`).
     pub convergence: Option<super::report_convergence::ConvergenceReport>,
+    /// The inputs against the outcomes (`scatter_matrix.png`; `super::report_scatter`).
+    pub scatter_matrix: Option<super::report_scatter::ScatterSummary>,
 }
 
 struct Row {
@@ -750,6 +752,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         figures: Vec::new(),
         sensitivity: super::report_sensitivity::compute(dir, &spec)?,
         convergence: None,
+        scatter_matrix: None,
     };
     rep.convergence = super::report_convergence::compute(dir, &spec, &manifest, &rep)?;
     Ok(rep)

@@ -293,6 +293,9 @@ pub fn markdown(r: &Report) -> String {
             let _ = writeln!(md);
         }
     }
+    if let Some(m) = &r.scatter_matrix {
+        let _ = writeln!(md, "\n{}", super::report_scatter::markdown(m));
+    }
     if let Some(c) = &r.convergence {
         let _ = writeln!(md, "\n{}", super::report_convergence::markdown(c));
     }

@@ -1,22 +1,21 @@
-//! The report's figures (PNG, plotters): a line plot (also `design.png`), the peak-tension
-//! histogram and the exceedance curves (log tension axis where the values span decades, the
-//! strengths marked), and a heatmap with its colour bar. Every figure is drawn
-//! through `Marked`, so T̄ renders as T̄.
+//! The report's figures (PNG, drawn through [`crate::output::figure`]): the running estimate
+//! with its interval as a band (`convergence.png`), the peak-tension histograms (one panel
+//! per metric on a shared axis, so no histogram hides under another) and the exceedance
+//! curves (log tension axis where the values span decades, the strengths marked), and a
+//! heatmap with its colour bar.
 
 use super::stats::wilson;
 use super::SweepError;
-use crate::output::plots::{register_fonts, Marked};
-use plotters::coord::Shift;
+use crate::output::figure::{
+    legend, legend_row, perr, render_png, tint, Area, Axes, Frame, Mark, PlotError,
+    CATEGORY_COLOURS, FAMILY,
+};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const FAMILY: &str = "sans-serif";
-
-fn perr<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> SweepError + '_ {
-    move |e| SweepError::other(format!("{}: {e}", path.display()))
-}
+pub const PALETTE: [RGBColor; 8] = CATEGORY_COLOURS;
 
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
@@ -30,83 +29,73 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
-pub const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
+/// One running estimate with its interval: (x, estimate, low, high) per point.
+pub struct EstimateBand<'a> {
+    pub label: &'a str,
+    pub band_label: &'a str,
+    pub points: &'a [(f64, f64, f64, f64)],
+}
 
-/// Line plot with markers, one curve per series (legend from the labels).
-pub fn line_plot(
+/// The estimate as a line over its interval as a shaded band (`convergence.png`), the legend
+/// in a row under the title. Returns the plot's frame.
+pub fn band_plot(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), SweepError> {
-    register_fonts();
-    let pts = series.iter().flat_map(|s| s.1.iter());
+    est: &EstimateBand<'_>,
+) -> Result<Frame, SweepError> {
+    let pts = est.points;
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for &(x, y) in pts {
+    for &(x, e, lo, hi) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
+        for y in [e, lo, hi].into_iter().filter(|y| y.is_finite()) {
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
     }
     let (x0, x1) = padded(x0, x1);
     let (y0, y1) = padded(y0, y1);
-    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(65)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(perr(path))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style((FAMILY, 14))
-        .draw()
-        .map_err(perr(path))?;
-    for (i, (label, data)) in series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+    let color = PALETTE[0];
+    let mut frame = None;
+    render_png(path, (900, 560), |root| {
+        let root = root.titled(title, (FAMILY, 22)).map_err(perr)?;
+        let (w, _) = root.dim_in_pixel();
+        let entries = [
+            (est.label.to_string(), Mark::Line(color, 2)),
+            (est.band_label.to_string(), Mark::Swatch(tint(color, 0.25))),
+        ];
+        let (h, _) = legend_row(&root, (80, 2), w as i32 - 100, &entries, 14)?;
+        let (_, plot) = root.split_vertically(h + 4);
+        let mut chart = Axes::new(x_label, y_label).linear(&plot, x0..x1, y0..y1)?;
+        let band: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|p| (p.0, p.3))
+            .chain(pts.iter().rev().map(|p| (p.0, p.2)))
+            .filter(|p| p.1.is_finite())
+            .collect();
         chart
-            .draw_series(LineSeries::new(data.iter().copied(), color.stroke_width(2)))
-            .map_err(perr(path))?
-            .label(label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        if data.len() <= 40 {
-            chart
-                .draw_series(data.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(perr(path))?;
-        }
-    }
-    if series.iter().any(|s| !s.0.is_empty()) {
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                tint(color, 0.25).filled(),
+            )))
+            .map_err(perr)?;
         chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, 13))
-            .draw()
-            .map_err(perr(path))?;
-    }
-    root.present().map_err(perr(path))?;
-    Ok(())
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                color.stroke_width(2),
+            ))
+            .map_err(perr)?;
+        frame = Some(Frame::of(&chart));
+        Ok(())
+    })?;
+    Ok(frame.expect("drawn"))
 }
 
 /// The tension axis of a figure: log where the positive values span more than a decade.
@@ -166,25 +155,25 @@ impl TensionAxis {
 
 /// Draws `draw` on a chart with the tension axis `x` (linear or log) and y in `y`.
 fn with_tension_chart<F>(
-    root: &DrawingArea<Marked<BitMapBackend<'_>>, Shift>,
-    path: &Path,
-    title: &str,
+    root: &Area<'_>,
+    title: Option<&str>,
     x: TensionAxis,
     y: (f64, f64),
     y_label: &str,
     draw: F,
-) -> Result<(), SweepError>
+) -> Result<(), PlotError>
 where
-    F: FnOnce(&mut dyn FnMut(TensionDraw) -> Result<(), SweepError>) -> Result<(), SweepError>,
+    F: FnOnce(&mut dyn FnMut(TensionDraw) -> Result<(), PlotError>) -> Result<(), PlotError>,
 {
     let counts = y_label == "deployments";
+    let mut axes = Axes::new("tension (N)", y_label).areas(14, 45, 65);
+    if let Some(t) = title {
+        axes = axes.caption(t, 20);
+    }
     macro_rules! body {
         ($chart:expr, $log:expr) => {{
             let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc("tension (N)")
-                .y_desc(y_label)
+            axes.mesh(&mut chart)
                 // plotters labels a log axis at the powers of ten only: 1-2-5 ticks below.
                 .x_label_formatter(&|v: &f64| if $log { String::new() } else { nice(*v) })
                 .y_label_formatter(&|v: &f64| {
@@ -195,9 +184,8 @@ where
                         nice(*v)
                     }
                 })
-                .label_style((FAMILY, 14))
                 .draw()
-                .map_err(perr(path))?;
+                .map_err(perr)?;
             if $log {
                 let ticks = log_ticks(x.lo, x.hi);
                 let grid = RGBColor(200, 200, 200);
@@ -207,25 +195,25 @@ where
                             PathElement::new(vec![(t, y.0), (t, y.1)], grid.stroke_width(1))
                         }),
                     )
-                    .map_err(perr(path))?;
+                    .map_err(perr)?;
                 let font = (FAMILY, 14).into_font().color(&BLACK);
                 for &t in &ticks {
                     let (px, py) = chart.backend_coord(&(t, y.0));
                     let label = format!("{t}");
-                    let (w, _) = root.estimate_text_size(&label, &font).map_err(perr(path))?;
+                    let (w, _) = root.estimate_text_size(&label, &font).map_err(perr)?;
                     root.draw(&Text::new(label, (px - w as i32 / 2, py + 6), font.clone()))
-                        .map_err(perr(path))?;
+                        .map_err(perr)?;
                 }
             }
-            let mut legend = false;
+            let mut labelled = false;
             draw(&mut |d: TensionDraw| {
                 match d {
                     TensionDraw::Line(pts, color, label, width) => {
                         let s = chart
                             .draw_series(LineSeries::new(pts, color.stroke_width(width)))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                         if let Some(label) = label {
-                            legend = true;
+                            labelled = true;
                             s.label(label).legend(move |(x, y)| {
                                 PathElement::new(
                                     vec![(x, y), (x + 18, y)],
@@ -237,19 +225,19 @@ where
                     TensionDraw::Band(pts, color) => {
                         chart
                             .draw_series(std::iter::once(Polygon::new(pts, color.mix(0.2))))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                     }
                     TensionDraw::Bars(bars, color) => {
                         chart
                             .draw_series(bars.into_iter().map(|(a, b, h)| {
-                                Rectangle::new([(a, 0.0), (b, h)], color.mix(0.35).filled())
+                                Rectangle::new([(a, 0.0), (b, h)], tint(color, 0.35).filled())
                             }))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                     }
                     TensionDraw::Dots(pts, color) => {
                         chart
                             .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                     }
                     TensionDraw::Strength(s) => {
                         let c = RGBColor(90, 90, 90);
@@ -260,45 +248,33 @@ where
                                 4,
                                 c.stroke_width(1),
                             ))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                         chart
                             .draw_series(std::iter::once(Text::new(
                                 format!("{s} N"),
                                 (s, y.1),
                                 (FAMILY, 13).into_font().color(&c),
                             )))
-                            .map_err(perr(path))?;
+                            .map_err(perr)?;
                     }
                 }
                 Ok(())
             })?;
-            if legend {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font((FAMILY, 13))
-                    .draw()
-                    .map_err(perr(path))?;
+            if labelled {
+                legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
             }
         }};
     }
-    let mut b = ChartBuilder::on(root);
-    b.caption(title, (FAMILY, 20))
-        .margin(14)
-        .x_label_area_size(45)
-        .y_label_area_size(65);
+    let mut b = axes.builder(root);
     if x.log {
         body!(
             b.build_cartesian_2d((x.lo..x.hi).log_scale(), y.0..y.1)
-                .map_err(perr(path))?,
+                .map_err(perr)?,
             true
         )
     } else {
         body!(
-            b.build_cartesian_2d(x.lo..x.hi, y.0..y.1)
-                .map_err(perr(path))?,
+            b.build_cartesian_2d(x.lo..x.hi, y.0..y.1).map_err(perr)?,
             false
         )
     }
@@ -351,15 +327,16 @@ pub enum TensionDraw {
     Strength(f64),
 }
 
-/// Histograms of several tension metrics on one axis (log where they span decades), the
-/// strengths marked.
+/// The histograms of several tension metrics, one panel each, stacked on one tension axis
+/// (log where they span decades) with the same bins and count scale, the strengths marked:
+/// metrics that share most values (the peak at Ĉ is often the peak of the whole cable) each
+/// stay in sight, where bars drawn over each other hid one under the others.
 pub fn tension_histogram(
     path: &Path,
     title: &str,
     series: &[(String, Vec<f64>)],
     strengths: &[f64],
 ) -> Result<TensionAxis, SweepError> {
-    register_fonts();
     let axis = TensionAxis::new(series.iter().flat_map(|s| s.1.iter()), strengths);
     let edges = axis.points(40);
     let counts: Vec<Vec<f64>> = series
@@ -381,38 +358,36 @@ pub fn tension_histogram(
         .fold(1.0, f64::max)
         .max(1.0)
         * 1.12;
-    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
-    with_tension_chart(&root, path, title, axis, (0.0, top), "deployments", |d| {
-        for (i, ((label, _), c)) in series.iter().zip(&counts).enumerate() {
+    let panels = series.len().max(1) as u32;
+    render_png(path, (900, 60 + 210 * panels), |root| {
+        let root = root.titled(title, (FAMILY, 22)).map_err(perr)?;
+        let areas = root.split_evenly((panels as usize, 1));
+        for (i, (((label, _), c), area)) in series.iter().zip(&counts).zip(&areas).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
-            let bars = c
-                .iter()
-                .enumerate()
-                .filter(|(_, &h)| h > 0.0)
-                .map(|(b, &h)| (edges[b], edges[b + 1], h))
-                .collect();
-            d(TensionDraw::Bars(bars, color))?;
-            // The outline as a step line (carries the legend entry).
-            let mut step = vec![(edges[0], 0.0)];
-            for (b, &h) in c.iter().enumerate() {
-                step.push((edges[b], h));
-                step.push((edges[b + 1], h));
-            }
-            step.push((edges[edges.len() - 1], 0.0));
-            d(TensionDraw::Line(
-                step,
-                color,
-                Some(label.clone()),
-                width(i),
-            ))?;
-        }
-        for &s in strengths {
-            d(TensionDraw::Strength(s))?;
+            with_tension_chart(area, Some(label), axis, (0.0, top), "deployments", |d| {
+                let bars = c
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &h)| h > 0.0)
+                    .map(|(b, &h)| (edges[b], edges[b + 1], h))
+                    .collect();
+                d(TensionDraw::Bars(bars, color))?;
+                // The outline as a step line.
+                let mut step = vec![(edges[0], 0.0)];
+                for (b, &h) in c.iter().enumerate() {
+                    step.push((edges[b], h));
+                    step.push((edges[b + 1], h));
+                }
+                step.push((edges[edges.len() - 1], 0.0));
+                d(TensionDraw::Line(step, color, None, 2))?;
+                for &s in strengths {
+                    d(TensionDraw::Strength(s))?;
+                }
+                Ok(())
+            })?;
         }
         Ok(())
     })?;
-    root.present().map_err(perr(path))?;
     Ok(axis)
 }
 
@@ -434,51 +409,49 @@ pub fn exceedance_plot(
     strengths: &[f64],
     confidence: f64,
 ) -> Result<TensionAxis, SweepError> {
-    register_fonts();
     let axis = TensionAxis::new(curves.iter().flat_map(|c| c.sorted.iter()), strengths);
     let ts = axis.points(240);
-    let root = Marked(BitMapBackend::new(path, (900, 560))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
-    with_tension_chart(
-        &root,
-        path,
-        title,
-        axis,
-        (0.0, 1.05),
-        "P(metric > tension)",
-        |d| {
-            for (i, c) in curves.iter().enumerate() {
-                let color = PALETTE[i % PALETTE.len()];
-                let (mut est, mut lo, mut hi) = (vec![], vec![], vec![]);
-                for &t in &ts {
-                    let k = (c.sorted.len() - c.sorted.partition_point(|&v| v <= t)) as u64;
-                    let w = wilson(k, c.n, confidence);
-                    est.push((t, k as f64 / c.n.max(1) as f64));
-                    lo.push((t, w.lo));
-                    hi.push((t, w.hi));
+    render_png(path, (900, 560), |root| {
+        with_tension_chart(
+            root,
+            Some(title),
+            axis,
+            (0.0, 1.05),
+            "P(metric > tension)",
+            |d| {
+                for (i, c) in curves.iter().enumerate() {
+                    let color = PALETTE[i % PALETTE.len()];
+                    let (mut est, mut lo, mut hi) = (vec![], vec![], vec![]);
+                    for &t in &ts {
+                        let k = (c.sorted.len() - c.sorted.partition_point(|&v| v <= t)) as u64;
+                        let w = wilson(k, c.n, confidence);
+                        est.push((t, k as f64 / c.n.max(1) as f64));
+                        lo.push((t, w.lo));
+                        hi.push((t, w.hi));
+                    }
+                    let band: Vec<(f64, f64)> =
+                        hi.into_iter().chain(lo.into_iter().rev()).collect();
+                    d(TensionDraw::Band(band, color))?;
+                    d(TensionDraw::Line(
+                        est,
+                        color,
+                        Some(c.label.clone()),
+                        width(i),
+                    ))?;
+                    let dots = c
+                        .at_strengths
+                        .iter()
+                        .map(|&(s, p)| (axis.clamp(s), p))
+                        .collect();
+                    d(TensionDraw::Dots(dots, color))?;
                 }
-                let band: Vec<(f64, f64)> = hi.into_iter().chain(lo.into_iter().rev()).collect();
-                d(TensionDraw::Band(band, color))?;
-                d(TensionDraw::Line(
-                    est,
-                    color,
-                    Some(c.label.clone()),
-                    width(i),
-                ))?;
-                let dots = c
-                    .at_strengths
-                    .iter()
-                    .map(|&(s, p)| (axis.clamp(s), p))
-                    .collect();
-                d(TensionDraw::Dots(dots, color))?;
-            }
-            for &s in strengths {
-                d(TensionDraw::Strength(s))?;
-            }
-            Ok(())
-        },
-    )?;
-    root.present().map_err(perr(path))?;
+                for &s in strengths {
+                    d(TensionDraw::Strength(s))?;
+                }
+                Ok(())
+            },
+        )
+    })?;
     Ok(axis)
 }
 
@@ -502,102 +475,99 @@ pub fn heatmap(
     y: (&str, &[String]),
     cells: &BTreeMap<(usize, usize), f64>,
 ) -> Result<(), SweepError> {
-    register_fonts();
     let lo = cells.values().copied().fold(f64::INFINITY, f64::min);
     let hi = cells.values().copied().fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if hi > lo { (lo, hi) } else { padded(lo, hi) };
-    let root = Marked(BitMapBackend::new(path, (1000, 600))).into_drawing_area();
-    root.fill(&WHITE).map_err(perr(path))?;
-    let (main, bar) = root.split_horizontally(860);
-    let (nx, ny) = (x.1.len(), y.1.len());
-    let xs = x.1.to_vec();
-    let ys = y.1.to_vec();
-    let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, (FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(30 + 8 * longest.min(30))
-        .build_cartesian_2d(
-            (0..nx.saturating_sub(1)).into_segmented(),
-            (0..ny.saturating_sub(1)).into_segmented(),
-        )
-        .map_err(perr(path))?;
-    let label = |names: &[String], v: &SegmentValue<usize>| match v {
-        SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
-        _ => String::new(),
-    };
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(x.0)
-        .y_desc(y.0)
-        .x_labels(nx + 1)
-        .y_labels(ny + 1)
-        .x_label_formatter(&|v| label(&xs, v))
-        .y_label_formatter(&|v| label(&ys, v))
-        .label_style((FAMILY, 13))
-        .draw()
-        .map_err(perr(path))?;
-    let span = hi - lo;
-    chart
-        .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
-            Rectangle::new(
-                [
-                    (SegmentValue::Exact(ix), SegmentValue::Exact(iy)),
-                    (SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy + 1)),
-                ],
-                ramp((v - lo) / span).filled(),
+    render_png(path, (1000, 600), |root| {
+        let (main, bar) = root.split_horizontally(860);
+        let (nx, ny) = (x.1.len(), y.1.len());
+        let xs = x.1.to_vec();
+        let ys = y.1.to_vec();
+        let longest = ys.iter().map(|s| s.chars().count()).max().unwrap_or(4) as u32;
+        let axes = Axes::new(x.0, y.0).caption(title, 20).fonts(13, 15).areas(
+            12,
+            45,
+            30 + 8 * longest.min(30),
+        );
+        let mut chart = axes
+            .builder(&main)
+            .build_cartesian_2d(
+                (0..nx.saturating_sub(1)).into_segmented(),
+                (0..ny.saturating_sub(1)).into_segmented(),
             )
-        }))
-        .map_err(perr(path))?;
-    // The value in each cell, dark on the light end of the ramp and light on the dark end.
-    let value_font = |v: f64| {
-        let t = (v - lo) / span;
-        let c = if t.is_finite() && t > 0.55 {
-            BLACK
-        } else {
-            WHITE
+            .map_err(perr)?;
+        let label = |names: &[String], v: &SegmentValue<usize>| match v {
+            SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+            _ => String::new(),
         };
-        (FAMILY, 14)
-            .into_font()
-            .color(&c)
-            .pos(Pos::new(HPos::Center, VPos::Center))
-    };
-    chart
-        .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
-            Text::new(
-                nice_value(v),
-                (SegmentValue::CenterOf(ix), SegmentValue::CenterOf(iy)),
-                value_font(v),
+        axes.mesh(&mut chart)
+            .disable_mesh()
+            .x_labels(nx + 1)
+            .y_labels(ny + 1)
+            .x_label_formatter(&|v| label(&xs, v))
+            .y_label_formatter(&|v| label(&ys, v))
+            .draw()
+            .map_err(perr)?;
+        let span = hi - lo;
+        chart
+            .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
+                Rectangle::new(
+                    [
+                        (SegmentValue::Exact(ix), SegmentValue::Exact(iy)),
+                        (SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy + 1)),
+                    ],
+                    ramp((v - lo) / span).filled(),
+                )
+            }))
+            .map_err(perr)?;
+        // The value in each cell, dark on the light end of the ramp and light on the dark end.
+        let value_font = |v: f64| {
+            let t = (v - lo) / span;
+            let c = if t.is_finite() && t > 0.55 {
+                BLACK
+            } else {
+                WHITE
+            };
+            (FAMILY, 14)
+                .into_font()
+                .color(&c)
+                .pos(Pos::new(HPos::Center, VPos::Center))
+        };
+        chart
+            .draw_series(cells.iter().map(|(&(ix, iy), &v)| {
+                Text::new(
+                    nice_value(v),
+                    (SegmentValue::CenterOf(ix), SegmentValue::CenterOf(iy)),
+                    value_font(v),
+                )
+            }))
+            .map_err(perr)?;
+        // The colour bar: the ramp against the metric's values.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(50)
+            .margin_bottom(57)
+            .margin_right(10)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(perr)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(metric)
+            .label_style((FAMILY, 12))
+            .draw()
+            .map_err(perr)?;
+        let steps = 100;
+        cb.draw_series((0..steps).map(|i| {
+            let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
+            Rectangle::new(
+                [(0.0, lo + a * span), (1.0, lo + b * span)],
+                ramp((a + b) / 2.0).filled(),
             )
         }))
-        .map_err(perr(path))?;
-    // The colour bar: the ramp against the metric's values.
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(50)
-        .margin_bottom(57)
-        .margin_right(10)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(perr(path))?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(metric)
-        .label_style((FAMILY, 12))
-        .draw()
-        .map_err(perr(path))?;
-    let steps = 100;
-    cb.draw_series((0..steps).map(|i| {
-        let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
-        Rectangle::new(
-            [(0.0, lo + a * span), (1.0, lo + b * span)],
-            ramp((a + b) / 2.0).filled(),
-        )
-    }))
-    .map_err(perr(path))?;
-    root.present().map_err(perr(path))?;
+        .map_err(perr)?;
+        Ok(())
+    })?;
     Ok(())
 }
 

@@ -9,7 +9,8 @@ use super::results::fmt_f64;
 use super::sensitivity::{analyze, resamples, Estimate, Settings};
 use super::spec::{ParamKind, SweepSpec};
 use super::{io_err, SweepError};
-use crate::output::plots::{register_fonts, Marked};
+use crate::output::figure::{legend_row, perr, render_png, Axes, Frame, Mark, FAMILY};
+use crate::output::labels::plain_label;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;
@@ -227,111 +228,106 @@ pub fn write_csv(path: &Path, rep: &SensitivityReport) -> Result<(), SweepError>
 }
 
 /// `sensitivity.png`: per metric a panel of S1 and ST bars per parameter with their
-/// bootstrap intervals (undefined metrics are left out).
-pub fn write_plot(path: &Path, rep: &SensitivityReport) -> Result<bool, SweepError> {
+/// bootstrap intervals (undefined metrics are left out), the parameters and metrics in plain
+/// words, the legend in a row under the title, outside every panel, so it hides no bar.
+/// Returns whether it drew, and each panel's frame.
+pub fn write_plot(path: &Path, rep: &SensitivityReport) -> Result<Option<Vec<Frame>>, SweepError> {
     let shown: Vec<&MetricIndices> = rep
         .metrics
         .iter()
         .filter(|m| m.undefined.is_none())
         .collect();
     if shown.is_empty() {
-        return Ok(false);
+        return Ok(None);
     }
-    register_fonts();
-    let perr = |e: &dyn std::fmt::Display| SweepError::other(format!("{}: {e}", path.display()));
     let d = rep.parameters.len();
-    // The parameter names (full dotted paths) under their bar pairs, in two staggered rows,
-    // the figure as wide as they need (≈ 7 px per character at 13 px).
-    let longest = rep
-        .parameters
-        .iter()
-        .map(|p| p.chars().count())
-        .max()
-        .unwrap_or(0) as u32;
+    let names: Vec<String> = rep.parameters.iter().map(|p| plain_label(p)).collect();
+    // The parameter names under their bar pairs, in two staggered rows, the figure as wide
+    // as they need (≈ 7 px per character at 13 px).
+    let longest = names.iter().map(|p| p.chars().count()).max().unwrap_or(0) as u32;
     let group_px = (7 * longest / 2 + 16).max(110);
     // room on the right for the last name, centred under the last pair
     let right_px = (7 * longest / 2).saturating_sub(group_px / 2) + 10;
     let w = (80 + right_px + group_px * d.max(1) as u32).max(900);
-    let h = 320 * shown.len() as u32 + 40;
-    let root = Marked(BitMapBackend::new(path, (w, h))).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| perr(&e))?;
-    let panels = root.split_evenly((shown.len(), 1));
-    let name_style = TextStyle::from(("sans-serif", 13).into_font()).pos(
-        plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Center,
-            plotters::style::text_anchor::VPos::Top,
-        ),
-    );
-    for (panel, m) in panels.iter().zip(&shown) {
-        let hi =
-            m.s1.iter()
-                .chain(&m.st)
-                .map(|e| e.high.max(e.value))
-                .fold(1.0f64, f64::max);
-        let lo =
-            m.s1.iter()
-                .chain(&m.st)
-                .map(|e| e.low.min(e.value))
-                .fold(0.0f64, f64::min);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!(
-                    "Sobol indices of {} ({} base samples, {} % bootstrap intervals)",
-                    m.metric,
+    let legend_px = 34;
+    let h = 320 * shown.len() as u32 + 40 + legend_px;
+    let mut frames = Vec::new();
+    render_png(path, (w, h), |root| {
+        let root = root
+            .titled(
+                &format!(
+                    "Sobol indices ({} base samples, {} % bootstrap intervals)",
                     rep.base_samples,
                     rep.confidence * 100.0
                 ),
-                ("sans-serif", 18),
+                (FAMILY, 20),
             )
-            .margin(10)
-            .margin_right(right_px)
-            .x_label_area_size(44)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-0.5f64..d as f64 - 0.5, lo - 0.05..hi + 0.05)
-            .map_err(|e| perr(&e))?;
-        chart
-            .configure_mesh()
-            .x_labels(0)
-            .disable_x_mesh()
-            .y_desc("index")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|e| perr(&e))?;
-        for (i, name) in rep.parameters.iter().enumerate() {
-            let (px, py) = chart.backend_coord(&(i as f64, lo - 0.05));
-            let row = if i % 2 == 0 { 4 } else { 22 };
-            root.draw(&Text::new(name.clone(), (px, py + row), name_style.clone()))
-                .map_err(|e| perr(&e))?;
+            .map_err(perr)?;
+        let entries = [
+            ("S1, first order".to_string(), Mark::Swatch(PALETTE[0])),
+            ("ST, total".to_string(), Mark::Swatch(PALETTE[1])),
+            ("bootstrap interval".to_string(), Mark::Line(BLACK, 2)),
+        ];
+        legend_row(&root, (80, 2), w as i32 - 100, &entries, 14)?;
+        let (_, panels_area) = root.split_vertically(legend_px as i32);
+        let panels = panels_area.split_evenly((shown.len(), 1));
+        let name_style =
+            TextStyle::from((FAMILY, 13).into_font()).pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Top,
+            ));
+        for (panel, m) in panels.iter().zip(&shown) {
+            let hi =
+                m.s1.iter()
+                    .chain(&m.st)
+                    .map(|e| e.high.max(e.value))
+                    .fold(1.0f64, f64::max);
+            let lo =
+                m.s1.iter()
+                    .chain(&m.st)
+                    .map(|e| e.low.min(e.value))
+                    .fold(0.0f64, f64::min);
+            let axes = Axes::new("", "index")
+                .caption(plain_label(&m.metric), 18)
+                .fonts(13, 15)
+                .areas(10, 44, 50);
+            let mut chart = axes
+                .builder(panel)
+                .margin_right(right_px)
+                .build_cartesian_2d(-0.5f64..d as f64 - 0.5, lo - 0.05..hi + 0.05)
+                .map_err(perr)?;
+            axes.mesh(&mut chart)
+                .x_labels(0)
+                .disable_x_mesh()
+                .draw()
+                .map_err(perr)?;
+            for (i, name) in names.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64, lo - 0.05));
+                let row = if i % 2 == 0 { 4 } else { 22 };
+                root.draw(&Text::new(name.clone(), (px, py + row), name_style.clone()))
+                    .map_err(perr)?;
+            }
+            for (k, values) in [&m.s1, &m.st].into_iter().enumerate() {
+                let color = PALETTE[k];
+                let off = if k == 0 { -0.2 } else { 0.2 };
+                chart
+                    .draw_series(values.iter().enumerate().map(|(i, e)| {
+                        let x = i as f64 + off;
+                        Rectangle::new([(x - 0.17, 0.0), (x + 0.17, e.value)], color.filled())
+                    }))
+                    .map_err(perr)?;
+                chart
+                    .draw_series(values.iter().enumerate().map(|(i, e)| {
+                        let x = i as f64 + off;
+                        PathElement::new(vec![(x, e.low), (x, e.high)], BLACK.stroke_width(2))
+                    }))
+                    .map_err(perr)?;
+            }
+            frames.push(Frame::of(&chart));
         }
-        for (k, (label, values)) in [("S1", &m.s1), ("ST", &m.st)].into_iter().enumerate() {
-            let color = PALETTE[k];
-            let off = if k == 0 { -0.2 } else { 0.2 };
-            chart
-                .draw_series(values.iter().enumerate().map(|(i, e)| {
-                    let x = i as f64 + off;
-                    Rectangle::new([(x - 0.17, 0.0), (x + 0.17, e.value)], color.filled())
-                }))
-                .map_err(|e| perr(&e))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
-                });
-            chart
-                .draw_series(values.iter().enumerate().map(|(i, e)| {
-                    let x = i as f64 + off;
-                    PathElement::new(vec![(x, e.low), (x, e.high)], BLACK.stroke_width(2))
-                }))
-                .map_err(|e| perr(&e))?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| perr(&e))?;
-    }
-    root.present().map_err(|e| perr(&e))?;
-    Ok(true)
+        Ok(())
+    })?;
+    Ok(Some(frames))
 }
 
 /// The report.md section.
