@@ -147,7 +147,5 @@ fn report_on_a_sweep() {
         "{md}"
     );
     assert!(md.contains("| 6.000000 |"), "{md}");
-    for f in ["peak_tension_hist.png", "exceedance.png"] {
-        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 1000, "{f}");
-    }
+    sweep_common::check_report_figures(&dir);
 }

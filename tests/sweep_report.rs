@@ -363,9 +363,7 @@ fn report_json_figures_are_recomputed_independently() {
         md.contains("σ₀ = 50 N, m = 3, L_ref = 1 m (sweep file)"),
         "{md}"
     );
-    for fig in ["peak_tension_hist.png", "exceedance.png"] {
-        assert!(read(&dir.join(fig)).len() > 1000, "{fig}");
-    }
+    sweep_common::check_report_figures(&dir);
 }
 
 /// Bytes and modification times of the stored records (what a re-run would rewrite).
@@ -567,7 +565,13 @@ grid = [3.0, 5.0]
         "{md}"
     );
     assert!(!dir.join("peak_tension_hist.png").exists());
-    assert!(read(&dir.join("heatmap.png")).len() > 1000);
+    // the cells coloured by their values: the lowest mean at the ramp's dark end, the
+    // highest at its light end, each a whole cell of thousands of pixels (±3 per channel)
+    let heat = dir.join("heatmap.png");
+    for end in [[68, 1, 84], [253, 231, 37]] {
+        let n = sweep_common::pixels_of(&heat, end, 3);
+        assert!(n > 2000, "{end:?}: {n} pixels");
+    }
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 /// (name, plain label), the name a dotted path or a results column.
 const LABELS: &[(&str, &str)] = &[
-    ("platform_c.tension_limit_n", "tension limit T-bar (N)"),
+    ("platform_c.tension_limit_n", "tension limit T̄ (N)"),
     ("platform_c.container_m", "container (m)"),
     ("platform_c.split_length_m", "split length (m)"),
     ("environment.wind.vector_mps", "wind [n1, n2, n3] (m/s)"),
@@ -52,7 +52,7 @@ const LABELS: &[(&str, &str)] = &[
     ("links_p", "links released from P"),
     ("n_links_end", "links at the end"),
     ("min_clearance_c_m", "least clearance to Ĉ (m)"),
-    ("min_clearance_p_m", "least clearance to P-bar (m)"),
+    ("min_clearance_p_m", "least clearance to P̄ (m)"),
     ("arrest_impulse_n_s", "arrest impulse (N·s)"),
     ("weibull_risk", "Weibull risk (−ln survival)"),
     ("min_container_m", "smallest container (m)"),

@@ -560,3 +560,170 @@ pub fn wind_plot(path: &Path, run: &Run) -> Result<(), PlotError> {
         Ok(())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::figure::render_rgb;
+    use crate::output::records::TimeseriesRow;
+
+    fn ts(t_s: f64, tension_c_n: f64) -> TimeseriesRow {
+        TimeseriesRow {
+            t_s,
+            tension_c_n,
+            payout_c_m: 0.0,
+            links_c: 0,
+            links_p: 0,
+            max_tension_n: tension_c_n,
+            n_links: 1,
+            first_link_m: 1.0,
+            first_link_rate_mps: 0.0,
+            release_speed_mps: 0.0,
+            tip_drift_m: 0.0,
+            event: String::new(),
+            wind_seen_mps: None,
+        }
+    }
+
+    /// A run whose tension at Ĉ is 4 N but for one spike of `peak` at 2 s.
+    fn spiky(peak: f64) -> Run {
+        let mut run = Run::default();
+        run.timeseries = (0..=400)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                ts(t, if k == 200 { peak } else { 4.0 })
+            })
+            .collect();
+        run.summary.t_end_s = 4.0;
+        run
+    }
+
+    /// One "off scale" note per run whose peak is cut off the axis, never a second one for
+    /// the same peak (main drew a per-run note and a figure-wide one over each other).
+    #[test]
+    fn an_off_scale_peak_is_noted_once_per_run() {
+        let a = spiky(1266.7);
+        let off = |notes: &[TensionNote]| {
+            notes
+                .iter()
+                .filter(|n| n.text.contains("off scale"))
+                .map(|n| (n.run, n.text.clone()))
+                .collect::<Vec<_>>()
+        };
+        let one = off(&tension_notes(&[("a", &a)], 7.2));
+        assert_eq!(
+            one,
+            vec![(0, " ↑ off scale: peak 1266.7 N at 2.000 s".into())]
+        );
+        // compare: each run its own note, in its colour
+        let b = spiky(900.0);
+        let two = off(&tension_notes(&[("a", &a), ("b", &b)], 7.2));
+        assert_eq!(two.len(), 2);
+        assert_eq!((two[0].0, two[1].0), (0, 1));
+        // a peak on the axis: no note
+        assert!(off(&tension_notes(&[("a", &a)], 2000.0)).is_empty());
+    }
+
+    /// Equal aspect where the content is not flat: the same metres per pixel across and up.
+    #[test]
+    fn a_view_is_at_equal_aspect() {
+        let (x, y, factor) = view_ranges((-60.0, 350.0, -16.0, 35.0), (1200.0, 400.0));
+        assert_eq!(factor, 1.0);
+        let (sx, sy) = ((x.1 - x.0) / 1200.0, (y.1 - y.0) / 400.0);
+        assert!((sx / sy - 1.0).abs() < 1e-12, "{sx} m/px across, {sy} up");
+        // everything inside
+        assert!(x.0 < -60.0 && x.1 > 350.0 && y.0 < -16.0 && y.1 > 35.0);
+        // a tall content widens the x range instead
+        let (x, y, factor) = view_ranges((0.0, 10.0, 0.0, 100.0), (1200.0, 400.0));
+        assert_eq!(factor, 1.0);
+        assert!(((x.1 - x.0) / 1200.0 / ((y.1 - y.0) / 400.0) - 1.0).abs() < 1e-12);
+    }
+
+    /// A nearly flat view is exaggerated by a 1-2-5 factor, stated: the metres per pixel up
+    /// are the ones across divided by it.
+    #[test]
+    fn a_flat_view_states_its_exaggeration() {
+        let (x, y, factor) = view_ranges((0.0, 400.0, -1.0, 1.0), (1200.0, 400.0));
+        // equal aspect: 2.2 m of content in 147 m of height (1.5 %); ×50 fills 73 %
+        assert_eq!(factor, 50.0);
+        let (sx, sy) = ((x.1 - x.0) / 1200.0, (y.1 - y.0) / 400.0);
+        assert!((sx / sy - factor).abs() < 1e-9);
+        assert!(y.0 < -1.0 && y.1 > 1.0);
+    }
+
+    /// The planar case (no extent up): centred on its line at equal aspect, ticks never "−0".
+    #[test]
+    fn a_planar_view_has_a_real_axis() {
+        let (x, y, factor) = view_ranges((-60.0, 350.0, 0.0, 0.0), (1200.0, 400.0));
+        assert_eq!(factor, 1.0);
+        assert!((y.0 + y.1).abs() < 1e-9 && y.1 > 50.0, "{y:?}");
+        assert!(((x.1 - x.0) / 1200.0 / ((y.1 - y.0) / 400.0) - 1.0).abs() < 1e-12);
+        assert_eq!(metres(-0.0), "0");
+        assert_eq!(metres(-1e-9), "0");
+        assert_eq!(metres(-12.5), "-12.5");
+    }
+
+    /// The ink (dark pixels) of a 17 × 17 window around `at`.
+    fn ink(buf: &[u8], w: u32, at: (i32, i32)) -> Vec<bool> {
+        let mut out = vec![];
+        for dy in -8..=8 {
+            for dx in -8..=8 {
+                let (x, y) = ((at.0 + dx) as u32, (at.1 + dy) as u32);
+                let i = ((y * w + x) * 3) as usize;
+                out.push(buf[i] < 128 && buf[i + 1] < 128 && buf[i + 2] < 128);
+            }
+        }
+        out
+    }
+
+    /// The legend's P̄ and Ĉ marks are the plotted ones, pixel for pixel (main's legend drew
+    /// a plus for the star and a smaller circle).
+    #[test]
+    fn the_legend_marks_are_drawn_as_plotted() {
+        let (w, h) = (900u32, 500u32);
+        let mut centres = vec![];
+        let mut plotted = vec![];
+        let buf = render_rgb((w, h), |root| {
+            let (lh, c) = legend_row(root, (20, 4), 860, &snapshot_legend(&[1.0]), 16)?;
+            centres = c;
+            let (_, area) = root.split_vertically(lh + 40);
+            let line = [((0.0, 0.0), "c"), ((100.0, 20.0), "c")];
+            let (frame, _) = draw_view(
+                &area,
+                "side view",
+                "y (m)",
+                &[(0.0, 0.0), (100.0, 40.0)],
+                &[(0.0, 0.0), (-50.0, 10.0)],
+                &[(1.0, line.to_vec())],
+                &[(1.0, (80.0, -10.0), (-30.0, 35.0))],
+            )?;
+            plotted = vec![frame.px(80.0, -10.0), frame.px(-30.0, 35.0)];
+            Ok(())
+        })
+        .unwrap();
+        // entries: TP, TC, origins, P̄, Ĉ, t = 1 s; the run's marks are black (colour 0)
+        for (legend_at, plot_at) in [(centres[3], plotted[0]), (centres[4], plotted[1])] {
+            let (a, b) = (ink(&buf, w, legend_at), ink(&buf, w, plot_at));
+            let same = a.iter().zip(&b).filter(|(p, q)| p == q).count();
+            // ±1 px of rounding of the plotted position: at least 90 % of the window alike
+            let shifted = (-1..=1)
+                .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+                .map(|(dx, dy)| {
+                    let b = ink(&buf, w, (plot_at.0 + dx, plot_at.1 + dy));
+                    a.iter().zip(&b).filter(|(p, q)| p == q).count()
+                })
+                .max()
+                .unwrap()
+                .max(same);
+            assert!(
+                shifted * 10 >= a.len() * 9,
+                "legend mark at {legend_at:?} and plotted at {plot_at:?} differ: {shifted}/{}",
+                a.len()
+            );
+            assert!(
+                a.iter().filter(|&&p| p).count() > 10,
+                "no ink in the legend mark"
+            );
+        }
+    }
+}

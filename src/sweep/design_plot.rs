@@ -195,6 +195,8 @@ pub fn band_plot(path: &Path, fig: &DesignFigure<'_>) -> Result<Frame, SweepErro
     let pad = 0.05 * (x1 - x0);
     let (x0, x1) = (x0 - pad, x1 + pad);
     let y1 = y1 * 1.05;
+    // room below 0 m, so a mark there (no container) is drawn whole
+    let y0 = y0 - 0.04 * (y1 - y0);
     let colour = |i: usize| pick(&CATEGORY_COLOURS, i);
     let mut entries: Vec<(String, Mark)> = fig
         .curves
@@ -288,4 +290,77 @@ pub fn band_plot(path: &Path, fig: &DesignFigure<'_>) -> Result<Frame, SweepErro
         Ok(())
     })?;
     Ok(frame.expect("drawn"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::figure::testing::{decode, figure_path, has_colour_near};
+
+    /// The figure shows the `--max-p-empty` answers (filled squares in their colour), the
+    /// smaller containers of a feasible set that is no interval (black diamonds) with the gap
+    /// dashed up to the curve, and the quantile bands shaded.
+    #[test]
+    fn design_png_marks_the_gap_the_p_empty_answers_and_the_bands() {
+        let curves = vec![(
+            "quantile 0.9".to_string(),
+            vec![
+                (2.0, 80.0, 70.0, 90.0),
+                (4.0, 60.0, 50.0, 72.0),
+                (8.0, 40.0, 30.0, 52.0),
+            ],
+        )];
+        let also = [(8.0, 0.0, 40.0)];
+        let p_empty = (
+            "--max-p-empty".to_string(),
+            vec![(2.0, 95.0), (4.0, 75.0), (8.0, 55.0)],
+        );
+        let (_dir, path) = figure_path("design.png");
+        let frame = band_plot(
+            &path,
+            &DesignFigure {
+                title: "t",
+                subtitle: "s",
+                x_label: "x",
+                y_label: "y",
+                curves: &curves,
+                also: &also,
+                p_empty: Some(&p_empty),
+            },
+        )
+        .unwrap();
+        let img = decode(&path);
+        let c = P_EMPTY_COLOUR;
+        for &(x, y) in &p_empty.1 {
+            // a 10 px square: its colour at its centre, exactly
+            assert!(has_colour_near(&img, frame.px(x, y), 0, [c.0, c.1, c.2], 0));
+        }
+        // the diamond's outline, 6 px from its centre, and the dashed gap above it
+        let (x, y) = frame.px(8.0, 0.0);
+        assert!(has_colour_near(&img, (x, y - 6), 1, [0, 0, 0], 60));
+        let (_, top) = frame.px(8.0, 40.0);
+        let dark = (top + 8..y - 8)
+            .filter(|&yy| has_colour_near(&img, (x, yy), 0, [0, 0, 0], 90))
+            .count();
+        assert!(
+            dark > 5,
+            "no dashed gap between 0 m and 40 m: {dark} dark pixels"
+        );
+        // the band between median and the interval's ends
+        let band = tint(pick(&CATEGORY_COLOURS, 0), 0.2);
+        assert!(has_colour_near(
+            &img,
+            frame.px(4.0, 66.0),
+            0,
+            [band.0, band.1, band.2],
+            2
+        ));
+        assert!(has_colour_near(
+            &img,
+            frame.px(4.0, 54.0),
+            0,
+            [band.0, band.1, band.2],
+            2
+        ));
+    }
 }

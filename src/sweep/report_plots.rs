@@ -583,3 +583,104 @@ fn nice_value(v: f64) -> String {
     };
     format!("{v:.digits$}")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::figure::testing::{decode, figure_path, has_colour_near};
+
+    fn rgb(c: RGBColor) -> [u8; 3] {
+        [c.0, c.1, c.2]
+    }
+
+    /// The interval is a shaded band: its tint fills the space between the estimate and the
+    /// bounds (main drew three lines with white between them).
+    #[test]
+    fn the_interval_is_a_band() {
+        let points: Vec<(f64, f64, f64, f64)> = (1..=20)
+            .map(|k| {
+                let x = k as f64 * 10.0;
+                (
+                    x,
+                    0.5,
+                    0.5 - 2.0 / (k as f64).sqrt() * 0.2,
+                    0.5 + 2.0 / (k as f64).sqrt() * 0.2,
+                )
+            })
+            .collect();
+        let (_dir, path) = figure_path("convergence.png");
+        let frame = band_plot(
+            &path,
+            "running estimate",
+            "rows",
+            "probability",
+            &EstimateBand {
+                label: "estimate",
+                band_label: "95 % interval",
+                points: &points,
+            },
+        )
+        .unwrap();
+        let img = decode(&path);
+        let band = rgb(tint(PALETTE[0], 0.25));
+        for &(x, e, lo, hi) in &points[2..19] {
+            // half-way between the estimate and each bound: the band's tint (±2 per channel:
+            // an opaque fill, no blending)
+            for y in [0.5 * (e + hi), 0.5 * (e + lo)] {
+                assert!(
+                    has_colour_near(&img, frame.px(x, y), 0, band, 2),
+                    "no band at ({x}, {y})"
+                );
+            }
+            // the estimate on it
+            assert!(has_colour_near(
+                &img,
+                frame.px(x, e),
+                1,
+                rgb(PALETTE[0]),
+                30
+            ));
+        }
+        // outside the interval: no band
+        let (x, _, _, hi) = points[10];
+        assert!(!has_colour_near(&img, frame.px(x, hi + 0.05), 0, band, 2));
+    }
+
+    /// Two metrics with the same values: each has its own panel with its colour's bars (drawn
+    /// on one axis, the second hid the first entirely).
+    #[test]
+    fn no_histogram_hides_under_another() {
+        let values: Vec<f64> = (0..200).map(|k| 3.0 + (k % 37) as f64 * 0.1).collect();
+        let series = vec![
+            ("max_tension_n".to_string(), values.clone()),
+            ("max_tension_c_n".to_string(), values),
+        ];
+        let (_dir, path) = figure_path("hist.png");
+        tension_histogram(&path, "peaks", &series, &[]).unwrap();
+        let img = decode(&path);
+        // the panels split the height evenly under the 60 px title: count each colour's
+        // bar pixels per half
+        let (w, h) = img.dimensions();
+        let count = |c: [u8; 3], rows: std::ops::Range<u32>| {
+            rows.flat_map(|y| (0..w).map(move |x| (x, y)))
+                .filter(|&(x, y)| {
+                    img.get_pixel(x, y)
+                        .0
+                        .iter()
+                        .zip(c)
+                        .all(|(a, b)| a.abs_diff(b) <= 2)
+                })
+                .count()
+        };
+        let mid = 60 + (h - 60) / 2;
+        for (i, rows) in [(0usize, 0..mid), (1, mid..h)] {
+            let bars = rgb(tint(PALETTE[i], 0.35));
+            let other = rgb(tint(PALETTE[1 - i], 0.35));
+            assert!(
+                count(bars, rows.clone()) > 2000,
+                "panel {i}: no bars of its colour"
+            );
+            assert_eq!(count(other, rows), 0, "panel {i}: the other metric's bars");
+        }
+    }
+}

@@ -54,7 +54,7 @@ impl Outcome {
             (Outcome::Emptied, _) => "container emptied".into(),
             (Outcome::OverStrength, Some(s)) => format!("over strength {s} N"),
             (Outcome::OverStrength, None) => "over strength".into(),
-            (Outcome::Failed, _) => "failed (cross on the floor: no outcome)".into(),
+            (Outcome::Failed, _) => "failed (×: no outcome)".into(),
         }
     }
 }
@@ -213,12 +213,14 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Draws `scatter_matrix.png`: one panel per (outcome, input), outcomes down, inputs across,
+/// Draws `scatter_matrix.png` (90 + 250 px per input wide, at least 900; 110 + 250 px per
+/// outcome high): one panel per (outcome, input), outcomes down, inputs across,
 /// the legend (with each class's count) in a row under the title. Returns each panel's frame,
 /// row by row.
 pub fn plot(path: &Path, data: &ScatterData) -> Result<Vec<Frame>, SweepError> {
     let (nx, ny) = (data.inputs.len(), data.outcomes.len());
-    let (w, h) = (90 + 250 * nx as u32, 110 + 250 * ny as u32);
+    // at least 900 px wide: the legend in one row
+    let (w, h) = ((90 + 250 * nx as u32).max(900), 110 + 250 * ny as u32);
     let entries: Vec<(String, Mark)> = Outcome::ALL
         .into_iter()
         .map(|o| {
@@ -315,7 +317,7 @@ pub fn markdown(s: &ScatterSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::figure::testing::{decode, has_colour_near};
+    use crate::output::figure::testing::{decode, figure_path, has_colour_near};
 
     /// Each point lands where its values say, in its class's colour; a failed row as a
     /// cross on the floor.
@@ -344,8 +346,7 @@ mod tests {
             ],
             strength_n: Some(6.0),
         };
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("scatter_matrix.png");
+        let (_dir, path) = figure_path("scatter_matrix.png");
         let frames = plot(&path, &data).unwrap();
         assert_eq!(frames.len(), 4);
         let img = decode(&path);

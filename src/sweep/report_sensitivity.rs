@@ -377,3 +377,58 @@ pub fn markdown(rep: &SensitivityReport) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::figure::testing::{decode, figure_path, has_colour_near};
+
+    /// Every bar shows its colour along its height: the legend lies outside the panels (main's
+    /// legend box sat at the panel's middle right, over the last parameter's bars).
+    #[test]
+    fn the_legend_hides_no_bar() {
+        let e = |v: f64| Estimate {
+            value: v,
+            low: v - 0.05,
+            high: v + 0.05,
+        };
+        let rep = SensitivityReport {
+            base_samples: 256,
+            rows: 1280,
+            second_order: false,
+            resamples: 100,
+            confidence: 0.95,
+            estimators: "test".into(),
+            parameters: vec!["x1".into(), "x2".into(), "x3".into()],
+            metrics: vec![MetricIndices {
+                metric: "y".into(),
+                undefined: None,
+                constant: false,
+                s1: vec![e(0.3), e(0.45), e(0.6)],
+                st: vec![e(0.55), e(0.45), e(0.7)],
+                s2: vec![],
+            }],
+        };
+        let (_dir, path) = figure_path("sensitivity.png");
+        let frames = write_plot(&path, &rep).unwrap().unwrap();
+        let img = decode(&path);
+        let f = &frames[0];
+        let m = &rep.metrics[0];
+        for (k, values) in [&m.s1, &m.st].into_iter().enumerate() {
+            let c = PALETTE[k];
+            let off = if k == 0 { -0.2 } else { 0.2 };
+            for (i, est) in values.iter().enumerate() {
+                // beside the interval's line (the bar's centre), at a quarter and at
+                // three quarters of the bar's height: the bar's colour, exactly
+                let x = i as f64 + off + 0.1;
+                for y in [0.25 * est.value, 0.75 * est.value] {
+                    assert!(
+                        has_colour_near(&img, f.px(x, y), 0, [c.0, c.1, c.2], 0),
+                        "bar {k} of x{} hidden at {y}",
+                        i + 1
+                    );
+                }
+            }
+        }
+    }
+}

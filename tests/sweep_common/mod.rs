@@ -157,3 +157,87 @@ pub fn spec(text: &str) -> SweepSpec {
 pub fn read(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// The pixels of the PNG at `path` within `tol` per channel of `rgb`.
+pub fn pixels_of(path: &Path, rgb: [u8; 3], tol: u8) -> usize {
+    pixels_below(path, 0, rgb, tol)
+}
+
+/// The pixels from row `y0` down of the PNG at `path` within `tol` per channel of `rgb`.
+pub fn pixels_below(path: &Path, y0: u32, rgb: [u8; 3], tol: u8) -> usize {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    img.enumerate_pixels()
+        .filter(|(_, y, p)| *y >= y0 && p.0.iter().zip(rgb).all(|(a, b)| a.abs_diff(b) <= tol))
+        .count()
+}
+
+/// The size in pixels of the PNG at `path`.
+pub fn png_size(path: &Path) -> (u32, u32) {
+    image::image_dimensions(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The report's figures hold what they show: the histogram one panel per tension metric
+/// with values (report.json's), each with its colour's bars (60 px of title + 210 px a
+/// panel), the exceedance curves in their colours.
+pub fn check_report_figures(dir: &Path) {
+    use cablesweep::output::figure::{tint, CATEGORY_COLOURS};
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    let with_values = j["metric_order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|m| j["metrics"][m.as_str().unwrap()]["n_values"].as_u64() > Some(0))
+        .count();
+    assert!(with_values > 0);
+    let hist = dir.join("peak_tension_hist.png");
+    assert_eq!(png_size(&hist), (900, 60 + 210 * with_values as u32));
+    for c in &CATEGORY_COLOURS[..with_values] {
+        let bars = tint(*c, 0.35);
+        // whole bins are several pixels wide and tens high: hundreds of pixels (±2: an
+        // opaque fill)
+        assert!(
+            pixels_of(&hist, [bars.0, bars.1, bars.2], 2) > 300,
+            "no {bars:?} bars in {}",
+            hist.display()
+        );
+    }
+    let exc = dir.join("exceedance.png");
+    let c = CATEGORY_COLOURS[0];
+    // the first metric's 5 px curve across the figure (±40: its anti-aliased edge and the
+    // band under it)
+    assert!(
+        pixels_of(&exc, [c.0, c.1, c.2], 40) > 300,
+        "no {c:?} curve in exceedance.png"
+    );
+    // the scatter matrix: a 250 px panel per input and outcome, and every class that has
+    // deployments has dots of its colour
+    let m = &j["scatter_matrix"];
+    let (nx, ny) = (
+        m["inputs"].as_array().unwrap().len() as u32,
+        m["outcomes"].as_array().unwrap().len() as u32,
+    );
+    let scatter = dir.join("scatter_matrix.png");
+    assert_eq!(
+        png_size(&scatter),
+        ((90 + 250 * nx).max(900), 110 + 250 * ny)
+    );
+    use cablesweep::sweep::report_scatter::Outcome;
+    let strength = m["strength_n"].as_f64();
+    for o in Outcome::ALL {
+        let n = m["counts"][o.words(strength)].as_u64().unwrap();
+        let c = o.colour();
+        // below the title and the legend row (~75 px): the panels' dots (~13 px each) or
+        // crosses; the anti-aliased text makes greys of every level, so "none" is checked
+        // for the coloured classes alone
+        let px = pixels_below(&scatter, 90, [c.0, c.1, c.2], 10);
+        let words = o.words(strength);
+        assert!(n == 0 || px > 10, "{words}: {n} deployments, {px} pixels");
+        assert!(
+            n > 0 || o == Outcome::Held || px == 0,
+            "{words}: none, {px} pixels"
+        );
+    }
+}

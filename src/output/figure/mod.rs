@@ -441,6 +441,22 @@ impl Frame {
 pub(crate) mod testing {
     //! Reading a figure back for the tests: the decoded PNG and its pixels.
 
+    /// Where a test writes its figure `name`: a fresh temporary directory (kept alive by the
+    /// returned guard), or `$CABLESWEEP_KEEP_FIGURES/name` when that is set, to look at.
+    pub fn figure_path(name: &str) -> (Option<tempfile::TempDir>, std::path::PathBuf) {
+        match std::env::var_os("CABLESWEEP_KEEP_FIGURES") {
+            Some(d) => {
+                std::fs::create_dir_all(&d).unwrap();
+                (None, std::path::Path::new(&d).join(name))
+            }
+            None => {
+                let t = tempfile::tempdir().unwrap();
+                let p = t.path().join(name);
+                (Some(t), p)
+            }
+        }
+    }
+
     /// The decoded RGB image of a PNG file.
     pub fn decode(path: &std::path::Path) -> image::RgbImage {
         image::open(path).expect("a PNG").to_rgb8()
