@@ -90,6 +90,26 @@ pub fn plain_label(name: &str) -> String {
     if let Some((_, l)) = LABELS.iter().find(|(n, _)| *n == name) {
         return (*l).to_string();
     }
+    // an element of an array (`platform_p.release_rate_mps.value.1`): the array's name,
+    // the index in brackets
+    let segments: Vec<&str> = name.split('.').collect();
+    let named = segments
+        .iter()
+        .rposition(|s| !s.chars().all(|c| c.is_ascii_digit()) && *s != "value")
+        .unwrap_or(segments.len() - 1);
+    let index: Vec<&str> = segments[named + 1..]
+        .iter()
+        .copied()
+        .filter(|s| s.chars().all(|c| c.is_ascii_digit()))
+        .collect();
+    if !index.is_empty() {
+        let base = plain_label(&segments[..=named].join("."));
+        let tag = format!(" [{}]", index.join(", "));
+        return match base.rsplit_once(" (") {
+            Some((words, unit)) => format!("{words}{tag} ({unit}"),
+            None => base + &tag,
+        };
+    }
     let last = name.rsplit('.').next().unwrap_or(name);
     match unit_of(last) {
         Some((suffix, unit)) => format!(
@@ -142,6 +162,10 @@ mod tests {
             "bending stiffness (N·m²)"
         );
         assert_eq!(plain_label("simulation.max_links"), "max links");
+        assert_eq!(
+            plain_label("platform_p.release_rate_mps.value.1"),
+            "release rate [1] (m/s)"
+        );
         assert_eq!(
             exceedance_phrase("max_tension_c_n", 40.0),
             "P(peak tension at Ĉ > 40 N)"

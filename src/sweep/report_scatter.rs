@@ -50,8 +50,8 @@ impl Outcome {
 
     pub fn words(self, strength_n: Option<f64>) -> String {
         match (self, strength_n) {
-            (Outcome::Held, _) => "completed, container held".into(),
-            (Outcome::Emptied, _) => "container emptied".into(),
+            (Outcome::Held, _) => "container held, under strength".into(),
+            (Outcome::Emptied, _) => "container emptied, under strength".into(),
             (Outcome::OverStrength, Some(s)) => format!("over strength {s} N"),
             (Outcome::OverStrength, None) => "over strength".into(),
             (Outcome::Failed, _) => "failed (×: no outcome)".into(),
@@ -251,7 +251,16 @@ pub fn plot(path: &Path, data: &ScatterData) -> Result<Vec<Frame>, SweepError> {
                 let (x0, x1) = range(iv.iter().copied());
                 let i_label = plain_label(iname);
                 let axes = Axes::new(&i_label, &o_label).fonts(11, 12).areas(6, 38, 56);
-                let mut chart = axes.linear(&panels[j * nx + i], x0..x1, y0..y1)?;
+                let mut chart = axes
+                    .builder(&panels[j * nx + i])
+                    .build_cartesian_2d(x0..x1, y0..y1)
+                    .map_err(perr)?;
+                // few ticks: a 250 px panel holds five labels without overlap
+                axes.mesh(&mut chart)
+                    .x_labels(5)
+                    .y_labels(6)
+                    .draw()
+                    .map_err(perr)?;
                 for class in Outcome::ALL {
                     let pts = iv
                         .iter()
