@@ -197,8 +197,11 @@ where
                     )
                     .map_err(perr)?;
                 let font = (FAMILY, 14).into_font().color(&BLACK);
+                // backend pixels, relative to the area the labels are drawn on (a panel)
+                let (bx, by) = root.get_base_pixel();
                 for &t in &ticks {
                     let (px, py) = chart.backend_coord(&(t, y.0));
+                    let (px, py) = (px - bx, py - by);
                     let label = format!("{t}");
                     let (w, _) = root.estimate_text_size(&label, &font).map_err(perr)?;
                     root.draw(&Text::new(label, (px - w as i32 / 2, py + 6), font.clone()))

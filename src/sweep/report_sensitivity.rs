@@ -303,6 +303,8 @@ pub fn write_plot(path: &Path, rep: &SensitivityReport) -> Result<Option<Vec<Fra
                 .map_err(perr)?;
             for (i, name) in names.iter().enumerate() {
                 let (px, py) = chart.backend_coord(&(i as f64, lo - 0.05));
+                // relative to the titled area the names are drawn on
+                let (px, py) = (px - root.get_base_pixel().0, py - root.get_base_pixel().1);
                 let row = if i % 2 == 0 { 4 } else { 22 };
                 root.draw(&Text::new(name.clone(), (px, py + row), name_style.clone()))
                     .map_err(perr)?;
