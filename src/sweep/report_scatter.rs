@@ -356,6 +356,12 @@ mod tests {
             strength_n: Some(6.0),
         };
         let (_dir, path) = figure_path("scatter_matrix.png");
+        // the classes tell apart: four distinct colours
+        for (i, a) in Outcome::ALL.iter().enumerate() {
+            for b in &Outcome::ALL[i + 1..] {
+                assert_ne!(a.colour(), b.colour(), "{a:?} and {b:?} look alike");
+            }
+        }
         let frames = plot(&path, &data).unwrap();
         assert_eq!(frames.len(), 4);
         let img = decode(&path);
