@@ -5,7 +5,7 @@
 
 /// (name, plain label), the name a dotted path or a results column.
 const LABELS: &[(&str, &str)] = &[
-    ("platform_c.tension_limit_n", "tension limit T-bar (N)"),
+    ("platform_c.tension_limit_n", "tension limit T̄ (N)"),
     ("platform_c.container_m", "container (m)"),
     ("platform_c.split_length_m", "split length (m)"),
     ("environment.wind.vector_mps", "wind [n1, n2, n3] (m/s)"),
@@ -52,7 +52,7 @@ const LABELS: &[(&str, &str)] = &[
     ("links_p", "links released from P"),
     ("n_links_end", "links at the end"),
     ("min_clearance_c_m", "least clearance to Ĉ (m)"),
-    ("min_clearance_p_m", "least clearance to P-bar (m)"),
+    ("min_clearance_p_m", "least clearance to P̄ (m)"),
     ("arrest_impulse_n_s", "arrest impulse (N·s)"),
     ("weibull_risk", "Weibull risk (−ln survival)"),
     ("min_container_m", "smallest container (m)"),
@@ -90,6 +90,26 @@ pub fn plain_label(name: &str) -> String {
     if let Some((_, l)) = LABELS.iter().find(|(n, _)| *n == name) {
         return (*l).to_string();
     }
+    // an element of an array (`platform_p.release_rate_mps.value.1`): the array's name,
+    // the index in brackets
+    let segments: Vec<&str> = name.split('.').collect();
+    let named = segments
+        .iter()
+        .rposition(|s| !s.chars().all(|c| c.is_ascii_digit()) && *s != "value")
+        .unwrap_or(segments.len() - 1);
+    let index: Vec<&str> = segments[named + 1..]
+        .iter()
+        .copied()
+        .filter(|s| s.chars().all(|c| c.is_ascii_digit()))
+        .collect();
+    if !index.is_empty() {
+        let base = plain_label(&segments[..=named].join("."));
+        let tag = format!(" [{}]", index.join(", "));
+        return match base.rsplit_once(" (") {
+            Some((words, unit)) => format!("{words}{tag} ({unit}"),
+            None => base + &tag,
+        };
+    }
     let last = name.rsplit('.').next().unwrap_or(name);
     match unit_of(last) {
         Some((suffix, unit)) => format!(
@@ -97,6 +117,28 @@ pub fn plain_label(name: &str) -> String {
             last[..last.len() - suffix.len()].replace('_', " ")
         ),
         None => last.replace('_', " "),
+    }
+}
+
+/// The plain label split into its words and its unit: ("peak tension at Ĉ", Some("N")), for a
+/// sentence that puts the unit after a number ("P(peak tension at Ĉ > 40 N)").
+pub fn plain_name_and_unit(name: &str) -> (String, Option<String>) {
+    let label = plain_label(name);
+    match label.rsplit_once(" (") {
+        Some((words, unit)) if unit.ends_with(')') => {
+            (words.to_string(), Some(unit[..unit.len() - 1].to_string()))
+        }
+        _ => (label, None),
+    }
+}
+
+/// "P(words > threshold unit)": the probability that the metric `name` exceeds `threshold`.
+pub fn exceedance_phrase(name: &str, threshold: f64) -> String {
+    match plain_name_and_unit(name) {
+        (words, Some(unit)) if unit.chars().next().is_some_and(|c| !c.is_ascii_digit()) => {
+            format!("P({words} > {threshold} {unit})")
+        }
+        (words, _) => format!("P({words} > {threshold})"),
     }
 }
 
@@ -120,6 +162,18 @@ mod tests {
             "bending stiffness (N·m²)"
         );
         assert_eq!(plain_label("simulation.max_links"), "max links");
+        assert_eq!(
+            plain_label("platform_p.release_rate_mps.value.1"),
+            "release rate [1] (m/s)"
+        );
+        assert_eq!(
+            exceedance_phrase("max_tension_c_n", 40.0),
+            "P(peak tension at Ĉ > 40 N)"
+        );
+        assert_eq!(
+            exceedance_phrase("container_emptied", 0.5),
+            "P(container emptied > 0.5)"
+        );
         // every table entry's unit agrees with its name's suffix
         for (name, label) in LABELS {
             if let Some((_, u)) = unit_of(name.rsplit('.').next().unwrap()) {

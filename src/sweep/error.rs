@@ -20,6 +20,13 @@ pub enum SweepError {
     Other(String),
 }
 
+/// A figure that could not be drawn or written (the message names the file).
+impl From<crate::output::figure::PlotError> for SweepError {
+    fn from(e: crate::output::figure::PlotError) -> Self {
+        SweepError::Other(e.0)
+    }
+}
+
 impl SweepError {
     pub fn spec(field: impl Into<String>, reason: impl Into<String>) -> Self {
         SweepError::Spec {

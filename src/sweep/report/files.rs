@@ -15,6 +15,7 @@ pub const REPORT_FILES: &[&str] = &[
     "sensitivity.csv",
     "sensitivity.png",
     "convergence.png",
+    "scatter_matrix.png",
 ];
 
 /// Removes the earlier report's files from `dir`.

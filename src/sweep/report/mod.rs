@@ -9,6 +9,7 @@ pub mod data;
 pub mod files;
 pub mod markdown;
 pub mod plots;
+pub mod scatter;
 pub mod sensitivity;
 pub mod subset;
 
@@ -20,7 +21,6 @@ pub use data::ReportOptions;
 use data::{compute, Report};
 use files::remove_report_files;
 use markdown::markdown;
-pub use plots::line_plot;
 use plots::{exceedance_plot, heatmap, tension_histogram, ExceedanceCurve};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -113,6 +113,17 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     let mut rep = compute(dir, options)?;
     remove_report_files(dir)?;
     rep.figures = figures(dir, &rep)?;
+    if let Some((data, left_out)) = scatter::read(
+        dir,
+        &spec_of(dir)?,
+        &rep.parameters.metric,
+        &rep.parameters.strength_n,
+    )? {
+        let name = "scatter_matrix.png";
+        scatter::plot(&dir.join(name), &data)?;
+        rep.figures.push(name.into());
+        rep.scatter_matrix = Some(data.summary(left_out));
+    }
     if let Some(c) = &rep.convergence {
         let name = "convergence.png";
         convergence::plot(&dir.join(name), c, rep.parameters.confidence)?;
@@ -120,7 +131,7 @@ pub fn report_with(dir: &Path, options: &ReportOptions) -> Result<PathBuf, Sweep
     }
     if let Some(s) = &rep.sensitivity {
         sensitivity::write_csv(&dir.join("sensitivity.csv"), s)?;
-        if sensitivity::write_plot(&dir.join("sensitivity.png"), s)? {
+        if sensitivity::write_plot(&dir.join("sensitivity.png"), s)?.is_some() {
             rep.figures.push("sensitivity.png".into());
         }
     }
@@ -165,6 +176,13 @@ fn check_sweep_dir(dir: &Path) -> Result<(), SweepError> {
         )
     };
     Err(SweepError::spec("DIR", reason))
+}
+
+/// The sweep file of `dir`.
+fn spec_of(dir: &Path) -> Result<SweepSpec, SweepError> {
+    let path = dir.join("sweep.toml");
+    let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+    SweepSpec::from_toml_str(&text, Path::new("."))
 }
 
 /// The sweep of `dir` if it is a subset simulation (its report is of another kind).
