@@ -604,13 +604,15 @@ mod tests {
 
     /// A run whose tension at Ĉ is 4 N but for one spike of `peak` at 2 s.
     fn spiky(peak: f64) -> Run {
-        let mut run = Run::default();
-        run.timeseries = (0..=400)
-            .map(|k| {
-                let t = k as f64 * 0.01;
-                ts(t, if k == 200 { peak } else { 4.0 })
-            })
-            .collect();
+        let mut run = Run {
+            timeseries: (0..=400)
+                .map(|k| {
+                    let t = k as f64 * 0.01;
+                    ts(t, if k == 200 { peak } else { 4.0 })
+                })
+                .collect(),
+            ..Run::default()
+        };
         run.summary.t_end_s = 4.0;
         run
     }
