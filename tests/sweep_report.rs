@@ -363,9 +363,7 @@ fn report_json_figures_are_recomputed_independently() {
         md.contains("σ₀ = 50 N, m = 3, L_ref = 1 m (sweep file)"),
         "{md}"
     );
-    for fig in ["peak_tension_hist.png", "exceedance.png"] {
-        assert!(read(&dir.join(fig)).len() > 1000, "{fig}");
-    }
+    sweep_common::check_report_figures(&dir);
 }
 
 /// Bytes and modification times of the stored records (what a re-run would rewrite).
@@ -567,7 +565,14 @@ grid = [3.0, 5.0]
         "{md}"
     );
     assert!(!dir.join("peak_tension_hist.png").exists());
-    assert!(read(&dir.join("heatmap.png")).len() > 1000);
+    // the ramp drawn at both ends (the cells and the colour bar; ±3 per channel: the bar's
+    // end steps sit 0.5 % inside the ramp), at the figure's size
+    let heat = dir.join("heatmap.png");
+    assert_eq!(sweep_common::png_size(&heat), (1000, 600));
+    for end in [[68, 1, 84], [253, 231, 37]] {
+        let n = sweep_common::pixels_of(&heat, end, 3);
+        assert!(n > 200, "{end:?}: {n} pixels");
+    }
 }
 
 #[test]

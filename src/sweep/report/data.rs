@@ -308,6 +308,8 @@ pub struct Report {
     pub sensitivity: Option<super::sensitivity::SensitivityReport>,
     /// The running estimate (a monte-carlo or sobol design; `super::convergence`).
     pub convergence: Option<super::convergence::ConvergenceReport>,
+    /// The inputs against the outcomes (`scatter_matrix.png`; `super::scatter`).
+    pub scatter_matrix: Option<super::scatter::ScatterSummary>,
 }
 
 struct Row {
@@ -757,6 +759,7 @@ pub fn compute(dir: &Path, options: &ReportOptions) -> Result<Report, SweepError
         figures: Vec::new(),
         sensitivity: super::sensitivity::compute(dir, &spec)?,
         convergence: None,
+        scatter_matrix: None,
     };
     let m = &rep.parameters.metric;
     let exceeded = rep.metrics.get(m).and_then(|r| {
