@@ -48,12 +48,19 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<Run, Sc
 /// Simulates one deployment. Never panics on numerical failure: the summary then has status
 /// [`Status::Failed`] and a reason, with everything recorded up to the failure.
 pub fn simulate(model: &Model, options: &RunOptions) -> Run {
+    simulate_to_state(model, options).0
+}
+
+/// [`simulate`], also handing back the state at the run's end (tests start independent
+/// models from it, e.g. the elastic line just after the emptying).
+pub fn simulate_to_state(model: &Model, options: &RunOptions) -> (Run, State) {
     let started = std::time::Instant::now();
     let mut sim = Sim::new(model, options);
     let outcome = sim.run();
+    let state = sim.state.clone();
     let mut run = sim.finish(outcome);
     run.summary.wall_s = started.elapsed().as_secs_f64();
-    run
+    (run, state)
 }
 
 #[derive(Default)]
@@ -367,7 +374,7 @@ impl<'m> Sim<'m> {
                 format!("singular configuration near t = {t:.9} s: {}", s.0),
             )
         };
-        let n_links = self.state.modes.n_links();
+        let n_links = self.state.modes.rigid_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
             return Ok(State::project_links(y1, n_links));
@@ -402,7 +409,7 @@ impl<'m> Sim<'m> {
                 format!("singular configuration near t = {t0:.9} s: {}", s.0),
             )
         })?;
-        let drift = State::project_links(&mut self.sub_y, self.state.modes.n_links());
+        let drift = State::project_links(&mut self.sub_y, self.state.modes.rigid_links());
         self.sub_end = Some((tc, drift));
         Ok(drift)
     }
@@ -483,7 +490,7 @@ impl<'m> Sim<'m> {
                 } else {
                     hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
                 }
-                State::project_links(&mut y, self.state.modes.n_links());
+                State::project_links(&mut y, self.state.modes.rigid_links());
             }
             let e = match self.eval(ts, &y, &mut dy) {
                 Ok(e) => e,
@@ -636,7 +643,7 @@ impl<'m> Sim<'m> {
             }
             let tc = br.trial(iter, tol);
             tsit5_dense(&self.ts, y0, tc, yc);
-            State::project_links(yc, self.state.modes.n_links());
+            State::project_links(yc, self.state.modes.rigid_links());
             let ec = if kind == StateEvent::PayoutStart {
                 self.eval(tc, yc, dy)?
             } else {
@@ -916,6 +923,11 @@ impl<'m> Sim<'m> {
                 ),
             ));
         }
+        if self.state.modes.line.is_some() {
+            // slack is a state of the elastic line, not a failure: counted per link
+            self.rec
+                .observe_slack(self.model, &self.state, t1 - pass.t, t1, &pass.y1);
+        }
         self.state.t = t1;
         self.state.y.copy_from_slice(&pass.y1);
         self.f0.copy_from_slice(&pass.f1);
@@ -947,16 +959,6 @@ impl<'m> Sim<'m> {
                 FailKind::NonFinite,
                 self.state.t,
                 format!("non-finite state at t = {:.9} s", self.state.t),
-            ));
-        }
-        if self.state.modes.c_mode == CMode::Elastic
-            && self.state.y[0] < 1e-3 * self.state.modes.elastic_rest_length_m
-        {
-            // slackened by more than its own length: points pass through Ĉ
-            return Err(Failure::new(
-                FailKind::ElasticCollapse,
-                self.state.t,
-                format!("elastic end element collapsed at t = {:.9} s", self.state.t),
             ));
         }
         if e.release_speed < 0.0 {

@@ -179,6 +179,9 @@ impl RhsBatch {
                     CMode::Exhausted => C_EXHAUSTED,
                     CMode::Disconnected => C_DISCONNECTED,
                     CMode::Elastic => C_ELASTIC,
+                    CMode::ElasticLine => {
+                        unreachable!("the kernel has no elastic line (the GPU backend refuses EA)")
+                    }
                 },
                 p_connected: st.modes.p_connected as u32,
                 wind_field,
