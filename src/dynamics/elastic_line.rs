@@ -118,7 +118,7 @@ pub fn evaluate(
         let (x, v) = node(y, j);
         let d = x - prev_x;
         let len = d.norm();
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             return Err(Singular(
                 "elastic line: two nodes coincide (a segment of zero length)",
             ));
