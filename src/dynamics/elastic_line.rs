@@ -241,7 +241,7 @@ pub fn slack_links(model: &Model, modes: &Modes, t: f64, y: &[f64], out: &mut Ve
     out.clear();
     out.resize(modes.n_links(), false);
     let (mut prev_x, mut prev_v) = (c.pos, c.d1);
-    for k in 0..modes.n_links() {
+    for (k, slack) in out.iter_mut().enumerate() {
         for j in line.segments_of(k) {
             let (x, v) = node(y, j);
             let d = x - prev_x;
@@ -250,7 +250,7 @@ pub fn slack_links(model: &Model, modes: &Modes, t: f64, y: &[f64], out: &mut Ve
             let cut = j == 0 && !line.c_attached;
             let (ea, damping) = axial(model, line.rest_m[j]);
             if !cut && segment_tension(ea, damping, line.rest_m[j], len, rate) == 0.0 {
-                out[k] = true;
+                *slack = true;
             }
             (prev_x, prev_v) = (x, v);
         }
@@ -270,7 +270,7 @@ pub fn energy(model: &Model, modes: &Modes, t: f64, y: &[f64]) -> f64 {
         let mass = line.mass_kg[j];
         e += 0.5 * mass * v.norm_squared() - mass * model.gravity.dot(&x);
         let stretch = (x - prev).norm() - line.rest_m[j];
-        if stretch > 0.0 && !(j == 0 && !line.c_attached) {
+        if stretch > 0.0 && (j != 0 || line.c_attached) {
             e += 0.5 * ea / line.rest_m[j] * stretch * stretch;
         }
         prev = x;
