@@ -1168,7 +1168,7 @@ impl<'m> Sim<'m> {
                 } else {
                     hermite(pass.t, &pass.y, f0, pass.t1, &pass.y1, &pass.f1, tp, &mut y);
                 }
-                State::project_links(&mut y, n);
+                State::project_links(&mut y, self.state.modes.rigid_links());
                 let e = self.eval(tp, &y, &mut dy)?;
                 self.counters.extreme_probes += 1;
                 let mut v = Vec::with_capacity(n + crate::extremes::EXTRA_VALUES);

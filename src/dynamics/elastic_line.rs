@@ -15,7 +15,7 @@
 //! its position and velocity: y[2+6j..2+6j+3] = x_j, y[2+6j+3..2+6j+6] = v_j.
 
 use super::chain::Singular;
-use super::loads::{add_bending, drag};
+use super::loads::{add_bending, drag, drag_in};
 use super::rhs::{tip_mode_now, Evaluation, TipModeNow, Workspace};
 use crate::model::{Model, TipMode};
 use crate::state::{Link, Modes, Origin, Y_HEAD, Y_PER_LINK};
@@ -138,13 +138,29 @@ pub fn evaluate(
         ws.seg_tension[j] = tension;
         (prev_x, prev_v) = (x, v);
     }
+    // the wind field at the nodes (a field that is not constant): its turbulence at stations
+    // every `station_spacing_m` of rest length along the line, as on the rigid chain's points
+    let constant_wind = model.wind_field.is_constant();
+    if !constant_wind {
+        ws.pos.clear();
+        ws.pos.extend((0..m).map(|j| node(y, j).0));
+        if let Some(turb) = &model.wind_field.turbulence {
+            ws.stations
+                .place(m, turb.station_spacing_m, |j| line.rest_m[j]);
+        }
+        ws.stations
+            .sample(&model.wind_field, &ws.pos[..m], t, &mut ws.wind);
+    }
     // forces on the nodes: the two segments' tensions, gravity, drag (node j's direction is
     // its segment's, as the rigid model uses the link ending at P_n)
     for j in 0..m {
         let (_, v) = node(y, j);
-        let mut f = -ws.seg_dir[j] * ws.seg_tension[j]
-            + model.gravity * line.mass_kg[j]
-            + drag(model, &ws.seg_dir[j], line.drag_len_m[j], &v);
+        let d = if constant_wind {
+            drag(model, &ws.seg_dir[j], line.drag_len_m[j], &v)
+        } else {
+            drag_in(model, &ws.wind[j], &ws.seg_dir[j], line.drag_len_m[j], &v)
+        };
+        let mut f = -ws.seg_dir[j] * ws.seg_tension[j] + model.gravity * line.mass_kg[j] + d;
         if j + 1 < m {
             f += ws.seg_dir[j + 1] * ws.seg_tension[j + 1];
         }
