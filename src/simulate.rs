@@ -4,6 +4,7 @@
 //! trajectory's root is within the tolerance), an exact final step onto the earliest event,
 //! the discrete event handling, health checks and recording.
 
+use crate::dynamics::elastic_line::{explicit_dense, explicit_step};
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
 use crate::events::{
@@ -374,6 +375,25 @@ impl<'m> Sim<'m> {
                 format!("singular configuration near t = {t:.9} s: {}", s.0),
             )
         };
+        if state.modes.line.is_some() {
+            // the elastic line: its explicit scheme at the stable step (issue 17)
+            let (rtol, atol) = (model.sim.rtol, model.sim.atol);
+            return explicit_step(
+                model,
+                &state.modes,
+                &mut f,
+                t,
+                y,
+                &self.f0,
+                h,
+                y1,
+                err,
+                rtol,
+                atol,
+            )
+            .map(|()| 0.0)
+            .map_err(singular);
+        }
         let n_links = self.state.modes.rigid_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
@@ -487,6 +507,8 @@ impl<'m> Sim<'m> {
             } else {
                 if dense {
                     tsit5_dense(&self.ts, ya, ts, &mut y);
+                } else if self.state.modes.line.is_some() {
+                    explicit_dense(ta, ya, tb, yb, ts, &mut y);
                 } else {
                     hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
                 }
@@ -950,6 +972,10 @@ impl<'m> Sim<'m> {
         } else {
             h_next
         };
+        if let Some(line) = &self.state.modes.line {
+            // the elastic line's explicit scheme: one step is at most its stable step
+            self.h = self.h.min(line.stable_step_s);
+        }
     }
 
     fn health(&mut self, e: &Evaluation) -> Result<(), Failure> {
@@ -1071,6 +1097,11 @@ impl<'m> Sim<'m> {
                             .event(t, EventKind::SplitC, &self.state, self.e0.tension_c);
                     }
                     let a = container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                    if self.state.modes.line.is_some() {
+                        // the line's explicit scheme takes the one-step path (Merson's: exact
+                        // sub-steps to locate events, no FSAL) from here on
+                        self.integrator = IntegratorChoice::Merson;
+                    }
                     self.container_empty_at = Some(t);
                     self.arrest_impulse += a.impulse_c;
                     self.arrest_loss += a.dissipated;
@@ -1165,6 +1196,8 @@ impl<'m> Sim<'m> {
             let mut probe = |tp: f64| -> Result<Vec<f64>, Failure> {
                 if dense {
                     tsit5_dense(&self.ts, &pass.y, tp, &mut y);
+                } else if self.state.modes.line.is_some() {
+                    explicit_dense(pass.t, &pass.y, pass.t1, &pass.y1, tp, &mut y);
                 } else {
                     hermite(pass.t, &pass.y, f0, pass.t1, &pass.y1, &pass.f1, tp, &mut y);
                 }

@@ -261,6 +261,62 @@ fn integrate_line(
     }
 }
 
+/// Integrates the line of `state` from its time to `t_end` with the engine's own scheme for
+/// the line (`elastic_line::explicit_step` at the line's stable step, one evaluation per
+/// step), calling `each` after every step.
+fn integrate_explicit(
+    model: &Model,
+    state: &State,
+    t_end: f64,
+    mut each: impl FnMut(f64, &[f64], f64),
+) {
+    let mut ws = Workspace::default();
+    let modes = state.modes.clone();
+    let h_s = modes.line.as_ref().unwrap().stable_step_s;
+    let n = state.y.len();
+    let mut y = state.y.clone();
+    let mut f0 = vec![0.0; n];
+    let mut tc = evaluate(
+        model,
+        &modes,
+        state.t,
+        &y,
+        &mut f0,
+        &mut ws,
+        SolverChoice::Stable,
+    )
+    .unwrap()
+    .tension_c;
+    let (mut y1, mut err) = (vec![0.0; n], vec![0.0; n]);
+    let mut t = state.t;
+    each(t, &y, tc);
+    let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
+        evaluate(
+            model,
+            &modes,
+            tt,
+            yy,
+            dy,
+            &mut Workspace::default(),
+            SolverChoice::Stable,
+        )
+        .map(|_| ())
+    };
+    while t < t_end {
+        let h = h_s.min(t_end - t);
+        elastic_line::explicit_step(
+            model, &modes, &mut f, t, &y, &f0, h, &mut y1, &mut err, 1e-6, 1e-8,
+        )
+        .unwrap();
+        t = if h == t_end - t { t_end } else { t + h };
+        y.copy_from_slice(&y1);
+        tc = evaluate(model, &modes, t, &y, &mut f0, &mut ws, SolverChoice::Stable)
+            .unwrap()
+            .tension_c;
+        each(t, &y, tc);
+    }
+}
+
 /// A straight bar of `n` 1 m links along −n2 from a fixed Ĉ, every point moving at Δv along
 /// it, no gravity or air, the far end free or on a path at Δv (held: in the bar's frame a
 /// fixed end); the elastic line built from it at t = 0 as the engine builds it at an emptying
@@ -311,6 +367,16 @@ fn bar(ea: f64, dv: f64, n: usize, held: bool, zeta: Option<f64>) -> (Model, Sta
 /// Within 3 %, the plateau ZΔv at C before within 2 %.
 #[test]
 fn held_far_end_doubles_the_front() {
+    held_far_end(false);
+}
+
+/// The same with the engine's explicit scheme for the line (the driver's, at the stable step).
+#[test]
+fn held_far_end_doubles_the_front_with_the_engines_scheme() {
+    held_far_end(true);
+}
+
+fn held_far_end(engine_scheme: bool) {
     let (ea, dv, n) = (3_000.0, 10.0, 20);
     let (model, state) = bar(ea, dv, n, true, None);
     let (z, c) = ((ea * RHO).sqrt(), (ea / RHO).sqrt());
@@ -319,7 +385,7 @@ fn held_far_end_doubles_the_front() {
     let last = line.n_nodes() - 1;
     let (mut plateau, mut far, mut back) = (0.0_f64, 0.0_f64, 0.0_f64);
     let zdv = z * dv;
-    integrate_line(&model, &state, 1e-8, 1e-10, 1.9 * round_trip, |t, y, tc| {
+    let mut each = |t: f64, y: &[f64], tc: f64| {
         let tau = t / round_trip;
         // the far end's tension from its segment's stretch (the damper carries nothing on
         // a plateau, where the strain is steady)
@@ -337,7 +403,12 @@ fn held_far_end_doubles_the_front() {
         if tau > 1.3 && tau < 1.6 {
             back = back.max((tc - 3.0 * zdv).abs() / (3.0 * zdv));
         }
-    });
+    };
+    if engine_scheme {
+        integrate_explicit(&model, &state, 1.9 * round_trip, &mut each);
+    } else {
+        integrate_line(&model, &state, 1e-8, 1e-10, 1.9 * round_trip, &mut each);
+    }
     eprintln!("held far end: plateau err {plateau:.2e}, far end 2ZΔv err {far:.2e}, C 3ZΔv err {back:.2e}");
     assert!(plateau < 0.02, "plateau off by {plateau:.3e}");
     assert!(far < 0.03, "far end off 2ZΔv by {far:.3e}");
@@ -369,6 +440,42 @@ fn energy_is_conserved_without_damping() {
     eprintln!("energy: worst drift {worst:.2e} of the initial kinetic energy");
     assert!(slack_seen, "the bar never went slack at C");
     assert!(worst < 10.0 * rtol, "energy drift {worst:.3e}");
+}
+
+/// The engine's explicit scheme on the same undamped bar: kick–drift is symplectic, so the
+/// energy does not drift; what it shows is the scheme's O((ωh)²) oscillation of the energy
+/// in the modes the front excites near the CFL (its shadow energy is the conserved one).
+/// Bounded: the worst deviation over three round trips (stop, return, slack, rebound) and
+/// the mean over the last round trip against the first's.
+#[test]
+fn energy_is_bounded_with_the_engines_scheme() {
+    let (ea, dv, n) = (3_000.0, 10.0, 20);
+    let (model, state) = bar(ea, dv, n, false, Some(0.0));
+    let c = (ea / RHO).sqrt();
+    let round_trip = 2.0 * n as f64 / c;
+    let e0 = elastic_line::energy(&model, &state.modes, 0.0, &state.y);
+    let kinetic = 0.5 * RHO * n as f64 * dv * dv;
+    let mut worst = 0.0_f64;
+    let (mut first, mut last) = ((0.0, 0), (0.0, 0));
+    integrate_explicit(&model, &state, 3.0 * round_trip, |t, y, _| {
+        let e = (elastic_line::energy(&model, &state.modes, t, y) - e0) / kinetic;
+        worst = worst.max(e.abs());
+        if t < round_trip {
+            first = (first.0 + e, first.1 + 1);
+        } else if t > 2.0 * round_trip {
+            last = (last.0 + e, last.1 + 1);
+        }
+    });
+    let drift = last.0 / last.1 as f64 - first.0 / first.1 as f64;
+    eprintln!("explicit scheme energy: worst {worst:.2e}, mean drift {drift:.2e} of the initial kinetic energy");
+    // the staggered velocity (kicked at the step's start) against the drifted positions:
+    // ½(ω h)² of the energy in the modes near ω_max, which the front's stop fills with a few
+    // % of the kinetic energy (measured 2.0e−2 at h = 0.9·L/c); an unstable or non-symplectic
+    // scheme (explicit Euler: a growth (1 + ω²h²)^½ per step) is off by orders more
+    assert!(worst < 0.05, "energy deviation {worst:.3e}");
+    // no drift: the last round trip's mean within 1 % of the first's (measured 1.6e−3; the
+    // slack kinks at C are where the scheme is not symplectic)
+    assert!(drift.abs() < 0.01, "energy drift {drift:.3e}");
 }
 
 // ---- the paper example against an independent lumped-mass line ----

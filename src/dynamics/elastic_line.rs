@@ -36,6 +36,8 @@ pub struct ElasticLine {
     pub first_seg: Vec<usize>,
     /// The C end is attached to Ĉ (false after disconnection from C: segment 0 carries nothing).
     pub c_attached: bool,
+    /// The explicit scheme's stable step (`stable_step`), s.
+    pub stable_step_s: f64,
 }
 
 impl ElasticLine {
@@ -49,10 +51,18 @@ impl ElasticLine {
     }
 }
 
-/// How many segments a link of length `len` gets: the fewest of at most `max_segment_m`.
+/// The relative excess over a whole number of segments that still gets that number: the
+/// rigid chain's links are their nominal lengths only to the rod drift (≈ 1e−9 of a 1 m link
+/// at the emptying), and a 1 m link must make two 0.5 m segments, not three of 0.33 m (whose
+/// stable step is 2/3 as long: 1.5× the line's cost, as the first version of the line had).
+pub const SEGMENT_LENGTH_SLACK: f64 = 1e-6;
+
+/// How many segments a link of length `len` gets: the fewest of at most `max_segment_m`
+/// (to `SEGMENT_LENGTH_SLACK`).
 pub fn segments_for(len: f64, max_segment_m: f64) -> usize {
-    // a length that is a whole number of segments to rounding gets that number
-    ((len / max_segment_m) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+    ((len / max_segment_m) * (1.0 - SEGMENT_LENGTH_SLACK))
+        .ceil()
+        .max(1.0) as usize
 }
 
 fn node(y: &[f64], j: usize) -> (Vec3, Vec3) {
@@ -362,6 +372,7 @@ pub fn from_rigid(
         (xa, va) = (xb, vb);
     }
     line.first_seg.push(line.rest_m.len());
+    line.stable_step_s = stable_step(model, &line);
     (line, y)
 }
 
@@ -425,8 +436,149 @@ pub fn release_p(
         line.drag_len_m.push(link.drag_length / pieces as f64);
     }
     line.first_seg.push(line.rest_m.len());
+    line.stable_step_s = stable_step(model, line);
     debug_assert_eq!(link.origin, Origin::P);
     modes.links.push(link);
     modes.tip_hint = s;
     Ok(pieces)
+}
+
+/// The safety factor on the stable step: the bound below neglects the transverse stiffness
+/// T/l of the tensioned segments (≤ T/EA ≈ 1 % of the axial one at the paper's peaks), the
+/// drag's and the thrust's damping (≈ 10² s⁻¹ against the segments' ≈ 10⁴–10⁵ s⁻¹).
+pub const STABLE_STEP_SAFETY: f64 = 0.9;
+
+/// The largest step the line's explicit scheme (`explicit_step`) takes, s: for a mode of
+/// frequency ω and damping rate d (2ζω), kick–drift is stable while ω²h² + 2dh ≤ 4, i.e.
+/// h ≤ (√(d² + 4ω²) − d)/ω² (2/ω undamped: the wave's CFL, L/c over a segment of length
+/// L, as ω_max = 2c/L). ω² and d are bounded by Gershgorin's theorem on M⁻¹K and M⁻¹C
+/// (3×3 blocks, spectral norm): at node j, 2(k_j + k_{j+1})/m_j with k = EA/L₀ (plus the
+/// bending's 16EI/(m L₀³), the highest mode of a discrete beam) and 2(c_j + c_{j+1})/m_j
+/// with c the segment's damping per unit of extension rate (`axial`/L₀, plus the bending
+/// damping's 16c_b/(m L₀³)).
+pub fn stable_step(model: &Model, line: &ElasticLine) -> f64 {
+    let m = line.n_nodes();
+    let per_seg = |j: usize| -> (f64, f64) {
+        if j >= m || (j == 0 && !line.c_attached) {
+            return (0.0, 0.0);
+        }
+        let rest = line.rest_m[j];
+        let (ea, damping) = axial(model, rest);
+        (ea / rest, damping / rest)
+    };
+    let (mut w2, mut d) = (0.0_f64, 0.0_f64);
+    for (j, (&mass, &rest)) in line.mass_kg.iter().zip(&line.rest_m).enumerate() {
+        let (ka, ca) = per_seg(j);
+        let (kb, cb) = per_seg(j + 1);
+        let bend = 16.0 / (mass * rest.powi(3));
+        w2 = w2.max(2.0 * (ka + kb) / mass + model.bending_stiffness * bend);
+        d = d.max(2.0 * (ca + cb) / mass + model.bending_damping * bend);
+    }
+    if w2 <= 0.0 {
+        return f64::INFINITY;
+    }
+    STABLE_STEP_SAFETY * ((d * d + 4.0 * w2).sqrt() - d) / w2
+}
+
+/// One step of the line from (t, y) with derivative `f0` = f(t, y) to t + h into `y1`, by
+/// kick–drift (symplectic Euler: v ← v + h·a(t, x, v), then x ← x + h·v; for the undamped
+/// wave the positions are the leapfrog's, second order, exact at the CFL for a uniform 1-D
+/// line), in as many equal sub-steps as keep each within `ElasticLine::stable_step_s`; each
+/// sub-step after the first evaluates `f` once (the driver's evaluation at t + h is the next
+/// step's f0: one evaluation per sub-step in all). The tip is put back on its condition
+/// after each sub-step: on TP by projection (its velocity along the track), on a prescribed
+/// path onto it. The scheme has no embedded error estimate (its accuracy is the CFL's, not
+/// rtol's, docs/physics.md): `err` carries the step's ratio to the stable step as the error
+/// norm (0.9h/h_s)⁵ on y[0] (a constant of the line), capped below 1: the driver's
+/// controller (0.9·en^(−1/5)) then asks for h_s next and never rejects a step, and the driver
+/// caps its step at h_s (`Sim::next_step_size`), so that sub-steps are taken only by a step
+/// that was longer (none in practice) and the dense output spans one step of the scheme.
+#[allow(clippy::too_many_arguments)]
+pub fn explicit_step<E>(
+    model: &Model,
+    modes: &Modes,
+    f: &mut E,
+    t: f64,
+    y: &[f64],
+    f0: &[f64],
+    h: f64,
+    y1: &mut [f64],
+    err: &mut [f64],
+    rtol: f64,
+    atol: f64,
+) -> Result<(), Singular>
+where
+    E: FnMut(f64, &[f64], &mut [f64]) -> Result<(), Singular>,
+{
+    let line = modes.line.as_ref().expect("the elastic line");
+    let m = line.n_nodes();
+    let h_s = line.stable_step_s;
+    let subs = ((h / h_s) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    let h_sub = h / subs as f64;
+    y1.copy_from_slice(y);
+    // `err` holds each sub-step's derivative until the end
+    err.copy_from_slice(f0);
+    for i in 0..subs {
+        let t_i = t + h * i as f64 / subs as f64;
+        if i > 0 {
+            f(t_i, y1, err)?;
+        }
+        for j in 0..m {
+            let k = Y_HEAD + Y_PER_LINK * j;
+            for c in 0..3 {
+                y1[k + 3 + c] += h_sub * err[k + 3 + c];
+                y1[k + c] += h_sub * y1[k + 3 + c];
+            }
+        }
+        let t_next = if i + 1 == subs {
+            t + h
+        } else {
+            t + h * (i + 1) as f64 / subs as f64
+        };
+        hold_tip(model, modes, t_next, y1);
+    }
+    err.fill(0.0);
+    let en = (0.9 * h / h_s).powi(5).min(0.99);
+    err[0] = en * (atol + rtol * y[0].abs().max(y1[0].abs()));
+    Ok(())
+}
+
+/// The tip's condition at time t imposed on the node: on TP (projected, the velocity along
+/// the track's tangent), on its prescribed path or fixed point; nothing when free.
+fn hold_tip(model: &Model, modes: &Modes, t: f64, y: &mut [f64]) {
+    let line = modes.line.as_ref().expect("the elastic line");
+    let i = Y_HEAD + Y_PER_LINK * (line.n_nodes() - 1);
+    let (x, v) = node(y, line.n_nodes() - 1);
+    let (x, v) = match tip_mode_now(model, modes) {
+        TipModeNow::Track => {
+            let (s, _) = model.track.project(&x, modes.tip_hint);
+            let jet = model.track.eval(s);
+            let (nt, _, _) = track_frame(&jet.d1);
+            (jet.pos, nt * v.dot(&nt))
+        }
+        TipModeNow::Prescribed => match &model.tip {
+            TipMode::Path(path) => {
+                let jet = path.eval(t);
+                (jet.pos, jet.d1)
+            }
+            TipMode::Fixed(p) => (*p, Vec3::zeros()),
+            _ => (x, v),
+        },
+        TipModeNow::Free => return,
+    };
+    y[i..i + 3].copy_from_slice(x.as_slice());
+    y[i + 3..i + 6].copy_from_slice(v.as_slice());
+}
+
+/// The dense output of `explicit_step` between its ends (ta, ya) and (tb, yb): linear in
+/// positions and velocities, the drift's own path (x moves at the kicked velocity over the
+/// step) and of the scheme's order. A cubic Hermite on the ends' derivatives would not do:
+/// the kick's accelerations are those of the segments' fastest modes, which the cubic turns
+/// into spurious extensions and extension rates within the step (at 14 kN, a tension at C
+/// of 288 N between steps whose ends carry 151 N).
+pub fn explicit_dense(ta: f64, ya: &[f64], tb: f64, yb: &[f64], t: f64, out: &mut [f64]) {
+    let s = (t - ta) / (tb - ta);
+    for ((o, a), b) in out.iter_mut().zip(ya).zip(yb) {
+        *o = a + s * (b - a);
+    }
 }
