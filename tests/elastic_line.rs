@@ -187,6 +187,19 @@ fn the_bar_converges_under_subdivision() {
     assert!(rel(peaks[0], peaks[2]) < 0.03, "peaks {peaks:?}");
 }
 
+/// A rigid link is its nominal length only to the rod drift (≈ 1e−9 m at the emptying): a 1 m
+/// link makes two 0.5 m segments, not three of 0.33 m (the first version of the line cut many
+/// of the paper example's links in three, shortening the stable step by a third); a link
+/// really longer than a whole number of segments gets one more.
+#[test]
+fn a_link_long_by_its_rod_drift_makes_whole_segments() {
+    assert_eq!(segments_for(1.0 + 2.4e-9, 0.5), 2);
+    assert_eq!(segments_for(4.0 * (1.0 + 1e-9), 0.5), 8);
+    assert_eq!(segments_for(1.0, 0.5), 2);
+    assert_eq!(segments_for(1.001, 0.5), 3);
+    assert_eq!(segments_for(0.1, 0.5), 1);
+}
+
 /// The vertical drop with a free end (issue 17: "elastic end element collapsed at t = 1.28 s"
 /// on the single spring): the cable stops at C, rebounds, hangs slack and falls back; it must
 /// run to its end with status ok, the tension at Ĉ never negative, and the slack recorded.
