@@ -14,6 +14,7 @@ pub mod copula;
 pub mod design;
 pub mod design_plot;
 pub mod design_search;
+pub mod evaluate;
 pub mod gpu_backend;
 pub mod links;
 pub mod lock;
@@ -42,6 +43,7 @@ pub mod subset_shard;
 pub mod uq_math;
 
 pub use backend::{Backend, CpuBackend, DeploymentResult};
+pub use evaluate::{evaluate, evaluate_samples, Evaluation, TurbulenceSeeds};
 pub use gpu_backend::GpuBackend;
 pub use runner::{run_sweep, Shard, SweepOptions, SweepOutcome};
 pub use spec::SweepSpec;

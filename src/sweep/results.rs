@@ -75,7 +75,8 @@ macro_rules! metrics {
         /// The summary metrics of a row, in column order (every `Summary` field but
         /// `status`, `reason` and the wall-clock `wall_s`).
         pub const METRIC_COLUMNS: &[(&str, ColKind)] = &[$((stringify!($name), ColKind::$kind)),*];
-        fn metric_cells(s: &Summary) -> Vec<Cell> {
+        /// The metric cells of a summary, in [`METRIC_COLUMNS`] order.
+        pub fn metric_cells(s: &Summary) -> Vec<Cell> {
             vec![$(s.$name.cell()),*]
         }
     };

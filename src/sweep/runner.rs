@@ -5,13 +5,14 @@
 
 use super::backend::{Backend, DeploymentResult};
 use super::convergence::{Running, StopRule, Stopped};
+use super::evaluate::{evaluate_samples, TurbulenceSeeds};
 use super::lock::Lock;
 use super::reliability::weibull_risk;
 use super::results::{
     csv_line_of, csv_to_parquet, unix_now, Columns, Manifest, ResultRow, TEMP_FILES,
 };
 use super::resume::{read_kept, Kept};
-use super::sampling::{build_scenario, Sample, Sampler};
+use super::sampling::{Sample, Sampler};
 use super::spec::SweepSpec;
 use super::{io_err, SweepError};
 use std::collections::BTreeMap;
@@ -242,57 +243,18 @@ pub fn compute_rows(
     backend: &dyn Backend,
     indices: &[u64],
 ) -> Vec<ResultRow> {
-    if let Some(base) = &spec.analytic {
-        // A closed-form function of the values: no scenario, no deployment.
-        return indices
-            .iter()
-            .map(|&i| super::analytic::evaluate_row(spec, base, sampler.sample(spec, i)))
-            .collect();
-    }
     let samples = indices.iter().map(|&i| sampler.sample(spec, i)).collect();
     rows_of_samples(spec, backend, samples)
 }
 
-/// The rows of drawn samples: each sample's scenario built (an invalid one becomes an invalid
-/// row), the valid ones run as one batch on `backend`, results matched back in order.
+/// The rows of drawn samples ([`evaluate_samples`], each sample's turbulence drawn from its
+/// seed as a sweep's are).
 pub(crate) fn rows_of_samples(
     spec: &SweepSpec,
     backend: &dyn Backend,
     samples: Vec<Sample>,
 ) -> Vec<ResultRow> {
-    let mut built = Vec::with_capacity(samples.len());
-    let mut scenarios = Vec::new();
-    for sample in samples {
-        let (applied, scenario) = build_scenario(spec, &sample);
-        match scenario {
-            Ok(s) => {
-                scenarios.push(s);
-                built.push((sample, applied, None));
-            }
-            Err(e) => built.push((sample, applied, Some(e))),
-        }
-    }
-    let mut results = if scenarios.is_empty() {
-        Vec::new()
-    } else {
-        backend.run_batch(&scenarios)
-    }
-    .into_iter();
-    built
-        .into_iter()
-        .map(|(sample, applied, invalid)| {
-            let result = match invalid {
-                Some(e) => Err(e),
-                None => Ok(results.next().unwrap_or_else(|| {
-                    DeploymentResult::failed(
-                        crate::failure::FailKind::Backend,
-                        "backend returned too few results",
-                    )
-                })),
-            };
-            make_row(spec, sample.index, sample.seed, applied, result)
-        })
-        .collect()
+    evaluate_samples(spec, backend, samples, TurbulenceSeeds::PerSample)
 }
 
 /// The manifest of this run before any row (what a resume's directory must match).
