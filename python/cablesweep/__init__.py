@@ -116,9 +116,13 @@ def _scenario_text(scenario: Union[None, PathLike, Mapping[str, Any]]) -> tuple[
         raise ValueError(f"`scenario`: cannot read {path}: {e}") from e
 
 
+# Every float exactly the engine's (the files print the shortest round trip): pandas < 3 needs
+# the round-trip parser for it, pandas 3 parses so by default (and deprecates the option).
+_EXACT = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+
+
 def _csv(text: str) -> pd.DataFrame:
-    # round_trip: every float exactly the engine's (the files print the shortest round trip)
-    return pd.read_csv(StringIO(text), float_precision="round_trip")
+    return pd.read_csv(StringIO(text), **_EXACT)
 
 
 def run(
@@ -276,7 +280,7 @@ def sweep(
 def read_results(path: PathLike) -> pd.DataFrame:
     """A ``results.csv`` as a DataFrame: floats exactly as written (round trip), empty cells
     of numeric columns NaN, empty text cells ''."""
-    df = pd.read_csv(path, float_precision="round_trip")
+    df = pd.read_csv(path, **_EXACT)
     for c in df.columns:
         if df[c].dtype == object or pd.api.types.is_string_dtype(df[c].dtype):
             df[c] = df[c].fillna("")

@@ -68,11 +68,12 @@ def form_then_importance_sampling(
         solver.setMaximumCallsNumber(150)
         solver.setMaximumConstraintError(1e-3 * threshold)
         solver.setMaximumAbsoluteError(1e-3)
-        algo = ot.FORM(solver, event, start)
+        solver.setStartingPoint(start)  # in the physical space
+        algo = ot.FORM(solver, event)
         n0 = counter.getEvaluationCallsNumber()
         try:
             algo.run()
-        except RuntimeError as e:  # a start from which Cobyla finds no point
+        except (RuntimeError, TypeError) as e:  # no feasible point from this start (OpenTURNS raises TypeError)
             forms.append({"start": start, "error": str(e)})
             continue
         r = algo.getResult()

@@ -105,7 +105,7 @@ def test_rows_equal_the_sweep_commands_rows_bit_for_bit(short_base, tmp_path):
 
 
 def test_the_gil_is_released_while_it_runs(short_base):
-    X = np.column_stack([np.linspace(5, 25, 4), np.zeros(4)])
+    X = np.column_stack([np.linspace(5, 25, 40), np.zeros(40)])
     done = threading.Event()
     ticks = 0
 
@@ -121,9 +121,10 @@ def test_the_gil_is_released_while_it_runs(short_base):
         time.sleep(0.001)
     t.join()
     elapsed = time.perf_counter() - t0
-    # with the GIL held for the whole evaluation this loop could not run at all; released,
-    # it ticks about once a millisecond (at least one tick per 10 ms allows for load)
-    assert ticks >= elapsed / 0.010, (ticks, elapsed)
+    # with the GIL held for the whole evaluation this loop could not run during it (a tick
+    # or two around it); released, it ticks about once a millisecond (one per 20 ms allows
+    # for a loaded machine)
+    assert elapsed > 0.1 and ticks >= max(10, elapsed / 0.020), (ticks, elapsed)
 
 
 CHILD = r"""

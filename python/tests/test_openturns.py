@@ -49,15 +49,16 @@ def test_form_then_importance_sampling_example_small(tmp_path):
     base = tmp_path / "base.toml"
     text = ex.base_text(0.3)
     base.write_text(text)
-    # 0.3 s deployments and a low threshold: an exceedance of a few per cent, found fast
+    # 0.3 s deployments, whose peak tension passes 1 N for winds above ≈ 35 m/s: an
+    # exceedance of a few per cent, found fast
     fi = ex.form_then_importance_sampling(
-        base, 6.0, [[17.7, 180.0, 4.0], [40.0, 45.0, 4.0]], is_block=8, is_blocks=2,
+        base, 1.0, [[17.7, 180.0, 4.0], [40.0, 45.0, 4.0]], is_block=8, is_blocks=2,
         target_cov=0.0, threads=2, seed=1,
     )
     assert 0.0 < fi["beta"] < 8.0 and math.isfinite(fi["p_form"])
     assert fi["is_deployments"] == 16
     assert 0.0 <= fi["interval_95"][0] <= fi["p"] <= fi["interval_95"][1] <= 1.0
-    ss = ex.subset_simulation(text, 6.0, 20, 2, 1, tmp_path)
+    ss = ex.subset_simulation(text, 1.0, 20, 2, 1, tmp_path)
     assert 0.0 < ss["p"] <= 1.0 and ss["deployments"] >= 20
     assert ss["interval_95"][0] <= ss["p"] <= ss["interval_95"][1]
 

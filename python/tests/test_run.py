@@ -28,20 +28,20 @@ def test_run_equals_the_commands_files(short_base, tmp_path):
     assert without_wall(r.summary) == without_wall(summary)
     assert r.summary["status"] == "ok"
     for name, table in [("timeseries", r.timeseries), ("events", r.events), ("links", r.links)]:
-        expected = pd.read_csv(out / f"{name}.csv", float_precision="round_trip")
+        expected = pd.read_csv(out / f"{name}.csv", **cablesweep._EXACT)
         pd.testing.assert_frame_equal(table, expected, check_exact=True, obj=name)
     assert len(r.timeseries) > 10 and len(r.links) >= 1
 
 
 def test_dict_scenario_and_overrides(short_base):
-    by_path = cablesweep.run(short_base, set={"platform_c.tension_limit_n": 40.0})
+    by_path = cablesweep.run(short_base, set={"environment.wind.vector_mps": [5.0, 0.0, 0.0]})
     as_dict = tomllib.loads(SHORT_BASE)
-    by_dict = cablesweep.run(as_dict, set=["platform_c.tension_limit_n=40.0"])
+    by_dict = cablesweep.run(as_dict, set=["environment.wind.vector_mps=[5.0, 0.0, 0.0]"])
     assert without_wall(by_path.summary) == without_wall(by_dict.summary)
     pd.testing.assert_frame_equal(by_path.timeseries, by_dict.timeseries, check_exact=True)
     plain = cablesweep.run(short_base)
-    # T̄ = 40 N holds the winch longer: a different deployment
-    assert plain.summary["payout_c_m"] != by_path.summary["payout_c_m"]
+    # a 5 m/s wind instead of the base's (20, 0, 20) m/s: another deployment
+    assert plain.summary["max_tension_n"] != by_path.summary["max_tension_n"]
 
 
 def test_run_errors_name_the_field(short_base):
