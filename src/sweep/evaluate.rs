@@ -207,7 +207,7 @@ impl Evaluation {
         if d == 0 {
             return Err(SweepError::spec("paths", "no paths: give at least one"));
         }
-        if values.len() % d != 0 {
+        if !values.len().is_multiple_of(d) {
             return Err(SweepError::spec(
                 "X",
                 format!("{} values are not rows of {d} (one per path)", values.len()),
