@@ -1,5 +1,5 @@
 // kernel_trajectory.wgsl: trajectory queries over a buffer (tests/gpu_trajectory.rs;
-// src/backend/gpu/kernels.rs packs them). Per query: head (kind, index), 8 reals in, 9 out.
+// tests/common/gpu_kernels.rs packs them). Per query: head (kind, index), 8 reals in, 9 out.
 #import trajectory
 
 @group(1) @binding(0) var<storage, read> query_head: array<u32>;
