@@ -6,6 +6,7 @@
 //! [`state::State`] (one deployment's data); algorithms are functions of (model, state).
 
 pub mod backend;
+pub mod clearance;
 pub mod cli;
 pub mod dynamics;
 pub mod events;

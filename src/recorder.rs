@@ -4,6 +4,7 @@
 //! locate interior extremes (`crate::extremes`), so that they do not depend on the output
 //! interval.
 
+use crate::clearance::{Chain, Walk};
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
@@ -40,18 +41,6 @@ fn origin_name(o: Origin) -> &'static str {
     }
 }
 
-/// Squared distance from point q to the segment [a, a + ab] (|ab|² = len2 given); its square
-/// root is the distance (nalgebra's norm is the square root of norm_squared).
-#[inline(always)]
-fn segment_distance_squared(q: &Vec3, a: &Vec3, ab: &Vec3, len2: f64) -> f64 {
-    let s = if len2 > 0.0 {
-        ((q - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * s - q).norm_squared()
-}
-
 /// The least distances at time t between the cable and Ĉ / P̄ (+∞: none) from an
 /// evaluation's kinematics in `ws`: the cable more than `clearance_near_field_m` of arc
 /// length away from each platform's attachment (the links at the attachment are trivially
@@ -79,29 +68,21 @@ pub fn clearances(model: &Model, modes: &Modes, t: f64, ws: &Workspace) -> (f64,
             arc += ws.len[end];
         }
     }
-    // One pass over the segments for both points, squared distances, one square root at the
-    // end: sqrt is monotone and correctly rounded, so √(min d²) is min √(d²) bit for bit, and
-    // each segment's b − a and |b − a|² serve both points (a third of the former cost).
+    // Squared distances, one square root at the end: sqrt is monotone and correctly rounded,
+    // so √(min d²) is min √(d²) bit for bit. Each point's walk skips the segments that cannot
+    // come nearer than its least distance so far (crate::clearance): the same minimum.
     let release = (model.tip == TipMode::Track).then(|| ws.memo.release_pos(model, t));
     let from = usize::from(detached_c);
     let (for_c, for_p) = (first..n, from..end.max(from));
-    let (mut least_c, mut least_p) = (f64::INFINITY, f64::INFINITY);
-    let pos = &ws.pos[..n];
-    for k in for_c.start.min(for_p.start)..n {
-        let (want_c, want_p) = (for_c.contains(&k), release.is_some() && for_p.contains(&k));
-        if !(want_c || want_p) {
-            continue;
-        }
-        let a = if k == 0 { c } else { pos[k - 1] };
-        let ab = pos[k] - a;
-        let len2 = ab.norm_squared();
-        if want_c {
-            least_c = least_c.min(segment_distance_squared(&c, &a, &ab, len2));
-        }
-        if let (true, Some(q)) = (want_p, release.as_ref()) {
-            least_p = least_p.min(segment_distance_squared(q, &a, &ab, len2));
-        }
-    }
+    let chain = Chain {
+        start: c,
+        pos: &ws.pos[..n],
+    };
+    let reach = chain.reach(for_c.start.min(for_p.start)..n);
+    let least_c = chain.least_distance_squared(&c, for_c, reach, Walk::FromStart);
+    let least_p = release.as_ref().map_or(f64::INFINITY, |q| {
+        chain.least_distance_squared(q, for_p, reach, Walk::FromEnd)
+    });
     let clearance_c = least_c.sqrt();
     let clearance_p = if release.is_some() {
         least_p.sqrt()
