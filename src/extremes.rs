@@ -123,12 +123,21 @@ pub fn candidates(
     }
     // The best s·v of each value and sense and its time, the log's rows outer (it is
     // row-major: one contiguous pass, where a pass per value strode through all of it), the
-    // first of equal bests kept as before.
+    // first of equal bests kept as before. The links' two senses are spelled out (s·x is x
+    // and −x exactly; "finite and above b" is "above b and below +∞", b ≥ −∞).
     let mut bests = vec![[(f64::NEG_INFINITY, f64::NAN); 2]; width];
     for (t, v) in log.inside(t0, t1, width) {
-        for ((i, b), &x) in bests.iter_mut().enumerate().zip(&v[..width]) {
+        for (b, &x) in bests[..n].iter_mut().zip(&v[..n]) {
+            if x > b[0].0 && x < f64::INFINITY {
+                b[0] = (x, t);
+            }
+            if -x > b[1].0 && -x < f64::INFINITY {
+                b[1] = (-x, t);
+            }
+        }
+        for (i, b) in bests.iter_mut().enumerate().skip(n) {
             for (j, &s) in senses(i, n).iter().enumerate() {
-                let x = s * x;
+                let x = s * v[i];
                 if x.is_finite() && x > b[j].0 {
                     b[j] = (x, t);
                 }
@@ -139,6 +148,15 @@ pub fn candidates(
         for (j, &s) in senses(i, n).iter().enumerate() {
             let (best, t_best) = bests[i][j];
             if !best.is_finite() {
+                continue;
+            }
+            // most values pass neither end: decided before the running extreme is asked for
+            // (ends ≥ the larger end, and a rounded sum is monotone, so the test below fails too)
+            let end = [s * v0[i], s * v1[i]]
+                .into_iter()
+                .filter(|x| !x.is_nan())
+                .fold(f64::NEG_INFINITY, f64::max);
+            if best <= end + margin(i) {
                 continue;
             }
             let ends = [s * v0[i], s * v1[i], running(i, s)]
@@ -344,6 +362,108 @@ impl LinkExtremes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The candidates as first written (one pass per value and sense, the running extreme
+    /// asked for every value): the oracle of the faster `candidates`.
+    fn candidates_oracle(
+        n: usize,
+        (t0, v0): (f64, &[f64]),
+        (t1, v1): (f64, &[f64]),
+        log: &StepLog,
+        running: impl Fn(usize, f64) -> f64,
+        margin: impl Fn(usize) -> f64,
+    ) -> Vec<Candidate> {
+        let mut out = vec![];
+        let width = n + EXTRA_VALUES;
+        let mut bests = vec![[(f64::NEG_INFINITY, f64::NAN); 2]; width];
+        for (t, v) in log.inside(t0, t1, width) {
+            for ((i, b), &x) in bests.iter_mut().enumerate().zip(&v[..width]) {
+                for (j, &s) in senses(i, n).iter().enumerate() {
+                    let x = s * x;
+                    if x.is_finite() && x > b[j].0 {
+                        b[j] = (x, t);
+                    }
+                }
+            }
+        }
+        for i in 0..width {
+            for (j, &s) in senses(i, n).iter().enumerate() {
+                let (best, t_best) = bests[i][j];
+                if !best.is_finite() {
+                    continue;
+                }
+                let ends = [s * v0[i], s * v1[i], running(i, s)]
+                    .into_iter()
+                    .filter(|x| !x.is_nan())
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if best > ends + margin(i) {
+                    out.push(Candidate {
+                        index: i,
+                        sense: s,
+                        t_hint: t_best,
+                        excess: best - ends,
+                    });
+                }
+            }
+        }
+        out.sort_by(|a, b| b.excess.total_cmp(&a.excess));
+        out
+    }
+
+    /// The same candidates, bit for bit and in the same order, as the oracle on random logs
+    /// with ties, NaN, ±∞, NaN ends and running extremes, and margins of 0 to 0.3: the
+    /// short cut (no running extreme asked where a hint passes neither end) and the spelled-out
+    /// senses change no decision.
+    #[test]
+    fn candidates_equal_the_oracles() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut found = 0;
+        for case in 0..2000 {
+            let n = rng.gen_range(1..12);
+            let width = n + EXTRA_VALUES;
+            let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.gen_range(0..40) {
+                0 => f64::NAN,
+                1 => f64::INFINITY,
+                2 => f64::NEG_INFINITY,
+                3..=8 => 0.5, // ties
+                _ => rng.gen_range(-1.0..1.0),
+            };
+            let v0: Vec<f64> = (0..width).map(|_| value(&mut rng)).collect();
+            let v1: Vec<f64> = (0..width).map(|_| value(&mut rng)).collect();
+            let mut log = StepLog::default();
+            for _ in 0..rng.gen_range(0..8) {
+                let t = rng.gen_range(-0.2..1.2);
+                let row: Vec<f64> = (0..width).map(|_| value(&mut rng)).collect();
+                log.push(t, &row);
+            }
+            let run: Vec<f64> = (0..2 * width).map(|_| value(&mut rng)).collect();
+            let running = |i: usize, s: f64| run[2 * i + usize::from(s < 0.0)];
+            let margins: Vec<f64> = (0..width).map(|_| rng.gen_range(0.0..0.3)).collect();
+            let margin = |i: usize| margins[i];
+            let want = candidates_oracle(n, (0.0, &v0), (1.0, &v1), &log, running, margin);
+            let mut got = vec![];
+            candidates(n, (0.0, &v0), (1.0, &v1), &log, running, margin, &mut got);
+            let bits = |c: &[Candidate]| {
+                c.iter()
+                    .map(|c| {
+                        (
+                            c.index,
+                            c.sense.to_bits(),
+                            c.t_hint.to_bits(),
+                            c.excess.to_bits(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&got), bits(&want), "case {case}");
+            found += want.len();
+        }
+        assert!(
+            found > 100,
+            "{found} candidates in all: the cases exercise too little"
+        );
+    }
 
     /// The vertex of a parabola through three of its points is its vertex (exact to
     /// rounding: 1e−12 on unit-sized data).
