@@ -301,8 +301,7 @@ fn evaluate_body(
     let tip_k = n - 1;
     let tip = match tip_mode_now(model, modes) {
         TipModeNow::Track => {
-            let (s, dist) = model.track.project(&ws.pos[tip_k], modes.tip_hint);
-            let jet = model.track.eval(s);
+            let (s, dist, jet) = model.track.project_jet(&ws.pos[tip_k], modes.tip_hint);
             let (nt, np1, np2) = track_frame(&jet.d1);
             let v_tip = Vec3::new(a.vx[tip_k], a.vy[tip_k], a.vz[tip_k]);
             let sdot = v_tip.dot(&jet.d1) / jet.d1.norm_squared();

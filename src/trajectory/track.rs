@@ -84,9 +84,20 @@ impl TrackCurve {
     /// The parameter of the point of TP nearest `p`, by Newton's method on
     /// (r(s) − p)·r'(s) = 0 from `hint`. Returns (s, distance).
     pub fn project(&self, p: &Vec3, hint: f64) -> (f64, f64) {
+        let (s, dist, _) = self.project_jet(p, hint);
+        (s, dist)
+    }
+
+    /// [`TrackCurve::project`] and the curve's jet at the parameter found (the evaluation the
+    /// distance is measured from: a caller needing r, r', r'' there need not make it again).
+    pub fn project_jet(&self, p: &Vec3, hint: f64) -> (f64, f64, Jet) {
         let mut s = hint;
+        // the last jet evaluated, at `at`: reused at the end when the last Newton step left s
+        // unchanged (a step below half an ulp of s, the usual end), or none was taken
+        let mut last: Option<(f64, Jet)> = None;
         for _ in 0..20 {
             let j = self.eval(s);
+            last = Some((s, j));
             let d = j.pos - p;
             let g = d.dot(&j.d1);
             let dg = j.d1.norm_squared() + d.dot(&j.d2);
@@ -99,8 +110,12 @@ impl TrackCurve {
                 break;
             }
         }
-        let dist = (self.eval(s).pos - p).norm();
-        (s, dist)
+        let jet = match last {
+            Some((at, j)) if at.to_bits() == s.to_bits() => j,
+            _ => self.eval(s),
+        };
+        let dist = (jet.pos - p).norm();
+        (s, dist, jet)
     }
 }
 
@@ -154,5 +169,37 @@ mod tests {
         let (_, np1, _) = track_frame(&on.d1);
         let (s, d) = tc.project(&(on.pos + np1 * 1e-3), 120.0);
         assert!((s - 123.0).abs() < 1e-6 && (d - 1e-3).abs() < 1e-9);
+    }
+
+    /// The jet `project_jet` hands back (reused from Newton's last iteration where that left s
+    /// unchanged) is the curve's jet at the parameter found, bit for bit, and the distance is
+    /// measured from it; from hints near and far, on and off the curve.
+    #[test]
+    fn project_jet_is_the_jet_at_the_parameter_found() {
+        let tc = TrackCurve::new(&Track::Sines {
+            y_terms: vec![SineTerm {
+                amplitude_m: 35.0,
+                period_m: 700.0,
+                phase_rad: 0.3,
+            }],
+            z_terms: vec![SineTerm {
+                amplitude_m: 7.0,
+                period_m: 310.0,
+                phase_rad: 0.0,
+            }],
+        });
+        let bits = |v: &Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+        for (target, off, hint) in [(123.0, 1e-3, 120.0), (40.0, 0.0, 40.0), (500.0, 2.0, 470.0)] {
+            let on = tc.eval(target);
+            let (_, np1, _) = track_frame(&on.d1);
+            let p = on.pos + np1 * off;
+            let (s, d, jet) = tc.project_jet(&p, hint);
+            let want = tc.eval(s);
+            assert_eq!(bits(&jet.pos), bits(&want.pos), "{target}");
+            assert_eq!(bits(&jet.d1), bits(&want.d1), "{target}");
+            assert_eq!(bits(&jet.d2), bits(&want.d2), "{target}");
+            assert_eq!(d.to_bits(), (want.pos - p).norm().to_bits(), "{target}");
+            assert_eq!((s, d), tc.project(&p, hint));
+        }
     }
 }
