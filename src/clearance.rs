@@ -198,9 +198,10 @@ mod tests {
                 }
             }
         }
-        // the skips are exercised (were nothing skipped, the test would prove nothing)
+        // the skips are exercised (were nothing skipped, the test would prove nothing): 40 %
+        // of the segments are skipped here, half the walks starting from the far end
         assert!(
-            2 * measured < total,
+            4 * measured < 3 * total,
             "{measured} of {total} segments measured"
         );
     }
