@@ -37,4 +37,4 @@ pub use backend::gpu::GpuBackend;
 pub use backend::{Backend, CpuBackend, DeploymentResult};
 pub use error::SweepError;
 pub use plan::{Shard, SweepSpec};
-pub use run::{run_sweep, SweepOptions, SweepOutcome};
+pub use run::{evaluate, run_sweep, Evaluation, SweepOptions, SweepOutcome};

@@ -225,6 +225,16 @@ pub fn build_scenario(
     spec: &SweepSpec,
     sample: &Sample,
 ) -> (Vec<toml::Value>, Result<ValidScenario, String>) {
+    build_scenario_with(spec, sample, true)
+}
+
+/// [`build_scenario`], the turbulence seed drawn from the sample seed only with
+/// `draw_turbulence` (else the scenario's own is kept: `run::rows::TurbulenceSeeds`).
+pub fn build_scenario_with(
+    spec: &SweepSpec,
+    sample: &Sample,
+    draw_turbulence: bool,
+) -> (Vec<toml::Value>, Result<ValidScenario, String>) {
     let mut tree = spec.base_tree.clone();
     let mut applied = Vec::with_capacity(sample.values.len());
     let mut failure = None;
@@ -245,7 +255,7 @@ pub fn build_scenario(
         .parameters
         .iter()
         .any(|p| p.path == TURBULENCE_SEED_PATH);
-    if !seed_fixed {
+    if draw_turbulence && !seed_fixed {
         draw_turbulence_seed(&mut tree, sample.seed);
     }
     let scenario = Scenario::from_toml_value(tree).map_err(|e| e.to_string());

@@ -4,8 +4,10 @@
 //! of it ([`subset_shard`]). They share the options
 //! ([`options`]), the run directory and its lock ([`run_dir`], [`lock`]) and the rows of
 //! samples ([`rows`]); a plain run resumes through [`resume`]; [`merge`] joins shards;
-//! [`replay`] re-runs one sample with everything recorded (`sweep --replay`).
+//! [`replay`] re-runs one sample with everything recorded (`sweep --replay`); [`evaluate`]
+//! computes the rows at values a caller gives (the Python package), through [`rows`] too.
 
+pub mod evaluate;
 pub mod lock;
 pub mod merge;
 pub mod options;
@@ -17,7 +19,9 @@ pub mod run_dir;
 pub mod subset;
 pub mod subset_shard;
 
+pub use evaluate::{evaluate, Evaluation};
 pub use options::{SweepOptions, SweepOutcome};
+pub use rows::{rows_of_samples, TurbulenceSeeds};
 
 use crate::sweep::backend::Backend;
 use crate::sweep::error::SweepError;

@@ -4,7 +4,7 @@
 use crate::sweep::backend::{Backend, DeploymentResult};
 use crate::sweep::estimate::reliability::weibull_risk;
 use crate::sweep::plan::analytic::AnalyticBase;
-use crate::sweep::plan::sampler::{build_scenario, Sample, Sampler};
+use crate::sweep::plan::sampler::{build_scenario_with, Sample, Sampler};
 use crate::sweep::plan::{applied_value, SweepSpec};
 use crate::sweep::store::results::ResultRow;
 
@@ -54,6 +54,18 @@ pub(crate) fn make_row(
     }
 }
 
+/// Whether each sample draws its own turbulence seed from its sample seed, as a sweep's
+/// samples do (`crate::wind::sweep`), or keeps the scenario's `wind.turbulence.seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TurbulenceSeeds {
+    /// A sweep's rows: the turbulence seed drawn from the sample seed (unless a parameter
+    /// sets it).
+    PerSample,
+    /// The scenario's own seed: the row is a function of its values alone
+    /// (`cablesweep.evaluate` without seeds).
+    Scenario,
+}
+
 /// Computes the rows of a batch of sample indices.
 pub fn compute_rows(
     spec: &SweepSpec,
@@ -61,28 +73,35 @@ pub fn compute_rows(
     backend: &dyn Backend,
     indices: &[u64],
 ) -> Vec<ResultRow> {
-    if let Some(base) = &spec.analytic {
-        // A closed-form function of the values: no scenario, no deployment.
-        return indices
-            .iter()
-            .map(|&i| evaluate_row(spec, base, sampler.sample(spec, i)))
-            .collect();
-    }
     let samples = indices.iter().map(|&i| sampler.sample(spec, i)).collect();
-    rows_of_samples(spec, backend, samples)
+    rows_of_samples(spec, backend, samples, TurbulenceSeeds::PerSample)
 }
 
-/// The rows of drawn samples: each sample's scenario built (an invalid one becomes an invalid
-/// row), the valid ones run as one batch on `backend`, results matched back in order.
-pub(crate) fn rows_of_samples(
+/// The rows of `samples`, in order — the one function that turns samples into rows, for a
+/// plain sweep ([`compute_rows`]), subset simulation and importance sampling
+/// (`super::subset`) and values a caller chose (`super::evaluate`, the Python package), so
+/// each is bit for bit the others' row for the same values and seed. Each sample's scenario
+/// is built (an invalid one becomes an `invalid` row), the valid ones run as one batch on
+/// `backend`, the results matched back in order; an analytic base evaluates its function
+/// instead.
+pub fn rows_of_samples(
     spec: &SweepSpec,
     backend: &dyn Backend,
     samples: Vec<Sample>,
+    turbulence: TurbulenceSeeds,
 ) -> Vec<ResultRow> {
+    if let Some(base) = &spec.analytic {
+        // A closed-form function of the values: no scenario, no deployment.
+        return samples
+            .into_iter()
+            .map(|s| evaluate_row(spec, base, s))
+            .collect();
+    }
+    let draw = turbulence == TurbulenceSeeds::PerSample;
     let mut built = Vec::with_capacity(samples.len());
     let mut scenarios = Vec::new();
     for sample in samples {
-        let (applied, scenario) = build_scenario(spec, &sample);
+        let (applied, scenario) = build_scenario_with(spec, &sample, draw);
         match scenario {
             Ok(s) => {
                 scenarios.push(s);

@@ -19,7 +19,7 @@
 //! ones are not dimensions.
 
 use super::options::{SweepOptions, SweepOutcome};
-use super::rows::{evaluate_row, rows_of_samples};
+use super::rows::{rows_of_samples, TurbulenceSeeds};
 use super::run_dir::{check_resumable, fresh_manifest, open_run_dir};
 use crate::sweep::backend::Backend;
 use crate::sweep::error::{io_err, SweepError};
@@ -207,14 +207,8 @@ pub(super) fn computed_rows(
                 values: candidate_values(spec, c),
             })
             .collect();
-        let rows: Vec<ResultRow> = match &spec.analytic {
-            // A closed-form function of the values: no scenario, no deployment.
-            Some(base) => samples
-                .into_iter()
-                .map(|s| evaluate_row(spec, base, s))
-                .collect(),
-            None => rows_of_samples(spec, backend, samples),
-        };
+        let rows: Vec<ResultRow> =
+            rows_of_samples(spec, backend, samples, TurbulenceSeeds::PerSample);
         rows.into_iter()
             .map(|row| (row.record(&columns), row.status))
             .collect()
