@@ -1,7 +1,14 @@
 """A tension exceedance of order 1e-4 on the engine by OpenTURNS: FORM (from several starts,
-the limit state being only piecewise smooth), then importance sampling at the design point,
-checked against the project's own subset simulation (`cablesweep sweep` with
+the limit state being only piecewise smooth), then importance sampling around the design
+points, checked against the project's own subset simulation (`cablesweep sweep` with
 `design = "subset"`) within their intervals.
+
+The exceedance has two design points (a strong wind from either side of the track: azimuths
+near 56° and 299°), so one FORM start finds one of them and a normal proposal around it alone
+samples the other failure mode rarely: its estimate runs low, and its CoV does not show it.
+The starts' distinct design points (within one unit of the smallest β) therefore each get a
+component of a Gaussian mixture in the standard space, weighted by Φ(−β): the proposal then
+covers the union of the failure modes, and the estimate is unbiased for the whole event.
 
 The study of docs/sweeps.md ("On the engine"): the paper example shortened to t_end = 1 s,
 wind speed ~ Weibull(20 m/s, 2), azimuth ~ U(0°, 360°), T̄ ~ N(4, 0.4) N; the failure is
@@ -42,14 +49,75 @@ def inputs() -> ot.Distribution:
     return d
 
 
+#: Two FORM design points closer than this in the standard space are one (the same mode).
+SAME_POINT = 0.5
+#: Design points whose β exceeds the smallest by more than this are left out of the mixture:
+#: Φ(−β) of such a mode is under 1/15 of the main one's at β ≈ 3 (less further out).
+BETA_MARGIN = 1.0
+
+
+def design_points(forms: list[dict]) -> list[dict]:
+    """The distinct design points among the FORM results (those with a β), smallest β first:
+    one per failure mode (points within :data:`SAME_POINT` of a kept one are that mode
+    again), those within :data:`BETA_MARGIN` of the smallest β."""
+    found = sorted((f for f in forms if "beta" in f), key=lambda f: f["beta"])
+    if not found:
+        return []
+    kept: list[dict] = []
+    for f in found:
+        if f["beta"] > found[0]["beta"] + BETA_MARGIN:
+            break
+        u = ot.Point(f["standard_point"])
+        if all((u - ot.Point(k["standard_point"])).norm() > SAME_POINT for k in kept):
+            kept.append(f)
+    return kept
+
+
+def importance_sampling(
+    event: ot.ThresholdEvent, points: list[dict], block: int, blocks: int, target_cov: float
+) -> tuple[float, float, list[float], int, list[float]]:
+    """P(event) by importance sampling in the standard space from a mixture of unit normals
+    centred at `points` (each with its "standard_point" and "beta"), weighted by Φ(−β): the
+    proposal covers every failure mode found, so the estimate is unbiased for their union.
+    Returns (estimate, CoV, 95 % interval, evaluations, the normalised weights)."""
+    d = event.getAntecedent().getDimension()
+    components = [
+        ot.Normal(ot.Point(q["standard_point"]), ot.Point([1.0] * d), ot.CorrelationMatrix(d))
+        for q in points
+    ]
+    weights = [ot.Normal().computeCDF(-q["beta"]) for q in points]
+    total = sum(weights)
+    weights = [w / total for w in weights]
+    proposal = components[0] if len(components) == 1 else ot.Mixture(components, weights)
+    algo = ot.ProbabilitySimulationAlgorithm(
+        ot.StandardEvent(event), ot.ImportanceSamplingExperiment(proposal)
+    )
+    algo.setBlockSize(block)
+    algo.setMaximumOuterSampling(blocks)
+    algo.setMaximumCoefficientOfVariation(target_cov)
+    algo.run()
+    r = algo.getResult()
+    p = r.getProbabilityEstimate()
+    # the normal-approximation interval (getConfidenceLength's, which OpenTURNS 1.28 deprecates)
+    half = ot.Normal().computeQuantile(0.975)[0] * r.getStandardDeviation()
+    return (
+        p,
+        r.getCoefficientOfVariation(),
+        [max(p - half, 0.0), p + half],
+        r.getOuterSampling() * r.getBlockSize(),
+        weights,
+    )
+
+
 def form_then_importance_sampling(
     base: Path, threshold: float, starts: list[list[float]], is_block: int, is_blocks: int,
     target_cov: float, threads: int | None, seed: int,
 ) -> dict:
     """FORM by Cobyla (gradient-free: the peak tension has kinks where the winch starts or a
-    link is released) from each start, the smallest reliability index kept; then importance
-    sampling from a standard normal centred at its design point (OpenTURNS'
-    PostAnalyticalImportanceSampling), `is_block` deployments per call."""
+    link is released) from each start; then importance sampling in the standard space from a
+    mixture of unit normals centred at the distinct design points (:func:`design_points`),
+    weighted by Φ(−β) — one shifted normal when there is one point — `is_block` deployments
+    per call of the engine."""
     ot.RandomGenerator.SetSeed(seed)
     model = cablesweep.openturns.function(base, PATHS, "max_tension_n", threads=threads)
     # failed deployments give NaN: counted as no exceedance (as the subset simulation does)
@@ -61,7 +129,6 @@ def form_then_importance_sampling(
     event = ot.ThresholdEvent(ot.CompositeRandomVector(margin, x), ot.Less(), 0.0)
 
     t0 = time.perf_counter()
-    best = None
     forms = []
     for start in starts:
         solver = ot.Cobyla()
@@ -74,46 +141,43 @@ def form_then_importance_sampling(
         try:
             algo.run()
         except (RuntimeError, TypeError) as e:  # no feasible point from this start (OpenTURNS raises TypeError)
-            forms.append({"start": start, "error": str(e)})
+            forms.append({"start": start, "error": str(e), "calls": counter.getEvaluationCallsNumber() - n0})
             continue
         r = algo.getResult()
-        beta = r.getHasoferReliabilityIndex()
         forms.append({
             "start": start,
-            "beta": beta,
+            "beta": r.getHasoferReliabilityIndex(),
             "p_form": r.getEventProbability(),
             "design_point": list(r.getPhysicalSpaceDesignPoint()),
+            "standard_point": list(r.getStandardSpaceDesignPoint()),
             "calls": counter.getEvaluationCallsNumber() - n0,
         })
-        if best is None or beta < best.getHasoferReliabilityIndex():
-            best = r
     form_calls = counter.getEvaluationCallsNumber()
     form_wall = time.perf_counter() - t0
-    if best is None:
+    points = design_points(forms)
+    if not points:
         raise RuntimeError(f"FORM found no design point from any start: {forms}")
 
     t1 = time.perf_counter()
-    algo = ot.PostAnalyticalImportanceSampling(best)
-    algo.setBlockSize(is_block)
-    algo.setMaximumOuterSampling(is_blocks)
-    algo.setMaximumCoefficientOfVariation(target_cov)
-    algo.run()
-    r = algo.getResult()
-    p = r.getProbabilityEstimate()
-    cov = r.getCoefficientOfVariation()
-    half = r.getConfidenceLength(0.95) / 2.0
+    p, cov, interval, deployments, weights = importance_sampling(
+        event, points, is_block, is_blocks, target_cov
+    )
     return {
         "form": forms,
-        "beta": best.getHasoferReliabilityIndex(),
-        "p_form": best.getEventProbability(),
-        "design_point": list(best.getPhysicalSpaceDesignPoint()),
+        "beta": points[0]["beta"],
+        "p_form": points[0]["p_form"],
+        "design_point": points[0]["design_point"],
+        "design_points": [
+            {"beta": q["beta"], "design_point": q["design_point"], "weight": w}
+            for q, w in zip(points, weights)
+        ],
         "form_deployments": form_calls,
         "form_wall_s": form_wall,
-        "is_deployments": r.getOuterSampling() * r.getBlockSize(),
+        "is_deployments": deployments,
         "is_wall_s": time.perf_counter() - t1,
         "p": p,
         "cov": cov,
-        "interval_95": [max(p - half, 0.0), p + half],
+        "interval_95": interval,
     }
 
 

@@ -63,6 +63,47 @@ def test_form_then_importance_sampling_example_small(tmp_path):
     assert ss["interval_95"][0] <= ss["p"] <= ss["interval_95"][1]
 
 
+def test_design_points_keep_one_per_mode():
+    ex = load_example("form_importance")
+    forms = [
+        {"start": [0], "error": "no feasible point"},
+        {"beta": 3.3, "standard_point": [0.0, 3.3]},
+        {"beta": 3.2, "standard_point": [3.2, 0.0]},
+        {"beta": 3.21, "standard_point": [3.21, 0.05]},  # the first mode again (0.05 away)
+        {"beta": 4.5, "standard_point": [-4.5, 0.0]},  # 1.3 above the smallest β: left out
+    ]
+    kept = ex.design_points(forms)
+    assert [k["beta"] for k in kept] == [3.2, 3.3]
+
+
+def two_mode_event():
+    """|x1| > 3 for X ~ N(0, I₂): two failure modes, design points (±3, 0), P = 2Φ(−3)."""
+    x = ot.RandomVector(ot.Normal(2))
+    g = ot.SymbolicFunction(["x1", "x2"], ["3 - abs(x1)"])
+    return ot.ThresholdEvent(ot.CompositeRandomVector(g, x), ot.Less(), 0.0)
+
+
+def test_the_mixture_covers_both_failure_modes_where_one_normal_does_not():
+    ex = load_example("form_importance")
+    truth = 2.0 * ot.Normal().computeCDF(-3.0)  # 2.70e-3
+    modes = [
+        {"beta": 3.0, "standard_point": [3.0, 0.0]},
+        {"beta": 3.0, "standard_point": [-3.0, 0.0]},
+    ]
+    ot.RandomGenerator.SetSeed(5)
+    p, cov, (lo, hi), n, weights = ex.importance_sampling(two_mode_event(), modes, 100, 20, 0.0)
+    assert n == 2000 and weights == [0.5, 0.5]
+    # unbiased for the union: within 4 of its standard errors (a false failure 6e-5 of the
+    # time; the seed is fixed anyway), and its interval holds the truth
+    assert abs(p - truth) < 4.0 * cov * p, (p, cov, truth)
+    assert lo <= truth <= hi
+    # one normal at one design point never reaches the other mode (6σ away): it finds half
+    # the probability, and its narrow interval excludes the truth — the reason for the mixture
+    ot.RandomGenerator.SetSeed(5)
+    p1, cov1, (lo1, hi1), _, _ = ex.importance_sampling(two_mode_event(), modes[:1], 100, 20, 0.0)
+    assert abs(p1 / truth - 0.5) < 0.1 and hi1 < truth, (p1, cov1, truth)
+
+
 def test_salib_example_small():
     ex = load_example("salib_sobol")
     names, si, n, _ = ex.sobol_indices(base_samples=2, t_end_s=0.1, threads=2)
