@@ -120,3 +120,57 @@ fn bad_values_name_their_path() {
         .unwrap_err();
     assert_eq!(e.field(), Some("cable.no_such_field"), "{e}");
 }
+
+/// The short base in turbulent wind (its own realisation: seed 7), the wind given by speed
+/// and azimuth (the form the evaluated path sets).
+fn turbulent_base() -> String {
+    let base = short_base().replace(
+        "wind = { vector_mps = [20.0, 0.0, 20.0] }",
+        "wind = { speed_mps = 20.0, azimuth_deg = 30.0, turbulence = { model = \"von_karman\", \
+         sigma_mps = [4.0, 2.0, 3.0], length_scale_m = 50.0, seed = 7 } }",
+    );
+    assert!(
+        base.contains("von_karman"),
+        "the paper example's wind line moved"
+    );
+    base
+}
+
+#[test]
+fn without_seeds_a_row_keeps_the_scenarios_turbulence_and_is_that_scenarios_run() {
+    use cablesweep::sweep::run::evaluate::{metric_columns, metric_index, MetricColumn};
+    let base = turbulent_base();
+    let paths = vec![PATHS[1].to_string()];
+    let evaluation = Evaluation::from_scenario_text(&base, &paths).unwrap();
+    let cancel = AtomicBool::new(false);
+    // Two rows at the base's own azimuth (30°).
+    let tension = |seeds: Option<&[u64]>| {
+        let rows = evaluate(
+            &evaluation,
+            &CpuBackend::default(),
+            &[30.0, 30.0],
+            seeds,
+            Some(1),
+            &cancel,
+        )
+        .unwrap()
+        .expect("not cancelled");
+        match &metric_columns(&rows, &[metric_index("max_tension_n").unwrap()])[0] {
+            MetricColumn::Numbers(v) => v.clone(),
+            MetricColumn::Texts(_) => panic!("max_tension_n is a number"),
+        }
+    };
+    // The oracle: the base scenario itself, run directly (no sweep machinery).
+    let scenario = cablesweep::Scenario::from_toml_str(&base).unwrap();
+    let direct = cablesweep::run_scenario(&scenario, &cablesweep::RunOptions::default()).unwrap();
+    assert_eq!(direct.summary.status.name(), "ok");
+    // Without seeds both rows are the scenario's own realisation (seed 7): its run, bit for bit.
+    let kept = tension(None);
+    assert_eq!(kept[0].to_bits(), direct.summary.max_tension_n.to_bits());
+    assert_eq!(kept[1].to_bits(), direct.summary.max_tension_n.to_bits());
+    // With a sweep's seeds each row draws its own realisation: two seeds, two peaks, and
+    // neither is the scenario's seed-7 one.
+    let drawn = tension(Some(&[1, 2]));
+    assert_ne!(drawn[0].to_bits(), drawn[1].to_bits());
+    assert!(drawn.iter().all(|t| t.to_bits() != kept[0].to_bits()));
+}
