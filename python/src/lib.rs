@@ -107,9 +107,10 @@ impl<'a, 'py> Args<'a, 'py> {
     }
 
     fn get<T: FromPyObject<'py>>(&self, i: usize, name: &str) -> PyResult<T> {
-        self.args.get_item(i)?.extract().map_err(|e| {
-            PyTypeError::new_err(format!("_engine.{}: `{name}`: {e}", self.function))
-        })
+        self.args
+            .get_item(i)?
+            .extract()
+            .map_err(|e| PyTypeError::new_err(format!("_engine.{}: `{name}`: {e}", self.function)))
     }
 }
 
@@ -140,7 +141,9 @@ fn evaluate_rows(
         .map(|m| metric_index(m))
         .collect::<Result<Vec<_>, _>>()
         .map_err(py_err)?;
-    evaluation.check(&values, seeds.as_deref()).map_err(py_err)?;
+    evaluation
+        .check(&values, seeds.as_deref())
+        .map_err(py_err)?;
     let engine: Box<dyn Backend> = match backend_arg(backend)? {
         BackendArg::Cpu => Box::new(CpuBackend {
             solver: evaluation.spec.solver,
