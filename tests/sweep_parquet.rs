@@ -1,17 +1,18 @@
-//! `results.parquet` (arrow's `ArrowWriter`) read back with the arrow reader: every cell
-//! equals `results.csv`'s; empty cells (an ok row's `reason`, an invalid row's metrics) are
-//! nulls; an array parameter is a list<double> column; the file is compressed.
+//! `results.parquet` read back with parquet's row reader: every cell of every column equals
+//! `results.csv`'s; empty cells (an ok row's `reason`, an invalid row's metrics) are nulls;
+//! an array parameter is a list<double> column; the file is compressed; the schema is the
+//! one arrow's `ArrowWriter` wrote before the writer lost arrow (root `arrow_schema`,
+//! nullable columns, u64 as INT64 with an unsigned logical type, strings as UTF-8, lists in
+//! the three-level `list`/`item` layout), so pandas/pyarrow see the same names and types.
 //! Old code: `reason` was `''`, no compression, arrays stored as strings.
 
 mod sweep_common;
-use arrow_array::cast::AsArray;
-use arrow_array::types::{Float64Type, Int64Type, UInt64Type};
-use arrow_array::Array;
-use arrow_schema::DataType;
 use cablesweep::sweep::plan::columns::fmt_f64;
 use cablesweep::sweep::store::parquet::parse_list;
 use cablesweep::sweep::{run_sweep, SweepOptions};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::Field;
 use sweep_common::*;
 
 #[test]
@@ -46,73 +47,106 @@ grid = [-1.0, 4.0, 40.0]
         assert!(rows.iter().any(|r| r[status_col] == s), "no {s} row");
     }
 
-    let file = std::fs::File::open(dir.join("results.parquet")).unwrap();
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
-    let meta = builder.metadata().clone();
+    let reader = SerializedFileReader::try_from(dir.join("results.parquet").as_path()).unwrap();
+    let meta = reader.metadata();
     for rg in meta.row_groups() {
         for c in rg.columns() {
-            assert_eq!(c.compression(), parquet::basic::Compression::SNAPPY);
+            assert_eq!(c.compression(), Compression::SNAPPY);
         }
     }
-    let batches: Vec<_> = builder.build().unwrap().map(|b| b.unwrap()).collect();
-    let schema = batches[0].schema();
-    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+
+    // The schema, column by column, as arrow's writer laid it out.
+    let root = meta.file_metadata().schema();
+    assert_eq!(root.name(), "arrow_schema");
+    let fields = root.get_fields();
+    let names: Vec<&str> = fields.iter().map(|f| f.name()).collect();
     assert_eq!(names, header);
-    assert!(matches!(
-        schema
-            .field_with_name("environment.wind.vector_mps")
-            .unwrap()
-            .data_type(),
-        DataType::List(_)
-    ));
+    for f in fields {
+        let info = f.get_basic_info();
+        assert_eq!(info.repetition(), Repetition::OPTIONAL, "{}", f.name());
+        if f.name() == "environment.wind.vector_mps" {
+            assert!(f.is_group());
+            assert_eq!(info.logical_type_ref(), Some(&LogicalType::List));
+            let list = &f.get_fields()[0];
+            assert_eq!(list.name(), "list");
+            assert_eq!(list.get_basic_info().repetition(), Repetition::REPEATED);
+            let item = &list.get_fields()[0];
+            assert_eq!(item.name(), "item");
+            assert_eq!(item.get_basic_info().repetition(), Repetition::OPTIONAL);
+            assert_eq!(item.get_physical_type(), Physical::DOUBLE);
+            continue;
+        }
+        assert!(f.is_primitive(), "{}", f.name());
+        let expected = match f.name() {
+            "sample" | "seed" | "steps" => (
+                Physical::INT64,
+                Some(LogicalType::integer(64, false)),
+            ),
+            "status" | "reason" => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
+            "container_emptied" => (Physical::BOOLEAN, None),
+            "platform_c.tension_limit_n" | "max_tension_n" => (Physical::DOUBLE, None),
+            _ => continue,
+        };
+        assert_eq!(
+            (f.get_physical_type(), info.logical_type_ref().cloned()),
+            expected,
+            "{}",
+            f.name()
+        );
+    }
+
+    // Every cell; the comparisons are exact: both are the same f64 (shortest round trip).
     let mut r = 0;
-    for b in &batches {
-        for i in 0..b.num_rows() {
-            for (c, col) in b.columns().iter().enumerate() {
-                let cell = &rows[r][c];
-                let what = format!("row {r} column {}", header[c]);
-                if col.is_null(i) {
+    let mut seen = [false; 6]; // ULong, Double, Bool, Str, list, null
+    for row in reader.get_row_iter(None).unwrap() {
+        let row = row.unwrap();
+        for (c, (name, field)) in row.get_column_iter().enumerate() {
+            assert_eq!(name, &header[c]);
+            let cell = &rows[r][c];
+            let what = format!("row {r} column {}", header[c]);
+            let got = match field {
+                Field::Null => {
+                    seen[5] = true;
                     assert!(cell.is_empty(), "{what}: null in Parquet, `{cell}` in CSV");
                     continue;
                 }
-                assert!(!cell.is_empty(), "{what}: empty in CSV, a value in Parquet");
-                // Every comparison is exact: both are the same f64 (shortest round trip).
-                match col.data_type() {
-                    DataType::UInt64 => {
-                        assert_eq!(
-                            col.as_primitive::<UInt64Type>().value(i).to_string(),
-                            *cell,
-                            "{what}"
-                        )
-                    }
-                    DataType::Int64 => {
-                        assert_eq!(
-                            col.as_primitive::<Int64Type>().value(i).to_string(),
-                            *cell,
-                            "{what}"
-                        )
-                    }
-                    DataType::Float64 => {
-                        assert_eq!(
-                            fmt_f64(col.as_primitive::<Float64Type>().value(i)),
-                            *cell,
-                            "{what}"
-                        )
-                    }
-                    DataType::Boolean => {
-                        assert_eq!(col.as_boolean().value(i).to_string(), *cell, "{what}")
-                    }
-                    DataType::Utf8 => assert_eq!(col.as_string::<i32>().value(i), cell, "{what}"),
-                    DataType::List(_) => {
-                        let v = col.as_list::<i32>().value(i);
-                        let got: Vec<f64> = v.as_primitive::<Float64Type>().values().to_vec();
-                        assert_eq!(Some(got), parse_list(cell), "{what}");
-                    }
-                    other => panic!("{what}: unexpected type {other}"),
+                Field::ULong(x) => {
+                    seen[0] = true;
+                    x.to_string()
                 }
-            }
-            r += 1;
+                Field::Long(x) => x.to_string(),
+                Field::Double(x) => {
+                    seen[1] = true;
+                    fmt_f64(*x)
+                }
+                Field::Bool(x) => {
+                    seen[2] = true;
+                    x.to_string()
+                }
+                Field::Str(x) => {
+                    seen[3] = true;
+                    x.clone()
+                }
+                Field::ListInternal(list) => {
+                    seen[4] = true;
+                    let got: Vec<f64> = list
+                        .elements()
+                        .iter()
+                        .map(|e| match e {
+                            Field::Double(x) => *x,
+                            other => panic!("{what}: list element {other:?}"),
+                        })
+                        .collect();
+                    assert_eq!(Some(got), parse_list(cell), "{what}");
+                    continue;
+                }
+                other => panic!("{what}: unexpected field {other:?}"),
+            };
+            assert!(!cell.is_empty(), "{what}: empty in CSV, a value in Parquet");
+            assert_eq!(&got, cell, "{what}");
         }
+        r += 1;
     }
     assert_eq!(r, rows.len());
+    assert_eq!(seen, [true; 6], "every kind of cell was read back");
 }

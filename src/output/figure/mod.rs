@@ -121,18 +121,22 @@ pub fn render_png(
     (w, h): (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
-    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    use image::ImageEncoder;
     let fail = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
     let buf = render_rgb((w, h), draw).map_err(|e| fail(&e))?;
     let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
-    PngEncoder::new_with_quality(
-        std::io::BufWriter::new(file),
-        CompressionType::Fast,
-        FilterType::Paeth,
-    )
-    .write_image(&buf, w, h, image::ColorType::Rgb8)
-    .map_err(|e| fail(&e))
+    // The png crate directly (what image's PngEncoder wrapped, with the same settings and
+    // so the same bytes): image and its codecs were ~20 CPU-s of the cold build.
+    let mut out = std::io::BufWriter::new(file);
+    let mut encoder = png::Encoder::new(&mut out, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Paeth);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
+    let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
+    writer.write_image_data(&buf).map_err(|e| fail(&e))?;
+    writer.finish().map_err(|e| fail(&e))?;
+    std::io::Write::flush(&mut out).map_err(|e| fail(&e))
 }
 
 /// The axes of a chart: caption, axis names, font sizes and the label areas (px).
