@@ -101,7 +101,9 @@ fn main() {
     let (t0, t1, floor) = (t_empty - 0.05, t_empty + 0.35, 1.0);
     let path = Path::new("docs/figures/elastic-arrest.png");
     register_fonts();
-    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+    let (w, h) = (1200, 700);
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
     root.fill(&WHITE).unwrap();
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -176,5 +178,9 @@ fn main() {
         .draw()
         .unwrap();
     root.present().unwrap();
+    drop(chart);
+    drop(root);
+    // what plotters' file backend did (its `bitmap_encoder` feature is off, Cargo.toml)
+    image::save_buffer(path, &buf, w, h, image::ColorType::Rgb8).unwrap();
     println!("wrote {}", path.display());
 }

@@ -122,7 +122,9 @@ fn main() {
 fn plot(points: &[Point]) -> Result<(), Box<dyn std::error::Error>> {
     register_fonts();
     let path = "docs/figures/work-precision.png";
-    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
+    let (w, h) = (1500, 900);
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 3));
     let titles = [
@@ -194,6 +196,10 @@ fn plot(points: &[Point]) -> Result<(), Box<dyn std::error::Error>> {
             .draw()?;
     }
     root.present()?;
+    drop(panels);
+    drop(root);
+    // what plotters' file backend did (its `bitmap_encoder` feature is off, Cargo.toml)
+    image::save_buffer(path, &buf, w, h, image::ColorType::Rgb8)?;
     eprintln!("wrote {path}");
     Ok(())
 }
