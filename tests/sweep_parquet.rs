@@ -78,10 +78,7 @@ grid = [-1.0, 4.0, 40.0]
         }
         assert!(f.is_primitive(), "{}", f.name());
         let expected = match f.name() {
-            "sample" | "seed" | "steps" => (
-                Physical::INT64,
-                Some(LogicalType::integer(64, false)),
-            ),
+            "sample" | "seed" | "steps" => (Physical::INT64, Some(LogicalType::integer(64, false))),
             "status" | "reason" => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
             "container_emptied" => (Physical::BOOLEAN, None),
             "platform_c.tension_limit_n" | "max_tension_n" => (Physical::DOUBLE, None),

@@ -210,8 +210,11 @@ pub fn csv_to_parquet(
         let mut rows = 0;
         for rec in records.by_ref().take(ROW_GROUP) {
             let rec = rec.map_err(|e| SweepError::other(format!("{}: {e}", csv_path.display())))?;
-            for (i, ((chunk, kind), cell)) in
-                chunks.iter_mut().zip(&columns.kinds).zip(rec.iter()).enumerate()
+            for (i, ((chunk, kind), cell)) in chunks
+                .iter_mut()
+                .zip(&columns.kinds)
+                .zip(rec.iter())
+                .enumerate()
             {
                 if !chunk.push(*kind, cell) {
                     return Err(SweepError::other(format!(
@@ -228,10 +231,9 @@ pub fn csv_to_parquet(
         }
         let mut rg = writer.next_row_group().map_err(pq)?;
         for chunk in &chunks {
-            let mut col = rg
-                .next_column()
-                .map_err(pq)?
-                .ok_or_else(|| SweepError::other("results.parquet: fewer columns than the schema"))?;
+            let mut col = rg.next_column().map_err(pq)?.ok_or_else(|| {
+                SweepError::other("results.parquet: fewer columns than the schema")
+            })?;
             chunk.write(&mut col).map_err(pq)?;
             col.close().map_err(pq)?;
         }
@@ -290,7 +292,12 @@ mod tests {
                     .collect()
             })
             .collect();
-        let list = |v: &[f64]| format!("{:?}", v.iter().map(|x| Field::Double(*x)).collect::<Vec<_>>());
+        let list = |v: &[f64]| {
+            format!(
+                "{:?}",
+                v.iter().map(|x| Field::Double(*x)).collect::<Vec<_>>()
+            )
+        };
         let show = |f: &Field| match f {
             Field::ListInternal(l) => format!("{:?}", l.elements()),
             other => format!("{other:?}"),
@@ -333,7 +340,9 @@ mod tests {
             analytic: false,
         };
         let out = tmp.path().join("results.parquet");
-        let err = csv_to_parquet(&csv, &out, &columns).unwrap_err().to_string();
+        let err = csv_to_parquet(&csv, &out, &columns)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("column n: cannot parse `x`"), "{err}");
         assert!(!out.exists() && !out.with_extension("parquet.tmp").exists());
     }
