@@ -10,6 +10,7 @@
 //!   coefficients (`coefficients = { u1 = 1.0, u2 = 2.0 }`, `beta = 3.0`); with independent
 //!   standard-normal uᵢ, P(y < 0) = Φ(−β).
 
+use super::file::{tagged, AnalyticFile};
 use crate::sweep::error::SweepError;
 
 /// The results column that holds the function's value.
@@ -72,87 +73,42 @@ impl AnalyticFn {
         }
     }
 
-    /// Parses the `[base]` table of an analytic base (`kind` already read).
-    pub fn parse(t: &toml::Table) -> Result<AnalyticFn, SweepError> {
-        let num = |key: &str, default: Option<f64>| -> Result<f64, SweepError> {
-            let field = format!("base.{key}");
-            match t.get(key) {
-                None => default.ok_or_else(|| SweepError::spec(&field, "is required")),
-                Some(v) => {
-                    let x = v
-                        .as_float()
-                        .or(v.as_integer().map(|i| i as f64))
-                        .ok_or_else(|| {
-                            SweepError::spec(&field, format!("must be a number, got {v}"))
-                        })?;
-                    if x.is_finite() {
-                        Ok(x)
-                    } else {
-                        Err(SweepError::spec(&field, format!("must be finite, got {x}")))
-                    }
-                }
+    /// Reads the `[base]` table of an analytic base (`kind` already taken out), by its
+    /// `function` ([`AnalyticFile`]).
+    pub fn read(mut t: toml::Table) -> Result<AnalyticFn, SweepError> {
+        let function = match t.remove("function") {
+            Some(toml::Value::String(s)) => s,
+            _ => {
+                return Err(SweepError::spec(
+                    "base.function",
+                    "is required for kind = \"analytic\" (ishigami or linear), as a string",
+                ))
             }
         };
-        let keys = |allowed: &[&str]| -> Result<(), SweepError> {
-            for k in t.keys() {
-                if !allowed.contains(&k.as_str()) {
+        let shared = ["kind", "function"];
+        match tagged(&function, t, "base", "function", "analytic function", &shared)? {
+            AnalyticFile::Ishigami { a, b } => Ok(AnalyticFn::Ishigami {
+                a: a.map_or(7.0, |a| a.0),
+                b: b.map_or(0.1, |b| b.0),
+            }),
+            AnalyticFile::Linear { beta, coefficients } => {
+                if coefficients.is_empty() {
                     return Err(SweepError::spec(
-                        format!("base.{k}"),
-                        format!("unknown key (expected one of: {})", allowed.join(", ")),
+                        "base.coefficients",
+                        "must be a non-empty table of NAME = number",
                     ));
                 }
-            }
-            Ok(())
-        };
-        match t.get("function").and_then(|v| v.as_str()) {
-            Some("ishigami") => {
-                keys(&["kind", "function", "a", "b"])?;
-                Ok(AnalyticFn::Ishigami {
-                    a: num("a", Some(7.0))?,
-                    b: num("b", Some(0.1))?,
-                })
-            }
-            Some("linear") => {
-                keys(&["kind", "function", "beta", "coefficients"])?;
-                let beta = num("beta", None)?;
-                let table = match t.get("coefficients") {
-                    Some(toml::Value::Table(c)) if !c.is_empty() => c,
-                    Some(_) => {
-                        return Err(SweepError::spec(
-                            "base.coefficients",
-                            "must be a non-empty table of NAME = number",
-                        ))
-                    }
-                    None => return Err(SweepError::spec("base.coefficients", "is required")),
-                };
-                let mut coefficients = Vec::new();
-                for (name, v) in table {
-                    let field = format!("base.coefficients.{name}");
-                    let x = v
-                        .as_float()
-                        .or(v.as_integer().map(|i| i as f64))
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| {
-                            SweepError::spec(&field, format!("must be a finite number, got {v}"))
-                        })?;
-                    coefficients.push((name.clone(), x));
-                }
-                if coefficients.iter().all(|c| c.1 == 0.0) {
+                if coefficients.values().all(|c| c.0 == 0.0) {
                     return Err(SweepError::spec(
                         "base.coefficients",
                         "must not all be 0 (‖a‖ = 0)",
                     ));
                 }
-                Ok(AnalyticFn::Linear { beta, coefficients })
+                Ok(AnalyticFn::Linear {
+                    beta: beta.0,
+                    coefficients: coefficients.into_iter().map(|(n, c)| (n, c.0)).collect(),
+                })
             }
-            Some(other) => Err(SweepError::spec(
-                "base.function",
-                format!("unknown analytic function `{other}` (expected ishigami or linear)"),
-            )),
-            None => Err(SweepError::spec(
-                "base.function",
-                "is required for kind = \"analytic\" (ishigami or linear), as a string",
-            )),
         }
     }
 }

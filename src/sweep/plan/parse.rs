@@ -1,5 +1,6 @@
-//! The sweep file: a base scenario, parameters (dotted paths into the scenario schema, each a
-//! distribution or a grid axis), a design, a sample count and a seed. Parsed strictly: every
+//! The sweep file's checks: [`super::file`] reads its types (strict tables, tagged
+//! distributions), this turns them into a [`SweepSpec`] checking what the types cannot say —
+//! ranges, what each design needs, each parameter's path against the scenario schema. Every
 //! error names the offending field (`parameter.2.std`) and the reason.
 //!
 //! ```toml
@@ -17,13 +18,18 @@
 //! ```
 //! See `docs/sweeps.md` for the full reference.
 
+use super::file::{
+    join, read, tagged, BaseFile, Count, CorrelationFile, DesignSearchFile, DistributionFile,
+    GridFile, ImportanceFile, Number, ParameterHead, ReliabilityFile, ReportFile,
+    SensitivityFile, SubsetFile, SweepFile,
+};
 use super::types::{
     apply_value, Design, DesignSearchSpec, Distribution, ImportanceSpec, Mode, ParamKind,
     Parameter, ReliabilitySpec, ReportSpec, SaltelliSpec, SensitivitySpec, SubsetSpec, SweepSpec,
     DEFAULT_SENSITIVITY_METRICS,
 };
 use crate::scenario::overrides::adapt_wind;
-use crate::scenario::{Scenario, SolverChoice};
+use crate::scenario::Scenario;
 use crate::sweep::error::SweepError;
 use crate::sweep::estimate::reliability::WeibullStrength;
 use crate::sweep::estimate::{importance, sensitivity, subset};
@@ -35,103 +41,27 @@ fn err(field: impl Into<String>, reason: impl Into<String>) -> SweepError {
     SweepError::spec(field, reason)
 }
 
-fn join(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() {
-        key.to_string()
-    } else {
-        format!("{prefix}.{key}")
+fn positive(x: Number, field: &str) -> Result<f64, SweepError> {
+    match x.0 {
+        x if x > 0.0 => Ok(x),
+        x => Err(err(field, format!("must be > 0, got {x}"))),
     }
 }
 
-fn check_keys(t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), SweepError> {
-    for k in t.keys() {
-        if !allowed.contains(&k.as_str()) {
-            return Err(err(
-                join(prefix, k),
-                format!("unknown key (expected one of: {})", allowed.join(", ")),
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn as_f64(v: &toml::Value, field: &str) -> Result<f64, SweepError> {
-    let x = match v {
-        toml::Value::Float(x) => *x,
-        toml::Value::Integer(i) => *i as f64,
-        other => {
-            return Err(err(
-                field,
-                format!("must be a number, got {}", other.type_str()),
-            ))
-        }
-    };
-    if !x.is_finite() {
-        return Err(err(field, format!("must be finite, got {x}")));
-    }
-    Ok(x)
-}
-
-fn get_f64(t: &toml::Table, prefix: &str, key: &str) -> Result<f64, SweepError> {
-    let f = join(prefix, key);
-    let v = t.get(key).ok_or_else(|| err(&f, "is required"))?;
-    as_f64(v, &f)
-}
-
-fn get_f64_or(t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, SweepError> {
-    match t.get(key) {
-        None => Ok(default),
-        Some(v) => as_f64(v, &join(prefix, key)),
+/// A confidence level, in (0, 1) (default 0.95).
+fn confidence(x: Option<Number>, field: &str) -> Result<f64, SweepError> {
+    match x.map_or(0.95, |x| x.0) {
+        c if c > 0.0 && c < 1.0 => Ok(c),
+        c => Err(err(field, format!("must be in (0, 1), got {c}"))),
     }
 }
 
-fn get_str<'a>(t: &'a toml::Table, prefix: &str, key: &str) -> Result<Option<&'a str>, SweepError> {
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::String(s)) => Ok(Some(s)),
-        Some(other) => Err(err(
-            join(prefix, key),
-            format!("must be a string, got {}", other.type_str()),
-        )),
-    }
-}
-
-fn get_table<'a>(
-    t: &'a toml::Table,
-    prefix: &str,
-    key: &str,
-) -> Result<Option<&'a toml::Table>, SweepError> {
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::Table(s)) => Ok(Some(s)),
-        Some(other) => Err(err(
-            join(prefix, key),
-            format!("must be a table, got {}", other.type_str()),
-        )),
-    }
-}
-
-fn get_count(t: &toml::Table, prefix: &str, key: &str) -> Result<Option<u64>, SweepError> {
-    let f = join(prefix, key);
-    match t.get(key) {
-        None => Ok(None),
-        Some(toml::Value::Integer(i)) if *i >= 1 => Ok(Some(*i as u64)),
-        Some(toml::Value::Integer(i)) => {
-            Err(err(f, format!("must be a positive integer, got {i}")))
-        }
-        Some(other) => Err(err(
-            f,
-            format!("must be a positive integer, got {}", other.type_str()),
-        )),
-    }
-}
-
-fn positive(x: f64, field: &str) -> Result<f64, SweepError> {
-    if x > 0.0 {
-        Ok(x)
-    } else {
-        Err(err(field, format!("must be > 0, got {x}")))
-    }
+/// The random parameters (the dimensions of a sampling design; `fixed` ones are not).
+fn random_dims(parameters: &[Parameter]) -> usize {
+    parameters
+        .iter()
+        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
+        .count()
 }
 
 /// Looks up a dotted path in a TOML tree (numeric segments index arrays).
@@ -147,35 +77,25 @@ pub fn lookup<'a>(tree: &'a toml::Value, path: &str) -> Option<&'a toml::Value> 
     Some(node)
 }
 
-fn parse_grid(v: &toml::Value, field: &str) -> Result<Vec<toml::Value>, SweepError> {
-    let values = match v {
-        toml::Value::Array(a) => a.clone(),
-        toml::Value::Table(t) => {
-            check_keys(t, field, &["start", "stop", "num", "step"])?;
-            let start = get_f64(t, field, "start")?;
-            let stop = get_f64(t, field, "stop")?;
-            match (t.get("num"), t.get("step")) {
+/// A grid axis's values: as written, or the range's.
+fn grid_values(grid: GridFile, field: &str) -> Result<Vec<toml::Value>, SweepError> {
+    let values = match grid {
+        GridFile::Values(v) => v,
+        GridFile::Range(r) => {
+            let (start, stop) = (r.start.0, r.stop.0);
+            match (r.num, r.step) {
                 (Some(_), Some(_)) => {
-                    return Err(err(
-                        join(field, "step"),
-                        "give either num or step, not both",
-                    ))
+                    return Err(err(join(field, "step"), "give either num or step, not both"))
                 }
-                (Some(_), None) => {
-                    let num = get_count(t, field, "num")?.unwrap();
-                    if num == 1 {
-                        vec![toml::Value::Float(start)]
-                    } else {
-                        (0..num)
-                            .map(|i| {
-                                let x = start + (stop - start) * i as f64 / (num - 1) as f64;
-                                toml::Value::Float(if i == num - 1 { stop } else { x })
-                            })
-                            .collect()
-                    }
-                }
-                (None, Some(_)) => {
-                    let step = positive(get_f64(t, field, "step")?, &join(field, "step"))?;
+                (Some(Count(1)), None) => vec![toml::Value::Float(start)],
+                (Some(Count(num)), None) => (0..num)
+                    .map(|i| {
+                        let x = start + (stop - start) * i as f64 / (num - 1) as f64;
+                        toml::Value::Float(if i == num - 1 { stop } else { x })
+                    })
+                    .collect(),
+                (None, Some(step)) => {
+                    let step = positive(step, &join(field, "step"))?;
                     if stop < start {
                         return Err(err(join(field, "stop"), "must be ≥ start"));
                     }
@@ -190,15 +110,6 @@ fn parse_grid(v: &toml::Value, field: &str) -> Result<Vec<toml::Value>, SweepErr
                 (None, None) => return Err(err(join(field, "num"), "give num or step")),
             }
         }
-        other => {
-            return Err(err(
-                field,
-                format!(
-                    "must be an array of values or {{ start, stop, num|step }}, got {}",
-                    other.type_str()
-                ),
-            ))
-        }
     };
     if values.is_empty() {
         return Err(err(field, "is empty: a grid axis needs at least one value"));
@@ -206,117 +117,78 @@ fn parse_grid(v: &toml::Value, field: &str) -> Result<Vec<toml::Value>, SweepErr
     Ok(values)
 }
 
-fn parse_distribution(
-    t: &toml::Table,
-    prefix: &str,
-    name: &str,
-) -> Result<Distribution, SweepError> {
-    let common = ["path", "distribution", "mode"];
-    let with = |extra: &[&'static str]| -> Vec<&str> {
-        common
-            .iter()
-            .copied()
-            .chain(extra.iter().copied())
-            .collect()
-    };
-    let dist = match name {
-        "fixed" => {
-            check_keys(t, prefix, &with(&["value"]))?;
-            let v = t
-                .get("value")
-                .ok_or_else(|| err(join(prefix, "value"), "is required"))?;
-            Distribution::Fixed(v.clone())
-        }
-        "uniform" => {
-            check_keys(t, prefix, &with(&["min", "max"]))?;
-            let min = get_f64(t, prefix, "min")?;
-            let max = get_f64(t, prefix, "max")?;
+/// A distribution's values checked: ranges not empty, spreads and weights positive.
+fn distribution(d: DistributionFile, prefix: &str) -> Result<Distribution, SweepError> {
+    let at = |key: &str| join(prefix, key);
+    Ok(match d {
+        DistributionFile::Fixed { value } => Distribution::Fixed(value),
+        DistributionFile::Uniform { min, max } => {
+            let (min, max) = (min.0, max.0);
             if max <= min {
                 return Err(err(
-                    join(prefix, "max"),
+                    at("max"),
                     format!("must be > min (empty range [{min}, {max}])"),
                 ));
             }
             Distribution::Uniform { min, max }
         }
-        "normal" => {
-            check_keys(t, prefix, &with(&["mean", "std"]))?;
-            let mean = get_f64(t, prefix, "mean")?;
-            let std = positive(get_f64(t, prefix, "std")?, &join(prefix, "std"))?;
-            Distribution::Normal { mean, std }
-        }
-        "lognormal" => {
-            check_keys(t, prefix, &with(&["mu", "sigma", "median"]))?;
-            let mu = match (t.get("mu"), t.get("median")) {
+        DistributionFile::Normal { mean, std } => Distribution::Normal {
+            mean: mean.0,
+            std: positive(std, &at("std"))?,
+        },
+        DistributionFile::Lognormal { mu, sigma, median } => {
+            let mu = match (mu, median) {
                 (Some(_), Some(_)) => {
-                    return Err(err(join(prefix, "median"), "give either mu or median, not both"))
+                    return Err(err(at("median"), "give either mu or median, not both"))
                 }
-                (Some(_), None) => get_f64(t, prefix, "mu")?,
-                (None, Some(_)) => {
-                    positive(get_f64(t, prefix, "median")?, &join(prefix, "median"))?.ln()
-                }
-                (None, None) => return Err(err(join(prefix, "mu"), "is required (or median)")),
+                (Some(mu), None) => mu.0,
+                (None, Some(median)) => positive(median, &at("median"))?.ln(),
+                (None, None) => return Err(err(at("mu"), "is required (or median)")),
             };
-            let sigma = positive(get_f64(t, prefix, "sigma")?, &join(prefix, "sigma"))?;
-            Distribution::LogNormal { mu, sigma }
-        }
-        "weibull" => {
-            check_keys(t, prefix, &with(&["scale", "shape", "location"]))?;
-            let scale = positive(get_f64(t, prefix, "scale")?, &join(prefix, "scale"))?;
-            let shape = positive(get_f64(t, prefix, "shape")?, &join(prefix, "shape"))?;
-            let location = get_f64_or(t, prefix, "location", 0.0)?;
-            Distribution::Weibull {
-                scale,
-                shape,
-                location,
+            Distribution::LogNormal {
+                mu,
+                sigma: positive(sigma, &at("sigma"))?,
             }
         }
-        "choice" => {
-            check_keys(t, prefix, &with(&["values", "weights"]))?;
-            let f = join(prefix, "values");
-            let values = match t.get("values") {
-                Some(toml::Value::Array(a)) if !a.is_empty() => a.clone(),
-                Some(toml::Value::Array(_)) => return Err(err(f, "is empty")),
-                Some(other) => return Err(err(f, format!("must be an array, got {}", other.type_str()))),
-                None => return Err(err(f, "is required")),
-            };
-            let weights = match t.get("weights") {
+        DistributionFile::Weibull {
+            scale,
+            shape,
+            location,
+        } => Distribution::Weibull {
+            scale: positive(scale, &at("scale"))?,
+            shape: positive(shape, &at("shape"))?,
+            location: location.map_or(0.0, |l| l.0),
+        },
+        DistributionFile::Choice { values, weights } => {
+            if values.is_empty() {
+                return Err(err(at("values"), "is empty"));
+            }
+            let weights = match weights {
                 None => vec![1.0; values.len()],
-                Some(toml::Value::Array(w)) => {
-                    let fw = join(prefix, "weights");
-                    if w.len() != values.len() {
-                        return Err(err(
-                            fw,
-                            format!("has {} entries but values has {}", w.len(), values.len()),
-                        ));
-                    }
-                    let mut out = Vec::new();
-                    for (i, x) in w.iter().enumerate() {
-                        let fi = format!("{fw}.{i}");
-                        let x = as_f64(x, &fi)?;
-                        if x < 0.0 {
-                            return Err(err(fi, format!("must be ≥ 0, got {x}")));
-                        }
-                        out.push(x);
-                    }
-                    if out.iter().sum::<f64>() <= 0.0 {
-                        return Err(err(fw, "must not all be 0"));
-                    }
-                    out
-                }
-                Some(other) => {
+                Some(w) if w.len() != values.len() => {
                     return Err(err(
-                        join(prefix, "weights"),
-                        format!("must be an array, got {}", other.type_str()),
+                        at("weights"),
+                        format!("has {} entries but values has {}", w.len(), values.len()),
                     ))
                 }
+                Some(w) => {
+                    if let Some(i) = w.iter().position(|x| x.0 < 0.0) {
+                        return Err(err(
+                            at(&format!("weights.{i}")),
+                            format!("must be ≥ 0, got {}", w[i].0),
+                        ));
+                    }
+                    if w.iter().map(|x| x.0).sum::<f64>() <= 0.0 {
+                        return Err(err(at("weights"), "must not all be 0"));
+                    }
+                    w.iter().map(|x| x.0).collect()
+                }
             };
-            let mut acc = 0.0;
             let cum_weights = weights
                 .iter()
-                .map(|w| {
-                    acc += w;
-                    acc
+                .scan(0.0, |acc, w| {
+                    *acc += w;
+                    Some(*acc)
                 })
                 .collect();
             Distribution::Choice {
@@ -324,54 +196,54 @@ fn parse_distribution(
                 cum_weights,
             }
         }
-        other => {
-            return Err(err(
-                join(prefix, "distribution"),
-                format!(
-                    "unknown distribution `{other}` (expected fixed, uniform, normal, lognormal, weibull or choice)"
-                ),
-            ))
-        }
-    };
-    Ok(dist)
+    })
 }
 
-fn parse_parameter(v: &toml::Value, prefix: &str) -> Result<(String, ParamKind, Mode), SweepError> {
-    let t = v
-        .as_table()
-        .ok_or_else(|| err(prefix, "must be a table ([[parameter]])"))?;
-    let path = get_str(t, prefix, "path")?
-        .ok_or_else(|| err(join(prefix, "path"), "is required"))?
-        .to_string();
+/// One `[[parameter]]`: its path and mode ([`ParameterHead`]) beside either a `grid` or a
+/// `distribution` and that distribution's keys ([`DistributionFile`], tagged by the key).
+fn parameter(value: toml::Value, prefix: &str) -> Result<(String, ParamKind, Mode), SweepError> {
+    let toml::Value::Table(mut rest) = value else {
+        return Err(err(prefix, "must be a table ([[parameter]])"));
+    };
+    let head: toml::Table = ["path", "mode"]
+        .into_iter()
+        .filter_map(|k| Some((k.to_string(), rest.remove(k)?)))
+        .collect();
+    let ParameterHead { path, mode } = read(toml::Value::Table(head), prefix)?;
     if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
         return Err(err(
             join(prefix, "path"),
             format!("`{path}` is not a dotted path"),
         ));
     }
-    let mode = match get_str(t, prefix, "mode")? {
-        None | Some("set") => Mode::Set,
-        Some("add") => Mode::Add,
-        Some("scale") => Mode::Scale,
-        Some(other) => {
-            return Err(err(
-                join(prefix, "mode"),
-                format!("unknown mode `{other}` (expected set, add or scale)"),
-            ))
-        }
-    };
-    let kind = match (t.get("grid"), get_str(t, prefix, "distribution")?) {
+    let kind = match (rest.remove("grid"), rest.remove("distribution")) {
         (Some(_), Some(_)) => {
             return Err(err(
                 join(prefix, "grid"),
                 "give either grid or distribution, not both",
             ))
         }
-        (Some(g), None) => {
-            check_keys(t, prefix, &["path", "grid", "mode"])?;
-            ParamKind::Grid(parse_grid(g, &join(prefix, "grid"))?)
+        (Some(grid), None) => {
+            if let Some(key) = rest.keys().next() {
+                return Err(err(
+                    join(prefix, key),
+                    "unknown key (expected one of: path, grid, mode)",
+                ));
+            }
+            let field = join(prefix, "grid");
+            ParamKind::Grid(grid_values(read(grid, &field)?, &field)?)
         }
-        (None, Some(name)) => ParamKind::Dist(parse_distribution(t, prefix, name)?),
+        (None, Some(toml::Value::String(name))) => {
+            let shared = ["path", "distribution", "mode"];
+            let d = tagged(&name, rest, prefix, "distribution", "distribution", &shared)?;
+            ParamKind::Dist(distribution(d, prefix)?)
+        }
+        (None, Some(other)) => {
+            return Err(err(
+                join(prefix, "distribution"),
+                format!("must be a string, got {}", other.type_str()),
+            ))
+        }
         (None, None) => {
             return Err(err(
                 join(prefix, "distribution"),
@@ -385,21 +257,11 @@ fn parse_parameter(v: &toml::Value, prefix: &str) -> Result<(String, ParamKind, 
 /// `design = "saltelli"` (and `second_order`): the base samples (`samples`, ≥ 2) and the
 /// random parameters (at least one; the Sobol sequence needs 2D dimensions).
 fn saltelli_design(
-    root: &toml::Table,
+    second_order: Option<bool>,
     design: Design,
     samples: u64,
     parameters: &[Parameter],
 ) -> Result<Option<SaltelliSpec>, SweepError> {
-    let second_order = match root.get("second_order") {
-        None => None,
-        Some(toml::Value::Boolean(b)) => Some(*b),
-        Some(other) => {
-            return Err(err(
-                "second_order",
-                format!("must be true or false, got {}", other.type_str()),
-            ))
-        }
-    };
     if design != Design::Saltelli {
         if second_order.is_some() {
             return Err(err("second_order", "only for design = \"saltelli\""));
@@ -412,10 +274,7 @@ fn saltelli_design(
             format!("a saltelli design needs at least 2 base samples, got {samples}"),
         ));
     }
-    let dims = parameters
-        .iter()
-        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
-        .count();
+    let dims = random_dims(parameters);
     if dims == 0 {
         return Err(err(
             "parameter",
@@ -448,21 +307,21 @@ fn saltelli_design(
 
 /// `[sensitivity]`: metrics (results columns that are numbers or booleans), bootstrap
 /// resamples and confidence; only for a saltelli design, whose defaults it fills in.
-fn parse_sensitivity(
-    root: &toml::Table,
+fn sensitivity_spec(
+    file: Option<SensitivityFile>,
     spec: &SweepSpec,
 ) -> Result<Option<SensitivitySpec>, SweepError> {
-    let t = get_table(root, "", "sensitivity")?;
     if spec.saltelli.is_none() {
-        return match t {
+        return match file {
             Some(_) => Err(err("sensitivity", "only for design = \"saltelli\"")),
             None => Ok(None),
         };
     }
-    let empty = toml::Table::new();
-    let t = t.unwrap_or(&empty);
-    let pre = "sensitivity";
-    check_keys(t, pre, &["metrics", "resamples", "confidence"])?;
+    let file = file.unwrap_or(SensitivityFile {
+        metrics: None,
+        resamples: None,
+        confidence: None,
+    });
     let columns = super::columns::Columns::for_spec(spec);
     let usable = |name: &str| {
         name != "sample"
@@ -478,65 +337,51 @@ fn parse_sensitivity(
                     )
             })
     };
-    let metrics = match t.get("metrics") {
+    let metrics = match file.metrics {
         None if spec.analytic.is_some() => vec![super::analytic::VALUE_COLUMN.to_string()],
         None => DEFAULT_SENSITIVITY_METRICS
             .iter()
             .map(|m| m.to_string())
             .collect(),
-        Some(toml::Value::Array(a)) if !a.is_empty() => {
-            let mut out = Vec::new();
-            for (i, v) in a.iter().enumerate() {
-                let f = format!("sensitivity.metrics.{i}");
-                let name = v
-                    .as_str()
-                    .ok_or_else(|| err(&f, format!("must be a string, got {}", v.type_str())))?;
-                if !usable(name) {
-                    let names: Vec<&str> = columns.names[columns.first_metric..]
-                        .iter()
-                        .map(String::as_str)
-                        .filter(|n| usable(n))
-                        .collect();
-                    return Err(err(
-                        f,
-                        format!(
-                            "`{name}` is not a numeric or boolean results column (metrics: {})",
-                            names.join(", ")
-                        ),
-                    ));
-                }
-                out.push(name.to_string());
-            }
-            out
-        }
-        Some(_) => {
+        Some(names) if names.is_empty() => {
             return Err(err(
                 "sensitivity.metrics",
                 "must be a non-empty array of column names",
             ))
         }
+        Some(names) => {
+            if let Some(i) = names.iter().position(|n| !usable(n)) {
+                let usable: Vec<&str> = columns.names[columns.first_metric..]
+                    .iter()
+                    .map(String::as_str)
+                    .filter(|n| usable(n))
+                    .collect();
+                return Err(err(
+                    format!("sensitivity.metrics.{i}"),
+                    format!(
+                        "`{}` is not a numeric or boolean results column (metrics: {})",
+                        names[i],
+                        usable.join(", ")
+                    ),
+                ));
+            }
+            names
+        }
     };
-    let resamples = match get_count(t, pre, "resamples")? {
+    let resamples = match file.resamples {
         None => 1000,
-        Some(n) if n > 100_000 => {
+        Some(Count(n)) if n > 100_000 => {
             return Err(err(
                 "sensitivity.resamples",
                 format!("must be ≤ 100000, got {n}"),
             ))
         }
-        Some(n) => n as usize,
+        Some(Count(n)) => n as usize,
     };
-    let confidence = get_f64_or(t, pre, "confidence", 0.95)?;
-    if !(confidence > 0.0 && confidence < 1.0) {
-        return Err(err(
-            "sensitivity.confidence",
-            format!("must be in (0, 1), got {confidence}"),
-        ));
-    }
     Ok(Some(SensitivitySpec {
         metrics,
         resamples,
-        confidence,
+        confidence: confidence(file.confidence, "sensitivity.confidence")?,
     }))
 }
 
@@ -593,15 +438,29 @@ fn analytic_base(
 }
 
 /// `[base] path = …` or `inline = …`: the base scenario's text and tree.
-fn parse_scenario_base(
-    base: &toml::Table,
-    dir: &Path,
-) -> Result<(String, toml::Value), SweepError> {
-    check_keys(base, "base", &["kind", "path", "inline"])?;
-    let base_text = match (
-        get_str(base, "base", "path")?,
-        get_str(base, "base", "inline")?,
-    ) {
+
+/// `[base]`, by its `kind`: a scenario's text and tree, or an analytic function.
+enum Base {
+    Scenario { text: String, tree: toml::Value },
+    Analytic(super::analytic::AnalyticFn),
+}
+
+fn base(mut table: toml::Table, dir: &Path) -> Result<Base, SweepError> {
+    let kind = match table.remove("kind") {
+        None => "scenario".to_string(),
+        Some(toml::Value::String(s)) => s,
+        Some(other) => {
+            return Err(err(
+                "base.kind",
+                format!("must be a string, got {}", other.type_str()),
+            ))
+        }
+    };
+    let (path, inline) = match tagged(&kind, table, "base", "kind", "base kind", &["kind"])? {
+        BaseFile::Analytic(t) => return Ok(Base::Analytic(super::analytic::AnalyticFn::read(t)?)),
+        BaseFile::Scenario { path, inline } => (path, inline),
+    };
+    let text = match (path, inline) {
         (Some(_), Some(_)) => {
             return Err(err("base.inline", "give either path or inline, not both"))
         }
@@ -610,18 +469,53 @@ fn parse_scenario_base(
             std::fs::read_to_string(&full)
                 .map_err(|e| err("base.path", format!("cannot read {}: {e}", full.display())))?
         }
-        (None, Some(t)) => t.to_string(),
+        (None, Some(t)) => t,
         (None, None) => return Err(err("base", "give path or inline")),
     };
-    Scenario::from_toml_str(&base_text).map_err(|e| {
+    Scenario::from_toml_str(&text).map_err(|e| {
         err(
             join("base", &e.field),
             format!("base scenario: {}", e.reason),
         )
     })?;
-    let base_tree: toml::Value =
-        toml::from_str(&base_text).map_err(|e| err("base", e.to_string()))?;
-    Ok((base_text, base_tree))
+    let tree: toml::Value = toml::from_str(&text).map_err(|e| err("base", e.to_string()))?;
+    Ok(Base::Scenario { text, tree })
+}
+
+/// A parameter's path checked against the scenario schema: a representative value applied
+/// to the base tree, and the tree deserialised.
+fn check_against_schema(
+    p: &Parameter,
+    base_tree: &toml::Value,
+    prefix: &str,
+) -> Result<(), SweepError> {
+    let rep = match &p.kind {
+        ParamKind::Grid(v) => v[0].clone(),
+        ParamKind::Dist(d) => d.representative(),
+    };
+    let mut tree = base_tree.clone();
+    apply_value(&mut tree, p, &rep).map_err(|e| err(join(prefix, "path"), e))?;
+    let text = toml::to_string(&tree).map_err(|e| err(join(prefix, "path"), e.to_string()))?;
+    let Err(e) = toml::from_str::<Scenario>(&text) else {
+        return Ok(());
+    };
+    let msg = e.message().trim().to_string();
+    // A path the schema lacks is the path's fault; a value of the wrong type (the path
+    // exists) is the value's: name the key that holds it.
+    let unknown = msg.starts_with("unknown field") || msg.starts_with("unknown variant");
+    let field = match &p.kind {
+        _ if unknown => "path",
+        ParamKind::Grid(_) => "grid",
+        ParamKind::Dist(Distribution::Fixed(_)) => "value",
+        ParamKind::Dist(Distribution::Choice { .. }) => "values",
+        ParamKind::Dist(_) => "distribution",
+    };
+    let reason = if unknown {
+        format!("`{}` does not fit the scenario schema: {msg}", p.path)
+    } else {
+        format!("the value `{rep}` does not fit `{}`: {msg}", p.path)
+    };
+    Err(err(join(prefix, field), reason))
 }
 
 impl SweepSpec {
@@ -642,111 +536,35 @@ impl SweepSpec {
                 .unwrap_or_default();
             err("", format!("not valid TOML: {msg}{at}"))
         })?;
-        check_keys(
-            &root,
-            "",
-            &[
-                "name",
-                "design",
-                "samples",
-                "replicates",
-                "seed",
-                "base",
-                "parameter",
-                "solver",
-                "reliability",
-                "design_search",
-                "report",
-                "subset",
-                "importance",
-                "correlation",
-                "second_order",
-                "sensitivity",
-            ],
-        )?;
-        let name = get_str(&root, "", "name")?.unwrap_or("").to_string();
-        let design = match get_str(&root, "", "design")? {
-            Some("grid") => Design::Grid,
-            Some("monte-carlo") | None => Design::MonteCarlo,
-            Some("latin-hypercube") => Design::LatinHypercube,
-            Some("sobol") => Design::Sobol,
-            Some("subset") => Design::Subset,
-            Some("saltelli") => Design::Saltelli,
-            Some("importance") => Design::Importance,
-            Some(other) => {
-                return Err(err(
-                    "design",
-                    format!("unknown design `{other}` (expected grid, monte-carlo, latin-hypercube, sobol, saltelli, subset or importance)"),
-                ))
-            }
-        };
-        let samples = get_count(&root, "", "samples")?;
-        let replicates = get_count(&root, "", "replicates")?;
-        let seed = match root.get("seed") {
+        let file: SweepFile = read(toml::Value::Table(root.clone()), "")?;
+        let design = file.design;
+        let seed = match file.seed {
             None => 0,
-            Some(toml::Value::Integer(i)) if *i >= 0 => *i as u64,
-            Some(other) => {
+            Some(i) if i >= 0 => i as u64,
+            Some(i) => {
                 return Err(err(
                     "seed",
-                    format!("must be a non-negative integer, got {other}"),
+                    format!("must be a non-negative integer, got {i}"),
                 ))
             }
         };
-        let solver = match get_str(&root, "", "solver")? {
-            None => None,
-            Some(s) => Some(
-                toml::Value::String(s.to_string())
-                    .try_into::<SolverChoice>()
-                    .map_err(|_| {
-                        err(
-                            "solver",
-                            format!("unknown solver `{s}` (expected three-pass, stable or auto)"),
-                        )
-                    })?,
-            ),
-        };
-
-        // Base scenario.
-        let base = get_table(&root, "", "base")?.ok_or_else(|| {
+        let base_table = file.base.ok_or_else(|| {
             err(
                 "base",
                 "is required ([base] path = \"…\" or inline = \"…\")",
             )
         })?;
-        let analytic_fn = match get_str(base, "base", "kind")? {
-            None | Some("scenario") => None,
-            Some("analytic") => Some(super::analytic::AnalyticFn::parse(base)?),
-            Some(other) => {
-                return Err(err(
-                    "base.kind",
-                    format!("unknown base kind `{other}` (expected scenario or analytic)"),
-                ))
-            }
-        };
-        let (base_text, mut base_tree) = match &analytic_fn {
-            Some(_) => (String::new(), toml::Value::Table(toml::Table::new())),
-            None => parse_scenario_base(base, dir)?,
+        let (base_text, mut base_tree, analytic_fn) = match base(base_table, dir)? {
+            Base::Scenario { text, tree } => (text, tree, None),
+            Base::Analytic(f) => (String::new(), toml::Value::Table(toml::Table::new()), Some(f)),
         };
 
         // Parameters.
-        let raw = match root.get("parameter") {
-            None => Vec::new(),
-            Some(toml::Value::Array(a)) => a.clone(),
-            Some(_) => {
-                return Err(err(
-                    "parameter",
-                    "must be an array of tables ([[parameter]])",
-                ))
-            }
-        };
-        let mut parsed = Vec::new();
-        for (i, v) in raw.iter().enumerate() {
+        let mut parsed: Vec<(String, ParamKind, Mode, String)> = Vec::new();
+        for (i, v) in file.parameter.into_iter().enumerate() {
             let prefix = format!("parameter.{i}");
-            let (path, kind, mode) = parse_parameter(v, &prefix)?;
-            if parsed
-                .iter()
-                .any(|(p, _, _, _): &(String, ParamKind, Mode, String)| *p == path)
-            {
+            let (path, kind, mode) = parameter(v, &prefix)?;
+            if parsed.iter().any(|(p, ..)| *p == path) {
                 return Err(err(
                     join(&prefix, "path"),
                     format!("`{path}` is given twice"),
@@ -792,50 +610,26 @@ impl SweepSpec {
             }
             if analytic_fn.is_some() {
                 check_analytic_parameter(&p, &prefix)?;
-                parameters.push(p);
-                continue;
-            }
-            // Check the path against the schema: apply a representative value and deserialise.
-            let rep = match &p.kind {
-                ParamKind::Grid(v) => v[0].clone(),
-                ParamKind::Dist(d) => d.representative(),
-            };
-            let mut tree = base_tree.clone();
-            apply_value(&mut tree, &p, &rep).map_err(|e| err(join(&prefix, "path"), e))?;
-            let text =
-                toml::to_string(&tree).map_err(|e| err(join(&prefix, "path"), e.to_string()))?;
-            if let Err(e) = toml::from_str::<Scenario>(&text) {
-                let msg = e.message().trim().to_string();
-                // A path the schema lacks is the path's fault; a value of the wrong type (the
-                // path exists) is the value's: name the key that holds it.
-                let unknown =
-                    msg.starts_with("unknown field") || msg.starts_with("unknown variant");
-                let field = match &p.kind {
-                    _ if unknown => "path",
-                    ParamKind::Grid(_) => "grid",
-                    ParamKind::Dist(Distribution::Fixed(_)) => "value",
-                    ParamKind::Dist(Distribution::Choice { .. }) => "values",
-                    ParamKind::Dist(_) => "distribution",
-                };
-                let reason = if unknown {
-                    format!("`{path}` does not fit the scenario schema: {msg}")
-                } else {
-                    format!("the value `{rep}` does not fit `{path}`: {msg}")
-                };
-                return Err(err(join(&prefix, field), reason));
+            } else {
+                check_against_schema(&p, &base_tree, &prefix)?;
             }
             parameters.push(p);
         }
 
-        let grid_points: u64 = parameters
-            .iter()
-            .filter_map(|p| match &p.kind {
-                ParamKind::Grid(v) => Some(v.len() as u64),
-                _ => None,
-            })
-            .product();
+        let samples = file.samples.map(|c| c.0);
+        let replicates = file.replicates.map(|c| c.0);
+        if replicates.is_some() && design != Design::Grid {
+            return Err(err("replicates", "only for design = \"grid\""));
+        }
         let (samples, replicates) = match design {
             Design::Grid => {
+                let grid_points: u64 = parameters
+                    .iter()
+                    .filter_map(|p| match &p.kind {
+                        ParamKind::Grid(v) => Some(v.len() as u64),
+                        _ => None,
+                    })
+                    .product();
                 let reps = replicates.unwrap_or(1);
                 let full = grid_points.saturating_mul(reps);
                 match samples {
@@ -849,111 +643,61 @@ impl SweepSpec {
                     None => (full, reps),
                 }
             }
-            Design::Subset => {
-                if replicates.is_some() {
-                    return Err(err("replicates", "only for design = \"grid\""));
-                }
-                if samples.is_some() {
-                    return Err(err(
-                        "samples",
-                        "not used by design = \"subset\" (its size is [subset] samples_per_level per level)",
-                    ));
-                }
-                // Filled in from [subset] below (an upper bound: levels × n).
-                (0, 1)
+            // Filled in from [subset] or [importance] below (an upper bound).
+            Design::Subset | Design::Importance if samples.is_some() => {
+                let size = match design {
+                    Design::Subset => "[subset] samples_per_level per level",
+                    _ => "[importance] samples",
+                };
+                return Err(err(
+                    "samples",
+                    format!("not used by design = \"{}\" (its size is {size})", design.name()),
+                ));
             }
-            Design::Importance => {
-                if replicates.is_some() {
-                    return Err(err("replicates", "only for design = \"grid\""));
-                }
-                if samples.is_some() {
-                    return Err(err(
-                        "samples",
-                        "not used by design = \"importance\" (its size is [importance] samples)",
-                    ));
-                }
-                // Filled in from [importance] below (an upper bound: FORM + samples).
-                (0, 1)
-            }
-            _ => {
-                if replicates.is_some() {
-                    return Err(err("replicates", "only for design = \"grid\""));
-                }
-                (samples.ok_or_else(|| err("samples", "is required"))?, 1)
-            }
+            Design::Subset | Design::Importance => (0, 1),
+            _ => (samples.ok_or_else(|| err("samples", "is required"))?, 1),
         };
-        let saltelli = saltelli_design(&root, design, samples, &parameters)?;
+        let saltelli = saltelli_design(file.second_order, design, samples, &parameters)?;
         let samples = match &saltelli {
             Some(d) => d.base_samples * d.block(),
             None => samples,
         };
-        if design == Design::Sobol {
-            let dims = parameters
-                .iter()
-                .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
-                .count();
-            if dims > sequence::SOBOL_MAX_DIMS {
-                return Err(err(
-                    "parameter",
-                    format!(
-                        "sobol supports up to {} random parameters, got {dims}",
-                        sequence::SOBOL_MAX_DIMS
-                    ),
-                ));
-            }
+        if design == Design::Sobol && random_dims(&parameters) > sequence::SOBOL_MAX_DIMS {
+            return Err(err(
+                "parameter",
+                format!(
+                    "sobol supports up to {} random parameters, got {}",
+                    sequence::SOBOL_MAX_DIMS,
+                    random_dims(&parameters)
+                ),
+            ));
         }
 
-        let reliability = match get_table(&root, "", "reliability")? {
-            None => None,
-            Some(t) => Some(parse_reliability(t)?),
-        };
-        let design_search = match get_table(&root, "", "design_search")? {
-            None => None,
-            Some(t) => {
-                let pre = "design_search";
-                check_keys(t, pre, &["limit_n", "unlimited_container_m"])?;
-                let limit_n = match t.get("limit_n") {
-                    None => None,
-                    Some(toml::Value::String(s)) if s == "tension_limit" => None,
-                    Some(v) => Some(positive(
-                        as_f64(v, "design_search.limit_n")?,
-                        "design_search.limit_n",
-                    )?),
-                };
-                let unlimited = positive(
-                    get_f64_or(t, pre, "unlimited_container_m", 10_000.0)?,
-                    "design_search.unlimited_container_m",
-                )?;
-                Some(DesignSearchSpec {
-                    limit_n,
-                    unlimited_container_m: unlimited,
-                })
-            }
-        };
-        let subset = parse_subset(&root, design, &parameters)?;
-        let copula = parse_correlation(&root, design, &parameters)?;
-        let importance = parse_importance(&root, design, &parameters)?;
+        let reliability = file.reliability.map(reliability_spec).transpose()?;
+        let design_search = file.design_search.map(design_search_spec).transpose()?;
+        let subset = subset_spec(file.subset, design, &parameters)?;
+        let copula = correlation(file.correlation, design, &parameters)?;
+        let importance = importance_spec(file.importance, design, &parameters)?;
         let samples = match (&subset, &importance) {
             (Some(s), _) => s.samples_per_level.saturating_mul(s.max_levels),
-            (_, Some(i)) => {
-                let dims = parameters
-                    .iter()
-                    .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
-                    .count() as u64;
-                i.samples
-                    .saturating_add(i.max_form_iterations.saturating_mul(dims + 1))
-            }
+            (_, Some(i)) => i.samples.saturating_add(
+                i.max_form_iterations
+                    .saturating_mul(random_dims(&parameters) as u64 + 1),
+            ),
             _ => samples,
         };
-        let report = match get_table(&root, "", "report")? {
+        let report = match file.report {
             None => ReportSpec::default(),
-            Some(t) => {
-                check_keys(t, "report", &["heatmap_x", "heatmap_y", "heatmap_metric"])?;
-                for key in ["heatmap_x", "heatmap_y"] {
-                    if let Some(p) = get_str(t, "report", key)? {
+            Some(ReportFile {
+                heatmap_x,
+                heatmap_y,
+                heatmap_metric,
+            }) => {
+                for (key, axis) in [("heatmap_x", &heatmap_x), ("heatmap_y", &heatmap_y)] {
+                    if let Some(p) = axis {
                         if !parameters
                             .iter()
-                            .any(|q| q.path == p && matches!(q.kind, ParamKind::Grid(_)))
+                            .any(|q| q.path == *p && matches!(q.kind, ParamKind::Grid(_)))
                         {
                             return Err(err(
                                 join("report", key),
@@ -963,9 +707,9 @@ impl SweepSpec {
                     }
                 }
                 ReportSpec {
-                    heatmap_x: get_str(t, "report", "heatmap_x")?.map(String::from),
-                    heatmap_y: get_str(t, "report", "heatmap_y")?.map(String::from),
-                    heatmap_metric: get_str(t, "report", "heatmap_metric")?.map(String::from),
+                    heatmap_x,
+                    heatmap_y,
+                    heatmap_metric,
                 }
             }
         };
@@ -982,8 +726,8 @@ impl SweepSpec {
             });
         }
         let resolved_text = toml::to_string(&root).map_err(|e| err("", e.to_string()))?;
-        let spec = SweepSpec {
-            name,
+        let mut spec = SweepSpec {
+            name: file.name,
             design,
             samples,
             replicates,
@@ -991,7 +735,7 @@ impl SweepSpec {
             base_text,
             base_tree,
             parameters,
-            solver,
+            solver: file.solver,
             reliability,
             design_search,
             subset,
@@ -1004,9 +748,7 @@ impl SweepSpec {
             sensitivity: None,
         };
         spec.check_report_columns()?;
-        let sensitivity = parse_sensitivity(&root, &spec)?;
-        let mut spec = spec;
-        spec.sensitivity = sensitivity;
+        spec.sensitivity = sensitivity_spec(file.sensitivity, &spec)?;
         Ok(spec)
     }
 
@@ -1132,227 +874,147 @@ impl SweepSpec {
     }
 }
 
-/// `[subset]`: required by (and only for) design = "subset"; settings checked by
-/// [`subset::SubsetSettings::check`] (level_probability, whole chains, NaN, D ≥ 1).
-fn parse_subset(
-    root: &toml::Table,
+/// `[subset]` or `[importance]`: required by (and only for) its design.
+fn only_for<T>(table: Option<T>, name: &str, design: Design, keys: &str) -> Result<Option<T>, SweepError> {
+    match table {
+        None if design.name() == name => Err(err(
+            name,
+            format!("is required by design = \"{name}\" ([{name}] {keys})"),
+        )),
+        Some(_) if design.name() != name => Err(err(
+            name,
+            format!("only for design = \"{name}\" (this sweep is {})", design.name()),
+        )),
+        t => Ok(t),
+    }
+}
+
+/// A settings check's (field, reason) as an error of the table `pre` (`parameter` stays).
+fn settings_error(pre: &str) -> impl Fn((&str, String)) -> SweepError + '_ {
+    move |(field, reason)| match field {
+        "parameter" => err(field, reason),
+        _ => err(join(pre, field), reason),
+    }
+}
+
+/// `[subset]`; settings checked by [`subset::SubsetSettings::check`] (level_probability,
+/// whole chains, NaN, D ≥ 1).
+fn subset_spec(
+    file: Option<SubsetFile>,
     design: Design,
     parameters: &[Parameter],
 ) -> Result<Option<SubsetSpec>, SweepError> {
-    let pre = "subset";
-    let t = match (get_table(root, "", pre)?, design) {
-        (None, Design::Subset) => return Err(err(
-            pre,
-            "is required by design = \"subset\" ([subset] metric, threshold, samples_per_level)",
-        )),
-        (None, _) => return Ok(None),
-        (Some(_), d) if d != Design::Subset => {
-            return Err(err(
-                pre,
-                format!("only for design = \"subset\" (this sweep is {})", d.name()),
-            ))
-        }
-        (Some(t), _) => t,
+    let keys = "metric, threshold, samples_per_level";
+    let Some(f) = only_for(file, "subset", design, keys)? else {
+        return Ok(None);
     };
-    check_keys(
-        t,
-        pre,
-        &[
-            "metric",
-            "threshold",
-            "level_probability",
-            "samples_per_level",
-            "max_levels",
-        ],
-    )?;
-    let metric = get_str(t, pre, "metric")?
-        .ok_or_else(|| err("subset.metric", "is required"))?
-        .to_string();
-    // TOML's `nan` is refused here as not finite, like every other number.
-    let threshold = get_f64(t, pre, "threshold")?;
-    let level_probability = get_f64_or(t, pre, "level_probability", 0.1)?;
-    let samples_per_level = get_count(t, pre, "samples_per_level")?
-        .ok_or_else(|| err("subset.samples_per_level", "is required"))?;
-    let max_levels = get_count(t, pre, "max_levels")?.unwrap_or(20);
-    let dims = parameters
-        .iter()
-        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
-        .count();
-    let settings = subset::SubsetSettings {
-        dims,
-        samples_per_level: samples_per_level as usize,
-        level_probability,
-        threshold,
-        max_levels: max_levels as usize,
+    let spec = SubsetSpec {
+        metric: f.metric,
+        threshold: f.threshold.0,
+        level_probability: f.level_probability.map_or(0.1, |p| p.0),
+        samples_per_level: f.samples_per_level.0,
+        max_levels: f.max_levels.map_or(20, |c| c.0),
+    };
+    subset::SubsetSettings {
+        dims: random_dims(parameters),
+        samples_per_level: spec.samples_per_level as usize,
+        level_probability: spec.level_probability,
+        threshold: spec.threshold,
+        max_levels: spec.max_levels as usize,
         target_cov: None,
         seed: 0,
-    };
-    settings.check().map_err(|(field, reason)| {
-        let field = if field == "parameter" {
-            field.to_string()
-        } else {
-            join(pre, field)
-        };
-        err(field, reason)
-    })?;
-    Ok(Some(SubsetSpec {
-        metric,
-        threshold,
-        level_probability,
-        samples_per_level,
-        max_levels,
-    }))
+    }
+    .check()
+    .map_err(settings_error("subset"))?;
+    Ok(Some(spec))
 }
 
-/// `[importance]`: required by (and only for) design = "importance"; settings checked by
-/// [`importance::ImportanceSettings::check`].
-fn parse_importance(
-    root: &toml::Table,
+/// `[importance]`; settings checked by [`importance::ImportanceSettings::check`].
+fn importance_spec(
+    file: Option<ImportanceFile>,
     design: Design,
     parameters: &[Parameter],
 ) -> Result<Option<ImportanceSpec>, SweepError> {
-    let pre = "importance";
-    let t =
-        match (get_table(root, "", pre)?, design) {
-            (None, Design::Importance) => return Err(err(
-                pre,
-                "is required by design = \"importance\" ([importance] metric, threshold, samples)",
-            )),
-            (None, _) => return Ok(None),
-            (Some(_), d) if d != Design::Importance => {
-                return Err(err(
-                    pre,
-                    format!(
-                        "only for design = \"importance\" (this sweep is {})",
-                        d.name()
-                    ),
-                ))
-            }
-            (Some(t), _) => t,
-        };
-    check_keys(
-        t,
-        pre,
-        &[
-            "metric",
-            "threshold",
-            "samples",
-            "max_form_iterations",
-            "form_step",
-        ],
-    )?;
-    let metric = get_str(t, pre, "metric")?
-        .ok_or_else(|| err("importance.metric", "is required"))?
-        .to_string();
-    let threshold = get_f64(t, pre, "threshold")?;
-    let samples =
-        get_count(t, pre, "samples")?.ok_or_else(|| err("importance.samples", "is required"))?;
-    let max_form_iterations = get_count(t, pre, "max_form_iterations")?.unwrap_or(20);
-    let form_step = get_f64_or(t, pre, "form_step", 0.05)?;
-    let dims = parameters
-        .iter()
-        .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
-        .count();
-    let settings = importance::ImportanceSettings {
-        dims,
-        threshold,
-        samples: samples as usize,
-        max_form_iterations: max_form_iterations as usize,
-        form_step,
+    let Some(f) = only_for(file, "importance", design, "metric, threshold, samples")? else {
+        return Ok(None);
+    };
+    let spec = ImportanceSpec {
+        metric: f.metric,
+        threshold: f.threshold.0,
+        samples: f.samples.0,
+        max_form_iterations: f.max_form_iterations.map_or(20, |c| c.0),
+        form_step: f.form_step.map_or(0.05, |s| s.0),
+    };
+    importance::ImportanceSettings {
+        dims: random_dims(parameters),
+        threshold: spec.threshold,
+        samples: spec.samples as usize,
+        max_form_iterations: spec.max_form_iterations as usize,
+        form_step: spec.form_step,
         target_cov: None,
         seed: 0,
-    };
-    settings.check().map_err(|(field, reason)| {
-        let field = if field == "parameter" {
-            field.to_string()
-        } else {
-            join(pre, field)
-        };
-        err(field, reason)
-    })?;
-    Ok(Some(ImportanceSpec {
-        metric,
-        threshold,
-        samples,
-        max_form_iterations,
-        form_step,
-    }))
+    }
+    .check()
+    .map_err(settings_error("importance"))?;
+    Ok(Some(spec))
 }
 
-fn parse_reliability(t: &toml::Table) -> Result<ReliabilitySpec, SweepError> {
-    let pre = "reliability";
-    check_keys(t, pre, &["metric", "strength_n", "confidence", "weibull"])?;
-    let metric = get_str(t, pre, "metric")?
-        .unwrap_or("max_tension_n")
-        .to_string();
-    let strength_n = match t.get("strength_n") {
-        None => Vec::new(),
-        Some(toml::Value::Array(a)) => {
-            let mut out = Vec::new();
-            for (i, v) in a.iter().enumerate() {
-                let f = format!("reliability.strength_n.{i}");
-                out.push(positive(as_f64(v, &f)?, &f)?);
-            }
-            out
-        }
-        Some(v) => vec![positive(
-            as_f64(v, "reliability.strength_n")?,
-            "reliability.strength_n",
-        )?],
+fn reliability_spec(f: ReliabilityFile) -> Result<ReliabilitySpec, SweepError> {
+    let strength_n = match f.strength_n.as_slice() {
+        [one] => vec![positive(*one, "reliability.strength_n")?],
+        list => list
+            .iter()
+            .enumerate()
+            .map(|(i, x)| positive(*x, &format!("reliability.strength_n.{i}")))
+            .collect::<Result<_, _>>()?,
     };
-    let confidence = get_f64_or(t, pre, "confidence", 0.95)?;
-    if !(confidence > 0.0 && confidence < 1.0) {
-        return Err(err(
-            "reliability.confidence",
-            format!("must be in (0, 1), got {confidence}"),
-        ));
-    }
-    let weibull = match get_table(t, pre, "weibull")? {
+    let weibull = match f.weibull {
         None => None,
-        Some(w) => {
-            let p = "reliability.weibull";
-            check_keys(w, p, &["scale_n", "modulus", "reference_length_m"])?;
-            Some(WeibullStrength {
-                scale_n: positive(get_f64(w, p, "scale_n")?, "reliability.weibull.scale_n")?,
-                modulus: positive(get_f64(w, p, "modulus")?, "reliability.weibull.modulus")?,
-                reference_length_m: positive(
-                    get_f64(w, p, "reference_length_m")?,
-                    "reliability.weibull.reference_length_m",
-                )?,
-            })
-        }
+        Some(w) => Some(WeibullStrength {
+            scale_n: positive(w.scale_n, "reliability.weibull.scale_n")?,
+            modulus: positive(w.modulus, "reliability.weibull.modulus")?,
+            reference_length_m: positive(
+                w.reference_length_m,
+                "reliability.weibull.reference_length_m",
+            )?,
+        }),
     };
     Ok(ReliabilitySpec {
-        metric,
+        metric: f.metric.unwrap_or_else(|| "max_tension_n".to_string()),
         strength_n,
-        confidence,
+        confidence: confidence(f.confidence, "reliability.confidence")?,
         weibull,
     })
 }
 
-/// Parses `[[correlation]]` against the parameters: (copula, the correlated parameters'
-/// indices), None without correlations. Both paths must be continuous random parameters of a
+fn design_search_spec(f: DesignSearchFile) -> Result<DesignSearchSpec, SweepError> {
+    let limit_n = match f.limit_n.and_then(|l| l.0) {
+        None => None,
+        Some(x) => Some(positive(Number(x), "design_search.limit_n")?),
+    };
+    let unlimited = f.unlimited_container_m.unwrap_or(Number(10_000.0));
+    Ok(DesignSearchSpec {
+        limit_n,
+        unlimited_container_m: positive(unlimited, "design_search.unlimited_container_m")?,
+    })
+}
+
+/// `[[correlation]]` against the parameters: (copula, the correlated parameters' indices),
+/// None without correlations. Both paths must be continuous random parameters of a
 /// monte-carlo, latin-hypercube or sobol sweep; |rho| < 1; a pair at most once.
-fn parse_correlation(
-    root: &toml::Table,
+fn correlation(
+    raw: Vec<toml::Value>,
     design: Design,
     parameters: &[Parameter],
 ) -> Result<Option<(Copula, Vec<usize>)>, SweepError> {
-    let raw = match root.get("correlation") {
-        None => return Ok(None),
-        Some(toml::Value::Array(a)) => a,
-        Some(_) => {
-            return Err(SweepError::spec(
-                "correlation",
-                "must be an array of tables ([[correlation]])",
-            ))
-        }
-    };
+    if raw.is_empty() {
+        return Ok(None);
+    }
     if !matches!(
         design,
         Design::MonteCarlo | Design::LatinHypercube | Design::Sobol
     ) {
-        return Err(SweepError::spec(
+        return Err(err(
             "correlation",
             format!(
                 "correlated inputs need design = monte-carlo, latin-hypercube or sobol (this sweep is {})",
@@ -1362,41 +1024,27 @@ fn parse_correlation(
     }
     let mut used: Vec<usize> = Vec::new();
     let mut pairs: Vec<(usize, usize, f64, usize)> = Vec::new();
-    for (k, v) in raw.iter().enumerate() {
+    for (k, v) in raw.into_iter().enumerate() {
         let pre = format!("correlation.{k}");
-        let t = v
-            .as_table()
-            .ok_or_else(|| SweepError::spec(&pre, "must be a table"))?;
-        for key in t.keys() {
-            if !["a", "b", "rho"].contains(&key.as_str()) {
-                return Err(SweepError::spec(
-                    format!("{pre}.{key}"),
-                    "unknown key (expected one of: a, b, rho)",
-                ));
-            }
-        }
+        let c: CorrelationFile = read(v, &pre)?;
         let mut idx = [0usize; 2];
-        for (j, key) in ["a", "b"].iter().enumerate() {
-            let field = format!("{pre}.{key}");
-            let path = t
-                .get(*key)
-                .and_then(|v| v.as_str())
-                .ok_or_else(|| SweepError::spec(&field, "is required (a parameter path)"))?;
+        for (j, (key, path)) in [("a", &c.a), ("b", &c.b)].into_iter().enumerate() {
+            let field = join(&pre, key);
             let i = parameters
                 .iter()
-                .position(|p| p.path == path)
+                .position(|p| p.path == *path)
                 .ok_or_else(|| {
-                    SweepError::spec(&field, format!("`{path}` is not a parameter of this sweep"))
+                    err(&field, format!("`{path}` is not a parameter of this sweep"))
                 })?;
             match &parameters[i].kind {
                 ParamKind::Dist(Distribution::Fixed(_)) | ParamKind::Grid(_) => {
-                    return Err(SweepError::spec(
+                    return Err(err(
                         &field,
                         format!("`{path}` is not random: only random parameters correlate"),
                     ))
                 }
                 ParamKind::Dist(Distribution::Choice { .. }) => {
-                    return Err(SweepError::spec(
+                    return Err(err(
                         &field,
                         format!("`{path}` is a choice: the copula needs continuous distributions"),
                     ))
@@ -1406,32 +1054,18 @@ fn parse_correlation(
             idx[j] = i;
         }
         if idx[0] == idx[1] {
-            return Err(SweepError::spec(
-                format!("{pre}.b"),
-                "is the same parameter as a",
-            ));
+            return Err(err(join(&pre, "b"), "is the same parameter as a"));
         }
-        let rho_field = format!("{pre}.rho");
-        let rho = match t.get("rho") {
-            Some(toml::Value::Float(x)) => *x,
-            Some(toml::Value::Integer(i)) => *i as f64,
-            Some(other) => {
-                return Err(SweepError::spec(
-                    &rho_field,
-                    format!("must be a number, got {}", other.type_str()),
-                ))
-            }
-            None => return Err(SweepError::spec(&rho_field, "is required")),
-        };
-        if rho.is_nan() || rho.abs() >= 1.0 {
-            return Err(SweepError::spec(
-                &rho_field,
+        let rho = c.rho.0;
+        if rho.abs() >= 1.0 {
+            return Err(err(
+                join(&pre, "rho"),
                 format!("must be in (−1, 1), got {rho}"),
             ));
         }
         let key = (idx[0].min(idx[1]), idx[0].max(idx[1]));
         if pairs.iter().any(|p| (p.0.min(p.1), p.0.max(p.1)) == key) {
-            return Err(SweepError::spec(&pre, "this pair is given twice"));
+            return Err(err(&pre, "this pair is given twice"));
         }
         for i in idx {
             if !used.contains(&i) {

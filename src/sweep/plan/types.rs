@@ -1,6 +1,6 @@
 //! The parsed sweep ([`SweepSpec`]): its design, parameters (each a distribution or a grid
 //! axis, applied to the base scenario by [`apply_value`]) and the settings of its tables.
-//! Read from the sweep file by `super::parse`.
+//! Read from the sweep file (`super::file`) and checked by `super::parse`.
 
 use crate::scenario::{apply_override, SolverChoice};
 use crate::sweep::estimate::reliability::WeibullStrength;
@@ -8,17 +8,20 @@ use crate::sweep::estimate::{sensitivity, stats};
 use crate::sweep::random::copula::Copula;
 use sha2::{Digest, Sha256};
 
-/// How sample points are placed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How sample points are placed (`design = "…"`, in the order an unknown one's message lists
+/// them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Design {
     Grid,
+    #[default]
     MonteCarlo,
     LatinHypercube,
     Sobol,
-    /// Subset simulation (`[subset]`, `estimate::subset`): levels of conditional samples.
-    Subset,
     /// Saltelli's design for Sobol indices (SALib's order; `estimate::sensitivity`).
     Saltelli,
+    /// Subset simulation (`[subset]`, `estimate::subset`): levels of conditional samples.
+    Subset,
     /// Importance sampling at the FORM design point (`[importance]`,
     /// `crate::sweep::estimate::importance`).
     Importance,
@@ -116,9 +119,11 @@ impl Distribution {
 }
 
 /// How a sampled value is applied to the base scenario's value at the path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// Replace it.
+    #[default]
     Set,
     /// Add the sample to it (perturbations: `distribution = "normal"`, `mean = 0`).
     Add,
