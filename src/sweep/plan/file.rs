@@ -34,13 +34,15 @@ pub struct SweepFile {
     pub reliability: Option<ReliabilityFile>,
     pub design_search: Option<DesignSearchFile>,
     pub report: Option<ReportFile>,
-    pub subset: Option<SubsetFile>,
-    pub importance: Option<ImportanceFile>,
+    /// A [`SubsetFile`], an [`ImportanceFile`], a [`SensitivityFile`]: each read only once
+    /// the design is known to take it ("only for design = …" comes before its keys).
+    pub subset: Option<toml::Value>,
+    pub importance: Option<toml::Value>,
     /// Each a [`CorrelationFile`].
     #[serde(default)]
     pub correlation: Vec<toml::Value>,
     pub second_order: Option<bool>,
-    pub sensitivity: Option<SensitivityFile>,
+    pub sensitivity: Option<toml::Value>,
 }
 
 /// `[base]`, by its `kind` (default `scenario`).
@@ -105,7 +107,7 @@ pub enum DistributionFile {
     },
     Choice {
         values: Vec<toml::Value>,
-        weights: Option<Vec<Number>>,
+        weights: Option<Indexed<Number>>,
     },
 }
 
@@ -195,10 +197,16 @@ pub struct CorrelationFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensitivityFile {
-    pub metrics: Option<Vec<String>>,
+    pub metrics: Option<Indexed<String>>,
     pub resamples: Option<Count>,
     pub confidence: Option<Number>,
 }
+
+/// An array whose elements' errors name their index (`weights.1`): toml's deserialiser names
+/// the keys on an error's path, not the indices, so the index travels in the message, as
+/// `[1] …`, to [`field_error`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Indexed<T>(pub Vec<T>);
 
 /// A finite number, written as an integer or a float (TOML's `nan` and `inf` are refused).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,6 +286,29 @@ impl<'de> Deserialize<'de> for Count {
     }
 }
 
+impl<'de, T: DeserializeOwned> Deserialize<'de> for Indexed<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: DeserializeOwned> Visitor<'de> for V<T> {
+            type Value = Indexed<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a sequence")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Indexed<T>, A::Error> {
+                let mut out = Vec::new();
+                while let Some(v) = a.next_element::<toml::Value>()? {
+                    let item = T::deserialize(v).map_err(|e| {
+                        de::Error::custom(format!("[{}] {}", out.len(), e.message().trim()))
+                    })?;
+                    out.push(item);
+                }
+                Ok(Indexed(out))
+            }
+        }
+        d.deserialize_seq(V(std::marker::PhantomData))
+    }
+}
+
 impl<'de> Deserialize<'de> for GridFile {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct V;
@@ -350,7 +381,7 @@ fn one_or_more<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Number>, D::Error>
             f.write_str("a number or an array of numbers")
         }
         fn visit_seq<A: SeqAccess<'de>>(self, a: A) -> Result<Vec<Number>, A::Error> {
-            Vec::deserialize(de::value::SeqAccessDeserializer::new(a))
+            Indexed::deserialize(de::value::SeqAccessDeserializer::new(a)).map(|l| l.0)
         }
         fn visit_i64<E: de::Error>(self, i: i64) -> Result<Vec<Number>, E> {
             Ok(vec![Number(i as f64)])
@@ -385,7 +416,7 @@ fn or_list(names: &[&str]) -> String {
 
 /// Reads `T` from a TOML value found at `prefix`, an error naming its dotted field path.
 pub fn read<T: DeserializeOwned>(value: toml::Value, prefix: &str) -> Result<T, SweepError> {
-    T::deserialize(value).map_err(|e| field_error(&e, prefix, &[]))
+    T::deserialize(value.clone()).map_err(|e| field_error(&e, &value, prefix, &[]))
 }
 
 /// Reads `E`, an enum of serde's default (externally tagged) form, from a table that names
@@ -403,8 +434,9 @@ pub fn tagged<E: DeserializeOwned>(
     noun: &str,
     shared: &[&str],
 ) -> Result<E, SweepError> {
+    let rest = toml::Value::Table(rest);
     let mut outer = toml::Table::new();
-    outer.insert(variant.to_string(), toml::Value::Table(rest));
+    outer.insert(variant.to_string(), rest.clone());
     E::deserialize(toml::Value::Table(outer)).map_err(|e| {
         let msg = e.message().trim();
         if msg.starts_with("unknown variant") {
@@ -414,43 +446,71 @@ pub fn tagged<E: DeserializeOwned>(
                 format!("unknown {noun} `{variant}` (expected {})", or_list(&names)),
             )
         } else {
-            field_error(&e, prefix, shared)
+            field_error(&e, &rest, prefix, shared)
         }
     })
 }
 
-/// A deserialisation error as (dotted field, reason). toml's deserialiser ends its text with
-/// the keys from the table read to the value that failed ("in `reliability.weibull`"); an
-/// unknown or missing key adds its own name. serde's wordings become the file's: "unknown key
-/// (expected one of: …)", "is required", "unknown design `random` (expected grid, …)".
-fn field_error(e: &toml::de::Error, prefix: &str, shared: &[&str]) -> SweepError {
-    let msg = e.message().trim();
+/// A deserialisation error of `value` (found at `prefix`) as (dotted field, reason). toml's
+/// deserialiser ends its text with the keys from the table read to the value that failed ("in
+/// `reliability.weibull`"); [`Indexed`] starts the message with an index, an unknown or
+/// missing key names itself. serde's wordings become the file's: "unknown key (expected one
+/// of: …)", "is required", "unknown design `random` (expected grid, …)", "must be a string,
+/// got integer".
+fn field_error(e: &toml::de::Error, value: &toml::Value, prefix: &str, shared: &[&str]) -> SweepError {
     let text = e.to_string();
-    let keys = text
+    let mut path = text
         .lines()
         .rev()
         .find_map(|l| l.strip_prefix("in `")?.strip_suffix('`'))
-        .unwrap_or("");
-    let at = join(prefix, keys);
+        .unwrap_or("")
+        .to_string();
+    let mut msg = e.message().trim();
+    if let Some((i, rest)) = msg
+        .strip_prefix('[')
+        .and_then(|m| m.split_once("] "))
+        .filter(|(i, _)| i.parse::<usize>().is_ok())
+    {
+        path = join(&path, i);
+        msg = rest;
+    }
+    let at = join(prefix, &path);
     // serde quotes the names it speaks of: unknown field `colour`, expected one of `name`, …
     let quoted: Vec<&str> = msg.split('`').skip(1).step_by(2).collect();
     match quoted.split_first() {
         Some((key, expected)) if msg.starts_with("unknown field") => {
             let expected: Vec<&str> = shared.iter().chain(expected).copied().collect();
-            SweepError::spec(
+            return SweepError::spec(
                 join(&at, key),
                 format!("unknown key (expected one of: {})", expected.join(", ")),
-            )
+            );
         }
         Some((key, _)) if msg.starts_with("missing field") => {
-            SweepError::spec(join(&at, key), "is required")
+            return SweepError::spec(join(&at, key), "is required")
         }
-        Some((value, expected)) if msg.starts_with("unknown variant") => {
+        Some((name, expected)) if msg.starts_with("unknown variant") => {
             let noun = at.rsplit('.').next().unwrap_or("value");
-            SweepError::spec(
+            return SweepError::spec(
                 &at,
-                format!("unknown {noun} `{value}` (expected {})", or_list(expected)),
-            )
+                format!("unknown {noun} `{name}` (expected {})", or_list(expected)),
+            );
+        }
+        _ => {}
+    }
+    // "invalid type: integer `5`, expected a string": the TOML type, from the value itself.
+    let found = super::parse::lookup(value, &path).filter(|_| !path.is_empty());
+    match (msg.split_once(", expected "), found.or(path.is_empty().then_some(value))) {
+        (Some((_, expected)), Some(found)) if msg.starts_with("invalid type") => {
+            let expected = match expected {
+                "a string" | "string only" => "a string",
+                "a sequence" => "an array",
+                "a map" => "a table",
+                "a boolean" => "true or false",
+                "i64" | "u64" => "an integer",
+                s if s.starts_with("struct ") => "a table",
+                s => s,
+            };
+            SweepError::spec(at, format!("must be {expected}, got {}", found.type_str()))
         }
         _ => SweepError::spec(at, msg),
     }

@@ -20,7 +20,7 @@
 
 use super::file::{
     join, read, tagged, BaseFile, Count, CorrelationFile, DesignSearchFile, DistributionFile,
-    GridFile, ImportanceFile, Number, ParameterHead, ReliabilityFile, ReportFile,
+    GridFile, ImportanceFile, Indexed, Number, ParameterHead, ReliabilityFile, ReportFile,
     SensitivityFile, SubsetFile, SweepFile,
 };
 use super::types::{
@@ -165,13 +165,13 @@ fn distribution(d: DistributionFile, prefix: &str) -> Result<Distribution, Sweep
             }
             let weights = match weights {
                 None => vec![1.0; values.len()],
-                Some(w) if w.len() != values.len() => {
+                Some(Indexed(w)) if w.len() != values.len() => {
                     return Err(err(
                         at("weights"),
                         format!("has {} entries but values has {}", w.len(), values.len()),
                     ))
                 }
-                Some(w) => {
+                Some(Indexed(w)) => {
                     if let Some(i) = w.iter().position(|x| x.0 < 0.0) {
                         return Err(err(
                             at(&format!("weights.{i}")),
@@ -308,20 +308,17 @@ fn saltelli_design(
 /// `[sensitivity]`: metrics (results columns that are numbers or booleans), bootstrap
 /// resamples and confidence; only for a saltelli design, whose defaults it fills in.
 fn sensitivity_spec(
-    file: Option<SensitivityFile>,
+    table: Option<toml::Value>,
     spec: &SweepSpec,
 ) -> Result<Option<SensitivitySpec>, SweepError> {
     if spec.saltelli.is_none() {
-        return match file {
+        return match table {
             Some(_) => Err(err("sensitivity", "only for design = \"saltelli\"")),
             None => Ok(None),
         };
     }
-    let file = file.unwrap_or(SensitivityFile {
-        metrics: None,
-        resamples: None,
-        confidence: None,
-    });
+    let table = table.unwrap_or(toml::Value::Table(toml::Table::new()));
+    let file: SensitivityFile = read(table, "sensitivity")?;
     let columns = super::columns::Columns::for_spec(spec);
     let usable = |name: &str| {
         name != "sample"
@@ -343,13 +340,13 @@ fn sensitivity_spec(
             .iter()
             .map(|m| m.to_string())
             .collect(),
-        Some(names) if names.is_empty() => {
+        Some(Indexed(names)) if names.is_empty() => {
             return Err(err(
                 "sensitivity.metrics",
                 "must be a non-empty array of column names",
             ))
         }
-        Some(names) => {
+        Some(Indexed(names)) => {
             if let Some(i) = names.iter().position(|n| !usable(n)) {
                 let usable: Vec<&str> = columns.names[columns.first_metric..]
                     .iter()
@@ -874,8 +871,13 @@ impl SweepSpec {
     }
 }
 
-/// `[subset]` or `[importance]`: required by (and only for) its design.
-fn only_for<T>(table: Option<T>, name: &str, design: Design, keys: &str) -> Result<Option<T>, SweepError> {
+/// `[subset]` or `[importance]`: required by (and only for) its design, then read.
+fn only_for<T: serde::de::DeserializeOwned>(
+    table: Option<toml::Value>,
+    name: &str,
+    design: Design,
+    keys: &str,
+) -> Result<Option<T>, SweepError> {
     match table {
         None if design.name() == name => Err(err(
             name,
@@ -885,7 +887,8 @@ fn only_for<T>(table: Option<T>, name: &str, design: Design, keys: &str) -> Resu
             name,
             format!("only for design = \"{name}\" (this sweep is {})", design.name()),
         )),
-        t => Ok(t),
+        None => Ok(None),
+        Some(t) => read(t, name).map(Some),
     }
 }
 
@@ -900,12 +903,12 @@ fn settings_error(pre: &str) -> impl Fn((&str, String)) -> SweepError + '_ {
 /// `[subset]`; settings checked by [`subset::SubsetSettings::check`] (level_probability,
 /// whole chains, NaN, D ≥ 1).
 fn subset_spec(
-    file: Option<SubsetFile>,
+    file: Option<toml::Value>,
     design: Design,
     parameters: &[Parameter],
 ) -> Result<Option<SubsetSpec>, SweepError> {
     let keys = "metric, threshold, samples_per_level";
-    let Some(f) = only_for(file, "subset", design, keys)? else {
+    let Some(f) = only_for::<SubsetFile>(file, "subset", design, keys)? else {
         return Ok(None);
     };
     let spec = SubsetSpec {
@@ -931,11 +934,12 @@ fn subset_spec(
 
 /// `[importance]`; settings checked by [`importance::ImportanceSettings::check`].
 fn importance_spec(
-    file: Option<ImportanceFile>,
+    file: Option<toml::Value>,
     design: Design,
     parameters: &[Parameter],
 ) -> Result<Option<ImportanceSpec>, SweepError> {
-    let Some(f) = only_for(file, "importance", design, "metric, threshold, samples")? else {
+    let keys = "metric, threshold, samples";
+    let Some(f) = only_for::<ImportanceFile>(file, "importance", design, keys)? else {
         return Ok(None);
     };
     let spec = ImportanceSpec {
