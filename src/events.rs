@@ -165,12 +165,14 @@ pub fn event_function(
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventError {
     Capacity(usize),
-    Singular(String),
+    Singular(Singular),
+    /// The elastic arrest's effective inertia M_eff (kg) is not finite and positive.
+    ElasticInertia(f64),
 }
 
 impl From<Singular> for EventError {
     fn from(s: Singular) -> Self {
-        EventError::Singular(s.0.to_string())
+        EventError::Singular(s)
     }
 }
 
@@ -204,9 +206,7 @@ pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result
     let (nt, _, _) = track_frame(&jet.d1);
     let y_dot = nt.dot(&u);
     if y_dot.abs() < 1e-12 {
-        return Err(EventError::Singular(
-            "released link perpendicular to TP (Eq. 42 denominator Y = 0)".into(),
-        ));
+        return Err(EventError::Singular(Singular::ReleasedPerpendicular));
     }
     let v_new = nt * (v_tip.dot(&u) / y_dot);
     let w = (v_new - v_tip) / len;
@@ -378,9 +378,7 @@ pub fn effective_inertia(
     let a1 = lddot(t_bar + delta, ws)?;
     let m_eff = -delta / (a1 - a0);
     if !(m_eff.is_finite() && m_eff > 0.0) {
-        return Err(EventError::Singular(format!(
-            "the chain's effective inertia at the elastic arrest is M_eff = {m_eff:e} kg (must be finite and > 0)"
-        )));
+        return Err(EventError::ElasticInertia(m_eff));
     }
     Ok(m_eff)
 }

@@ -4,6 +4,7 @@
 //! `fail_kind` / `fail_t_s` fields and results columns. The GPU kernel reports a
 //! [`FailCause`] by its stable codes; [`FailReason`]'s `Display` is its one message.
 
+pub use crate::dynamics::Singular;
 use crate::events::EventKind;
 
 // The kernel's codes of a failure (simulate.wgsl SU_REASON, its detail SU_FAIL_DETAIL, and
@@ -32,7 +33,7 @@ pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
 /// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
 pub const SING_PERPENDICULAR: u32 = 100;
 
-/// The chain solve's outcome (EvalInfo::status; a [`Singularity`]'s detail code).
+/// The chain solve's outcome (EvalInfo::status; a [`Singular`]'s detail code).
 pub const STATUS_OK: u32 = 0;
 pub const STATUS_KINK: u32 = 1;
 pub const STATUS_SLOPE: u32 = 2;
@@ -140,13 +141,21 @@ impl std::fmt::Display for Failure {
     }
 }
 
-/// What stopped a deployment, typed: each cause has a stable code and detail (the kernel's
-/// `FAIL_*` / `SING_*` / `STATUS_*` above, shared with the kernels through `backend::gpu::codes` and
-/// checked against their WGSL
-/// twins by `tests/gpu_layout.rs`), its [`FailKind`], and the figures its message names.
+/// What stopped a deployment, typed, for both backends: the CPU driver makes one where it
+/// stops, the GPU's host decodes the kernel's codes into one ([`FailCause::from_code`]); each
+/// has a stable code and detail (the kernel's `FAIL_*` / `SING_*` / `STATUS_*` above, handed
+/// to the kernels by `backend::gpu::codes`), its [`FailKind`], and the figures its message
+/// ([`FailReason`]'s `Display`, the one text of each) names.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FailCause {
-    Singular(Singularity),
+    /// At the time of the failure.
+    Singular(Singular),
+    /// Within the step from the time of the failure (the CPU's trial steps and sub-steps;
+    /// the kernel reports it as [`FailCause::Singular`]).
+    SingularInStep(Singular),
+    /// At the initial state (the CPU's start; the kernel reports it as
+    /// [`FailCause::Singular`]).
+    SingularAtStart(Singular),
     LinkCapacity {
         max_links: usize,
     },
@@ -165,8 +174,6 @@ pub enum FailCause {
         drift_m: f64,
         limit_m: f64,
     },
-    /// The three-pass post-pass residual above its limit.
-    ThreePassIllConditioned,
     /// `event` (an `EV_*` code) not located to `tol_s` within [t, t_hi_s].
     EventLocation {
         event: u32,
@@ -182,65 +189,39 @@ pub enum FailCause {
         m_eff_kg: f64,
     },
     ElasticCollapse,
-    /// A code this build does not know.
-    Unknown {
-        code: u32,
-    },
 }
 
-/// The singular configurations (`FailCause::Singular`'s detail).
+/// A singular configuration's detail code (`STATUS_*` of the solve, or `SING_*`); the
+/// three-pass's ill-conditioning has a code of its own ([`FAIL_THREE_PASS`]) and detail 0.
+fn singular_detail(s: Singular) -> u32 {
+    match s {
+        Singular::RightAngleKink => STATUS_KINK,
+        Singular::ThreePassSlope => STATUS_SLOPE,
+        Singular::ThreePassNonFinite => STATUS_NONFINITE,
+        Singular::ZeroPivot => STATUS_PIVOT,
+        Singular::ReleasedPerpendicular => SING_PERPENDICULAR,
+        Singular::ThreePassIllConditioned => 0,
+    }
+}
+
+/// Codes the kernel reported that this build cannot decode (a kernel and host out of step).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Singularity {
-    RightAngleKink,
-    ThreePassSlope,
-    ThreePassNonFinite,
-    ZeroPivot,
-    /// A released link perpendicular to TP (Eq. 42's denominator Y = 0).
-    ReleasedPerpendicular,
-    Unknown(u32),
+pub struct UnknownFailCode {
+    pub code: u32,
+    pub detail: u32,
 }
 
-impl Singularity {
-    pub const ALL: [Singularity; 5] = [
-        Singularity::RightAngleKink,
-        Singularity::ThreePassSlope,
-        Singularity::ThreePassNonFinite,
-        Singularity::ZeroPivot,
-        Singularity::ReleasedPerpendicular,
-    ];
-
-    /// The stable detail code (`STATUS_*` of the solve, or `SING_*`).
-    pub fn code(self) -> u32 {
-        match self {
-            Singularity::RightAngleKink => STATUS_KINK,
-            Singularity::ThreePassSlope => STATUS_SLOPE,
-            Singularity::ThreePassNonFinite => STATUS_NONFINITE,
-            Singularity::ZeroPivot => STATUS_PIVOT,
-            Singularity::ReleasedPerpendicular => SING_PERPENDICULAR,
-            Singularity::Unknown(c) => c,
-        }
-    }
-
-    pub fn from_code(code: u32) -> Singularity {
-        Singularity::ALL
-            .into_iter()
-            .find(|s| s.code() == code)
-            .unwrap_or(Singularity::Unknown(code))
-    }
-
-    fn what(self) -> &'static str {
-        match self {
-            Singularity::RightAngleKink => "right-angle kink (u_n·u_{n+1} = 0) in the three-pass",
-            Singularity::ThreePassSlope => "three-pass slope D(τ2) = D(τ1)",
-            Singularity::ThreePassNonFinite => "three-pass produced a non-finite base force",
-            Singularity::ZeroPivot => "zero pivot in the stable solve (constraints redundant)",
-            Singularity::ReleasedPerpendicular => {
-                "released link perpendicular to TP (Eq. 42 denominator Y = 0)"
-            }
-            Singularity::Unknown(_) => "unknown",
-        }
+impl std::fmt::Display for UnknownFailCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the GPU kernel stopped with reason code {} (detail {}), which this build does not know",
+            self.code, self.detail
+        )
     }
 }
+
+impl std::error::Error for UnknownFailCode {}
 
 /// The configured limits a failure message names.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -263,26 +244,31 @@ impl FailCause {
     /// The stable code (`FAIL_*`).
     pub fn code(&self) -> u32 {
         match *self {
-            FailCause::Singular(_) => FAIL_SINGULAR,
+            FailCause::Singular(s)
+            | FailCause::SingularInStep(s)
+            | FailCause::SingularAtStart(s) => match s {
+                Singular::ThreePassIllConditioned => FAIL_THREE_PASS,
+                _ => FAIL_SINGULAR,
+            },
             FailCause::LinkCapacity { .. } => FAIL_CAPACITY,
             FailCause::StepUnderflow { .. } => FAIL_UNDERFLOW,
             FailCause::StepLimit { .. } => FAIL_MAX_STEPS,
             FailCause::NonFinite => FAIL_NONFINITE,
             FailCause::RodDrift { .. } => FAIL_ROD_DRIFT,
             FailCause::TipDrift { .. } => FAIL_TIP_DRIFT,
-            FailCause::ThreePassIllConditioned => FAIL_THREE_PASS,
             FailCause::EventLocation { .. } => FAIL_LOCATE,
             FailCause::LoopGuard { .. } => FAIL_LOOP_LIMIT,
             FailCause::ElasticInertia { .. } => FAIL_ELASTIC_INERTIA,
             FailCause::ElasticCollapse => FAIL_ELASTIC_COLLAPSE,
-            FailCause::Unknown { code } => code,
         }
     }
 
     /// The stable detail code (the singularity, the event kind, the driver phase; else 0).
     pub fn detail(&self) -> u32 {
         match *self {
-            FailCause::Singular(s) => s.code(),
+            FailCause::Singular(s)
+            | FailCause::SingularInStep(s)
+            | FailCause::SingularAtStart(s) => singular_detail(s),
             FailCause::EventLocation { event, .. } => event,
             FailCause::LoopGuard { phase } => phase,
             _ => 0,
@@ -292,7 +278,8 @@ impl FailCause {
     pub fn kind(&self) -> FailKind {
         match self {
             FailCause::Singular(_)
-            | FailCause::ThreePassIllConditioned
+            | FailCause::SingularInStep(_)
+            | FailCause::SingularAtStart(_)
             | FailCause::ElasticInertia { .. } => FailKind::Singular,
             FailCause::LinkCapacity { .. } => FailKind::LinkCapacity,
             FailCause::StepUnderflow { .. } => FailKind::StepUnderflow,
@@ -303,15 +290,27 @@ impl FailCause {
             FailCause::EventLocation { .. } => FailKind::EventLocation,
             FailCause::LoopGuard { .. } => FailKind::GpuLoopGuard,
             FailCause::ElasticCollapse => FailKind::ElasticCollapse,
-            FailCause::Unknown { .. } => FailKind::Unknown,
         }
     }
 
     /// The cause the kernel reports as (`SU_REASON`, `SU_FAIL_DETAIL`, `SR_FAIL_X`): x is h,
-    /// a drift, M_eff or the bracket's end, as the code says.
-    pub fn from_code(code: u32, detail: u32, x: f64, limits: &FailLimits) -> FailCause {
-        match code {
-            FAIL_SINGULAR => FailCause::Singular(Singularity::from_code(detail)),
+    /// a drift, M_eff or the bracket's end, as the code says. A code or a singular detail
+    /// this build does not know is an error, not a default.
+    pub fn from_code(
+        code: u32,
+        detail: u32,
+        x: f64,
+        limits: &FailLimits,
+    ) -> Result<FailCause, UnknownFailCode> {
+        let unknown = UnknownFailCode { code, detail };
+        Ok(match code {
+            FAIL_SINGULAR => FailCause::Singular(
+                Singular::ALL
+                    .into_iter()
+                    .filter(|&s| s != Singular::ThreePassIllConditioned)
+                    .find(|&s| singular_detail(s) == detail)
+                    .ok_or(unknown)?,
+            ),
             FAIL_CAPACITY => FailCause::LinkCapacity {
                 max_links: limits.max_links,
             },
@@ -328,8 +327,8 @@ impl FailCause {
                 drift_m: x,
                 limit_m: limits.max_tip_drift_m,
             },
-            FAIL_THREE_PASS => FailCause::ThreePassIllConditioned,
-            FAIL_LOCATE => FailCause::EventLocation {
+            FAIL_THREE_PASS => FailCause::Singular(Singular::ThreePassIllConditioned),
+            FAIL_LOCATE if EventKind::from_code(detail).is_some() => FailCause::EventLocation {
                 event: detail,
                 t_hi_s: x,
                 tol_s: limits.event_time_tol_s,
@@ -337,8 +336,13 @@ impl FailCause {
             FAIL_LOOP_LIMIT => FailCause::LoopGuard { phase: detail },
             FAIL_ELASTIC_INERTIA => FailCause::ElasticInertia { m_eff_kg: x },
             FAIL_ELASTIC_COLLAPSE => FailCause::ElasticCollapse,
-            code => FailCause::Unknown { code },
-        }
+            _ => return Err(unknown),
+        })
+    }
+
+    /// This cause at time `t_s`, as the engine's [`Failure`].
+    pub fn at(self, t_s: f64) -> Failure {
+        FailReason { cause: self, t_s }.failure()
     }
 }
 
@@ -356,11 +360,12 @@ impl FailReason {
 impl std::fmt::Display for FailReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let t = self.t_s;
-        let singular = |f: &mut std::fmt::Formatter<'_>, what: &str| {
-            write!(f, "singular configuration at t = {t:.9} s: {what}")
-        };
         match self.cause {
-            FailCause::Singular(s) => singular(f, s.what()),
+            FailCause::Singular(s) => write!(f, "singular configuration at t = {t:.9} s: {s}"),
+            FailCause::SingularInStep(s) => {
+                write!(f, "singular configuration near t = {t:.9} s: {s}")
+            }
+            FailCause::SingularAtStart(s) => write!(f, "singular configuration at t = 0: {s}"),
             FailCause::LinkCapacity { max_links } => write!(
                 f,
                 "link capacity exceeded at t = {t:.9} s (simulation.max_links = {max_links})"
@@ -380,10 +385,6 @@ impl std::fmt::Display for FailReason {
                 f,
                 "health check: the tip left TP by {drift_m:.3e} m at t = {t:.9} s (limit simulation.max_tip_drift_m = {limit_m:e})"
             ),
-            FailCause::ThreePassIllConditioned => singular(
-                f,
-                "three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto",
-            ),
             FailCause::EventLocation {
                 event,
                 t_hi_s,
@@ -397,17 +398,12 @@ impl std::fmt::Display for FailReason {
                 f,
                 "the GPU implementation ended the kernel's loop at t = {t:.9} s (phase {phase}); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET"
             ),
-            FailCause::ElasticInertia { m_eff_kg } => singular(
+            FailCause::ElasticInertia { m_eff_kg } => write!(
                 f,
-                &format!(
-                    "the chain's effective inertia at the elastic arrest is M_eff = {m_eff_kg:e} kg (must be finite and > 0)"
-                ),
+                "singular configuration at t = {t:.9} s: the chain's effective inertia at the elastic arrest is M_eff = {m_eff_kg:e} kg (must be finite and > 0)"
             ),
             FailCause::ElasticCollapse => {
                 write!(f, "elastic end element collapsed at t = {t:.9} s")
-            }
-            FailCause::Unknown { code } => {
-                write!(f, "the GPU kernel stopped with reason code {code}")
             }
         }
     }
@@ -439,15 +435,13 @@ mod tests {
         }
     }
 
-    /// Every cause survives the kernel's encoding (code, detail, x) unchanged, and the codes
-    /// of distinct causes differ (the GPU could not tell them apart otherwise).
+    /// Every cause the kernel can report survives its encoding (code, detail, x) unchanged,
+    /// and the codes of distinct causes differ (the GPU could not tell them apart otherwise).
     #[test]
     fn causes_round_trip_through_their_codes() {
         let l = limits();
-        let mut causes: Vec<FailCause> = Singularity::ALL
-            .into_iter()
-            .map(FailCause::Singular)
-            .collect();
+        let mut causes: Vec<FailCause> =
+            Singular::ALL.into_iter().map(FailCause::Singular).collect();
         causes.extend([
             FailCause::LinkCapacity { max_links: 512 },
             FailCause::StepUnderflow { h_s: 1e-14 },
@@ -461,7 +455,6 @@ mod tests {
                 drift_m: 2e-3,
                 limit_m: 1e-3,
             },
-            FailCause::ThreePassIllConditioned,
             FailCause::EventLocation {
                 event: EventKind::SplitC.code(),
                 t_hi_s: 1.5,
@@ -481,17 +474,101 @@ mod tests {
                 FailCause::ElasticInertia { m_eff_kg } => m_eff_kg,
                 _ => 0.0,
             };
-            assert_eq!(FailCause::from_code(c.code(), c.detail(), x, &l), *c);
+            assert_eq!(FailCause::from_code(c.code(), c.detail(), x, &l), Ok(*c));
             assert_ne!(c.code(), FAIL_NONE, "{c:?}");
             codes.push((c.code(), c.detail()));
         }
         codes.sort();
         codes.dedup();
         assert_eq!(codes.len(), causes.len());
+    }
+
+    /// A code or detail this build does not know decodes to an error, not a default cause.
+    #[test]
+    fn unknown_codes_are_errors() {
+        let l = limits();
+        let unknown = |code, detail| FailCause::from_code(code, detail, 0.0, &l);
         assert_eq!(
-            FailCause::from_code(99, 0, 0.0, &l).kind(),
-            FailKind::Unknown
+            unknown(99, 0),
+            Err(UnknownFailCode {
+                code: 99,
+                detail: 0
+            })
         );
+        assert_eq!(
+            unknown(FAIL_NONE, 0),
+            Err(UnknownFailCode { code: 0, detail: 0 })
+        );
+        // a singular detail beyond the solve's statuses and SING_*, and an event code no event has
+        assert!(unknown(FAIL_SINGULAR, 42).is_err());
+        assert!(unknown(FAIL_SINGULAR, STATUS_OK).is_err());
+        assert!(unknown(FAIL_LOCATE, 999).is_err());
+        assert!(unknown(99, 7)
+            .unwrap_err()
+            .to_string()
+            .contains("reason code 99 (detail 7)"));
+    }
+
+    /// Every failure code the kernel's WGSL names decodes to the text the CPU engine writes
+    /// for the same failure: the texts below are main's CPU messages (src/simulate/*.rs,
+    /// src/dynamics, src/events.rs before they went through this enum), written out here so
+    /// that neither backend's formatting is checked against itself. The GPU wrote e.g.
+    /// "right-angle kink (u_n·u_{n+1} = 0) in the three-pass" before.
+    #[test]
+    fn every_kernel_code_decodes_to_the_cpus_text() {
+        let l = limits();
+        let t = 1.25;
+        let sing = |what: &str| format!("singular configuration at t = 1.250000000 s: {what}");
+        // (code, detail, x, the CPU's message)
+        let cases: Vec<(&str, u32, u32, f64, String)> = vec![
+            ("STATUS_KINK", FAIL_SINGULAR, STATUS_KINK, 0.0, sing("right-angle kink in the three-pass (u_n·u_{n+1} = 0)")),
+            ("STATUS_SLOPE", FAIL_SINGULAR, STATUS_SLOPE, 0.0, sing("three-pass slope α = 0 (constraint forces indeterminate)")),
+            ("STATUS_NONFINITE", FAIL_SINGULAR, STATUS_NONFINITE, 0.0, sing("three-pass produced a non-finite base force")),
+            ("STATUS_PIVOT", FAIL_SINGULAR, STATUS_PIVOT, 0.0, sing("zero pivot in the stable solve (constraints redundant)")),
+            ("SING_PERPENDICULAR", FAIL_SINGULAR, SING_PERPENDICULAR, 0.0, sing("released link perpendicular to TP (Eq. 42 denominator Y = 0)")),
+            ("FAIL_CAPACITY", FAIL_CAPACITY, 0, 0.0, "link capacity exceeded at t = 1.250000000 s (simulation.max_links = 512)".into()),
+            ("FAIL_UNDERFLOW", FAIL_UNDERFLOW, 0, 1e-14, "step size underflow at t = 1.250000000 s (h = 1e-14 s)".into()),
+            ("FAIL_MAX_STEPS", FAIL_MAX_STEPS, 0, 0.0, "step limit simulation.max_steps = 1000 reached".into()),
+            ("FAIL_NONFINITE", FAIL_NONFINITE, 0, 0.0, "non-finite state at t = 1.250000000 s".into()),
+            ("FAIL_ROD_DRIFT", FAIL_ROD_DRIFT, 0, 2e-6, "health check: rod-length drift 2.000e-6 in one step at t = 1.250000000 s (limit 1e-6)".into()),
+            ("FAIL_TIP_DRIFT", FAIL_TIP_DRIFT, 0, 2e-3, "health check: the tip left TP by 2.000e-3 m at t = 1.250000000 s (limit simulation.max_tip_drift_m = 1e-3)".into()),
+            ("FAIL_THREE_PASS", FAIL_THREE_PASS, 0, 0.0, sing("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto")),
+            ("FAIL_LOCATE", FAIL_LOCATE, EventKind::PayoutStart.code(), 1.5, "event payout_start not located to 1e-10 s within [1.250000000000, 1.500000000000] s".into()),
+            ("FAIL_ELASTIC_INERTIA", FAIL_ELASTIC_INERTIA, 0, -1.0, sing("the chain's effective inertia at the elastic arrest is M_eff = -1e0 kg (must be finite and > 0)")),
+            ("FAIL_ELASTIC_COLLAPSE", FAIL_ELASTIC_COLLAPSE, 0, 0.0, "elastic end element collapsed at t = 1.250000000 s".into()),
+            // GPU only: the CPU has no loop guard
+            ("FAIL_LOOP_LIMIT", FAIL_LOOP_LIMIT, 3, 0.0, "the GPU implementation ended the kernel's loop at t = 1.250000000 s (phase 3); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET".into()),
+        ];
+        for (name, code, detail, x, cpu) in &cases {
+            let cause = FailCause::from_code(*code, *detail, *x, &l)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(FailReason { cause, t_s: t }.to_string(), *cpu, "{name}");
+        }
+        // Every code and detail the kernel's sources name is one of the cases (FAIL_NONE and
+        // STATUS_OK are no failure): a new kernel code without its decode fails here.
+        let covered: Vec<&str> = cases.iter().map(|c| c.0).collect();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+        let mut named = std::collections::BTreeSet::new();
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+            for word in text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')) {
+                let code = ["FAIL_", "STATUS_", "SING_"]
+                    .iter()
+                    .any(|p| word.starts_with(p))
+                    && !word.ends_with('_')
+                    && word.chars().all(|c| c.is_ascii_uppercase() || c == '_');
+                if code && !["FAIL_NONE", "STATUS_OK"].contains(&word) {
+                    named.insert(word.to_string());
+                }
+            }
+        }
+        assert!(named.len() >= 15, "the kernel names {named:?}");
+        for n in &named {
+            assert!(
+                covered.contains(&n.as_str()),
+                "the kernel's {n} has no decode test"
+            );
+        }
     }
 
     /// One message per cause, naming the time and the limit it broke.

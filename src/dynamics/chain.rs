@@ -135,9 +135,55 @@ impl ChainSolution {
     }
 }
 
-/// A failure of the solve: a divisor or pivot vanished.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Singular(pub &'static str);
+/// A singular configuration: a divisor or pivot of the solve vanished, or an event's. One
+/// enum for both backends: the kernel reports it by its codes (`crate::failure`), and its
+/// `Display` is the one text of each (the CPU's; `crate::failure::FailReason` wraps it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Singular {
+    /// Some κ_n = u_n·u_{n+1} is 0: the three-pass divides by it.
+    RightAngleKink,
+    /// The three-pass slope α = 0: its constraint forces are indeterminate.
+    ThreePassSlope,
+    ThreePassNonFinite,
+    /// The stable solve's constraints are redundant.
+    ZeroPivot,
+    /// A released link perpendicular to TP (Eq. 42's denominator Y = 0).
+    ReleasedPerpendicular,
+    /// `--solver three-pass`: the post-pass residual above `THREE_PASS_FAIL_RESIDUAL`.
+    ThreePassIllConditioned,
+}
+
+impl Singular {
+    pub const ALL: [Singular; 6] = [
+        Singular::RightAngleKink,
+        Singular::ThreePassSlope,
+        Singular::ThreePassNonFinite,
+        Singular::ZeroPivot,
+        Singular::ReleasedPerpendicular,
+        Singular::ThreePassIllConditioned,
+    ];
+
+    pub const fn text(self) -> &'static str {
+        match self {
+            Singular::RightAngleKink => "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
+            Singular::ThreePassSlope => "three-pass slope α = 0 (constraint forces indeterminate)",
+            Singular::ThreePassNonFinite => "three-pass produced a non-finite base force",
+            Singular::ZeroPivot => "zero pivot in the stable solve (constraints redundant)",
+            Singular::ReleasedPerpendicular => {
+                "released link perpendicular to TP (Eq. 42 denominator Y = 0)"
+            }
+            Singular::ThreePassIllConditioned => {
+                "three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Singular {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.text())
+    }
+}
 
 /// Σ |u_{n+1} − u_n|, the conditioning monitor of the three-pass (its rounding error grows
 /// roughly like e^Θ).

@@ -7,7 +7,7 @@ use super::loads::{add_bending_arrays, drag, drag_in, loads_arrays, loads_arrays
 use super::simd;
 use super::soa::LinkArrays;
 use super::stable::{stable_arrays, Tridiagonal};
-use super::three_pass::{three_pass_arrays, RIGHT_ANGLE};
+use super::three_pass::three_pass_arrays;
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{CMode, Modes, Y_HEAD, Y_PER_LINK};
@@ -513,7 +513,7 @@ fn solve_three_pass_arrays(
     out: &mut ChainSolution,
 ) -> Result<(), Singular> {
     if right_angle {
-        return Err(Singular(RIGHT_ANGLE));
+        return Err(Singular::RightAngleKink);
     }
     let s = three_pass_arrays(a, n, base, base_accel, tip, &mut out.tension)?;
     a.newton(n, &out.tension);

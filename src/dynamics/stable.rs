@@ -11,8 +11,6 @@ use crate::trajectory::Vec3;
 /// The stable path's reusable storage is the per-link arrays (the rows live there).
 pub type Tridiagonal = LinkArrays;
 
-const ZERO_PIVOT: &str = "zero pivot in the stable solve (constraints redundant)";
-
 /// Solves the problem held in `a` (after `a.prepare(n)`): tensions into `tension[..n]`, the
 /// accelerations into `a.ax`…; returns (tip force, L̈).
 #[inline(always)]
@@ -87,7 +85,7 @@ pub fn stable_arrays(
         &mut a.inv_piv[..n],
     );
     if diag[0] == 0.0 {
-        return Err(Singular(ZERO_PIVOT));
+        return Err(Singular::ZeroPivot);
     }
     inv_piv[0] = 1.0 / diag[0];
     for k in 1..n {
@@ -95,7 +93,7 @@ pub fn stable_arrays(
         diag[k] -= w * sup[k - 1];
         rhs[k] -= w * rhs[k - 1];
         if diag[k] == 0.0 {
-            return Err(Singular(ZERO_PIVOT));
+            return Err(Singular::ZeroPivot);
         }
         inv_piv[k] = 1.0 / diag[k];
     }

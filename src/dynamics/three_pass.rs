@@ -116,13 +116,11 @@ pub fn three_pass_arrays(
         rod_tip_q,
     );
     if d_q == 0.0 {
-        return Err(Singular(
-            "three-pass slope α = 0 (constraint forces indeterminate)",
-        ));
+        return Err(Singular::ThreePassSlope);
     }
     let tau = -d_p / d_q;
     if !tau.is_finite() {
-        return Err(Singular("three-pass produced a non-finite base force"));
+        return Err(Singular::ThreePassNonFinite);
     }
     // the third pass: T = p + τ q
     let t = &mut tension[..n];
@@ -174,15 +172,13 @@ pub fn solve_three_pass_with(
     let shape = a.prepare(n);
     out.turning = shape.turning;
     if shape.right_angle {
-        return Err(Singular(RIGHT_ANGLE));
+        return Err(Singular::RightAngleKink);
     }
     let s = three_pass_arrays(a, n, p.base, p.base_accel, &p.tip, &mut out.tension)?;
     a.newton(n, &out.tension);
     write_solution(a, n, &s, out);
     Ok(())
 }
-
-pub const RIGHT_ANGLE: &str = "right-angle kink in the three-pass (u_n·u_{n+1} = 0)";
 
 /// The accelerations from the arrays into `out` (AoS), with the three-pass's scalars.
 pub fn write_solution(a: &LinkArrays, n: usize, s: &Solved, out: &mut ChainSolution) {

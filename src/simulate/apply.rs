@@ -4,7 +4,7 @@
 
 use crate::events::{container_empty, decide_payout, disconnect_c, disconnect_p, is_active};
 use crate::events::{release_p, split_c, EventError, EventKind, PayoutChange, StateEvent};
-use crate::failure::{FailKind, Failure};
+use crate::failure::{FailCause, Failure};
 use crate::state::CMode;
 
 use super::phase::{DriverState, Phase};
@@ -53,16 +53,9 @@ impl Sim<'_> {
         };
         self.record_now(&format!("before:{}", dr.label))?;
         let fail = |e: EventError| match e {
-            EventError::Capacity(c) => Failure::new(
-                FailKind::LinkCapacity,
-                t,
-                format!("link capacity exceeded at t = {t:.9} s (simulation.max_links = {c})"),
-            ),
-            EventError::Singular(s) => Failure::new(
-                FailKind::Singular,
-                t,
-                format!("singular configuration at t = {t:.9} s: {s}"),
-            ),
+            EventError::Capacity(max_links) => FailCause::LinkCapacity { max_links }.at(t),
+            EventError::Singular(s) => FailCause::Singular(s).at(t),
+            EventError::ElasticInertia(m_eff_kg) => FailCause::ElasticInertia { m_eff_kg }.at(t),
         };
         for &kind in &dr.time_events {
             if kind == EventKind::DisconnectC {
@@ -133,13 +126,9 @@ impl Sim<'_> {
         let crossing = dr.due.contains(&StateEvent::PayoutStart);
         let model = self.model;
         let t = self.state.t;
-        match decide_payout(model, &mut self.state, &mut self.ws, crossing).map_err(|s| {
-            Failure::new(
-                FailKind::Singular,
-                t,
-                format!("singular configuration at t = {t:.9} s: {}", s.0),
-            )
-        })? {
+        match decide_payout(model, &mut self.state, &mut self.ws, crossing)
+            .map_err(|s| FailCause::Singular(s).at(t))?
+        {
             PayoutChange::Started => {
                 self.payout_start.get_or_insert(t);
                 self.rec

@@ -3,7 +3,7 @@
 
 use crate::dynamics::rhs::Evaluation;
 use crate::events::{event_function, StateEvent};
-use crate::failure::{FailKind, Failure};
+use crate::failure::{FailCause, Failure};
 use crate::integrate::tsit5_dense;
 use crate::scenario::IntegratorChoice;
 use crate::state::State;
@@ -50,14 +50,12 @@ impl Sim<'_> {
         }
         let (ta, tb) = (br.ta, br.tb);
         if tb - ta > tol {
-            return Err(Failure::new(
-                FailKind::EventLocation,
-                ta,
-                format!(
-                    "event {} not located to {tol:e} s within [{ta:.12}, {tb:.12}] s",
-                    kind.name()
-                ),
-            ));
+            return Err(FailCause::EventLocation {
+                event: kind.kind().code(),
+                t_hi_s: tb,
+                tol_s: tol,
+            }
+            .at(ta));
         }
         Ok(tb)
     }

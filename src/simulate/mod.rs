@@ -27,7 +27,7 @@ pub use bracket::LOCATE_MARGIN;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
 use crate::extremes::{Candidate, StepLog};
-use crate::failure::{FailKind, Failure};
+use crate::failure::{FailCause, Failure};
 use crate::integrate::{Stages, Tsit5Stages};
 use crate::model::Model;
 use crate::output::summary::{Outcome, RunEnd};
@@ -110,7 +110,7 @@ fn eval_counted(
         c.log.push(t, &c.scratch);
     }
     if solver == SolverChoice::ThreePass && e.residual > THREE_PASS_FAIL_RESIDUAL {
-        return Err(Singular("three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"));
+        return Err(Singular::ThreePassIllConditioned);
     }
     Ok(e)
 }
@@ -238,13 +238,7 @@ impl<'m> Sim<'m> {
             y,
             dy,
         )
-        .map_err(|s| {
-            Failure::new(
-                FailKind::Singular,
-                t,
-                format!("singular configuration at t = {t:.9} s: {}", s.0),
-            )
-        })
+        .map_err(|s| FailCause::Singular(s).at(t))
     }
 
     /// A step from (t, y, f0) of size h into (y1, err), projected onto the rods; the

@@ -5,7 +5,7 @@
 use crate::dynamics::rhs::Evaluation;
 use crate::events::{decide_payout, disconnect_c, disconnect_p, event_function, is_active};
 use crate::events::{EventKind, PayoutChange, StateEvent};
-use crate::failure::{FailKind, Failure};
+use crate::failure::{FailCause, Failure};
 use crate::integrate::{error_norm, step_factor};
 use crate::model::TipMode;
 use crate::recorder::values_of;
@@ -34,13 +34,7 @@ impl Sim<'_> {
         }
         // payout decision at t = 0
         if let PayoutChange::Started = decide_payout(model, &mut self.state, &mut self.ws, false)
-            .map_err(|s| {
-                Failure::new(
-                    FailKind::Singular,
-                    0.0,
-                    format!("singular configuration at t = 0: {}", s.0),
-                )
-            })?
+            .map_err(|s| FailCause::SingularAtStart(s).at(0.0))?
         {
             self.payout_start = Some(0.0);
             self.rec.event(
@@ -69,14 +63,10 @@ impl Sim<'_> {
         let sim = &model.sim;
         let t = self.state.t;
         if self.steps + self.rejected >= sim.max_steps {
-            return Err(Failure::new(
-                FailKind::StepLimit,
-                t,
-                format!(
-                    "step limit simulation.max_steps = {} reached",
-                    sim.max_steps
-                ),
-            ));
+            return Err(FailCause::StepLimit {
+                max_steps: sim.max_steps,
+            }
+            .at(t));
         }
         dr.t = t;
         self.counters.log.clear();
@@ -121,11 +111,7 @@ impl Sim<'_> {
                 h_try * step_factor(en)
             };
             if self.h < sim.min_step_s {
-                return Err(Failure::new(
-                    FailKind::StepUnderflow,
-                    t,
-                    format!("step size underflow at t = {t:.9} s (h = {:e} s)", self.h),
-                ));
+                return Err(FailCause::StepUnderflow { h_s: self.h }.at(t));
             }
             return Ok(Phase::TrialStep);
         }
@@ -243,13 +229,11 @@ impl Sim<'_> {
         self.max_rod_drift = self.max_rod_drift.max(drift);
         let rod_limit = ROD_DRIFT_LIMIT.max(sim.rtol);
         if drift > rod_limit {
-            return Err(Failure::new(
-                FailKind::RodDrift,
-                t1,
-                format!(
-                    "health check: rod-length drift {drift:.3e} in one step at t = {t1:.9} s (limit {rod_limit:e})"
-                ),
-            ));
+            return Err(FailCause::RodDrift {
+                drift,
+                limit: rod_limit,
+            }
+            .at(t1));
         }
         self.state.t = t1;
         self.state.y.copy_from_slice(&dr.y1);
@@ -279,21 +263,13 @@ impl Sim<'_> {
     fn health(&mut self, e: &Evaluation) -> Result<(), Failure> {
         let model = self.model;
         if self.state.y.iter().any(|v| !v.is_finite()) {
-            return Err(Failure::new(
-                FailKind::NonFinite,
-                self.state.t,
-                format!("non-finite state at t = {:.9} s", self.state.t),
-            ));
+            return Err(FailCause::NonFinite.at(self.state.t));
         }
         if self.state.modes.c_mode == CMode::Elastic
             && self.state.y[0] < 1e-3 * self.state.modes.elastic_rest_length_m
         {
             // slackened by more than its own length: points pass through Ĉ
-            return Err(Failure::new(
-                FailKind::ElasticCollapse,
-                self.state.t,
-                format!("elastic end element collapsed at t = {:.9} s", self.state.t),
-            ));
+            return Err(FailCause::ElasticCollapse.at(self.state.t));
         }
         if e.release_speed < 0.0 {
             self.negative_v_steps += 1;
@@ -302,14 +278,11 @@ impl Sim<'_> {
             self.max_tip_drift = self.max_tip_drift.max(e.tip_drift);
             self.state.modes.tip_hint = e.tip_param;
             if e.tip_drift > model.sim.max_tip_drift_m {
-                return Err(Failure::new(
-                    FailKind::TipDrift,
-                    self.state.t,
-                    format!(
-                        "health check: the tip left TP by {:.3e} m at t = {:.9} s (limit simulation.max_tip_drift_m = {:e})",
-                        e.tip_drift, self.state.t, model.sim.max_tip_drift_m
-                    ),
-                ));
+                return Err(FailCause::TipDrift {
+                    drift_m: e.tip_drift,
+                    limit_m: model.sim.max_tip_drift_m,
+                }
+                .at(self.state.t));
             }
         }
         Ok(())

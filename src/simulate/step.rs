@@ -3,7 +3,7 @@
 
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Singular;
-use crate::failure::{FailKind, Failure};
+use crate::failure::{FailCause, Failure};
 use crate::integrate::{merson_step, tsit5_finish, tsit5_stages};
 use crate::scenario::IntegratorChoice;
 use crate::state::State;
@@ -27,13 +27,7 @@ impl Sim<'_> {
         let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
             eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|e| *last = e)
         };
-        let singular = |s: Singular| {
-            Failure::new(
-                FailKind::Singular,
-                t,
-                format!("singular configuration near t = {t:.9} s: {}", s.0),
-            )
-        };
+        let singular = |s: Singular| FailCause::SingularInStep(s).at(t);
         let n_links = self.state.modes.n_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
@@ -62,13 +56,8 @@ impl Sim<'_> {
         ts.k[0].extend_from_slice(&self.f0);
         self.sub_y.resize(y0.len(), 0.0);
         self.sub_end = None;
-        tsit5_stages(&mut f, t0, y0, tc - t0, &mut self.sub_y, ts).map_err(|s| {
-            Failure::new(
-                FailKind::Singular,
-                t0,
-                format!("singular configuration near t = {t0:.9} s: {}", s.0),
-            )
-        })?;
+        tsit5_stages(&mut f, t0, y0, tc - t0, &mut self.sub_y, ts)
+            .map_err(|s| FailCause::SingularInStep(s).at(t0))?;
         let drift = State::project_links(&mut self.sub_y, self.state.modes.n_links());
         self.sub_end = Some((tc, drift));
         Ok(drift)
@@ -100,13 +89,8 @@ impl Sim<'_> {
                 let mut f = |tt: f64, yy: &[f64], dy: &mut [f64]| {
                     eval_counted(model, state, ws, solver, counters, tt, yy, dy).map(|e| *last = e)
                 };
-                tsit5_finish(&mut f, y1, err, &mut self.ts).map_err(|s| {
-                    Failure::new(
-                        FailKind::Singular,
-                        t_star,
-                        format!("singular configuration at t = {t_star:.9} s: {}", s.0),
-                    )
-                })?;
+                tsit5_finish(&mut f, y1, err, &mut self.ts)
+                    .map_err(|s| FailCause::Singular(s).at(t_star))?;
                 drift
             }
             _ => self.step(t, y, t_star - t, y1, err)?,

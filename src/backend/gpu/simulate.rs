@@ -23,7 +23,7 @@
 //! evaluation, once per split) instead of a ring buffer, because dynamics.wgsl indexes links
 //! directly.
 
-use crate::failure::{FailCause, FailLimits, FailReason};
+use crate::failure::{FailCause, FailKind, FailLimits, FailReason, UnknownFailCode};
 use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
@@ -774,7 +774,7 @@ fn run_chunk(
         let outcome = if status == ST_OK {
             Outcome::Completed
         } else {
-            let reason = failure_reason(
+            let (kind, reason) = match failure_reason(
                 u(SU_REASON),
                 u(SU_FAIL_DETAIL),
                 r(SR_FAIL_T),
@@ -782,11 +782,15 @@ fn run_chunk(
                 model,
                 capacity,
                 &consts,
-            );
+            ) {
+                Ok(reason) => (reason.kind(), reason.to_string()),
+                // a kernel out of step with this host: this deployment fails, the rest go on
+                Err(unknown) => (FailKind::Unknown, unknown.to_string()),
+            };
             Outcome::Failed {
-                kind: reason.kind(),
+                kind,
                 t_s: Some(r(SR_FAIL_T)),
-                reason: reason.to_string(),
+                reason,
             }
         };
         let (n_links, c_mode) = deps[d];
@@ -928,7 +932,8 @@ fn series_of(series: &[f64], n: usize, d: usize, n_samples: usize) -> Vec<Timese
         .collect()
 }
 
-/// The failure the kernel reported, typed (its codes are `codes::FAIL_*`).
+/// The failure the kernel reported, typed (its codes are `codes::FAIL_*`); an error for codes
+/// this build does not know.
 fn failure_reason(
     code: u32,
     detail: u32,
@@ -937,7 +942,7 @@ fn failure_reason(
     model: &Model,
     capacity: usize,
     consts: &SimConstants<f64>,
-) -> FailReason {
+) -> Result<FailReason, UnknownFailCode> {
     let limits = FailLimits {
         max_links: model.sim.max_links.min(capacity),
         max_steps: model.sim.max_steps,
@@ -945,10 +950,10 @@ fn failure_reason(
         max_tip_drift_m: model.sim.max_tip_drift_m,
         event_time_tol_s: consts.event_tol,
     };
-    FailReason {
-        cause: FailCause::from_code(code, detail, x, &limits),
+    Ok(FailReason {
+        cause: FailCause::from_code(code, detail, x, &limits)?,
         t_s: t,
-    }
+    })
 }
 
 /// (n_links, c_mode) per deployment from the deployments buffer.

@@ -86,7 +86,14 @@ impl AnalyticFn {
             }
         };
         let shared = ["kind", "function"];
-        match tagged(&function, t, "base", "function", "analytic function", &shared)? {
+        match tagged(
+            &function,
+            t,
+            "base",
+            "function",
+            "analytic function",
+            &shared,
+        )? {
             AnalyticFile::Ishigami { a, b } => Ok(AnalyticFn::Ishigami {
                 a: a.map_or(7.0, |a| a.0),
                 b: b.map_or(0.1, |b| b.0),

@@ -321,7 +321,8 @@ impl<'de> Deserialize<'de> for GridFile {
                 Vec::deserialize(de::value::SeqAccessDeserializer::new(a)).map(GridFile::Values)
             }
             fn visit_map<A: MapAccess<'de>>(self, a: A) -> Result<GridFile, A::Error> {
-                RangeFile::deserialize(de::value::MapAccessDeserializer::new(a)).map(GridFile::Range)
+                RangeFile::deserialize(de::value::MapAccessDeserializer::new(a))
+                    .map(GridFile::Range)
             }
             fn visit_i64<E: de::Error>(self, _: i64) -> Result<GridFile, E> {
                 Err(not_a_grid("integer"))
@@ -365,7 +366,8 @@ impl<'de> Deserialize<'de> for LimitN {
                 self.visit_f64(i as f64)
             }
             fn visit_f64<E: de::Error>(self, x: f64) -> Result<LimitN, E> {
-                Number::deserialize(de::value::F64Deserializer::<E>::new(x)).map(|n| LimitN(Some(n.0)))
+                Number::deserialize(de::value::F64Deserializer::<E>::new(x))
+                    .map(|n| LimitN(Some(n.0)))
             }
         }
         d.deserialize_any(V)
@@ -457,7 +459,12 @@ pub fn tagged<E: DeserializeOwned>(
 /// missing key names itself. serde's wordings become the file's: "unknown key (expected one
 /// of: …)", "is required", "unknown design `random` (expected grid, …)", "must be a string,
 /// got integer".
-fn field_error(e: &toml::de::Error, value: &toml::Value, prefix: &str, shared: &[&str]) -> SweepError {
+fn field_error(
+    e: &toml::de::Error,
+    value: &toml::Value,
+    prefix: &str,
+    shared: &[&str],
+) -> SweepError {
     let text = e.to_string();
     let mut path = text
         .lines()
@@ -499,7 +506,10 @@ fn field_error(e: &toml::de::Error, value: &toml::Value, prefix: &str, shared: &
     }
     // "invalid type: integer `5`, expected a string": the TOML type, from the value itself.
     let found = super::parse::lookup(value, &path).filter(|_| !path.is_empty());
-    match (msg.split_once(", expected "), found.or(path.is_empty().then_some(value))) {
+    match (
+        msg.split_once(", expected "),
+        found.or(path.is_empty().then_some(value)),
+    ) {
         (Some((_, expected)), Some(found)) if msg.starts_with("invalid type") => {
             let expected = match expected {
                 "a string" | "string only" => "a string",

@@ -19,7 +19,7 @@
 //! See `docs/sweeps.md` for the full reference.
 
 use super::file::{
-    join, read, tagged, BaseFile, Count, CorrelationFile, DesignSearchFile, DistributionFile,
+    join, read, tagged, BaseFile, CorrelationFile, Count, DesignSearchFile, DistributionFile,
     GridFile, ImportanceFile, Indexed, Number, ParameterHead, ReliabilityFile, ReportFile,
     SensitivityFile, SubsetFile, SweepFile,
 };
@@ -85,7 +85,10 @@ fn grid_values(grid: GridFile, field: &str) -> Result<Vec<toml::Value>, SweepErr
             let (start, stop) = (r.start.0, r.stop.0);
             match (r.num, r.step) {
                 (Some(_), Some(_)) => {
-                    return Err(err(join(field, "step"), "give either num or step, not both"))
+                    return Err(err(
+                        join(field, "step"),
+                        "give either num or step, not both",
+                    ))
                 }
                 (Some(Count(1)), None) => vec![toml::Value::Float(start)],
                 (Some(Count(num)), None) => (0..num)
@@ -553,7 +556,11 @@ impl SweepSpec {
         })?;
         let (base_text, mut base_tree, analytic_fn) = match base(base_table, dir)? {
             Base::Scenario { text, tree } => (text, tree, None),
-            Base::Analytic(f) => (String::new(), toml::Value::Table(toml::Table::new()), Some(f)),
+            Base::Analytic(f) => (
+                String::new(),
+                toml::Value::Table(toml::Table::new()),
+                Some(f),
+            ),
         };
 
         // Parameters.
@@ -648,7 +655,10 @@ impl SweepSpec {
                 };
                 return Err(err(
                     "samples",
-                    format!("not used by design = \"{}\" (its size is {size})", design.name()),
+                    format!(
+                        "not used by design = \"{}\" (its size is {size})",
+                        design.name()
+                    ),
                 ));
             }
             Design::Subset | Design::Importance => (0, 1),
@@ -885,7 +895,10 @@ fn only_for<T: serde::de::DeserializeOwned>(
         )),
         Some(_) if design.name() != name => Err(err(
             name,
-            format!("only for design = \"{name}\" (this sweep is {})", design.name()),
+            format!(
+                "only for design = \"{name}\" (this sweep is {})",
+                design.name()
+            ),
         )),
         None => Ok(None),
         Some(t) => read(t, name).map(Some),
@@ -1037,9 +1050,7 @@ fn correlation(
             let i = parameters
                 .iter()
                 .position(|p| p.path == *path)
-                .ok_or_else(|| {
-                    err(&field, format!("`{path}` is not a parameter of this sweep"))
-                })?;
+                .ok_or_else(|| err(&field, format!("`{path}` is not a parameter of this sweep")))?;
             match &parameters[i].kind {
                 ParamKind::Dist(Distribution::Fixed(_)) | ParamKind::Grid(_) => {
                     return Err(err(
