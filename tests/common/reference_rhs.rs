@@ -116,9 +116,7 @@ pub fn pass_pair(
         let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular(
-                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
-            ));
+            return Err(Singular::RightAngleKink);
         }
         turning += (u_next - u).norm();
         let inv_kink = 1.0 / kink;
@@ -159,9 +157,7 @@ pub fn pass(
         let (u, u_next) = (us[k], us[k + 1]);
         let kink = u.dot(&u_next);
         if kink == 0.0 {
-            return Err(Singular(
-                "right-angle kink in the three-pass (u_n·u_{n+1} = 0)",
-            ));
+            return Err(Singular::RightAngleKink);
         }
         let rod = rods[k] + if k == 0 { lddot } else { 0.0 };
         let (t_next, a) = link_step(
@@ -209,14 +205,12 @@ pub fn solve_three_pass(p: &ChainProblem, out: &mut ChainSolution) -> Result<(),
     let ([d1, d2], turning) = pass_pair(p, residual, guesses)?;
     out.turning = turning;
     if d2 == d1 {
-        return Err(Singular(
-            "three-pass slope α = 0 (constraint forces indeterminate)",
-        ));
+        return Err(Singular::ThreePassSlope);
     }
     // Eq. 36 / Eq. 52
     let tau = (guesses[0] * d2 - guesses[1] * d1) / (d2 - d1);
     if !tau.is_finite() {
-        return Err(Singular("three-pass produced a non-finite base force"));
+        return Err(Singular::ThreePassNonFinite);
     }
     let d = pass(p, residual, tau, out)?;
     out.residual = d.abs() / (d1.abs() + d2.abs());
@@ -287,18 +281,14 @@ pub fn solve_stable(
     for k in 1..n {
         let piv = tri.diag[k - 1];
         if piv == 0.0 {
-            return Err(Singular(
-                "zero pivot in the stable solve (constraints redundant)",
-            ));
+            return Err(Singular::ZeroPivot);
         }
         let w = tri.sub[k] / piv;
         tri.diag[k] -= w * tri.sup[k - 1];
         tri.rhs[k] -= w * tri.rhs[k - 1];
     }
     if tri.diag[n - 1] == 0.0 {
-        return Err(Singular(
-            "zero pivot in the stable solve (constraints redundant)",
-        ));
+        return Err(Singular::ZeroPivot);
     }
     tri.rhs[n - 1] /= tri.diag[n - 1];
     for k in (0..n - 1).rev() {
