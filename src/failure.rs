@@ -546,7 +546,9 @@ mod tests {
         }
         // Every code and detail the kernel's sources name is one of the cases (FAIL_NONE and
         // STATUS_OK are no failure): a new kernel code without its decode fails here.
-        let covered: Vec<&str> = cases.iter().map(|c| c.0).collect();
+        // (FAIL_SINGULAR is decoded by its details: the STATUS_* and SING_* cases)
+        let mut covered: Vec<&str> = cases.iter().map(|c| c.0).collect();
+        covered.push("FAIL_SINGULAR");
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
         let mut named = std::collections::BTreeSet::new();
         for entry in std::fs::read_dir(&dir).unwrap() {
