@@ -7,10 +7,9 @@
 use super::types::{Design, Mode};
 use crate::scenario::SolverChoice;
 use crate::sweep::error::SweepError;
-use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::fmt;
 
 /// The top level. Its arrays of tables stay TOML values, each read by [`read`] with its index
 /// in the prefix (`parameter.2`): toml's deserialiser names the keys on an error's path, not
@@ -27,7 +26,8 @@ pub struct SweepFile {
     pub seed: Option<i64>,
     /// Tagged by `kind` ([`BaseFile`]), read by [`tagged`].
     pub base: Option<toml::Table>,
-    /// Each a [`ParameterHead`] beside a [`DistributionFile`] or a `grid` ([`GridFile`]).
+    /// Each a [`ParameterHead`] beside a [`DistributionFile`] or a `grid` (values or a
+    /// [`RangeFile`]).
     #[serde(default)]
     pub parameter: Vec<toml::Value>,
     pub solver: Option<SolverChoice>,
@@ -111,13 +111,6 @@ pub enum DistributionFile {
     },
 }
 
-/// A grid axis: its values, or a range.
-#[derive(Debug)]
-pub enum GridFile {
-    Values(Vec<toml::Value>),
-    Range(RangeFile),
-}
-
 /// `grid = { start, stop, num }` or `{ start, stop, step }`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -132,9 +125,8 @@ pub struct RangeFile {
 #[serde(deny_unknown_fields)]
 pub struct ReliabilityFile {
     pub metric: Option<String>,
-    /// One strength or a list.
-    #[serde(default, deserialize_with = "one_or_more")]
-    pub strength_n: Vec<Number>,
+    #[serde(default)]
+    pub strength_n: Strengths,
     pub confidence: Option<Number>,
     pub weibull: Option<WeibullFile>,
 }
@@ -153,10 +145,6 @@ pub struct DesignSearchFile {
     pub limit_n: Option<LimitN>,
     pub unlimited_container_m: Option<Number>,
 }
-
-/// `limit_n`: a number, or `"tension_limit"` (each scenario's T̄: `None`).
-#[derive(Debug)]
-pub struct LimitN(pub Option<f64>);
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -205,197 +193,92 @@ pub struct SensitivityFile {
 /// An array whose elements' errors name their index (`weights.1`): toml's deserialiser names
 /// the keys on an error's path, not the indices, so the index travels in the message, as
 /// `[1] …`, to [`field_error`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "toml::Value", bound(deserialize = "T: DeserializeOwned"))]
 pub struct Indexed<T>(pub Vec<T>);
 
 /// A finite number, written as an integer or a float (TOML's `nan` and `inf` are refused).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "toml::Value")]
 pub struct Number(pub f64);
 
 /// A positive integer (a count).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "toml::Value")]
 pub struct Count(pub u64);
 
-/// The visitor methods of the TOML types a visitor does not take: each refuses with
-/// "`$want`, got <the TOML type>" (serde's own words would be "invalid type: …, expected …").
-macro_rules! refuse_other_toml_types {
-    ($want:literal; $($method:ident($arg:ty) $kind:literal),*; $($container:ident($access:ident) $ckind:literal),*) => {
-        $(fn $method<E: de::Error>(self, _: $arg) -> Result<Self::Value, E> {
-            Err(E::custom(concat!($want, ", got ", $kind)))
-        })*
-        $(fn $container<A: $access<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
-            Err(de::Error::custom(concat!($want, ", got ", $ckind)))
-        })*
-    };
-}
+/// `strength_n`: one strength or a list of them.
+#[derive(Debug, Default, Deserialize)]
+#[serde(try_from = "toml::Value")]
+pub struct Strengths(pub Vec<Number>);
 
-impl<'de> Deserialize<'de> for Number {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Number;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number")
-            }
-            fn visit_i64<E: de::Error>(self, i: i64) -> Result<Number, E> {
-                Ok(Number(i as f64))
-            }
-            fn visit_u64<E: de::Error>(self, i: u64) -> Result<Number, E> {
-                Ok(Number(i as f64))
-            }
-            fn visit_f64<E: de::Error>(self, x: f64) -> Result<Number, E> {
-                if x.is_finite() {
-                    Ok(Number(x))
-                } else {
-                    Err(E::custom(format!("must be finite, got {x}")))
-                }
-            }
-            refuse_other_toml_types!("must be a number";
-                visit_bool(bool) "boolean", visit_str(&str) "string";
-                visit_seq(SeqAccess) "array", visit_map(MapAccess) "table");
+/// `limit_n`: a number, or `"tension_limit"` (each scenario's T̄: `None`).
+#[derive(Debug, Deserialize)]
+#[serde(try_from = "toml::Value")]
+pub struct LimitN(pub Option<f64>);
+
+// Each reads the TOML value first and refuses it in the file's words ("must be a number, got
+// string"), where serde's would be "invalid type: string \"x\", expected …".
+
+impl<T: DeserializeOwned> TryFrom<toml::Value> for Indexed<T> {
+    type Error = String;
+    fn try_from(v: toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Array(items) => items
+                .into_iter()
+                .enumerate()
+                .map(|(i, v)| T::deserialize(v).map_err(|e| format!("[{i}] {}", e.message())))
+                .collect::<Result<_, _>>()
+                .map(Indexed),
+            other => Err(format!("must be an array, got {}", other.type_str())),
         }
-        d.deserialize_any(V)
     }
 }
 
-impl<'de> Deserialize<'de> for Count {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Count;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a positive integer")
-            }
-            fn visit_i64<E: de::Error>(self, i: i64) -> Result<Count, E> {
-                match u64::try_from(i) {
-                    Ok(n) if n >= 1 => Ok(Count(n)),
-                    _ => Err(E::custom(format!("must be a positive integer, got {i}"))),
-                }
-            }
-            fn visit_u64<E: de::Error>(self, n: u64) -> Result<Count, E> {
-                match n {
-                    0 => Err(E::custom("must be a positive integer, got 0")),
-                    n => Ok(Count(n)),
-                }
-            }
-            refuse_other_toml_types!("must be a positive integer";
-                visit_bool(bool) "boolean", visit_str(&str) "string", visit_f64(f64) "float";
-                visit_seq(SeqAccess) "array", visit_map(MapAccess) "table");
+impl TryFrom<toml::Value> for Number {
+    type Error = String;
+    fn try_from(v: toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Integer(i) => Ok(Number(i as f64)),
+            toml::Value::Float(x) if x.is_finite() => Ok(Number(x)),
+            toml::Value::Float(x) => Err(format!("must be finite, got {x}")),
+            other => Err(format!("must be a number, got {}", other.type_str())),
         }
-        d.deserialize_any(V)
     }
 }
 
-impl<'de, T: DeserializeOwned> Deserialize<'de> for Indexed<T> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V<T>(std::marker::PhantomData<T>);
-        impl<'de, T: DeserializeOwned> Visitor<'de> for V<T> {
-            type Value = Indexed<T>;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a sequence")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Indexed<T>, A::Error> {
-                let mut out = Vec::new();
-                while let Some(v) = a.next_element::<toml::Value>()? {
-                    let item = T::deserialize(v).map_err(|e| {
-                        de::Error::custom(format!("[{}] {}", out.len(), e.message().trim()))
-                    })?;
-                    out.push(item);
-                }
-                Ok(Indexed(out))
-            }
+impl TryFrom<toml::Value> for Count {
+    type Error = String;
+    fn try_from(v: toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Integer(i) if i >= 1 => Ok(Count(i as u64)),
+            toml::Value::Integer(i) => Err(format!("must be a positive integer, got {i}")),
+            other => Err(format!(
+                "must be a positive integer, got {}",
+                other.type_str()
+            )),
         }
-        d.deserialize_seq(V(std::marker::PhantomData))
     }
 }
 
-impl<'de> Deserialize<'de> for GridFile {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = GridFile;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("an array of values or { start, stop, num|step }")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, a: A) -> Result<GridFile, A::Error> {
-                Vec::deserialize(de::value::SeqAccessDeserializer::new(a)).map(GridFile::Values)
-            }
-            fn visit_map<A: MapAccess<'de>>(self, a: A) -> Result<GridFile, A::Error> {
-                RangeFile::deserialize(de::value::MapAccessDeserializer::new(a))
-                    .map(GridFile::Range)
-            }
-            fn visit_i64<E: de::Error>(self, _: i64) -> Result<GridFile, E> {
-                Err(not_a_grid("integer"))
-            }
-            fn visit_f64<E: de::Error>(self, _: f64) -> Result<GridFile, E> {
-                Err(not_a_grid("float"))
-            }
-            fn visit_bool<E: de::Error>(self, _: bool) -> Result<GridFile, E> {
-                Err(not_a_grid("boolean"))
-            }
-            fn visit_str<E: de::Error>(self, _: &str) -> Result<GridFile, E> {
-                Err(not_a_grid("string"))
-            }
+impl TryFrom<toml::Value> for Strengths {
+    type Error = String;
+    fn try_from(v: toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::Array(_) => Indexed::try_from(v).map(|l| Strengths(l.0)),
+            one => Number::try_from(one).map(|n| Strengths(vec![n])),
         }
-        fn not_a_grid<E: de::Error>(kind: &str) -> E {
-            E::custom(format!(
-                "must be an array of values or {{ start, stop, num|step }}, got {kind}"
-            ))
-        }
-        d.deserialize_any(V)
     }
 }
 
-impl<'de> Deserialize<'de> for LimitN {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = LimitN;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or \"tension_limit\"")
-            }
-            fn visit_str<E: de::Error>(self, s: &str) -> Result<LimitN, E> {
-                match s {
-                    "tension_limit" => Ok(LimitN(None)),
-                    _ => Err(E::custom(format!(
-                        "must be a number or \"tension_limit\", got `{s}`"
-                    ))),
-                }
-            }
-            fn visit_i64<E: de::Error>(self, i: i64) -> Result<LimitN, E> {
-                self.visit_f64(i as f64)
-            }
-            fn visit_f64<E: de::Error>(self, x: f64) -> Result<LimitN, E> {
-                Number::deserialize(de::value::F64Deserializer::<E>::new(x))
-                    .map(|n| LimitN(Some(n.0)))
-            }
+impl TryFrom<toml::Value> for LimitN {
+    type Error = String;
+    fn try_from(v: toml::Value) -> Result<Self, String> {
+        match v {
+            toml::Value::String(s) if s == "tension_limit" => Ok(LimitN(None)),
+            v => Number::try_from(v).map(|n| LimitN(Some(n.0))),
         }
-        d.deserialize_any(V)
     }
-}
-
-/// A number or an array of numbers, as an array.
-fn one_or_more<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Number>, D::Error> {
-    struct V;
-    impl<'de> Visitor<'de> for V {
-        type Value = Vec<Number>;
-        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-            f.write_str("a number or an array of numbers")
-        }
-        fn visit_seq<A: SeqAccess<'de>>(self, a: A) -> Result<Vec<Number>, A::Error> {
-            Indexed::deserialize(de::value::SeqAccessDeserializer::new(a)).map(|l| l.0)
-        }
-        fn visit_i64<E: de::Error>(self, i: i64) -> Result<Vec<Number>, E> {
-            Ok(vec![Number(i as f64)])
-        }
-        fn visit_f64<E: de::Error>(self, x: f64) -> Result<Vec<Number>, E> {
-            Number::deserialize(de::value::F64Deserializer::<E>::new(x)).map(|n| vec![n])
-        }
-        refuse_other_toml_types!("must be a number or an array of numbers";
-            visit_bool(bool) "boolean", visit_str(&str) "string";
-            visit_map(MapAccess) "table");
-    }
-    d.deserialize_any(V)
 }
 
 /// `prefix.key`, or `key` at the top.

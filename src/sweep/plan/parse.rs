@@ -20,7 +20,7 @@
 
 use super::file::{
     join, read, tagged, BaseFile, CorrelationFile, Count, DesignSearchFile, DistributionFile,
-    GridFile, ImportanceFile, Indexed, Number, ParameterHead, ReliabilityFile, ReportFile,
+    ImportanceFile, Indexed, Number, ParameterHead, RangeFile, ReliabilityFile, ReportFile,
     SensitivityFile, SubsetFile, SweepFile,
 };
 use super::types::{
@@ -77,11 +77,12 @@ pub fn lookup<'a>(tree: &'a toml::Value, path: &str) -> Option<&'a toml::Value> 
     Some(node)
 }
 
-/// A grid axis's values: as written, or the range's.
-fn grid_values(grid: GridFile, field: &str) -> Result<Vec<toml::Value>, SweepError> {
+/// A grid axis's values: as written (an array), or a range's (a [`RangeFile`]).
+fn grid_values(grid: toml::Value, field: &str) -> Result<Vec<toml::Value>, SweepError> {
     let values = match grid {
-        GridFile::Values(v) => v,
-        GridFile::Range(r) => {
+        toml::Value::Array(v) => v,
+        toml::Value::Table(t) => {
+            let r: RangeFile = read(toml::Value::Table(t), field)?;
             let (start, stop) = (r.start.0, r.stop.0);
             match (r.num, r.step) {
                 (Some(_), Some(_)) => {
@@ -112,6 +113,15 @@ fn grid_values(grid: GridFile, field: &str) -> Result<Vec<toml::Value>, SweepErr
                 }
                 (None, None) => return Err(err(join(field, "num"), "give num or step")),
             }
+        }
+        other => {
+            return Err(err(
+                field,
+                format!(
+                    "must be an array of values or {{ start, stop, num|step }}, got {}",
+                    other.type_str()
+                ),
+            ))
         }
     };
     if values.is_empty() {
@@ -234,7 +244,7 @@ fn parameter(value: toml::Value, prefix: &str) -> Result<(String, ParamKind, Mod
                 ));
             }
             let field = join(prefix, "grid");
-            ParamKind::Grid(grid_values(read(grid, &field)?, &field)?)
+            ParamKind::Grid(grid_values(grid, &field)?)
         }
         (None, Some(toml::Value::String(name))) => {
             let shared = ["path", "distribution", "mode"];
@@ -977,7 +987,7 @@ fn importance_spec(
 }
 
 fn reliability_spec(f: ReliabilityFile) -> Result<ReliabilitySpec, SweepError> {
-    let strength_n = match f.strength_n.as_slice() {
+    let strength_n = match f.strength_n.0.as_slice() {
         [one] => vec![positive(*one, "reliability.strength_n")?],
         list => list
             .iter()
