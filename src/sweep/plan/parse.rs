@@ -447,8 +447,6 @@ fn analytic_base(
     })
 }
 
-/// `[base] path = …` or `inline = …`: the base scenario's text and tree.
-
 /// `[base]`, by its `kind`: a scenario's text and tree, or an analytic function.
 enum Base {
     Scenario { text: String, tree: toml::Value },
