@@ -72,7 +72,7 @@ fn derivatives(path: Path, cases: &[(Model, State)]) -> Vec<Vec<u64>> {
                 Ok(e) => e,
                 // (one prescribed-tip link of fixed length is indeterminate: same failure)
                 Err(e) => {
-                    out.push(e.0.bytes().map(u64::from).collect());
+                    out.push(e.text().bytes().map(u64::from).collect());
                     continue;
                 }
             };
