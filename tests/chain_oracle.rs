@@ -99,7 +99,7 @@ fn engine(p: &OProblem, which: Which) -> Result<ChainSolution, String> {
         Which::Stable => solve_stable(&cp, &mut Tridiagonal::default(), &mut sol),
         Which::ThreePass => solve_three_pass(&cp, &mut sol),
     }
-    .map_err(|e| e.0.to_string())?;
+    .map_err(|e| e.to_string())?;
     Ok(sol)
 }
 
