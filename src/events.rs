@@ -3,6 +3,7 @@
 //! Eqs. 53–59), payout start/stop (freeze), container empty (arrest), disconnections
 //! (comments 2 and 3).
 
+use crate::dynamics::elastic_line;
 use crate::dynamics::impulse::{arrest, kinetic_energy, Arrest};
 use crate::dynamics::rhs::{evaluate_with_base, kinematics, Evaluation};
 use crate::dynamics::{evaluate, Base, Singular, Workspace};
@@ -107,8 +108,11 @@ impl StateEvent {
     }
 }
 
-/// Tip position from (t, y): Ĉ(t) + Σ L_n u_n.
+/// Tip position from (t, y): Ĉ(t) + Σ L_n u_n (the elastic line: its last node).
 pub fn tip_position(model: &Model, state: &State, t: f64, y: &[f64]) -> Vec3 {
+    if state.modes.line.is_some() {
+        return elastic_line::tip_position(&state.modes, y);
+    }
     let mut p = model.c_path.eval(t).pos;
     for k in 0..state.modes.n_links() {
         let i = Y_HEAD + Y_PER_LINK * k;
@@ -193,13 +197,19 @@ pub fn release_p(model: &Model, state: &mut State, ws: &mut Workspace) -> Result
     if state.modes.n_links() + 1 > model.sim.max_links {
         return Err(EventError::Capacity(model.sim.max_links));
     }
+    let len = model.scheduled_length(state.modes.released_p);
+    if state.modes.line.is_some() {
+        let link = new_link(state, Origin::P, len, model.rho * len);
+        elastic_line::release_p(model, &mut state.modes, link, state.t, &mut state.y)?;
+        state.modes.released_p += 1;
+        return Ok(());
+    }
     let y = state.y.clone();
     kinematics(model, &state.modes, state.t, &y, ws);
     let n = state.modes.n_links();
     let (tip, v_tip) = (ws.pos[n - 1], ws.vel[n - 1]);
     let (s, _) = model.release_param(state.t);
     let jet = model.track.eval(s);
-    let len = model.scheduled_length(state.modes.released_p);
     let u = (jet.pos - tip).normalize();
     let (nt, _, _) = track_frame(&jet.d1);
     let y_dot = nt.dot(&u);
@@ -303,7 +313,7 @@ pub fn decide_payout(
     let undecided = match state.modes.c_mode {
         CMode::Holding => true,
         CMode::Paying => state.y[1] <= 0.0,
-        CMode::Exhausted | CMode::Disconnected | CMode::Elastic => false,
+        CMode::Exhausted | CMode::Disconnected | CMode::Elastic | CMode::ElasticLine => false,
     };
     if !undecided {
         return Ok(PayoutChange::None);
@@ -332,18 +342,79 @@ pub fn decide_payout(
 }
 
 /// The container is empty while paying out. Without EA: the rigid arrest (impulse
-/// projection, L̇ → 0), then L is fixed for good. With EA: the elastic arrest.
+/// projection, L̇ → 0), then L is fixed for good. With EA: the cable becomes the elastic line
+/// (`dynamics::elastic_line`), no impulse; the wave the stop sends along it is its dynamics.
 pub fn container_empty(
     model: &Model,
     state: &mut State,
     ws: &mut Workspace,
 ) -> Result<Arrest, EventError> {
-    let Some(ea) = model.axial_stiffness_n else {
+    if model.axial_stiffness_n.is_none() {
         let a = arrest(model, state, ws)?;
         commit_growth(model, state);
         state.modes.c_mode = CMode::Exhausted;
         return Ok(a);
-    };
+    }
+    start_elastic_line(model, state, ws)
+}
+
+/// The rigid chain becomes the elastic line at the emptying: the chain's points, velocities
+/// and tensions just before (the paying-mode solve, T̄ at Ĉ) start it
+/// (`elastic_line::from_rigid`). Kinetic energy is unchanged: nothing is stopped yet.
+pub fn start_elastic_line(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+) -> Result<Arrest, EventError> {
+    let y = state.y.clone();
+    let mut dy = vec![0.0; y.len()];
+    evaluate(
+        model,
+        &state.modes,
+        state.t,
+        &y,
+        &mut dy,
+        ws,
+        SolverChoice::Stable,
+    )?;
+    let kinetic = kinetic_energy(ws);
+    let n = state.modes.n_links();
+    let c = model.c_path.eval(state.t);
+    let (line, y_line) = elastic_line::from_rigid(
+        model,
+        &state.modes.links,
+        state.t,
+        y[0],
+        y[1],
+        (c.pos, c.d1),
+        &ws.pos[..n],
+        &ws.vel[..n],
+        &ws.sol.tension[..n],
+    );
+    commit_growth(model, state);
+    state.modes.c_mode = CMode::ElasticLine;
+    state.modes.line = Some(line);
+    state.y = y_line;
+    Ok(Arrest {
+        impulse_c: 0.0,
+        kinetic_energy_before: kinetic,
+        kinetic_energy_after: kinetic,
+        dissipated: 0.0,
+    })
+}
+
+/// The single-spring arrest of issue 11 (link 0 an elastic element of stiffness EA·ρ/M_eff):
+/// what the GPU kernel's `container_empty` still runs with EA, kept as the mirror its stage
+/// tests compare with. The CPU engine runs the elastic line instead (`container_empty`), and
+/// the GPU backend refuses a scenario with EA rather than run different physics.
+pub fn single_spring_arrest(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+) -> Result<Arrest, EventError> {
+    let ea = model
+        .axial_stiffness_n
+        .ok_or_else(|| EventError::Singular("the single-spring arrest needs EA".into()))?;
     elastic_arrest(model, state, ws, ea)
 }
 
@@ -413,6 +484,11 @@ fn elastic_arrest(
 /// Comment 3: the first rod carries no force from now on; point 0's mass and drag length are
 /// frozen at their current values and L grows freely (T̄ = 0).
 pub fn disconnect_c(model: &Model, state: &mut State) {
+    if let Some(line) = state.modes.line.as_mut() {
+        // the elastic line: its first segment (Ĉ to node 0) carries nothing from now on
+        line.c_attached = false;
+        return;
+    }
     if state.modes.c_mode == CMode::Paying {
         commit_growth(model, state);
     }

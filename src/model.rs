@@ -6,6 +6,16 @@ use crate::scenario::{
 };
 use crate::trajectory::{track_frame, PathCurve, Profile, TrackCurve, Vec3};
 
+/// The elastic line's longest segment when the scenario gives none, m. The paper example's
+/// first peak at Ĉ (EA = 900 N) is 3.4 % above T̄ + Δv√(EAρ) at 1 m segments, 1.8 % at 0.5 m
+/// and 1.4 % at 0.25 m (tests/elastic_line.rs, docs/physics.md): 0.5 m keeps it within the
+/// 3 % the issue asks, its window maximum within 0.5 % of the converged line.
+pub const DEFAULT_ELASTIC_SEGMENT_M: f64 = 0.5;
+
+/// The elastic line's segment damping ratio when the scenario gives none: enough to take
+/// the lumped line's front overshoot (9 % undamped) below 1 % (docs/physics.md).
+pub const DEFAULT_ELASTIC_SEGMENT_DAMPING: f64 = 0.25;
+
 /// How the tip P_N2 is held.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TipMode {
@@ -26,8 +36,14 @@ pub struct Model {
     pub drag_tangential: f64,
     pub bending_stiffness: f64,
     pub bending_damping: f64,
-    /// EA (N): Some selects the elastic arrest at the emptying, None the rigid one.
+    /// EA (N): Some selects the elastic line from the emptying on, None the rigid arrest.
     pub axial_stiffness_n: Option<f64>,
+    /// Kelvin–Voigt axial damping of the elastic line, N·s (0: none).
+    pub axial_damping_ns: f64,
+    /// The elastic line's longest segment, m.
+    pub elastic_segment_m: f64,
+    /// The elastic line's segment damping ratio ζ (of one segment's critical damping).
+    pub elastic_segment_damping: f64,
     // environment
     pub gravity: Vec3,
     pub air_density: f64,
@@ -108,6 +124,13 @@ impl Model {
             bending_stiffness: c.bending_stiffness_n_m2,
             bending_damping: c.bending_damping_n_m2_s,
             axial_stiffness_n: c.axial_stiffness_n,
+            axial_damping_ns: c.axial_damping_ns.unwrap_or(0.0),
+            elastic_segment_m: c
+                .elastic_segment_length_m
+                .unwrap_or(DEFAULT_ELASTIC_SEGMENT_M),
+            elastic_segment_damping: c
+                .elastic_segment_damping_ratio
+                .unwrap_or(DEFAULT_ELASTIC_SEGMENT_DAMPING),
             gravity: Vec3::new(0.0, -e.gravity_mps2, 0.0),
             air_density: e.air_density_kg_m3,
             wind: Vec3::from(e.wind.velocity()),

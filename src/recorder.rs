@@ -4,6 +4,7 @@
 //! locate interior extremes (`crate::extremes`), so that they do not depend on the output
 //! interval.
 
+use crate::dynamics::elastic_line::slack_links;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
@@ -26,6 +27,9 @@ pub struct Recorder {
     envelope: Vec<LinkExtremes>,
     /// Scratch of one evaluation's values.
     scratch: Vec<f64>,
+    /// Per link id: the time it spent slack in the elastic line, s.
+    slack_s: Vec<f64>,
+    slack_scratch: Vec<bool>,
     pub run: Run,
     /// Scratch of a replay frame's points and tensions (reused every sample).
     frame_points: Vec<Vec3>,
@@ -140,6 +144,8 @@ impl Recorder {
             summary: SummaryBuilder::new(),
             envelope: Vec::new(),
             scratch: Vec::new(),
+            slack_s: Vec::new(),
+            slack_scratch: Vec::new(),
             run: Run {
                 replay: crate::replay::ReplayFrames::new(model.sim.output_interval_s),
                 ..Run::default()
@@ -332,6 +338,24 @@ impl Recorder {
         self.run.replay.offer(t, snapshot, points, tension);
     }
 
+    /// An accepted step of the elastic line of length `h` ending at (t, y): every link with
+    /// a slack segment there has been slack for the step (to the step size: the steps are
+    /// a wave transit of a segment, ~0.1 ms, where the line is slack for tens of ms).
+    pub fn observe_slack(&mut self, model: &Model, state: &State, h: f64, t: f64, y: &[f64]) {
+        let mut slack = std::mem::take(&mut self.slack_scratch);
+        slack_links(model, &state.modes, t, y, &mut slack);
+        for (k, &is_slack) in slack.iter().enumerate() {
+            let id = state.modes.links[k].id;
+            if self.slack_s.len() <= id {
+                self.slack_s.resize(id + 1, 0.0);
+            }
+            if is_slack {
+                self.slack_s[id] += h;
+            }
+        }
+        self.slack_scratch = slack;
+    }
+
     pub fn event(&mut self, t: f64, kind: EventKind, state: &State, tension_c: f64) {
         if kind == EventKind::ContainerEmpty {
             // the emptying's own rows: "before:" counted before, "after:" from here on
@@ -372,6 +396,7 @@ impl Recorder {
                 length_m,
                 peak_tension_n: peak,
                 peak_tension_s: peak_s,
+                slack_s: self.slack_s.get(l.id).copied().unwrap_or(0.0),
             });
             let none = |v: (f64, f64)| {
                 if v.0.is_finite() {

@@ -6,6 +6,7 @@
 //! Layout of y: y[0] = L (length of link 0), y[1] = L̇, then per link n six reals
 //! y[2+6n..2+6n+3] = u_n (unit vector from P_{n−1} to P_n) and y[2+6n+3..2+6n+6] = u̇_n.
 
+use crate::dynamics::elastic_line::ElasticLine;
 use crate::model::Model;
 use crate::trajectory::Vec3;
 use serde::Serialize;
@@ -49,10 +50,15 @@ pub enum CMode {
     Exhausted,
     /// Disconnected from C (comment 3): L grows freely with zero tension, point 0's mass frozen.
     Disconnected,
-    /// The container emptied with EA given (docs/physics.md): link 0 is an elastic element of
-    /// rest length L_e, its mass and drag length frozen; L stays free with the base tension
-    /// T_C = k·max(0, L − L_e) (tension only).
+    /// The single-spring arrest of issue 11, which the GPU kernel still runs (its stage tests
+    /// mirror `events::single_spring_arrest`); the CPU engine runs [`CMode::ElasticLine`]
+    /// instead: link 0 is an elastic element of rest length L_e, its mass and drag length
+    /// frozen; L stays free with the base tension T_C = k·max(0, L − L_e) (tension only).
     Elastic,
+    /// The container emptied with EA given: the cable is an elastic lumped-mass line from
+    /// now on (`dynamics::elastic_line`, docs/physics.md); `Modes::line` holds its data and y
+    /// the node positions and velocities.
+    ElasticLine,
 }
 
 /// The discrete half of a deployment's data: the per-link data and the mode flags. It
@@ -76,11 +82,24 @@ pub struct Modes {
     pub elastic_rest_length_m: f64,
     /// k = EA·ρ/M_eff, the end element's stiffness, set at an elastic arrest (0 before).
     pub elastic_stiffness_n_per_m: f64,
+    /// The elastic line's data from the emptying on (CMode::ElasticLine; None before).
+    pub line: Option<ElasticLine>,
 }
 
 impl Modes {
     pub fn n_links(&self) -> usize {
         self.links.len()
+    }
+
+    /// The links whose directions y holds as rods (re-projected onto |u| = 1 after each
+    /// step): all of them in the rigid modes, none once the line is elastic (y then holds
+    /// node positions and velocities).
+    pub fn rigid_links(&self) -> usize {
+        if self.line.is_some() {
+            0
+        } else {
+            self.links.len()
+        }
     }
 
     /// The tension the elastic end element carries at length L: k·max(0, L − L_e) (a slack
@@ -171,6 +190,7 @@ impl State {
                 next_id: n,
                 elastic_rest_length_m: 0.0,
                 elastic_stiffness_n_per_m: 0.0,
+                line: None,
             },
         }
     }

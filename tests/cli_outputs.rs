@@ -77,6 +77,7 @@ fn synthetic_run(model: &Model, t_end: f64, t_bar: f64) -> Run {
             length_m: 1.0,
             peak_tension_n: 4.0,
             peak_tension_s: 1.0,
+            slack_s: 0.0,
         }],
         events: vec![EventRecord {
             t_s: t_empty,

@@ -114,6 +114,7 @@ fn one_link(m: &mut Model, len_m: f64) -> (Vec<f64>, f64) {
             next_id: 1,
             elastic_rest_length_m: 0.0,
             elastic_stiffness_n_per_m: 0.0,
+            line: None,
         },
     };
     let mut dy = vec![0.0; y.len()];

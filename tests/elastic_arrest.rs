@@ -1,12 +1,11 @@
-//! The elastic arrest (docs/physics.md): with `cable.axial_stiffness_n` (EA) the container's
-//! emptying is a longitudinal impact whose peak follows the wave result Δv·√(EA·ρ), carried in
-//! tension only, conserving energy; without EA the rigid arrest runs by its old code path.
+//! The emptying with and without EA (docs/physics.md; the elastic line itself is tested in
+//! tests/elastic_line.rs): with `cable.axial_stiffness_n` (EA) the chain becomes the elastic
+//! line at the emptying, without a jump, carrying tension only; without EA the rigid arrest
+//! runs by its old code path. The single-spring tests of issue 11 that asserted its peak
+//! formula, its element and its "collapse" failure are replaced by the line's (issue 17).
 //!
 //! The test case: a straight cable hanging from a fixed Ĉ along n2 (free tip, no air), paid
-//! out along its own axis under its weight until the container empties. The chain is straight
-//! and rigid, so it moves as one body with L: its effective inertia against L is its whole
-//! mass M = ρℓ (ℓ its length), every point's velocity is L̇, and after the emptying L obeys
-//! the spring–mass equation M L̈ = W − k·max(0, L − L_e) with W = M g and k = EA/ℓ.
+//! out along its own axis under its weight until the container empties.
 
 use cablesweep::dynamics::impulse::arrest;
 use cablesweep::dynamics::Workspace;
@@ -93,52 +92,6 @@ fn empty_index(run: &Run) -> usize {
 }
 
 #[test]
-fn hanging_cable_peak_follows_the_wave_result() {
-    let sc = hanging(None);
-    let rho = sc.cable.linear_density_kg_m;
-    for ea in [900.0, 3_000.0, 14_000.0] {
-        let r = run(&hanging(Some(ea)));
-        let s = &r.summary;
-        assert_eq!(s.status, "ok", "EA = {ea}: {}", s.reason);
-        assert!(s.container_emptied && s.container_empty_s.is_some());
-        let dv = row(&r, "before:container_empty").first_link_rate_mps;
-        let l_e = row(&r, "after:container_empty").first_link_m;
-        // the static tension at Ĉ once it hangs from the fixed end: the whole weight
-        let w = rho * G * (l_e + TAIL_LINKS as f64 * LINK0_M);
-        let impact = dv * (ea * rho).sqrt();
-        let estimate = w + impact;
-        let peak = r.timeseries[empty_index(&r)..]
-            .iter()
-            .map(|x| x.tension_c_n)
-            .fold(0.0, f64::max);
-        // Spring–mass with the weight W: M ẍ = W − k x, x(0) = 0, ẋ(0) = Δv, peaks at
-        // k x_max = W + √(W² + Δv² k M) = W + √(W² + I²) with I = Δv√(EA ρ) (k M = EA ρ).
-        // Against the estimate W + I the gap is √(W² + I²) − I ≤ W²/(2I): here W ≈ 0.041 N,
-        // I ≥ 4.9 N (Δv ≈ 9.9 m/s), so ≤ 1.7e−4 N, 4e−5 relative. The sampling misses ≤ 3e−4
-        // (see `hanging`) and the integration error is ~rtol = 1e−6:
-        // margin: 1e−3 bounds it all, inside the 5 % the issue asks.
-        assert!(w < 0.01 * impact, "W = {w} N not ≪ I = {impact} N");
-        let rel = (peak - estimate).abs() / estimate;
-        eprintln!("EA = {ea} N: Δv = {dv} m/s, W = {w} N, peak {peak} N, W + Δv√(EAρ) = {estimate} N ({rel:.2e})");
-        assert!(
-            rel < 1e-3,
-            "EA = {ea} N: peak {peak} N, estimate W + Δv√(EAρ) = {w} + {impact} N ({rel:.2e})"
-        );
-        // the elastic arrest applies no impulse
-        assert_eq!(s.arrest_impulse_n_s, 0.0);
-        assert_eq!(s.arrest_energy_loss_j, 0.0);
-        // and the peak is the summary's
-        assert!((s.max_tension_after_empty_n.unwrap() - peak).abs() <= 1e-12 * peak);
-        // the payout counts the container's whole content (located to ≤ L̇·tol ≈ 1e−8 m)
-        assert!(
-            (s.payout_c_m - CONTAINER_M).abs() < 1e-6,
-            "{}",
-            s.payout_c_m
-        );
-    }
-}
-
-#[test]
 fn tension_at_c_never_negative_after_the_emptying() {
     let r = run(&hanging(Some(900.0)));
     assert_eq!(r.summary.status, "ok", "{}", r.summary.reason);
@@ -153,59 +106,13 @@ fn tension_at_c_never_negative_after_the_emptying() {
             x.tension_c_n
         );
     }
-    // the case has a slack phase (the rebound lifts the cable: L < L_e), where a compression-
-    // carrying element would push; tension-only carries exactly nothing there
-    let slack: Vec<_> = after.iter().filter(|x| x.first_link_m < l_e).collect();
-    assert!(slack.len() > 100, "only {} slack rows", slack.len());
-    assert!(slack.iter().all(|x| x.tension_c_n == 0.0));
-}
-
-#[test]
-fn energy_is_conserved_through_the_impact() {
-    // No air, no drag, the chain moves with L alone: E = ½ M L̇² − M g L + ½ k max(0, L − L_e)²
-    // (up to a constant) from the timeseries' L and L̇, with M = ρℓ and k = EA/ℓ derived
-    // above, none of it from the engine's energy bookkeeping.
-    let ea = 3_000.0;
-    let mut sc = hanging(Some(ea));
-    // The rows between steps are cubic Hermite interpolants, in error by ~(ωh)⁴/384 of the
-    // motion (ω = c/ℓ ≈ 220 /s): the step the integrator carries over from the free fall
-    // (≈ 2.4 ms) makes that 2e−4 inside the first spring step although its end is accurate
-    // to rtol. Steps ≤ 0.2 ms make the interpolation error ~1e−8, below the integration's.
-    sc.simulation.max_step_s = 2e-4;
-    let rho = sc.cable.linear_density_kg_m;
-    let r = run(&sc);
-    assert_eq!(r.summary.status, "ok", "{}", r.summary.reason);
-    let i = empty_index(&r);
-    let l_e = r.timeseries[i].first_link_m;
-    let ell = l_e + TAIL_LINKS as f64 * LINK0_M;
-    let (m, k) = (rho * ell, ea / ell);
-    let energy = |x: &TimeseriesRow| {
-        let l = x.first_link_m;
-        0.5 * m * x.first_link_rate_mps.powi(2) - m * G * l + 0.5 * k * (l - l_e).max(0.0).powi(2)
-    };
-    let e0 = energy(&r.timeseries[i]);
-    let kinetic = 0.5 * m * r.timeseries[i].first_link_rate_mps.powi(2);
-    // the stored energy must really have been exercised: the spring takes the kinetic energy
-    let stored_max = r.timeseries[i..]
-        .iter()
-        .map(|x| 0.5 * k * (x.first_link_m - l_e).max(0.0).powi(2))
-        .fold(0.0, f64::max);
-    assert!(stored_max > 0.9 * kinetic, "{stored_max} vs {kinetic}");
-    let worst = r.timeseries[i..]
-        .iter()
-        .map(|x| (energy(x) - e0).abs())
-        .fold(0.0, f64::max);
-    // Kutta–Merson holds each step's error to rtol·|y| (rtol = 1e−6): an error δ in L̇ ≈ 10 m/s
-    // moves E by M L̇ δ, ~2 rtol of the kinetic energy per step, and accurate steps' errors
-    // largely cancel (measured: 3 rtol over the ~10³ steps). 100 rtol leaves a factor 30 for
-    // other step sequences, while a missing ½kx² term (≈ the whole kinetic energy at the peak)
-    // or any dissipation in the element (≥ 1 %) exceeds it by 10² to 10⁴.
-    let rtol = sc.simulation.rtol;
-    eprintln!("energy drift {worst:e} J of the kinetic {kinetic:e} J");
-    assert!(
-        worst <= 100.0 * rtol * kinetic,
-        "energy drift {worst:e} J of {kinetic:e} J"
-    );
+    // the case has a slack phase (the rebound lifts the cable off C), where a compression-
+    // carrying line would push; tension-only carries exactly nothing there, and the slack is
+    // recorded per link (links.csv slack_s)
+    let slack = after.iter().filter(|x| x.tension_c_n == 0.0).count();
+    assert!(slack > 100, "only {slack} slack rows");
+    let _ = l_e;
+    assert!(r.links.iter().any(|l| l.slack_s > 0.0));
 }
 
 #[test]
@@ -319,35 +226,40 @@ fn without_ea_the_emptying_is_the_old_rigid_arrest() {
 }
 
 #[test]
-fn the_elastic_arrest_matches_the_element_to_the_chain() {
-    // With EA: no velocity change, link 0 becomes the element of rest length L_e = L with its
-    // mass ρL_e frozen, the payout committed, and k = EA·ρ/M_eff with M_eff = ρℓ, the whole
-    // straight chain's mass (it moves rigidly with L); rounding of two solves: 1e−12
+fn the_emptying_turns_the_chain_into_the_line_without_a_jump() {
+    // With EA: no impulse, the payout committed, and the line's nodes where the chain's
+    // points are, moving as they do: the straight chain moves rigidly with L (every point at
+    // L̇ along it), link 0 (6 m) cut into 0.5 m segments and the 1 m tail links into 2 each;
+    // rounding: 1e−12
     let ea = 900.0;
     let model = Model::new(&hanging(Some(ea))).unwrap();
     let mut ws = Workspace::default();
     let before = paying_state(&model);
     let mut st = before.clone();
     let a = container_empty(&model, &mut st, &mut ws).unwrap();
-    assert_eq!(st.modes.c_mode, CMode::Elastic);
-    assert_eq!(st.y, before.y, "the elastic arrest changes no velocity");
+    assert_eq!(st.modes.c_mode, CMode::ElasticLine);
     assert_eq!((a.impulse_c, a.dissipated), (0.0, 0.0));
-    let l = before.y[0];
-    assert_eq!(st.modes.elastic_rest_length_m, l);
-    assert_eq!(st.modes.links[0].length, l);
-    assert_eq!(st.modes.links[0].mass, model.rho * l);
+    assert_eq!(a.kinetic_energy_before, a.kinetic_energy_after);
     assert!((st.modes.payout_committed - 5.0).abs() <= 1e-14);
     assert!((st.payout_c() - 5.0).abs() <= 1e-14);
+    let line = st.modes.line.as_ref().unwrap();
+    let l = before.y[0];
+    assert_eq!(line.n_nodes(), (l / 0.5).round() as usize + 2 * TAIL_LINKS);
+    let dv = before.y[1];
+    for j in 0..line.n_nodes() {
+        let i = 2 + 6 * j;
+        let (x, v) = (&st.y[i..i + 3], &st.y[i + 3..i + 6]);
+        // the chain hangs along −n2 from the origin
+        assert!(x[0].abs() < 1e-12 && x[2].abs() < 1e-12 && x[1] < 0.0);
+        assert!(
+            (v[1] + dv).abs() <= 1e-12 * dv && v[0].abs() < 1e-12,
+            "node {j}: v = {v:?}, L̇ = {dv}"
+        );
+    }
+    // the masses are the chain's: ρ(ℓ) in all
+    let total: f64 = line.mass_kg.iter().sum();
     let ell = l + TAIL_LINKS as f64 * LINK0_M;
-    let k = ea / ell;
-    assert!(
-        (st.modes.elastic_stiffness_n_per_m - k).abs() <= 1e-12 * k,
-        "k = {} N/m, expected EA/ℓ = {k}",
-        st.modes.elastic_stiffness_n_per_m
-    );
-    // tension only: slack carries nothing, stretch carries k·x
-    assert_eq!(st.modes.elastic_tension(l - 0.1), 0.0);
-    assert!((st.modes.elastic_tension(l + 0.01) - 0.01 * k).abs() <= 1e-12 * k);
+    assert!((total - model.rho * ell).abs() <= 1e-12 * total);
 }
 
 #[test]
@@ -355,9 +267,8 @@ fn paper_example_peaks_kept_apart() {
     // The paper example empties its 60 m container at ≈ 2 s while paying out at ≈ 74 m/s.
     // Rigid: the arrest's impulse leaves a velocity field whose tension is an artefact far
     // above anything before (the paying-out tension is T̄ = 4 N, a few N more in the far
-    // links). Elastic (EA = 900 N): the impact peak is at least the wave result Δv√(EAρ) (the
-    // spring starts unstretched and the platforms keep pulling) and an order of magnitude
-    // below the rigid artefact.
+    // links). Elastic (EA = 900 N): the impact peak is at least the wave result Δv√(EAρ) (on
+    // top of the T̄ the line starts with) and an order of magnitude below the rigid artefact.
     let rigid = run(&Scenario::paper_example());
     let mut sc = Scenario::paper_example();
     sc.cable.axial_stiffness_n = Some(900.0);
@@ -386,22 +297,17 @@ fn paper_example_peaks_kept_apart() {
 }
 
 #[test]
-fn a_collapsing_end_element_fails_the_run() {
-    // Splits every 0.5 m leave an end element L_e < 0.5 m at the emptying, while the rebound
-    // lifts the cable by about the container's 5 m: L falls below 1e−3·L_e and the run fails
-    // with its reason, after the impact (the spring phase lasts π·ℓ/c ≈ 26 ms)
+fn a_rebound_past_the_end_element_runs_on() {
+    // The old single spring failed this run ("elastic end element collapsed at t = …", its
+    // end element L_e < 0.5 m lifted by the ≈ 5 m rebound): in the elastic line the rebound
+    // is slack, a state, and the run reaches its end
     let mut sc = hanging(Some(900.0));
     sc.platform_c.split_length_m = 0.5;
     let r = run(&sc);
     let s = &r.summary;
-    assert_eq!(s.status, "failed");
-    assert!(
-        s.reason
-            .starts_with("elastic end element collapsed at t = "),
-        "{}",
-        s.reason
-    );
-    let t_empty = s.container_empty_s.unwrap();
-    assert!(s.t_end_s > t_empty + 0.026, "{} vs {t_empty}", s.t_end_s);
+    assert_eq!(s.status, "ok", "{}", s.reason);
+    assert!(s.container_emptied);
+    assert!((s.t_end_s - sc.simulation.t_end_s).abs() < 1e-9);
     assert!(s.links_c > 0);
+    assert!(r.links.iter().any(|l| l.slack_s > 0.0));
 }

@@ -219,8 +219,15 @@ fn crossing_enums_round_trip_and_unknown_codes_are_errors() {
         CMode::Disconnected,
         CMode::Elastic,
     ] {
-        assert_eq!(c_mode_of(c_mode_code(m)).expect("decodes"), m);
+        let code = c_mode_code(m).expect("encodes");
+        assert_eq!(c_mode_of(code).expect("decodes"), m);
     }
+    // the kernel has no elastic line: encoding it is the backend's refusal, not a default
+    let refused = c_mode_code(CMode::ElasticLine).expect_err("the elastic line has no code");
+    assert!(
+        refused.to_string().contains("axial_stiffness_n"),
+        "the refusal names the field: {refused}"
+    );
     for o in [Origin::Initial, Origin::C, Origin::P] {
         assert_eq!(origin_of(origin_code(o)).expect("decodes"), o);
     }

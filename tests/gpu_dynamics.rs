@@ -100,6 +100,7 @@ fn chain_state(
             next_id: n,
             elastic_rest_length_m: 0.0,
             elastic_stiffness_n_per_m: 0.0,
+            line: None,
         },
     };
     (state, y)

@@ -433,48 +433,24 @@ fn hanging_scenario(ea: f64) -> Scenario {
     sc
 }
 
-/// The elastic arrest (issue 11) in the kernel against the CPU, within `compare`'s
-/// tolerances (the same algorithm, last-bit differences): the paper example with EA = 900 N
-/// to 2.1 s (it empties at 1.994 s while paying out and peaks at 2.065 s, 52 N on the CPU)
-/// and the hanging cable at EA = 3 kN. Each must empty, with no impulse, and peak after
-/// the emptying above everything before it, so the comparison covers the impact.
+/// The kernel has no elastic line (issue 17: it still runs the single-spring arrest of issue
+/// 11): rather than give different physics silently, the GPU backend refuses a scenario with
+/// EA, naming the field and the CPU backend.
 #[test]
-fn f64_kernel_matches_cpu_on_the_elastic_arrest() {
+fn the_gpu_refuses_the_elastic_line() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
-    if skip_without_f64(ctx) {
-        return;
-    }
-    let mut sc = Scenario::paper_example();
-    sc.cable.axial_stiffness_n = Some(900.0);
-    sc.simulation.t_end_s = 2.1;
-    sc.simulation.snapshot_times_s.clear();
-    let paper = Model::new(&sc).expect("model");
-    for (label, m) in [
-        ("paper example, EA = 900 N", paper),
-        ("hanging, EA = 3 kN", hanging(3e3)),
-    ] {
-        let started = std::time::Instant::now();
-        let g = gpu(ctx, std::slice::from_ref(&m), 4096);
-        eprintln!("{label}: gpu {:.2} s", started.elapsed().as_secs_f64());
-        let c = cpu(&m);
-        let cs = &c.summary;
-        assert!(cs.container_emptied, "{label}: {}", cs.reason);
-        assert!(
-            cs.max_tension_after_empty_n.unwrap() > cs.max_tension_before_empty_n,
-            "{label}: no impact peak"
-        );
-        let (w, wt) = compare(label, &m, &c, &g[0]);
-        assert_eq!(g[0].summary.arrest_impulse_n_s, 0.0, "{label}");
-        eprintln!(
-            "{label}: {} steps, {} rhs evals (gpu {}); peak after {:?} N (gpu {:?}); worst metric rel err {w:.2e}, event time err {wt:.2e} s",
-            cs.steps,
-            cs.rhs_evals,
-            g[0].summary.rhs_evals,
-            cs.max_tension_after_empty_n,
-            g[0].summary.max_tension_after_empty_n
-        );
-    }
+    let m = hanging(3e3);
+    let opts = GpuSimOptions {
+        precision: Precision::F64,
+        ..Default::default()
+    };
+    let err = simulate_batch(ctx, &[&m], &opts).expect_err("an elastic scenario is refused");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("cable.axial_stiffness_n") && msg.contains("--backend cpu"),
+        "{msg}"
+    );
 }
 
 /// The collapse health check in the kernel (tests/elastic_arrest.rs
@@ -866,7 +842,8 @@ fn f64_tsit5_kernel_matches_cpu() {
         sc.simulation.integrator = IntegratorChoice::Tsit5;
         Model::new(&sc).expect("model")
     };
-    let hanging = [hanging_tsit5(None), hanging_tsit5(Some(3e3))];
+    // (inelastic only: the GPU backend refuses EA, `the_gpu_refuses_the_elastic_line`)
+    let hanging = [hanging_tsit5(None)];
     let started = std::time::Instant::now();
     let g_paying = gpu(ctx, &models, 64);
     eprintln!("gpu, paying: {:.2} s", started.elapsed().as_secs_f64());

@@ -33,7 +33,8 @@ use cablesweep::dynamics::rhs::kinematics;
 use cablesweep::dynamics::{Evaluation, Workspace};
 use cablesweep::events::{
     container_empty, decide_payout, disconnect_c, disconnect_p, effective_inertia, event_function,
-    holding_tension, is_active, release_p, split_c, tip_position, PayoutChange, StateEvent,
+    holding_tension, is_active, release_p, single_spring_arrest, split_c, tip_position,
+    PayoutChange, StateEvent,
 };
 use cablesweep::integrate::{
     error_norm, hermite, merson_step, step_factor, tsit5_dense, tsit5_finish, tsit5_stages, Stages,
@@ -660,6 +661,7 @@ fn c_mode_code(c: CMode) -> u32 {
         CMode::Exhausted => C_EXHAUSTED,
         CMode::Disconnected => C_DISCONNECTED,
         CMode::Elastic => C_ELASTIC,
+        CMode::ElasticLine => unreachable!("the kernel has no elastic line"),
     }
 }
 
@@ -1131,7 +1133,7 @@ fn arrests_match_the_cpu() {
     bad.args[..2].copy_from_slice(&[-1.0, s.t]);
     let res = run(StageKernel::Events, &[c, bad]);
     let mut cpu = s.clone();
-    container_empty(&m, &mut cpu, &mut ws).unwrap();
+    single_spring_arrest(&m, &mut cpu, &mut ws).unwrap();
     assert_eq!(cpu.modes.c_mode, CMode::Elastic);
     let g = &res[0];
     assert_state("elastic_arrest", g, &cpu, SAME);

@@ -57,6 +57,7 @@ fn tensions(spec: &cablesweep::sweep::SweepSpec) -> Vec<(f64, f64)> {
                 length_m: 1.0,
                 peak_tension_n: t,
                 peak_tension_s: 0.0,
+                slack_s: 0.0,
             };
             (t, failure_probability(weibull_risk(&[link], &w)))
         })

@@ -37,6 +37,7 @@ fn arrest_run(s: &Scenario) -> DeploymentResult {
         length_m,
         peak_tension_n: peak,
         peak_tension_s: 0.5,
+        slack_s: 0.0,
     };
     DeploymentResult {
         summary: Summary {

@@ -2,6 +2,7 @@
 //! stable tridiagonal path), the loads, and the evaluation of the state derivative.
 
 pub mod chain;
+pub mod elastic_line;
 pub mod impulse;
 pub mod loads;
 pub mod pass;

@@ -33,6 +33,13 @@ pub struct Workspace {
     /// The wind at each point (a wind field that is not constant) and its stations.
     pub wind: Vec<Vec3>,
     pub stations: crate::wind::Stations,
+    /// The elastic line's per-segment direction, its rate, length and tension, and the
+    /// per-node force (`elastic_line::evaluate`).
+    pub seg_dir: Vec<Vec3>,
+    pub seg_rate: Vec<Vec3>,
+    pub seg_len: Vec<f64>,
+    pub seg_tension: Vec<f64>,
+    pub node_force: Vec<Vec3>,
 }
 
 /// Fills `ws.wind` with the wind field's value at each point `ws.pos[k]` at time t: the
@@ -196,7 +203,8 @@ pub fn base_of(model: &Model, modes: &Modes, y: &[f64]) -> Base {
         CMode::Elastic => Base::Growing {
             tension: modes.elastic_tension(y[0]),
         },
-        CMode::Holding | CMode::Exhausted => Base::TensionUnknown,
+        // (the elastic line has no chain solve: `evaluate` hands it to elastic_line)
+        CMode::Holding | CMode::Exhausted | CMode::ElasticLine => Base::TensionUnknown,
     }
 }
 
@@ -210,6 +218,9 @@ pub fn evaluate(
     ws: &mut Workspace,
     solver: SolverChoice,
 ) -> Result<Evaluation, Singular> {
+    if modes.c_mode == CMode::ElasticLine {
+        return super::elastic_line::evaluate(model, modes, t, y, dy, ws);
+    }
     let base = base_of(model, modes, y);
     evaluate_with_base(model, modes, t, y, dy, ws, solver, base)
 }

@@ -159,6 +159,9 @@ pub struct LinkRecord {
     pub length_m: f64,
     pub peak_tension_n: f64,
     pub peak_tension_s: f64,
+    /// Time the link spent slack (some segment at zero tension) in the elastic line, s
+    /// (0 in the rigid modes, where links do not slacken).
+    pub slack_s: f64,
 }
 
 /// `envelope.csv`: per link in chain order from Ĉ (at the end of the run), its arc length

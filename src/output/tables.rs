@@ -29,6 +29,7 @@ pub const LINK_COLUMNS: &[&str] = &[
     "length_m",
     "peak_tension_n",
     "peak_tension_s",
+    "slack_s",
 ];
 pub const EVENT_COLUMNS: &[&str] = &["t_s", "kind", "n_links", "tension_c_n"];
 pub const ENVELOPE_COLUMNS: &[&str] = &[
@@ -164,6 +165,7 @@ mod tests {
             length_m: 1.0,
             peak_tension_n: 0.0,
             peak_tension_s: 0.0,
+            slack_s: 0.0,
         };
         assert_eq!(header_of(&lk), LINK_COLUMNS);
         let ev = EventRecord {

@@ -42,9 +42,25 @@ pub struct Cable {
     #[serde(default)]
     pub bending_damping_n_m2_s: f64,
     /// EA, the axial stiffness (N). Absent: the paper's rigid arrest when the container
-    /// empties; present: the elastic arrest (docs/physics.md).
+    /// empties; present: from the emptying on the cable is an elastic lumped-mass line
+    /// (docs/physics.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axial_stiffness_n: Option<f64>,
+    /// Kelvin–Voigt axial damping c of the elastic line, N·s (tension EA·ε + c·ε̇); absent:
+    /// 0. Needs `axial_stiffness_n`. docs/physics.md gives a typical value for coated fibre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_damping_ns: Option<f64>,
+    /// The longest segment of the elastic line, m: each link is split into the fewest equal
+    /// segments no longer than this (absent: 0.5 m). Needs `axial_stiffness_n`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_segment_length_m: Option<f64>,
+    /// The elastic line's segment damping ζ, a fraction of one segment's critical axial
+    /// damping (a Kelvin–Voigt c = 2ζ·L₀·√(EA·ρ) per segment, added to `axial_damping_ns`);
+    /// absent: 0.25. Numerical: it takes out the lumped line's ringing at the wave front
+    /// (a 9 % overshoot undamped, whatever the segment count) and vanishes with L₀
+    /// (docs/physics.md). Needs `axial_stiffness_n`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_segment_damping_ratio: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -182,6 +182,33 @@ impl Scenario {
         if let Some(ea) = c.axial_stiffness_n {
             positive("cable.axial_stiffness_n", ea)?;
         }
+        for (field, value, check) in [
+            (
+                "cable.axial_damping_ns",
+                c.axial_damping_ns,
+                non_negative as fn(&str, f64) -> R,
+            ),
+            (
+                "cable.elastic_segment_length_m",
+                c.elastic_segment_length_m,
+                positive,
+            ),
+            (
+                "cable.elastic_segment_damping_ratio",
+                c.elastic_segment_damping_ratio,
+                non_negative,
+            ),
+        ] {
+            if let Some(x) = value {
+                check(field, x)?;
+                if c.axial_stiffness_n.is_none() {
+                    return Err(ScenarioError::new(
+                        field,
+                        "applies to the elastic line only: give cable.axial_stiffness_n too",
+                    ));
+                }
+            }
+        }
 
         let e = &self.environment;
         non_negative("environment.gravity_mps2", e.gravity_mps2)?;

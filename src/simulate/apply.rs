@@ -5,6 +5,7 @@
 use crate::events::{container_empty, decide_payout, disconnect_c, disconnect_p, is_active};
 use crate::events::{release_p, split_c, EventError, EventKind, PayoutChange, StateEvent};
 use crate::failure::{FailKind, Failure};
+use crate::scenario::IntegratorChoice;
 use crate::state::CMode;
 
 use super::phase::{DriverState, Phase};
@@ -98,6 +99,11 @@ impl Sim<'_> {
                             .event(t, EventKind::SplitC, &self.state, self.e0.tension_c);
                     }
                     let a = container_empty(model, &mut self.state, &mut self.ws).map_err(fail)?;
+                    if self.state.modes.line.is_some() {
+                        // the line's explicit scheme takes the one-step path (Merson's: exact
+                        // sub-steps to locate events, no FSAL) from here on
+                        self.integrator = IntegratorChoice::Merson;
+                    }
                     self.container_empty_at = Some(t);
                     self.arrest_impulse += a.impulse_c;
                     self.arrest_loss += a.dissipated;

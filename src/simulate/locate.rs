@@ -128,7 +128,7 @@ impl Sim<'_> {
             }
             let tc = br.trial(iter, tol);
             tsit5_dense(&self.ts, y0, tc, yc);
-            State::project_links(yc, self.state.modes.n_links());
+            State::project_links(yc, self.state.modes.rigid_links());
             let ec = if kind == StateEvent::PayoutStart {
                 self.eval(tc, yc, dy)?
             } else {

@@ -60,12 +60,19 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<Run, Sc
 /// Simulates one deployment. Never panics on numerical failure: the summary then has status
 /// [`Status::Failed`] and a reason, with everything recorded up to the failure.
 pub fn simulate(model: &Model, options: &RunOptions) -> Run {
+    simulate_to_state(model, options).0
+}
+
+/// [`simulate`], also handing back the state at the run's end (tests start independent
+/// models from it, e.g. the elastic line just after the emptying).
+pub fn simulate_to_state(model: &Model, options: &RunOptions) -> (Run, State) {
     let started = std::time::Instant::now();
     let mut sim = Sim::new(model, options);
     let outcome = sim.run();
+    let state = sim.state.clone();
     let mut run = sim.finish(outcome);
     run.summary.wall_s = started.elapsed().as_secs_f64();
-    run
+    (run, state)
 }
 
 #[derive(Default)]

@@ -10,7 +10,6 @@ use crate::integrate::{error_norm, step_factor};
 use crate::model::TipMode;
 use crate::recorder::values_of;
 use crate::scenario::IntegratorChoice;
-use crate::state::CMode;
 
 use super::phase::{DriverState, Phase};
 use super::{Sim, ROD_DRIFT_LIMIT};
@@ -251,6 +250,11 @@ impl Sim<'_> {
                 ),
             ));
         }
+        if self.state.modes.line.is_some() {
+            // slack is a state of the elastic line, not a failure: counted per link
+            self.rec
+                .observe_slack(self.model, &self.state, t1 - dr.t, t1, &dr.y1);
+        }
         self.state.t = t1;
         self.state.y.copy_from_slice(&dr.y1);
         self.f0.copy_from_slice(&dr.f1);
@@ -273,6 +277,10 @@ impl Sim<'_> {
         } else {
             h_next
         };
+        if let Some(line) = &self.state.modes.line {
+            // the elastic line's explicit scheme: one step is at most its stable step
+            self.h = self.h.min(line.stable_step_s);
+        }
         self.next_pass()
     }
 
@@ -283,16 +291,6 @@ impl Sim<'_> {
                 FailKind::NonFinite,
                 self.state.t,
                 format!("non-finite state at t = {:.9} s", self.state.t),
-            ));
-        }
-        if self.state.modes.c_mode == CMode::Elastic
-            && self.state.y[0] < 1e-3 * self.state.modes.elastic_rest_length_m
-        {
-            // slackened by more than its own length: points pass through Ĉ
-            return Err(Failure::new(
-                FailKind::ElasticCollapse,
-                self.state.t,
-                format!("elastic end element collapsed at t = {:.9} s", self.state.t),
             ));
         }
         if e.release_speed < 0.0 {

@@ -1,6 +1,7 @@
 //! The recording phases and their helpers: the output-grid samples on a step's interpolant,
 //! the rows of the current state, and the interior extremes of a step.
 
+use crate::dynamics::elastic_line::explicit_dense;
 use crate::dynamics::rhs::Evaluation;
 use crate::extremes::{
     candidates, locate, StepPoints, MAX_PROBES_PER_CANDIDATE, MAX_PROBES_PER_STEP,
@@ -67,10 +68,12 @@ impl Sim<'_> {
             } else {
                 if dense {
                     tsit5_dense(&self.ts, ya, ts, &mut y);
+                } else if self.state.modes.line.is_some() {
+                    explicit_dense(ta, ya, tb, yb, ts, &mut y);
                 } else {
                     hermite(ta, ya, fa, tb, yb, fb, ts, &mut y);
                 }
-                State::project_links(&mut y, self.state.modes.n_links());
+                State::project_links(&mut y, self.state.modes.rigid_links());
             }
             let e = match self.eval(ts, &y, &mut dy) {
                 Ok(e) => e,
@@ -176,10 +179,13 @@ impl Sim<'_> {
             let mut probe = |tp: f64| -> Result<Vec<f64>, Failure> {
                 if dense {
                     tsit5_dense(&self.ts, &dr.y, tp, &mut y);
+                } else if self.state.modes.line.is_some() {
+                    explicit_dense(dr.t, &dr.y, dr.t1, &dr.y1, tp, &mut y);
                 } else {
                     hermite(dr.t, &dr.y, f0, dr.t1, &dr.y1, &dr.f1, tp, &mut y);
                 }
-                State::project_links(&mut y, n);
+                // only the rigid links are rods: the line's nodes keep their states
+                State::project_links(&mut y, self.state.modes.rigid_links());
                 let e = self.eval(tp, &y, &mut dy)?;
                 self.counters.extreme_probes += 1;
                 let mut v = Vec::with_capacity(n + crate::extremes::EXTRA_VALUES);

@@ -1,6 +1,7 @@
 //! The integrator steps the phases take: a whole step, an exact sub-step of event location,
 //! and the final step onto an event.
 
+use crate::dynamics::elastic_line::explicit_step;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Singular;
 use crate::failure::{FailKind, Failure};
@@ -34,7 +35,26 @@ impl Sim<'_> {
                 format!("singular configuration near t = {t:.9} s: {}", s.0),
             )
         };
-        let n_links = self.state.modes.n_links();
+        if state.modes.line.is_some() {
+            // the elastic line: its explicit scheme at the stable step (issue 17)
+            let (rtol, atol) = (model.sim.rtol, model.sim.atol);
+            return explicit_step(
+                model,
+                &state.modes,
+                &mut f,
+                t,
+                y,
+                &self.f0,
+                h,
+                y1,
+                err,
+                rtol,
+                atol,
+            )
+            .map(|()| 0.0)
+            .map_err(singular);
+        }
+        let n_links = self.state.modes.rigid_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
             return Ok(State::project_links(y1, n_links));
@@ -69,7 +89,7 @@ impl Sim<'_> {
                 format!("singular configuration near t = {t0:.9} s: {}", s.0),
             )
         })?;
-        let drift = State::project_links(&mut self.sub_y, self.state.modes.n_links());
+        let drift = State::project_links(&mut self.sub_y, self.state.modes.rigid_links());
         self.sub_end = Some((tc, drift));
         Ok(drift)
     }

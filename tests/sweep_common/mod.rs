@@ -65,6 +65,7 @@ pub fn fake_run(s: &Scenario) -> DeploymentResult {
             length_m: 1.0,
             peak_tension_n: max_tension,
             peak_tension_s: 0.5,
+            slack_s: 0.0,
         }],
     }
 }

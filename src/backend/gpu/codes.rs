@@ -13,6 +13,7 @@ pub use super::layout::{
     MAX_PROFILE_POINTS, MAX_SINE_TERMS, MAX_SPLINE_KNOTS, PATH_FIXED, PATH_ORBIT, PATH_SPLINE,
     TIP_FIXED, TIP_FREE, TIP_PATH, TIP_TRACK, TRACK_SINES, TRACK_SPLINE,
 };
+use super::simulate::ELASTIC_REFUSAL;
 pub use super::wind::{
     MAX_GUSTS, WIND_GUST_REALS, WIND_MODE_REALS, WIND_PROFILE_LOG, WIND_PROFILE_NONE,
     WIND_PROFILE_POWER,
@@ -285,15 +286,21 @@ fn unknown(what: &str, code: u32) -> GpuError {
     ))
 }
 
-/// The kernel code of a container mode (`DeploymentCoeffs::c_mode`).
-pub fn c_mode_code(m: CMode) -> u32 {
-    match m {
+/// The kernel code of a container mode (`DeploymentCoeffs::c_mode`); the elastic line has
+/// none: the kernel does not run it, and the backend refuses it ([`ELASTIC_REFUSAL`]).
+pub fn c_mode_code(m: CMode) -> Result<u32, GpuError> {
+    Ok(match m {
         CMode::Holding => C_HOLDING,
         CMode::Paying => C_PAYING,
         CMode::Exhausted => C_EXHAUSTED,
         CMode::Disconnected => C_DISCONNECTED,
         CMode::Elastic => C_ELASTIC,
-    }
+        CMode::ElasticLine => {
+            return Err(GpuError::Layout(format!(
+                "the elastic line has no kernel code: {ELASTIC_REFUSAL}"
+            )))
+        }
+    })
 }
 
 /// The container mode of a kernel code ([`c_mode_code`]'s inverse).

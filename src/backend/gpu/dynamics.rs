@@ -172,7 +172,8 @@ impl RhsBatch {
                     SolverChoice::Auto => SOLVER_AUTO,
                 },
                 n_links: links as u32,
-                c_mode: super::codes::c_mode_code(st.modes.c_mode),
+                c_mode: super::codes::c_mode_code(st.modes.c_mode)
+                    .map_err(|e| GpuError::Layout(format!("deployment {d}: {e}")))?,
                 p_connected: st.modes.p_connected as u32,
                 wind_field,
                 pad: [0; 2],

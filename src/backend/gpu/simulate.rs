@@ -461,6 +461,11 @@ fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
     bytemuck::cast_slice(v).to_vec()
 }
 
+/// Why the kernel refuses a deployment with `cable.axial_stiffness_n`: it still runs the
+/// single-spring arrest of issue 11, while the CPU engine runs the elastic line (issue 17);
+/// rather than give different physics silently, the GPU backend says so.
+pub const ELASTIC_REFUSAL: &str = "cable.axial_stiffness_n selects the elastic line after the emptying, which the GPU kernel does not run yet (it has the old single-spring arrest only): use --backend cpu";
+
 /// Simulates every model on the device; the runs come back in order. Deployments that fail
 /// in the kernel have status "failed" and a reason, as on the CPU; a packing or device error
 /// fails the whole call.
@@ -471,6 +476,12 @@ pub fn simulate_batch(
 ) -> Result<Vec<GpuRun>, GpuError> {
     if models.is_empty() {
         return Ok(vec![]);
+    }
+    if let Some(m) = models.iter().find(|m| m.axial_stiffness_n.is_some()) {
+        return Err(layout_err(format!(
+            "{}: {ELASTIC_REFUSAL}",
+            m.scenario.name
+        )));
     }
     if let Some(m) = models.iter().find(|m| !same_settings(models[0], m)) {
         return Err(layout_err(format!(
@@ -898,6 +909,7 @@ fn link_records_of(
                 },
                 peak_tension_n: rec(k, LR_PEAK),
                 peak_tension_s: rec(k, LR_PEAK_S),
+                slack_s: 0.0,
             })
         })
         .collect::<Result<_, _>>()?;

@@ -132,6 +132,7 @@ mod tests {
             length_m: len,
             peak_tension_n: t,
             peak_tension_s: 0.0,
+            slack_s: 0.0,
         };
         // One reference link at the scale tension: P_f = 1 − 1/e.
         let r = weibull_risk(&[link(2.0, 10.0)], &w);

@@ -407,6 +407,7 @@ mod tests {
             length_m: 1.0,
             peak_tension_n: t,
             peak_tension_s: 0.5,
+            slack_s: 0.0,
         }
     }
 
