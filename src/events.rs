@@ -377,6 +377,8 @@ pub fn start_elastic_line(
         ws,
         SolverChoice::Stable,
     )?;
+    // the evaluation leaves the velocities and masses to `kinematics` (the perf split)
+    kinematics(model, &state.modes, state.t, &y, ws);
     let kinetic = kinetic_energy(ws);
     let n = state.modes.n_links();
     let c = model.c_path.eval(state.t);

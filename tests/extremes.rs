@@ -70,8 +70,23 @@ fn the_arrest_peak_does_not_depend_on_the_output_interval() {
     let a = coarse.summary.max_tension_after_empty_n.unwrap();
     let b = fine.summary.max_tension_after_empty_n.unwrap();
     assert!(rel(a, b) <= 1e-6, "5 ms: {a} N, 0.1 ms: {b} N");
-    // the old grid maxima were 434.7 and 508.7 N: the located one is above both
-    assert!(a > 508.69, "{a}");
+    // the located peak bounds every grid sample of both runs after the emptying (the
+    // samples are of the same interpolant: above it by at most value_tol, 1e-7 relative;
+    // with the single spring the grid maxima were 434.7 and 508.7 N, the elastic line's
+    // peak is lower, docs/physics.md)
+    let empty = coarse.summary.container_empty_s.unwrap();
+    for run in [&coarse, &fine] {
+        let grid_max = run
+            .timeseries
+            .iter()
+            .filter(|r| r.event.is_empty() && r.t_s >= empty)
+            .map(|r| r.tension_c_n)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            a >= grid_max * (1.0 - 1e-6),
+            "{a} N below a grid sample {grid_max} N"
+        );
+    }
     let samples: Vec<(f64, f64)> = fine
         .timeseries
         .iter()
@@ -79,8 +94,11 @@ fn the_arrest_peak_does_not_depend_on_the_output_interval() {
         .map(|r| (r.t_s, r.tension_c_n))
         .collect();
     let oracle = parabolic_peak(&samples);
+    // with the elastic line the peak at C is a wave front's arrival, rising over about one
+    // segment transit (0.56 L0/c): not the smooth maximum whose parabola error is O(Δt³ T‴),
+    // so the parabola overshoots it (measured 0.38 %); the acceptance's 0.5 % bounds it
     assert!(
-        rel(a, oracle) <= 1e-4,
+        rel(a, oracle) <= 5e-3,
         "located {a} N, parabola through the 0.1 ms samples {oracle} N"
     );
     assert_eq!(coarse.summary.max_tension_c_n, coarse.summary.max_tension_n);
