@@ -453,37 +453,6 @@ fn the_gpu_refuses_the_elastic_line() {
     );
 }
 
-/// The collapse health check in the kernel (tests/elastic_arrest.rs
-/// `a_collapsing_end_element_fails_the_run`): splits every 0.5 m leave an end element
-/// L_e < 0.5 m at the emptying, the rebound lifts the cable by about the container's 5 m, and
-/// the run fails with the CPU's reason at the CPU's time (within `compare`'s tolerances).
-#[test]
-fn f64_kernel_fails_a_collapsing_end_element_as_the_cpu_does() {
-    let _turn = serial();
-    let Some(ctx) = gpu_or_skip() else { return };
-    if skip_without_f64(ctx) {
-        return;
-    }
-    let mut sc = hanging_scenario(900.0);
-    sc.platform_c.split_length_m = 0.5;
-    // as in tests/elastic_arrest.rs: the collapse comes after 1.1 s
-    sc.simulation.t_end_s = 1.2;
-    let m = Model::new(&sc).expect("model");
-    let g = gpu(ctx, std::slice::from_ref(&m), 4096);
-    let c = cpu(&m);
-    let prefix = "elastic end element collapsed at t = ";
-    assert!(c.summary.reason.starts_with(prefix), "{}", c.summary.reason);
-    assert!(
-        g[0].summary.reason.starts_with(prefix),
-        "{}",
-        g[0].summary.reason
-    );
-    // the kind comes from the message's own table on each side (simulate.rs / failure_reason)
-    assert_eq!(c.summary.fail_kind, "elastic_collapse");
-    assert_eq!(g[0].summary.fail_kind, c.summary.fail_kind);
-    compare("collapsing end element", &m, &c, &g[0]);
-}
-
 /// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N.
 /// f32 runs at rtol 1e-4 (its floor, `effective_tolerances`), so its trajectory is a
 /// different, coarser solution of the same equations: the event times move by the solution's
@@ -903,9 +872,9 @@ fn f64_tsit5_kernel_matches_cpu() {
             "the set has no {kind} event: {kinds:?}"
         );
     }
-    // the inelastic arrest has an impulse, the elastic none
+    // the inelastic arrest has an impulse (the elastic one is the CPU's line, which this
+    // kernel refuses: `the_gpu_refuses_the_elastic_line`)
     assert!(g_hanging[0].summary.arrest_impulse_n_s > 0.0);
-    assert_eq!(g_hanging[1].summary.arrest_impulse_n_s, 0.0);
 }
 
 /// `a_dispatch_per_evaluation_changes_nothing` for Tsitouras: every evaluation, and every
