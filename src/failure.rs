@@ -32,6 +32,8 @@ pub const FAIL_ELASTIC_INERTIA: u32 = 11;
 pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
 /// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
 pub const SING_PERPENDICULAR: u32 = 100;
+/// The elastic line's zero-length segment (CPU only: the kernel refuses the line).
+pub const SING_SEGMENT_COLLAPSED: u32 = 101;
 
 /// The chain solve's outcome (EvalInfo::status; a [`Singular`]'s detail code).
 pub const STATUS_OK: u32 = 0;
@@ -200,6 +202,7 @@ fn singular_detail(s: Singular) -> u32 {
         Singular::ThreePassNonFinite => STATUS_NONFINITE,
         Singular::ZeroPivot => STATUS_PIVOT,
         Singular::ReleasedPerpendicular => SING_PERPENDICULAR,
+        Singular::SegmentCollapsed => SING_SEGMENT_COLLAPSED,
         Singular::ThreePassIllConditioned => 0,
     }
 }

@@ -151,16 +151,20 @@ pub enum Singular {
     ReleasedPerpendicular,
     /// `--solver three-pass`: the post-pass residual above `THREE_PASS_FAIL_RESIDUAL`.
     ThreePassIllConditioned,
+    /// Two nodes of the elastic line coincide (a segment of zero length: its direction is
+    /// undefined).
+    SegmentCollapsed,
 }
 
 impl Singular {
-    pub const ALL: [Singular; 6] = [
+    pub const ALL: [Singular; 7] = [
         Singular::RightAngleKink,
         Singular::ThreePassSlope,
         Singular::ThreePassNonFinite,
         Singular::ZeroPivot,
         Singular::ReleasedPerpendicular,
         Singular::ThreePassIllConditioned,
+        Singular::SegmentCollapsed,
     ];
 
     pub const fn text(self) -> &'static str {
@@ -174,6 +178,9 @@ impl Singular {
             }
             Singular::ThreePassIllConditioned => {
                 "three-pass ill-conditioned (post-pass residual above 1e-3): use --solver stable or auto"
+            }
+            Singular::SegmentCollapsed => {
+                "elastic line: two nodes coincide (a segment of zero length)"
             }
         }
     }

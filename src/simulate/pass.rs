@@ -10,7 +10,6 @@ use crate::integrate::{error_norm, step_factor};
 use crate::model::TipMode;
 use crate::recorder::values_of;
 use crate::scenario::IntegratorChoice;
-use crate::state::CMode;
 
 use super::phase::{DriverState, Phase};
 use super::{Sim, ROD_DRIFT_LIMIT};
@@ -235,6 +234,11 @@ impl Sim<'_> {
             }
             .at(t1));
         }
+        if self.state.modes.line.is_some() {
+            // slack is a state of the elastic line, not a failure: counted per link
+            self.rec
+                .observe_slack(self.model, &self.state, t1 - dr.t, t1, &dr.y1);
+        }
         self.state.t = t1;
         self.state.y.copy_from_slice(&dr.y1);
         self.f0.copy_from_slice(&dr.f1);
@@ -257,6 +261,10 @@ impl Sim<'_> {
         } else {
             h_next
         };
+        if let Some(line) = &self.state.modes.line {
+            // the elastic line's explicit scheme: one step is at most its stable step
+            self.h = self.h.min(line.stable_step_s);
+        }
         self.next_pass()
     }
 
@@ -264,12 +272,6 @@ impl Sim<'_> {
         let model = self.model;
         if self.state.y.iter().any(|v| !v.is_finite()) {
             return Err(FailCause::NonFinite.at(self.state.t));
-        }
-        if self.state.modes.c_mode == CMode::Elastic
-            && self.state.y[0] < 1e-3 * self.state.modes.elastic_rest_length_m
-        {
-            // slackened by more than its own length: points pass through Ĉ
-            return Err(FailCause::ElasticCollapse.at(self.state.t));
         }
         if e.release_speed < 0.0 {
             self.negative_v_steps += 1;

@@ -1,6 +1,7 @@
 //! The integrator steps the phases take: a whole step, an exact sub-step of event location,
 //! and the final step onto an event.
 
+use crate::dynamics::elastic_line::explicit_step;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Singular;
 use crate::failure::{FailCause, Failure};
@@ -28,7 +29,26 @@ impl Sim<'_> {
             eval_counted(model, state, ws, solver, counters, tt.min(cap), yy, dy).map(|e| *last = e)
         };
         let singular = |s: Singular| FailCause::SingularInStep(s).at(t);
-        let n_links = self.state.modes.n_links();
+        if state.modes.line.is_some() {
+            // the elastic line: its explicit scheme at the stable step (issue 17)
+            let (rtol, atol) = (model.sim.rtol, model.sim.atol);
+            return explicit_step(
+                model,
+                &state.modes,
+                &mut f,
+                t,
+                y,
+                &self.f0,
+                h,
+                y1,
+                err,
+                rtol,
+                atol,
+            )
+            .map(|()| 0.0)
+            .map_err(singular);
+        }
+        let n_links = self.state.modes.rigid_links();
         if self.integrator == IntegratorChoice::Merson {
             merson_step(&mut f, t, y, &self.f0, h, y1, err, &mut self.stages).map_err(singular)?;
             return Ok(State::project_links(y1, n_links));
@@ -58,7 +78,7 @@ impl Sim<'_> {
         self.sub_end = None;
         tsit5_stages(&mut f, t0, y0, tc - t0, &mut self.sub_y, ts)
             .map_err(|s| FailCause::SingularInStep(s).at(t0))?;
-        let drift = State::project_links(&mut self.sub_y, self.state.modes.n_links());
+        let drift = State::project_links(&mut self.sub_y, self.state.modes.rigid_links());
         self.sub_end = Some((tc, drift));
         Ok(drift)
     }
