@@ -105,7 +105,14 @@ def test_rows_equal_the_sweep_commands_rows_bit_for_bit(short_base, tmp_path):
 
 
 def test_the_gil_is_released_while_it_runs(short_base):
-    X = np.column_stack([np.linspace(5, 25, 40), np.zeros(40)])
+    # one call must run long enough for the ticks to tell (≥ 0.3 s): its size is calibrated
+    # on this machine (a quiet one does 40 short deployments in ~35 ms)
+    probe = np.column_stack([np.linspace(5, 25, 40), np.zeros(40)])
+    t_probe = time.perf_counter()
+    cablesweep.evaluate(short_base, WIND, probe, "max_tension_n", threads=1)
+    per_row = (time.perf_counter() - t_probe) / 40
+    n = min(20000, max(40, int(np.ceil(0.3 / per_row))))
+    X = np.column_stack([np.linspace(5, 25, n), np.zeros(n)])
     done = threading.Event()
     ticks = 0
 
@@ -130,7 +137,7 @@ def test_the_gil_is_released_while_it_runs(short_base):
 CHILD = r"""
 import sys, time, numpy as np, cablesweep
 base = sys.argv[1]
-X = np.column_stack([np.linspace(0.0, 30.0, 2000), np.zeros(2000)])
+X = np.column_stack([np.linspace(0.0, 30.0, 20000), np.zeros(20000)])
 print("started", flush=True)
 t0 = time.perf_counter()
 try:
@@ -149,7 +156,7 @@ def test_ctrl_c_stops_a_long_evaluation(short_base):
         text=True,
     )
     assert child.stdout.readline().strip() == "started"
-    time.sleep(1.0)  # inside the evaluation of 2 000 deployments (minutes on one thread)
+    time.sleep(1.0)  # inside the evaluation of 20 000 short deployments (≈ 20 s on a quiet core)
     t_sent = time.perf_counter()
     child.send_signal(signal.SIGINT)
     out, _ = child.communicate(timeout=60)
