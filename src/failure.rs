@@ -29,6 +29,9 @@ pub const FAIL_LOOP_LIMIT: u32 = 10;
 /// x: M_eff
 pub const FAIL_ELASTIC_INERTIA: u32 = 11;
 pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
+/// The GPU kernel's elastic line needs more nodes than its buffers hold (one link's slots
+/// per node). detail: the nodes needed; x: the capacity
+pub const FAIL_LINE_CAPACITY: u32 = 13;
 /// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
 pub const SING_PERPENDICULAR: u32 = 100;
 
@@ -38,6 +41,8 @@ pub const STATUS_KINK: u32 = 1;
 pub const STATUS_SLOPE: u32 = 2;
 pub const STATUS_NONFINITE: u32 = 3;
 pub const STATUS_PIVOT: u32 = 4;
+/// The elastic line: two nodes coincide (`elastic_line::evaluate`).
+pub const STATUS_NODES_COINCIDE: u32 = 5;
 
 /// The kinds of numerical failure, with their stable names (results column `fail_kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -182,6 +187,12 @@ pub enum FailCause {
         m_eff_kg: f64,
     },
     ElasticCollapse,
+    /// The GPU kernel's buffers hold `capacity` nodes (`simulation.max_links`: one link's
+    /// slots per node) and the elastic line needs `nodes`.
+    LineCapacity {
+        nodes: u32,
+        capacity: usize,
+    },
     /// A code this build does not know.
     Unknown {
         code: u32,
@@ -197,16 +208,19 @@ pub enum Singularity {
     ZeroPivot,
     /// A released link perpendicular to TP (Eq. 42's denominator Y = 0).
     ReleasedPerpendicular,
+    /// Two nodes of the elastic line coincide (a segment of zero length).
+    NodesCoincide,
     Unknown(u32),
 }
 
 impl Singularity {
-    pub const ALL: [Singularity; 5] = [
+    pub const ALL: [Singularity; 6] = [
         Singularity::RightAngleKink,
         Singularity::ThreePassSlope,
         Singularity::ThreePassNonFinite,
         Singularity::ZeroPivot,
         Singularity::ReleasedPerpendicular,
+        Singularity::NodesCoincide,
     ];
 
     /// The stable detail code (`STATUS_*` of the solve, or `SING_*`).
@@ -217,6 +231,7 @@ impl Singularity {
             Singularity::ThreePassNonFinite => STATUS_NONFINITE,
             Singularity::ZeroPivot => STATUS_PIVOT,
             Singularity::ReleasedPerpendicular => SING_PERPENDICULAR,
+            Singularity::NodesCoincide => STATUS_NODES_COINCIDE,
             Singularity::Unknown(c) => c,
         }
     }
@@ -236,6 +251,9 @@ impl Singularity {
             Singularity::ZeroPivot => "zero pivot in the stable solve (constraints redundant)",
             Singularity::ReleasedPerpendicular => {
                 "released link perpendicular to TP (Eq. 42 denominator Y = 0)"
+            }
+            Singularity::NodesCoincide => {
+                "elastic line: two nodes coincide (a segment of zero length)"
             }
             Singularity::Unknown(_) => "unknown",
         }
@@ -275,6 +293,7 @@ impl FailCause {
             FailCause::LoopGuard { .. } => FAIL_LOOP_LIMIT,
             FailCause::ElasticInertia { .. } => FAIL_ELASTIC_INERTIA,
             FailCause::ElasticCollapse => FAIL_ELASTIC_COLLAPSE,
+            FailCause::LineCapacity { .. } => FAIL_LINE_CAPACITY,
             FailCause::Unknown { code } => code,
         }
     }
@@ -285,6 +304,7 @@ impl FailCause {
             FailCause::Singular(s) => s.code(),
             FailCause::EventLocation { event, .. } => event,
             FailCause::LoopGuard { phase } => phase,
+            FailCause::LineCapacity { nodes, .. } => nodes,
             _ => 0,
         }
     }
@@ -294,7 +314,9 @@ impl FailCause {
             FailCause::Singular(_)
             | FailCause::ThreePassIllConditioned
             | FailCause::ElasticInertia { .. } => FailKind::Singular,
-            FailCause::LinkCapacity { .. } => FailKind::LinkCapacity,
+            FailCause::LinkCapacity { .. } | FailCause::LineCapacity { .. } => {
+                FailKind::LinkCapacity
+            }
             FailCause::StepUnderflow { .. } => FailKind::StepUnderflow,
             FailCause::StepLimit { .. } => FailKind::StepLimit,
             FailCause::NonFinite => FailKind::NonFinite,
@@ -337,6 +359,10 @@ impl FailCause {
             FAIL_LOOP_LIMIT => FailCause::LoopGuard { phase: detail },
             FAIL_ELASTIC_INERTIA => FailCause::ElasticInertia { m_eff_kg: x },
             FAIL_ELASTIC_COLLAPSE => FailCause::ElasticCollapse,
+            FAIL_LINE_CAPACITY => FailCause::LineCapacity {
+                nodes: detail,
+                capacity: x as usize,
+            },
             code => FailCause::Unknown { code },
         }
     }
@@ -406,6 +432,10 @@ impl std::fmt::Display for FailReason {
             FailCause::ElasticCollapse => {
                 write!(f, "elastic end element collapsed at t = {t:.9} s")
             }
+            FailCause::LineCapacity { nodes, capacity } => write!(
+                f,
+                "elastic line capacity exceeded at t = {t:.9} s: the line needs {nodes} nodes and the GPU kernel holds {capacity} (one link's slots per node, simulation.max_links): raise simulation.max_links or cable.elastic_segment_length_m, or use --backend cpu"
+            ),
             FailCause::Unknown { code } => {
                 write!(f, "the GPU kernel stopped with reason code {code}")
             }
@@ -470,6 +500,10 @@ mod tests {
             FailCause::LoopGuard { phase: 9 },
             FailCause::ElasticInertia { m_eff_kg: -1.0 },
             FailCause::ElasticCollapse,
+            FailCause::LineCapacity {
+                nodes: 700,
+                capacity: 512,
+            },
         ]);
         let mut codes = Vec::new();
         for c in &causes {
@@ -479,6 +513,7 @@ mod tests {
                 FailCause::TipDrift { drift_m, .. } => drift_m,
                 FailCause::EventLocation { t_hi_s, .. } => t_hi_s,
                 FailCause::ElasticInertia { m_eff_kg } => m_eff_kg,
+                FailCause::LineCapacity { capacity, .. } => capacity as f64,
                 _ => 0.0,
             };
             assert_eq!(FailCause::from_code(c.code(), c.detail(), x, &l), *c);
