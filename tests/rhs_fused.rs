@@ -1,20 +1,20 @@
 //! The structure-of-arrays right-hand side (one affine pass, packed loads and final pass)
-//! against the formulas it replaced (`common::reference_rhs`, the old code kept verbatim), and
-//! its conditioning estimate against the dense oracle.
+//! against the dense Lagrange-multiplier oracle (tests/oracle), fed by a derivation of the
+//! loads, rods and end conditions written here from the physics (issue 19 item 7: it was
+//! compared with the old formulas, which share `kinematics`, `base_of` and `tip_mode_now`
+//! with it, so an error there cancelled), and its conditioning estimate against the oracle.
 
 use cablesweep::dynamics::rhs::solve;
 use cablesweep::dynamics::stable::Tridiagonal;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
 use cablesweep::model::TipMode;
 use cablesweep::scenario::{parse_override_value, SolverChoice};
-use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};
-use cablesweep::trajectory::Vec3;
+use cablesweep::state::{CMode, Modes, State, Y_HEAD, Y_PER_LINK};
+use cablesweep::trajectory::{PathCurve, Profile, Vec3};
 use cablesweep::{Model, Scenario};
-use common::reference_rhs::evaluate_reference;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-mod common;
 #[path = "oracle/mod.rs"]
 mod oracle;
 
@@ -116,139 +116,388 @@ fn udd(dy: &[f64], n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Derivatives and tensions of the rewritten evaluation equal the old formulas' within 1e-12
-/// relative (the brief's bound) at N = 193 and at other N, for both solvers and `auto`, fixed
-/// and growing first link, tip on TP, prescribed and free. The two compute the same algebra
-/// in a different order (p + τq for the secant, a three-term recurrence for the two-variable
-/// one), so they differ by rounding amplified by the chain's conditioning (e^Θ with Θ ≲ 2
-/// here): far below 1e-12 when both are right; an error in a formula is O(1).
+/// What the dense oracle says one evaluation must return: the derivative and the solve.
+struct OracleEvaluation {
+    dy: Vec<f64>,
+    solution: oracle::OSolution,
+    /// Σ |u_{k+1} − u_k| of the state (the three-pass's conditioning grows like e^Θ).
+    turning: f64,
+    /// Release speed v of Eq. 3 and the tip's distance from TP (tip on TP only).
+    release_speed: f64,
+    tip_drift: f64,
+}
+
+fn v3(a: Vec3) -> oracle::V3 {
+    [a.x, a.y, a.z]
+}
+
+/// The nearest point of TP to `p` near `hint`, by Newton on φ(s) = (r(s) − p)·r'(s), checked
+/// to be a minimum of the distance (φ' > 0); the track itself is an input, not the algorithm.
+fn nearest_on_track(model: &Model, p: Vec3, hint: f64) -> f64 {
+    let mut s = hint;
+    for _ in 0..60 {
+        let j = model.track.eval(s);
+        let d = j.pos - p;
+        let step = d.dot(&j.d1) / (j.d1.norm_squared() + d.dot(&j.d2));
+        s -= step;
+        if step.abs() <= 1e-14 * (1.0 + s.abs()) {
+            break;
+        }
+    }
+    let j = model.track.eval(s);
+    let d = j.pos - p;
+    assert!(
+        d.dot(&j.d1).abs() <= 1e-9 * (1.0 + d.norm()) && j.d1.norm_squared() + d.dot(&j.d2) > 0.0,
+        "no nearest point of TP near s = {hint}"
+    );
+    s
+}
+
+/// The state derivative at (t, y) built from the physics alone, in maximal coordinates: the
+/// points P_k = Ĉ + Σ_{j≤k} L_j u_j and their velocities, the loads on them (gravity; the
+/// drag law ½ρ_air d L (C_n|w_n|w_n + πC_t|w_t|w_t) of the relative air velocity split along
+/// the link ending at the point; the bending couples as −∂/∂P of the energy
+/// Σ (EI/ℓ_j)(1 − u_j·u_{j+1}) and of the Rayleigh function ½Σ (c/ℓ_j)(d/dt u_j·u_{j+1})²;
+/// the tip's thrust ρv²n_t of Eq. 3), the rods' velocity terms −L|u̇|², the base condition of
+/// the mode and the tip's end condition, handed to the dense Lagrange-multiplier solve
+/// (tests/oracle); then ü_k = (a_k − a_{k−1})/L_k, with a_{−1} = a_Ĉ + L̈u_0 + 2L̇u̇_0 for a
+/// growing first link. Nothing of `cablesweep::dynamics` is used: only the scenario's data
+/// (the model's parameters, trajectories and per-link records).
+fn oracle_evaluation(model: &Model, modes: &Modes, t: f64, y: &[f64]) -> OracleEvaluation {
+    let n = modes.links.len();
+    let c = model.c_path.eval(t);
+    let growing = matches!(
+        modes.c_mode,
+        CMode::Paying | CMode::Disconnected | CMode::Elastic
+    );
+    // a first link that has left C (or is the elastic end element) keeps its mass and drag
+    // length; while C holds or pays out it carries ρ·L of cable
+    let frozen = matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic);
+    let ldot = if growing { y[1] } else { 0.0 };
+    let mut u = vec![Vec3::zeros(); n];
+    let mut w = vec![Vec3::zeros(); n];
+    let mut len = vec![0.0; n];
+    let mut mass = vec![0.0; n];
+    let mut drag_len = vec![0.0; n];
+    let mut pos = vec![Vec3::zeros(); n];
+    let mut vel = vec![Vec3::zeros(); n];
+    let (mut p, mut v) = (c.pos, c.d1);
+    for k in 0..n {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        u[k] = Vec3::new(y[i], y[i + 1], y[i + 2]);
+        w[k] = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
+        let link = &modes.links[k];
+        (len[k], mass[k], drag_len[k]) = if k > 0 {
+            (link.length, link.mass, link.drag_length)
+        } else if frozen {
+            (y[0], link.mass, link.drag_length)
+        } else {
+            (y[0], model.rho * y[0], y[0])
+        };
+        p += u[k] * len[k];
+        v += w[k] * len[k] + if k == 0 { u[k] * ldot } else { Vec3::zeros() };
+        pos[k] = p;
+        vel[k] = v;
+    }
+    assert!(
+        model.wind_field.is_constant(),
+        "the oracle's drag takes the mean wind"
+    );
+    let drag = |along: Vec3, l: f64, v: Vec3| {
+        let air = model.wind - v;
+        let axial = along * air.dot(&along);
+        let normal = air - axial;
+        (normal * (model.drag_normal * normal.norm())
+            + axial * (std::f64::consts::PI * model.drag_tangential * axial.norm()))
+            * (0.5 * model.air_density * model.diameter * l)
+    };
+    let mut force: Vec<Vec3> = (0..n)
+        .map(|k| {
+            // after disconnection from C the rod Ĉ→P_0 is fictitious: the free end meets the
+            // air along the cable, link 1
+            let along = if k == 0 && modes.c_mode == CMode::Disconnected && n > 1 {
+                u[1]
+            } else {
+                u[k]
+            };
+            model.gravity * mass[k] + drag(along, drag_len[k], vel[k])
+        })
+        .collect();
+    // bending: joint j between links j and j+1 (none between the fictitious rod and the cable)
+    let first_joint = usize::from(modes.c_mode == CMode::Disconnected);
+    for j in first_joint..n.saturating_sub(1) {
+        let ell = 0.5 * (len[j] + len[j + 1]);
+        let rate = w[j].dot(&u[j + 1]) + u[j].dot(&w[j + 1]);
+        // −∂E/∂u and −∂R/∂u̇ of this joint, w.r.t. each of its two directions
+        let k = (model.bending_stiffness - model.bending_damping * rate) / ell;
+        for (link, other) in [(j, j + 1), (j + 1, j)] {
+            // u = (P_link − P_link−1)/|…|: ∂u/∂P_link = (I − uuᵀ)/L, ∂u/∂P_link−1 = −(I − uuᵀ)/L
+            let g = (u[other] - u[link] * u[link].dot(&u[other])) * (k / len[link]);
+            force[link] += g;
+            if link > 0 {
+                force[link - 1] -= g; // (P_−1 = Ĉ is the platform's)
+            }
+        }
+    }
+    let base = match modes.c_mode {
+        CMode::Paying => oracle::OBase::Growing {
+            tension: model.tension_limit,
+        },
+        CMode::Disconnected => oracle::OBase::Growing { tension: 0.0 },
+        CMode::Elastic => oracle::OBase::Growing {
+            tension: modes.elastic_stiffness_n_per_m
+                * (y[0] - modes.elastic_rest_length_m).max(0.0),
+        },
+        _ => oracle::OBase::TensionUnknown,
+    };
+    let tip_k = n - 1;
+    let (mut release_speed, mut tip_drift) = (0.0, 0.0);
+    let tip = match &model.tip {
+        TipMode::Track if modes.p_connected => {
+            // the tip slides on TP: at its nearest point r(s), a = s̈r' + ṡ²r'', so the normal
+            // parts are known, ṡ²r''·n, with ṡ = v·r'/|r'|²
+            let s = nearest_on_track(model, pos[tip_k], modes.tip_hint);
+            let jet = model.track.eval(s);
+            let tangent = jet.d1.normalize();
+            let helper = if tangent.x.abs() < 0.6 {
+                Vec3::x()
+            } else {
+                Vec3::z()
+            };
+            let n1 = tangent.cross(&helper).normalize();
+            let n2 = tangent.cross(&n1);
+            let sdot = vel[tip_k].dot(&jet.d1) / jet.d1.norm_squared();
+            // Eq. 3: the cable leaving P̄ at its release speed pushes the tip along TP
+            let (s_rel, s_rel_rate) = model.release_param(t);
+            let v_release = model.track.eval(s_rel).d1 * s_rel_rate;
+            let speed = (v_release - vel[tip_k]).dot(&tangent);
+            force[tip_k] += tangent * (model.rho * speed * speed);
+            release_speed = speed;
+            tip_drift = (jet.pos - pos[tip_k]).norm();
+            oracle::OTip::Track {
+                normals: [v3(n1), v3(n2)],
+                b: [sdot * sdot * jet.d2.dot(&n1), sdot * sdot * jet.d2.dot(&n2)],
+            }
+        }
+        TipMode::Fixed(_) => oracle::OTip::Prescribed { accel: [0.0; 3] },
+        TipMode::Path(path) => oracle::OTip::Prescribed {
+            accel: v3(path.eval(t).d2),
+        },
+        TipMode::Track | TipMode::Free => oracle::OTip::Free,
+    };
+    let problem = oracle::OProblem {
+        u: u.iter().map(|&a| v3(a)).collect(),
+        mass,
+        force: force.iter().map(|&a| v3(a)).collect(),
+        rod: (0..n).map(|k| -len[k] * w[k].norm_squared()).collect(),
+        base_accel: v3(c.d2),
+        base,
+        tip,
+    };
+    let turning = oracle::turning_of(&problem);
+    let solution = oracle::solve_dense(&problem);
+    let at = |a: oracle::V3| Vec3::new(a[0], a[1], a[2]);
+    let mut dy = vec![0.0; y.len()];
+    dy[0] = ldot;
+    dy[1] = if growing { solution.lddot } else { 0.0 };
+    let mut a_prev = at(problem.base_accel);
+    if growing {
+        a_prev += u[0] * solution.lddot + w[0] * (2.0 * ldot);
+    }
+    for k in 0..n {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let a = at(solution.accel[k]);
+        let udd = (a - a_prev) / len[k];
+        dy[i..i + 3].copy_from_slice(w[k].as_slice());
+        dy[i + 3..i + 6].copy_from_slice(udd.as_slice());
+        a_prev = a;
+    }
+    OracleEvaluation {
+        dy,
+        solution,
+        turning,
+        release_speed,
+        tip_drift,
+    }
+}
+
+/// A prescribed tip on one link of fixed length: Newton's three equations hold four unknowns
+/// (T_0 and the tip force), so the evaluation must refuse it.
+fn indeterminate(model: &Model, modes: &Modes) -> bool {
+    modes.links.len() == 1
+        && matches!(model.tip, TipMode::Fixed(_) | TipMode::Path(_))
+        && matches!(modes.c_mode, CMode::Holding | CMode::Exhausted)
+}
+
+/// The whole evaluation (kinematics from y, loads, base and tip conditions, the solve, ü and
+/// L̈) against [`oracle_evaluation`], which shares no code with it, within 1e-9 relative per
+/// block: N = 1 … 193; tip on TP, released from P, free, fixed and on a path; C holding,
+/// exhausted, paying out, disconnected and the elastic end element (stretched and slack);
+/// bending on and off; drag lengths other than the link lengths; the three solvers. The
+/// oracle's own error is ~1e-14 (tests/chain_oracle.rs), the three-pass's rounding grows like
+/// e^Θ with Θ ≤ 3 here (≤ 1e-13), so 1e-9 leaves four decades for the stable path's N·ε·κ at
+/// 193 links yet is far below any slip in a formula (a dropped or mis-signed term of the
+/// loads, the rods, the tip or ü moves its block at O(1e-3) or more).
 #[test]
-fn derivatives_equal_the_old_formulas() {
+fn derivatives_match_the_dense_oracle() {
     let mut rng = ChaCha8Rng::seed_from_u64(10);
     let mut worst: f64 = 0.0;
+    let mut compared = 0;
+    let orbit = PathCurve::Orbit {
+        origin: Vec3::new(40.0, -10.0, 3.0),
+        radius_a: Vec3::new(5.0, 1.0, 0.0),
+        radius_b: Vec3::new(0.0, 2.0, 5.0),
+        climb: Vec3::new(1.0, 0.0, 0.0),
+        angular_rate: Profile::new(&cablesweep::scenario::PiecewiseLinear {
+            t_s: vec![0.0, 1.5, 3.0],
+            value: vec![0.5, 2.0, -1.0],
+        }),
+    };
+    let modes_tried = [
+        CMode::Holding,
+        CMode::Exhausted,
+        CMode::Paying,
+        CMode::Disconnected,
+        CMode::Elastic,
+    ];
+    let mut case = 0usize;
     for &n in &[1usize, 2, 3, 7, 64, 193] {
-        for tip in ["", "{ condition = \"free\" }", "{ condition = \"fixed\" }"] {
-            let (model, state0) = cable_model(n, tip);
-            for mode in [CMode::Holding, CMode::Paying] {
+        for tip in ["track", "released", "free", "fixed", "path"] {
+            let toml_tip = match tip {
+                "free" | "path" => "{ condition = \"free\" }",
+                "fixed" => "{ condition = \"fixed\" }",
+                _ => "",
+            };
+            let (mut model, state0) = cable_model(n, toml_tip);
+            if tip == "path" {
+                model.tip = TipMode::Path(orbit.clone());
+            }
+            for mode in modes_tried {
+                case += 1;
+                let mut model = model.clone();
+                if case % 3 == 0 {
+                    model.bending_stiffness = 1e-3;
+                    model.bending_damping = 2e-4;
+                }
                 let mut state = state0.clone();
                 state.modes.c_mode = mode;
+                state.modes.p_connected = tip != "released";
                 perturb(&mut rng, &mut state);
+                if !matches!(mode, CMode::Paying | CMode::Disconnected | CMode::Elastic) {
+                    state.y[1] = 0.0; // a first link of fixed length has no L̇
+                }
+                for (k, link) in state.modes.links.iter_mut().enumerate() {
+                    link.drag_length = link.length * rng.gen_range(0.8..1.0);
+                    if k == 0 {
+                        // what link 0 kept when it froze
+                        link.mass = model.rho * state.y[0] * rng.gen_range(0.9..1.1);
+                        link.drag_length = state.y[0] * rng.gen_range(0.8..1.0);
+                    }
+                }
+                if mode == CMode::Elastic {
+                    let stretch = if case % 2 == 0 { 0.95 } else { 1.05 };
+                    state.modes.elastic_rest_length_m = state.y[0] * stretch;
+                    state.modes.elastic_stiffness_n_per_m = rng.gen_range(50.0..2000.0);
+                }
+                let t = rng.gen_range(0.0..4.0);
+                let ctx = format!(
+                    "N={n} tip={tip} {mode:?} EI={} t={t:.3}",
+                    model.bending_stiffness
+                );
+                if indeterminate(&model, &state.modes) {
+                    for solver in [
+                        SolverChoice::ThreePass,
+                        SolverChoice::Stable,
+                        SolverChoice::Auto,
+                    ] {
+                        let mut dy = vec![0.0; state.y.len()];
+                        let r = evaluate(
+                            &model,
+                            &state.modes,
+                            t,
+                            &state.y,
+                            &mut dy,
+                            &mut Workspace::default(),
+                            solver,
+                        );
+                        assert!(
+                            r.is_err(),
+                            "{ctx} {solver:?}: an indeterminate problem solved"
+                        );
+                    }
+                    continue;
+                }
+                let want = oracle_evaluation(&model, &state.modes, t, &state.y);
+                assert!(want.turning < 3.0, "{ctx}: Θ = {}", want.turning);
                 for solver in [
                     SolverChoice::ThreePass,
                     SolverChoice::Stable,
                     SolverChoice::Auto,
                 ] {
-                    let mut dy_new = vec![0.0; state.y.len()];
-                    let mut dy_old = vec![0.0; state.y.len()];
-                    let (mut ws_new, mut ws_old) = (Workspace::default(), Workspace::default());
-                    let e_new = evaluate(
-                        &model,
-                        &state.modes,
-                        0.1,
-                        &state.y,
-                        &mut dy_new,
-                        &mut ws_new,
-                        solver,
-                    );
-                    let e_old = evaluate_reference(
-                        &model,
-                        &state,
-                        0.1,
-                        &state.y,
-                        &mut dy_old,
-                        &mut ws_old,
-                        &mut Default::default(),
-                        solver,
-                    );
-                    let ctx = format!("N={n} tip={tip:?} {mode:?} {solver:?}");
-                    // an indeterminate problem (one prescribed-tip link of fixed length) fails
-                    // on both, with the same reason
-                    let (e_new, e_old) = match (e_new, e_old) {
-                        (Ok(a), Ok(b)) => (a, b),
-                        (Err(a), Err(b)) => {
-                            assert_eq!(a, b, "{ctx}");
-                            continue;
-                        }
-                        (a, b) => panic!("{ctx}: new {a:?}, old {b:?}"),
-                    };
-                    assert_eq!(e_new.solver, e_old.solver, "{ctx}");
-                    let blocks = [
-                        rel(&dy_new[..2], &dy_old[..2]),
-                        rel(&udd(&dy_new, n), &udd(&dy_old, n)),
-                        rel(&ws_new.sol.tension[..n], &ws_old.sol.tension[..n]),
-                        // relative to the force scale (a free tip's is rounding around 0)
-                        (e_new.tip_force - e_old.tip_force).norm()
-                            / e_old.tip_force.norm().max(
-                                ws_old.sol.tension[..n]
-                                    .iter()
-                                    .fold(1e-300f64, |m, t| m.max(t.abs())),
-                            ),
-                    ];
-                    assert!(e_old.turning < 3.0, "{ctx}: Θ = {}", e_old.turning);
-                    // the stable path's answer, which does not shoot: where the two differ by
-                    // more than 1e-12, the new one must be the closer to it
-                    let mut dy_st = vec![0.0; state.y.len()];
-                    let mut ws_st = Workspace::default();
-                    evaluate(
-                        &model,
-                        &state.modes,
-                        0.1,
-                        &state.y,
-                        &mut dy_st,
-                        &mut ws_st,
-                        SolverChoice::Stable,
-                    )
-                    .expect("stable");
-                    // (the stable path's own error here is ~1e-14: it does not shoot)
-                    let pairs = [
-                        (
-                            rel(&dy_new[..2], &dy_st[..2]),
-                            rel(&dy_old[..2], &dy_st[..2]),
-                        ),
-                        (
-                            rel(&udd(&dy_new, n), &udd(&dy_st, n)),
-                            rel(&udd(&dy_old, n), &udd(&dy_st, n)),
-                        ),
-                        (
-                            rel(&ws_new.sol.tension[..n], &ws_st.sol.tension[..n]),
-                            rel(&ws_old.sol.tension[..n], &ws_st.sol.tension[..n]),
-                        ),
-                        (0.0, 0.0),
-                    ];
-                    for ((name, d), (err_new, err_old)) in ["L̇, L̈", "ü", "tensions", "tip force"]
+                    let ctx = format!("{ctx} {solver:?}");
+                    let mut dy = vec![0.0; state.y.len()];
+                    let mut ws = Workspace::default();
+                    let got = evaluate(&model, &state.modes, t, &state.y, &mut dy, &mut ws, solver)
+                        .unwrap_or_else(|e| panic!("{ctx}: {e:?}"));
+                    let tension = &ws.sol.tension[..n];
+                    let tmax = want
+                        .solution
+                        .tension
                         .iter()
-                        .zip(blocks)
-                        .zip(pairs)
-                    {
-                        // Within 1e-12 of the old formulas. Where not (L̈ of a growing link at
-                        // 193 links, the quantity the shooting is most sensitive in: the old
-                        // formulas are themselves ~5e-12 from the stable answer there, and the
-                        // new recurrence keeps |u_j|² where the old one and the stable rows take
-                        // 1, so a 1-ulp |u|² moves L̈ by ~1e-11), the new ones must be within
-                        // 5e-11 of the stable answer and of the old ones.
-                        let close = err_new <= 5e-11 && err_old <= 5e-11;
-                        assert!(
-                            d <= 1e-12 || (close && d <= 5e-11),
-                            "{ctx}: {name} differ by {d:e} relative (from stable: new {err_new:.1e}, old {err_old:.1e})"
-                        );
+                        .fold(1e-300f64, |m, t| m.max(t.abs()));
+                    let f = got.tip_force;
+                    let blocks = [
+                        ("L̇, L̈", rel(&dy[..2], &want.dy[..2])),
+                        ("ü", rel(&udd(&dy, n), &udd(&want.dy, n))),
+                        ("tensions", rel(tension, &want.solution.tension)),
+                        // relative to the force scale (a free tip's is 0)
+                        (
+                            "tip force",
+                            oracle::norm(oracle::sub([f.x, f.y, f.z], want.solution.tip_force))
+                                / oracle::norm(want.solution.tip_force).max(tmax),
+                        ),
+                        (
+                            "T_0 reported",
+                            (got.tension_c - want.solution.tension[0]).abs() / tmax,
+                        ),
+                        (
+                            "release speed",
+                            (got.release_speed - want.release_speed).abs()
+                                / want.release_speed.abs().max(1.0),
+                        ),
+                    ];
+                    for (name, d) in blocks {
+                        assert!(d <= 1e-9, "{ctx}: {name} off the oracle by {d:e} relative");
                         worst = worst.max(d);
                     }
-                    // u̇ is copied from y: exact
+                    // u̇ is y's: exact; the tip's distance from TP to rounding of |r − p|
                     for k in 0..n {
                         let i = Y_HEAD + Y_PER_LINK * k;
-                        assert_eq!(dy_new[i..i + 3], state.y[i + 3..i + 6], "{ctx}");
+                        assert_eq!(dy[i..i + 3], state.y[i + 3..i + 6], "{ctx}");
                     }
                     assert!(
-                        (e_new.turning - e_old.turning).abs() <= 1e-12 * (1.0 + e_old.turning),
-                        "{ctx}: Θ {} vs {}",
-                        e_new.turning,
-                        e_old.turning
+                        (got.tip_drift - want.tip_drift).abs() <= 1e-9 * (1.0 + want.tip_drift),
+                        "{ctx}: tip drift {} against {}",
+                        got.tip_drift,
+                        want.tip_drift
                     );
+                    assert!(
+                        (got.turning - want.turning).abs() <= 1e-12 * (1.0 + want.turning),
+                        "{ctx}: Θ {} against {}",
+                        got.turning,
+                        want.turning
+                    );
+                    compared += 1;
                 }
             }
         }
     }
-    eprintln!("worst relative difference from the old formulas: {worst:.2e}");
+    // every case but the refused ones compared (6 N × 5 tips × 5 modes × 3 solvers, less the
+    // 2 one-link prescribed tips × 2 fixed-length modes × 3)
+    assert_eq!(compared, 6 * 5 * 5 * 3 - 2 * 2 * 3);
+    eprintln!(
+        "{compared} evaluations; worst relative difference from the dense oracle: {worst:.2e}"
+    );
 }
 
 fn engine_problem(p: &oracle::OProblem) -> (Vec<Vec3>, Vec<Vec3>, Base, Tip) {
