@@ -234,3 +234,49 @@ fn step_factor_is_the_limited_fifth_root() {
         last = f;
     }
 }
+
+/// The norm is taken in four lanes plus a remainder (src/integrate.rs): whatever the length
+/// (0 to 13, so every lane and every remainder length occurs) and wherever the worst component
+/// or a NaN sits, the result is the plain max over components (computed here in one loop) or
+/// +∞. Exact: max is exact, and each ratio is the same two operations on the same inputs.
+#[test]
+fn error_norm_finds_the_worst_component_in_any_lane() {
+    use cablesweep::integrate::error_norm;
+    let (rtol, atol) = (1e-6, 1e-8);
+    let plain = |err: &[f64], y0: &[f64], y1: &[f64]| {
+        let mut m = 0.0f64;
+        for i in 0..err.len() {
+            m = m.max(err[i].abs() / (atol + rtol * y0[i].abs().max(y1[i].abs())));
+        }
+        m
+    };
+    for n in 0..=13usize {
+        let y0: Vec<f64> = (0..n).map(|i| (i as f64 - 5.0) * 0.7).collect();
+        let y1: Vec<f64> = (0..n).map(|i| 3.0 - i as f64 * 0.4).collect();
+        for worst in 0..n {
+            let err: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i == worst {
+                        -3e-6
+                    } else {
+                        1e-9 * (i as f64 + 1.0)
+                    }
+                })
+                .collect();
+            let want = plain(&err, &y0, &y1);
+            assert!(want > 0.1, "the chosen component dominates");
+            assert_eq!(
+                error_norm(&err, &y0, &y1, rtol, atol),
+                want,
+                "n={n} worst={worst}"
+            );
+            let mut bad = err.clone();
+            bad[worst] = f64::NAN;
+            assert_eq!(
+                error_norm(&bad, &y0, &y1, rtol, atol),
+                f64::INFINITY,
+                "n={n}: NaN at {worst}"
+            );
+        }
+    }
+}
