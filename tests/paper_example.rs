@@ -458,19 +458,31 @@ fn the_first_step_is_accepted() {
     assert_eq!(run.summary.steps, 1);
 }
 
-/// The headline figures that the README and docs/paper-comparison.md quote (issue 19 item 7),
-/// pinned so that a change to the model or the integrator cannot move them unnoticed:
-/// - payout start 0.768 739 s and container empty 1.994 360 s within 1e-6 s: at the default
-///   tolerances both are within 1.1e-9 s of an rtol = 1e-12 reference (docs/performance.md,
-///   "Integrators"), so 1e-6 is three decades above the integration error, yet a 1 % change of
-///   the drag or of T̄ moves them by milliseconds;
-/// - 60 links from C, 132 from P, 193 at 4 s, exactly (link counts are integers);
-/// - 60 m paid out from C (the whole container) to 1e-9 m of summed link lengths;
-/// - the cable needed from C to hold T̄ = 4 N to 4 s with an unlimited container, 80.96 m,
-///   within 5 mm (it is the payout at 4 s: a time integral of the payout speed, whose relative
-///   error at these tolerances is ~1e-8; 5 mm is the rounding of the quoted figure).
+/// The headline figures of the default scenario (paper-tbar4.toml) as the README and docs
+/// quote them, each to the precision it is quoted with (issue 19 item 7: a tolerance from the
+/// figure's own rounding, not from the engine's output), beside the paper's where it gives one
+/// (its text, /work/shared/seed; docs/paper-comparison.md says why ours differ):
+/// - payout from C starts at 0.769 s (paper: not stated) and the 60 m container is empty at
+///   1.994 s (paper: "the last of the 60 links of C is deployed at t = 2.8 s"): ± 0.5 ms, the
+///   last quoted digit;
+/// - at 4 s, 60 links from C (the paper's 60 exactly), 132 from P (paper 112) and 193 in all
+///   (paper 172): link counts are integers, exact;
+/// - the whole 60 m container paid out, to 1e-9 m (a sum of link lengths: the container's
+///   length by construction, so only rounding);
+/// - the cable needed from C to hold 4 N to 4 s with an unlimited container, 80.96 m (the
+///   paper's 77 m): ± 5 mm, the quoted centimetre;
+/// - the smallest container that holds 4 N at Ĉ, 80.87 m (`design`, README and docs/sweeps.md,
+///   resolution 1 cm): 80.87 m holds max_tension_c_n ≤ 4 N (to the design's LIMIT_RTOL) and
+///   80.86 m does not;
+/// - with the fibre's EA = 900 N, the first peak at Ĉ after the emptying 41.55 N, 3.8 ms after
+///   it (docs/physics.md): ± 0.005 N, the quoted digits, and ± 0.1 ms, the output grid the
+///   time was read from there (the run's maximum is located between samples; so it is that
+///   first peak); within 1 % of d'Alembert's T̄ + Δv√(EAρ) ≈ 41.36 N at the quoted Δv = 74.43 m/s
+///   (the 0.45 % above it is Ĉ's acceleration on its orbit and the chain's rising tension,
+///   which d'Alembert leaves out: docs/physics.md).
 #[test]
 fn headline_figures_are_the_documented_ones() {
+    use cablesweep::sweep::design::search::LIMIT_RTOL;
     let (_, run) = tbar4();
     let s = &run.summary;
     let close = |name: &str, got: f64, want: f64, tol: f64| {
@@ -479,17 +491,12 @@ fn headline_figures_are_the_documented_ones() {
             "{name}: {got} against the documented {want} (± {tol})"
         );
     };
-    close(
-        "payout start (s)",
-        s.payout_start_s.unwrap(),
-        0.768_739,
-        1e-6,
-    );
+    close("payout start (s)", s.payout_start_s.unwrap(), 0.769, 5e-4);
     close(
         "container empty (s)",
         s.container_empty_s.unwrap(),
-        1.994_360,
-        1e-6,
+        1.994,
+        5e-4,
     );
     assert_eq!((s.links_c, s.links_p, s.n_links_end), (60, 132, 193));
     close("payout from C (m)", s.payout_c_m, 60.0, 1e-9);
@@ -501,5 +508,33 @@ fn headline_figures_are_the_documented_ones() {
         unlimited.summary.payout_c_m,
         80.96,
         5e-3,
+    );
+
+    let limit = 4.0 * (1.0 + LIMIT_RTOL);
+    let peak_c = |container: &str| {
+        run_with("paper-tbar4.toml", &[("platform_c.container_m", container)])
+            .1
+            .summary
+            .max_tension_c_n
+    };
+    let (at, below) = (peak_c("80.87"), peak_c("80.86"));
+    assert!(at <= limit, "80.87 m does not hold 4 N at Ĉ: {at} N");
+    assert!(below > limit, "80.86 m holds 4 N at Ĉ too: {below} N");
+
+    let (model, elastic) = run_with("paper-tbar4.toml", &[("cable.axial_stiffness_n", "900.0")]);
+    let e = &elastic.summary;
+    let emptied = e.container_empty_s.unwrap();
+    close("EA = 900 N: peak at Ĉ (N)", e.max_tension_c_n, 41.55, 5e-3);
+    close(
+        "EA = 900 N: the peak after the emptying (ms)",
+        (e.t_max_tension_c_s - emptied) * 1e3,
+        3.8,
+        0.1,
+    );
+    let d_alembert = 4.0 + 74.43 * (900.0 * model.rho).sqrt();
+    assert!(
+        (e.max_tension_c_n - d_alembert).abs() <= 0.01 * d_alembert,
+        "{} N against d'Alembert's {d_alembert} N",
+        e.max_tension_c_n
     );
 }
