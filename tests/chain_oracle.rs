@@ -1,16 +1,19 @@
 //! The engine's constraint-force solvers (stable tridiagonal path, three-pass, automatic choice)
 //! against the dense maximal-coordinate oracle of `tests/oracle`.
 //!
-//! Tolerances. The oracle is a full-pivot LU of a well-scaled (4N+k)² system with one step of
+//! Tolerances. The oracle solves a well-scaled (4N+k)² system by full-pivot LU (by Gaussian
+//! elimination with partial pivoting above 300 unknowns, tests/oracle) with one step of
 //! refinement: its own error is ~1e-14 relative (checked below by plugging its answer into the
 //! equations written directly from the physics, and on two analytic chains). The stable path is
 //! a Thomas elimination of a weakly diagonally dominant tridiagonal system, whose error bound is
 //! ~N·eps·κ with κ ≲ N² for these chains: ≤ 1e-11 for N ≤ 50. 1e-9 leaves two decades of
 //! margin for that yet is ~10⁶ below any formula slip (a wrong sign or a dropped term changes
-//! the answer at O(1)). The three-pass is forward shooting whose rounding grows roughly like
-//! N·eps·e^Θ once its two guesses are on the answer's physical scale, so that the secant
-//! interpolates (three_pass.rs; before 62bb367 it extrapolated and lost up to 4 digits): for
-//! Θ ≤ 5 and N ≤ 172 that is ≤ 172 · 2.2e-16 · 150 ≈ 6e-12 ≪ 1e-9.
+//! the answer at O(1)). The three-pass is one forward sweep affine in the base unknown τ
+//! (three_pass.rs: value p and sensitivity q side by side, τ from D_p + τ D_q = 0, T = p + τq),
+//! whose rounding is the digits that cancel in p + τq, growing roughly like N·eps·e^Θ: for
+//! Θ ≤ 5 and N ≤ 172 that is ≤ 172 · 2.2e-16 · 150 ≈ 6e-12 ≪ 1e-9. (Before 62bb367 the
+//! secant of the paper's two trial passes extrapolated from guesses off the answer's scale and
+//! lost up to 4 digits; since ee2e959 there are no guesses and no secant.)
 
 // index loops over links read like the equations
 #![allow(clippy::needless_range_loop)]
@@ -302,7 +305,7 @@ fn three_pass_small_turning(seed: u64, growing: bool) -> (f64, f64, usize) {
         let e = diff(&solve_dense(&p), &s);
         assert!(
             e <= TOL,
-            "case {case}: N={n} tip={} base={base:?} Θ={:.2}: three-pass vs oracle {e:e} (post-pass residual {:.1e})",
+            "case {case}: N={n} tip={} base={base:?} Θ={:.2}: three-pass vs oracle {e:e} (its conditioning estimate {:.1e})",
             TIP_NAMES[tip],
             theta,
             s.residual
@@ -327,7 +330,8 @@ fn three_pass_matches_oracle_for_small_turning_fixed_length() {
 /// Failed on b3496b8 (fixed in 62bb367): with a growing first link the second guess was
 /// L̈'' = 1 m/s² while L̈ is of order T̄/m_0 ~ 10⁴ m/s² for this fibre, so the secant
 /// extrapolated ~10⁴ times its own interval and lost ~4 digits (errors up to 4e-9 at Θ ≈ 4).
-/// The guesses are now on a physical scale (three_pass.rs), and this test asserts ≤ 1e-9.
+/// 62bb367 put the guesses on a physical scale; since ee2e959 the affine sweep solves for L̈
+/// without guesses (three_pass.rs). This test asserts ≤ 1e-9.
 #[test]
 fn three_pass_matches_oracle_for_small_turning_growing() {
     let (worst, theta, count) = three_pass_small_turning(99, true);
@@ -348,15 +352,16 @@ fn arc_problem_n(rng: &mut ChaCha8Rng, n: usize, theta: f64, base: OBase, tip: u
 }
 
 /// Prints the three-pass error against the oracle as the turning grows on 172-link arcs (the
-/// stable path's error alongside; one seed per cell: a dense 690² LU each). Asserts, after printing: the
+/// stable path's error alongside; one seed per cell: one oracle solve of 690 unknowns each, by
+/// the oracle's sparse elimination). Asserts, after printing: the
 /// stable path ≤ 1e-9 everywhere, and the three-pass ≤ 1e-9 wherever Θ ≤ 5 (the brief's claim,
 /// and what the automatic choice relies on with theta_max = 5).
 ///
 /// Failed on b3496b8 (fixed in 62bb367): at 172 links the three-pass missed 1e-9 for Θ ≤ 5
 /// (free tip 6.5e-9 at Θ = 0.5, track 3.2e-9 at Θ = 1, growing 3.3e-8 at Θ = 5): the secant
 /// root τ* was extrapolated far outside the guess interval [0, 10·Σm], magnifying the
-/// rounding of D(τ'') − D(τ') by |τ*|/|τ''−τ'|. Guesses on the answer's physical scale make
-/// the secant interpolate.
+/// rounding of D(τ'') − D(τ') by |τ*|/|τ''−τ'|. Guesses on the answer's physical scale made
+/// the secant interpolate; the affine sweep of ee2e959 has neither guesses nor secant.
 #[test]
 fn three_pass_error_vs_turning_table() {
     let thetas = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0];

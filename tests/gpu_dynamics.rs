@@ -1,6 +1,7 @@
 //! `shaders/dynamics.wgsl` on the adapter against `cablesweep::dynamics::evaluate`: many
-//! deployments in one batch (1 to 40 links; C holding, paying, disconnected; tip on TP, free,
-//! fixed, on a path, released from P; three-pass, stable, auto; bending on and off).
+//! deployments in one batch (1 to 40 links; C holding, exhausted, paying, disconnected and the
+//! elastic end element, stretched and slack; tip on TP, free, fixed, on a path, released from
+//! P; three-pass, stable, auto; bending on and off; directions off |u| = 1 in an axial wind).
 //!
 //! Error per deployment: max over the slots of |dy_gpu − dy_cpu| / max |dy_cpu| (the
 //! derivative's scale), and the same for the evaluation scalars.
@@ -10,11 +11,13 @@
 //! reference itself is only good to ~ε·e^Θ there: ≤ 1e−10·e^(Θ−θ_max).
 //!
 //! f32: stable solver ≤ 1e−3, three-pass ≤ 5e−2 for Θ ≤ θ_max (not checked beyond). The
-//! accelerations are small differences of large terms (point masses ρ·L ≈ 1e−4 kg under
-//! O(0.1) N of drag and tension, a ≈ 1e3 m/s² in the test chains), and the three-pass also
-//! shoots forward through n links and a secant step: single precision keeps about 1e−5…1e−2
-//! of the derivative's scale (the measured worst cases are printed). f32 is for throughput
-//! studies, not for the reference.
+//! accelerations are small differences of large terms (in these cases, measured on the CPU:
+//! point masses 1.6e−4 … 0.1 kg, median 6e−3; the largest load or tension per deployment
+//! 0.1 N … 1e5 N, median ~1e2 N; the largest |a| per deployment median 3e4 m/s², up to
+//! 9e5), and the three-pass also sweeps forward through n links and takes T = p + τq, whose
+//! cancellation the sweep's rounding feeds: single precision keeps about 1e−5…1e−2 of the
+//! derivative's scale (the measured worst cases are printed). f32 is for throughput studies,
+//! not for the reference.
 
 use cablesweep::backend::gpu::dynamics::{eval_rhs, DeploymentInput, GpuStatus, RhsBatch};
 use cablesweep::backend::gpu::{gpu_or_skip, Precision};
