@@ -13,9 +13,9 @@ use crate::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::{track_frame, Vec3};
 
 /// Every kind of event a run records, the same on both backends: the discriminant is the
-/// kernel's code (shaders/events.wgsl `EV_*` for the state events, `REC_*` for the others,
-/// checked by tests/event_kinds.rs); the name (events.csv `kind`) is given at the
-/// output boundary only, by [`EventKind::name`].
+/// kernel's code (`EV_*` for the state events, `REC_*` for the others: src/backend/gpu/codes.rs,
+/// generated into the composed kernel; tests/event_kinds.rs checks the two agree); the name
+/// (events.csv `kind`) is given at the output boundary only, by [`EventKind::name`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum EventKind {
     ReleaseP = 0,

@@ -17,9 +17,10 @@ fn wgsl_u32(module: &naga::Module, name: &str) -> u32 {
     }
 }
 
-/// The event kinds' codes are the kernel's (events.wgsl `EV_*` for the state events, in the
-/// order they are applied, `REC_*` for the others): the GPU event log is read back through
-/// `EventKind::from_code`, so a code changed on one side alone would rename events.
+/// The event kinds' codes are the kernel's (`EV_*` for the state events, in the order they
+/// are applied, `REC_*` for the others; codes.rs, generated into the composed kernel): the
+/// GPU event log is read back through `EventKind::from_code`, so a code changed on one side
+/// alone would rename events.
 #[test]
 fn event_kind_codes_are_the_kernels() {
     let p = Precision::F32;
