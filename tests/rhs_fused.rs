@@ -375,7 +375,7 @@ fn derivatives_match_the_dense_oracle() {
             for mode in modes_tried {
                 case += 1;
                 let mut model = model.clone();
-                if case % 3 == 0 {
+                if case.is_multiple_of(3) {
                     model.bending_stiffness = 1e-3;
                     model.bending_damping = 2e-4;
                 }
@@ -395,7 +395,7 @@ fn derivatives_match_the_dense_oracle() {
                     }
                 }
                 if mode == CMode::Elastic {
-                    let stretch = if case % 2 == 0 { 0.95 } else { 1.05 };
+                    let stretch = if case.is_multiple_of(2) { 0.95 } else { 1.05 };
                     state.modes.elastic_rest_length_m = state.y[0] * stretch;
                     state.modes.elastic_stiffness_n_per_m = rng.gen_range(50.0..2000.0);
                 }
