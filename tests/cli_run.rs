@@ -80,9 +80,16 @@ fn default_scenario_writes_every_output() {
     }
     assert_eq!(s["status"], "ok", "{s}");
     assert!((s["t_end_s"].as_f64().unwrap() - 0.3).abs() < 1e-9, "{s}");
-    for png in ["tension.png", "snapshots.png"] {
-        let bytes = std::fs::read(out.join(png)).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+    // the figures decode at their sizes (their pixels: tests/cli_outputs.rs)
+    for (png, size) in [
+        ("tension.png", (1200, 700)),
+        ("snapshots.png", (1400, 1100)),
+    ] {
+        let file = std::fs::File::open(out.join(png)).unwrap();
+        let reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert_eq!(reader.info().size(), size, "{png}");
     }
 }
 

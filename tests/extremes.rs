@@ -200,9 +200,13 @@ fn the_planar_example_reports_its_compression() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(json["min_tension_n"].as_f64().unwrap() < 0.0);
     assert_eq!(json["compression"], true);
-    for f in ["envelope.csv", "envelope.png"] {
-        assert!(out.join(f).is_file(), "{f}");
-    }
+    assert!(out.join("envelope.csv").is_file());
+    // the envelope figure decodes at its size (1200 × 700, src/output/envelope_plot.rs)
+    let file = std::fs::File::open(out.join("envelope.png")).unwrap();
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .expect("envelope.png is a PNG");
+    assert_eq!(reader.info().size(), (1200, 700));
     let _ = std::fs::remove_dir_all(&out);
 }
 
