@@ -429,3 +429,61 @@ fn tension_plot_draws_each_curve_where_its_data_are() {
         );
     }
 }
+
+/// The snapshots figure draws every snapshot time in both views, where it is: with the
+/// synthetic run's cable from Ĉ(t) to P̄(t) at 1, 2 and 4 s, the 2 s cable (red, the second
+/// run colour) and the 4 s one (blue, the third) each appear in the side view (upper half) and
+/// the plan view (lower half), and in both the 4 s cable reaches further along x than the 2 s
+/// one, by P̄'s travel between them (≈ 200 m: P̄ cruises at 100 m/s) scaled to the view: at
+/// least a fifth of the view's drawn width (the views span ≈ 400 m); and the two cables' drawn
+/// widths stand as their spans in x.
+#[test]
+fn snapshots_plot_draws_each_time_in_both_views_where_it_is() {
+    use cablesweep::output::figure::RUN_COLOURS;
+    let model = Model::new(&Scenario::paper_example()).unwrap();
+    let run = synthetic_run(&model, 4.0, 4.0);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("snapshots.png");
+    plots::snapshots_plot(&path, &model, &run).unwrap();
+    if let Ok(keep) = std::env::var("CABLESWEEP_KEEP_PLOTS") {
+        std::fs::create_dir_all(&keep).unwrap();
+        std::fs::copy(&path, Path::new(&keep).join("snapshots.png")).unwrap();
+    }
+    let pic = assert_png(&path, SNAPSHOTS_PNG);
+    let is = |c: plotters::style::RGBColor| {
+        move |p: [u8; 3]| {
+            p[0].abs_diff(c.0) <= 8 && p[1].abs_diff(c.1) <= 8 && p[2].abs_diff(c.2) <= 8
+        }
+    };
+    // (the legend row above both views is left out: it holds a mark of every colour)
+    let (top, mid) = (120, 120 + (pic.height - 120) / 2);
+    let extent = |rows: std::ops::Range<u32>, colour| {
+        let is = is(colour);
+        let cols: Vec<u32> = (0..pic.width)
+            .filter(|&x| rows.clone().any(|y| is(pic.at(x, y))))
+            .collect();
+        (cols.first().copied(), cols.last().copied())
+    };
+    for (view, rows) in [("side", top..mid), ("plan", mid..pic.height)] {
+        let (red0, red1) = extent(rows.clone(), RUN_COLOURS[1]);
+        let (blue0, blue1) = extent(rows.clone(), RUN_COLOURS[2]);
+        let (Some(red0), Some(red1), Some(blue0), Some(blue1)) = (red0, red1, blue0, blue1) else {
+            panic!("{view} view: a snapshot time is missing (2 s: {red0:?}, 4 s: {blue0:?})");
+        };
+        assert!(
+            blue1 > red1 + (pic.width - 200) / 5,
+            "{view} view: the 4 s cable ends at column {blue1}, the 2 s one at {red1}"
+        );
+        // Ĉ's ring to P̄'s star: the views share one x scale, so the two cables' drawn widths
+        // stand as their spans in x (the synthetic cable sags in y and z only); 3 %: the ring
+        // and the star add ~12 px to widths of 600-1000 px
+        let span =
+            |t: f64| model.track.eval(model.release_param(t).0).pos.x - model.c_path.eval(t).pos.x;
+        let want = span(4.0) / span(2.0);
+        let got = (blue1 - blue0) as f64 / (red1 - red0) as f64;
+        assert!(
+            (got / want - 1.0).abs() <= 0.03,
+            "{view} view: widths {blue0}..{blue1} and {red0}..{red1} px, ratio {got:.3}, spans' {want:.3}"
+        );
+    }
+}
