@@ -333,11 +333,13 @@ fn indeterminate(model: &Model, modes: &Modes) -> bool {
 /// L̈) against [`oracle_evaluation`], which shares no code with it, within 1e-9 relative per
 /// block: N = 1 … 193; tip on TP, released from P, free, fixed and on a path; C holding,
 /// exhausted, paying out, disconnected and the elastic end element (stretched and slack);
-/// bending on and off; drag lengths other than the link lengths; the three solvers. The
-/// oracle's own error is ~1e-14 (tests/chain_oracle.rs), the three-pass's rounding grows like
-/// e^Θ with Θ ≤ 3 here (≤ 1e-13), so 1e-9 leaves four decades for the stable path's N·ε·κ at
-/// 193 links yet is far below any slip in a formula (a dropped or mis-signed term of the
-/// loads, the rods, the tip or ü moves its block at O(1e-3) or more).
+/// bending on and off; drag lengths other than the link lengths; the three solvers. 1e-9 is
+/// the solver oracle tests' tolerance (tests/chain_oracle.rs derives it): the oracle's own
+/// error is ~1e-14, the three-pass's rounding ~N·ε·e^Θ ≤ 193 · 2.2e-16 · e³ ≈ 1e-12 with Θ < 3
+/// here, and the stable path's N·ε·κ is bounded by N³ε ≈ 1.6e-9 at 193 links only for the
+/// worst conditioning (these smooth sags measure 1.9e-11 at worst, printed); yet it is far
+/// below a slip in a formula (the defects tried on this test, a wrong base tension or tip
+/// condition, moved a block by 5e-3 and 1).
 #[test]
 fn derivatives_match_the_dense_oracle() {
     let mut rng = ChaCha8Rng::seed_from_u64(10);
