@@ -4,7 +4,7 @@
 //! locate interior extremes (`crate::extremes`), so that they do not depend on the output
 //! interval.
 
-use crate::clearance::{Chain, Walk};
+use crate::clearance::Chain;
 use crate::dynamics::elastic_line::slack_links;
 use crate::dynamics::rhs::Evaluation;
 use crate::dynamics::Workspace;
@@ -73,8 +73,7 @@ pub fn clearances(model: &Model, modes: &Modes, t: f64, ws: &Workspace) -> (f64,
         }
     }
     // Squared distances, one square root at the end: sqrt is monotone and correctly rounded,
-    // so √(min d²) is min √(d²) bit for bit. Each point's walk skips the segments that cannot
-    // come nearer than its least distance so far (crate::clearance): the same minimum.
+    // so √(min d²) is min √(d²) bit for bit (crate::clearance: every segment measured).
     let release = (model.tip == TipMode::Track).then(|| ws.memo.release_pos(model, t));
     let from = usize::from(detached_c);
     let (for_c, for_p) = (first..n, from..end.max(from));
@@ -82,11 +81,10 @@ pub fn clearances(model: &Model, modes: &Modes, t: f64, ws: &Workspace) -> (f64,
         start: c,
         pos: &ws.pos[..n],
     };
-    let reach = chain.reach(for_c.start.min(for_p.start)..n);
-    let least_c = chain.least_distance_squared(&c, for_c, reach, Walk::FromStart);
-    let least_p = release.as_ref().map_or(f64::INFINITY, |q| {
-        chain.least_distance_squared(q, for_p, reach, Walk::FromEnd)
-    });
+    let least_c = chain.least_distance_squared(&c, for_c);
+    let least_p = release
+        .as_ref()
+        .map_or(f64::INFINITY, |q| chain.least_distance_squared(q, for_p));
     let clearance_c = least_c.sqrt();
     let clearance_p = if release.is_some() {
         least_p.sqrt()
