@@ -337,9 +337,11 @@ mod tests {
             start: Vec3::zeros(),
             pos: &pos,
         };
-        let q = Vec3::new(0.0, 0.6, 0.0);
+        // nearest the vertex (1, 0.5) the far part comes back through, 0.05 away: the NaN
+        // and ∞ segments between did not hide it
+        let q = Vec3::new(1.0, 0.55, 0.0);
         let want = scan(&chain, &q, 0..50);
-        assert!(want.is_finite() && want < 0.6 * 0.6);
+        assert!(want <= 0.05 * 0.05 * (1.0 + 1e-12), "{want}");
         for got in both_copies(&chain, &q, 0..50) {
             assert_eq!(got.to_bits(), want.to_bits());
         }

@@ -196,8 +196,112 @@ impl State {
     }
 
     /// Re-projects each u onto the unit sphere and u̇ onto its tangent plane (rod-length drift).
-    /// Returns the largest correction of |u| applied.
+    /// Returns the largest correction of |u| applied. The AVX2 copy projects four links at a
+    /// time with the same IEEE operations (a square root, three divisions per link: the
+    /// divisions are most of the time, and packed they cost about what one costs), so both
+    /// copies give the same bits.
     pub fn project_links(y: &mut [f64], n_links: usize) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if crate::dynamics::simd::active() == crate::dynamics::simd::Path::Avx2 {
+            // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
+            return unsafe { project_links_avx2(y, n_links) };
+        }
+        project_link_range(y, 0..n_links, 0.0)
+    }
+}
+
+/// [`State::project_links`] of the links `links`, one at a time, the largest correction
+/// folded into `worst` (`f64::max`: a NaN correction is passed over).
+fn project_link_range(y: &mut [f64], links: std::ops::Range<usize>, mut worst: f64) -> f64 {
+    for k in links {
+        let i = Y_HEAD + Y_PER_LINK * k;
+        let u = Vec3::new(y[i], y[i + 1], y[i + 2]);
+        let norm = u.norm();
+        worst = worst.max((norm - 1.0).abs());
+        let u = u / norm;
+        let w = Vec3::new(y[i + 3], y[i + 4], y[i + 5]);
+        let w = w - u * w.dot(&u);
+        y[i..i + 3].copy_from_slice(u.as_slice());
+        y[i + 3..i + 6].copy_from_slice(w.as_slice());
+    }
+    worst
+}
+
+/// Four links a step in AVX2 registers, lane by lane the operations of
+/// [`project_link_range`] as nalgebra orders them: |u| = √((x² + y²) + z²) (norm_squared's
+/// 0 + s is s for the s ≥ +0 or NaN here), u/|u| componentwise, w·u = (wx ux + wy uy) + wz uz,
+/// w − u (w·u); the correction's |·| by clearing the sign bit as `f64::abs` does, and
+/// `max(c, lane)` keeps the lane when c is NaN, as `f64::max` does. max is exact, so the
+/// lanes' maximum is the sequential one.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn project_links_avx2(y: &mut [f64], n_links: usize) -> f64 {
+    use std::arch::x86_64::*;
+    let groups = n_links / 4;
+    assert!(Y_HEAD + Y_PER_LINK * n_links <= y.len());
+    let one = _mm256_set1_pd(1.0);
+    let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let mut lanes = _mm256_setzero_pd();
+    for g in 0..groups {
+        // SAFETY: links 4g … 4g + 3 are words Y_HEAD + 24 g … + 23, inside y (asserted)
+        let q = y.as_mut_ptr().add(Y_HEAD + 4 * Y_PER_LINK * g);
+        let load = |c: usize| {
+            _mm256_set_pd(
+                *q.add(3 * Y_PER_LINK + c),
+                *q.add(2 * Y_PER_LINK + c),
+                *q.add(Y_PER_LINK + c),
+                *q.add(c),
+            )
+        };
+        let (ux, uy, uz) = (load(0), load(1), load(2));
+        let (wx, wy, wz) = (load(3), load(4), load(5));
+        let norm2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(ux, ux), _mm256_mul_pd(uy, uy)),
+            _mm256_mul_pd(uz, uz),
+        );
+        let norm = _mm256_sqrt_pd(norm2);
+        let correction = _mm256_and_pd(_mm256_sub_pd(norm, one), magnitude);
+        lanes = _mm256_max_pd(correction, lanes);
+        let (ux, uy, uz) = (
+            _mm256_div_pd(ux, norm),
+            _mm256_div_pd(uy, norm),
+            _mm256_div_pd(uz, norm),
+        );
+        let wu = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(wx, ux), _mm256_mul_pd(wy, uy)),
+            _mm256_mul_pd(wz, uz),
+        );
+        let out = [
+            ux,
+            uy,
+            uz,
+            _mm256_sub_pd(wx, _mm256_mul_pd(ux, wu)),
+            _mm256_sub_pd(wy, _mm256_mul_pd(uy, wu)),
+            _mm256_sub_pd(wz, _mm256_mul_pd(uz, wu)),
+        ];
+        for (c, v) in out.iter().enumerate() {
+            let mut l = [0.0f64; 4];
+            _mm256_storeu_pd(l.as_mut_ptr(), *v);
+            for (j, x) in l.iter().enumerate() {
+                *q.add(j * Y_PER_LINK + c) = *x;
+            }
+        }
+    }
+    let mut l = [0.0f64; 4];
+    _mm256_storeu_pd(l.as_mut_ptr(), lanes);
+    let worst = l[0].max(l[1]).max(l[2].max(l[3]));
+    project_link_range(y, 4 * groups..n_links, worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The oracle: the projection written out with nalgebra, one link at a time (the code
+    /// before the packed copy).
+    fn oracle(y: &mut [f64], n_links: usize) -> f64 {
         let mut worst: f64 = 0.0;
         for k in 0..n_links {
             let i = Y_HEAD + Y_PER_LINK * k;
@@ -211,5 +315,55 @@ impl State {
             y[i + 3..i + 6].copy_from_slice(w.as_slice());
         }
         worst
+    }
+
+    /// Both copies (the AVX2 one where the CPU has it, called directly: `force_path` is
+    /// process-wide and the tests run in parallel) give the oracle's bits, for every link
+    /// count mod 4, on drifted unit vectors, zero vectors (0/0: NaN, passed over by the max)
+    /// and a NaN component; the head y[0], y[1] and words past the links are left alone.
+    #[test]
+    fn the_packed_projection_gives_the_oracles_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..400 {
+            let n = rng.gen_range(0..40);
+            let mut y: Vec<f64> = (0..Y_HEAD + Y_PER_LINK * n + 3)
+                .map(|_| rng.gen_range(-1.0..1.0))
+                .collect();
+            for k in 0..n {
+                let i = Y_HEAD + Y_PER_LINK * k;
+                let u = Vec3::new(y[i], y[i + 1], y[i + 2]).normalize()
+                    * (1.0 + rng.gen_range(-1e-6..1e-6));
+                y[i..i + 3].copy_from_slice(u.as_slice());
+                if case % 7 == 0 && k == n / 2 {
+                    y[i..i + 3].fill(0.0);
+                }
+                if case % 11 == 0 && k == n / 3 {
+                    y[i + 4] = f64::NAN;
+                }
+            }
+            let mut want = y.clone();
+            let want_worst = oracle(&mut want, n);
+            let mut copies = vec![{
+                let mut z = y.clone();
+                let w = project_link_range(&mut z, 0..n, 0.0);
+                (w, z)
+            }];
+            #[cfg(target_arch = "x86_64")]
+            if crate::dynamics::simd::avx2_available() {
+                let mut z = y.clone();
+                // SAFETY: checked just above
+                let w = unsafe { project_links_avx2(&mut z, n) };
+                copies.push((w, z));
+            }
+            for (worst, z) in copies {
+                assert_eq!(worst.to_bits(), want_worst.to_bits(), "case {case}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&z), bits(&want), "case {case}");
+            }
+            // a drift of up to 1e-6 was applied: the correction reports it
+            if n > 0 && case % 7 != 0 && case % 11 != 0 {
+                assert!(want_worst > 0.0 && want_worst < 2e-6, "{want_worst}");
+            }
+        }
     }
 }
