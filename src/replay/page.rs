@@ -10,6 +10,7 @@ use super::frames::ReplayFrames;
 use crate::model::Model;
 use crate::output::Run;
 use serde_json::{json, Value};
+use std::io::Write;
 use std::path::Path;
 
 const THREE: &str = include_str!("../../assets/three/three.module.min.js");
@@ -161,6 +162,15 @@ fn html_escape(s: &str) -> String {
 
 /// The page for `runs` under `title`.
 pub fn replay_html(title: &str, runs: &[ReplayRun]) -> String {
+    let mut page = Vec::with_capacity(THREE.len() + 200_000);
+    write_html(&mut page, title, runs).expect("writing into a Vec does not fail");
+    String::from_utf8(page).expect("the page is made of str pieces")
+}
+
+/// Writes the page piece by piece to `html` (the file, through a buffer: the 1.4 MB page is
+/// not first built as a String, whose growth and copies were a third of the run's memcpy
+/// page faults).
+fn write_html(html: &mut impl Write, title: &str, runs: &[ReplayRun]) -> std::io::Result<()> {
     let data = json!({
         "title": title,
         "generator": format!("cablesweep {}", env!("CARGO_PKG_VERSION")),
@@ -173,46 +183,51 @@ pub fn replay_html(title: &str, runs: &[ReplayRun]) -> String {
         ("LineSegments2.js", LINE_SEGMENTS2),
         ("OrbitControls.js", ORBIT_CONTROLS),
     ];
-    let mut html = String::with_capacity(THREE.len() + 200_000);
-    html.push_str("<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    html.push_str(&format!(
-        "<meta http-equiv=\"Content-Security-Policy\" content=\"{CONTENT_SECURITY_POLICY}\">\n"
-    ));
-    html.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
-    html.push_str(&format!("<title>{} · replay</title>\n", html_escape(title)));
+    html.write_all(
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n".as_bytes(),
+    )?;
+    writeln!(
+        html,
+        "<meta http-equiv=\"Content-Security-Policy\" content=\"{CONTENT_SECURITY_POLICY}\">"
+    )?;
+    html.write_all(
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n".as_bytes(),
+    )?;
+    writeln!(html, "<title>{} · replay</title>", html_escape(title))?;
     // the error hooks come first, so that the test (and a user) sees every error of the page
-    html.push_str(
+    html.write_all(
         "<script>window.replayErrors=[];\
          addEventListener('error',e=>replayErrors.push('error: '+(e.message||e.type)));\
          addEventListener('unhandledrejection',e=>replayErrors.push('unhandled rejection: '+e.reason));\
          document.addEventListener('securitypolicyviolation',e=>replayErrors.push('blocked: '+e.blockedURI+' ('+e.violatedDirective+')'));\
          {const ce=console.error;console.error=(...a)=>{replayErrors.push('console.error: '+a.join(' '));ce(...a);};}\
-         </script>\n",
-    );
-    html.push_str(&format!("<style>\n{APP_CSS}</style>\n</head>\n<body>\n"));
-    html.push_str(&BODY.replace("{{TITLE}}", &html_escape(title)));
-    html.push_str("<script type=\"application/json\" id=\"replay-data\">");
-    html.push_str(&json_script_safe(&data.to_string()));
-    html.push_str("</script>\n");
+         </script>\n"
+            .as_bytes(),
+    )?;
+    writeln!(html, "<style>\n{APP_CSS}</style>\n</head>\n<body>")?;
+    html.write_all(BODY.replace("{{TITLE}}", &html_escape(title)).as_bytes())?;
+    html.write_all("<script type=\"application/json\" id=\"replay-data\">".as_bytes())?;
+    html.write_all(json_script_safe(&data.to_string()).as_bytes())?;
+    html.write_all("</script>\n".as_bytes())?;
     for (name, text) in modules {
-        html.push_str(&format!(
-            "<script type=\"text/plain\" data-module=\"{name}\">"
-        ));
+        write!(html, "<script type=\"text/plain\" data-module=\"{name}\">")?;
         debug_assert!(script_embeddable(text), "{name}");
-        html.push_str(text);
-        html.push_str("</script>\n");
+        html.write_all(text.as_bytes())?;
+        html.write_all("</script>\n".as_bytes())?;
     }
-    html.push_str("<script type=\"text/plain\" id=\"three-license\">");
-    html.push_str(THREE_LICENSE);
-    html.push_str("</script>\n<script type=\"module\">\n");
-    html.push_str(APP_JS);
-    html.push_str("</script>\n</body>\n</html>\n");
-    html
+    html.write_all("<script type=\"text/plain\" id=\"three-license\">".as_bytes())?;
+    html.write_all(THREE_LICENSE.as_bytes())?;
+    html.write_all("</script>\n<script type=\"module\">\n".as_bytes())?;
+    html.write_all(APP_JS.as_bytes())?;
+    html.write_all("</script>\n</body>\n</html>\n".as_bytes())?;
+    Ok(())
 }
 
-/// Writes [`replay_html`] to `path`.
+/// Writes [`replay_html`] to `path` (the same bytes, streamed).
 pub fn write_replay(path: &Path, title: &str, runs: &[ReplayRun]) -> std::io::Result<()> {
-    std::fs::write(path, replay_html(title, runs))
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(path)?);
+    write_html(&mut out, title, runs)?;
+    out.flush()
 }
 
 #[cfg(test)]

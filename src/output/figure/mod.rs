@@ -97,17 +97,39 @@ pub fn pick(palette: &[RGBColor], i: usize) -> RGBColor {
 /// The buffer starts white by a memset, where filling the area through plotters cost ~4 ms
 /// for the run's two figures.
 pub fn render_rgb(
-    (w, h): (u32, u32),
+    size: (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<Vec<u8>, PlotError> {
-    register_fonts();
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
-    {
-        let root = Marked(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
-        draw(&root)?;
-        root.present().map_err(perr)?;
-    }
+    let mut buf = Vec::new();
+    render_rgb_into(&mut buf, size, draw)?;
     Ok(buf)
+}
+
+/// [`render_rgb`] into `buf` (resized and whitened first): a buffer kept between figures
+/// keeps its pages, where a fresh one page-faults every one of them again.
+fn render_rgb_into(
+    buf: &mut Vec<u8>,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    register_fonts();
+    let len = w as usize * h as usize * 3;
+    if buf.capacity() < len {
+        // a larger figure: a fresh buffer (growing the old one would copy its bytes)
+        *buf = Vec::with_capacity(len);
+    }
+    buf.clear();
+    buf.resize(len, 255);
+    let root = Marked(BitMapBackend::with_buffer(buf, (w, h))).into_drawing_area();
+    draw(&root)?;
+    root.present().map_err(perr)
+}
+
+thread_local! {
+    /// The RGB buffer [`render_png`] draws into, kept for the thread's next figure: a run
+    /// writes three (≈ 1 Mpx each), and a fresh buffer's first touch was half of the
+    /// process's page faults (≈ 1 700 of 3 400, perf `page-faults`).
+    static FIGURE_BUFFER: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Draws a figure of `size` pixels and writes it to `path` as PNG: fast deflate with the
@@ -121,8 +143,23 @@ pub fn render_png(
     (w, h): (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
+    FIGURE_BUFFER.with(|cell| {
+        // a figure drawn inside another's closure (none is) gets a buffer of its own
+        match cell.try_borrow_mut() {
+            Ok(mut buf) => encode_png(path, (w, h), &mut buf, draw),
+            Err(_) => encode_png(path, (w, h), &mut Vec::new(), draw),
+        }
+    })
+}
+
+fn encode_png(
+    path: &Path,
+    (w, h): (u32, u32),
+    buf: &mut Vec<u8>,
+    draw: impl FnOnce(&Area<'_>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
     let fail = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
-    let buf = render_rgb((w, h), draw).map_err(|e| fail(&e))?;
+    render_rgb_into(buf, (w, h), draw).map_err(|e| fail(&e))?;
     let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
     // The png crate directly (what image's PngEncoder wrapped, with the same settings and
     // so the same bytes): image and its codecs were ~20 CPU-s of the cold build.
@@ -134,7 +171,7 @@ pub fn render_png(
     encoder.set_filter(png::FilterType::Paeth);
     encoder.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
     let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
-    writer.write_image_data(&buf).map_err(|e| fail(&e))?;
+    writer.write_image_data(buf).map_err(|e| fail(&e))?;
     writer.finish().map_err(|e| fail(&e))?;
     std::io::Write::flush(&mut out).map_err(|e| fail(&e))
 }
