@@ -10,8 +10,6 @@
 //! to P̄ (+∞ where there is none). Links hold both senses (maximum: the peaks; minimum:
 //! compression); the tension at Ĉ its maximum; the clearances their minimum.
 
-use crate::dynamics::simd;
-
 /// Values after the n link tensions: tension at Ĉ, clearance to Ĉ, clearance to P̄.
 pub const EXTRA_VALUES: usize = 3;
 
@@ -128,16 +126,15 @@ pub fn candidates(
     // first of equal bests kept as before. The links' two senses are spelled out (s·x is x
     // and −x exactly; "finite and above b" is "above b and below +∞", b ≥ −∞).
     let mut bests = vec![[(f64::NEG_INFINITY, f64::NAN); 2]; width];
-    // the links' bests in four arrays (x's best and its time, −x's and its time), updated by
-    // selects in packed lanes ([`link_bests`])
-    let mut links = vec![f64::NEG_INFINITY; 4 * n];
-    let (hi, rest) = links.split_at_mut(n);
-    let (hi_t, rest) = rest.split_at_mut(n);
-    let (lo, lo_t) = rest.split_at_mut(n);
-    hi_t.fill(f64::NAN);
-    lo_t.fill(f64::NAN);
     for (t, v) in log.inside(t0, t1, width) {
-        link_bests(t, &v[..n], hi, hi_t, lo, lo_t);
+        for (b, &x) in bests[..n].iter_mut().zip(&v[..n]) {
+            if x > b[0].0 && x < f64::INFINITY {
+                b[0] = (x, t);
+            }
+            if -x > b[1].0 && -x < f64::INFINITY {
+                b[1] = (-x, t);
+            }
+        }
         for (i, b) in bests.iter_mut().enumerate().skip(n) {
             for (j, &s) in senses(i, n).iter().enumerate() {
                 let x = s * v[i];
@@ -146,9 +143,6 @@ pub fn candidates(
                 }
             }
         }
-    }
-    for i in 0..n {
-        bests[i] = [(hi[i], hi_t[i]), (lo[i], lo_t[i])];
     }
     for i in 0..width {
         for (j, &s) in senses(i, n).iter().enumerate() {
@@ -180,85 +174,6 @@ pub fn candidates(
         }
     }
     out.sort_by(|a, b| b.excess.total_cmp(&a.excess));
-}
-
-/// One log row's link values x into the links' bests: x's where x > hi and x < +∞, −x's
-/// where −x > lo and −x < +∞ (a NaN passes neither; the first of equal bests stays), each
-/// with the row's time. The AVX2 copy does four links at a time by compares and blends:
-/// the same selections, so the same bits.
-#[inline]
-fn link_bests(
-    t: f64,
-    x: &[f64],
-    hi: &mut [f64],
-    hi_t: &mut [f64],
-    lo: &mut [f64],
-    lo_t: &mut [f64],
-) {
-    #[cfg(target_arch = "x86_64")]
-    if simd::active() == simd::Path::Avx2 {
-        // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
-        return unsafe { link_bests_avx2(t, x, hi, hi_t, lo, lo_t) };
-    }
-    link_bests_range(t, x, hi, hi_t, lo, lo_t, 0);
-}
-
-#[inline(always)]
-fn link_bests_range(
-    t: f64,
-    x: &[f64],
-    hi: &mut [f64],
-    hi_t: &mut [f64],
-    lo: &mut [f64],
-    lo_t: &mut [f64],
-    from: usize,
-) {
-    let n = x.len();
-    let (hi, hi_t, lo, lo_t) = (&mut hi[..n], &mut hi_t[..n], &mut lo[..n], &mut lo_t[..n]);
-    for k in from..n {
-        let x = x[k];
-        if x > hi[k] && x < f64::INFINITY {
-            (hi[k], hi_t[k]) = (x, t);
-        }
-        if -x > lo[k] && -x < f64::INFINITY {
-            (lo[k], lo_t[k]) = (-x, t);
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn link_bests_avx2(
-    t: f64,
-    x: &[f64],
-    hi: &mut [f64],
-    hi_t: &mut [f64],
-    lo: &mut [f64],
-    lo_t: &mut [f64],
-) {
-    use std::arch::x86_64::*;
-    let n = x.len();
-    assert!(hi.len() >= n && hi_t.len() >= n && lo.len() >= n && lo_t.len() >= n);
-    let (tv, inf) = (_mm256_set1_pd(t), _mm256_set1_pd(f64::INFINITY));
-    let sign = _mm256_set1_pd(-0.0);
-    let groups = n / 4;
-    for g in 0..groups {
-        let k = 4 * g;
-        // SAFETY: k + 3 < n ≤ every slice's length (asserted)
-        let xv = _mm256_loadu_pd(x.as_ptr().add(k));
-        let neg = _mm256_xor_pd(xv, sign); // −x: the sign bit flipped, as f64's Neg
-        for (v, best, at) in [(xv, &mut *hi, &mut *hi_t), (neg, &mut *lo, &mut *lo_t)] {
-            let b = _mm256_loadu_pd(best.as_ptr().add(k));
-            let take = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GT_OQ>(v, b),
-                _mm256_cmp_pd::<_CMP_LT_OQ>(v, inf),
-            );
-            _mm256_storeu_pd(best.as_mut_ptr().add(k), _mm256_blendv_pd(b, v, take));
-            let bt = _mm256_loadu_pd(at.as_ptr().add(k));
-            _mm256_storeu_pd(at.as_mut_ptr().add(k), _mm256_blendv_pd(bt, tv, take));
-        }
-    }
-    link_bests_range(t, x, hi, hi_t, lo, lo_t, 4 * groups);
 }
 
 /// The points of one step known exactly (its ends and the probes made), sorted by time.
