@@ -431,36 +431,41 @@ fn kinematics_arrays(
     if n == 0 {
         return;
     }
-    let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
-    let links = &modes.links[..n];
+    // (an index loop over fixed-size rows: the zipped and enumerated chunk iterators kept
+    // their state on the stack, a store and reload on every link's path)
+    let (rates, _) = y[Y_HEAD..Y_HEAD + Y_PER_LINK * n].as_chunks::<Y_PER_LINK>();
+    let (rates, links) = (&rates[..n], &modes.links[..n]);
     let (ux, uy, uz) = (&mut a.ux[..n], &mut a.uy[..n], &mut a.uz[..n]);
     let (wx, wy, wz) = (&mut a.wx[..n], &mut a.wy[..n], &mut a.wz[..n]);
     let (vx, vy, vz) = (&mut a.vx[..n], &mut a.vy[..n], &mut a.vz[..n]);
     let (len, mass, drag_len) = (&mut a.len[..n], &mut a.mass[..n], &mut a.drag_len[..n]);
     let (pos, lens) = (&mut ws.pos[..n], &mut ws.len[..n]);
+    // u, u̇ and the link data first (no loop-carried value), then the prefix sums: one loop
+    // with both held 15 pointers and spilled five of them on every link
+    for k in 0..n {
+        let (yk, link) = (&rates[k], &links[k]);
+        (ux[k], uy[k], uz[k]) = (yk[0], yk[1], yk[2]);
+        (wx[k], wy[k], wz[k]) = (yk[3], yk[4], yk[5]);
+        (len[k], mass[k], drag_len[k]) = (link.length, link.mass, link.drag_length);
+    }
+    // link 0's length is y[0]
+    if matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
+        // disconnected, or the elastic end element: it stretches, it gains no cable
+        len[0] = y[0];
+    } else {
+        (len[0], mass[0], drag_len[0]) = (y[0], model.rho * y[0], y[0]);
+    }
+    lens.copy_from_slice(len);
     // positions and velocities are prefix sums from Ĉ (serial, cheap)
     let (mut p, mut v) = (c.pos, c.d1);
-    for (k, (yk, link)) in rates.chunks_exact(Y_PER_LINK).zip(links).enumerate() {
-        let u = Vec3::new(yk[0], yk[1], yk[2]);
-        let w = Vec3::new(yk[3], yk[4], yk[5]);
-        let (l, m, dl) = if k > 0 {
-            (link.length, link.mass, link.drag_length)
-        } else if matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
-            // disconnected, or the elastic end element: it stretches, it gains no cable
-            (y[0], link.mass, link.drag_length)
-        } else {
-            (y[0], model.rho * y[0], y[0])
-        };
+    for k in 0..n {
+        let u = Vec3::new(ux[k], uy[k], uz[k]);
+        let w = Vec3::new(wx[k], wy[k], wz[k]);
+        let l = len[k];
         p += u * l;
         // (+ 0 off link 0 kept: it is what makes −0 +0, so the bits stay those of before)
         v += w * l + if k == 0 { u * y[1] } else { Vec3::zeros() };
-        (ux[k], uy[k], uz[k]) = (u.x, u.y, u.z);
-        (wx[k], wy[k], wz[k]) = (w.x, w.y, w.z);
         (vx[k], vy[k], vz[k]) = (v.x, v.y, v.z);
-        len[k] = l;
-        mass[k] = m;
-        drag_len[k] = dl;
-        lens[k] = l;
         pos[k] = p;
     }
 }
