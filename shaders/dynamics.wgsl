@@ -806,6 +806,13 @@ fn kinematics(d: u32, co: Coeffs, dep: DeploymentCoeffs, n: u32, t: Real) -> Kin
 // evaluate(): dy/dt at (t, y) for deployment d; the Evaluation goes to info_out[d]. dy is
 // defined only where info_out[d].status is STATUS_OK.
 fn evaluate(d: u32) {
+#ifdef SIMULATE
+    if deployments[d].c_mode == C_ELASTIC_LINE {
+        // no chain solve: the elastic line (elastic_line.wgsl)
+        elastic_line_evaluate(d);
+        return;
+    }
+#endif
     let dep = deployments[d];
     let co = coeffs_of(dep);
     let n = dep.n_links;

@@ -43,8 +43,12 @@ fn payout_c(d: u32) -> Real {
     return committed;
 }
 
-// tip_position: Ĉ(t) + Σ L_n u_n from bank b
+// tip_position: Ĉ(t) + Σ L_n u_n from bank b (the elastic line: its last node)
 fn tip_position(d: u32, t: Real, b: u32) -> Vec3 {
+    if deployments[d].c_mode == C_ELASTIC_LINE {
+        // the elastic line: its last node
+        return yget3(b, Y_HEAD + Y_PER_LINK * (deployments[d].n_nodes - 1u), d);
+    }
     var p = path_eval(deployments[d].c_path, t).pos;
     let n = deployments[d].n_links;
     for (var k = 0u; k < n; k++) {
@@ -124,6 +128,10 @@ fn capacity_ok(d: u32) -> bool {
 // §B: a new link from the tip to P̄ with the velocity of Eq. 40 projected on the track.
 fn release_p(d: u32) {
     if !capacity_ok(d) {
+        return;
+    }
+    if deployments[d].c_mode == C_ELASTIC_LINE {
+        line_release_p(d);
         return;
     }
     let t = sget(d, SR_T);
@@ -374,6 +382,11 @@ fn elastic_arrest(d: u32, m_eff: Real, t: Real) {
 }
 
 fn disconnect_c(d: u32) {
+    if deployments[d].c_mode == C_ELASTIC_LINE {
+        // the elastic line: its first segment (Ĉ to node 0) carries nothing from now on
+        deployments[d].line_c_cut = 1u;
+        return;
+    }
     if deployments[d].c_mode == C_PAYING {
         commit_growth(d);
     }

@@ -56,8 +56,11 @@ fn yset3(b: u32, s: u32, d: u32, v: Vec3) {
     yset(b, s + 2u, d, v.z);
 }
 
-// the length of y for the current number of links
+// the length of y for the current number of links (the elastic line: of nodes)
 fn y_len(d: u32) -> u32 {
+    if deployments[d].c_mode == C_ELASTIC_LINE {
+        return Y_HEAD + Y_PER_LINK * deployments[d].n_nodes;
+    }
     return Y_HEAD + Y_PER_LINK * deployments[d].n_links;
 }
 
@@ -78,7 +81,8 @@ fn copy_fbank(src: u32, dst: u32, d: u32) {
 // State::project_links on bank b: returns the largest correction of |u|.
 fn project_links(b: u32, d: u32) -> Real {
     var worst = Real(0.0);
-    let n = deployments[d].n_links;
+    // State::rigid_links: the elastic line's nodes are no rods
+    let n = select(deployments[d].n_links, 0u, deployments[d].c_mode == C_ELASTIC_LINE);
     for (var k = 0u; k < n; k++) {
         let i = Y_HEAD + Y_PER_LINK * k;
         var u = yget3(b, i, d);

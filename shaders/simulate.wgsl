@@ -7,6 +7,7 @@
 #import dynamics
 #import integrate
 #import events
+#import elastic_line
 
 // structs SimConstants and SimParams (the per-deployment model data evaluate() does not
 // already take): generated from their Rust twins (src/backend/gpu/simulate.rs)
@@ -23,6 +24,8 @@
 @group(2) @binding(7) var<storage, read_write> series: array<Real>;
 // the driver's state of an unfinished pass, saved when a dispatch stops inside it
 @group(2) @binding(8) var<storage, read_write> driver: array<DriverState>;
+// the elastic line's per-node data (elastic_line.wgsl)
+@group(2) @binding(9) var<storage, read_write> line_nodes: array<Real>;
 
 // the slots of sreal (SR_*), suint (SU_*), link_records (LR_*: link k's slot s at
 // [soa(N_LR * k + s, d)]) and series (SERIES_FIELDS per sample), the status, failure and event
@@ -112,6 +115,7 @@ fn new_link_record(d: u32, k: u32, origin: u32, t: Real) {
     link_records[soa(N_LR * k + LR_ID, d)] = Real(id);
     link_records[soa(N_LR * k + LR_ORIGIN, d)] = Real(origin);
     link_records[soa(N_LR * k + LR_TENSION, d)] = Real(0.0);
+    link_records[soa(N_LR * k + LR_SLACK_S, d)] = Real(0.0);
 }
 
 // split_c: the records of links 0…n−1 move up one slot
@@ -137,8 +141,11 @@ fn segment_distance(q: Vec3, a: Vec3, b: Vec3) -> Real {
     return v3_norm(a + ab * s - q);
 }
 
-// the length of link k in bank b (link 0: L from y)
-fn bank_link_length(d: u32, b: u32, k: u32) -> Real {
+// the length of link k in bank b (link 0: L from y; the elastic line: its segments', c Ĉ)
+fn bank_link_length(d: u32, b: u32, k: u32, c: Vec3) -> Real {
+    if line_active(d) {
+        return line_link_length(d, b, k, c);
+    }
     if k == 0u {
         return yget(b, 0u, d);
     }
@@ -159,9 +166,10 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     // "before" row is recorded before SR_CONTAINER_EMPTY is set, the "after" row after it, as
     // the CPU's Recorder::event sets `emptied` between them
     let emptied = sget(d, SR_CONTAINER_EMPTY) >= Real(0.0);
+    let line = line_active(d);
     for (var k = 0u; k < n; k++) {
         var tk = tc;
-        if k > 0u {
+        if k > 0u || line {
             tk = link_records[soa(N_LR * k + LR_TENSION, d)];
         }
         if !is_finite(tk) {
@@ -188,7 +196,7 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     if !detached_c {
         var arc = Real(0.0);
         while first < n && arc < near {
-            arc += bank_link_length(d, b, first);
+            arc += bank_link_length(d, b, first, c);
             first += 1u;
         }
     }
@@ -198,7 +206,7 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
         var arc = Real(0.0);
         while end > 0u && arc < near {
             end -= 1u;
-            arc += bank_link_length(d, b, end);
+            arc += bank_link_length(d, b, end, c);
         }
     }
     let track_tip = dep.tip_kind == TIP_TRACK;
@@ -212,7 +220,12 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     var a = c;
     for (var k = 0u; k < n; k++) {
         let i = Y_HEAD + Y_PER_LINK * k;
-        let bp = a + yget3(b, i, d) * bank_link_length(d, b, k);
+        var bp: Vec3;
+        if line {
+            bp = line_link_end(d, b, k);
+        } else {
+            bp = a + yget3(b, i, d) * bank_link_length(d, b, k, c);
+        }
         if k >= first {
             best_c = min(best_c, segment_distance(c, a, bp));
         }
@@ -230,7 +243,10 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     }
     // the TimeseriesRow of this grid sample
     let row = SERIES_FIELDS * su_get(d, SU_NEXT_SAMPLE);
-    let l0 = yget(b, 0u, d);
+    var l0 = yget(b, 0u, d);
+    if line {
+        l0 = line_link_length(d, b, 0u, c);
+    }
     var payout = sget(d, SR_PAYOUT_COMMITTED);
     if dep.c_mode == C_PAYING {
         payout += l0 - link_length(d, 0u);
@@ -259,11 +275,6 @@ fn health(d: u32, e: Eval) {
             sim_fail(FAIL_NONFINITE, t, Real(0.0), 0u);
             return;
         }
-    }
-    // the elastic end element slackened by more than its own length: points pass through Ĉ
-    if deployments[d].c_mode == C_ELASTIC && yget(YB_Y, 0u, d) < Real(1e-3) * deployments[d].elastic_rest_length_m {
-        sim_fail(FAIL_ELASTIC_COLLAPSE, t, Real(0.0), 0u);
-        return;
     }
     if e.release_speed < Real(0.0) {
         su_inc(d, SU_NEGATIVE_V);
@@ -394,7 +405,8 @@ fn evaluate_request(d: u32) {
     dy_bank = rq_fb * bank_slots();
     deployments[d].t = rq_t;
     sim_max_t = Real(0.0);
-    sim_sampling = dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT;
+    // (and the rigid solve that starts the elastic line: its link tensions)
+    sim_sampling = dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT || dr.pc == P_LINE_START_GOT;
     evaluate(d);
     let i = info_out[d];
     dr.ev.status = i.status;
@@ -442,8 +454,10 @@ fn fail_soft(t: Real) {
     sim_fail(dr.rq_fail.x, t, dr.ev.residual, dr.rq_fail.y);
 }
 
+// the integrator of the deployment running (fail_d): the batch's, Merson's one-step path
+// once the elastic line runs (src/simulate/apply.rs: its explicit scheme has no FSAL)
 fn is_tsit5() -> bool {
-    return consts.integrator == INTEGRATOR_TSIT5;
+    return consts.integrator == INTEGRATOR_TSIT5 && !line_active(fail_d);
 }
 
 // A step of the batch's integrator of size h from (t, YB_Y, FB_F0) into bank `out`, then phase
@@ -457,7 +471,11 @@ fn start_step(h: Real, out: u32, ret: u32, cap: Real) {
     dr.m_cap = cap;
     dr.m_failed = 0u;
     dr.m_stage = 2u;
-    if is_tsit5() {
+    if line_active(fail_d) {
+        // the elastic line: its explicit scheme (Sim::step, explicit_step)
+        dr.m_stage = 0u;
+        dr.pc = P_EXPLICIT_STAGE;
+    } else if is_tsit5() {
         if out == YB_YC {
             dr.sub_valid = 0u;
         }
@@ -553,6 +571,10 @@ fn sim_next_step_size(d: u32) -> u32 {
         sset(d, SR_H, max(h_next, min(sget(d, SR_H), consts.max_step)));
     } else {
         sset(d, SR_H, h_next);
+    }
+    if line_active(d) {
+        // the elastic line's explicit scheme: one step is at most its stable step
+        sset(d, SR_H, min(sget(d, SR_H), sget(d, SR_LINE_STABLE_STEP)));
     }
     dr.pc = P_TRIAL_STEP;
     return END_PASS;
@@ -726,6 +748,48 @@ fn sim_tsit5_stage_got(d: u32) -> u32 {
         }
         dr.ts_h = dr.m_h;
         dr.pc = dr.m_ret;
+    }
+    return NEXT_PHASE;
+}
+
+// Sim::step on the elastic line: explicit_step's sub-step m_stage (kick–drift with its
+// derivative: f0, then the evaluation of the sub-step before, in FB_K3), the tip held after
+// each; a trial step's sub-step evaluations are soft (Sim::trial_step)
+fn sim_explicit_stage(d: u32) -> u32 {
+    let h = dr.m_h;
+    let subs = line_sub_steps(h, sget(d, SR_LINE_STABLE_STEP));
+    let i = dr.m_stage;
+    var fb = FB_K3;
+    if i == 0u {
+        copy_ybank(YB_Y, dr.m_out, d);
+        fb = FB_F0;
+    }
+    line_kick_drift(d, h / Real(subs), dr.m_out, fb);
+    var t_next = dr.t + h;
+    if i + 1u < subs {
+        t_next = dr.t + h * Real(i + 1u) / Real(subs);
+    }
+    hold_tip(d, t_next, dr.m_out);
+    if i + 1u < subs {
+        dr.m_stage = i + 1u;
+        let ts = min(t_next, dr.m_cap);
+        if dr.m_ret == P_TRIAL_STEP_DONE {
+            return request_soft(ts, dr.m_out, FB_K3, P_EXPLICIT_STAGE_GOT);
+        }
+        return request(ts, dr.m_out, FB_K3, true, P_EXPLICIT_STAGE_GOT);
+    }
+    dr.m_en = line_error_norm(d, h, dr.m_out);
+    dr.m_drift = Real(0.0);
+    dr.pc = dr.m_ret;
+    return NEXT_PHASE;
+}
+
+fn sim_explicit_stage_got(d: u32) -> u32 {
+    if dr.rq_soft != 0u && dr.rq_fail.x != FAIL_NONE {
+        dr.m_failed = 1u;
+        dr.pc = dr.m_ret;
+    } else {
+        dr.pc = P_EXPLICIT_STAGE;
     }
     return NEXT_PHASE;
 }
@@ -984,6 +1048,8 @@ fn sim_record_samples(d: u32) -> u32 {
         if dr.s_ts < dr.s_tb {
             if is_tsit5() && dr.s_ret == P_LOCATE_EXTREMES {
                 ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, dr.s_ts, YB_TMP);
+            } else if line_active(d) {
+                explicit_dense(d, dr.s_ta, dr.s_tb, dr.s_ts);
             } else {
                 hermite(d, dr.s_ta, dr.s_tb, dr.s_ts);
             }
@@ -1017,6 +1083,10 @@ fn sim_accept(d: u32) -> u32 {
     if dr.drift > consts.rod_drift_limit {
         sim_fail(FAIL_ROD_DRIFT, t1, dr.drift, 0u);
         return END_PASS;
+    }
+    if line_active(d) {
+        // slack is a state of the elastic line, not a failure: counted per link
+        line_observe_slack(d, t1 - dr.t, t1, YB_Y1);
     }
     sset(d, SR_T, t1);
     deployments[d].t = t1;
@@ -1103,9 +1173,11 @@ fn sim_apply_events_got(d: u32) -> u32 {
             log_event(d, EV_SPLIT_C, t, e0_tc);
         }
         if deployments[d].axial_stiffness_n > Real(0.0) {
-            // the elastic arrest: the two probes of M_eff first
-            dr.hold_saved = elastic_probe(d);
-            return request(t, YB_Y, FB_FS, false, P_ARREST_PROBE0_GOT);
+            // events::start_elastic_line: the paying-mode solve (the stable path, uncounted)
+            // gives the link tensions that start the line
+            dr.hold_saved = vec2<u32>(deployments[d].c_mode, deployments[d].solver);
+            deployments[d].solver = SOLVER_STABLE;
+            return request(t, YB_Y, FB_FS, false, P_LINE_START_GOT);
         }
         let a = container_empty(d);
         if sim_failed() {
@@ -1120,31 +1192,19 @@ fn sim_apply_events_got(d: u32) -> u32 {
     return NEXT_PHASE;
 }
 
-fn sim_arrest_probe0_got(d: u32) -> u32 {
-    if dr.ev.status != STATUS_OK {
-        elastic_probe_restore(d, dr.hold_saved);
-        sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
-        return END_PASS;
-    }
-    let t_bar = sget(d, SR_ELASTIC_PROBE_TBAR);
-    sset(d, SR_ELASTIC_PROBE_LDDOT, info_out[d].lddot);
-    deployments[d].tension_limit = t_bar + elastic_probe_delta(t_bar);
-    return request(dr.t1, YB_Y, FB_FS, false, P_ARREST_PROBE1_GOT);
-}
-
-fn sim_arrest_probe1_got(d: u32) -> u32 {
-    elastic_probe_restore(d, dr.hold_saved);
+// events::start_elastic_line with the rigid solve in: the line from the chain (no impulse,
+// nothing dissipated: the arrest sums stay as they are)
+fn sim_line_start_got(d: u32) -> u32 {
+    deployments[d].solver = dr.hold_saved.y;
     if dr.ev.status != STATUS_OK {
         sim_fail(FAIL_SINGULAR, dr.t1, Real(0.0), dr.ev.status);
         return END_PASS;
     }
-    let delta = elastic_probe_delta(deployments[d].tension_limit);
-    let m_eff = -delta / (info_out[d].lddot - sget(d, SR_ELASTIC_PROBE_LDDOT));
-    elastic_arrest(d, m_eff, dr.t1);
+    copy_ybank(YB_Y, YB_YC, d);
+    line_from_rigid(d, dr.t1, dr.ev.tension_c);
     if sim_failed() {
         return END_PASS;
     }
-    // no impulse, nothing dissipated: the arrest sums stay as they are
     sset(d, SR_CONTAINER_EMPTY, dr.t1);
     log_event(d, EV_CONTAINER_EMPTY, dr.t1, sget(d, SR_E0_TENSION_C));
     dr.pc = P_DECIDE_PAYOUT;
@@ -1226,6 +1286,12 @@ fn advance(d: u32) -> bool {
             case P_TSIT5_STAGE_GOT: {
                 next = sim_tsit5_stage_got(d);
             }
+            case P_EXPLICIT_STAGE: {
+                next = sim_explicit_stage(d);
+            }
+            case P_EXPLICIT_STAGE_GOT: {
+                next = sim_explicit_stage_got(d);
+            }
             case P_TRIAL_STEP_DONE: {
                 next = sim_trial_step_done(d);
             }
@@ -1283,11 +1349,8 @@ fn advance(d: u32) -> bool {
             case P_APPLY_EVENTS_GOT: {
                 next = sim_apply_events_got(d);
             }
-            case P_ARREST_PROBE0_GOT: {
-                next = sim_arrest_probe0_got(d);
-            }
-            case P_ARREST_PROBE1_GOT: {
-                next = sim_arrest_probe1_got(d);
+            case P_LINE_START_GOT: {
+                next = sim_line_start_got(d);
             }
             case P_DECIDE_PAYOUT: {
                 next = sim_decide_payout(d);
@@ -1354,7 +1417,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             // an evaluation's estimated loop iterations; a phase that yields without one (an
             // Illinois step on Tsitouras' dense output: the interpolation over y, the
             // projection, the event function, ≈ 8 per link against evaluate()'s 64) an eighth
-            let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * deployments[d].n_links;
+            let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * max(deployments[d].n_links, deployments[d].n_nodes);
             if rq_none {
                 spent += cost / 8u;
             } else {

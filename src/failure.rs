@@ -30,9 +30,12 @@ pub const FAIL_LOOP_LIMIT: u32 = 10;
 /// x: M_eff
 pub const FAIL_ELASTIC_INERTIA: u32 = 11;
 pub const FAIL_ELASTIC_COLLAPSE: u32 = 12;
+/// The GPU kernel's elastic line needs more nodes than its buffers hold (one link's slots
+/// per node). detail: the nodes needed; x: the capacity
+pub const FAIL_LINE_CAPACITY: u32 = 13;
 /// A FAIL_SINGULAR detail beyond the EvalInfo statuses: a released link ⟂ TP (Eq. 42).
 pub const SING_PERPENDICULAR: u32 = 100;
-/// The elastic line's zero-length segment (CPU only: the kernel refuses the line).
+/// The elastic line's zero-length segment (elastic_line.rs, elastic_line.wgsl).
 pub const SING_SEGMENT_COLLAPSED: u32 = 101;
 
 /// The chain solve's outcome (EvalInfo::status; a [`Singular`]'s detail code).
@@ -191,6 +194,12 @@ pub enum FailCause {
         m_eff_kg: f64,
     },
     ElasticCollapse,
+    /// The GPU kernel's buffers hold `capacity` nodes (`simulation.max_links`: one link's
+    /// slots per node) and the elastic line needs `nodes`.
+    LineCapacity {
+        nodes: u32,
+        capacity: usize,
+    },
 }
 
 /// A singular configuration's detail code (`STATUS_*` of the solve, or `SING_*`); the
@@ -263,6 +272,7 @@ impl FailCause {
             FailCause::LoopGuard { .. } => FAIL_LOOP_LIMIT,
             FailCause::ElasticInertia { .. } => FAIL_ELASTIC_INERTIA,
             FailCause::ElasticCollapse => FAIL_ELASTIC_COLLAPSE,
+            FailCause::LineCapacity { .. } => FAIL_LINE_CAPACITY,
         }
     }
 
@@ -274,6 +284,7 @@ impl FailCause {
             | FailCause::SingularAtStart(s) => singular_detail(s),
             FailCause::EventLocation { event, .. } => event,
             FailCause::LoopGuard { phase } => phase,
+            FailCause::LineCapacity { nodes, .. } => nodes,
             _ => 0,
         }
     }
@@ -284,7 +295,9 @@ impl FailCause {
             | FailCause::SingularInStep(_)
             | FailCause::SingularAtStart(_)
             | FailCause::ElasticInertia { .. } => FailKind::Singular,
-            FailCause::LinkCapacity { .. } => FailKind::LinkCapacity,
+            FailCause::LinkCapacity { .. } | FailCause::LineCapacity { .. } => {
+                FailKind::LinkCapacity
+            }
             FailCause::StepUnderflow { .. } => FailKind::StepUnderflow,
             FailCause::StepLimit { .. } => FailKind::StepLimit,
             FailCause::NonFinite => FailKind::NonFinite,
@@ -339,6 +352,10 @@ impl FailCause {
             FAIL_LOOP_LIMIT => FailCause::LoopGuard { phase: detail },
             FAIL_ELASTIC_INERTIA => FailCause::ElasticInertia { m_eff_kg: x },
             FAIL_ELASTIC_COLLAPSE => FailCause::ElasticCollapse,
+            FAIL_LINE_CAPACITY => FailCause::LineCapacity {
+                nodes: detail,
+                capacity: x as usize,
+            },
             _ => return Err(unknown),
         })
     }
@@ -408,6 +425,10 @@ impl std::fmt::Display for FailReason {
             FailCause::ElasticCollapse => {
                 write!(f, "elastic end element collapsed at t = {t:.9} s")
             }
+            FailCause::LineCapacity { nodes, capacity } => write!(
+                f,
+                "elastic line capacity exceeded at t = {t:.9} s: the line needs {nodes} nodes and the GPU kernel holds {capacity} (one link's slots per node, simulation.max_links): raise simulation.max_links or cable.elastic_segment_length_m, or use --backend cpu"
+            ),
         }
     }
 }
@@ -466,6 +487,10 @@ mod tests {
             FailCause::LoopGuard { phase: 9 },
             FailCause::ElasticInertia { m_eff_kg: -1.0 },
             FailCause::ElasticCollapse,
+            FailCause::LineCapacity {
+                nodes: 700,
+                capacity: 512,
+            },
         ]);
         let mut codes = Vec::new();
         for c in &causes {
@@ -475,6 +500,7 @@ mod tests {
                 FailCause::TipDrift { drift_m, .. } => drift_m,
                 FailCause::EventLocation { t_hi_s, .. } => t_hi_s,
                 FailCause::ElasticInertia { m_eff_kg } => m_eff_kg,
+                FailCause::LineCapacity { capacity, .. } => capacity as f64,
                 _ => 0.0,
             };
             assert_eq!(FailCause::from_code(c.code(), c.detail(), x, &l), Ok(*c));
@@ -539,6 +565,9 @@ mod tests {
             ("FAIL_LOCATE", FAIL_LOCATE, EventKind::PayoutStart.code(), 1.5, "event payout_start not located to 1e-10 s within [1.250000000000, 1.500000000000] s".into()),
             ("FAIL_ELASTIC_INERTIA", FAIL_ELASTIC_INERTIA, 0, -1.0, sing("the chain's effective inertia at the elastic arrest is M_eff = -1e0 kg (must be finite and > 0)")),
             ("FAIL_ELASTIC_COLLAPSE", FAIL_ELASTIC_COLLAPSE, 0, 0.0, "elastic end element collapsed at t = 1.250000000 s".into()),
+            ("SING_SEGMENT_COLLAPSED", FAIL_SINGULAR, SING_SEGMENT_COLLAPSED, 0.0, sing(&Singular::SegmentCollapsed.to_string())),
+            // GPU only: the CPU's line has no fixed node capacity
+            ("FAIL_LINE_CAPACITY", FAIL_LINE_CAPACITY, 700, 512.0, "elastic line capacity exceeded at t = 1.250000000 s: the line needs 700 nodes and the GPU kernel holds 512 (one link's slots per node, simulation.max_links): raise simulation.max_links or cable.elastic_segment_length_m, or use --backend cpu".into()),
             // GPU only: the CPU has no loop guard
             ("FAIL_LOOP_LIMIT", FAIL_LOOP_LIMIT, 3, 0.0, "the GPU implementation ended the kernel's loop at t = 1.250000000 s (phase 3); on llvmpipe, lower simulate.rs LLVMPIPE_LOOP_BUDGET".into()),
         ];

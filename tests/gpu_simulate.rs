@@ -433,24 +433,178 @@ fn hanging_scenario(ea: f64) -> Scenario {
     sc
 }
 
-/// The kernel has no elastic line (issue 17: it still runs the single-spring arrest of issue
-/// 11): rather than give different physics silently, the GPU backend refuses a scenario with
-/// EA, naming the field and the CPU backend.
+/// Gusts and turbulence on the paper's mean wind (tests/gpu_wind.rs' fields together), the
+/// gust arriving during the elastic phase: the wind field at the line's nodes.
+const GUSTY_TURBULENT: &str = "vector_mps = [20.0, 0.0, 20.0]\n\
+    turbulence = { model = \"von_karman\", intensity = [0.145, 0.0725, 0.116], length_scale_m = 60.0, seed = 99 }\n\
+    gusts = [{ shape = \"one_minus_cosine\", amplitude_mps = [6.0, 2.0, -3.0], length_m = 40.0, start_s = 1.99 }]\n";
+
+/// The paper example (tip on TP with the ρv² thrust, the paper's wind) with EA: it empties at
+/// 1.994 s while paying out; 2.1 s covers the first peak at Ĉ (≈ 1 ms after the emptying at
+/// 14 kN, ≈ 4 ms at 900 N) and the reflections of 3·2ℓ/c at 900 N.
+fn paper_elastic(ea: f64, wind: Option<&str>) -> Model {
+    let mut sc = Scenario::paper_example();
+    sc.cable.axial_stiffness_n = Some(ea);
+    sc.simulation.t_end_s = 2.1;
+    sc.simulation.snapshot_times_s.clear();
+    if let Some(w) = wind {
+        sc.environment.wind = toml::from_str(w).expect("wind");
+    }
+    Model::new(&sc).expect("model")
+}
+
+/// The per-link slack times (links.csv `slack_s`, issue 17 item 2) of the kernel against the
+/// CPU's. Both add an accepted step's length for every link with a slack segment at the step's
+/// end, on steps that agree to the last bits: they differ only where a segment's tension is
+/// zero to rounding at a step's end, one stable step (≤ 0.3 ms here) per such toggle; 2 ms
+/// leaves room for a few. Returns the CPU's total slack time, s.
+fn compare_slack(label: &str, c: &Run, g: &GpuRun) -> f64 {
+    let mut total = 0.0;
+    for (a, b) in c.links.iter().zip(&g.links) {
+        assert_eq!(a.link_id, b.link_id, "{label}");
+        assert!(
+            (a.slack_s - b.slack_s).abs() <= 2e-3,
+            "{label}: link {} slack cpu {} s gpu {} s",
+            a.link_id,
+            a.slack_s,
+            b.slack_s
+        );
+        total += a.slack_s;
+    }
+    total
+}
+
+/// The elastic line (issue 17 item 6) in the kernel against the CPU, within `compare`'s
+/// tolerances (the same algorithm, last-bit differences): the paper example with EA = 900 N
+/// and 14 kN, and at 3 kN in a turbulent, gusty wind, in one batch on the default integrator
+/// (Tsitouras until the emptying, the line's explicit scheme after it). Each must empty with
+/// no impulse and peak after the emptying above everything before it (the wave's front), so
+/// that the comparison covers the elastic phase: the summary's peaks (at Ĉ with its time,
+/// after the emptying), the per-link peaks and slack times, the events with their times (the
+/// releases at P go on during the line), the step and evaluation counts.
 #[test]
-fn the_gpu_refuses_the_elastic_line() {
+fn f64_kernel_matches_cpu_on_the_elastic_line() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
-    let m = hanging(3e3);
-    let opts = GpuSimOptions {
-        precision: Precision::F64,
-        ..Default::default()
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let models = [
+        paper_elastic(900.0, None),
+        paper_elastic(14e3, None),
+        paper_elastic(3e3, Some(GUSTY_TURBULENT)),
+    ];
+    let labels = [
+        "paper example, EA = 900 N",
+        "paper example, EA = 14 kN",
+        "paper example, EA = 3 kN, turbulence and a gust",
+    ];
+    let started = std::time::Instant::now();
+    let g = gpu(ctx, &models, 4096);
+    eprintln!("gpu: {:.2} s", started.elapsed().as_secs_f64());
+    for ((label, m), g) in labels.iter().zip(&models).zip(&g) {
+        let c = cpu(m);
+        let (cs, gs) = (&c.summary, &g.summary);
+        assert!(cs.container_emptied, "{label}: {}", cs.reason);
+        let after = cs.max_tension_after_empty_n.expect("a peak after the emptying");
+        assert!(after > cs.max_tension_before_empty_n, "{label}: no wave");
+        let (w, wt) = compare(label, m, &c, g);
+        assert_eq!(gs.arrest_impulse_n_s, 0.0, "{label}");
+        // the first peak at Ĉ on the same sample (both take it on the output grid)
+        assert!(
+            (cs.t_max_tension_c_s - gs.t_max_tension_c_s).abs() <= 1e-9,
+            "{label}: peak at Ĉ at {} s (gpu {} s)",
+            cs.t_max_tension_c_s,
+            gs.t_max_tension_c_s
+        );
+        let slack = compare_slack(label, &c, g);
+        eprintln!(
+            "{label}: {} steps (gpu {}), {} rhs evals (gpu {}); after the emptying {after:.4} N \
+             (gpu {:?}), at Ĉ {:.4} N at {:.4} s; slack {slack:.4} link·s; worst metric rel \
+             err {w:.2e}, event time err {wt:.2e} s",
+            cs.steps,
+            gs.steps,
+            cs.rhs_evals,
+            gs.rhs_evals,
+            gs.max_tension_after_empty_n,
+            cs.max_tension_c_n,
+            cs.t_max_tension_c_s
+        );
+    }
+}
+
+/// The vertical drop of a straight cable with a free end (issue 17: "ends elastic end element
+/// collapsed at t = 1.28 s, on CPU and GPU"): on the elastic line it rebounds slack and runs to
+/// its end with status ok on both, EA = 900 / 3 000 / 14 000 N, with Kutta–Merson until the
+/// emptying (the other driver path into the line), the same slack per link.
+#[test]
+fn f64_kernel_matches_cpu_on_a_slack_elastic_line() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let models: Vec<Model> = [900.0, 3e3, 14e3]
+        .iter()
+        .map(|&ea| {
+            let mut sc = hanging_scenario(ea);
+            // past the old collapse at 1.28 s
+            sc.simulation.t_end_s = 1.4;
+            sc.simulation.integrator = IntegratorChoice::Merson;
+            Model::new(&sc).expect("model")
+        })
+        .collect();
+    let started = std::time::Instant::now();
+    let g = gpu(ctx, &models, 4096);
+    eprintln!("gpu: {:.2} s", started.elapsed().as_secs_f64());
+    for (m, g) in models.iter().zip(&g) {
+        let label = format!("vertical drop, EA = {} N", m.axial_stiffness_n.unwrap());
+        let c = cpu(m);
+        assert!(c.summary.status.is_ok(), "{label}: {}", c.summary.reason);
+        assert!(c.summary.container_emptied, "{label}");
+        let (w, wt) = compare(&label, m, &c, g);
+        let slack = compare_slack(&label, &c, g);
+        assert!(slack > 0.0, "{label}: the rebound slackens the line");
+        eprintln!(
+            "{label}: {} steps (gpu {}); slack {slack:.4} link·s; worst metric rel err {w:.2e}, event time err {wt:.2e} s",
+            c.summary.steps, g.summary.steps
+        );
+    }
+}
+
+/// The line's nodes take a link's slots each (Y_PER_LINK), so `simulation.max_links` bounds
+/// the kernel's node count: a deployment whose line needs more fails with that reason (the
+/// CPU, which has no such bound, runs it), whatever the capacity of its batch, and its
+/// neighbour in the batch runs on.
+#[test]
+fn an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let with_links = |max_links: usize| {
+        let mut sc = hanging_scenario(3e3);
+        sc.simulation.max_links = max_links;
+        Model::new(&sc).expect("model")
     };
-    let err = simulate_batch(ctx, &[&m], &opts).expect_err("an elastic scenario is refused");
-    let msg = err.to_string();
+    // 10 links at the emptying (link 0 grown by the 5 m container): ~30 nodes at 0.5 m segments
+    let models = [with_links(12), with_links(64)];
+    let g = gpu(ctx, &models, 4096);
+    let c = cpu(&models[0]);
+    assert!(c.summary.status.is_ok(), "{}", c.summary.reason);
+    let gs = &g[0].summary;
+    assert_eq!(gs.status, Status::Failed, "{}", gs.reason);
+    assert_eq!(gs.fail_kind, "link_capacity");
     assert!(
-        msg.contains("cable.axial_stiffness_n") && msg.contains("--backend cpu"),
-        "{msg}"
+        gs.reason.starts_with("elastic line capacity exceeded at t = ")
+            && gs.reason.contains("GPU kernel holds 12")
+            && gs.reason.contains("simulation.max_links"),
+        "{}",
+        gs.reason
     );
+    assert!(g[1].summary.status.is_ok(), "{}", g[1].summary.reason);
+    compare("the neighbour", &models[1], &cpu(&models[1]), &g[1]);
 }
 
 /// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N.
@@ -811,8 +965,7 @@ fn f64_tsit5_kernel_matches_cpu() {
         sc.simulation.integrator = IntegratorChoice::Tsit5;
         Model::new(&sc).expect("model")
     };
-    // (inelastic only: the GPU backend refuses EA, `the_gpu_refuses_the_elastic_line`)
-    let hanging = [hanging_tsit5(None)];
+    let hanging = [hanging_tsit5(None), hanging_tsit5(Some(3e3))];
     let started = std::time::Instant::now();
     let g_paying = gpu(ctx, &models, 64);
     eprintln!("gpu, paying: {:.2} s", started.elapsed().as_secs_f64());

@@ -13,19 +13,19 @@ pub use super::layout::{
     MAX_PROFILE_POINTS, MAX_SINE_TERMS, MAX_SPLINE_KNOTS, PATH_FIXED, PATH_ORBIT, PATH_SPLINE,
     TIP_FIXED, TIP_FREE, TIP_PATH, TIP_TRACK, TRACK_SINES, TRACK_SPLINE,
 };
-use super::simulate::ELASTIC_REFUSAL;
 pub use super::wind::{
     MAX_GUSTS, WIND_GUST_REALS, WIND_MODE_REALS, WIND_PROFILE_LOG, WIND_PROFILE_NONE,
     WIND_PROFILE_POWER,
 };
 use super::GpuError;
+pub use crate::dynamics::elastic_line::{SEGMENT_LENGTH_SLACK, STABLE_STEP_SAFETY};
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;
 pub use crate::failure::{
-    FAIL_CAPACITY, FAIL_ELASTIC_COLLAPSE, FAIL_ELASTIC_INERTIA, FAIL_LOCATE, FAIL_LOOP_LIMIT,
-    FAIL_MAX_STEPS, FAIL_NONE, FAIL_NONFINITE, FAIL_ROD_DRIFT, FAIL_SINGULAR, FAIL_THREE_PASS,
-    FAIL_TIP_DRIFT, FAIL_UNDERFLOW, SING_PERPENDICULAR, STATUS_KINK, STATUS_NONFINITE, STATUS_OK,
-    STATUS_PIVOT, STATUS_SLOPE,
+    FAIL_CAPACITY, FAIL_ELASTIC_COLLAPSE, FAIL_ELASTIC_INERTIA, FAIL_LINE_CAPACITY, FAIL_LOCATE,
+    FAIL_LOOP_LIMIT, FAIL_MAX_STEPS, FAIL_NONE, FAIL_NONFINITE, FAIL_ROD_DRIFT, FAIL_SINGULAR,
+    FAIL_THREE_PASS, FAIL_TIP_DRIFT, FAIL_UNDERFLOW, SING_PERPENDICULAR, STATUS_KINK,
+    SING_SEGMENT_COLLAPSED, STATUS_NONFINITE, STATUS_OK, STATUS_PIVOT, STATUS_SLOPE,
 };
 use crate::integrate::tsit5;
 use crate::simulate::phase::Phase;
@@ -44,6 +44,8 @@ pub const C_PAYING: u32 = 1;
 pub const C_EXHAUSTED: u32 = 2;
 pub const C_DISCONNECTED: u32 = 3;
 pub const C_ELASTIC: u32 = 4;
+/// The elastic line from the emptying on (elastic_line.wgsl; `DeploymentCoeffs::n_nodes`).
+pub const C_ELASTIC_LINE: u32 = 5;
 pub const USED_NONE: u32 = 0;
 pub const USED_THREE_PASS: u32 = 1;
 pub const USED_STABLE: u32 = 2;
@@ -163,7 +165,11 @@ pub const LR_ID: usize = 3;
 pub const LR_ORIGIN: usize = 4;
 /// The link's tension in the last sample evaluation.
 pub const LR_TENSION: usize = 5;
-pub const N_LR: usize = 6;
+/// The elastic line: the link's first segment (`ElasticLine::first_seg`).
+pub const LR_FIRST_SEG: usize = 6;
+/// The elastic line: the time the link spent slack, s (`Recorder::observe_slack`).
+pub const LR_SLACK_S: usize = 7;
+pub const N_LR: usize = 8;
 pub const ORIGIN_INITIAL: u32 = 0;
 pub const ORIGIN_C: u32 = 1;
 pub const ORIGIN_P: u32 = 2;
@@ -194,7 +200,9 @@ pub const SR_MAX_TENSION_BEFORE_EMPTY: usize = 19;
 pub const SR_MAX_TENSION_AFTER_EMPTY: usize = 20;
 pub const SR_ELASTIC_PROBE_TBAR: usize = 21;
 pub const SR_ELASTIC_PROBE_LDDOT: usize = 22;
-pub const N_SREAL: usize = 23;
+/// The elastic line's stable step (`ElasticLine::stable_step_s`), s.
+pub const SR_LINE_STABLE_STEP: usize = 23;
+pub const N_SREAL: usize = 24;
 
 // ---- simulate.wgsl: the u32 driver slots (`suint`) ----
 pub const SU_STATUS: usize = 0;
@@ -272,9 +280,9 @@ pub const STAGE_EV_DISCONNECT_P: u32 = 123;
 // the slot budgets hold: every slot lies inside its table
 const _: () = {
     assert!(SR_FAIL_X < SR_MAX_TENSION_BEFORE_EMPTY);
-    assert!(SR_ELASTIC_PROBE_LDDOT < N_SREAL);
+    assert!(SR_LINE_STABLE_STEP < N_SREAL);
     assert!(SU_RESUME < N_SUINT);
-    assert!(LR_TENSION < N_LR);
+    assert!(LR_SLACK_S < N_LR);
     assert!(REC_PAYOUT_FREEZE == N_STATE_EVENTS);
 };
 
@@ -286,8 +294,9 @@ fn unknown(what: &str, code: u32) -> GpuError {
     ))
 }
 
-/// The kernel code of a container mode (`DeploymentCoeffs::c_mode`); the elastic line has
-/// none: the kernel does not run it, and the backend refuses it ([`ELASTIC_REFUSAL`]).
+/// The kernel code of a container mode (`DeploymentCoeffs::c_mode`). The elastic line's
+/// state (its nodes, `Modes::line`) is not packed: the kernel starts the line itself at the
+/// emptying, so a deployment handed over in that mode is an error, not a default.
 pub fn c_mode_code(m: CMode) -> Result<u32, GpuError> {
     Ok(match m {
         CMode::Holding => C_HOLDING,
@@ -296,9 +305,9 @@ pub fn c_mode_code(m: CMode) -> Result<u32, GpuError> {
         CMode::Disconnected => C_DISCONNECTED,
         CMode::Elastic => C_ELASTIC,
         CMode::ElasticLine => {
-            return Err(GpuError::Layout(format!(
-                "the elastic line has no kernel code: {ELASTIC_REFUSAL}"
-            )))
+            return Err(GpuError::Layout(
+                "a state already on the elastic line cannot be packed (the kernel starts the line at the emptying)".into(),
+            ))
         }
     })
 }
@@ -311,6 +320,7 @@ pub fn c_mode_of(code: u32) -> Result<CMode, GpuError> {
         C_EXHAUSTED => CMode::Exhausted,
         C_DISCONNECTED => CMode::Disconnected,
         C_ELASTIC => CMode::Elastic,
+        C_ELASTIC_LINE => CMode::ElasticLine,
         _ => return Err(unknown("a container mode", code)),
     })
 }
@@ -351,6 +361,8 @@ pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
     ("MERSON_STAGE_GOT", None),
     ("TSIT5_STAGE", None),
     ("TSIT5_STAGE_GOT", None),
+    ("EXPLICIT_STAGE", None),
+    ("EXPLICIT_STAGE_GOT", None),
     ("LOCATE_STEP_DONE", Some(Phase::Locate)),
     ("LOCATE_GOT", Some(Phase::Locate)),
     ("LOCATE_DENSE_GOT", Some(Phase::LocateDense)),
@@ -360,8 +372,7 @@ pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
     ("STEP_TO_EVENT_GOT", Some(Phase::StepToEvent)),
     ("RECORD_SAMPLES_GOT", Some(Phase::RecordSamples)),
     ("APPLY_EVENTS_GOT", Some(Phase::ApplyEvents)),
-    ("ARREST_PROBE0_GOT", Some(Phase::ApplyEvents)),
-    ("ARREST_PROBE1_GOT", Some(Phase::ApplyEvents)),
+    ("LINE_START_GOT", Some(Phase::ApplyEvents)),
     ("DECIDE_PAYOUT_GOT", Some(Phase::DecidePayout)),
     ("AFTER_EVENTS_GOT", Some(Phase::AfterEvents)),
     ("AFTER_EVENTS_F0_GOT", Some(Phase::AfterEvents)),

@@ -20,7 +20,7 @@ use crate::dynamics::SolverUsed;
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{State, Y_HEAD, Y_PER_LINK};
-use crate::trajectory::Vec3;
+use crate::trajectory::{PathCurve, Vec3};
 
 /// Scratch reals per link (dynamics.wgsl `WS_PER_LINK`).
 pub const WS_PER_LINK: usize = 8;
@@ -149,7 +149,8 @@ impl RhsBatch {
                     let release_rate = b.pool.push_profile(&m.release_rate)?;
                     let (tip_kind, tip_path) = match &m.tip {
                         TipMode::Track => (TIP_TRACK, 0),
-                        TipMode::Fixed(_) => (TIP_FIXED, 0),
+                        // the point as a fixed path: the elastic line holds its tip node there
+                        TipMode::Fixed(p) => (TIP_FIXED, b.pool.push_path(&PathCurve::Fixed(*p))?),
                         TipMode::Path(p) => (TIP_PATH, b.pool.push_path(p)?),
                         TipMode::Free => (TIP_FREE, 0),
                     };
@@ -176,7 +177,8 @@ impl RhsBatch {
                     .map_err(|e| GpuError::Layout(format!("deployment {d}: {e}")))?,
                 p_connected: st.modes.p_connected as u32,
                 wind_field,
-                pad: [0; 2],
+                n_nodes: 0,
+                line_c_cut: 0,
                 t: inp.t,
                 tip_hint: st.modes.tip_hint,
                 rho: m.rho,

@@ -51,6 +51,10 @@ pub const SOURCES: &[(&str, &str)] = &[
     ),
     ("integrate", include_str!("../../../shaders/integrate.wgsl")),
     ("events", include_str!("../../../shaders/events.wgsl")),
+    (
+        "elastic_line",
+        include_str!("../../../shaders/elastic_line.wgsl"),
+    ),
     ("simulate", include_str!("../../../shaders/simulate.wgsl")),
     (
         "kernel_integrate",

@@ -123,6 +123,12 @@ pub struct SimParams<R> {
     pub split_length: R,
     pub disconnect_c: R,
     pub disconnect_p: R,
+    /// The elastic line (`Model`): Kelvin–Voigt damping, N·s; the longest segment, m; the
+    /// segment damping ratio.
+    pub axial_damping_ns: R,
+    pub elastic_segment_m: R,
+    pub elastic_segment_damping: R,
+    pub pad_r: R,
     /// (count, length) pairs
     pub schedule: [R; 2 * MAX_SCHEDULE],
     pub breakpoints: [R; MAX_BREAKPOINTS],
@@ -139,8 +145,8 @@ const _: () = {
     use std::mem::size_of;
     assert!(size_of::<SimConstants<f64>>() == 40 + 8 * 10);
     assert!(size_of::<SimConstants<f32>>() == 40 + 4 * 10);
-    assert!(size_of::<SimParams<f64>>() == 16 + 8 * 28);
-    assert!(size_of::<SimParams<f32>>() == 16 + 4 * 28);
+    assert!(size_of::<SimParams<f64>>() == 16 + 8 * 32);
+    assert!(size_of::<SimParams<f32>>() == 16 + 4 * 32);
 };
 
 fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
@@ -180,6 +186,10 @@ fn cast_params<S: GpuReal>(p: &SimParams<f64>) -> SimParams<S> {
         split_length: r(p.split_length),
         disconnect_c: r(p.disconnect_c),
         disconnect_p: r(p.disconnect_p),
+        axial_damping_ns: r(p.axial_damping_ns),
+        elastic_segment_m: r(p.elastic_segment_m),
+        elastic_segment_damping: r(p.elastic_segment_damping),
+        pad_r: r(p.pad_r),
         schedule: p.schedule.map(r),
         breakpoints: p.breakpoints.map(r),
     }
@@ -416,6 +426,9 @@ pub(super) fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError
     p.n_breakpoints = model.breakpoints.len() as u32;
     p.container = model.container;
     p.split_length = model.split_length;
+    p.axial_damping_ns = model.axial_damping_ns;
+    p.elastic_segment_m = model.elastic_segment_m;
+    p.elastic_segment_damping = model.elastic_segment_damping;
     if let Some(t) = model.disconnect_c {
         p.flags |= 1;
         p.disconnect_c = t;
@@ -461,11 +474,6 @@ fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
     bytemuck::cast_slice(v).to_vec()
 }
 
-/// Why the kernel refuses a deployment with `cable.axial_stiffness_n`: it still runs the
-/// single-spring arrest of issue 11, while the CPU engine runs the elastic line (issue 17);
-/// rather than give different physics silently, the GPU backend says so.
-pub const ELASTIC_REFUSAL: &str = "cable.axial_stiffness_n selects the elastic line after the emptying, which the GPU kernel does not run yet (it has the old single-spring arrest only): use --backend cpu";
-
 /// Simulates every model on the device; the runs come back in order. Deployments that fail
 /// in the kernel have status "failed" and a reason, as on the CPU; a packing or device error
 /// fails the whole call.
@@ -476,12 +484,6 @@ pub fn simulate_batch(
 ) -> Result<Vec<GpuRun>, GpuError> {
     if models.is_empty() {
         return Ok(vec![]);
-    }
-    if let Some(m) = models.iter().find(|m| m.axial_stiffness_n.is_some()) {
-        return Err(layout_err(format!(
-            "{}: {ELASTIC_REFUSAL}",
-            m.scenario.name
-        )));
     }
     if let Some(m) = models.iter().find(|m| !same_settings(models[0], m)) {
         return Err(layout_err(format!(
@@ -624,6 +626,8 @@ fn run_chunk(
         (n_fbanks(consts.integrator) * ys) as u64 * nn * real,
     );
     let ws_buf = ctx.output_buffer("ws", (WS_PER_LINK * capacity) as u64 * nn * real);
+    // the elastic line's per-node data (rest length, mass, drag length), as link_data per link
+    let line_nodes_buf = ctx.output_buffer("line_nodes", (3 * capacity) as u64 * nn * real);
     let info_buf = ctx.output_buffer("info", info_size * nn);
     let consts_buf = ctx.uniform_buffer("sim_constants", &consts_bytes);
     let params_buf = ctx.storage_buffer("sim_params", &params_bytes, false);
@@ -680,6 +684,7 @@ fn run_chunk(
             &records_buf,
             &series_buf,
             &driver_buf,
+            &line_nodes_buf,
         ],
     ];
     let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
@@ -913,7 +918,7 @@ fn link_records_of(
                 },
                 peak_tension_n: rec(k, LR_PEAK),
                 peak_tension_s: rec(k, LR_PEAK_S),
-                slack_s: 0.0,
+                slack_s: rec(k, LR_SLACK_S),
             })
         })
         .collect::<Result<_, _>>()?;

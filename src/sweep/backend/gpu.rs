@@ -212,16 +212,6 @@ impl Backend for GpuBackend {
             let built =
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Model::from_valid(s)));
             match built {
-                Ok(Ok(m)) if m.axial_stiffness_n.is_some() => {
-                    // the kernel has no elastic line: refused per deployment, the sweep goes on
-                    results[i] = Some(DeploymentResult::failed(
-                        FailKind::Backend,
-                        format!(
-                            "GPU backend: {}",
-                            crate::backend::gpu::simulate::ELASTIC_REFUSAL
-                        ),
-                    ))
-                }
                 Ok(Ok(mut m)) => {
                     if let Some(solver) = self.solver {
                         m.solver = solver;
