@@ -222,16 +222,21 @@ fn crossing_enums_round_trip_and_unknown_codes_are_errors() {
         let code = c_mode_code(m).expect("encodes");
         assert_eq!(c_mode_of(code).expect("decodes"), m);
     }
-    // the kernel has no elastic line: encoding it is the backend's refusal, not a default
-    let refused = c_mode_code(CMode::ElasticLine).expect_err("the elastic line has no code");
+    // the kernel starts the elastic line itself at the emptying (its nodes are not packed):
+    // a state already on it is an error, not a default; the kernel's code decodes
+    let refused = c_mode_code(CMode::ElasticLine).expect_err("a line state is not packed");
     assert!(
-        refused.to_string().contains("axial_stiffness_n"),
-        "the refusal names the field: {refused}"
+        refused.to_string().contains("elastic line"),
+        "the error says why: {refused}"
+    );
+    assert_eq!(
+        c_mode_of(cablesweep::backend::gpu::codes::C_ELASTIC_LINE).expect("decodes"),
+        CMode::ElasticLine
     );
     for o in [Origin::Initial, Origin::C, Origin::P] {
         assert_eq!(origin_of(origin_code(o)).expect("decodes"), o);
     }
-    assert!(c_mode_of(5).is_err(), "container mode 5 is none");
+    assert!(c_mode_of(6).is_err(), "container mode 6 is none");
     assert!(origin_of(3).is_err(), "origin 3 is none");
     let phases = kernel_phases();
     assert!(

@@ -297,18 +297,6 @@ fn the_peaks_kept_apart_agree_on_emptying_deployments() {
     let close = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol) <= rtol;
     for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
         let (c, g) = (&c.summary, &g.summary);
-        if i > 0 {
-            // with EA the GPU backend refuses the deployment (its kernel has no elastic line),
-            // recorded as failed with the reason while the batch goes on
-            assert_eq!(g.status, "failed", "{i}");
-            assert!(
-                g.reason.contains("cable.axial_stiffness_n"),
-                "{i}: {}",
-                g.reason
-            );
-            assert_eq!(c.status, "ok", "{i}: {}", c.reason);
-            continue;
-        }
         assert_eq!(c.status, "ok", "{i}: {}", c.reason);
         assert_eq!(g.status, "ok", "{i}: {}", g.reason);
         assert!(c.container_emptied && g.container_emptied, "{i}");
@@ -324,7 +312,8 @@ fn the_peaks_kept_apart_agree_on_emptying_deployments() {
         );
         assert!(close(a, b), "{i}: after {a} vs {b}");
         // after the emptying the cable hangs from Ĉ (rigid: its weight, 0.04 N) or is struck
-        // (elastic: the wave peak): far above the paying-out tension T̄ = 1 mN before it
+        // (the elastic line, on both backends: the wave's peak): far above the paying-out
+        // tension T̄ = 1 mN before it
         assert!(a > 10.0 * c.max_tension_before_empty_n, "{i}: {a}");
         eprintln!(
             "{i}: before {} / {} N, after {a} / {b} N",

@@ -179,6 +179,11 @@ pub fn by_expected_links(models: &[&Model]) -> Vec<usize> {
 /// links: the estimate ignores the tip sliding back along TP), None where that is not below
 /// the largest `max_links` (then the buffers take `max_links` as before).
 pub fn group_capacity(models: &[&Model]) -> Option<usize> {
+    if models.iter().any(|m| m.axial_stiffness_n.is_some()) {
+        // the elastic line's nodes (two or more per link) take the link slots: a capacity
+        // sized by the links would fail every such deployment once before the full one
+        return None;
+    }
     let max_links = models.iter().map(|m| m.sim.max_links).max()?;
     let expected = models.iter().map(|m| expected_links(m)).max()?;
     let cap = expected + expected / 4 + 16;
