@@ -1,7 +1,9 @@
 // events.wgsl: mirrors src/events.rs (event_function, is_active, release_p, split_c,
 // commit_growth, holding_tension, decide_payout, container_empty with
-// src/dynamics/impulse.rs::arrest or the elastic arrest, disconnect_c, disconnect_p) on bank
-// YB_Y of a deployment.
+// src/dynamics/impulse.rs::arrest or the single-spring elastic arrest, disconnect_c,
+// disconnect_p) on bank YB_Y of a deployment. The simulate kernel starts the elastic line at
+// the emptying instead (elastic_line.wgsl); tip_position, release_p and disconnect_c hand
+// the line to it.
 
 
 fn link_length(d: u32, k: u32) -> Real {

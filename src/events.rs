@@ -406,9 +406,9 @@ pub fn start_elastic_line(
 }
 
 /// The single-spring arrest of issue 11 (link 0 an elastic element of stiffness EA·ρ/M_eff):
-/// what the GPU kernel's `container_empty` still runs with EA, kept as the mirror its stage
-/// tests compare with. The CPU engine runs the elastic line instead (`container_empty`), and
-/// the GPU backend refuses a scenario with EA rather than run different physics.
+/// neither engine runs it any more (both run the elastic line from the emptying: here
+/// `container_empty`, in the kernel shaders/elastic_line.wgsl); kept as the mirror of
+/// events.wgsl's `elastic_arrest`, which the stage tests compare with.
 pub fn single_spring_arrest(
     model: &Model,
     state: &mut State,

@@ -50,10 +50,11 @@ pub enum CMode {
     Exhausted,
     /// Disconnected from C (comment 3): L grows freely with zero tension, point 0's mass frozen.
     Disconnected,
-    /// The single-spring arrest of issue 11, which the GPU kernel still runs (its stage tests
-    /// mirror `events::single_spring_arrest`); the CPU engine runs [`CMode::ElasticLine`]
-    /// instead: link 0 is an elastic element of rest length L_e, its mass and drag length
-    /// frozen; L stays free with the base tension T_C = k·max(0, L − L_e) (tension only).
+    /// The single-spring arrest of issue 11, which neither engine runs any more (both run
+    /// [`CMode::ElasticLine`]): kept as `events::single_spring_arrest` and events.wgsl's
+    /// `elastic_arrest` for their stage tests. Link 0 is an elastic element of rest length L_e,
+    /// its mass and drag length frozen; L stays free with the base tension
+    /// T_C = k·max(0, L − L_e) (tension only).
     Elastic,
     /// The container emptied with EA given: the cable is an elastic lumped-mass line from
     /// now on (`dynamics::elastic_line`, docs/physics.md); `Modes::line` holds its data and y

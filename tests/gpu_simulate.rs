@@ -506,7 +506,9 @@ fn f64_kernel_matches_cpu_on_the_elastic_line() {
         let c = cpu(m);
         let (cs, gs) = (&c.summary, &g.summary);
         assert!(cs.container_emptied, "{label}: {}", cs.reason);
-        let after = cs.max_tension_after_empty_n.expect("a peak after the emptying");
+        let after = cs
+            .max_tension_after_empty_n
+            .expect("a peak after the emptying");
         assert!(after > cs.max_tension_before_empty_n, "{label}: no wave");
         let (w, wt) = compare(label, m, &c, g);
         assert_eq!(gs.arrest_impulse_n_s, 0.0, "{label}");
@@ -597,7 +599,8 @@ fn an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment() {
     assert_eq!(gs.status, Status::Failed, "{}", gs.reason);
     assert_eq!(gs.fail_kind, "link_capacity");
     assert!(
-        gs.reason.starts_with("elastic line capacity exceeded at t = ")
+        gs.reason
+            .starts_with("elastic line capacity exceeded at t = ")
             && gs.reason.contains("GPU kernel holds 12")
             && gs.reason.contains("simulation.max_links"),
         "{}",
