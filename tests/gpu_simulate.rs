@@ -407,10 +407,6 @@ fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
 /// A straight cable hanging from a fixed Ĉ, paid out along its axis under its weight until its
 /// 5 m container empties at ≈ 1.0 s (tests/elastic_arrest.rs `hanging`, with a coarser output
 /// grid: both sides take their maxima on the same grid).
-fn hanging(ea: f64) -> Model {
-    Model::new(&hanging_scenario(ea)).expect("model")
-}
-
 fn hanging_scenario(ea: f64) -> Scenario {
     use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
     let mut sc = Scenario::paper_example();
