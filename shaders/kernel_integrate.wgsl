@@ -46,7 +46,7 @@ fn stage_touch(d: u32, op: u32) {
         var x = Real(profiles[0].n + splines[0].n + paths[0].kind + tracks[0].kind);
         x += Real(dims.max_links) + deployments[0].t + link_data[0] + y_in[0] + dy_out[0] + ws[0] + info_out[0].tension_c + winds[0].gust_speed;
         x += Real(consts.n_samples) + params[0].container + sample_times[0] + sreal[0] + Real(suint[0]);
-        x += event_log[0] + link_records[0] + series[0];
+        x += event_log[0] + link_records[0] + series[0] + Real(driver[0].pc) + line_nodes[0];
         stage_put(d, 0u, x);
     }
 }

@@ -208,6 +208,12 @@ pub fn run_stage_cases(
     let events_buf = ctx.output_buffer("event_log", EVENT_FIELDS as u64 * nn * real);
     let records_buf = ctx.storage_buffer("link_records", &bytes(&records), true);
     let series_buf = ctx.output_buffer("series", real);
+    // the simulate kernel's driver state and elastic-line nodes (named by stage_touch only)
+    let driver_buf = ctx.output_buffer(
+        "driver",
+        super::driver::driver_state_bytes(precision) as u64 * nn,
+    );
+    let line_nodes_buf = ctx.output_buffer("line_nodes", (3 * capacity) as u64 * nn * real);
     let op_buf = ctx.storage_buffer("stage_op", bytemuck::cast_slice(&ops), false);
     let args_buf = ctx.storage_buffer("stage_args", &bytes(&args), false);
     let out_buf = ctx.storage_buffer("stage_out", &bytes(&vec![f64::NAN; STAGE_OUT * n]), true);
@@ -227,6 +233,8 @@ pub fn run_stage_cases(
             &events_buf,
             &records_buf,
             &series_buf,
+            &driver_buf,
+            &line_nodes_buf,
         ],
         &[&op_buf, &args_buf, &out_buf],
     ];
