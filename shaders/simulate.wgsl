@@ -175,7 +175,18 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
         if !is_finite(tk) {
             continue;
         }
-        sset(d, SR_MAX_TENSION, max(sget(d, SR_MAX_TENSION), tk));
+        // SummaryBuilder::observe_link_tension: the first of equal extremes kept
+        let id = link_records[soa(N_LR * k + LR_ID, d)];
+        if tk > sget(d, SR_MAX_TENSION) {
+            sset(d, SR_MAX_TENSION, tk);
+            sset(d, SR_T_MAX_TENSION, t);
+            sset(d, SR_MAX_TENSION_LINK, id);
+        }
+        if tk < sget(d, SR_MIN_TENSION) {
+            sset(d, SR_MIN_TENSION, tk);
+            sset(d, SR_T_MIN_TENSION, t);
+            sset(d, SR_MIN_TENSION_LINK, id);
+        }
         if emptied {
             sset(d, SR_MAX_TENSION_AFTER_EMPTY, max(max(sget(d, SR_MAX_TENSION_AFTER_EMPTY), Real(0.0)), tk));
         } else {
@@ -603,6 +614,11 @@ fn sim_start(d: u32) -> u32 {
     sset(d, SR_MAX_TENSION_AFTER_EMPTY, Real(-1.0));
     sset(d, SR_MIN_CLEAR_C, REAL_MAX);
     sset(d, SR_MIN_CLEAR_P, REAL_MAX);
+    sset(d, SR_T_MAX_TENSION, Real(-1.0));
+    sset(d, SR_MAX_TENSION_LINK, Real(-1.0));
+    sset(d, SR_MIN_TENSION, REAL_MAX);
+    sset(d, SR_T_MIN_TENSION, Real(-1.0));
+    sset(d, SR_MIN_TENSION_LINK, Real(-1.0));
     // disconnections scheduled at t = 0 happen before anything moves
     let p = params[d];
     if (p.flags & 1u) != 0u && p.disconnect_c == Real(0.0) {
@@ -1432,7 +1448,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             passes += 1u;
         }
     }
-    if !clean {
+    // llvmpipe's hang guard, once tripped, ends every loop at its first back-edge: this one
+    // then stops short of guard_probe (GUARD_PROBE_ITERATIONS), which shows a cut that the
+    // loop above could not see (an evaluation's inner loop, then its own budget break)
+    var probe = 0u;
+    loop {
+        probe += 1u;
+        if probe >= consts.guard_probe {
+            break;
+        }
+    }
+    if !clean || probe < consts.guard_probe {
         sim_fail(FAIL_LOOP_LIMIT, sget(d, SR_T), Real(0.0), dr.pc);
     }
     su_set(d, SU_RESUME, 0u);

@@ -146,6 +146,32 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     check("payout_p_m", cs.payout_p_m, gs.payout_p_m);
     check("max_tension_c_n", cs.max_tension_c_n, gs.max_tension_c_n);
     check("max_tension_n", cs.max_tension_n, gs.max_tension_n);
+    // where and when the largest link tension was, and the least one (issue 17 item 4: the
+    // compression), taken on the same samples and event rows by both
+    assert_eq!(
+        cs.max_tension_link_id, gs.max_tension_link_id,
+        "{label}: max_tension_link_id"
+    );
+    assert_eq!(
+        cs.t_max_tension_s.is_nan(),
+        gs.t_max_tension_s.is_nan(),
+        "{label}: t_max_tension_s cpu {} gpu {}",
+        cs.t_max_tension_s,
+        gs.t_max_tension_s
+    );
+    if !cs.t_max_tension_s.is_nan() {
+        check("t_max_tension_s", cs.t_max_tension_s, gs.t_max_tension_s);
+    }
+    assert_eq!(
+        cs.min_tension_n.is_nan(),
+        gs.min_tension_n.is_nan(),
+        "{label}: min_tension_n cpu {} gpu {}",
+        cs.min_tension_n,
+        gs.min_tension_n
+    );
+    if !cs.min_tension_n.is_nan() {
+        check("min_tension_n", cs.min_tension_n, gs.min_tension_n);
+    }
     // the peaks kept apart (issue 11 item 2): the emptying's "before" row counts before it
     assert_eq!(
         cs.container_emptied, gs.container_emptied,
@@ -697,7 +723,7 @@ fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, EventKind)>) {
     // NaN (not applicable) compares unequal to itself
     s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
     s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
-    // the located extremes the kernel does not track yet are NaN there (issue 17 item 3)
+    // NaN where not applicable (no tension yet; max_tension_arc_m: the kernel has no envelope)
     s.t_max_tension_s = s.t_max_tension_s.to_bits() as f64;
     s.max_tension_arc_m = s.max_tension_arc_m.to_bits() as f64;
     s.min_tension_n = s.min_tension_n.to_bits() as f64;
@@ -820,6 +846,55 @@ fn a_dispatch_per_evaluation_changes_nothing() {
         );
         assert_eq!(key(&broken[i]), key(&whole[i]), "deployment {i}");
     }
+}
+
+/// llvmpipe's hang guard ends every loop of an invocation once 65 535 iterations have run in
+/// all; the driver ends its dispatches below that by an estimate of each evaluation's
+/// iterations (`LOOP_COST_PER_LINK`). Where the estimate is too low the guard cuts a loop,
+/// and a cut inside an evaluation followed by the driver's own budget break once went unseen
+/// (at 80 per node this run's tension at Ĉ came out 0.3 % off, status ok). With the guard
+/// probe at the dispatch's end, every estimate gives either the run itself, exactly, or a
+/// loop-guard failure: never a result that is neither. The elastic line of the vertical drop
+/// (≈ 30 nodes) through its emptying; estimates from far too low to above the threshold
+/// measured (80–96). Skipped on a GPU, which has no such guard.
+#[test]
+fn a_cut_by_the_llvmpipe_loop_guard_is_never_silent() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) || !ctx.report.is_cpu {
+        return;
+    }
+    let mut sc = hanging_scenario(3e3);
+    sc.simulation.max_links = 64;
+    let models = [Model::new(&sc).expect("model")];
+    let reference = key(&gpu(ctx, &models, 4096)[0]);
+    assert_eq!(reference.0.status, Status::Ok, "{}", reference.0.reason);
+    let mut outcomes = Vec::new();
+    for cost in [16, 48, 80, 96] {
+        let refs: Vec<&Model> = models.iter().collect();
+        let opts = GpuSimOptions {
+            precision: Precision::F64,
+            steps_per_dispatch: 4096,
+            loop_cost_per_link: Some(cost),
+            ..Default::default()
+        };
+        let run = &simulate_batch(ctx, &refs, &opts).expect("simulate_batch")[0];
+        let s = &run.summary;
+        if s.status == Status::Ok {
+            assert_eq!(key(run), reference, "estimate {cost}: ok, but not the run");
+            outcomes.push((cost, "the run"));
+        } else {
+            assert_eq!(
+                s.fail_kind, "gpu_loop_guard",
+                "estimate {cost}: {}",
+                s.reason
+            );
+            outcomes.push((cost, "loop guard"));
+        }
+    }
+    eprintln!("estimates per node and their outcomes: {outcomes:?}");
+    // the lowest estimate must trip the guard, or the test shows nothing
+    assert_eq!(outcomes[0].1, "loop guard", "{outcomes:?}");
 }
 
 /// A deployment gives the same result alone and beside others in whatever phase of the

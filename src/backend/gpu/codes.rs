@@ -24,8 +24,8 @@ pub use crate::events::CROSSING_MARGIN;
 pub use crate::failure::{
     FAIL_CAPACITY, FAIL_ELASTIC_COLLAPSE, FAIL_ELASTIC_INERTIA, FAIL_LINE_CAPACITY, FAIL_LOCATE,
     FAIL_LOOP_LIMIT, FAIL_MAX_STEPS, FAIL_NONE, FAIL_NONFINITE, FAIL_ROD_DRIFT, FAIL_SINGULAR,
-    FAIL_THREE_PASS, FAIL_TIP_DRIFT, FAIL_UNDERFLOW, SING_PERPENDICULAR, STATUS_KINK,
-    SING_SEGMENT_COLLAPSED, STATUS_NONFINITE, STATUS_OK, STATUS_PIVOT, STATUS_SLOPE,
+    FAIL_THREE_PASS, FAIL_TIP_DRIFT, FAIL_UNDERFLOW, SING_PERPENDICULAR, SING_SEGMENT_COLLAPSED,
+    STATUS_KINK, STATUS_NONFINITE, STATUS_OK, STATUS_PIVOT, STATUS_SLOPE,
 };
 use crate::integrate::tsit5;
 use crate::simulate::phase::Phase;
@@ -202,7 +202,14 @@ pub const SR_ELASTIC_PROBE_TBAR: usize = 21;
 pub const SR_ELASTIC_PROBE_LDDOT: usize = 22;
 /// The elastic line's stable step (`ElasticLine::stable_step_s`), s.
 pub const SR_LINE_STABLE_STEP: usize = 23;
-pub const N_SREAL: usize = 24;
+/// The largest link tension's time and link id, the least tension with its time and link id
+/// (`SummaryBuilder::observe_link_tension`; −1: none yet, the least tension REAL_MAX).
+pub const SR_T_MAX_TENSION: usize = 24;
+pub const SR_MAX_TENSION_LINK: usize = 25;
+pub const SR_MIN_TENSION: usize = 26;
+pub const SR_T_MIN_TENSION: usize = 27;
+pub const SR_MIN_TENSION_LINK: usize = 28;
+pub const N_SREAL: usize = 29;
 
 // ---- simulate.wgsl: the u32 driver slots (`suint`) ----
 pub const SU_STATUS: usize = 0;
@@ -280,7 +287,7 @@ pub const STAGE_EV_DISCONNECT_P: u32 = 123;
 // the slot budgets hold: every slot lies inside its table
 const _: () = {
     assert!(SR_FAIL_X < SR_MAX_TENSION_BEFORE_EMPTY);
-    assert!(SR_LINE_STABLE_STEP < N_SREAL);
+    assert!(SR_MIN_TENSION_LINK < N_SREAL);
     assert!(SU_RESUME < N_SUINT);
     assert!(LR_SLACK_S < N_LR);
     assert!(REC_PAYOUT_FREEZE == N_STATE_EVENTS);

@@ -542,7 +542,8 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     SR_T_MAX_TENSION_C, SR_MAX_TENSION, SR_MIN_CLEAR_C, SR_MIN_CLEAR_P, SR_MAX_TURNING,
     SR_MAX_RESIDUAL, SR_FAIL_T, SR_FAIL_X,
     SR_MAX_TENSION_BEFORE_EMPTY, SR_MAX_TENSION_AFTER_EMPTY, SR_ELASTIC_PROBE_TBAR,
-    SR_ELASTIC_PROBE_LDDOT, SR_LINE_STABLE_STEP, N_SREAL,
+    SR_ELASTIC_PROBE_LDDOT, SR_LINE_STABLE_STEP, SR_T_MAX_TENSION, SR_MAX_TENSION_LINK,
+    SR_MIN_TENSION, SR_T_MIN_TENSION, SR_MIN_TENSION_LINK, N_SREAL,
     SU_STATUS, SU_REASON, SU_STEPS, SU_REJECTED, SU_RHS_EVALS, SU_THREE_PASS, SU_STABLE,
     SU_NEGATIVE_V, SU_RELEASED_P, SU_RELEASED_C, SU_NEXT_SAMPLE, SU_EVENTS, SU_FAIL_DETAIL,
     SU_NEXT_ID, SU_RESUME, N_SUINT,
@@ -769,7 +770,7 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
             ground_height_m, station_spacing_m, gust_speed, gusts, modes),
         shared_struct!(SimConstants, SimConstants<R>;
             n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
-            loop_cost_fixed, loop_cost_per_link, integrator, pad, rtol, atol, event_tol, initial_step, min_step,
+            loop_cost_fixed, loop_cost_per_link, integrator, guard_probe, rtol, atol, event_tol, initial_step, min_step,
             max_step, t_end, max_tip_drift, clearance_near_field, rod_drift_limit),
         shared_struct!(SimParams, SimParams<R>;
             max_links, n_schedule, n_breakpoints, flags, container, split_length, disconnect_c,

@@ -66,7 +66,18 @@ pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
 /// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
 /// iterations each: trajectories, projections, the fifth root); per link a few tens.
 pub const LOOP_COST_FIXED: u32 = 1_000;
-pub const LOOP_COST_PER_LINK: u32 = 64;
+/// Per link, or per node of the elastic line. Measured on lavapipe with the vertical drop of
+/// `an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment` (≈ 30 nodes, 64
+/// links' capacity): at 64 the guard cut a dispatch and the probe below caught it; at 80 it
+/// cut an evaluation's inner loops unseen before the probe existed (the tension at Ĉ 0.3 %
+/// off the CPU's); from 96 on the run is the CPU's. 128 leaves a third above that. On a GPU
+/// the budget is unbounded and this is not used.
+pub const LOOP_COST_PER_LINK: u32 = 128;
+/// A dispatch ends with a loop of this many iterations: llvmpipe's guard, once tripped, ends
+/// every later loop at its first back-edge, so a count below this after it means some loop
+/// of the dispatch was cut (also an evaluation's inner one, which the driver loop's own
+/// budget break would hide) and the deployment fails with `FAIL_LOOP_LIMIT`.
+pub const GUARD_PROBE_ITERATIONS: u32 = 2;
 
 /// The workgroup size used on this adapter.
 pub fn workgroup_size(ctx: &GpuContext) -> usize {
@@ -95,8 +106,10 @@ pub struct SimConstants<R> {
     /// `INTEGRATOR_MERSON` or `INTEGRATOR_TSIT5` (`simulation.integrator`): a uniform, so
     /// that one kernel serves both and a batch is grouped by it (see [`BatchSettings`]).
     pub integrator: u32,
-    /// Explicit, so that the reals start 8-aligned with no implicit padding.
-    pub pad: u32,
+    /// [`GUARD_PROBE_ITERATIONS`]: the trip count of the loop by which a dispatch checks that
+    /// llvmpipe's hang guard did not cut it (a uniform, so that no compiler folds the loop).
+    /// It also makes the reals start 8-aligned with no implicit padding.
+    pub guard_probe: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -161,7 +174,7 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         loop_cost_fixed: c.loop_cost_fixed,
         loop_cost_per_link: c.loop_cost_per_link,
         integrator: c.integrator,
-        pad: 0,
+        guard_probe: c.guard_probe,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -212,6 +225,10 @@ pub struct GpuSimOptions {
     /// unbounded on a GPU, [`LLVMPIPE_LOOP_BUDGET`] on a CPU adapter). A small one ends a
     /// dispatch after every evaluation (tests: the driver's state across dispatches).
     pub loop_budget: Option<u32>,
+    /// The estimated loop iterations of an evaluation per link or node (`None`:
+    /// [`LOOP_COST_PER_LINK`]). Tests: an estimate too low makes llvmpipe's guard cut a
+    /// dispatch, which must fail the deployment, never pass unseen.
+    pub loop_cost_per_link: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -228,6 +245,7 @@ impl Default for GpuSimOptions {
             max_events: 512,
             max_batch: None,
             loop_budget: None,
+            loop_cost_per_link: None,
             progress: false,
             record_series: false,
         }
@@ -393,7 +411,7 @@ pub(super) fn constants(
         loop_cost_fixed: LOOP_COST_FIXED,
         loop_cost_per_link: LOOP_COST_PER_LINK,
         integrator: integrator_code(s.integrator),
-        pad: 0,
+        guard_probe: GUARD_PROBE_ITERATIONS,
         rtol,
         atol,
         event_tol,
@@ -567,6 +585,9 @@ fn run_chunk(
     }
     if let Some(budget) = opts.loop_budget {
         consts.loop_budget = consts.loop_budget.min(budget);
+    }
+    if let Some(cost) = opts.loop_cost_per_link {
+        consts.loop_cost_per_link = cost;
     }
     let params: Vec<SimParams<f64>> = models
         .iter()
@@ -810,25 +831,24 @@ fn run_chunk(
             }
         };
         let (n_links, c_mode) = deps[d];
-        // the kernel's "none yet" sentinels: a negative time or tension; a clearance ≥ 1e38
-        // (f32 has no room for +∞ arithmetic on every adapter)
+        // the kernel's "none yet" sentinels: a negative time, tension or link id; a least
+        // value (clearance, tension) ≥ 1e38 (f32 has no room for +∞ arithmetic on every adapter)
         let time = |v: f64| (v >= 0.0).then_some(v);
-        let clearance = |v: f64| if v < 1e38 { v } else { f64::INFINITY };
+        let least = |v: f64| if v < 1e38 { v } else { f64::INFINITY };
+        let link_id = |v: f64| (v >= 0.0).then_some(v as u64);
         let builder = SummaryBuilder::from_metrics(SampledMetrics {
             max_tension_c_n: r(SR_MAX_TENSION_C),
             t_max_tension_c_s: r(SR_T_MAX_TENSION_C),
             max_tension_n: r(SR_MAX_TENSION),
-            // the kernel keeps neither the link nor the time of the largest tension, nor the
-            // least tension (not tracked: NaN / None; the CPU's summary has them)
-            t_max_tension_s: f64::NAN,
-            max_tension_link_id: None,
-            min_tension_n: f64::NAN,
-            t_min_tension_s: f64::NAN,
-            min_tension_link_id: None,
+            t_max_tension_s: time(r(SR_T_MAX_TENSION)).unwrap_or(f64::NAN),
+            max_tension_link_id: link_id(r(SR_MAX_TENSION_LINK)),
+            min_tension_n: least(r(SR_MIN_TENSION)),
+            t_min_tension_s: time(r(SR_T_MIN_TENSION)).unwrap_or(f64::NAN),
+            min_tension_link_id: link_id(r(SR_MIN_TENSION_LINK)),
             max_tension_before_empty_n: r(SR_MAX_TENSION_BEFORE_EMPTY),
             max_tension_after_empty_n: time(r(SR_MAX_TENSION_AFTER_EMPTY)),
-            min_clearance_p_m: clearance(r(SR_MIN_CLEAR_P)),
-            min_clearance_c_m: clearance(r(SR_MIN_CLEAR_C)),
+            min_clearance_p_m: least(r(SR_MIN_CLEAR_P)),
+            min_clearance_c_m: least(r(SR_MIN_CLEAR_C)),
         });
         let end = RunEnd {
             t_s: r(SR_T),
