@@ -1433,7 +1433,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             // an evaluation's estimated loop iterations; a phase that yields without one (an
             // Illinois step on Tsitouras' dense output: the interpolation over y, the
             // projection, the event function, ≈ 8 per link against evaluate()'s 64) an eighth
-            let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * max(deployments[d].n_links, deployments[d].n_nodes);
+            let cost = consts.loop_cost_fixed + consts.loop_cost_per_link * deployments[d].n_links + consts.loop_cost_per_node * deployments[d].n_nodes;
             if rq_none {
                 spent += cost / 8u;
             } else {

@@ -850,13 +850,13 @@ fn a_dispatch_per_evaluation_changes_nothing() {
 
 /// llvmpipe's hang guard ends every loop of an invocation once 65 535 iterations have run in
 /// all; the driver ends its dispatches below that by an estimate of each evaluation's
-/// iterations (`LOOP_COST_PER_LINK`). Where the estimate is too low the guard cuts a loop,
-/// and a cut inside an evaluation followed by the driver's own budget break once went unseen
-/// (at 80 per node this run's tension at Ĉ came out 0.3 % off, status ok). With the guard
+/// iterations (`LOOP_COST_PER_LINK`, `LOOP_COST_PER_NODE`). Where the estimate is too low the
+/// guard cuts a loop, and a cut inside an evaluation followed by the driver's own budget
+/// break once went unseen (this run's tension at Ĉ 0.3 % off, status ok). With the guard
 /// probe at the dispatch's end, every estimate gives either the run itself, exactly, or a
 /// loop-guard failure: never a result that is neither. The elastic line of the vertical drop
-/// (≈ 30 nodes) through its emptying; estimates from far too low to above the threshold
-/// measured (80–96). Skipped on a GPU, which has no such guard.
+/// (10 links, ≈ 30 nodes) through its emptying, at per-node estimates from far too low to
+/// the threshold measured (cut at 128, whole at 192). Skipped on a GPU, which has no guard.
 #[test]
 fn a_cut_by_the_llvmpipe_loop_guard_is_never_silent() {
     let _turn = serial();
@@ -870,12 +870,12 @@ fn a_cut_by_the_llvmpipe_loop_guard_is_never_silent() {
     let reference = key(&gpu(ctx, &models, 4096)[0]);
     assert_eq!(reference.0.status, Status::Ok, "{}", reference.0.reason);
     let mut outcomes = Vec::new();
-    for cost in [16, 48, 80, 96] {
+    for cost in [16, 64, 128, 160] {
         let refs: Vec<&Model> = models.iter().collect();
         let opts = GpuSimOptions {
             precision: Precision::F64,
             steps_per_dispatch: 4096,
-            loop_cost_per_link: Some(cost),
+            loop_cost_per_node: Some(cost),
             ..Default::default()
         };
         let run = &simulate_batch(ctx, &refs, &opts).expect("simulate_batch")[0];

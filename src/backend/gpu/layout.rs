@@ -770,7 +770,7 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
             ground_height_m, station_spacing_m, gust_speed, gusts, modes),
         shared_struct!(SimConstants, SimConstants<R>;
             n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
-            loop_cost_fixed, loop_cost_per_link, integrator, guard_probe, rtol, atol, event_tol, initial_step, min_step,
+            loop_cost_fixed, loop_cost_per_link, loop_cost_per_node, integrator, guard_probe, pad, rtol, atol, event_tol, initial_step, min_step,
             max_step, t_end, max_tip_drift, clearance_near_field, rod_drift_limit),
         shared_struct!(SimParams, SimParams<R>;
             max_links, n_schedule, n_breakpoints, flags, container, split_length, disconnect_c,

@@ -66,17 +66,18 @@ pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
 /// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
 /// iterations each: trajectories, projections, the fifth root); per link a few tens.
 pub const LOOP_COST_FIXED: u32 = 1_000;
-/// Per link, or per node of the elastic line. Measured on lavapipe with the vertical drop of
-/// `an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment` (≈ 30 nodes, 64
-/// links' capacity): at 64 the guard cut a dispatch and the probe below caught it; at 80 it
-/// cut an evaluation's inner loops unseen before the probe existed (the tension at Ĉ 0.3 %
-/// off the CPU's); from 96 on the run is the CPU's. 128 leaves a third above that. On a GPU
-/// the budget is unbounded and this is not used.
-pub const LOOP_COST_PER_LINK: u32 = 128;
+pub const LOOP_COST_PER_LINK: u32 = 64;
+/// Per node of the elastic line (the kernel's evaluation of a line costs fixed + per link ·
+/// links + per node · nodes). Measured with the guard probe below on the vertical drop of
+/// `a_cut_by_the_llvmpipe_loop_guard_is_never_silent` (10 links, ≈ 30 nodes): cut at 128,
+/// whole from 192 on; 256 leaves a third above that. On a GPU the budget is unbounded and
+/// neither estimate is used.
+pub const LOOP_COST_PER_NODE: u32 = 256;
 /// A dispatch ends with a loop of this many iterations: llvmpipe's guard, once tripped, ends
 /// every later loop at its first back-edge, so a count below this after it means some loop
 /// of the dispatch was cut (also an evaluation's inner one, which the driver loop's own
-/// budget break would hide) and the deployment fails with `FAIL_LOOP_LIMIT`.
+/// budget break would hide: at 80 per node, before the probe, the drop's tension at Ĉ came
+/// out 0.3 % off with status ok) and the deployment fails with `FAIL_LOOP_LIMIT`.
 pub const GUARD_PROBE_ITERATIONS: u32 = 2;
 
 /// The workgroup size used on this adapter.
@@ -103,13 +104,15 @@ pub struct SimConstants<R> {
     /// The estimated loop iterations of one evaluation: fixed + per link · n.
     pub loop_cost_fixed: u32,
     pub loop_cost_per_link: u32,
+    pub loop_cost_per_node: u32,
     /// `INTEGRATOR_MERSON` or `INTEGRATOR_TSIT5` (`simulation.integrator`): a uniform, so
     /// that one kernel serves both and a batch is grouped by it (see [`BatchSettings`]).
     pub integrator: u32,
     /// [`GUARD_PROBE_ITERATIONS`]: the trip count of the loop by which a dispatch checks that
     /// llvmpipe's hang guard did not cut it (a uniform, so that no compiler folds the loop).
-    /// It also makes the reals start 8-aligned with no implicit padding.
     pub guard_probe: u32,
+    /// Explicit, so that the reals start 8-aligned with no implicit padding.
+    pub pad: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -156,8 +159,8 @@ unsafe impl<R: GpuReal> Pod for SimParams<R> {}
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<SimConstants<f64>>() == 40 + 8 * 10);
-    assert!(size_of::<SimConstants<f32>>() == 40 + 4 * 10);
+    assert!(size_of::<SimConstants<f64>>() == 48 + 8 * 10);
+    assert!(size_of::<SimConstants<f32>>() == 48 + 4 * 10);
     assert!(size_of::<SimParams<f64>>() == 16 + 8 * 32);
     assert!(size_of::<SimParams<f32>>() == 16 + 4 * 32);
 };
@@ -173,8 +176,10 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         loop_budget: c.loop_budget,
         loop_cost_fixed: c.loop_cost_fixed,
         loop_cost_per_link: c.loop_cost_per_link,
+        loop_cost_per_node: c.loop_cost_per_node,
         integrator: c.integrator,
         guard_probe: c.guard_probe,
+        pad: 0,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -225,10 +230,10 @@ pub struct GpuSimOptions {
     /// unbounded on a GPU, [`LLVMPIPE_LOOP_BUDGET`] on a CPU adapter). A small one ends a
     /// dispatch after every evaluation (tests: the driver's state across dispatches).
     pub loop_budget: Option<u32>,
-    /// The estimated loop iterations of an evaluation per link or node (`None`:
-    /// [`LOOP_COST_PER_LINK`]). Tests: an estimate too low makes llvmpipe's guard cut a
+    /// The estimated loop iterations of an evaluation per node of the elastic line (`None`:
+    /// [`LOOP_COST_PER_NODE`]). Tests: an estimate too low makes llvmpipe's guard cut a
     /// dispatch, which must fail the deployment, never pass unseen.
-    pub loop_cost_per_link: Option<u32>,
+    pub loop_cost_per_node: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -245,7 +250,7 @@ impl Default for GpuSimOptions {
             max_events: 512,
             max_batch: None,
             loop_budget: None,
-            loop_cost_per_link: None,
+            loop_cost_per_node: None,
             progress: false,
             record_series: false,
         }
@@ -410,8 +415,10 @@ pub(super) fn constants(
         loop_budget: u32::MAX,
         loop_cost_fixed: LOOP_COST_FIXED,
         loop_cost_per_link: LOOP_COST_PER_LINK,
+        loop_cost_per_node: LOOP_COST_PER_NODE,
         integrator: integrator_code(s.integrator),
         guard_probe: GUARD_PROBE_ITERATIONS,
+        pad: 0,
         rtol,
         atol,
         event_tol,
@@ -586,8 +593,8 @@ fn run_chunk(
     if let Some(budget) = opts.loop_budget {
         consts.loop_budget = consts.loop_budget.min(budget);
     }
-    if let Some(cost) = opts.loop_cost_per_link {
-        consts.loop_cost_per_link = cost;
+    if let Some(cost) = opts.loop_cost_per_node {
+        consts.loop_cost_per_node = cost;
     }
     let params: Vec<SimParams<f64>> = models
         .iter()
