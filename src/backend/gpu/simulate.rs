@@ -593,6 +593,18 @@ fn run_chunk(
     if let Some(budget) = opts.loop_budget {
         consts.loop_budget = consts.loop_budget.min(budget);
     }
+    // each link and node evaluates the wind: the batch's costliest field on top of each
+    // (tests/gpu_wind.rs' turbulent deployment, 64 modes: cut by the guard without this term,
+    // whole with a quarter of it)
+    let wind_cost = packed
+        .winds
+        .fields
+        .iter()
+        .map(|w| w.loop_cost())
+        .max()
+        .unwrap_or(0);
+    consts.loop_cost_per_link += wind_cost;
+    consts.loop_cost_per_node += wind_cost;
     if let Some(cost) = opts.loop_cost_per_node {
         consts.loop_cost_per_node = cost;
     }

@@ -53,7 +53,24 @@ const _: () = {
     assert!(size_of::<WindCoeffs<f32>>() == 16 + 4 * REALS);
 };
 
+/// Loop iterations of the kernel's shear profile at one point (wind.wgsl: the power law's
+/// real_ln and real_exp, the log law's two real_ln: ≈ 10 halvings, 11 and 18 series terms, ≤ 12
+/// squarings; math.wgsl), rounded up.
+pub const PROFILE_LOOP_COST: u32 = 64;
+
 impl WindCoeffs<f64> {
+    /// Loop iterations of one `wind_velocity` (the gusts' loop, the turbulence's modes, the
+    /// profile's series): what each link or node adds to an evaluation's loop budget on
+    /// llvmpipe ([`super::simulate::LOOP_COST_PER_LINK`]).
+    pub fn loop_cost(&self) -> u32 {
+        let profile = if self.profile == WIND_PROFILE_NONE {
+            0
+        } else {
+            PROFILE_LOOP_COST
+        };
+        self.n_modes + 4 * self.n_gusts + profile
+    }
+
     /// The packed field (too many gusts: a layout error naming the limit).
     pub fn pack(field: &WindField) -> Result<Self, GpuError> {
         if field.gusts.len() > MAX_GUSTS {
