@@ -66,11 +66,14 @@ pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
 /// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
 /// iterations each: trajectories, projections, the fifth root); per link a few tens.
 pub const LOOP_COST_FIXED: u32 = 1_000;
-pub const LOOP_COST_PER_LINK: u32 = 64;
+/// Measured with the guard probe below on the paper example in f32 (Tsitouras, ≈ 130–193
+/// links late in the run): cut at 64, whole at 96 and 128 (3 119 and 4 269 dispatches, 82
+/// and 98 s on lavapipe).
+pub const LOOP_COST_PER_LINK: u32 = 128;
 /// Per node of the elastic line (the kernel's evaluation of a line costs fixed + per link ·
 /// links + per node · nodes). Measured with the guard probe below on the vertical drop of
 /// `a_cut_by_the_llvmpipe_loop_guard_is_never_silent` (10 links, ≈ 30 nodes): cut at 128,
-/// whole from 192 on; 256 leaves a third above that. On a GPU the budget is unbounded and
+/// whole at 160 (with 64 per link); 256 leaves 60 % above that. On a GPU the budget is unbounded and
 /// neither estimate is used.
 pub const LOOP_COST_PER_NODE: u32 = 256;
 /// A dispatch ends with a loop of this many iterations: llvmpipe's guard, once tripped, ends
@@ -234,6 +237,8 @@ pub struct GpuSimOptions {
     /// [`LOOP_COST_PER_NODE`]). Tests: an estimate too low makes llvmpipe's guard cut a
     /// dispatch, which must fail the deployment, never pass unseen.
     pub loop_cost_per_node: Option<u32>,
+    /// As `loop_cost_per_node`, per link (`None`: [`LOOP_COST_PER_LINK`] and the wind's).
+    pub loop_cost_per_link: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -251,6 +256,7 @@ impl Default for GpuSimOptions {
             max_batch: None,
             loop_budget: None,
             loop_cost_per_node: None,
+            loop_cost_per_link: None,
             progress: false,
             record_series: false,
         }
@@ -607,6 +613,9 @@ fn run_chunk(
     consts.loop_cost_per_node += wind_cost;
     if let Some(cost) = opts.loop_cost_per_node {
         consts.loop_cost_per_node = cost;
+    }
+    if let Some(cost) = opts.loop_cost_per_link {
+        consts.loop_cost_per_link = cost;
     }
     let params: Vec<SimParams<f64>> = models
         .iter()
