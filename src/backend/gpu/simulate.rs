@@ -66,7 +66,22 @@ pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
 /// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
 /// iterations each: trajectories, projections, the fifth root); per link a few tens.
 pub const LOOP_COST_FIXED: u32 = 1_000;
-pub const LOOP_COST_PER_LINK: u32 = 64;
+/// Measured with the guard probe below on the paper example in f32 (Tsitouras, ≈ 130–193
+/// links late in the run): cut at 64, whole at 96 and 128 (3 119 and 4 269 dispatches, 82
+/// and 98 s on lavapipe).
+pub const LOOP_COST_PER_LINK: u32 = 128;
+/// Per node of the elastic line (the kernel's evaluation of a line costs fixed + per link ·
+/// links + per node · nodes). Measured with the guard probe below on the vertical drop of
+/// `a_cut_by_the_llvmpipe_loop_guard_is_never_silent` (10 links, ≈ 30 nodes): cut at 128,
+/// whole at 160 (with 64 per link); 256 leaves 60 % above that. On a GPU the budget is unbounded and
+/// neither estimate is used.
+pub const LOOP_COST_PER_NODE: u32 = 256;
+/// A dispatch ends with a loop of this many iterations: llvmpipe's guard, once tripped, ends
+/// every later loop at its first back-edge, so a count below this after it means some loop
+/// of the dispatch was cut (also an evaluation's inner one, which the driver loop's own
+/// budget break would hide: at 80 per node, before the probe, the drop's tension at Ĉ came
+/// out 0.3 % off with status ok) and the deployment fails with `FAIL_LOOP_LIMIT`.
+pub const GUARD_PROBE_ITERATIONS: u32 = 2;
 
 /// The workgroup size used on this adapter.
 pub fn workgroup_size(ctx: &GpuContext) -> usize {
@@ -92,9 +107,13 @@ pub struct SimConstants<R> {
     /// The estimated loop iterations of one evaluation: fixed + per link · n.
     pub loop_cost_fixed: u32,
     pub loop_cost_per_link: u32,
+    pub loop_cost_per_node: u32,
     /// `INTEGRATOR_MERSON` or `INTEGRATOR_TSIT5` (`simulation.integrator`): a uniform, so
     /// that one kernel serves both and a batch is grouped by it (see [`BatchSettings`]).
     pub integrator: u32,
+    /// [`GUARD_PROBE_ITERATIONS`]: the trip count of the loop by which a dispatch checks that
+    /// llvmpipe's hang guard did not cut it (a uniform, so that no compiler folds the loop).
+    pub guard_probe: u32,
     /// Explicit, so that the reals start 8-aligned with no implicit padding.
     pub pad: u32,
     pub rtol: R,
@@ -123,6 +142,12 @@ pub struct SimParams<R> {
     pub split_length: R,
     pub disconnect_c: R,
     pub disconnect_p: R,
+    /// The elastic line (`Model`): Kelvin–Voigt damping, N·s; the longest segment, m; the
+    /// segment damping ratio.
+    pub axial_damping_ns: R,
+    pub elastic_segment_m: R,
+    pub elastic_segment_damping: R,
+    pub pad_r: R,
     /// (count, length) pairs
     pub schedule: [R; 2 * MAX_SCHEDULE],
     pub breakpoints: [R; MAX_BREAKPOINTS],
@@ -137,10 +162,10 @@ unsafe impl<R: GpuReal> Pod for SimParams<R> {}
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<SimConstants<f64>>() == 40 + 8 * 10);
-    assert!(size_of::<SimConstants<f32>>() == 40 + 4 * 10);
-    assert!(size_of::<SimParams<f64>>() == 16 + 8 * 28);
-    assert!(size_of::<SimParams<f32>>() == 16 + 4 * 28);
+    assert!(size_of::<SimConstants<f64>>() == 48 + 8 * 10);
+    assert!(size_of::<SimConstants<f32>>() == 48 + 4 * 10);
+    assert!(size_of::<SimParams<f64>>() == 16 + 8 * 32);
+    assert!(size_of::<SimParams<f32>>() == 16 + 4 * 32);
 };
 
 fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
@@ -154,7 +179,9 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         loop_budget: c.loop_budget,
         loop_cost_fixed: c.loop_cost_fixed,
         loop_cost_per_link: c.loop_cost_per_link,
+        loop_cost_per_node: c.loop_cost_per_node,
         integrator: c.integrator,
+        guard_probe: c.guard_probe,
         pad: 0,
         rtol: r(c.rtol),
         atol: r(c.atol),
@@ -180,6 +207,10 @@ fn cast_params<S: GpuReal>(p: &SimParams<f64>) -> SimParams<S> {
         split_length: r(p.split_length),
         disconnect_c: r(p.disconnect_c),
         disconnect_p: r(p.disconnect_p),
+        axial_damping_ns: r(p.axial_damping_ns),
+        elastic_segment_m: r(p.elastic_segment_m),
+        elastic_segment_damping: r(p.elastic_segment_damping),
+        pad_r: r(p.pad_r),
         schedule: p.schedule.map(r),
         breakpoints: p.breakpoints.map(r),
     }
@@ -202,6 +233,12 @@ pub struct GpuSimOptions {
     /// unbounded on a GPU, [`LLVMPIPE_LOOP_BUDGET`] on a CPU adapter). A small one ends a
     /// dispatch after every evaluation (tests: the driver's state across dispatches).
     pub loop_budget: Option<u32>,
+    /// The estimated loop iterations of an evaluation per node of the elastic line (`None`:
+    /// [`LOOP_COST_PER_NODE`]). Tests: an estimate too low makes llvmpipe's guard cut a
+    /// dispatch, which must fail the deployment, never pass unseen.
+    pub loop_cost_per_node: Option<u32>,
+    /// As `loop_cost_per_node`, per link (`None`: [`LOOP_COST_PER_LINK`] and the wind's).
+    pub loop_cost_per_link: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -218,6 +255,8 @@ impl Default for GpuSimOptions {
             max_events: 512,
             max_batch: None,
             loop_budget: None,
+            loop_cost_per_node: None,
+            loop_cost_per_link: None,
             progress: false,
             record_series: false,
         }
@@ -382,7 +421,9 @@ pub(super) fn constants(
         loop_budget: u32::MAX,
         loop_cost_fixed: LOOP_COST_FIXED,
         loop_cost_per_link: LOOP_COST_PER_LINK,
+        loop_cost_per_node: LOOP_COST_PER_NODE,
         integrator: integrator_code(s.integrator),
+        guard_probe: GUARD_PROBE_ITERATIONS,
         pad: 0,
         rtol,
         atol,
@@ -416,6 +457,9 @@ pub(super) fn params(model: &Model, d: usize) -> Result<SimParams<f64>, GpuError
     p.n_breakpoints = model.breakpoints.len() as u32;
     p.container = model.container;
     p.split_length = model.split_length;
+    p.axial_damping_ns = model.axial_damping_ns;
+    p.elastic_segment_m = model.elastic_segment_m;
+    p.elastic_segment_damping = model.elastic_segment_damping;
     if let Some(t) = model.disconnect_c {
         p.flags |= 1;
         p.disconnect_c = t;
@@ -461,11 +505,6 @@ fn bytes_of_pods<T: Pod>(v: &[T]) -> Vec<u8> {
     bytemuck::cast_slice(v).to_vec()
 }
 
-/// Why the kernel refuses a deployment with `cable.axial_stiffness_n`: it still runs the
-/// single-spring arrest of issue 11, while the CPU engine runs the elastic line (issue 17);
-/// rather than give different physics silently, the GPU backend says so.
-pub const ELASTIC_REFUSAL: &str = "cable.axial_stiffness_n selects the elastic line after the emptying, which the GPU kernel does not run yet (it has the old single-spring arrest only): use --backend cpu";
-
 /// Simulates every model on the device; the runs come back in order. Deployments that fail
 /// in the kernel have status "failed" and a reason, as on the CPU; a packing or device error
 /// fails the whole call.
@@ -476,12 +515,6 @@ pub fn simulate_batch(
 ) -> Result<Vec<GpuRun>, GpuError> {
     if models.is_empty() {
         return Ok(vec![]);
-    }
-    if let Some(m) = models.iter().find(|m| m.axial_stiffness_n.is_some()) {
-        return Err(layout_err(format!(
-            "{}: {ELASTIC_REFUSAL}",
-            m.scenario.name
-        )));
     }
     if let Some(m) = models.iter().find(|m| !same_settings(models[0], m)) {
         return Err(layout_err(format!(
@@ -566,6 +599,24 @@ fn run_chunk(
     if let Some(budget) = opts.loop_budget {
         consts.loop_budget = consts.loop_budget.min(budget);
     }
+    // each link and node evaluates the wind: the batch's costliest field on top of each
+    // (tests/gpu_wind.rs' turbulent deployment, 64 modes: cut by the guard without this term,
+    // whole with a quarter of it)
+    let wind_cost = packed
+        .winds
+        .fields
+        .iter()
+        .map(|w| w.loop_cost())
+        .max()
+        .unwrap_or(0);
+    consts.loop_cost_per_link += wind_cost;
+    consts.loop_cost_per_node += wind_cost;
+    if let Some(cost) = opts.loop_cost_per_node {
+        consts.loop_cost_per_node = cost;
+    }
+    if let Some(cost) = opts.loop_cost_per_link {
+        consts.loop_cost_per_link = cost;
+    }
     let params: Vec<SimParams<f64>> = models
         .iter()
         .enumerate()
@@ -624,6 +675,8 @@ fn run_chunk(
         (n_fbanks(consts.integrator) * ys) as u64 * nn * real,
     );
     let ws_buf = ctx.output_buffer("ws", (WS_PER_LINK * capacity) as u64 * nn * real);
+    // the elastic line's per-node data (rest length, mass, drag length), as link_data per link
+    let line_nodes_buf = ctx.output_buffer("line_nodes", (3 * capacity) as u64 * nn * real);
     let info_buf = ctx.output_buffer("info", info_size * nn);
     let consts_buf = ctx.uniform_buffer("sim_constants", &consts_bytes);
     let params_buf = ctx.storage_buffer("sim_params", &params_bytes, false);
@@ -680,6 +733,7 @@ fn run_chunk(
             &records_buf,
             &series_buf,
             &driver_buf,
+            &line_nodes_buf,
         ],
     ];
     let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
@@ -805,25 +859,24 @@ fn run_chunk(
             }
         };
         let (n_links, c_mode) = deps[d];
-        // the kernel's "none yet" sentinels: a negative time or tension; a clearance ≥ 1e38
-        // (f32 has no room for +∞ arithmetic on every adapter)
+        // the kernel's "none yet" sentinels: a negative time, tension or link id; a least
+        // value (clearance, tension) ≥ 1e38 (f32 has no room for +∞ arithmetic on every adapter)
         let time = |v: f64| (v >= 0.0).then_some(v);
-        let clearance = |v: f64| if v < 1e38 { v } else { f64::INFINITY };
+        let least = |v: f64| if v < 1e38 { v } else { f64::INFINITY };
+        let link_id = |v: f64| (v >= 0.0).then_some(v as u64);
         let builder = SummaryBuilder::from_metrics(SampledMetrics {
             max_tension_c_n: r(SR_MAX_TENSION_C),
             t_max_tension_c_s: r(SR_T_MAX_TENSION_C),
             max_tension_n: r(SR_MAX_TENSION),
-            // the kernel keeps neither the link nor the time of the largest tension, nor the
-            // least tension (not tracked: NaN / None; the CPU's summary has them)
-            t_max_tension_s: f64::NAN,
-            max_tension_link_id: None,
-            min_tension_n: f64::NAN,
-            t_min_tension_s: f64::NAN,
-            min_tension_link_id: None,
+            t_max_tension_s: time(r(SR_T_MAX_TENSION)).unwrap_or(f64::NAN),
+            max_tension_link_id: link_id(r(SR_MAX_TENSION_LINK)),
+            min_tension_n: least(r(SR_MIN_TENSION)),
+            t_min_tension_s: time(r(SR_T_MIN_TENSION)).unwrap_or(f64::NAN),
+            min_tension_link_id: link_id(r(SR_MIN_TENSION_LINK)),
             max_tension_before_empty_n: r(SR_MAX_TENSION_BEFORE_EMPTY),
             max_tension_after_empty_n: time(r(SR_MAX_TENSION_AFTER_EMPTY)),
-            min_clearance_p_m: clearance(r(SR_MIN_CLEAR_P)),
-            min_clearance_c_m: clearance(r(SR_MIN_CLEAR_C)),
+            min_clearance_p_m: least(r(SR_MIN_CLEAR_P)),
+            min_clearance_c_m: least(r(SR_MIN_CLEAR_C)),
         });
         let end = RunEnd {
             t_s: r(SR_T),
@@ -913,7 +966,7 @@ fn link_records_of(
                 },
                 peak_tension_n: rec(k, LR_PEAK),
                 peak_tension_s: rec(k, LR_PEAK_S),
-                slack_s: 0.0,
+                slack_s: rec(k, LR_SLACK_S),
             })
         })
         .collect::<Result<_, _>>()?;
