@@ -514,10 +514,13 @@ fn f64_kernel_matches_cpu_on_the_elastic_line() {
     if skip_without_f64(ctx) {
         return;
     }
-    // Not here: EA = 3 kN in a turbulent, gusty wind (tests/gpu_wind.rs' fields). With 2 m links its
-    // releases at P drift apart before the emptying, in the rigid phase (8.9e−7 s at 1.024 s,
-    // 1.1e−5 s at 1.041 s, 2026-12-24), far beyond last-bit differences of the cosine; not
-    // yet understood, and tests/gpu_wind.rs compares turbulent runs without their event times.
+    // Not here: EA = 3 kN in a turbulent, gusty wind (tests/gpu_wind.rs' fields), a known
+    // disagreement that is not the line's: with 2 m links the releases at P come out up to
+    // 4.1e−5 s apart from 1.024 s on, in the rigid phase, on the same 571 steps with the max
+    // tension within 1.3e−12; with the paper's 1 m links the same turbulent run agrees to
+    // 2.0e−9 s, with 2 m links in a constant wind to 5.5e−10 s (2026-12-24). tests/gpu_wind.rs
+    // compares turbulent runs on 1 m links without their event times.
+
     let models = [paper_elastic(900.0), paper_elastic(14e3)];
     let labels = ["paper example, EA = 900 N", "paper example, EA = 14 kN"];
     let started = std::time::Instant::now();
