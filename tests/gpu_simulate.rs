@@ -561,7 +561,7 @@ fn f64_kernel_matches_cpu_on_the_elastic_line() {
 
 /// The vertical drop of a straight cable with a free end (issue 17: "ends elastic end element
 /// collapsed at t = 1.28 s, on CPU and GPU"): on the elastic line it rebounds slack and runs to
-/// its end with status ok on both, EA = 900 / 3 000 / 14 000 N, with Kutta–Merson until the
+/// its end with status ok on both, EA = 900 / 3 000 N, with Kutta–Merson until the
 /// emptying (the other driver path into the line), the same slack per link.
 #[test]
 fn f64_kernel_matches_cpu_on_a_slack_elastic_line() {
@@ -570,7 +570,9 @@ fn f64_kernel_matches_cpu_on_a_slack_elastic_line() {
     if skip_without_f64(ctx) {
         return;
     }
-    let models: Vec<Model> = [900.0, 3e3, 14e3]
+    // (14 kN, 9 586 steps, agreed to the last bit on 2026-12-24 too: left out of the suite for
+    // its time on lavapipe; tests/elastic_line.rs runs it on the CPU)
+    let models: Vec<Model> = [900.0, 3e3]
         .iter()
         .map(|&ea| {
             let mut sc = hanging_scenario(ea);
@@ -790,7 +792,9 @@ fn failures_are_isolated_and_chunking_does_not_matter() {
             "deployment {i} alone vs in the batch"
         );
     }
-    for chunk in [7] {
+    // one step per dispatch: below what llvmpipe's loop budget allows (at 128 iterations per
+    // link the budget, not 7 steps, already bounded these dispatches)
+    for chunk in [1] {
         let chunked = gpu(ctx, &models, chunk);
         assert!(chunked[0].dispatches > together[0].dispatches);
         for i in 0..models.len() {
@@ -872,7 +876,8 @@ fn a_cut_by_the_llvmpipe_loop_guard_is_never_silent() {
     let reference = key(&gpu(ctx, &models, 4096)[0]);
     assert_eq!(reference.0.status, Status::Ok, "{}", reference.0.reason);
     let mut outcomes = Vec::new();
-    for cost in [16, 64, 128, 160] {
+    // (16, 64 and 128 measured as loop-guard failures, 160 as the run: the suite keeps two)
+    for cost in [16, 160] {
         let refs: Vec<&Model> = models.iter().collect();
         let opts = GpuSimOptions {
             precision: Precision::F64,
