@@ -455,9 +455,10 @@ fn hanging_scenario(ea: f64) -> Scenario {
     sc
 }
 
-/// The paper example (tip on TP with the ρv² thrust, the paper's wind) with EA: it empties at
-/// 1.994 s while paying out; 2.1 s covers the first peak at Ĉ (≈ 1 ms after the emptying at
-/// 14 kN, ≈ 4 ms at 900 N) and the reflections of 3·2ℓ/c at 900 N.
+/// The paper example (tip on TP with the ρv² thrust, the paper's wind) with EA: with its own
+/// 1 m links it empties at 1.994 s while paying out, and 2.1 s covers the first peak at Ĉ
+/// (≈ 1 ms after the emptying at 14 kN, ≈ 4 ms at 900 N) and the reflections of 3·2ℓ/c at
+/// 900 N; the test asserts the emptying and a peak after it above every tension before.
 ///
 /// Its links are 2 m from C and from P and so are the line's segments (the paper's are 1 m and
 /// shorter, ≈ 130 nodes at the emptying): on lavapipe one evaluation of a line must fit

@@ -60,8 +60,10 @@ const GPU_WORKGROUP: usize = 64;
 /// silently: the driver's loop would stop mid-step with garbage in the step being taken. On a
 /// CPU adapter a dispatch therefore stops at an evaluation boundary well before that (the
 /// kernel estimates an evaluation with its driver work at `LOOP_COST_FIXED` +
-/// `LOOP_COST_PER_LINK` · n iterations) and the next one resumes there; should the estimate
-/// fall short, the deployment fails with a reason rather than going on with garbage.
+/// `LOOP_COST_PER_LINK` · links + `LOOP_COST_PER_NODE` · the elastic line's nodes, each link
+/// and node with the wind's own loops on top) and the next one resumes there; should the
+/// estimate fall short, the guard probe fails the deployment with a reason rather than letting
+/// it go on with garbage.
 pub const LLVMPIPE_LOOP_BUDGET: u32 = 50_000;
 /// Measured on lavapipe: a one-link deployment was cut after ≈ 140 evaluations (≈ 470
 /// iterations each: trajectories, projections, the fifth root); per link a few tens.
@@ -237,8 +239,6 @@ pub struct GpuSimOptions {
     /// [`LOOP_COST_PER_NODE`]). Tests: an estimate too low makes llvmpipe's guard cut a
     /// dispatch, which must fail the deployment, never pass unseen.
     pub loop_cost_per_node: Option<u32>,
-    /// As `loop_cost_per_node`, per link (`None`: [`LOOP_COST_PER_LINK`] and the wind's).
-    pub loop_cost_per_link: Option<u32>,
     pub progress: bool,
     /// Record, for every deployment of the batch, the output-grid time series
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
@@ -256,7 +256,6 @@ impl Default for GpuSimOptions {
             max_batch: None,
             loop_budget: None,
             loop_cost_per_node: None,
-            loop_cost_per_link: None,
             progress: false,
             record_series: false,
         }
@@ -613,9 +612,6 @@ fn run_chunk(
     consts.loop_cost_per_node += wind_cost;
     if let Some(cost) = opts.loop_cost_per_node {
         consts.loop_cost_per_node = cost;
-    }
-    if let Some(cost) = opts.loop_cost_per_link {
-        consts.loop_cost_per_link = cost;
     }
     let params: Vec<SimParams<f64>> = models
         .iter()
