@@ -8,6 +8,7 @@
 #import integrate
 #import events
 #import elastic_line
+#import extremes
 
 // structs SimConstants and SimParams (the per-deployment model data evaluate() does not
 // already take): generated from their Rust twins (src/backend/gpu/simulate.rs)
@@ -36,7 +37,8 @@ var<private> y_bank: u32;
 var<private> dy_bank: u32;
 var<private> sim_max_t: Real;
 var<private> fail_code: u32;
-// a sample evaluation: the link tensions go to LR_TENSION
+// the link tensions go to LR_TENSION (a sample evaluation; every evaluation where the
+// extremes are located: they are the values of crate::recorder::values_of)
 var<private> sim_sampling: bool;
 
 fn sim_note_tension(t: Real) {
@@ -116,6 +118,11 @@ fn new_link_record(d: u32, k: u32, origin: u32, t: Real) {
     link_records[soa(N_LR * k + LR_ORIGIN, d)] = Real(origin);
     link_records[soa(N_LR * k + LR_TENSION, d)] = Real(0.0);
     link_records[soa(N_LR * k + LR_SLACK_S, d)] = Real(0.0);
+    for (var e = LR_MAX; e <= LR_MIN_AFTER_EMPTY_S; e += 2u) {
+        // LinkExtremes::default(): maxima −∞, minima +∞, no time
+        link_records[soa(N_LR * k + e, d)] = select(REAL_MAX, -REAL_MAX, ((e - LR_MAX) & 2u) == 0u);
+        link_records[soa(N_LR * k + e + 1u, d)] = Real(-1.0);
+    }
 }
 
 // split_c: the records of links 0…n−1 move up one slot
@@ -152,12 +159,11 @@ fn bank_link_length(d: u32, b: u32, k: u32, c: Vec3) -> Real {
     return link_length(d, k);
 }
 
-// Recorder::sample (observe, and the series row on the output grid) at (t, bank b) whose
-// evaluation e was made with sim_sampling (the link tensions are in LR_TENSION)
-fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
-    let dep = deployments[d];
-    let n = dep.n_links;
-    let tc = e.tension_c;
+// Recorder::observe_values: one evaluation's values at t into the running extremes: the link
+// tensions in slot `slot` of the link records (LR_TENSION: the evaluation just made; LR_V1:
+// the step's end), the tension at Ĉ tc, the clearances (recorder.rs `clearances`)
+fn observe_values(d: u32, t: Real, slot: u32, tc: Real, clear: vec2<Real>) {
+    let n = deployments[d].n_links;
     if is_finite(tc) && tc > sget(d, SR_MAX_TENSION_C) {
         sset(d, SR_MAX_TENSION_C, tc);
         sset(d, SR_T_MAX_TENSION_C, t);
@@ -166,12 +172,8 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     // "before" row is recorded before SR_CONTAINER_EMPTY is set, the "after" row after it, as
     // the CPU's Recorder::event sets `emptied` between them
     let emptied = sget(d, SR_CONTAINER_EMPTY) >= Real(0.0);
-    let line = line_active(d);
     for (var k = 0u; k < n; k++) {
-        var tk = tc;
-        if k > 0u || line {
-            tk = link_records[soa(N_LR * k + LR_TENSION, d)];
-        }
+        let tk = link_records[soa(N_LR * k + slot, d)];
         if !is_finite(tk) {
             continue;
         }
@@ -187,6 +189,18 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
             sset(d, SR_T_MIN_TENSION, t);
             sset(d, SR_MIN_TENSION_LINK, id);
         }
+        // LinkExtremes::observe (the envelope), of the run and from the emptying on
+        for (var w = 0u; w < select(1u, 2u, emptied); w++) {
+            let e = N_LR * k + LR_MAX + 4u * w;
+            if tk > link_records[soa(e, d)] {
+                link_records[soa(e, d)] = tk;
+                link_records[soa(e + 1u, d)] = t;
+            }
+            if tk < link_records[soa(e + 2u, d)] {
+                link_records[soa(e + 2u, d)] = tk;
+                link_records[soa(e + 3u, d)] = t;
+            }
+        }
         if emptied {
             sset(d, SR_MAX_TENSION_AFTER_EMPTY, max(max(sget(d, SR_MAX_TENSION_AFTER_EMPTY), Real(0.0)), tk));
         } else {
@@ -197,8 +211,20 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
             link_records[soa(N_LR * k + LR_PEAK_S, d)] = t;
         }
     }
-    // Clearances: the cable more than `clearance_near_field` of arc length away from each
-    // platform's attachment; after disconnection from C the rod Ĉ→P_0 is not cable.
+    sset(d, SR_MIN_CLEAR_C, min(sget(d, SR_MIN_CLEAR_C), clear.x));
+    if clear.y < REAL_MAX {
+        sset(d, SR_MIN_CLEAR_P, min(sget(d, SR_MIN_CLEAR_P), clear.y));
+    }
+}
+
+// recorder.rs `clearances` of the cable in bank b at t: the least distances of Ĉ and of P̄
+// to the cable more than `clearance_near_field` of arc length away from each platform's
+// attachment (after disconnection from C the rod Ĉ→P_0 is not cable); REAL_MAX where there is
+// none (the CPU's +∞)
+fn clearances(d: u32, t: Real, b: u32) -> vec2<Real> {
+    let dep = deployments[d];
+    let n = dep.n_links;
+    let line = line_active(d);
     let near = consts.clearance_near_field;
     let c = path_eval(dep.c_path, t).pos;
     let detached_c = dep.c_mode == C_DISCONNECTED;
@@ -245,10 +271,19 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
         }
         a = bp;
     }
-    sset(d, SR_MIN_CLEAR_C, min(sget(d, SR_MIN_CLEAR_C), best_c));
-    if track_tip {
-        sset(d, SR_MIN_CLEAR_P, min(sget(d, SR_MIN_CLEAR_P), best_p));
-    }
+    return vec2<Real>(best_c, best_p);
+}
+
+// Recorder::sample (observe, and the series row on the output grid) at (t, bank b) whose
+// evaluation e was made with sim_sampling (the link tensions are in LR_TENSION), its
+// clearances `clear`
+fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool, clear: vec2<Real>) {
+    let dep = deployments[d];
+    let n = dep.n_links;
+    let tc = e.tension_c;
+    let line = line_active(d);
+    let c = path_eval(dep.c_path, t).pos;
+    observe_values(d, t, LR_TENSION, tc, clear);
     if !(grid && consts.record_series != 0u) {
         return;
     }
@@ -273,6 +308,195 @@ fn record_sample(d: u32, t: Real, b: u32, e: Eval, grid: bool) {
     series[soa(row + 8u, d)] = yget(b, 1u, d);
     series[soa(row + 9u, d)] = e.release_speed;
     series[soa(row + 10u, d)] = e.tip_drift;
+}
+
+// ---- src/extremes.rs: the quantities of the located extremes ----
+//
+// The CPU logs every counted evaluation of a step attempt (Counters::log) and `candidates`
+// reads of the log only each quantity's best value inside (t, t1) per sense, with its time:
+// the kernel keeps those bests as the evaluations come (log_values; LR_HINT, SR_X_HINT),
+// cleared at each trial step. One difference: the CPU's `locate` shares every value of
+// every probe with the next candidate, whose bracket may then be made already; the kernel
+// keeps a candidate's own points (its values at the step's ends and at its probes), so it
+// may probe where the CPU did not. Both stop at the same tolerance on the same interpolant.
+// Quantity i of n links: the link tensions i < n (senses 0 max, 1 min), then the extras
+// e = i − n: the tension at Ĉ (max), the clearances to Ĉ and to P̄ (min).
+
+fn x_senses(i: u32, n: u32) -> u32 {
+    return select(1u, 2u, i < n);
+}
+
+// the sign of sense j of quantity i (extremes::senses)
+fn x_sense(i: u32, j: u32, n: u32) -> Real {
+    if i < n {
+        return select(Real(1.0), Real(-1.0), j == 1u);
+    }
+    return select(Real(-1.0), Real(1.0), i == n);
+}
+
+// the place of (i, j) in the CPU's candidate order before sorting
+fn x_pos(i: u32, j: u32, n: u32) -> u32 {
+    if i < n {
+        return 2u * i + j;
+    }
+    return 2u * n + (i - n);
+}
+
+// a signed value as the CPU's `val` takes it: not finite (NaN, none) is below everything
+fn x_signed(x: Real) -> Real {
+    return select(-REAL_MAX, x, is_finite(x) && abs(x) < REAL_MAX);
+}
+
+// quantity i at the step's start (LR_V0, SR_X_V0) or end (LR_V1, SR_X_V1)
+fn x_value(d: u32, i: u32, n: u32, slot: u32, sr: u32) -> Real {
+    if i < n {
+        return link_records[soa(N_LR * i + slot, d)];
+    }
+    return sget(d, sr + i - n);
+}
+
+// (value signed by the sense, time) of the best hint
+fn x_hint(d: u32, i: u32, j: u32, n: u32) -> vec2<Real> {
+    if i < n {
+        return vec2<Real>(link_records[soa(N_LR * i + LR_HINT + 2u * j, d)], link_records[soa(N_LR * i + LR_HINT + 2u * j + 1u, d)]);
+    }
+    let e = i - n;
+    return vec2<Real>(sget(d, SR_X_HINT + 2u * e), sget(d, SR_X_HINT + 2u * e + 1u));
+}
+
+fn x_set_hint(d: u32, i: u32, j: u32, n: u32, h: vec2<Real>) {
+    if i < n {
+        link_records[soa(N_LR * i + LR_HINT + 2u * j, d)] = h.x;
+        link_records[soa(N_LR * i + LR_HINT + 2u * j + 1u, d)] = h.y;
+    } else {
+        let e = i - n;
+        sset(d, SR_X_HINT + 2u * e, h.x);
+        sset(d, SR_X_HINT + 2u * e + 1u, h.y);
+    }
+}
+
+fn x_cand(d: u32, i: u32, j: u32, n: u32) -> Real {
+    if i < n {
+        return link_records[soa(N_LR * i + LR_CAND + j, d)];
+    }
+    return sget(d, SR_X_CAND + i - n);
+}
+
+fn x_set_cand(d: u32, i: u32, j: u32, n: u32, c: Real) {
+    if i < n {
+        link_records[soa(N_LR * i + LR_CAND + j, d)] = c;
+    } else {
+        sset(d, SR_X_CAND + i - n, c);
+    }
+}
+
+// Recorder::running: what an interior value must pass to change a recorded number (signed):
+// a link's maximum of the window (the run, or from the emptying on), the run's least tension
+// for any link's minimum, the tension at Ĉ's maximum, the clearances' minima
+fn x_running(d: u32, i: u32, j: u32, n: u32) -> Real {
+    if i < n && j == 1u {
+        return -sget(d, SR_MIN_TENSION);
+    }
+    if i < n {
+        // LinkExtremes::running: the envelope's maximum of the window
+        if sget(d, SR_CONTAINER_EMPTY) >= Real(0.0) {
+            return link_records[soa(N_LR * i + LR_MAX_AFTER_EMPTY, d)];
+        }
+        return link_records[soa(N_LR * i + LR_MAX, d)];
+    }
+    if i == n {
+        return sget(d, SR_MAX_TENSION_C);
+    }
+    if i == n + 1u {
+        return -sget(d, SR_MIN_CLEAR_C);
+    }
+    return -sget(d, SR_MIN_CLEAR_P);
+}
+
+// extremes_of_step's value_tol: rtol of the quantity's size at the step's ends (tensions: at
+// least of T̄) + atol
+fn x_value_tol(d: u32, i: u32, n: u32) -> Real {
+    let a = x_value(d, i, n, LR_V0, SR_X_V0);
+    let b = x_value(d, i, n, LR_V1, SR_X_V1);
+    var ends = Real(0.0);
+    if is_finite(a) && abs(a) < REAL_MAX {
+        ends = abs(a);
+    }
+    if is_finite(b) && abs(b) < REAL_MAX {
+        ends = max(ends, abs(b));
+    }
+    if i <= n {
+        ends = max(ends, abs(deployments[d].tension_limit));
+    }
+    return consts.rtol * ends + consts.atol;
+}
+
+// a candidate's point p: (time, signed value)
+fn x_point(d: u32, p: u32) -> vec2<Real> {
+    return vec2<Real>(sget(d, SR_X_POINTS + 2u * p), sget(d, SR_X_POINTS + 2u * p + 1u));
+}
+
+fn x_set_point(d: u32, p: u32, v: vec2<Real>) {
+    sset(d, SR_X_POINTS + 2u * p, v.x);
+    sset(d, SR_X_POINTS + 2u * p + 1u, v.y);
+}
+
+// Counters::log.clear(), for the hints at or after t_from (all of them: t_from < 0)
+fn clear_hints(d: u32, t_from: Real) {
+    if consts.locate_extremes == 0u {
+        return;
+    }
+    let n = deployments[d].n_links;
+    for (var i = 0u; i < n + EXTRA_VALUES; i++) {
+        for (var j = 0u; j < x_senses(i, n); j++) {
+            if x_hint(d, i, j, n).y >= t_from {
+                x_set_hint(d, i, j, n, vec2<Real>(-REAL_MAX, Real(-1.0)));
+            }
+        }
+    }
+}
+
+// Counters::log.push of the evaluation just made at t inside (t, x_end) (values_of: its link
+// tensions in LR_TENSION, tc, the clearances cl), kept as each quantity's best per sense
+// (`candidates`' bests: the first of equal ones, finite values only)
+fn log_values(d: u32, t: Real, tc: Real, cl: vec2<Real>) {
+    let n = deployments[d].n_links;
+    for (var k = 0u; k < n; k++) {
+        let x = link_records[soa(N_LR * k + LR_TENSION, d)];
+        if !is_finite(x) {
+            continue;
+        }
+        if x > link_records[soa(N_LR * k + LR_HINT, d)] {
+            link_records[soa(N_LR * k + LR_HINT, d)] = x;
+            link_records[soa(N_LR * k + LR_HINT + 1u, d)] = t;
+        }
+        if -x > link_records[soa(N_LR * k + LR_HINT + 2u, d)] {
+            link_records[soa(N_LR * k + LR_HINT + 2u, d)] = -x;
+            link_records[soa(N_LR * k + LR_HINT + 3u, d)] = t;
+        }
+    }
+    var extra = array<Real, EXTRA_VALUES>(tc, -cl.x, -cl.y);
+    for (var e = 0u; e < EXTRA_VALUES; e++) {
+        let x = extra[e];
+        if is_finite(x) && abs(x) < REAL_MAX && x > sget(d, SR_X_HINT + 2u * e) {
+            sset(d, SR_X_HINT + 2u * e, x);
+            sset(d, SR_X_HINT + 2u * e + 1u, t);
+        }
+    }
+}
+
+// values_of of the evaluation just made (its link tensions in LR_TENSION, the tension at Ĉ
+// tc) kept in link slot `slot` and at `sr`: the step's start (Sim::values0: LR_V0, SR_X_V0)
+// or end (DriverState::values1: LR_V1, SR_X_V1); the clearances there are taken from the
+// banks when the step's extremes are located (sim_locate_extremes)
+fn note_values(d: u32, tc: Real, slot: u32, sr: u32) {
+    if consts.locate_extremes == 0u {
+        return;
+    }
+    for (var k = 0u; k < deployments[d].n_links; k++) {
+        link_records[soa(N_LR * k + slot, d)] = link_records[soa(N_LR * k + LR_TENSION, d)];
+    }
+    sset(d, sr, tc);
 }
 
 // ---- src/simulate/ ----
@@ -417,9 +641,13 @@ fn evaluate_request(d: u32) {
     deployments[d].t = rq_t;
     sim_max_t = Real(0.0);
     // (and the rigid solve that starts the elastic line: its link tensions)
-    sim_sampling = dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT || dr.pc == P_LINE_START_GOT;
+    sim_sampling = consts.locate_extremes != 0u || dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT || dr.pc == P_LINE_START_GOT;
     evaluate(d);
     let i = info_out[d];
+    if sim_sampling && !line_active(d) {
+        // the rigid chain's link 0 carries the tension at Ĉ (values_of)
+        link_records[soa(LR_TENSION, d)] = i.tension_c;
+    }
     dr.ev.status = i.status;
     dr.ev.solver = i.solver;
     dr.ev.tension_c = i.tension_c;
@@ -451,6 +679,7 @@ fn evaluate_request(d: u32) {
         }
     }
     if fail.x == FAIL_NONE {
+        observe_evaluation(d);
         return;
     }
     if dr.rq_soft != 0u {
@@ -458,6 +687,27 @@ fn evaluate_request(d: u32) {
     } else {
         sim_fail(fail.x, rq_t, dr.ev.residual, fail.y);
     }
+}
+
+// values_of of a counted evaluation just made, at its one call site (Mesa inlines every call:
+// one copy of the clearances' loops): the hints of located extremes (Counters::log: every
+// counted evaluation but their probes), and the observation of a sample, an event's row or
+// a probe (Recorder::sample, Recorder::observe_values)
+fn observe_evaluation(d: u32) {
+    let sample = dr.pc == P_RECORD_SAMPLES_GOT || dr.pc == P_APPLY_EVENTS_GOT || dr.pc == P_AFTER_EVENTS_GOT || dr.pc == P_LOCATE_EXTREMES_GOT;
+    let log = consts.locate_extremes != 0u && dr.pc != P_LOCATE_EXTREMES_GOT && rq_t > dr.t && rq_t < dr.x_end;
+    if !sample && !log {
+        return;
+    }
+    let clear = clearances(d, rq_t, rq_yb);
+    if log {
+        log_values(d, rq_t, dr.ev.tension_c, clear);
+    }
+    if sample {
+        record_sample(d, rq_t, rq_yb, dr.ev, dr.pc == P_RECORD_SAMPLES_GOT, clear);
+    }
+    // a probe's clearance, for its continuation (a dispatch may end between the two)
+    dr.x_clear = select(clear.y, clear.x, dr.x_i == deployments[d].n_links + 1u);
 }
 
 // a soft failure that fails the run after all (the step size would underflow)
@@ -648,6 +898,7 @@ fn sim_start_hold_got(d: u32) -> u32 {
 
 fn sim_start_f0_got(d: u32) -> u32 {
     sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
+    note_values(d, dr.ev.tension_c, LR_V0, SR_X_V0);
     // record_samples(−1, y, f0, 0, y, f0): the samples at t ≤ 0 are y itself
     start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE);
     return NEXT_PHASE;
@@ -688,6 +939,12 @@ fn sim_trial_step(d: u32) -> u32 {
     }
     // a sub-step of an earlier pass is never the final step onto an event
     dr.sub_valid = 0u;
+    // Counters::log.clear(): the hints of this step's evaluations inside (t, t + h)
+    dr.x_end = t + dr.h_try;
+    if dr.landing != 0u {
+        dr.x_end = t_stop;
+    }
+    clear_hints(d, Real(-1.0));
     start_step(dr.h_try, YB_Y1, P_TRIAL_STEP_DONE, cap);
     return NEXT_PHASE;
 }
@@ -840,6 +1097,7 @@ fn sim_trial_step_done(d: u32) -> u32 {
         dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
         // dr.ev is still k7's evaluation
         keep_e1();
+        note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
         dr.fired = 0u;
         dr.kind = 0u;
         dr.pc = P_SCAN_EVENTS;
@@ -859,6 +1117,7 @@ fn sim_trial_step_got(d: u32) -> u32 {
         return reject_trial(d, dr.h_try * Real(0.25));
     }
     keep_e1();
+    note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
     dr.fired = 0u;
     dr.kind = 0u;
     dr.pc = P_SCAN_EVENTS;
@@ -1009,6 +1268,9 @@ fn sim_step_to_event(d: u32) -> u32 {
     }
     if dr.fired != 0u && t_star < dr.t1 {
         dr.t1 = t_star;
+        // the log's entries in (t, t*) stay hints, those at t* and beyond are not
+        dr.x_end = t_star;
+        clear_hints(d, t_star);
         if is_tsit5() && dr.sub_valid != 0u && dr.sub_tc == t_star {
             // Sim::step_onto: the last sub-step of location ended there, its stages
             // become the step's (the sets swap) and only k7 is new
@@ -1040,6 +1302,7 @@ fn sim_step_to_event_done(d: u32) -> u32 {
     // Tsitouras: f1 is the step's k7, e1 its evaluation (still in dr.ev)
     dr.f1_bank = ts5_bank(dr.ts_cur, 7u);
     keep_e1();
+    note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
     dr.at_breakpoint = 0u;
     start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
     return NEXT_PHASE;
@@ -1047,6 +1310,7 @@ fn sim_step_to_event_done(d: u32) -> u32 {
 
 fn sim_step_to_event_got(d: u32) -> u32 {
     keep_e1();
+    note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
     dr.at_breakpoint = 0u;
     start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
     return NEXT_PHASE;
@@ -1078,17 +1342,198 @@ fn sim_record_samples(d: u32) -> u32 {
 }
 
 fn sim_record_samples_got(d: u32) -> u32 {
-    record_sample(d, dr.s_ts, dr.s_b, dr.ev, true);
+    // (recorded by observe_evaluation)
     su_inc(d, SU_NEXT_SAMPLE);
     dr.pc = P_RECORD_SAMPLES;
     return NEXT_PHASE;
 }
 
-// Sim::locate_extremes: the kernel takes the extremes on the output grid and at the events
-// alone (the CPU's RunOptions::sampled_extremes, where this phase locates nothing)
+// Sim::locate_extremes (extremes_of_step): the step's end observed (exact), then every interior
+// extremum that the step's evaluations suggest and that would change a recorded number,
+// located on the step's interpolant (extremes.rs `candidates`, `locate`), largest excess first
 fn sim_locate_extremes(d: u32) -> u32 {
     dr.pc = P_ACCEPT;
+    if consts.locate_extremes == 0u {
+        // RunOptions::sampled_extremes: the output grid and the events alone
+        return NEXT_PHASE;
+    }
+    let n = deployments[d].n_links;
+    // the clearances at the step's ends, from its banks (values_of: y at t, y1 at t1)
+    for (var end = 0u; end < 2u; end++) {
+        let cl = clearances(d, select(dr.t, dr.t1, end == 1u), select(YB_Y, YB_Y1, end == 1u));
+        let sr = select(SR_X_V0, SR_X_V1, end == 1u);
+        sset(d, sr + 1u, cl.x);
+        sset(d, sr + 2u, cl.y);
+    }
+    let v1 = vec2<Real>(sget(d, SR_X_V1 + 1u), sget(d, SR_X_V1 + 2u));
+    observe_values(d, dr.t1, LR_V1, sget(d, SR_X_V1), v1);
+    // extremes::candidates: the quantities whose best hint passes both ends and the running
+    // extreme by more than the location's tolerance; their excess kept for the order
+    var any = false;
+    for (var i = 0u; i < n + EXTRA_VALUES; i++) {
+        for (var j = 0u; j < x_senses(i, n); j++) {
+            let s = x_sense(i, j, n);
+            let best = x_hint(d, i, j, n).x;
+            let end = max(x_signed(s * x_value(d, i, n, LR_V0, SR_X_V0)), x_signed(s * x_value(d, i, n, LR_V1, SR_X_V1)));
+            let margin = x_value_tol(d, i, n);
+            var excess = Real(-1.0);
+            if best > -REAL_MAX && best > end + margin {
+                let ends = max(end, x_running(d, i, j, n));
+                if best > ends + margin {
+                    excess = best - ends;
+                    any = true;
+                }
+            }
+            x_set_cand(d, i, j, n, excess);
+        }
+    }
+    dr.x_budget = MAX_PROBES_PER_STEP;
+    dr.x_last_excess = REAL_MAX;
+    dr.x_last_pos = 0u;
+    if any {
+        dr.pc = P_LOCATE_EXTREMES_NEXT;
+    }
     return NEXT_PHASE;
+}
+
+// the next candidate in the CPU's order (excess descending, the first of equals first) while
+// probes are left; its points are the step's ends, its first probe at its hint
+fn sim_locate_extremes_next(d: u32) -> u32 {
+    dr.pc = P_ACCEPT;
+    if dr.x_budget == 0u {
+        return NEXT_PHASE;
+    }
+    let n = deployments[d].n_links;
+    var found = false;
+    var best = Real(-1.0);
+    var pos = 0u;
+    for (var i = 0u; i < n + EXTRA_VALUES; i++) {
+        for (var j = 0u; j < x_senses(i, n); j++) {
+            let c = x_cand(d, i, j, n);
+            let p = x_pos(i, j, n) + 1u;
+            let after = c < dr.x_last_excess || (c == dr.x_last_excess && p > dr.x_last_pos);
+            if c > Real(0.0) && after && c > best {
+                found = true;
+                best = c;
+                pos = p;
+                dr.x_i = i;
+                dr.x_j = j;
+            }
+        }
+    }
+    if !found {
+        return NEXT_PHASE;
+    }
+    dr.x_last_excess = best;
+    dr.x_last_pos = pos;
+    let i = dr.x_i;
+    let s = x_sense(i, dr.x_j, n);
+    dr.x_hint = x_hint(d, i, dr.x_j, n).y;
+    dr.x_used = 0u;
+    dr.x_max = min(MAX_PROBES_PER_CANDIDATE, dr.x_budget);
+    x_set_point(d, 0u, vec2<Real>(dr.t, x_signed(s * x_value(d, i, n, LR_V0, SR_X_V0))));
+    x_set_point(d, 1u, vec2<Real>(dr.t1, x_signed(s * x_value(d, i, n, LR_V1, SR_X_V1))));
+    dr.x_np = 2u;
+    dr.x_best = 0u;
+    return x_probe(d, dr.x_hint);
+}
+
+// a probe of locate's at tp: the state on the step's interpolant (as record_samples), one
+// counted evaluation, not logged
+fn x_probe(d: u32, tp: Real) -> u32 {
+    dr.x_tp = tp;
+    if is_tsit5() {
+        ts5_dense(d, dr.ts_cur, dr.t, dr.ts_h, tp, YB_TMP);
+    } else if line_active(d) {
+        explicit_dense(d, dr.t, dr.t1, tp);
+    } else {
+        hermite(d, dr.t, dr.t1, tp);
+    }
+    // only the rigid links are rods: the line's nodes keep their states
+    project_links(YB_TMP, d);
+    return request(tp, YB_TMP, FB_FS, true, P_LOCATE_EXTREMES_GOT);
+}
+
+// the probe's evaluation is in: observed (Recorder::observe_values), inserted among the
+// candidate's points; then locate's next parabolic (or golden-section) step
+fn sim_locate_extremes_got(d: u32) -> u32 {
+    let tp = dr.x_tp;
+    // (observed by observe_evaluation)
+    su_inc(d, SU_EXTREME_PROBES);
+    dr.x_used += 1u;
+    dr.x_budget -= 1u;
+    let n = deployments[d].n_links;
+    let i = dr.x_i;
+    var x = dr.x_clear;
+    if i < n {
+        x = link_records[soa(N_LR * i + LR_TENSION, d)];
+    } else if i == n {
+        x = dr.ev.tension_c;
+    }
+    let v = x_signed(x_sense(i, dr.x_j, n) * x);
+    let had_best = dr.x_best != 0u;
+    var before = Real(0.0);
+    if had_best {
+        before = x_point(d, dr.x_best).y;
+    }
+    // StepPoints::insert: before the first point at or after tp
+    var at = 0u;
+    while at < dr.x_np && x_point(d, at).x < tp {
+        at += 1u;
+    }
+    for (var p = dr.x_np; p > at; p--) {
+        x_set_point(d, p, x_point(d, p - 1u));
+    }
+    x_set_point(d, at, vec2<Real>(tp, v));
+    dr.x_np += 1u;
+    if !had_best {
+        let ends = max(x_point(d, 0u).y, x_point(d, dr.x_np - 1u).y);
+        if v <= ends {
+            // the hint was the stage's error, not an extremum of the trajectory
+            dr.pc = P_LOCATE_EXTREMES_NEXT;
+            return NEXT_PHASE;
+        }
+        dr.x_best = at;
+    } else {
+        if at <= dr.x_best {
+            dr.x_best += 1u;
+        }
+        if v > before {
+            dr.x_best = at;
+        }
+    }
+    return x_locate_step(d);
+}
+
+// extremes::locate's loop: a parabolic step on the bracket around the best point (golden
+// section where the vertex falls outside it) until the parabola promises no more than the
+// tolerance, the bracket is narrower than the event tolerance, or the probes are spent
+fn x_locate_step(d: u32) -> u32 {
+    dr.pc = P_LOCATE_EXTREMES_NEXT;
+    if dr.x_used >= dr.x_max {
+        return NEXT_PHASE;
+    }
+    let b = dr.x_best;
+    let l = x_point(d, b - 1u);
+    let m = x_point(d, b);
+    let r = x_point(d, b + 1u);
+    if r.x - l.x <= consts.event_tol {
+        return NEXT_PHASE;
+    }
+    let vx = parabola_vertex(l, m, r);
+    var tv: Real;
+    if vx.ok && vx.t > l.x && vx.t < r.x {
+        let tol = x_value_tol(d, dr.x_i, deployments[d].n_links);
+        if parabola_at(l, m, r, vx.t) - m.y <= tol || abs(vx.t - m.x) <= VERTEX_AT_BEST * (r.x - l.x) {
+            return NEXT_PHASE;
+        }
+        tv = vx.t;
+    } else if r.x - m.x > m.x - l.x {
+        tv = m.x + GOLDEN * (r.x - m.x);
+    } else {
+        tv = m.x - GOLDEN * (m.x - l.x);
+    }
+    return x_probe(d, tv);
 }
 
 // Sim::accept: the step is taken
@@ -1109,6 +1554,15 @@ fn sim_accept(d: u32) -> u32 {
     copy_ybank(YB_Y1, YB_Y, d);
     copy_fbank(dr.f1_bank, FB_F0, d);
     sset(d, SR_E0_TENSION_C, dr.e1.tension_c);
+    // values0 = values1
+    if consts.locate_extremes != 0u {
+        for (var k = 0u; k < deployments[d].n_links; k++) {
+            link_records[soa(N_LR * k + LR_V0, d)] = link_records[soa(N_LR * k + LR_V1, d)];
+        }
+        for (var e = 0u; e < EXTRA_VALUES; e++) {
+            sset(d, SR_X_V0 + e, sget(d, SR_X_V1 + e));
+        }
+    }
     health(d, dr.e1);
     if sim_failed() {
         return END_PASS;
@@ -1149,7 +1603,7 @@ fn sim_apply_events(d: u32) -> u32 {
 
 fn sim_apply_events_got(d: u32) -> u32 {
     let t = dr.t1;
-    record_sample(d, t, YB_Y, dr.ev, false);
+    // (the "before" row recorded by observe_evaluation)
     let e0_tc = sget(d, SR_E0_TENSION_C);
     if (dr.time_events & 1u) != 0u {
         disconnect_c(d);
@@ -1257,13 +1711,14 @@ fn sim_after_events(d: u32) -> u32 {
 }
 
 fn sim_after_events_got(d: u32) -> u32 {
-    record_sample(d, dr.t1, YB_Y, dr.ev, false);
+    // (the "after" row recorded by observe_evaluation)
     // the state changed size or mode: new derivative at t
     return request(dr.t1, YB_Y, FB_F0, true, P_AFTER_EVENTS_F0_GOT);
 }
 
 fn sim_after_events_f0_got(d: u32) -> u32 {
     sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
+    note_values(d, dr.ev.tension_c, LR_V0, SR_X_V0);
     return sim_next_step_size(d);
 }
 
@@ -1355,6 +1810,12 @@ fn advance(d: u32) -> bool {
             }
             case P_LOCATE_EXTREMES: {
                 next = sim_locate_extremes(d);
+            }
+            case P_LOCATE_EXTREMES_NEXT: {
+                next = sim_locate_extremes_next(d);
+            }
+            case P_LOCATE_EXTREMES_GOT: {
+                next = sim_locate_extremes_got(d);
             }
             case P_ACCEPT: {
                 next = sim_accept(d);

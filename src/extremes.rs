@@ -220,8 +220,12 @@ fn parabola_at((a, fa): (f64, f64), (b, fb): (f64, f64), (c, fc): (f64, f64), t:
         + fc * (t - a) * (t - b) / ((c - a) * (c - b))
 }
 
+/// A parabola's vertex this close to the best point (relative to the bracket) adds nothing:
+/// the location has converged.
+pub const VERTEX_AT_BEST: f64 = 1e-9;
+
 /// 1 − 1/φ: golden section, the fallback where the parabola's vertex is outside the bracket.
-const GOLDEN: f64 = 0.381_966_011_250_105;
+pub const GOLDEN: f64 = 0.381_966_011_250_105;
 
 /// Locates candidate `c`'s extremum among `pts`: a probe at the hint unless a known interior
 /// point already passes both ends, then parabolic steps on the bracket around the best point
@@ -281,7 +285,7 @@ pub fn locate<E>(
                 // converged: the parabola promises no more than the tolerance, or its vertex
                 // is the best point itself
                 if parabola_at(pl, pm, pr, v) - pm.1 <= value_tol
-                    || (v - tm).abs() <= 1e-9 * (tr - tl)
+                    || (v - tm).abs() <= VERTEX_AT_BEST * (tr - tl)
                 {
                     break;
                 }

@@ -88,17 +88,10 @@ fn gpu_budget(
     simulate_batch(ctx, &refs, &opts).expect("simulate_batch")
 }
 
-/// The CPU reference with its extremes taken as the kernel takes them, on the output grid and
-/// at the events (`RunOptions::sampled_extremes`): the CPU locates them on the dense output,
-/// which the kernel does not yet (issue 17 item 3, docs/scenario.md "Extremes").
+/// The CPU reference: its extremes located on each step's interpolant, as the kernel's
+/// (issue 17 item 3; `GpuSimOptions::sampled_extremes` is off by default).
 fn cpu(m: &Model) -> Run {
-    simulate(
-        m,
-        &RunOptions {
-            sampled_extremes: true,
-            ..RunOptions::default()
-        },
-    )
+    simulate(m, &RunOptions::default())
 }
 
 /// Compares one deployment; returns the worst relative metric error and event-time error.
@@ -161,6 +154,17 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     );
     if !cs.t_max_tension_s.is_nan() {
         check("t_max_tension_s", cs.t_max_tension_s, gs.t_max_tension_s);
+    }
+    // where along the cable: the same link's middle at the end
+    assert_eq!(
+        cs.max_tension_arc_m.is_nan(),
+        gs.max_tension_arc_m.is_nan(),
+        "{label}: max_tension_arc_m cpu {} gpu {}",
+        cs.max_tension_arc_m,
+        gs.max_tension_arc_m
+    );
+    if !cs.max_tension_arc_m.is_nan() {
+        check("max_tension_arc_m", cs.max_tension_arc_m, gs.max_tension_arc_m);
     }
     assert_eq!(
         cs.min_tension_n.is_nan(),
@@ -230,6 +234,27 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         check("link released_s", a.released_s, b.released_s);
         check("link length_m", a.length_m, b.length_m);
         check("link peak_tension_n", a.peak_tension_n, b.peak_tension_n);
+    }
+    // envelope.csv: the same links in chain order, the same arc lengths, the located maxima
+    // (the minima are located only where they set the run's least, min_tension_n above; a
+    // link's other lows are those of the points each backend observed, its probes included)
+    assert_eq!(c.envelope.len(), g.envelope.len(), "{label}: envelope rows");
+    for (a, b) in c.envelope.iter().zip(&g.envelope) {
+        assert_eq!(a.link_id, b.link_id, "{label}: envelope link ids");
+        check("envelope arc_end_m", a.arc_end_m, b.arc_end_m);
+        for (name, x, y) in [
+            ("envelope max_tension_n", a.max_tension_n, b.max_tension_n),
+            (
+                "envelope max_tension_after_empty_n",
+                a.max_tension_after_empty_n,
+                b.max_tension_after_empty_n,
+            ),
+        ] {
+            assert_eq!(x.is_nan(), y.is_nan(), "{label}: {name} cpu {x} gpu {y}");
+            if !x.is_nan() {
+                check(name, x, y);
+            }
+        }
     }
     for (name, a, b) in [
         ("payout_start_s", cs.payout_start_s, gs.payout_start_s),
@@ -361,11 +386,13 @@ fn f64_kernel_matches_cpu_on_32_paying_deployments() {
     );
 }
 
-/// The full paper example (0–4 s): 194 events (releases, splits, payout, exhaustion and the
-/// arrest), 5 857 steps. ≈ 30 s on lavapipe. (It failed at 0.564 s until the dispatches kept
-/// within llvmpipe's loop guard: see `LLVMPIPE_LOOP_BUDGET` in src/backend/gpu/simulate.rs.)
+/// The paper example with Kutta–Merson through its emptying (0–2.1 s of its 4 s: the releases,
+/// the payout, its 60 splits, the emptying at 1.994 s with the arrest; the free swing after it
+/// is Tsitouras' full run's below, which the suite's time on lavapipe keeps to one).
+/// (It failed at 0.564 s until the dispatches kept within llvmpipe's loop guard: see
+/// `LLVMPIPE_LOOP_BUDGET` in src/backend/gpu/simulate.rs.)
 #[test]
-fn f64_kernel_matches_cpu_on_the_full_paper_example() {
+fn f64_kernel_matches_cpu_on_the_paper_example_through_its_emptying() {
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     if skip_without_f64(ctx) {
@@ -374,6 +401,7 @@ fn f64_kernel_matches_cpu_on_the_full_paper_example() {
     // Kutta–Merson (the tsit5 default has its own full-run test below)
     let mut sc = Scenario::paper_example();
     sc.simulation.integrator = IntegratorChoice::Merson;
+    sc.simulation.t_end_s = 2.1;
     let m = Model::new(&sc).expect("model");
     let started = std::time::Instant::now();
     let g = gpu(ctx, std::slice::from_ref(&m), 4096);
@@ -637,7 +665,9 @@ fn an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment() {
     compare("the neighbour", &models[1], &cpu(&models[1]), &g[1]);
 }
 
-/// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N.
+/// f32 kernel against the CPU f64 reference on the paper example at T̄ = 4 N and 40 N, to
+/// 2.3 s of its 4 (the payout, the splits and, at 4 N, the emptying at 1.994 s with its
+/// arrest; the f64 Tsitouras test runs the whole 4 s).
 /// f32 runs at rtol 1e-4 (its floor, `effective_tolerances`), so its trajectory is a
 /// different, coarser solution of the same equations: the event times move by the solution's
 /// error, ~rtol × the time scale of the payout (~1 s) ≈ 0.1 ms ≪ the 5 ms asked; a link count
@@ -650,6 +680,7 @@ fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
     let mk = |tension_limit: f64| {
         let mut sc = Scenario::paper_example();
         sc.platform_c.tension_limit_n = tension_limit;
+        sc.simulation.t_end_s = 2.3;
         Model::new(&sc).expect("model")
     };
     let models = [mk(4.0), mk(40.0)];
@@ -728,7 +759,7 @@ fn key(r: &GpuRun) -> (cablesweep::output::Summary, Vec<(f64, EventKind)>) {
     // NaN (not applicable) compares unequal to itself
     s.min_clearance_c_m = s.min_clearance_c_m.to_bits() as f64;
     s.min_clearance_p_m = s.min_clearance_p_m.to_bits() as f64;
-    // NaN where not applicable (no tension yet; max_tension_arc_m: the kernel has no envelope)
+    // NaN where not applicable (no tension yet, no such link)
     s.t_max_tension_s = s.t_max_tension_s.to_bits() as f64;
     s.max_tension_arc_m = s.max_tension_arc_m.to_bits() as f64;
     s.min_tension_n = s.min_tension_n.to_bits() as f64;
@@ -1163,4 +1194,84 @@ fn tsit5_a_dispatch_per_evaluation_changes_nothing() {
     }
     // located events (the dense output's Illinois steps) are part of what was broken up
     assert!(splits > 0, "no split located in {t_end} s");
+}
+
+/// Issue 17 item 3 on the GPU: the kernel's extremes are located on the interpolant of every
+/// step, so they do not depend on `simulation.output_interval_s`. Four paying deployments
+/// (T̄ = 0.15 to 0.5 N, 0.25 s) at a 25 ms and a 1 ms output grid: every located maximum and
+/// minimum agrees across the two grids to 10 × the location's tolerance (rtol of T̄ or of the
+/// value, + atol: the probes stop within it of the interpolant's extremum, and the two runs'
+/// steps differ only where the grid's samples fall). Taken on the grid alone
+/// (`GpuSimOptions::sampled_extremes`, the kernel before) the same maxima move by more than
+/// that between the grids: the test sees the difference it guards.
+#[test]
+fn gpu_extremes_do_not_depend_on_the_output_grid() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let grid = |interval: f64, sampled: bool| -> Vec<GpuRun> {
+        let models: Vec<Model> = [0.15, 0.3, 0.5, 0.2]
+            .iter()
+            .enumerate()
+            .map(|(i, &tension_limit)| {
+                let v = Variant {
+                    wind: [[20.0, 0.0, 20.0], [10.0, 0.0, 25.0]][i % 2],
+                    tension_limit,
+                    ..BASE
+                };
+                let mut m = model(v);
+                m.sim.output_interval_s = interval;
+                m
+            })
+            .collect();
+        let refs: Vec<&Model> = models.iter().collect();
+        let opts = GpuSimOptions {
+            precision: Precision::F64,
+            steps_per_dispatch: 4096,
+            sampled_extremes: sampled,
+            ..Default::default()
+        };
+        simulate_batch(ctx, &refs, &opts).expect("simulate_batch")
+    };
+    let (coarse, fine) = (grid(25e-3, false), grid(1e-3, false));
+    let (coarse_s, fine_s) = (grid(25e-3, true), grid(1e-3, true));
+    let m = model(BASE);
+    let tol = |v: f64, tbar: f64| 10.0 * (m.sim.rtol * v.abs().max(tbar) + m.sim.atol);
+    let mut sampled_moved = 0.0f64;
+    for i in 0..coarse.len() {
+        let (a, b) = (&coarse[i].summary, &fine[i].summary);
+        assert_eq!(a.status, Status::Ok, "{i}: {}", a.reason);
+        assert_eq!(b.status, Status::Ok, "{i}: {}", b.reason);
+        assert!(a.extreme_probe_evals > 0, "{i}: no probe");
+        let tbar = [0.15, 0.3, 0.5, 0.2][i];
+        for (name, x, y) in [
+            ("max_tension_c_n", a.max_tension_c_n, b.max_tension_c_n),
+            ("max_tension_n", a.max_tension_n, b.max_tension_n),
+            ("min_tension_n", a.min_tension_n, b.min_tension_n),
+            ("min_clearance_c_m", a.min_clearance_c_m, b.min_clearance_c_m),
+        ] {
+            assert!(
+                (x - y).abs() <= tol(x, tbar),
+                "{i}: {name} at 25 ms {x}, at 1 ms {y} (tol {})",
+                tol(x, tbar)
+            );
+        }
+        let (sa, sb) = (&coarse_s[i].summary, &fine_s[i].summary);
+        sampled_moved = sampled_moved
+            .max((sa.max_tension_c_n - sb.max_tension_c_n).abs() / tol(sa.max_tension_c_n, tbar));
+        // the located maximum is at or above every sampled one, to its tolerance
+        assert!(
+            a.max_tension_c_n >= sb.max_tension_c_n - tol(a.max_tension_c_n, tbar),
+            "{i}: located {} below sampled {}",
+            a.max_tension_c_n,
+            sb.max_tension_c_n
+        );
+    }
+    eprintln!("sampled on the grid, max_tension_c_n moved by up to {sampled_moved:.1} tolerances");
+    assert!(
+        sampled_moved > 1.0,
+        "the grid alone gave the same maxima: the test does not see what it guards"
+    );
 }

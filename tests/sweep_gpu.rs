@@ -34,9 +34,8 @@ fn sweep_file(samples: u64) -> String {
 }
 
 /// Columns that legitimately differ between the engines: the step bookkeeping (the last-bit
-/// differences move accepted steps, so the counts differ by a few) and the clearances (the
-/// kernel does not apply `simulation.clearance_near_field_m` yet; see tests/gpu_simulate.rs).
-/// `wall_s` is not a column (results.csv holds no wall-clock field).
+/// differences move accepted steps, so the counts differ by a few). `wall_s` is not a column
+/// (results.csv holds no wall-clock field).
 const DIFFERING: &[&str] = &[
     "steps",
     "rejected_steps",
@@ -44,35 +43,10 @@ const DIFFERING: &[&str] = &[
     "three_pass_solves",
     "stable_solves",
     "negative_release_speed_steps",
-    "min_clearance_p_m",
-    "min_clearance_c_m",
-    // the extremes: the CPU locates them on the dense output, the kernel takes them on the
-    // output grid and at the events (issue 17 item 3, not yet in the kernel); compared apart
-    // below (LOCATED_MAXIMA: the CPU's at or above the kernel's), the rest the kernel lacks
-    "max_tension_c_n",
-    "t_max_tension_c_s",
-    "max_tension_n",
-    "max_tension_before_empty_n",
-    "max_tension_after_empty_n",
-    "weibull_risk",
-    "t_max_tension_s",
-    "max_tension_link_id",
-    "max_tension_arc_m",
-    "min_tension_n",
-    "t_min_tension_s",
-    "min_tension_link_id",
-    "compression",
-    "health_note",
+    // the probes of located extremes: the kernel does not share one candidate's points with
+    // the next (shaders/simulate.wgsl, "the quantities of the located extremes"), so it may
+    // probe where the CPU did not; the located values are compared
     "extreme_probe_evals",
-];
-
-/// Maxima the CPU locates between the kernel's samples: the CPU's is at least the kernel's
-/// (it observes the same grid and more), to the backends' 100 × rtol.
-const LOCATED_MAXIMA: &[&str] = &[
-    "max_tension_c_n",
-    "max_tension_n",
-    "max_tension_before_empty_n",
-    "max_tension_after_empty_n",
 ];
 
 type Rows = Vec<HashMap<String, String>>;
@@ -163,24 +137,14 @@ fn gpu_sweep_matches_the_cpu_sweep() {
         let sample = &c["sample"];
         for (name, cv) in c {
             let gv = &g[name];
-            if LOCATED_MAXIMA.contains(&name.as_str()) && !cv.is_empty() {
-                let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
-                assert!(
-                    a >= b * (1.0 - rtol),
-                    "sample {sample} {name}: cpu {a} < gpu {b}"
-                );
-            }
             if DIFFERING.contains(&name.as_str()) {
                 continue;
             }
             if name == WEIBULL_RISK_COLUMN {
-                // Σ (L/L_ref)(T/σ₀)^m: relative errors of the peak tensions times m (= 5).
-                // Empty on the GPU while the kernel does not fill the per-link records.
-                if !gv.is_empty() {
-                    let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
-                    let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
-                    assert!(err <= 5.0 * rtol, "sample {sample} risk: cpu {a} gpu {b}");
-                }
+                // Σ (L/L_ref)(T/σ₀)^m: relative errors of the peak tensions times m (= 5)
+                let (a, b): (f64, f64) = (cv.parse().unwrap(), gv.parse().unwrap());
+                let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+                assert!(err <= 5.0 * rtol, "sample {sample} risk: cpu {a} gpu {b}");
                 continue;
             }
             match kind.get(name.as_str()) {
@@ -284,11 +248,8 @@ fn the_peaks_kept_apart_agree_on_emptying_deployments() {
     let scenarios =
         [hanging(None), hanging(Some(900.0)), hanging(Some(14e3))].map(|s| s.validated().unwrap());
     let gpu = GpuBackend::new(ctx, Precision::F64, None).run_batch(&scenarios);
-    // the CPU with its extremes taken as the kernel takes them (RunOptions::sampled_extremes)
-    let options = cablesweep::RunOptions {
-        sampled_extremes: true,
-        ..Default::default()
-    };
+    // the CPU with its extremes located, as the kernel's
+    let options = cablesweep::RunOptions::default();
     let cpu: Vec<cablesweep::Run> = scenarios
         .iter()
         .map(|s| cablesweep::simulate(&cablesweep::Model::from_valid(s).unwrap(), &options))

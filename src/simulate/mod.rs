@@ -46,8 +46,8 @@ pub struct RunOptions {
     pub record: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
-    /// Take the extremes on the output grid and at the events alone, as the GPU kernel still
-    /// does (for comparing the two backends; the default locates them on the dense output).
+    /// Take the extremes on the output grid and at the events alone (the kernel's
+    /// `GpuSimOptions::sampled_extremes`); the default locates them on the dense output.
     pub sampled_extremes: bool,
 }
 

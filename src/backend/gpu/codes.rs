@@ -169,7 +169,26 @@ pub const LR_TENSION: usize = 5;
 pub const LR_FIRST_SEG: usize = 6;
 /// The elastic line: the time the link spent slack, s (`Recorder::observe_slack`).
 pub const LR_SLACK_S: usize = 7;
-pub const N_LR: usize = 8;
+/// The link's extremes over the run and from the emptying on, (value, time) each
+/// (`extremes::LinkExtremes`: envelope.csv; none: ∓REAL_MAX, time −1).
+pub const LR_MAX: usize = 8;
+pub const LR_MAX_S: usize = 9;
+pub const LR_MIN: usize = 10;
+pub const LR_MIN_S: usize = 11;
+pub const LR_MAX_AFTER_EMPTY: usize = 12;
+pub const LR_MAX_AFTER_EMPTY_S: usize = 13;
+pub const LR_MIN_AFTER_EMPTY: usize = 14;
+pub const LR_MIN_AFTER_EMPTY_S: usize = 15;
+/// The located extremes (`crate::extremes`, simulate.wgsl `sim_locate_extremes`): the link's
+/// tension at the step's start and end (`Sim::values0`, `DriverState::values1`), the best
+/// hint of each sense among the step's evaluations (value signed by the sense, time:
+/// `LR_HINT + 2·sense`, `+ 1`), and each sense's candidate excess (`Candidate::excess`; ≤ 0:
+/// none) at `LR_CAND + sense`.
+pub const LR_V0: usize = 16;
+pub const LR_V1: usize = 17;
+pub const LR_HINT: usize = 18;
+pub const LR_CAND: usize = 22;
+pub const N_LR: usize = 24;
 pub const ORIGIN_INITIAL: u32 = 0;
 pub const ORIGIN_C: u32 = 1;
 pub const ORIGIN_P: u32 = 2;
@@ -209,7 +228,26 @@ pub const SR_MAX_TENSION_LINK: usize = 25;
 pub const SR_MIN_TENSION: usize = 26;
 pub const SR_T_MIN_TENSION: usize = 27;
 pub const SR_MIN_TENSION_LINK: usize = 28;
-pub const N_SREAL: usize = 29;
+/// The located extremes' quantities after the links (`extremes::EXTRA_VALUES`: the tension
+/// at Ĉ, the clearances to Ĉ and to P̄), extra e at the step's start `SR_X_V0 + e` and end
+/// `SR_X_V1 + e`, its best hint (signed by its sense) and time at `SR_X_HINT + 2e`, `+ 1`, its
+/// candidate excess at `SR_X_CAND + e`; the points of the candidate being located (time,
+/// signed value) at `SR_X_POINTS + 2p`, `+ 1`, p < `MAX_STEP_POINTS`.
+pub const SR_X_V0: usize = 29;
+pub const SR_X_V1: usize = 32;
+pub const SR_X_HINT: usize = 35;
+pub const SR_X_CAND: usize = 41;
+pub const SR_X_POINTS: usize = 44;
+/// A candidate's points: the step's two ends and its probes.
+pub const MAX_STEP_POINTS: usize = 2 + crate::extremes::MAX_PROBES_PER_CANDIDATE;
+pub const N_SREAL: usize = SR_X_POINTS + 2 * MAX_STEP_POINTS;
+/// `extremes::EXTRA_VALUES`, `MAX_PROBES_PER_CANDIDATE`, `MAX_PROBES_PER_STEP`, `GOLDEN`,
+/// `VERTEX_AT_BEST` for the kernel.
+pub const EXTRA_VALUES: usize = crate::extremes::EXTRA_VALUES;
+pub const MAX_PROBES_PER_CANDIDATE: usize = crate::extremes::MAX_PROBES_PER_CANDIDATE;
+pub const MAX_PROBES_PER_STEP: usize = crate::extremes::MAX_PROBES_PER_STEP;
+pub const GOLDEN: f64 = crate::extremes::GOLDEN;
+pub const VERTEX_AT_BEST: f64 = crate::extremes::VERTEX_AT_BEST;
 
 // ---- simulate.wgsl: the u32 driver slots (`suint`) ----
 pub const SU_STATUS: usize = 0;
@@ -227,7 +265,9 @@ pub const SU_EVENTS: usize = 11;
 pub const SU_FAIL_DETAIL: usize = 12;
 pub const SU_NEXT_ID: usize = 13;
 pub const SU_RESUME: usize = 14;
-pub const N_SUINT: usize = 15;
+/// The evaluations of located extremes (`RunEnd::extreme_probe_evals`).
+pub const SU_EXTREME_PROBES: usize = 15;
+pub const N_SUINT: usize = 16;
 
 // ---- simulate.wgsl: SU_STATUS ----
 pub const ST_NEW: u32 = 0;
@@ -287,9 +327,14 @@ pub const STAGE_EV_DISCONNECT_P: u32 = 123;
 // the slot budgets hold: every slot lies inside its table
 const _: () = {
     assert!(SR_FAIL_X < SR_MAX_TENSION_BEFORE_EMPTY);
-    assert!(SR_MIN_TENSION_LINK < N_SREAL);
-    assert!(SU_RESUME < N_SUINT);
-    assert!(LR_SLACK_S < N_LR);
+    assert!(SR_MIN_TENSION_LINK < SR_X_V0);
+    assert!(SR_X_V0 + crate::extremes::EXTRA_VALUES == SR_X_V1);
+    assert!(SR_X_V1 + crate::extremes::EXTRA_VALUES == SR_X_HINT);
+    assert!(SR_X_HINT + 2 * crate::extremes::EXTRA_VALUES == SR_X_CAND);
+    assert!(SR_X_CAND + crate::extremes::EXTRA_VALUES == SR_X_POINTS);
+    assert!(SU_EXTREME_PROBES < N_SUINT);
+    assert!(LR_SLACK_S < LR_MAX && LR_MIN_AFTER_EMPTY_S < LR_V0);
+    assert!(LR_HINT + 4 == LR_CAND && LR_CAND + 2 == N_LR);
     assert!(REC_PAYOUT_FREEZE == N_STATE_EVENTS);
 };
 
@@ -378,6 +423,8 @@ pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
     ("STEP_TO_EVENT_DONE", Some(Phase::StepToEvent)),
     ("STEP_TO_EVENT_GOT", Some(Phase::StepToEvent)),
     ("RECORD_SAMPLES_GOT", Some(Phase::RecordSamples)),
+    ("LOCATE_EXTREMES_NEXT", Some(Phase::LocateExtremes)),
+    ("LOCATE_EXTREMES_GOT", Some(Phase::LocateExtremes)),
     ("APPLY_EVENTS_GOT", Some(Phase::ApplyEvents)),
     ("LINE_START_GOT", Some(Phase::ApplyEvents)),
     ("DECIDE_PAYOUT_GOT", Some(Phase::DecidePayout)),

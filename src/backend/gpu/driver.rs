@@ -134,6 +134,17 @@ host_struct! {
         pub l_sub: u32,
         /// explicit, so that the host twin has no implicit padding before the reals
         pub pad: u32,
+        /// ---- locate_extremes: the probes left to the step, the last candidate's position in
+        /// the CPU's order + 1 (0: none yet), the candidate being located (its quantity, its
+        /// sense: 0 max, 1 min), its probes made and allowed, its points, the best (0: none) ----
+        pub x_budget: u32,
+        pub x_last_pos: u32,
+        pub x_i: u32,
+        pub x_j: u32,
+        pub x_used: u32,
+        pub x_max: u32,
+        pub x_np: u32,
+        pub x_best: u32,
         pub t: R,
         /// the next breakpoint (or t_end) after t
         pub t_stop: R,
@@ -167,6 +178,15 @@ host_struct! {
         pub sub_tc: R,
         pub sub_drift: R,
         pub l_slope: R,
+        /// locate_extremes: the end of the step whose hints are logged (`Counters::log`: the
+        /// evaluations inside (t, x_end)), the last candidate's excess, the candidate's hint,
+        /// the probe's time
+        pub x_end: R,
+        pub x_last_excess: R,
+        pub x_hint: R,
+        pub x_tp: R,
+        /// the probe's clearance of the candidate's kind (to Ĉ or to P̄)
+        pub x_clear: R,
         /// the last evaluation's result
         pub ev: DriverEval<R>,
         /// the evaluation at (t1, y1)
@@ -189,6 +209,6 @@ const _: () = {
     use std::mem::size_of;
     assert!(size_of::<DriverEval<f64>>() == 8 + 8 * 7);
     assert!(size_of::<DriverEval<f32>>() == 8 + 4 * 7);
-    assert!(size_of::<DriverState<f64>>() == 104 + 8 * 27 + 2 * 64);
-    assert!(size_of::<DriverState<f32>>() == (104 + 4 * 27 + 2 * 36) + 4);
+    assert!(size_of::<DriverState<f64>>() == 136 + 8 * 32 + 2 * 64);
+    assert!(size_of::<DriverState<f32>>() == 136 + 4 * 32 + 2 * 36);
 };

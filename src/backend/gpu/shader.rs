@@ -55,6 +55,7 @@ pub const SOURCES: &[(&str, &str)] = &[
         "elastic_line",
         include_str!("../../../shaders/elastic_line.wgsl"),
     ),
+    ("extremes", include_str!("../../../shaders/extremes.wgsl")),
     ("simulate", include_str!("../../../shaders/simulate.wgsl")),
     (
         "kernel_integrate",

@@ -36,7 +36,7 @@ use super::shader::{Precision, SIMULATE_KERNEL};
 use crate::events::EventKind;
 use crate::model::Model;
 use crate::output::summary::{Outcome, RunEnd, SampledMetrics, SummaryBuilder};
-use crate::output::{EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
+use crate::output::{EnvelopeRow, EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::scenario::IntegratorChoice;
 use crate::state::{State, Y_HEAD, Y_PER_LINK};
 
@@ -116,8 +116,10 @@ pub struct SimConstants<R> {
     /// [`GUARD_PROBE_ITERATIONS`]: the trip count of the loop by which a dispatch checks that
     /// llvmpipe's hang guard did not cut it (a uniform, so that no compiler folds the loop).
     pub guard_probe: u32,
-    /// Explicit, so that the reals start 8-aligned with no implicit padding.
-    pub pad: u32,
+    /// 1: extremes located on each step's interpolant (`crate::extremes`); 0: taken on the
+    /// output grid and at the events alone (`RunOptions::sampled_extremes`). Also what
+    /// makes the reals start 8-aligned with no implicit padding.
+    pub locate_extremes: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -184,7 +186,7 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         loop_cost_per_node: c.loop_cost_per_node,
         integrator: c.integrator,
         guard_probe: c.guard_probe,
-        pad: 0,
+        locate_extremes: c.locate_extremes,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -244,6 +246,10 @@ pub struct GpuSimOptions {
     /// (`timeseries.csv` rows without the event rows) and the per-link records (`links.csv`).
     /// Sweeps keep the per-link records (Weibull strength model); the series are for `run`.
     pub record_series: bool,
+    /// Take the extremes on the output grid and at the events alone, as the CPU's
+    /// `RunOptions::sampled_extremes` (tests: the kernel's driver without the probes); by
+    /// default they are located on every step's interpolant, as the CPU locates them.
+    pub sampled_extremes: bool,
 }
 
 impl Default for GpuSimOptions {
@@ -258,6 +264,7 @@ impl Default for GpuSimOptions {
             loop_cost_per_node: None,
             progress: false,
             record_series: false,
+            sampled_extremes: false,
         }
     }
 }
@@ -287,6 +294,9 @@ pub struct GpuRun {
     pub timeseries: Vec<TimeseriesRow>,
     /// Per-link records (peak tension and its time) as in `links.csv`.
     pub links: Vec<LinkRecord>,
+    /// Per link in chain order, its tension's range over the run and from the emptying on,
+    /// as in `envelope.csv`.
+    pub envelope: Vec<EnvelopeRow>,
 }
 
 impl GpuRun {
@@ -297,7 +307,7 @@ impl GpuRun {
             timeseries: self.timeseries,
             snapshots: Vec::new(),
             links: self.links,
-            envelope: Vec::new(),
+            envelope: self.envelope,
             events: self
                 .events
                 .into_iter()
@@ -423,7 +433,7 @@ pub(super) fn constants(
         loop_cost_per_node: LOOP_COST_PER_NODE,
         integrator: integrator_code(s.integrator),
         guard_probe: GUARD_PROBE_ITERATIONS,
-        pad: 0,
+        locate_extremes: u32::from(!opts.sampled_extremes),
         rtol,
         atol,
         event_tol,
@@ -690,12 +700,23 @@ fn run_chunk(
     );
     // the per-link records: [ (N_LR k + slot) n + d ]
     let mut records = vec![0.0; N_LR * capacity * n];
+    let big = real_max(precision);
     for (d, s) in states.iter().enumerate() {
         for (k, l) in s.modes.links.iter().enumerate() {
             let mut set = |slot: usize, v: f64| records[(N_LR * k + slot) * n + d] = v;
             // no tension observed yet: 0 at the release (recorder.rs `peaks`)
             set(LR_PEAK, 0.0);
             set(LR_PEAK_S, l.released_s);
+            // LinkExtremes::default(): maxima −∞, minima +∞ (the precision's largest), no time
+            for (slot, v) in [
+                (LR_MAX, -big),
+                (LR_MIN, big),
+                (LR_MAX_AFTER_EMPTY, -big),
+                (LR_MIN_AFTER_EMPTY, big),
+            ] {
+                set(slot, v);
+                set(slot + 1, -1.0);
+            }
             set(LR_RELEASED_S, l.released_s);
             set(LR_ID, l.id as f64);
             set(LR_ORIGIN, origin_code(l.origin) as f64);
@@ -893,7 +914,7 @@ fn run_chunk(
             steps: u(SU_STEPS) as u64,
             rejected_steps: u(SU_REJECTED) as u64,
             rhs_evals: u(SU_RHS_EVALS) as u64,
-            extreme_probe_evals: 0,
+            extreme_probe_evals: u(SU_EXTREME_PROBES) as u64,
             three_pass_solves: u(SU_THREE_PASS) as u64,
             stable_solves: u(SU_STABLE) as u64,
             max_turning_rad: r(SR_MAX_TURNING),
@@ -919,7 +940,11 @@ fn run_chunk(
                 })
             })
             .collect::<Result<_, GpuError>>()?;
-        let links = link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode)?;
+        let mut links =
+            link_records_of(&records, &link_data, n, d, n_links as usize, y0[d], c_mode)?;
+        s.max_tension_arc_m = max_tension_arc(&links, s.max_tension_link_id);
+        let envelope = envelope_of(&records, &links, n, d, real_max(opts.precision));
+        links.sort_by_key(|r| r.link_id);
         let timeseries = if opts.record_series {
             series_of(&series, n, d, samples.len())
         } else {
@@ -931,13 +956,75 @@ fn run_chunk(
             dispatches,
             timeseries,
             links,
+            envelope,
         });
     }
     Ok(runs)
 }
 
-/// The `links.csv` records of deployment d (as `Recorder::finish_links`: link 0's length is
-/// L while C holds or pays, sorted by id).
+/// Where along the cable the largest tension was: its link's middle at the end, the links in
+/// chain order (as `Sim::run` takes it from the envelope; NaN where there is no such link).
+fn max_tension_arc(chain: &[LinkRecord], link_id: Option<u64>) -> f64 {
+    let mut arc = 0.0;
+    for r in chain {
+        if Some(r.link_id) == link_id {
+            return arc + 0.5 * r.length_m;
+        }
+        arc += r.length_m;
+    }
+    f64::NAN
+}
+
+/// The largest finite real of the kernel's precision (its ±∞ of an extreme not yet seen).
+fn real_max(precision: Precision) -> f64 {
+    match precision {
+        Precision::F64 => f64::MAX,
+        Precision::F32 => f32::MAX as f64,
+    }
+}
+
+/// The `envelope.csv` rows of deployment d from its links in chain order (`chain`, as
+/// `Recorder::finish_links`): the arc lengths from Ĉ, the extremes of the run and from the
+/// emptying on (NaN where none was seen).
+fn envelope_of(records: &[f64], chain: &[LinkRecord], n: usize, d: usize, big: f64) -> Vec<EnvelopeRow> {
+    let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
+    let seen = |k: usize, slot: usize| {
+        let v = rec(k, slot);
+        if v.is_finite() && v.abs() < big {
+            (v, rec(k, slot + 1))
+        } else {
+            (f64::NAN, f64::NAN)
+        }
+    };
+    let mut arc = 0.0;
+    chain
+        .iter()
+        .enumerate()
+        .map(|(k, l)| {
+            let (max, min) = (seen(k, LR_MAX), seen(k, LR_MIN));
+            let (max_a, min_a) = (seen(k, LR_MAX_AFTER_EMPTY), seen(k, LR_MIN_AFTER_EMPTY));
+            let row = EnvelopeRow {
+                link_id: l.link_id,
+                origin: l.origin,
+                arc_start_m: arc,
+                arc_end_m: arc + l.length_m,
+                max_tension_n: max.0,
+                t_max_tension_s: max.1,
+                min_tension_n: min.0,
+                t_min_tension_s: min.1,
+                max_tension_after_empty_n: max_a.0,
+                t_max_tension_after_empty_s: max_a.1,
+                min_tension_after_empty_n: min_a.0,
+                t_min_tension_after_empty_s: min_a.1,
+            };
+            arc += l.length_m;
+            row
+        })
+        .collect()
+}
+
+/// The `links.csv` records of deployment d in chain order (as `Recorder::finish_links`: link
+/// 0's length is L while C holds or pays; the caller sorts them by id).
 fn link_records_of(
     records: &[f64],
     link_data: &[f64],
@@ -948,7 +1035,7 @@ fn link_records_of(
     c_mode: u32,
 ) -> Result<Vec<LinkRecord>, GpuError> {
     let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
-    let mut out: Vec<LinkRecord> = (0..n_links)
+    let out: Vec<LinkRecord> = (0..n_links)
         .map(|k| -> Result<LinkRecord, GpuError> {
             Ok(LinkRecord {
                 link_id: rec(k, LR_ID) as u64,
@@ -966,7 +1053,6 @@ fn link_records_of(
             })
         })
         .collect::<Result<_, _>>()?;
-    out.sort_by_key(|r| r.link_id);
     Ok(out)
 }
 
