@@ -2,11 +2,11 @@
 //! three-pass vs the stable path, new vs old formulas, AVX2 vs portable, and the dense Lagrange-multiplier oracle vs the three-pass
 //! at the paper's 172 links.
 
-use cablesweep::dynamics::simd::{force_path, Path};
 use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
 use cablesweep::dynamics::three_pass::solve_three_pass_with;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
 use cablesweep::scenario::{parse_override_value, SolverChoice};
+use cablesweep::simd::{force_path, Path};
 use cablesweep::state::State;
 use cablesweep::trajectory::Vec3;
 use cablesweep::{Model, Scenario};

@@ -10,7 +10,7 @@
 //! square root and two divisions on a loop-carried chain and an unpredictable branch; the
 //! packed scan of all of them took less wall time (docs/performance.md, issue 20 third pass).
 
-use crate::dynamics::simd;
+use crate::simd;
 use crate::trajectory::Vec3;
 use std::ops::Range;
 

@@ -5,8 +5,8 @@
 
 use crate::dynamics::elastic_line;
 use crate::dynamics::impulse::{arrest, kinetic_energy, Arrest};
-use crate::dynamics::rhs::{evaluate_with_base, kinematics, Evaluation};
-use crate::dynamics::{evaluate, Base, Singular, Workspace};
+use crate::dynamics::rhs::{evaluate_with_base, kinematics};
+use crate::dynamics::{evaluate, Base, Evaluation, Singular, Workspace};
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
 use crate::state::{CMode, Link, Origin, State, Y_HEAD, Y_PER_LINK};

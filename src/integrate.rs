@@ -2,7 +2,7 @@
 //! estimate, cubic Hermite output between steps) and Tsitouras 5(4) (seven stages, the last
 //! reused as the next step's first, with its own fourth-order dense output).
 
-use crate::dynamics::simd;
+use crate::simd;
 
 /// Stage storage for one system size.
 #[derive(Debug, Default, Clone)]
@@ -522,7 +522,7 @@ mod tests {
     /// equals the sequential scan, a NaN in any lane or in the remainder giving +∞.
     #[test]
     fn combinations_and_norm_equal_the_plain_loops_bit_for_bit() {
-        use crate::dynamics::simd::{force_path, Path};
+        use crate::simd::{force_path, Path};
         let n = 23; // five lanes of four and a remainder of three
         let val = |i: usize, j: usize| -> f64 {
             match (i * 7 + j * 3) % 11 {

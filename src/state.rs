@@ -6,7 +6,6 @@
 //! Layout of y: y[0] = L (length of link 0), y[1] = L̇, then per link n six reals
 //! y[2+6n..2+6n+3] = u_n (unit vector from P_{n−1} to P_n) and y[2+6n+3..2+6n+6] = u̇_n.
 
-use crate::dynamics::elastic_line::ElasticLine;
 use crate::model::Model;
 use crate::trajectory::Vec3;
 use serde::Serialize;
@@ -110,6 +109,36 @@ impl Modes {
     }
 }
 
+/// The line's discrete data, set at the emptying and extended by releases at P.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ElasticLine {
+    /// When the line started (the emptying), s.
+    pub started_s: f64,
+    /// L₀ of each segment, m (segment j runs from node j − 1, or Ĉ, to node j).
+    pub rest_m: Vec<f64>,
+    /// Mass lumped at each node, kg.
+    pub mass_kg: Vec<f64>,
+    /// Length the drag law uses at each node, m.
+    pub drag_len_m: Vec<f64>,
+    /// Per link k: its segments are first_seg[k]..first_seg[k + 1] (n_links + 1 entries).
+    pub first_seg: Vec<usize>,
+    /// The C end is attached to Ĉ (false after disconnection from C: segment 0 carries nothing).
+    pub c_attached: bool,
+    /// The explicit scheme's stable step (`stable_step`), s.
+    pub stable_step_s: f64,
+}
+
+impl ElasticLine {
+    pub fn n_nodes(&self) -> usize {
+        self.rest_m.len()
+    }
+
+    /// The segments of link k.
+    pub fn segments_of(&self, k: usize) -> std::ops::Range<usize> {
+        self.first_seg[k]..self.first_seg[k + 1]
+    }
+}
+
 /// One deployment's data: the time, the integrated vector y (what the integrator moves) and
 /// the discrete modes (what the events change).
 #[derive(Debug, Clone)]
@@ -203,7 +232,7 @@ impl State {
     /// copies give the same bits.
     pub fn project_links(y: &mut [f64], n_links: usize) -> f64 {
         #[cfg(target_arch = "x86_64")]
-        if crate::dynamics::simd::active() == crate::dynamics::simd::Path::Avx2 {
+        if crate::simd::active() == crate::simd::Path::Avx2 {
             // SAFETY: the AVX2 path is active only where the CPU has AVX2 (simd::active)
             return unsafe { project_links_avx2(y, n_links) };
         }
@@ -350,7 +379,7 @@ mod tests {
                 (w, z)
             }];
             #[cfg(target_arch = "x86_64")]
-            if crate::dynamics::simd::avx2_available() {
+            if crate::simd::avx2_available() {
                 let mut z = y.clone();
                 // SAFETY: checked just above
                 let w = unsafe { project_links_avx2(&mut z, n) };

@@ -2,10 +2,10 @@
 //! on random states at several N, and a whole run of the paper example. One test in its own
 //! binary, because the path switch is process-wide.
 
-use cablesweep::dynamics::simd::{avx2_available, force_path, Path};
 use cablesweep::dynamics::{evaluate, Workspace};
 use cablesweep::model::TipMode;
 use cablesweep::scenario::{parse_override_value, SolverChoice, PAPER_EXAMPLE_TOML};
+use cablesweep::simd::{avx2_available, force_path, Path};
 use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::Vec3;
 use cablesweep::{simulate, Model, RunOptions, Scenario};

@@ -15,41 +15,11 @@
 //! its position and velocity: y[2+6j..2+6j+3] = x_j, y[2+6j+3..2+6j+6] = v_j.
 
 use super::chain::Singular;
+use super::evaluation::{tip_mode_now, Evaluation, TipModeNow, Workspace};
 use super::loads::{add_bending, drag, drag_in};
-use super::rhs::{tip_mode_now, Evaluation, TipModeNow, Workspace};
 use crate::model::{Model, TipMode};
-use crate::state::{Link, Modes, Origin, Y_HEAD, Y_PER_LINK};
+use crate::state::{ElasticLine, Link, Modes, Origin, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::{track_frame, Vec3};
-
-/// The line's discrete data, set at the emptying and extended by releases at P.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ElasticLine {
-    /// When the line started (the emptying), s.
-    pub started_s: f64,
-    /// L₀ of each segment, m (segment j runs from node j − 1, or Ĉ, to node j).
-    pub rest_m: Vec<f64>,
-    /// Mass lumped at each node, kg.
-    pub mass_kg: Vec<f64>,
-    /// Length the drag law uses at each node, m.
-    pub drag_len_m: Vec<f64>,
-    /// Per link k: its segments are first_seg[k]..first_seg[k + 1] (n_links + 1 entries).
-    pub first_seg: Vec<usize>,
-    /// The C end is attached to Ĉ (false after disconnection from C: segment 0 carries nothing).
-    pub c_attached: bool,
-    /// The explicit scheme's stable step (`stable_step`), s.
-    pub stable_step_s: f64,
-}
-
-impl ElasticLine {
-    pub fn n_nodes(&self) -> usize {
-        self.rest_m.len()
-    }
-
-    /// The segments of link k.
-    pub fn segments_of(&self, k: usize) -> std::ops::Range<usize> {
-        self.first_seg[k]..self.first_seg[k + 1]
-    }
-}
 
 /// The relative excess over a whole number of segments that still gets that number: the
 /// rigid chain's links are their nominal lengths only to the rod drift (≈ 1e−9 of a 1 m link

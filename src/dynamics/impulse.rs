@@ -3,7 +3,8 @@
 //! the other constraints: impulses for forces, velocity jumps for accelerations, no loads.
 
 use super::chain::{Base, ChainProblem, Singular, Tip};
-use super::rhs::{kinematics, tip_mode_now, TipModeNow, Workspace};
+use super::evaluation::{tip_mode_now, TipModeNow, Workspace};
+use super::rhs::kinematics;
 use super::stable::solve_stable;
 use crate::model::{Model, TipMode};
 use crate::state::{State, Y_HEAD, Y_PER_LINK};

@@ -3,14 +3,15 @@
 
 pub mod chain;
 pub mod elastic_line;
+pub mod evaluation;
 pub mod impulse;
 pub mod loads;
 pub mod pass;
 pub mod rhs;
-pub mod simd;
 pub mod soa;
 pub mod stable;
 pub mod three_pass;
 
 pub use chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
-pub use rhs::{evaluate, Evaluation, Workspace};
+pub use evaluation::{Evaluation, Workspace};
+pub use rhs::evaluate;

@@ -9,7 +9,13 @@ mod error;
 pub mod load;
 pub mod overrides;
 mod validate;
+pub mod wind_frame;
 pub use validate::MAX_OUTPUT_ROWS;
+pub use wind_frame::WindFrame;
+
+/// A vector of the n-frame (n1 horizontal, n2 up, n3 = n1 × n2) in which the scenario is
+/// written; every layer above computes with it.
+pub type Vec3 = nalgebra::Vector3<f64>;
 
 pub mod schema;
 

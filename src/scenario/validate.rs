@@ -476,9 +476,7 @@ fn validate_wind_field(w: &Wind) -> R {
         }
     }
     let carried = w.turbulence.is_some() || !w.gusts.is_empty();
-    if carried
-        && crate::wind::WindFrame::of_mean(crate::trajectory::Vec3::from(w.velocity())).is_none()
-    {
+    if carried && super::WindFrame::of_mean(super::Vec3::from(w.velocity())).is_none() {
         let what = if w.turbulence.is_some() {
             "turbulence"
         } else {

@@ -1,7 +1,7 @@
 //! Event location on a step: Illinois on exact sub-steps from the step's start (Merson, and
 //! Tsitouras' fallback), or on Tsitouras' dense output made exact by sub-steps.
 
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::events::{event_function, StateEvent};
 use crate::failure::{FailCause, Failure};
 use crate::integrate::tsit5_dense;

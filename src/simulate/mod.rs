@@ -24,8 +24,7 @@ mod step;
 
 pub use bracket::LOCATE_MARGIN;
 
-use crate::dynamics::rhs::Evaluation;
-use crate::dynamics::{evaluate, Singular, SolverUsed, Workspace};
+use crate::dynamics::{evaluate, Evaluation, Singular, SolverUsed, Workspace};
 use crate::extremes::{Candidate, StepLog};
 use crate::failure::{FailCause, Failure};
 use crate::integrate::{Stages, Tsit5Stages};

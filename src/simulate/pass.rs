@@ -2,7 +2,7 @@
 //! step and its error control, the scan for state events and their location, the step onto
 //! the earliest event, the acceptance with its health checks, and the next step size.
 
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::events::{decide_payout, disconnect_c, disconnect_p, event_function, is_active};
 use crate::events::{EventKind, PayoutChange, StateEvent};
 use crate::failure::{FailCause, Failure};

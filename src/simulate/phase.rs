@@ -13,7 +13,7 @@
 //! needs an evaluation returns to it and continues in a phase `P_X_GOT` (`P_X_DONE`: after an
 //! integrator step it started), named after the phase it continues.
 
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::events::{EventKind, StateEvent};
 use crate::failure::Failure;
 

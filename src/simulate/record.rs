@@ -2,7 +2,7 @@
 //! the rows of the current state, and the interior extremes of a step.
 
 use crate::dynamics::elastic_line::explicit_dense;
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::extremes::{
     candidates, locate, StepPoints, MAX_PROBES_PER_CANDIDATE, MAX_PROBES_PER_STEP,
 };

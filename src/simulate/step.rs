@@ -2,7 +2,7 @@
 //! and the final step onto an event.
 
 use crate::dynamics::elastic_line::explicit_step;
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::dynamics::Singular;
 use crate::failure::{FailCause, Failure};
 use crate::integrate::{merson_step, tsit5_finish, tsit5_stages};

@@ -12,8 +12,7 @@ pub use point_path::PathCurve;
 pub use spline::CubicSpline;
 pub use track::{track_frame, TrackCurve};
 
-use nalgebra::Vector3;
-pub type Vec3 = Vector3<f64>;
+pub use crate::scenario::Vec3;
 
 /// Position and its first two derivatives with respect to the curve's parameter (time for a
 /// path, the track parameter s for TP).

@@ -7,20 +7,18 @@
 //! frame ([`WindFrame`]: along the mean wind, "up" across it, e1 × e2); the field returns
 //! n-frame vectors. docs/scenario.md has the mapping.
 
-pub mod frame;
 pub mod gust;
 pub mod profile;
 pub mod stations;
 pub mod sweep;
 pub mod turbulence;
 
-pub use frame::WindFrame;
 pub use gust::Gust;
 pub use profile::ShearProfile;
 pub use stations::Stations;
 pub use turbulence::{Mode, Turbulence, TURBULENCE_MODES};
 
-use crate::scenario::{Wind, WindProfileLaw};
+use crate::scenario::{Wind, WindFrame, WindProfileLaw};
 use crate::trajectory::Vec3;
 
 /// The compiled wind of one deployment.

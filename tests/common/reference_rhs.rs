@@ -6,11 +6,10 @@
 use cablesweep::dynamics::chain::{
     turning_angle, Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip,
 };
+use cablesweep::dynamics::evaluation::{tip_mode_now, Evaluation, TipModeNow, Workspace};
 use cablesweep::dynamics::loads::{add_bending, drag, drag_in};
 use cablesweep::dynamics::pass::{choose_residual, Residual};
-use cablesweep::dynamics::rhs::{
-    base_of, kinematics, tip_mode_now, Evaluation, TipModeNow, Workspace,
-};
+use cablesweep::dynamics::rhs::{base_of, kinematics};
 use cablesweep::model::{Model, TipMode};
 use cablesweep::scenario::SolverChoice;
 use cablesweep::state::{CMode, State, Y_HEAD, Y_PER_LINK};

@@ -1,5 +1,6 @@
-//! Which compiled copy of the right-hand side runs: the portable one (the x86-64 baseline,
-//! SSE2) or the same source compiled with AVX2 (four f64 lanes), chosen at run time. Neither
+//! Which compiled copy of the hot loops (the right-hand side, the integrators' stage sums, the
+//! rod projection, the clearance scan) runs: the portable one (the x86-64 baseline, SSE2) or
+//! the same source compiled with AVX2 (four f64 lanes), chosen at run time. Neither
 //! enables FMA, and Rust never contracts a·b + c on its own, so both copies do the same IEEE
 //! operations in the same order and give the same bits: results do not depend on the CPU.
 //!

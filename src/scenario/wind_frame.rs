@@ -1,7 +1,8 @@
 //! The wind-aligned frame (e1 along the mean wind, e2 "up", e3 = e1 × e2) in which the
-//! turbulence's σ components and the gusts' amplitudes are given.
+//! scenario gives the turbulence's σ components and the gusts' amplitudes: part of reading
+//! the scenario, so the validator can tell a mean wind that defines no frame.
 
-use crate::trajectory::Vec3;
+use super::Vec3;
 
 /// Orthonormal, right-handed: e1 = V̂ (the mean wind at the reference height), e2 = the part
 /// of n2 (vertical) normal to e1, normalised, e3 = e1 × e2. For a horizontal mean wind along
