@@ -19,14 +19,17 @@
 //! derivative's scale (the measured worst cases are printed). f32 is for throughput studies,
 //! not for the reference.
 
-use cablesweep::backend::gpu::dynamics::{eval_rhs, DeploymentInput, GpuStatus, RhsBatch};
+use cablesweep::backend::gpu::dynamics::{DeploymentInput, RhsBatch};
 use cablesweep::backend::gpu::{gpu_or_skip, Precision};
 use cablesweep::dynamics::{evaluate, SolverUsed, Workspace};
 use cablesweep::model::{Model, TipMode};
 use cablesweep::scenario::{Scenario, SolverChoice};
 use cablesweep::state::{CMode, Link, Modes, Origin, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{PathCurve, Profile, Vec3};
+use common::gpu_kernels::{eval_rhs, GpuStatus};
 use rand::{Rng, SeedableRng};
+
+mod common;
 
 struct Case {
     model: Model,

@@ -4,7 +4,7 @@
 //! mirrors on the same f64 state. The states are those of the CPU event tests
 //! (`tests/events_c.rs`, `tests/release_p.rs`): the paper's cable with arbitrary rod
 //! velocities, holding or paying out, its tip on TP, free (P disconnected) or fixed. Every
-//! output is NaN before the call (`stage_kernels`), so an output a function fails to write
+//! output is NaN before the call (`common/stage_kernels.rs`), so an output a function fails to write
 //! fails the comparison.
 //!
 //! Functions covered (integrate.wgsl): bank_slots, y_len, yget/yset/fget/fset, yget3/yset3
@@ -24,9 +24,6 @@
 //! exact formula say so with their own bound.
 
 use cablesweep::backend::gpu::codes::*;
-use cablesweep::backend::gpu::stage_kernels::{
-    run_stage_cases, StageCase, StageKernel, StageResult,
-};
 use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, REQUIRE_GPU_ENV};
 use cablesweep::dynamics::impulse::arrest;
 use cablesweep::dynamics::rhs::kinematics;
@@ -44,6 +41,9 @@ use cablesweep::scenario::{InitialCable, PointPath, TipCondition};
 use cablesweep::state::{CMode, Origin, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{TrackCurve, Vec3};
 use cablesweep::{Model, Scenario};
+use common::stage_kernels::{run_stage_cases, StageCase, StageKernel, StageResult};
+
+mod common;
 
 /// Same arithmetic: see the header.
 const SAME: f64 = 1e-12;

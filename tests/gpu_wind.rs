@@ -4,13 +4,15 @@
 //! the same deployment, f64 on lavapipe, metrics to 1e-6 relative).
 
 use cablesweep::backend::gpu::simulate::{simulate_batch, GpuSimOptions};
-use cablesweep::backend::gpu::wind::eval_wind;
 use cablesweep::backend::gpu::{gpu_or_skip, Precision, REQUIRE_GPU_ENV};
 use cablesweep::model::Model;
 use cablesweep::scenario::{Scenario, Wind};
 use cablesweep::simulate::{simulate, RunOptions};
 use cablesweep::trajectory::Vec3;
 use cablesweep::wind::WindField;
+use common::gpu_kernels::eval_wind;
+
+mod common;
 
 static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
 

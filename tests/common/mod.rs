@@ -1,7 +1,9 @@
 //! Test fixtures shared by the integration tests (and benches/dynamics.rs), kept out of the
-//! library: the pre-rewrite right-hand side ([`reference_rhs`]) and the host side of the
-//! math and trajectory test kernels ([`gpu_kernels`]). A test binary uses what it needs.
+//! library: the pre-rewrite right-hand side ([`reference_rhs`]), the host side of the math,
+//! trajectory, wind and dynamics test kernels ([`gpu_kernels`]) and of the stage test kernels
+//! ([`stage_kernels`]). A test binary uses what it needs.
 #![allow(dead_code)]
 
 pub mod gpu_kernels;
 pub mod reference_rhs;
+pub mod stage_kernels;

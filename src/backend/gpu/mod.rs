@@ -11,10 +11,18 @@ pub mod layout;
 pub mod preprocess;
 pub mod shader;
 pub mod simulate;
-pub mod stage_kernels;
 pub mod wind;
 
 pub use device::{
     ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,
 };
 pub use shader::{compose, validate, Kernel, Precision};
+
+/// The simulate kernel's parameters of deployment `d` (public for the host side of the stage
+/// test kernels, tests/common/stage_kernels.rs, which sets the buffers as `simulate` does).
+pub fn simulate_params(
+    model: &crate::model::Model,
+    d: usize,
+) -> Result<simulate::SimParams<f64>, GpuError> {
+    simulate::params(model, d)
+}

@@ -184,47 +184,6 @@ impl WindPool {
     }
 }
 
-/// The wind at `(field, t, x)` queries on the device (the test kernel `kernel_wind.wgsl`):
-/// `fields` are the deployments' fields, a query names one by its index there.
-pub fn eval_wind(
-    ctx: &super::GpuContext,
-    precision: super::shader::Precision,
-    fields: &[&WindField],
-    queries: &[(usize, f64, [f64; 3])],
-) -> Result<Vec<[f64; 3]>, GpuError> {
-    use super::layout::{reals_from_bytes, reals_to_bytes};
-    let pipeline = ctx.compute_pipeline("wind", super::shader::WIND_KERNEL, precision, "main")?;
-    let mut pool = WindPool { fields: vec![] };
-    for f in fields {
-        pool.fields.push(WindCoeffs::pack(f)?);
-    }
-    if pool.fields.is_empty() || queries.is_empty() {
-        return Ok(vec![]);
-    }
-    let index: Vec<u32> = queries.iter().map(|q| q.0 as u32).collect();
-    let args: Vec<f64> = queries
-        .iter()
-        .flat_map(|q| [q.1, q.2[0], q.2[1], q.2[2]])
-        .collect();
-    let winds = ctx.storage_buffer("winds", &pool.to_bytes(precision), false);
-    let index_buf = ctx.storage_buffer("wind_query_field", bytemuck::cast_slice(&index), false);
-    let args_buf = ctx.storage_buffer("wind_query_args", &reals_to_bytes(precision, &args), false);
-    let output = ctx.output_buffer(
-        "wind_query_out",
-        (3 * queries.len() * precision.bytes()) as u64,
-    );
-    let out = ctx.dispatch_and_read(
-        &pipeline,
-        &[&[&winds, &index_buf, &args_buf, &output]],
-        (queries.len() as u32).div_ceil(64),
-        &output,
-    )?;
-    let out = reals_from_bytes(precision, &out);
-    Ok((0..queries.len())
-        .map(|i| [out[3 * i], out[3 * i + 1], out[3 * i + 2]])
-        .collect())
-}
-
 /// Fills the wind columns of timeseries.csv (`TimeseriesRow::wind_seen_mps`) of a run whose
 /// series the kernel recorded (scalars only, no cable points), on the host with the CPU
 /// recorder's function of position and time (`WindField::velocity`): at Ĉ, whose position is

@@ -3,20 +3,24 @@
 //! from a CPU model and [`State`] exactly as `simulate::run_chunk` sets them (plus the
 //! state's counters), with extra banks given by the case, one function called on it, and
 //! every buffer read back. f64 only: the point is per-stage f64 parity with the Rust
-//! functions (`tests/gpu_stages.rs`).
+//! functions (`tests/gpu_stages.rs`). A test fixture, not the engine's: it uses only the
+//! backend's public API.
 //!
 //! Outputs are poisoned before the call: `stage_out` is NaN, and so is every bank of the y
 //! and dy stores that the case does not fill.
 
-use super::codes::origin_code;
-use super::codes::*;
-use super::device::{GpuContext, GpuError};
-use super::dynamics::{DeploymentInput, RhsBatch};
-use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo};
-use super::shader::{Kernel, Precision, STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
-use super::simulate::{constants, params, read_buffer, sample_times, GpuSimOptions};
-use crate::model::Model;
-use crate::state::State;
+use cablesweep::backend::gpu::codes::origin_code;
+use cablesweep::backend::gpu::codes::*;
+use cablesweep::backend::gpu::driver::driver_state_bytes;
+use cablesweep::backend::gpu::dynamics::{DeploymentInput, RhsBatch};
+use cablesweep::backend::gpu::layout::{
+    reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo,
+};
+use cablesweep::backend::gpu::shader::{STAGE_EVENTS_KERNEL, STAGE_INTEGRATE_KERNEL};
+use cablesweep::backend::gpu::simulate::{BatchSettings, GpuSimOptions};
+use cablesweep::backend::gpu::{simulate_params, GpuContext, GpuError, Kernel, Precision};
+use cablesweep::model::Model;
+use cablesweep::state::State;
 
 /// Which test kernel runs the cases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,10 +137,11 @@ pub fn run_stage_cases(
             fill(&mut f_store, *b, v);
         }
     }
-    let samples = sample_times(cases[0].model);
-    let consts = constants(
+    let BatchSettings {
+        constants: consts,
+        samples,
+    } = BatchSettings::of(
         cases[0].model,
-        samples.len(),
         &GpuSimOptions {
             precision,
             ..Default::default()
@@ -145,7 +150,7 @@ pub fn run_stage_cases(
     let sim_params = cases
         .iter()
         .enumerate()
-        .map(|(d, c)| params(c.model, d))
+        .map(|(d, c)| simulate_params(c.model, d))
         .collect::<Result<Vec<_>, _>>()?;
     let mut sreal = vec![0.0; N_SREAL * n];
     let mut suint = vec![0u32; N_SUINT * n];
@@ -209,10 +214,7 @@ pub fn run_stage_cases(
     let records_buf = ctx.storage_buffer("link_records", &bytes(&records), true);
     let series_buf = ctx.output_buffer("series", real);
     // the simulate kernel's driver state and elastic-line nodes (named by stage_touch only)
-    let driver_buf = ctx.output_buffer(
-        "driver",
-        super::driver::driver_state_bytes(precision) as u64 * nn,
-    );
+    let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
     let line_nodes_buf = ctx.output_buffer("line_nodes", (3 * capacity) as u64 * nn * real);
     let op_buf = ctx.storage_buffer("stage_op", bytemuck::cast_slice(&ops), false);
     let args_buf = ctx.storage_buffer("stage_args", &bytes(&args), false);
@@ -249,21 +251,20 @@ pub fn run_stage_cases(
             &link_buf,
             &records_buf,
             &sreal_buf,
+            &suint_buf,
+            &dep_buf,
         ],
     )?;
-    let reals: Vec<Vec<f64>> = back
+    let reals: Vec<Vec<f64>> = back[..6]
         .iter()
         .map(|b| reals_from_bytes(precision, b))
         .collect();
     let (out, y_back, f_back, link_back, rec_back, sreal_back) = (
         &reals[0], &reals[1], &reals[2], &reals[3], &reals[4], &reals[5],
     );
-    let suint_back: Vec<u32> =
-        bytemuck::pod_collect_to_vec(&read_buffer(ctx, &suint_buf, 0, suint_buf.size())?);
-    let dep_bytes = read_buffer(ctx, &dep_buf, 0, dep_buf.size())?;
-    let deps: Vec<DeploymentCoeffs<f64>> = bytemuck::pod_collect_to_vec(
-        &dep_bytes[..n * std::mem::size_of::<DeploymentCoeffs<f64>>()],
-    );
+    let suint_back: Vec<u32> = bytemuck::pod_collect_to_vec(&back[6]);
+    let deps: Vec<DeploymentCoeffs<f64>> =
+        bytemuck::pod_collect_to_vec(&back[7][..n * std::mem::size_of::<DeploymentCoeffs<f64>>()]);
     Ok((0..n)
         .map(|d| {
             let banks = |store: &[f64], count: usize| -> Vec<Vec<f64>> {
