@@ -3,18 +3,20 @@
 //! at the paper's 172 links.
 
 use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
-use cablesweep::dynamics::three_pass::solve_three_pass_with;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
 use cablesweep::scenario::{parse_override_value, SolverChoice};
 use cablesweep::simd::{force_path, Path};
 use cablesweep::state::State;
 use cablesweep::trajectory::Vec3;
 use cablesweep::{Model, Scenario};
+use chain_solve::solve_three_pass_with;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use reference_rhs::evaluate_reference;
 
 // The pre-rewrite right-hand side, a test fixture (tests/common/).
 #[allow(dead_code)]
+#[path = "../tests/common/chain_solve.rs"]
+mod chain_solve;
 #[path = "../tests/common/reference_rhs.rs"]
 mod reference_rhs;
 

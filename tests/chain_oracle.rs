@@ -18,14 +18,15 @@
 // index loops over links read like the equations
 #![allow(clippy::needless_range_loop)]
 
+#[path = "common/chain_solve.rs"]
+mod chain_solve;
 mod oracle;
 
 use cablesweep::dynamics::chain::{Base, ChainProblem, ChainSolution, SolverUsed, Tip};
-use cablesweep::dynamics::rhs::solve;
 use cablesweep::dynamics::stable::{solve_stable, Tridiagonal};
-use cablesweep::dynamics::three_pass::solve_three_pass;
 use cablesweep::scenario::SolverChoice;
 use cablesweep::trajectory::Vec3;
+use chain_solve::{solve, solve_three_pass};
 use oracle::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -4,7 +4,6 @@
 //! compared with the old formulas, which share `kinematics`, `base_of` and `tip_mode_now`
 //! with it, so an error there cancelled), and its conditioning estimate against the oracle.
 
-use cablesweep::dynamics::rhs::solve;
 use cablesweep::dynamics::stable::Tridiagonal;
 use cablesweep::dynamics::{evaluate, Base, ChainProblem, ChainSolution, Tip, Workspace};
 use cablesweep::model::TipMode;
@@ -12,9 +11,12 @@ use cablesweep::scenario::{parse_override_value, SolverChoice};
 use cablesweep::state::{CMode, Modes, State, Y_HEAD, Y_PER_LINK};
 use cablesweep::trajectory::{PathCurve, Profile, Vec3};
 use cablesweep::{Model, Scenario};
+use chain_solve::solve;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+#[path = "common/chain_solve.rs"]
+mod chain_solve;
 #[path = "oracle/mod.rs"]
 mod oracle;
 

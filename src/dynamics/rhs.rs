@@ -2,13 +2,13 @@
 //! solve (three-pass or stable), then u̇ and ü per link and L̇, L̈, all on per-link arrays
 //! (soa.rs) so the passes without a loop-carried dependency pack.
 
-use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
+use super::chain::{Base, ChainSolution, Singular, SolverUsed, Tip};
 // (`Evaluation` public here too: src/recorder.rs still names it `rhs::Evaluation`)
 pub use super::evaluation::Evaluation;
 use super::evaluation::{tip_mode_now, TipModeNow, Workspace};
 use super::loads::{add_bending_arrays, drag, drag_in, loads_arrays, loads_arrays_in};
 use super::soa::LinkArrays;
-use super::stable::{stable_arrays, Tridiagonal};
+use super::stable::stable_arrays;
 use super::three_pass::three_pass_arrays;
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;
@@ -438,23 +438,5 @@ fn solve_stable_arrays(
     out.lddot = lddot;
     out.residual = residual;
     out.solver = Some(SolverUsed::Stable);
-    Ok(())
-}
-
-/// `solve_arrays` for an AoS problem (tests: the oracle comparisons of the automatic choice).
-pub fn solve(
-    p: &ChainProblem,
-    choice: SolverChoice,
-    theta_max: f64,
-    tri: &mut Tridiagonal,
-    out: &mut ChainSolution,
-) -> Result<(), Singular> {
-    let n = p.len();
-    out.resize(n);
-    tri.load(p);
-    solve_arrays(tri, n, p.base, p.base_accel, &p.tip, choice, theta_max, out)?;
-    for k in 0..n {
-        out.accel[k] = Vec3::new(tri.ax[k], tri.ay[k], tri.az[k]);
-    }
     Ok(())
 }

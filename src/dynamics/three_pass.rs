@@ -19,7 +19,7 @@
 //! (it replaces the post-pass residual |D(τ*)| of the old three passes); `auto` switches to the
 //! stable path above `AUTO_MAX_RESIDUAL`.
 
-use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
+use super::chain::{Base, Singular, Tip};
 use super::pass::{choose_residual, homogeneous, tip_step};
 use super::soa::{max_abs, LinkArrays};
 use crate::trajectory::Vec3;
@@ -152,41 +152,4 @@ pub fn three_pass_arrays(
         },
         residual,
     })
-}
-
-/// Solves `p` by the three-pass (tests and benches: the engine's `evaluate` fills the arrays
-/// itself). `out.residual` is the conditioning estimate above; `out.turning` is Θ.
-pub fn solve_three_pass(p: &ChainProblem, out: &mut ChainSolution) -> Result<(), Singular> {
-    solve_three_pass_with(p, &mut LinkArrays::default(), out)
-}
-
-/// `solve_three_pass` with reusable arrays.
-pub fn solve_three_pass_with(
-    p: &ChainProblem,
-    a: &mut LinkArrays,
-    out: &mut ChainSolution,
-) -> Result<(), Singular> {
-    let n = p.len();
-    out.resize(n);
-    a.load(p);
-    let shape = a.prepare(n);
-    out.turning = shape.turning;
-    if shape.right_angle {
-        return Err(Singular::RightAngleKink);
-    }
-    let s = three_pass_arrays(a, n, p.base, p.base_accel, &p.tip, &mut out.tension)?;
-    a.newton(n, &out.tension);
-    write_solution(a, n, &s, out);
-    Ok(())
-}
-
-/// The accelerations from the arrays into `out` (AoS), with the three-pass's scalars.
-pub fn write_solution(a: &LinkArrays, n: usize, s: &Solved, out: &mut ChainSolution) {
-    for k in 0..n {
-        out.accel[k] = Vec3::new(a.ax[k], a.ay[k], a.az[k]);
-    }
-    out.tip_force = s.tip_force;
-    out.lddot = s.lddot;
-    out.residual = s.residual;
-    out.solver = Some(SolverUsed::ThreePass);
 }

@@ -41,11 +41,6 @@ pub fn summary_file_json(summary: &Summary, engine: &Engine) -> String {
     serde_json::to_string_pretty(&SummaryFile { summary, engine }).expect("Summary serialises")
 }
 
-/// Writes `summary.json` (with a trailing newline) for a run of the CPU engine.
-pub fn write_summary(path: &Path, summary: &Summary) -> std::io::Result<()> {
-    write_summary_by(path, summary, &Engine::cpu())
-}
-
 /// Writes `summary.json` (with a trailing newline), recording the engine.
 pub fn write_summary_by(path: &Path, summary: &Summary, engine: &Engine) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);

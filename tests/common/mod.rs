@@ -4,6 +4,7 @@
 //! ([`stage_kernels`]). A test binary uses what it needs.
 #![allow(dead_code)]
 
+pub mod chain_solve;
 pub mod gpu_kernels;
 pub mod reference_rhs;
 pub mod stage_kernels;
