@@ -109,7 +109,8 @@ impl Modes {
     }
 }
 
-/// The line's discrete data, set at the emptying and extended by releases at P.
+/// The elastic line's discrete data, set at the emptying and extended by releases at P
+/// (`dynamics::elastic_line` builds it and evaluates the line with it).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ElasticLine {
     /// When the line started (the emptying), s.

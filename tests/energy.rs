@@ -5,7 +5,6 @@
 //!
 //! Every expected value is derived here from mechanics, never copied from an engine run.
 
-use cablesweep::dynamics::loads::bending_energy;
 use cablesweep::dynamics::rhs::kinematics;
 use cablesweep::dynamics::{evaluate, Workspace};
 use cablesweep::integrate::{error_norm, merson_step, step_factor, Stages};
@@ -58,6 +57,17 @@ fn bent_chain() -> (Vec<Vec3>, Vec<Vec3>) {
         vels.push(v);
     }
     (pts, vels)
+}
+
+/// The joints' bending energy Σ_j EI/L̄_j (1 − u_j·u_{j+1}), L̄_j the mean length of the two
+/// links at joint j: the potential whose gradient is the engine's bending couple (a joint of
+/// angle θ stores EI/L̄ (1 − cos θ) ≈ EI θ²/(2 L̄)).
+fn bending_energy(model: &Model, u: &[Vec3], len: &[f64]) -> f64 {
+    (0..u.len().saturating_sub(1))
+        .map(|j| {
+            model.bending_stiffness / (0.5 * (len[j] + len[j + 1])) * (1.0 - u[j].dot(&u[j + 1]))
+        })
+        .sum()
 }
 
 /// Kinetic, gravitational and bending energy of the state (t, y), from the engine's

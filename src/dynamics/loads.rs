@@ -55,15 +55,6 @@ pub fn add_bending(
     }
 }
 
-/// Bending energy (for energy checks).
-pub fn bending_energy(model: &Model, u: &[Vec3], len: &[f64]) -> f64 {
-    (0..u.len().saturating_sub(1))
-        .map(|j| {
-            model.bending_stiffness / (0.5 * (len[j] + len[j + 1])) * (1.0 - u[j].dot(&u[j + 1]))
-        })
-        .sum()
-}
-
 /// Gravity and drag on every point, and each rod's velocity term, from the arrays (`drag` and
 /// the rod term −L|u̇|² of Eq. 5, written out per component so the loop packs).
 #[inline(always)]
