@@ -13,10 +13,11 @@ use chain_solve::solve_three_pass_with;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use reference_rhs::evaluate_reference;
 
-// The pre-rewrite right-hand side, a test fixture (tests/common/).
-#[allow(dead_code)]
+// The engine's solvers on an AoS problem and the pre-rewrite right-hand side, test fixtures
+// (tests/common/).
 #[path = "../tests/common/chain_solve.rs"]
 mod chain_solve;
+#[allow(dead_code)]
 #[path = "../tests/common/reference_rhs.rs"]
 mod reference_rhs;
 
