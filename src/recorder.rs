@@ -6,7 +6,7 @@
 
 use crate::clearance::Chain;
 use crate::dynamics::elastic_line::slack_links;
-use crate::dynamics::rhs::Evaluation;
+use crate::dynamics::Evaluation;
 use crate::dynamics::Workspace;
 use crate::events::EventKind;
 use crate::extremes::{tension_c_index, LinkExtremes, EXTRA_VALUES};

@@ -3,9 +3,7 @@
 //! (soa.rs) so the passes without a loop-carried dependency pack.
 
 use super::chain::{Base, ChainSolution, Singular, SolverUsed, Tip};
-// (`Evaluation` public here too: src/recorder.rs still names it `rhs::Evaluation`)
-pub use super::evaluation::Evaluation;
-use super::evaluation::{tip_mode_now, TipModeNow, Workspace};
+use super::evaluation::{tip_mode_now, Evaluation, TipModeNow, Workspace};
 use super::loads::{add_bending_arrays, drag, drag_in, loads_arrays, loads_arrays_in};
 use super::soa::LinkArrays;
 use super::stable::stable_arrays;
