@@ -64,8 +64,9 @@ pub fn bending_energy(model: &Model, u: &[Vec3], len: &[f64]) -> f64 {
         .sum()
 }
 
-/// Gravity and drag on every point, and each rod's velocity term, from the arrays (`drag` and
-/// the rod term −L|u̇|² of Eq. 5, written out per component so the loop packs).
+/// Gravity and drag on every point from the arrays (`drag` written out per component so the
+/// loop packs), with f_n·u_n for the solvers (`LinkArrays::prepare`'s, fused here: one pass
+/// over u and f instead of two). The rod term −L|u̇|² of Eq. 5 is the kinematics' (rhs.rs).
 #[inline(always)]
 pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
     let (wind, g) = (model.wind, model.gravity);
@@ -75,14 +76,13 @@ pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
         std::f64::consts::PI * model.drag_tangential,
     );
     let (ux, uy, uz) = (&a.ux[..n], &a.uy[..n], &a.uz[..n]);
-    let (wx, wy, wz) = (&a.wx[..n], &a.wy[..n], &a.wz[..n]);
     let (vx, vy, vz) = (&a.vx[..n], &a.vy[..n], &a.vz[..n]);
-    let (mass, len, drag_len) = (&a.mass[..n], &a.len[..n], &a.drag_len[..n]);
-    let (fx, fy, fz, rod) = (
+    let (mass, drag_len) = (&a.mass[..n], &a.drag_len[..n]);
+    let (fx, fy, fz, fu) = (
         &mut a.fx[..n],
         &mut a.fy[..n],
         &mut a.fz[..n],
-        &mut a.rod[..n],
+        &mut a.fu[..n],
     );
     for k in 0..n {
         let f = drag_parts(
@@ -92,10 +92,13 @@ pub fn loads_arrays(model: &Model, a: &mut LinkArrays, n: usize) {
             c_n,
             c_t,
         );
-        fx[k] = g.x * mass[k] + f.0;
-        fy[k] = g.y * mass[k] + f.1;
-        fz[k] = g.z * mass[k] + f.2;
-        rod[k] = -len[k] * (wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]);
+        let (x, y, z) = (
+            g.x * mass[k] + f.0,
+            g.y * mass[k] + f.1,
+            g.z * mass[k] + f.2,
+        );
+        (fx[k], fy[k], fz[k]) = (x, y, z);
+        fu[k] = x * ux[k] + y * uy[k] + z * uz[k];
     }
 }
 
@@ -124,7 +127,7 @@ pub fn loads_arrays_in(model: &Model, a: &mut LinkArrays, n: usize, wind: &[Vec3
         a.fx[k] = g.x * a.mass[k] + f.0;
         a.fy[k] = g.y * a.mass[k] + f.1;
         a.fz[k] = g.z * a.mass[k] + f.2;
-        a.rod[k] = -a.len[k] * (a.wx[k] * a.wx[k] + a.wy[k] * a.wy[k] + a.wz[k] * a.wz[k]);
+        a.refresh_fu(k);
     }
 }
 

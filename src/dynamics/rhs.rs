@@ -5,7 +5,7 @@
 use super::chain::{Base, ChainProblem, ChainSolution, Singular, SolverUsed, Tip};
 use super::loads::{add_bending_arrays, drag, drag_in, loads_arrays, loads_arrays_in};
 use super::simd;
-use super::soa::LinkArrays;
+use super::soa::{LinkArrays, Shape};
 use super::stable::{stable_arrays, Tridiagonal};
 use super::three_pass::three_pass_arrays;
 use crate::model::{Model, TipMode};
@@ -303,9 +303,21 @@ fn evaluate_body(
         };
         let f = model.gravity * a.mass[0] + d;
         (a.fx[0], a.fy[0], a.fz[0]) = (f.x, f.y, f.z);
+        a.refresh_fu(0);
     }
-    // (no bending couple between the fictitious rod Ĉ→P_0 and the cable after disconnection)
-    add_bending_arrays(model, a, n, usize::from(detached));
+    if model.bending_stiffness != 0.0 || model.bending_damping != 0.0 {
+        // (rarely on: the couples read u̇ and L from arrays the kinematics no longer fill)
+        let (rates, _) = y[Y_HEAD..Y_HEAD + Y_PER_LINK * n].as_chunks::<Y_PER_LINK>();
+        for (k, yk) in rates.iter().enumerate() {
+            (a.wx[k], a.wy[k], a.wz[k]) = (yk[3], yk[4], yk[5]);
+        }
+        a.len[..n].copy_from_slice(&ws.len[..n]);
+        // (no bending couple between the fictitious rod Ĉ→P_0 and the cable after disconnection)
+        add_bending_arrays(model, a, n, usize::from(detached));
+        for k in 0..n {
+            a.refresh_fu(k);
+        }
+    }
 
     // the tip
     let mut info = Evaluation::default();
@@ -327,6 +339,7 @@ fn evaluate_body(
             a.fx[tip_k] += thrust.x;
             a.fy[tip_k] += thrust.y;
             a.fz[tip_k] += thrust.z;
+            a.refresh_fu(tip_k);
             info.release_speed = v;
             info.tip_drift = dist;
             info.tip_param = s;
@@ -350,9 +363,12 @@ fn evaluate_body(
 
     let sol = &mut ws.sol;
     sol.resize(n);
-    solve_arrays(
+    // 1/m_n, |u_n|² (kinematics) and f_n·u_n (loads) are in the arrays already
+    let shape = a.prepare_joints(n);
+    solve_shaped(
         a,
         n,
+        shape,
         base,
         c.d2,
         &tip,
@@ -370,14 +386,13 @@ fn evaluate_body(
     };
     dy[0] = ldot;
     dy[1] = lddot;
-    a.inv_lengths(n);
     let (ax, ay, az, inv_len) = (&a.ax[..n], &a.ay[..n], &a.az[..n], &a.inv_len[..n]);
     let accel = &mut sol.accel[..n];
     let mut a_prev = c.d2;
     if growing {
         // d²(L u)/dt² = L̈ u + 2 L̇ u̇ + L ü
         let u = Vec3::new(a.ux[0], a.uy[0], a.uz[0]);
-        let w = Vec3::new(a.wx[0], a.wy[0], a.wz[0]);
+        let w = Vec3::new(y[Y_HEAD + 3], y[Y_HEAD + 4], y[Y_HEAD + 5]);
         a_prev += u * lddot + w * (2.0 * ldot);
     }
     let derivs = &mut dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
@@ -405,12 +420,14 @@ fn evaluate_body(
     Ok(info)
 }
 
-/// The kinematics of `evaluate`: u, u̇, velocities, lengths, masses and drag lengths into
-/// the per-link arrays, positions and lengths into `ws.pos` / `ws.len` (what the recorder
-/// reads after an evaluation). Every array is sliced to n first, so the stores carry no
-/// bounds checks and need not reload each Vec's pointer; link 0 (whose length is y[0]) is
-/// peeled. The AoS copies `ws.u`, `ws.w`, `ws.mass`, `ws.vel` are `kinematics`' alone: they
-/// are emptied here, so a reader that skipped `kinematics` fails rather than reads stale data.
+/// The kinematics of `evaluate`: u, the link data, the per-link terms that need no force
+/// (|u_n|², 1/m_n, 1/L_n, the rod term −L_n|u̇_n|² of Eq. 5) and the velocities into the
+/// per-link arrays, positions and lengths into `ws.pos` / `ws.len` (what the recorder reads
+/// after an evaluation). u̇ is read from y where it is needed, not copied (`a.wx`… and `a.len`
+/// are filled only for the bending couples). Every array is sliced to n first, so the stores
+/// carry no bounds checks and need not reload each Vec's pointer. The AoS copies `ws.u`, `ws.w`,
+/// `ws.mass`, `ws.vel` are `kinematics`' alone: they are emptied here, so a reader that skipped
+/// `kinematics` fails rather than reads stale data.
 #[inline(always)]
 fn kinematics_arrays(
     model: &Model,
@@ -435,33 +452,45 @@ fn kinematics_arrays(
     // their state on the stack, a store and reload on every link's path)
     let (rates, _) = y[Y_HEAD..Y_HEAD + Y_PER_LINK * n].as_chunks::<Y_PER_LINK>();
     let (rates, links) = (&rates[..n], &modes.links[..n]);
-    let (ux, uy, uz) = (&mut a.ux[..n], &mut a.uy[..n], &mut a.uz[..n]);
-    let (wx, wy, wz) = (&mut a.wx[..n], &mut a.wy[..n], &mut a.wz[..n]);
-    let (vx, vy, vz) = (&mut a.vx[..n], &mut a.vy[..n], &mut a.vz[..n]);
-    let (len, mass, drag_len) = (&mut a.len[..n], &mut a.mass[..n], &mut a.drag_len[..n]);
-    let (pos, lens) = (&mut ws.pos[..n], &mut ws.len[..n]);
-    // u, u̇ and the link data first (no loop-carried value), then the prefix sums: one loop
-    // with both held 15 pointers and spilled five of them on every link
-    for k in 0..n {
-        let (yk, link) = (&rates[k], &links[k]);
-        (ux[k], uy[k], uz[k]) = (yk[0], yk[1], yk[2]);
-        (wx[k], wy[k], wz[k]) = (yk[3], yk[4], yk[5]);
-        (len[k], mass[k], drag_len[k]) = (link.length, link.mass, link.drag_length);
+    let lens = &mut ws.len[..n];
+    {
+        // every per-link term without a loop-carried value, in one packed pass (these were
+        // four: the copies, the loads' rod term, `prepare`'s 1/m and |u|², 1/L for ü)
+        let (ux, uy, uz) = (&mut a.ux[..n], &mut a.uy[..n], &mut a.uz[..n]);
+        let (mass, drag_len, rod) = (&mut a.mass[..n], &mut a.drag_len[..n], &mut a.rod[..n]);
+        let (uu, inv_m, inv_len) = (&mut a.uu[..n], &mut a.inv_m[..n], &mut a.inv_len[..n]);
+        for k in 0..n {
+            let (yk, link) = (&rates[k], &links[k]);
+            let (x, y, z) = (yk[0], yk[1], yk[2]);
+            let (wx, wy, wz) = (yk[3], yk[4], yk[5]);
+            let (l, m) = (link.length, link.mass);
+            (ux[k], uy[k], uz[k]) = (x, y, z);
+            (lens[k], mass[k], drag_len[k]) = (l, m, link.drag_length);
+            rod[k] = -l * (wx * wx + wy * wy + wz * wz);
+            uu[k] = x * x + y * y + z * z;
+            inv_m[k] = 1.0 / m;
+            inv_len[k] = 1.0 / l;
+        }
+        // link 0's length is y[0]
+        if !matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
+            // (disconnected, or the elastic end element: it stretches, it gains no cable)
+            (mass[0], drag_len[0]) = (model.rho * y[0], y[0]);
+        }
+        let w0 = &rates[0][3..];
+        lens[0] = y[0];
+        rod[0] = -y[0] * (w0[0] * w0[0] + w0[1] * w0[1] + w0[2] * w0[2]);
+        inv_m[0] = 1.0 / mass[0];
+        inv_len[0] = 1.0 / y[0];
     }
-    // link 0's length is y[0]
-    if matches!(modes.c_mode, CMode::Disconnected | CMode::Elastic) {
-        // disconnected, or the elastic end element: it stretches, it gains no cable
-        len[0] = y[0];
-    } else {
-        (len[0], mass[0], drag_len[0]) = (y[0], model.rho * y[0], y[0]);
-    }
-    lens.copy_from_slice(len);
     // positions and velocities are prefix sums from Ĉ (serial, cheap)
+    let (vx, vy, vz) = (&mut a.vx[..n], &mut a.vy[..n], &mut a.vz[..n]);
+    let pos = &mut ws.pos[..n];
     let (mut p, mut v) = (c.pos, c.d1);
     for k in 0..n {
-        let u = Vec3::new(ux[k], uy[k], uz[k]);
-        let w = Vec3::new(wx[k], wy[k], wz[k]);
-        let l = len[k];
+        let yk = &rates[k];
+        let u = Vec3::new(yk[0], yk[1], yk[2]);
+        let w = Vec3::new(yk[3], yk[4], yk[5]);
+        let l = lens[k];
         p += u * l;
         // (+ 0 off link 0 kept: it is what makes −0 +0, so the bits stay those of before)
         v += w * l + if k == 0 { u * y[1] } else { Vec3::zeros() };
@@ -492,6 +521,23 @@ pub fn solve_arrays(
     out: &mut ChainSolution,
 ) -> Result<(), Singular> {
     let shape = a.prepare(n);
+    solve_shaped(a, n, shape, base, base_accel, tip, choice, theta_max, out)
+}
+
+/// `solve_arrays` once `prepare`'s projections are in the arrays (`shape`: what it found).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn solve_shaped(
+    a: &mut LinkArrays,
+    n: usize,
+    shape: Shape,
+    base: Base,
+    base_accel: Vec3,
+    tip: &Tip,
+    choice: SolverChoice,
+    theta_max: f64,
+    out: &mut ChainSolution,
+) -> Result<(), Singular> {
     out.turning = shape.turning;
     // the two solvers are functions, not closures: a closure does not inherit the caller's
     // `#[target_feature(enable = "avx2")]` and ran SSE2 code inside `evaluate_avx2`

@@ -18,7 +18,8 @@ pub struct LinkArrays {
     pub fz: Vec<f64>,
     pub mass: Vec<f64>,
     pub rod: Vec<f64>,
-    // kinematics used by the loads and ü (filled by `evaluate` only)
+    // kinematics used by the loads and ü (filled by `evaluate` only; u̇ and L only for the
+    // bending couples)
     pub wx: Vec<f64>,
     pub wy: Vec<f64>,
     pub wz: Vec<f64>,
@@ -27,8 +28,8 @@ pub struct LinkArrays {
     pub vz: Vec<f64>,
     pub len: Vec<f64>,
     pub drag_len: Vec<f64>,
-    /// 1/L_n for ü (`inv_lengths`: one packed pass, not a scalar division per link in the
-    /// stride-6 assembly of dy).
+    /// 1/L_n for ü (filled by the kinematics' packed pass, not a scalar division per link in
+    /// the stride-6 assembly of dy).
     pub inv_len: Vec<f64>,
     // projections (`prepare`): 1/m_n, κ_n = u_n·u_{n+1}, f_n·u_n, f_n·u_{n+1}, |u_{n+1} − u_n|
     pub inv_m: Vec<f64>,
@@ -131,18 +132,36 @@ impl LinkArrays {
         }
     }
 
-    /// The projections every solver needs, in one packed pass over the links.
+    /// The projections every solver needs, in one packed pass over the links and one over
+    /// the joints.
     #[inline(always)]
     pub fn prepare(&mut self, n: usize) -> Shape {
+        {
+            let (ux, uy, uz) = (&self.ux[..n], &self.uy[..n], &self.uz[..n]);
+            let (fx, fy, fz) = (&self.fx[..n], &self.fy[..n], &self.fz[..n]);
+            let mass = &self.mass[..n];
+            let (inv_m, fu, uu) = (&mut self.inv_m[..n], &mut self.fu[..n], &mut self.uu[..n]);
+            for k in 0..n {
+                inv_m[k] = 1.0 / mass[k];
+                fu[k] = fx[k] * ux[k] + fy[k] * uy[k] + fz[k] * uz[k];
+                uu[k] = ux[k] * ux[k] + uy[k] * uy[k] + uz[k] * uz[k];
+            }
+        }
+        self.prepare_joints(n)
+    }
+
+    /// f_n·u_n for link k alone (after a force was changed once `fu` was filled).
+    #[inline(always)]
+    pub fn refresh_fu(&mut self, k: usize) {
+        self.fu[k] = self.fx[k] * self.ux[k] + self.fy[k] * self.uy[k] + self.fz[k] * self.uz[k];
+    }
+
+    /// The joints' part of `prepare` (κ_n, f_n·u_{n+1}, the turning), for a caller that filled
+    /// 1/m_n, f_n·u_n and |u_n|² itself (the right-hand side, in its kinematics and loads).
+    #[inline(always)]
+    pub fn prepare_joints(&mut self, n: usize) -> Shape {
         let (ux, uy, uz) = (&self.ux[..n], &self.uy[..n], &self.uz[..n]);
         let (fx, fy, fz) = (&self.fx[..n], &self.fy[..n], &self.fz[..n]);
-        let mass = &self.mass[..n];
-        let (inv_m, fu, uu) = (&mut self.inv_m[..n], &mut self.fu[..n], &mut self.uu[..n]);
-        for k in 0..n {
-            inv_m[k] = 1.0 / mass[k];
-            fu[k] = fx[k] * ux[k] + fy[k] * uy[k] + fz[k] * uz[k];
-            uu[k] = ux[k] * ux[k] + uy[k] * uy[k] + uz[k] * uz[k];
-        }
         let m1 = n - 1;
         let (kappa, fun, turn) = (
             &mut self.kappa[..m1],
@@ -166,15 +185,6 @@ impl LinkArrays {
         Shape {
             turning,
             right_angle,
-        }
-    }
-
-    /// 1/L_n for every link (after the kinematics).
-    #[inline(always)]
-    pub fn inv_lengths(&mut self, n: usize) {
-        let (len, inv_len) = (&self.len[..n], &mut self.inv_len[..n]);
-        for k in 0..n {
-            inv_len[k] = 1.0 / len[k];
         }
     }
 
