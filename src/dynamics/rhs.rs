@@ -395,21 +395,27 @@ fn evaluate_body(
         let w = Vec3::new(y[Y_HEAD + 3], y[Y_HEAD + 4], y[Y_HEAD + 5]);
         a_prev += u * lddot + w * (2.0 * ldot);
     }
-    let derivs = &mut dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
-    let rates = &y[Y_HEAD..Y_HEAD + Y_PER_LINK * n];
-    for (k, (dk, yk)) in derivs
-        .chunks_exact_mut(Y_PER_LINK)
-        .zip(rates.chunks_exact(Y_PER_LINK))
-        .enumerate()
-    {
-        let ak = Vec3::new(ax[k], ay[k], az[k]);
-        let udd = (ak - a_prev) * inv_len[k];
-        dk[..3].copy_from_slice(&yk[3..]);
-        dk[3] = udd.x;
-        dk[4] = udd.y;
-        dk[5] = udd.z;
-        accel[k] = ak;
-        a_prev = ak;
+    // (rows as `[f64; 6]`, index loops, a_{n−1} read back rather than carried: each row is
+    // written whole, and no iterator state is kept on the stack)
+    let (derivs, _) = dy[Y_HEAD..Y_HEAD + Y_PER_LINK * n].as_chunks_mut::<Y_PER_LINK>();
+    let (rates, _) = y[Y_HEAD..Y_HEAD + Y_PER_LINK * n].as_chunks::<Y_PER_LINK>();
+    let (derivs, rates) = (&mut derivs[..n], &rates[..n]);
+    let r0 = &rates[0];
+    let udd0 = (Vec3::new(ax[0], ay[0], az[0]) - a_prev) * inv_len[0];
+    derivs[0] = [r0[3], r0[4], r0[5], udd0.x, udd0.y, udd0.z];
+    for k in 1..n {
+        let (yk, il) = (&rates[k], inv_len[k]);
+        derivs[k] = [
+            yk[3],
+            yk[4],
+            yk[5],
+            (ax[k] - ax[k - 1]) * il,
+            (ay[k] - ay[k - 1]) * il,
+            (az[k] - az[k - 1]) * il,
+        ];
+    }
+    for k in 0..n {
+        accel[k] = Vec3::new(ax[k], ay[k], az[k]);
     }
     info.tension_c = sol.tension[0];
     info.lddot = lddot;
