@@ -240,10 +240,14 @@ impl Sim<'_> {
                 .observe_slack(self.model, &self.state, t1 - dr.t, t1, &dr.y1);
         }
         self.state.t = t1;
-        self.state.y.copy_from_slice(&dr.y1);
-        self.f0.copy_from_slice(&dr.f1);
+        // swapped, not copied: no phase after this one reads y1, f1 or values1, and the next
+        // pass writes them whole before reading them (the step fills y1, the FSAL copy or the
+        // evaluation f1, `values_of` values1)
+        debug_assert_eq!(self.state.y.len(), dr.y1.len());
+        std::mem::swap(&mut self.state.y, &mut dr.y1);
+        std::mem::swap(&mut self.f0, &mut dr.f1);
         self.e0 = dr.e1;
-        self.values0.clone_from(&dr.values1);
+        std::mem::swap(&mut self.values0, &mut dr.values1);
         self.health(&dr.e1)?;
         if let Some(pb) = &self.progress {
             pb.set_position((t1 * 1000.0) as u64);
