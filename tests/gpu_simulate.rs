@@ -164,7 +164,11 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         gs.max_tension_arc_m
     );
     if !cs.max_tension_arc_m.is_nan() {
-        check("max_tension_arc_m", cs.max_tension_arc_m, gs.max_tension_arc_m);
+        check(
+            "max_tension_arc_m",
+            cs.max_tension_arc_m,
+            gs.max_tension_arc_m,
+        );
     }
     assert_eq!(
         cs.min_tension_n.is_nan(),
@@ -565,7 +569,7 @@ fn f64_kernel_matches_cpu_on_the_elastic_line() {
         assert!(after > cs.max_tension_before_empty_n, "{label}: no wave");
         let (w, wt) = compare(label, m, &c, g);
         assert_eq!(gs.arrest_impulse_n_s, 0.0, "{label}");
-        // the first peak at Ĉ on the same sample (both take it on the output grid)
+        // the first peak at Ĉ at the same time (both locate it on the same step's interpolant)
         assert!(
             (cs.t_max_tension_c_s - gs.t_max_tension_c_s).abs() <= 1e-9,
             "{label}: peak at Ĉ at {} s (gpu {} s)",
@@ -1022,8 +1026,25 @@ fn compare_counts(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         (gs.steps, gs.rejected_steps),
         "{label}: (steps, rejected) cpu / gpu"
     );
+    // the located extremes' probes apart: the kernel brackets each candidate on its own
+    // points, where the CPU lets a later candidate start from an earlier one's probes and
+    // refine it (docs/scenario.md, "Extremes"), so their counts differ (the paying deployment
+    // 0 below: 10 on the CPU, 3 in the kernel) while the located values agree (`compare`);
+    // each probe is one evaluation with one solve, so the solves differ by at most that more
+    let probes = cs.extreme_probe_evals.abs_diff(gs.extreme_probe_evals);
+    eprintln!(
+        "{label}: extreme probes cpu {} gpu {}",
+        cs.extreme_probe_evals, gs.extreme_probe_evals
+    );
+    let (net_c, net_g) = (
+        cs.rhs_evals - cs.extreme_probe_evals,
+        gs.rhs_evals - gs.extreme_probe_evals,
+    );
+    assert!(
+        net_c.abs_diff(net_g) <= 6,
+        "{label}: rhs_evals less the probes cpu {net_c} gpu {net_g}"
+    );
     for (what, a, b) in [
-        ("rhs_evals", cs.rhs_evals, gs.rhs_evals),
         (
             "three_pass_solves",
             cs.three_pass_solves,
@@ -1031,7 +1052,10 @@ fn compare_counts(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         ),
         ("stable_solves", cs.stable_solves, gs.stable_solves),
     ] {
-        assert!(a.abs_diff(b) <= 6, "{label}: {what} cpu {a} gpu {b}");
+        assert!(
+            a.abs_diff(b) <= 6 + probes,
+            "{label}: {what} cpu {a} gpu {b} (probes {probes} apart)"
+        );
     }
     w
 }
@@ -1196,14 +1220,16 @@ fn tsit5_a_dispatch_per_evaluation_changes_nothing() {
     assert!(splits > 0, "no split located in {t_end} s");
 }
 
-/// Issue 17 item 3 on the GPU: the kernel's extremes are located on the interpolant of every
-/// step, so they do not depend on `simulation.output_interval_s`. Four paying deployments
-/// (T̄ = 0.15 to 0.5 N, 0.25 s) at a 25 ms and a 1 ms output grid: every located maximum and
-/// minimum agrees across the two grids to 10 × the location's tolerance (rtol of T̄ or of the
-/// value, + atol: the probes stop within it of the interpolant's extremum, and the two runs'
-/// steps differ only where the grid's samples fall). Taken on the grid alone
-/// (`GpuSimOptions::sampled_extremes`, the kernel before) the same maxima move by more than
-/// that between the grids: the test sees the difference it guards.
+/// Issue 17 item 3 on the GPU: the kernel's extremes are located on every step (its end, and
+/// between its ends on its interpolant), so they do not depend on `simulation.output_interval_s`.
+/// Two short deployments (0.15 s) whose least tension falls between output samples: one
+/// disconnecting from P at 0.1 s (T̄ = 40 N), one paying out in a cross wind (T̄ = 4 N),
+/// at a 25 ms and a 1 ms output grid. Every located extreme agrees across the two grids to 10 ×
+/// the location's tolerance (rtol of T̄ or of the value, + atol: the probes stop within it of
+/// the interpolant's extremum, and the two runs' steps differ only by where the grid's
+/// samples fall). Taken on the grid and at the events alone (`GpuSimOptions::sampled_extremes`,
+/// the kernel before), the least tension moves by more than that between the grids (on the
+/// CPU: 7.29e−3 against 3.39e−3 N, −1.099e−2 against −1.115e−2 N): the test sees what it guards.
 #[test]
 fn gpu_extremes_do_not_depend_on_the_output_grid() {
     let _turn = serial();
@@ -1211,16 +1237,23 @@ fn gpu_extremes_do_not_depend_on_the_output_grid() {
     if skip_without_f64(ctx) {
         return;
     }
+    let variants = [
+        Variant {
+            t_end: 0.15,
+            disconnect_p: Some(0.1),
+            ..BASE
+        },
+        Variant {
+            t_end: 0.15,
+            wind: [25.0, 2.0, 10.0],
+            tension_limit: 4.0,
+            ..BASE
+        },
+    ];
     let grid = |interval: f64, sampled: bool| -> Vec<GpuRun> {
-        let models: Vec<Model> = [0.15, 0.3, 0.5, 0.2]
+        let models: Vec<Model> = variants
             .iter()
-            .enumerate()
-            .map(|(i, &tension_limit)| {
-                let v = Variant {
-                    wind: [[20.0, 0.0, 20.0], [10.0, 0.0, 25.0]][i % 2],
-                    tension_limit,
-                    ..BASE
-                };
+            .map(|&v| {
                 let mut m = model(v);
                 m.sim.output_interval_s = interval;
                 m
@@ -1240,38 +1273,50 @@ fn gpu_extremes_do_not_depend_on_the_output_grid() {
     let m = model(BASE);
     let tol = |v: f64, tbar: f64| 10.0 * (m.sim.rtol * v.abs().max(tbar) + m.sim.atol);
     let mut sampled_moved = 0.0f64;
-    for i in 0..coarse.len() {
+    for (i, v) in variants.iter().enumerate() {
         let (a, b) = (&coarse[i].summary, &fine[i].summary);
         assert_eq!(a.status, Status::Ok, "{i}: {}", a.reason);
         assert_eq!(b.status, Status::Ok, "{i}: {}", b.reason);
-        assert!(a.extreme_probe_evals > 0, "{i}: no probe");
-        let tbar = [0.15, 0.3, 0.5, 0.2][i];
+        let tbar = v.tension_limit;
         for (name, x, y) in [
             ("max_tension_c_n", a.max_tension_c_n, b.max_tension_c_n),
             ("max_tension_n", a.max_tension_n, b.max_tension_n),
             ("min_tension_n", a.min_tension_n, b.min_tension_n),
-            ("min_clearance_c_m", a.min_clearance_c_m, b.min_clearance_c_m),
+            (
+                "min_clearance_c_m",
+                a.min_clearance_c_m,
+                b.min_clearance_c_m,
+            ),
+            (
+                "min_clearance_p_m",
+                a.min_clearance_p_m,
+                b.min_clearance_p_m,
+            ),
         ] {
+            assert_eq!(x.is_nan(), y.is_nan(), "{i}: {name} {x} / {y}");
             assert!(
-                (x - y).abs() <= tol(x, tbar),
+                x.is_nan() || (x - y).abs() <= tol(x, tbar),
                 "{i}: {name} at 25 ms {x}, at 1 ms {y} (tol {})",
                 tol(x, tbar)
             );
         }
         let (sa, sb) = (&coarse_s[i].summary, &fine_s[i].summary);
-        sampled_moved = sampled_moved
-            .max((sa.max_tension_c_n - sb.max_tension_c_n).abs() / tol(sa.max_tension_c_n, tbar));
-        // the located maximum is at or above every sampled one, to its tolerance
+        let moved = (sa.min_tension_n - sb.min_tension_n).abs() / tol(sa.min_tension_n, tbar);
+        eprintln!(
+            "{i}: min_tension_n located {} / {} N, on the grid {} / {} N ({moved:.1} tolerances apart)",
+            a.min_tension_n, b.min_tension_n, sa.min_tension_n, sb.min_tension_n
+        );
+        sampled_moved = sampled_moved.max(moved);
+        // the located least tension is at or below every sampled one, to its tolerance
         assert!(
-            a.max_tension_c_n >= sb.max_tension_c_n - tol(a.max_tension_c_n, tbar),
-            "{i}: located {} below sampled {}",
-            a.max_tension_c_n,
-            sb.max_tension_c_n
+            a.min_tension_n <= sb.min_tension_n + tol(a.min_tension_n, tbar),
+            "{i}: located {} above sampled {}",
+            a.min_tension_n,
+            sb.min_tension_n
         );
     }
-    eprintln!("sampled on the grid, max_tension_c_n moved by up to {sampled_moved:.1} tolerances");
     assert!(
         sampled_moved > 1.0,
-        "the grid alone gave the same maxima: the test does not see what it guards"
+        "the grid alone gave the same least tensions: the test does not see what it guards"
     );
 }

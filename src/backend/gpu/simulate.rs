@@ -986,7 +986,13 @@ fn real_max(precision: Precision) -> f64 {
 /// The `envelope.csv` rows of deployment d from its links in chain order (`chain`, as
 /// `Recorder::finish_links`): the arc lengths from Ĉ, the extremes of the run and from the
 /// emptying on (NaN where none was seen).
-fn envelope_of(records: &[f64], chain: &[LinkRecord], n: usize, d: usize, big: f64) -> Vec<EnvelopeRow> {
+fn envelope_of(
+    records: &[f64],
+    chain: &[LinkRecord],
+    n: usize,
+    d: usize,
+    big: f64,
+) -> Vec<EnvelopeRow> {
     let rec = |k: usize, slot: usize| records[(N_LR * k + slot) * n + d];
     let seen = |k: usize, slot: usize| {
         let v = rec(k, slot);
