@@ -5,8 +5,9 @@
 //! `fma`-free and the math functions are our own (≤ 4 ulp), so accepted steps differ in the
 //! last bits and event times move within the event tolerance. Hence: the same event sequence
 //! and counts, event times within 100 × `event_time_tol_s`, summary metrics within 100 × rtol
-//! relative (with an absolute floor of 100 × atol for values near zero). Maxima are taken on
-//! the output grid on both sides, so they do not depend on where the steps fell.
+//! relative (with an absolute floor of 100 × atol for values near zero). The extremes are
+//! located on every step's interpolant on both sides (issue 17 item 3), each to its own
+//! tolerance, so they agree within the same bounds.
 
 use cablesweep::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
 use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision, REQUIRE_GPU_ENV};
@@ -21,7 +22,51 @@ use cablesweep::simulate::{simulate, RunOptions};
 static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
+    start_f32_compile();
     ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// lavapipe compiles a kernel on one thread when its pipeline is first made, minutes for each
+/// simulate variant on a fresh machine (then Mesa's disk cache has it): the f32 kernel is
+/// compiled beside the first f64 one, on a thread of its own started with the first test (a
+/// run of one step's worth), and the f32 test waits for it (`f32_compiled`) instead of
+/// compiling after the f64 tests.
+type Compile = std::sync::Mutex<Option<std::thread::JoinHandle<()>>>;
+static F32_COMPILE: std::sync::OnceLock<Compile> = std::sync::OnceLock::new();
+
+fn start_f32_compile() {
+    F32_COMPILE.get_or_init(|| {
+        let handle = gpu_or_skip().map(|ctx| {
+            std::thread::spawn(move || {
+                let m = model(Variant {
+                    t_end: 1e-3,
+                    ..BASE
+                });
+                let opts = GpuSimOptions {
+                    precision: Precision::F32,
+                    ..Default::default()
+                };
+                let started = std::time::Instant::now();
+                let run = simulate_batch(ctx, &[&m], &opts);
+                eprintln!(
+                    "the f32 kernel made and run once: {:.1} s ({})",
+                    started.elapsed().as_secs_f64(),
+                    if run.is_ok() { "ok" } else { "failed" }
+                );
+            })
+        });
+        std::sync::Mutex::new(handle)
+    });
+}
+
+fn f32_compiled() {
+    start_f32_compile();
+    let handle = F32_COMPILE
+        .get()
+        .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
+    if let Some(h) = handle {
+        let _ = h.join();
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -679,6 +724,7 @@ fn an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment() {
 /// are integrals/maxima of the solution, within ~100 × rtol = 1 % of the f64 values.
 #[test]
 fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
+    f32_compiled();
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     let mk = |tension_limit: f64| {
