@@ -27,10 +27,13 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 }
 
 /// lavapipe compiles a kernel on one thread when its pipeline is first made, minutes for each
-/// simulate variant on a fresh machine (then Mesa's disk cache has it): the f32 kernel is
-/// compiled beside the first f64 one, on a thread of its own started with the first test (a
-/// run of one step's worth), and the f32 test waits for it (`f32_compiled`) instead of
-/// compiling after the f64 tests.
+/// simulate variant on a fresh machine (then Mesa's disk cache has it). The f32 kernel is
+/// asked for on a thread of its own started with the first test (a run of one step's worth),
+/// and the f32 test waits for it (`f32_compiled`) without holding the adapter. Measured cold
+/// (2026-12-24, an empty MESA_SHADER_CACHE_DIR): the thread finished after 1 073 s with one
+/// compile thread busy throughout, so the two compiles did not run side by side (pipeline
+/// creation is serialized below the test); what it may still gain is the f32 compile beside
+/// the f64 tests' runs, not measured.
 type Compile = std::sync::Mutex<Option<std::thread::JoinHandle<()>>>;
 static F32_COMPILE: std::sync::OnceLock<Compile> = std::sync::OnceLock::new();
 
