@@ -37,22 +37,7 @@ const WS_TRI: u32 = 4u;
 // twins (src/backend/gpu/layout.rs)
 
 
-@group(1) @binding(0) var<uniform> dims: Dims;
-#ifdef SIMULATE
-@group(1) @binding(1) var<storage, read_write> deployments: array<DeploymentCoeffs>;
-// per link k: [(3k + 0) * n + d] length, (3k + 1) mass, (3k + 2) drag_length
-@group(1) @binding(2) var<storage, read_write> link_data: array<Real>;
-@group(1) @binding(3) var<storage, read_write> y_in: array<Real>;
-#else
-@group(1) @binding(1) var<storage, read> deployments: array<DeploymentCoeffs>;
-@group(1) @binding(2) var<storage, read> link_data: array<Real>;
-@group(1) @binding(3) var<storage, read> y_in: array<Real>;
-#endif
-@group(1) @binding(4) var<storage, read_write> dy_out: array<Real>;
-@group(1) @binding(5) var<storage, read_write> ws: array<Real>;
-@group(1) @binding(6) var<storage, read_write> info_out: array<EvalInfo>;
-// the wind fields (wind.wgsl, src/backend/gpu/wind.rs)
-@group(1) @binding(7) var<storage, read> winds: array<WindCoeffs>;
+#import bindings_dynamics
 
 fn soa(slot: u32, d: u32) -> u32 {
     return slot * dims.n_deployments + d;

@@ -1,6 +1,6 @@
 // kernel_events.wgsl: test kernel calling each function of events.wgsl on one deployment's
-// state (tests/gpu_stages.rs). Composed after kernel_integrate.wgsl (its group-3 bindings,
-// stage_touch, stage_begin); the same case layout.
+// state (tests/gpu_stages.rs). Composed after kernel_integrate.wgsl (its group-3 bindings and
+// stage_begin); the same case layout.
 #import kernel_integrate
 
 // the cases (codes generated from src/backend/gpu/codes.rs), their arguments and outputs:
@@ -33,7 +33,6 @@ fn events_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let op = stage_op[4u * d];
     let a = stage_op[4u * d + 1u];
-    stage_touch(d, op);
     stage_begin(d);
     let x0 = stage_arg(d, 0u);
     let x1 = stage_arg(d, 1u);

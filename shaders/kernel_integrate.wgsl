@@ -1,15 +1,13 @@
 // kernel_integrate.wgsl: test kernel calling each function of integrate.wgsl on the simulate
 // kernel's buffers (tests/gpu_stages.rs; src/backend/gpu/stage_kernels.rs packs the cases).
 // Composed after simulate.wgsl (all its bindings, its `main` unused); kernel_events.wgsl
-// composes this file for the group-3 bindings and `stage_touch`.
+// composes this file for the group-3 bindings.
 #import simulate
 //
 // One invocation per case = deployment d: stage_op[4d..4d+4] = (op, a, b, c), stage_args[8d..]
 // the real arguments, stage_out[16d..] the real results (the host fills it with NaN).
 
-@group(3) @binding(0) var<storage, read> stage_op: array<u32>;
-@group(3) @binding(1) var<storage, read> stage_args: array<Real>;
-@group(3) @binding(2) var<storage, read_write> stage_out: array<Real>;
+#import bindings_kernel_stages
 
 // the cases (codes generated from src/backend/gpu/codes.rs), their arguments and outputs:
 //   STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK: a → b
@@ -28,7 +26,6 @@
 //   STAGE_OP_TS5_ERROR_NORM: h = args 0, stage set a, y1 = bank b; out 0
 //   STAGE_OP_TS5_DENSE: t0, h, t = args 0..3, stage set a, into bank b
 //   STAGE_OP_TS5_BANK: out 6 ks + s − 2: the bank of stage s = 2…7; out 12: s = 1
-//   STAGE_OP_NEVER: never issued: the branch that names every binding (see stage_touch)
 
 fn stage_arg(d: u32, i: u32) -> Real {
     return stage_args[STAGE_ARGS * d + i];
@@ -36,19 +33,6 @@ fn stage_arg(d: u32, i: u32) -> Real {
 
 fn stage_put(d: u32, i: u32, v: Real) {
     stage_out[STAGE_OUT * d + i] = v;
-}
-
-// Names every binding of the simulate kernel in a branch never taken (op STAGE_OP_NEVER), so
-// that this entry point's derived layout is the simulate kernel's and the host binds the same
-// buffers.
-fn stage_touch(d: u32, op: u32) {
-    if op == STAGE_OP_NEVER {
-        var x = Real(profiles[0].n + splines[0].n + paths[0].kind + tracks[0].kind);
-        x += Real(dims.max_links) + deployments[0].t + link_data[0] + y_in[0] + dy_out[0] + ws[0] + info_out[0].tension_c + winds[0].gust_speed;
-        x += Real(consts.n_samples) + params[0].container + sample_times[0] + sreal[0] + Real(suint[0]);
-        x += event_log[0] + link_records[0] + series[0] + Real(driver[0].pc) + line_nodes[0];
-        stage_put(d, 0u, x);
-    }
 }
 
 // the driver's private state as a fresh dispatch has it
@@ -70,7 +54,6 @@ fn integrate_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let op = stage_op[4u * d];
     let a = stage_op[4u * d + 1u];
     let b = stage_op[4u * d + 2u];
-    stage_touch(d, op);
     stage_begin(d);
     let h = stage_arg(d, 0u);
     switch op {

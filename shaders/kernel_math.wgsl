@@ -2,8 +2,7 @@
 // input[2i] = x, input[2i+1] = y; output[4i..4i+4] = sin x, cos x, atan2(y, x), sqrt |x|.
 #import math
 
-@group(0) @binding(0) var<storage, read> math_input: array<Real>;
-@group(0) @binding(1) var<storage, read_write> math_output: array<Real>;
+#import bindings_kernel_math
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

@@ -2,9 +2,7 @@
 // tests/common/gpu_kernels.rs packs them). Per query: head (kind, index), 8 reals in, 9 out.
 #import trajectory
 
-@group(1) @binding(0) var<storage, read> query_head: array<u32>;
-@group(1) @binding(1) var<storage, read> query_args: array<Real>;
-@group(1) @binding(2) var<storage, read_write> query_out: array<Real>;
+#import bindings_kernel_trajectory
 
 fn put3(base: u32, v: Vec3) {
     query_out[base] = v.x;

@@ -2,10 +2,7 @@
 // packs them). Per query: the pool entry, then (t, x, y, z) in, (u, v, w) out.
 #import wind
 
-@group(0) @binding(0) var<storage, read> winds: array<WindCoeffs>;
-@group(0) @binding(1) var<storage, read> wind_query_field: array<u32>;
-@group(0) @binding(2) var<storage, read> wind_query_args: array<Real>;
-@group(0) @binding(3) var<storage, read_write> wind_query_out: array<Real>;
+#import bindings_kernel_wind
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

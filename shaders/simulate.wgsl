@@ -13,20 +13,7 @@
 // structs SimConstants and SimParams (the per-deployment model data evaluate() does not
 // already take): generated from their Rust twins (src/backend/gpu/simulate.rs)
 
-@group(2) @binding(0) var<uniform> consts: SimConstants;
-@group(2) @binding(1) var<storage, read> params: array<SimParams>;
-@group(2) @binding(2) var<storage, read> sample_times: array<Real>;
-@group(2) @binding(3) var<storage, read_write> sreal: array<Real>;
-@group(2) @binding(4) var<storage, read_write> suint: array<u32>;
-@group(2) @binding(5) var<storage, read_write> event_log: array<Real>;
-// per link (moved with the links at a split): LR_* slots, as the CPU's `Link` fields
-@group(2) @binding(6) var<storage, read_write> link_records: array<Real>;
-// with consts.record_series: SERIES_FIELDS per output-grid sample
-@group(2) @binding(7) var<storage, read_write> series: array<Real>;
-// the driver's state of an unfinished pass, saved when a dispatch stops inside it
-@group(2) @binding(8) var<storage, read_write> driver: array<DriverState>;
-// the elastic line's per-node data (elastic_line.wgsl)
-@group(2) @binding(9) var<storage, read_write> line_nodes: array<Real>;
+#import bindings_simulate
 
 // the slots of sreal (SR_*), suint (SU_*), link_records (LR_*: link k's slot s at
 // [soa(N_LR * k + s, d)]) and series (SERIES_FIELDS per sample), the status, failure and event
@@ -595,6 +582,52 @@ fn set_fired_t(k: u32, v: Real) {
         }
     }
 }
+// the located time of state event k on the step, or −1 (PhaseRecord::fired)
+fn fired_or_none(k: u32) -> Real {
+    if (dr.fired & (1u << k)) != 0u {
+        return fired_t(k);
+    }
+    return Real(-1.0);
+}
+
+// Sim::phase_record (src/simulate/trace.rs): with consts.trace_capacity, the driver's record
+// at the entry of phase `code` (one of Phase::ALL), TRACE_FIELDS reals at the TR_* slots, for
+// the tests that compare the two drivers phase by phase; records beyond the capacity are
+// counted, not kept. No loop: llvmpipe's hang guard counts every loop iteration.
+fn trace_phase(d: u32, code: u32) {
+    let k = su_get(d, SU_TRACE_N);
+    su_set(d, SU_TRACE_N, k + 1u);
+    if k >= consts.trace_capacity {
+        return;
+    }
+    let base = (d * consts.trace_capacity + k) * TRACE_FIELDS;
+    phase_trace[base + TR_PHASE] = Real(code);
+    phase_trace[base + TR_T] = sget(d, SR_T);
+    phase_trace[base + TR_H] = sget(d, SR_H);
+    phase_trace[base + TR_STEPS] = Real(su_get(d, SU_STEPS));
+    phase_trace[base + TR_REJECTED] = Real(su_get(d, SU_REJECTED));
+    phase_trace[base + TR_N_LINKS] = Real(deployments[d].n_links);
+    phase_trace[base + TR_C_MODE] = Real(deployments[d].c_mode);
+    phase_trace[base + TR_PAYOUT_COMMITTED] = sget(d, SR_PAYOUT_COMMITTED);
+    phase_trace[base + TR_EVENTS] = Real(su_get(d, SU_EVENTS));
+    phase_trace[base + TR_T1] = dr.t1;
+    phase_trace[base + TR_H_TRY] = dr.h_try;
+    phase_trace[base + TR_T_STOP] = dr.t_stop;
+    phase_trace[base + TR_LANDING] = Real(dr.landing);
+    phase_trace[base + TR_EN] = dr.en;
+    phase_trace[base + TR_DRIFT] = dr.drift;
+    phase_trace[base + TR_KIND] = Real(dr.kind);
+    phase_trace[base + TR_FIRED_T] = fired_or_none(0u);
+    phase_trace[base + TR_FIRED_T + 1u] = fired_or_none(1u);
+    phase_trace[base + TR_FIRED_T + 2u] = fired_or_none(2u);
+    phase_trace[base + TR_FIRED_T + 3u] = fired_or_none(3u);
+    phase_trace[base + TR_FIRED_T + 4u] = fired_or_none(4u);
+    phase_trace[base + TR_DUE] = Real(dr.due);
+    phase_trace[base + TR_TIME_EVENTS] = Real(dr.time_events);
+    phase_trace[base + TR_AT_BREAKPOINT] = Real(dr.at_breakpoint);
+    phase_trace[base + TR_E1_TENSION_C] = dr.e1.tension_c;
+}
+
 // dr.e1 = dr.ev, field by field: llvmpipe miscompiles a whole-struct copy between private
 // variables in divergent control flow (it stores into the inactive lanes too; measured:
 // deployments that ran alone agreed with the CPU, the same ones side by side did not)
@@ -827,6 +860,10 @@ fn log_payout_change(d: u32, change: u32, t: Real) {
 // Sim::next_step_size: the end of a pass, the next step size from the pass's error norm; a
 // step shortened to land on a breakpoint says nothing about the step size after it
 fn sim_next_step_size(d: u32) -> u32 {
+    // a phase of the CPU's machine that the kernel runs inline, from accept and after_events
+    if consts.trace_capacity != 0u {
+        trace_phase(d, P_NEXT_STEP_SIZE);
+    }
     let h_next = max(dr.h_try * step_factor(dr.en), consts.min_step);
     if dr.landing != 0u {
         sset(d, SR_H, max(h_next, min(sget(d, SR_H), consts.max_step)));
@@ -1727,6 +1764,9 @@ fn advance(d: u32) -> bool {
     loop {
         if sim_failed() {
             return false;
+        }
+        if consts.trace_capacity != 0u && dr.pc < P_FIRST_CONTINUATION {
+            trace_phase(d, dr.pc);
         }
         var next = END_PASS;
         switch dr.pc {

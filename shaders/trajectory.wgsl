@@ -22,10 +22,7 @@ const PROJECT_TOL: Real = 2.4e-7;
 
 // struct TrackCoeffs: generated from its Rust twin (layout::shared_structs)
 
-@group(0) @binding(0) var<storage, read> profiles: array<ProfileCoeffs>;
-@group(0) @binding(1) var<storage, read> splines: array<SplineCoeffs>;
-@group(0) @binding(2) var<storage, read> paths: array<PathCoeffs>;
-@group(0) @binding(3) var<storage, read> tracks: array<TrackCoeffs>;
+#import bindings_trajectory
 
 // Position and its first two derivatives (trajectory::Jet).
 struct Jet {

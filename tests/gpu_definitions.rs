@@ -289,3 +289,56 @@ fn the_kernel_phases_are_the_cpu_phases() {
         }
     }
 }
+
+/// The `@group(g) @binding(i)` declarations of a hand-written `.wgsl` file (none: every
+/// binding comes from a table of `bindings.rs`, imported as `#import bindings_SET`).
+fn hand_written_bindings() -> Vec<String> {
+    SOURCES
+        .iter()
+        .flat_map(|(file, src)| {
+            src.lines()
+                .filter(|l| l.contains("@binding(") || l.contains("@group("))
+                .map(move |l| format!("shaders/{file}.wgsl: {}", l.trim()))
+        })
+        .collect()
+}
+
+#[test]
+fn no_binding_is_written_by_hand_in_wgsl() {
+    let listed = hand_written_bindings();
+    assert!(listed.is_empty(), "bindings written by hand:\n{}", listed.join("\n"));
+}
+
+/// Every binding a composed kernel declares comes from one table, once, and the tables'
+/// slots and names are unique within each kernel (`bindings::by_group` checks both).
+#[test]
+fn every_kernel_binds_each_name_once_from_its_tables() {
+    use cablesweep::backend::gpu::bindings::{by_group, sets_in, ALL_SETS};
+    for kernel in ALL_KERNELS {
+        for precision in [Precision::F32, Precision::F64] {
+            let source = compose(kernel, precision).expect("composes");
+            let sets = sets_in(&source);
+            assert!(!sets.is_empty(), "{}: binds nothing", kernel.name);
+            let groups = by_group(&sets).expect("no clash");
+            let module = validate(kernel.name, &source, precision).expect("validates");
+            // naga's view of the module: every global with a binding is one of the table's
+            let bound: BTreeSet<(u32, u32, String)> = module
+                .global_variables
+                .iter()
+                .filter_map(|(_, g)| {
+                    let b = g.binding.as_ref()?;
+                    Some((b.group, b.binding, g.name.clone().unwrap_or_default()))
+                })
+                .collect();
+            let table: BTreeSet<(u32, u32, String)> = groups
+                .iter()
+                .flatten()
+                .map(|b| (b.group, b.index, b.name.to_string()))
+                .collect();
+            assert_eq!(bound, table, "{} ({precision:?})", kernel.name);
+        }
+    }
+    // a clash is an error naming both bindings
+    let err = by_group(&[ALL_SETS[0], ALL_SETS[0]]).unwrap_err().to_string();
+    assert!(err.contains("clashes with"), "{err}");
+}

@@ -15,7 +15,9 @@ use cablesweep::events::EventKind;
 use cablesweep::model::Model;
 use cablesweep::output::{Run, Status};
 use cablesweep::scenario::{IntegratorChoice, LinkBlock, Scenario};
-use cablesweep::simulate::{simulate, RunOptions};
+use cablesweep::simulate::phase::Phase;
+use cablesweep::simulate::trace::PhaseRecord;
+use cablesweep::simulate::{simulate, simulate_traced, RunOptions};
 
 /// lavapipe runs one dispatch on all cores: the tests of this file take the adapter in turn
 /// (concurrently they are ~10× slower).
@@ -39,7 +41,9 @@ static F32_COMPILE: std::sync::OnceLock<Compile> = std::sync::OnceLock::new();
 
 fn start_f32_compile() {
     F32_COMPILE.get_or_init(|| {
-        let handle = gpu_or_skip().map(|ctx| {
+        // (a developer running one f64 test skips it)
+        let wanted = std::env::var_os("CABLESWEEP_NO_F32_PREFETCH").is_none();
+        let handle = gpu_or_skip().filter(|_| wanted).map(|ctx| {
             std::thread::spawn(move || {
                 let m = model(Variant {
                     t_end: 1e-3,
@@ -174,8 +178,12 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     let rtol = 100.0 * m.sim.rtol;
     let floor = 100.0 * m.sim.atol;
     let mut worst: f64 = 0.0;
+    let mut worst_name = String::new();
     let mut check = |name: &str, a: f64, b: f64| {
         let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+        if err > worst {
+            worst_name = name.to_string();
+        }
         worst = worst.max(err);
         assert!(
             err <= rtol,
@@ -345,6 +353,9 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
         cs.stable_solves,
         gs.stable_solves
     );
+    if worst > 0.0 {
+        eprintln!("{label}: worst metric {worst_name} (rel {worst:.2e})");
+    }
     (worst, worst_t)
 }
 
@@ -1368,4 +1379,170 @@ fn gpu_extremes_do_not_depend_on_the_output_grid() {
         sampled_moved > 1.0,
         "the grid alone gave the same least tensions: the test does not see what it guards"
     );
+}
+
+/// The pass fields of a [`PhaseRecord`] a phase may read: those the trial step of its pass
+/// set (every phase after it), the breakpoint flag (from the step onto the events on), the
+/// due events (from their application on). Before them a field holds what an earlier pass
+/// left, which the kernel does not keep across a dispatch (its driver state is saved only
+/// inside a pass), so it is not compared there.
+fn pass_fields_read(p: Phase) -> (bool, bool, bool) {
+    use Phase::*;
+    let pass = !matches!(p, Start | TrialStep | Done);
+    let breakpoint = matches!(
+        p,
+        RecordSamples | LocateExtremes | Accept | ApplyEvents | DecidePayout | AfterEvents | NextStepSize
+    );
+    let due = matches!(p, DecidePayout | AfterEvents | NextStepSize);
+    (pass, breakpoint, due)
+}
+
+/// Compares two phase traces record by record; returns the worst (time error s, relative
+/// error of the reals). The phases must be the same sequence; the counts, codes and flags
+/// equal; times within `tol_t`; the other reals within `rtol` relative.
+fn compare_traces(
+    label: &str,
+    c: &[PhaseRecord],
+    g: &[PhaseRecord],
+    tol_t: f64,
+    rtol: f64,
+) -> (f64, f64) {
+    let (mut worst_t, mut worst_r) = (0.0f64, 0.0f64);
+    for (i, (a, b)) in c.iter().zip(g).enumerate() {
+        let at = |what: &str| format!("{label}: record {i} ({:?} at t = {}): {what}", a.phase, a.t);
+        assert_eq!(a.phase, b.phase, "{}", at("phase"));
+        let mut time = |what: &str, x: f64, y: f64| {
+            let e = (x - y).abs();
+            worst_t = worst_t.max(e);
+            // NaN (a field the kernel left unwritten) fails too
+            assert!(e <= tol_t, "{}: cpu {x} gpu {y}", at(what));
+        };
+        time("t", a.t, b.t);
+        let mut real = |what: &str, x: f64, y: f64| {
+            let e = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+            worst_r = worst_r.max(if x == y { 0.0 } else { e });
+            assert!(x == y || e <= rtol, "{}: cpu {x} gpu {y} (rel {e:e})", at(what));
+        };
+        real("h", a.h, b.h);
+        real("payout_committed_m", a.payout_committed_m, b.payout_committed_m);
+        assert_eq!(
+            (a.steps, a.rejected, a.n_links, a.c_mode, a.events),
+            (b.steps, b.rejected, b.n_links, b.c_mode, b.events),
+            "{}",
+            at("steps, rejected, n_links, c_mode, events")
+        );
+        let (pass, breakpoint, due) = pass_fields_read(a.phase);
+        if pass {
+            let mut time = |what: &str, x: f64, y: f64| {
+                let e = (x - y).abs();
+                worst_t = worst_t.max(e);
+                assert!(e <= tol_t, "{}: cpu {x} gpu {y}", at(what));
+            };
+            time("t1", a.t1, b.t1);
+            time("t_stop", a.t_stop, b.t_stop);
+            for (k, (x, y)) in a.fired.iter().zip(&b.fired).enumerate() {
+                match (x, y) {
+                    (Some(x), Some(y)) => time(&format!("fired[{k}]"), *x, *y),
+                    (None, None) => {}
+                    _ => panic!("{}: cpu {x:?} gpu {y:?}", at(&format!("fired[{k}]"))),
+                }
+            }
+            let mut real = |what: &str, x: f64, y: f64| {
+                let e = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+                worst_r = worst_r.max(if x == y { 0.0 } else { e });
+                assert!(x == y || e <= rtol, "{}: cpu {x} gpu {y} (rel {e:e})", at(what));
+            };
+            real("h_try", a.h_try, b.h_try);
+            real("en", a.en, b.en);
+            real("e1_tension_c_n", a.e1_tension_c_n, b.e1_tension_c_n);
+            // the rod projection's size: rounding-sized, so absolute against 1 (a length)
+            assert!(
+                (a.drift - b.drift).abs() <= rtol,
+                "{}: cpu {} gpu {}",
+                at("drift"),
+                a.drift,
+                b.drift
+            );
+            assert_eq!(
+                (a.landing, a.kind),
+                (b.landing, b.kind),
+                "{}",
+                at("landing, kind")
+            );
+        }
+        if breakpoint {
+            assert_eq!(a.at_breakpoint, b.at_breakpoint, "{}", at("at_breakpoint"));
+        }
+        if due {
+            assert_eq!(
+                (a.due, a.time_events),
+                (b.due, b.time_events),
+                "{}",
+                at("due, time_events")
+            );
+        }
+    }
+    assert_eq!(c.len(), g.len(), "{label}: phases entered");
+    (worst_t, worst_r)
+}
+
+/// Issue 19 item 2: the kernel's driver runs the CPU's phases (shaders/simulate.wgsl
+/// `advance`, `trace_phase`), in the same order, and enters each with the same record
+/// (`cablesweep::simulate::trace`): the state's time, step size, counts and discrete state,
+/// and the pass the phase reads. Both integrators (Merson locates on exact sub-steps,
+/// Tsitouras on the dense output), paying out from the start, the container emptying, P
+/// disconnected at 0.2 s; every phase of the machine is entered (asserted), so each is
+/// compared. The kernel's trace starts NaN: a field it does not write fails.
+///
+/// Tolerances: the two drivers take the same steps, and their states differ by the kernel's
+/// rounding (lavapipe splits fma, our own math functions ≤ 4 ulp) carried along the run:
+/// times within 1e−9 s (10 × the scenario's event tolerance; measured ≤ PLACEHOLDER_T), the
+/// other reals within 1e−6 relative (measured ≤ PLACEHOLDER_R; an error norm is a ratio of
+/// differences and carries more of the rounding than the state).
+#[test]
+fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
+    let _turn = serial();
+    let Some(ctx) = gpu_or_skip() else { return };
+    if skip_without_f64(ctx) {
+        return;
+    }
+    let mut seen = std::collections::HashSet::new();
+    let (mut worst_t, mut worst_r) = (0.0f64, 0.0f64);
+    for tsit5 in [false, true] {
+        let m = model(Variant {
+            tension_limit: 0.3,
+            container: 2.0,
+            disconnect_p: Some(0.2),
+            tsit5,
+            ..BASE
+        });
+        let (c, trace) = simulate_traced(&m, &RunOptions::default());
+        let opts = GpuSimOptions {
+            precision: Precision::F64,
+            trace_capacity: trace.len() + 64,
+            ..Default::default()
+        };
+        let started = std::time::Instant::now();
+        let g = simulate_batch(ctx, &[&m], &opts).expect("simulate_batch").remove(0);
+        let label = if tsit5 { "tsit5" } else { "merson" };
+        eprintln!(
+            "{label}: {} phases entered on the CPU, {} on the GPU ({:.1} s)",
+            trace.len(),
+            g.phases_entered,
+            started.elapsed().as_secs_f64()
+        );
+        assert_eq!(g.phases_entered, g.phase_trace.len(), "{label}: the trace was cut");
+        let (wt, wr) = compare_traces(label, &trace, &g.phase_trace, 1e-9, 1e-6);
+        eprintln!("{label}: worst time error {wt:.2e} s, worst relative error {wr:.2e}");
+        worst_t = worst_t.max(wt);
+        worst_r = worst_r.max(wr);
+        compare(label, &m, &c, &g);
+        seen.extend(trace.iter().map(|r| r.phase));
+    }
+    eprintln!("worst time error {worst_t:.2e} s, worst relative error {worst_r:.2e}");
+    let missing: Vec<_> = Phase::ALL
+        .iter()
+        .filter(|p| **p != Phase::Done && !seen.contains(p))
+        .collect();
+    assert!(missing.is_empty(), "phases never entered: {missing:?}");
 }

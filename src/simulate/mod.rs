@@ -21,6 +21,7 @@ mod pass;
 pub mod phase;
 mod record;
 mod step;
+pub mod trace;
 
 pub use bracket::LOCATE_MARGIN;
 
@@ -60,6 +61,19 @@ pub fn run_scenario(scenario: &Scenario, options: &RunOptions) -> Result<Run, Sc
 /// [`Status::Failed`] and a reason, with everything recorded up to the failure.
 pub fn simulate(model: &Model, options: &RunOptions) -> Run {
     simulate_to_state(model, options).0
+}
+
+/// [`simulate`], also handing back the driver's record at the entry of every phase it ran
+/// ([`trace`]; the kernel's twin is `GpuSimOptions::trace_capacity`).
+pub fn simulate_traced(model: &Model, options: &RunOptions) -> (Run, Vec<trace::PhaseRecord>) {
+    let started = std::time::Instant::now();
+    let mut sim = Sim::new(model, options);
+    sim.trace = Some(vec![]);
+    let outcome = sim.run();
+    let trace = sim.trace.take().unwrap_or_default();
+    let mut run = sim.finish(outcome);
+    run.summary.wall_s = started.elapsed().as_secs_f64();
+    (run, trace)
 }
 
 /// [`simulate`], also handing back the state at the run's end (tests start independent
@@ -179,6 +193,8 @@ struct Sim<'m> {
     candidates: Vec<Candidate>,
     /// [`RunOptions::sampled_extremes`]: no step ends observed, nothing located.
     sampled_extremes: bool,
+    /// [`simulate_traced`]: the record of every phase entered.
+    trace: Option<Vec<trace::PhaseRecord>>,
 }
 
 impl<'m> Sim<'m> {
@@ -230,6 +246,7 @@ impl<'m> Sim<'m> {
             h: 0.0,
             values0: vec![],
             candidates: vec![],
+            trace: None,
         }
     }
 
@@ -255,6 +272,10 @@ impl<'m> Sim<'m> {
     fn run(&mut self) -> Result<(), Failure> {
         let mut dr = DriverState::default();
         while dr.phase != Phase::Done {
+            if self.trace.is_some() {
+                let record = self.phase_record(&dr);
+                self.trace.as_mut().map(|t| t.push(record));
+            }
             dr.phase = self.advance(&mut dr)?;
         }
         Ok(())

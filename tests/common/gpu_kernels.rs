@@ -41,7 +41,7 @@ pub fn eval_math(
     let output = ctx.output_buffer("math_output", (4 * args.len() * precision.bytes()) as u64);
     let bytes = ctx.dispatch_and_read(
         &pipeline,
-        &[&[&input, &output]],
+        &[("math_input", &input), ("math_output", &output)],
         groups_for(args.len()),
         &output,
     )?;
@@ -113,12 +113,7 @@ pub fn eval_trajectories(
     queries: &[TrajectoryQuery],
 ) -> Result<Vec<[f64; QUERY_OUT]>, GpuError> {
     let pipeline = ctx.compute_pipeline("trajectory", TRAJECTORY_KERNEL, precision, "main")?;
-    let bytes = pool.to_bytes(precision);
-    let pool_buffers: Vec<wgpu::Buffer> = bytes
-        .iter()
-        .zip(["profiles", "splines", "paths", "tracks"])
-        .map(|(b, label)| ctx.storage_buffer(label, b, false))
-        .collect();
+    let pool_buffers = ctx.trajectory_buffers(pool, precision);
     let mut heads = Vec::with_capacity(2 * queries.len());
     let mut reals = Vec::with_capacity(QUERY_IN * queries.len());
     for q in queries {
@@ -132,10 +127,16 @@ pub fn eval_trajectories(
         "query_out",
         (QUERY_OUT * queries.len() * precision.bytes()) as u64,
     );
-    let pool_refs: Vec<&wgpu::Buffer> = pool_buffers.iter().collect();
+    let mut buffers: Vec<(&str, &wgpu::Buffer)> =
+        pool_buffers.iter().map(|(n, b)| (*n, b)).collect();
+    buffers.extend([
+        ("query_head", &head_buf),
+        ("query_args", &arg_buf),
+        ("query_out", &output),
+    ]);
     let out = ctx.dispatch_and_read(
         &pipeline,
-        &[&pool_refs, &[&head_buf, &arg_buf, &output]],
+        &buffers,
         groups_for(queries.len()),
         &output,
     )?;
@@ -179,7 +180,12 @@ pub fn eval_wind(
     );
     let out = ctx.dispatch_and_read(
         &pipeline,
-        &[&[&winds, &index_buf, &args_buf, &output]],
+        &[
+            ("winds", &winds),
+            ("wind_query_field", &index_buf),
+            ("wind_query_args", &args_buf),
+            ("wind_query_out", &output),
+        ],
         (queries.len() as u32).div_ceil(64),
         &output,
     )?;
@@ -265,12 +271,7 @@ pub fn eval_rhs(
         return Ok(RhsOutput::default());
     }
     let pipeline = ctx.compute_pipeline("dynamics", DYNAMICS_KERNEL, precision, "main")?;
-    let pool_bytes = batch.pool.to_bytes(precision);
-    let pool: Vec<wgpu::Buffer> = pool_bytes
-        .iter()
-        .zip(["profiles", "splines", "paths", "tracks"])
-        .map(|(b, l)| ctx.storage_buffer(l, b, false))
-        .collect();
+    let pool = ctx.trajectory_buffers(&batch.pool, precision);
     let dims = Dims {
         n_deployments: n as u32,
         max_links: batch.max_links as u32,
@@ -307,15 +308,20 @@ pub fn eval_rhs(
     };
     let info_buf = ctx.output_buffer("info", (info_size * n) as u64);
     let winds_buf = ctx.storage_buffer("winds", &batch.winds.to_bytes(precision), false);
-    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
+    let mut buffers: Vec<(&str, &wgpu::Buffer)> = pool.iter().map(|(n, b)| (*n, b)).collect();
+    buffers.extend([
+        ("dims", &dims_buf),
+        ("deployments", &dep_buf),
+        ("link_data", &link_buf),
+        ("y_in", &y_buf),
+        ("dy_out", &dy_buf),
+        ("ws", &ws_buf),
+        ("info_out", &info_buf),
+        ("winds", &winds_buf),
+    ]);
     let out = ctx.dispatch_and_read_many(
         &pipeline,
-        &[
-            &pool_refs,
-            &[
-                &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
-            ],
-        ],
+        &buffers,
         (n as u32).div_ceil(64),
         &[&dy_buf, &info_buf],
     )?;

@@ -179,13 +179,7 @@ pub fn run_stage_cases(
         args[STAGE_ARGS * d..STAGE_ARGS * (d + 1)].copy_from_slice(&c.args);
     }
 
-    let pool: Vec<wgpu::Buffer> = packed
-        .pool
-        .to_bytes(precision)
-        .iter()
-        .zip(["profiles", "splines", "paths", "tracks"])
-        .map(|(b, l)| ctx.storage_buffer(l, b, false))
-        .collect();
+    let pool = ctx.trajectory_buffers(&packed.pool, precision);
     let dims = Dims {
         n_deployments: n as u32,
         max_links: capacity as u32,
@@ -213,36 +207,42 @@ pub fn run_stage_cases(
     let events_buf = ctx.output_buffer("event_log", EVENT_FIELDS as u64 * nn * real);
     let records_buf = ctx.storage_buffer("link_records", &bytes(&records), true);
     let series_buf = ctx.output_buffer("series", real);
-    // the simulate kernel's driver state and elastic-line nodes (named by stage_touch only)
+    // the simulate kernel's driver state, elastic-line nodes and phase trace (bound, unused)
     let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
     let line_nodes_buf = ctx.output_buffer("line_nodes", (3 * capacity) as u64 * nn * real);
+    let trace_buf = ctx.output_buffer("phase_trace", real);
     let op_buf = ctx.storage_buffer("stage_op", bytemuck::cast_slice(&ops), false);
     let args_buf = ctx.storage_buffer("stage_args", &bytes(&args), false);
     let out_buf = ctx.storage_buffer("stage_out", &bytes(&vec![f64::NAN; STAGE_OUT * n]), true);
     let winds_buf = ctx.storage_buffer("winds", &packed.winds.to_bytes(precision), false);
-    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
-    let groups: [&[&wgpu::Buffer]; 4] = [
-        &pool_refs,
-        &[
-            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
-        ],
-        &[
-            &consts_buf,
-            &params_buf,
-            &samples_buf,
-            &sreal_buf,
-            &suint_buf,
-            &events_buf,
-            &records_buf,
-            &series_buf,
-            &driver_buf,
-            &line_nodes_buf,
-        ],
-        &[&op_buf, &args_buf, &out_buf],
-    ];
+    let mut buffers: Vec<(&str, &wgpu::Buffer)> = pool.iter().map(|(n, b)| (*n, b)).collect();
+    buffers.extend([
+        ("dims", &dims_buf),
+        ("deployments", &dep_buf),
+        ("link_data", &link_buf),
+        ("y_in", &y_buf),
+        ("dy_out", &dy_buf),
+        ("ws", &ws_buf),
+        ("info_out", &info_buf),
+        ("winds", &winds_buf),
+        ("consts", &consts_buf),
+        ("params", &params_buf),
+        ("sample_times", &samples_buf),
+        ("sreal", &sreal_buf),
+        ("suint", &suint_buf),
+        ("event_log", &events_buf),
+        ("link_records", &records_buf),
+        ("series", &series_buf),
+        ("driver", &driver_buf),
+        ("line_nodes", &line_nodes_buf),
+        ("phase_trace", &trace_buf),
+        ("stage_op", &op_buf),
+        ("stage_args", &args_buf),
+        ("stage_out", &out_buf),
+    ]);
     let back = ctx.dispatch_and_read_many(
         &pipeline,
-        &groups,
+        &buffers,
         n as u32,
         &[
             &out_buf,

@@ -267,7 +267,34 @@ pub const SU_NEXT_ID: usize = 13;
 pub const SU_RESUME: usize = 14;
 /// The evaluations of located extremes (`RunEnd::extreme_probe_evals`).
 pub const SU_EXTREME_PROBES: usize = 15;
-pub const N_SUINT: usize = 16;
+/// The phases entered while tracing (`trace_phase`; records beyond the capacity are dropped).
+pub const SU_TRACE_N: usize = 16;
+pub const N_SUINT: usize = 17;
+
+// ---- simulate.wgsl: a phase record (`phase_trace`, crate::simulate::trace::PhaseRecord) ----
+pub const TR_PHASE: usize = 0;
+pub const TR_T: usize = 1;
+pub const TR_H: usize = 2;
+pub const TR_STEPS: usize = 3;
+pub const TR_REJECTED: usize = 4;
+pub const TR_N_LINKS: usize = 5;
+pub const TR_C_MODE: usize = 6;
+pub const TR_PAYOUT_COMMITTED: usize = 7;
+pub const TR_EVENTS: usize = 8;
+pub const TR_T1: usize = 9;
+pub const TR_H_TRY: usize = 10;
+pub const TR_T_STOP: usize = 11;
+pub const TR_LANDING: usize = 12;
+pub const TR_EN: usize = 13;
+pub const TR_DRIFT: usize = 14;
+pub const TR_KIND: usize = 15;
+/// N_STATE_EVENTS slots: the located time of state event k, or −1 (not located on the step).
+pub const TR_FIRED_T: usize = 16;
+pub const TR_DUE: usize = TR_FIRED_T + N_STATE_EVENTS as usize;
+pub const TR_TIME_EVENTS: usize = TR_DUE + 1;
+pub const TR_AT_BREAKPOINT: usize = TR_DUE + 2;
+pub const TR_E1_TENSION_C: usize = TR_DUE + 3;
+pub const TRACE_FIELDS: usize = TR_DUE + 4;
 
 // ---- simulate.wgsl: SU_STATUS ----
 pub const ST_NEW: u32 = 0;
@@ -299,7 +326,6 @@ pub const STAGE_OP_TS5_SOLUTION: u32 = 14;
 pub const STAGE_OP_TS5_ERROR_NORM: u32 = 15;
 pub const STAGE_OP_TS5_DENSE: u32 = 16;
 pub const STAGE_OP_TS5_BANK: u32 = 17;
-pub const STAGE_OP_NEVER: u32 = u32::MAX;
 pub const STAGE_EV_LINK_LENGTH: u32 = 101;
 pub const STAGE_EV_SET_LINK: u32 = 102;
 pub const STAGE_EV_RELEASE_S: u32 = 103;

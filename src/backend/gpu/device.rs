@@ -6,6 +6,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
+use super::bindings;
 use super::shader::{compose, Kernel, Precision};
 
 /// Everything that can go wrong on the GPU path. No GPU call in this crate panics.
@@ -53,6 +54,26 @@ impl std::fmt::Display for AdapterReport {
             self.driver_info,
             if self.shader_f64 { "yes" } else { "no" }
         )
+    }
+}
+
+/// A compute pipeline and the bindings its layout was made from (`bindings.rs`, grouped by
+/// [`bindings::by_group`]), which [`GpuContext::bind_named`] fills by name.
+pub struct Pipeline {
+    pub pipeline: wgpu::ComputePipeline,
+    pub groups: Vec<Vec<bindings::Binding>>,
+    pub label: String,
+}
+
+impl Pipeline {
+    /// Sets this pipeline and its bind groups (from [`GpuContext::bind_named`]) on `pass`.
+    pub fn set_in(&self, pass: &mut wgpu::ComputePass<'_>, bind_groups: &[Option<wgpu::BindGroup>]) {
+        pass.set_pipeline(&self.pipeline);
+        for (g, bg) in bind_groups.iter().enumerate() {
+            if let Some(bg) = bg {
+                pass.set_bind_group(g as u32, bg, &[]);
+            }
+        }
     }
 }
 
@@ -219,7 +240,7 @@ impl GpuContext {
         kernel: &Kernel,
         precision: Precision,
         entry: &str,
-    ) -> Result<wgpu::ComputePipeline, GpuError> {
+    ) -> Result<Pipeline, GpuError> {
         self.compute_pipeline_with(label, kernel, precision, entry, &[])
     }
 
@@ -231,7 +252,7 @@ impl GpuContext {
         precision: Precision,
         entry: &str,
         constants: &[(&str, f64)],
-    ) -> Result<wgpu::ComputePipeline, GpuError> {
+    ) -> Result<Pipeline, GpuError> {
         if !self.supports(precision) {
             return Err(GpuError::NoF64(self.report.name.clone()));
         }
@@ -253,8 +274,51 @@ impl GpuContext {
             }
             _ => false,
         };
+        // the layout from the binding tables the composed source imports (bindings.rs), not
+        // derived from the entry point's use: the host binds every buffer by name
+        let groups = bindings::by_group(&bindings::sets_in(&source))?;
+        let simulate = kernel.defines.contains(&"SIMULATE");
         let t0 = std::time::Instant::now();
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let group_layouts: Vec<Option<wgpu::BindGroupLayout>> = groups
+            .iter()
+            .map(|g| {
+                (!g.is_empty()).then(|| {
+                    let entries: Vec<wgpu::BindGroupLayoutEntry> = g
+                        .iter()
+                        .map(|b| wgpu::BindGroupLayoutEntry {
+                            binding: b.index,
+                            visibility: wgpu::ShaderStages::COMPUTE,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: match b.access {
+                                    bindings::Access::Uniform => wgpu::BufferBindingType::Uniform,
+                                    a => wgpu::BufferBindingType::Storage {
+                                        read_only: a.read_only(simulate),
+                                    },
+                                },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                            count: None,
+                        })
+                        .collect();
+                    self.device
+                        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                            label: Some(label),
+                            entries: &entries,
+                        })
+                })
+            })
+            .collect();
+        let layout_refs: Vec<Option<&wgpu::BindGroupLayout>> =
+            group_layouts.iter().map(|l| l.as_ref()).collect();
+        let layout = self
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &layout_refs,
+                immediate_size: 0,
+            });
         let module = self
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -265,7 +329,7 @@ impl GpuContext {
             .device
             .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(label),
-                layout: None,
+                layout: Some(&layout),
                 module: &module,
                 entry_point: Some(entry),
                 compilation_options: wgpu::PipelineCompilationOptions {
@@ -292,7 +356,11 @@ impl GpuContext {
                 let _ = std::fs::create_dir_all(d).and_then(|_| std::fs::write(m, label));
             }
         }
-        Ok(pipeline)
+        Ok(Pipeline {
+            pipeline,
+            groups,
+            label: label.to_string(),
+        })
     }
 
     /// A storage buffer holding `bytes` (at least 4 bytes: empty pools are padded).
@@ -321,6 +389,20 @@ impl GpuContext {
             })
     }
 
+    /// The trajectory pools' buffers (`TrajectoryPool::to_bytes`), named by their bindings
+    /// (`bindings::TRAJECTORY`: profiles, splines, paths, tracks).
+    pub fn trajectory_buffers(
+        &self,
+        pool: &super::layout::TrajectoryPool,
+        precision: Precision,
+    ) -> Vec<(&'static str, wgpu::Buffer)> {
+        pool.to_bytes(precision)
+            .iter()
+            .zip(bindings::TRAJECTORY.bindings)
+            .map(|(bytes, b)| (b.name, self.storage_buffer(b.name, bytes, false)))
+            .collect()
+    }
+
     /// A zeroed output storage buffer of `size` bytes.
     pub fn output_buffer(&self, label: &str, size: u64) -> wgpu::Buffer {
         self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -344,45 +426,61 @@ impl GpuContext {
             })
     }
 
-    /// One dispatch of `pipeline` with bind group `g` holding `groups[g]` at bindings 0, 1, …,
-    /// then a copy of `output` back to the host.
+    /// One dispatch of `pipeline` with its buffers bound by name ([`Self::bind_named`]), then
+    /// a copy of `output` back to the host.
     pub fn dispatch_and_read(
         &self,
-        pipeline: &wgpu::ComputePipeline,
-        groups: &[&[&wgpu::Buffer]],
+        pipeline: &Pipeline,
+        buffers: &[(&str, &wgpu::Buffer)],
         workgroups: u32,
         output: &wgpu::Buffer,
     ) -> Result<Vec<u8>, GpuError> {
         Ok(self
-            .dispatch_and_read_many(pipeline, groups, workgroups, &[output])?
+            .dispatch_and_read_many(pipeline, buffers, workgroups, &[output])?
             .remove(0))
     }
 
-    /// One bind group per entry of `groups`, binding i of group g being `groups[g][i]`
-    /// (the layout the kernels declare: `@group(g) @binding(i)`).
-    pub fn bind_groups(
+    /// The bind groups of `pipeline`, each binding given the buffer of its name
+    /// (bindings.rs): a name the kernel does not declare, or a binding left without a
+    /// buffer, is an error naming it.
+    pub fn bind_named(
         &self,
-        pipeline: &wgpu::ComputePipeline,
-        groups: &[&[&wgpu::Buffer]],
-        label: Option<&str>,
-    ) -> Vec<wgpu::BindGroup> {
-        groups
+        pipeline: &Pipeline,
+        buffers: &[(&str, &wgpu::Buffer)],
+    ) -> Result<Vec<Option<wgpu::BindGroup>>, GpuError> {
+        let err = |message: String| GpuError::Shader {
+            label: pipeline.label.clone(),
+            message,
+        };
+        let declared = |name: &str| pipeline.groups.iter().flatten().any(|b| b.name == name);
+        if let Some((name, _)) = buffers.iter().find(|(n, _)| !declared(n)) {
+            return Err(err(format!("the kernel declares no binding `{name}`")));
+        }
+        pipeline
+            .groups
             .iter()
             .enumerate()
-            .map(|(g, buffers)| {
-                let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .map(|(g, group)| {
+                if group.is_empty() {
+                    return Ok(None);
+                }
+                let entries = group
                     .iter()
-                    .enumerate()
-                    .map(|(b, buf)| wgpu::BindGroupEntry {
-                        binding: b as u32,
-                        resource: buf.as_entire_binding(),
+                    .map(|b| {
+                        let (_, buf) = buffers.iter().find(|(n, _)| *n == b.name).ok_or_else(|| {
+                            err(format!("no buffer for the binding `{}`", b.name))
+                        })?;
+                        Ok(wgpu::BindGroupEntry {
+                            binding: b.index,
+                            resource: buf.as_entire_binding(),
+                        })
                     })
-                    .collect();
-                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label,
-                    layout: &pipeline.get_bind_group_layout(g as u32),
+                    .collect::<Result<Vec<_>, GpuError>>()?;
+                Ok(Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&pipeline.label),
+                    layout: &pipeline.pipeline.get_bind_group_layout(g as u32),
                     entries: &entries,
-                })
+                })))
             })
             .collect()
     }
@@ -390,8 +488,8 @@ impl GpuContext {
     /// [`GpuContext::dispatch_and_read`] reading back several buffers.
     pub fn dispatch_and_read_many(
         &self,
-        pipeline: &wgpu::ComputePipeline,
-        groups: &[&[&wgpu::Buffer]],
+        pipeline: &Pipeline,
+        buffers: &[(&str, &wgpu::Buffer)],
         workgroups: u32,
         outputs: &[&wgpu::Buffer],
     ) -> Result<Vec<Vec<u8>>, GpuError> {
@@ -399,8 +497,8 @@ impl GpuContext {
             stage: stage.to_string(),
             message,
         };
+        let bind_groups = self.bind_named(pipeline, buffers)?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let bind_groups = self.bind_groups(pipeline, groups, None);
         let staging: Vec<wgpu::Buffer> = outputs
             .iter()
             .map(|o| {
@@ -415,10 +513,7 @@ impl GpuContext {
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(pipeline);
-            for (g, bg) in bind_groups.iter().enumerate() {
-                pass.set_bind_group(g as u32, bg, &[]);
-            }
+            pipeline.set_in(&mut pass, &bind_groups);
             pass.dispatch_workgroups(workgroups.max(1), 1, 1);
         }
         for (o, s) in outputs.iter().zip(&staging) {

@@ -548,7 +548,10 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     SR_X_CAND, SR_X_POINTS, MAX_STEP_POINTS, N_SREAL, EXTRA_VALUES, MAX_PROBES_PER_CANDIDATE, MAX_PROBES_PER_STEP,
     SU_STATUS, SU_REASON, SU_STEPS, SU_REJECTED, SU_RHS_EVALS, SU_THREE_PASS, SU_STABLE,
     SU_NEGATIVE_V, SU_RELEASED_P, SU_RELEASED_C, SU_NEXT_SAMPLE, SU_EVENTS, SU_FAIL_DETAIL,
-    SU_NEXT_ID, SU_RESUME, SU_EXTREME_PROBES, N_SUINT,
+    SU_NEXT_ID, SU_RESUME, SU_EXTREME_PROBES, SU_TRACE_N, N_SUINT,
+    TR_PHASE, TR_T, TR_H, TR_STEPS, TR_REJECTED, TR_N_LINKS, TR_C_MODE, TR_PAYOUT_COMMITTED,
+    TR_EVENTS, TR_T1, TR_H_TRY, TR_T_STOP, TR_LANDING, TR_EN, TR_DRIFT, TR_KIND, TR_FIRED_T,
+    TR_DUE, TR_TIME_EVENTS, TR_AT_BREAKPOINT, TR_E1_TENSION_C, TRACE_FIELDS,
     ST_NEW, ST_RUNNING, ST_OK, ST_FAILED,
     FAIL_NONE, FAIL_SINGULAR, FAIL_CAPACITY, FAIL_UNDERFLOW, FAIL_MAX_STEPS, FAIL_NONFINITE,
     FAIL_ROD_DRIFT, FAIL_TIP_DRIFT, FAIL_THREE_PASS, FAIL_LOCATE, FAIL_LOOP_LIMIT,
@@ -559,7 +562,7 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
     PATH_FIXED, PATH_ORBIT, PATH_SPLINE, TRACK_SINES, TRACK_SPLINE,
     STAGE_ARGS, STAGE_OUT, STAGE_OP_COPY_YBANK, STAGE_OP_COPY_FBANK, STAGE_OP_PROJECT_LINKS,
     STAGE_OP_ERROR_NORM, STAGE_OP_FIFTH_ROOT, STAGE_OP_STEP_FACTOR, STAGE_OP_STAGE_DT,
-    STAGE_OP_STAGE_ARG, STAGE_OP_MERSON_FINISH, STAGE_OP_HERMITE, STAGE_OP_Y_LEN, STAGE_OP_NEVER,
+    STAGE_OP_STAGE_ARG, STAGE_OP_MERSON_FINISH, STAGE_OP_HERMITE, STAGE_OP_Y_LEN,
     STAGE_OP_TS5_STAGE_TIME, STAGE_OP_TS5_STAGE_ARG, STAGE_OP_TS5_SOLUTION, STAGE_OP_TS5_ERROR_NORM,
     STAGE_OP_TS5_DENSE, STAGE_OP_TS5_BANK,
     STAGE_EV_LINK_LENGTH, STAGE_EV_SET_LINK, STAGE_EV_RELEASE_S, STAGE_EV_SCHEDULED_LENGTH,
@@ -583,6 +586,8 @@ pub const SHARED_CONSTANTS: &[SharedConst] = shared_consts!(
 /// banks `YB_`/`FB_`, phases `P_`, `RES_`, `TIPC_`, `BASE_` — match none).
 pub const SHARED_PREFIXES: &[&str] = &[
     "SR_",
+    "TR_",
+    "TRACE_",
     "SU_",
     "LR_",
     "EV_",
@@ -772,7 +777,7 @@ pub fn shared_structs<R: GpuReal>() -> Vec<SharedStruct> {
             ground_height_m, station_spacing_m, gust_speed, gusts, modes),
         shared_struct!(SimConstants, SimConstants<R>;
             n_samples, max_events, steps_per_dispatch, max_steps, record_series, loop_budget,
-            loop_cost_fixed, loop_cost_per_link, loop_cost_per_node, integrator, guard_probe, locate_extremes, rtol, atol, event_tol, initial_step, min_step,
+            loop_cost_fixed, loop_cost_per_link, loop_cost_per_node, integrator, guard_probe, locate_extremes, trace_capacity, pad, rtol, atol, event_tol, initial_step, min_step,
             max_step, t_end, max_tip_drift, clearance_near_field, rod_drift_limit),
         shared_struct!(SimParams, SimParams<R>;
             max_links, n_schedule, n_breakpoints, flags, container, split_length, disconnect_c,

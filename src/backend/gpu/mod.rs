@@ -3,6 +3,7 @@
 //! definition in [`codes`]), the simulate
 //! kernel's host side ([`simulate`]) and its saved driver state ([`driver`]).
 
+pub mod bindings;
 pub mod codes;
 pub mod device;
 pub mod driver;
@@ -14,7 +15,8 @@ pub mod simulate;
 pub mod wind;
 
 pub use device::{
-    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, REQUIRE_GPU_ENV,
+    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, Pipeline,
+    REQUIRE_GPU_ENV,
 };
 pub use shader::{compose, validate, Kernel, Precision};
 

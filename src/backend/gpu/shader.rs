@@ -153,6 +153,9 @@ fn source_named(name: &str) -> Option<&'static str> {
     if name == GENERATED {
         return Some(generated_codes());
     }
+    if let Some(text) = super::bindings::generated(name) {
+        return Some(text);
+    }
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
@@ -189,6 +192,13 @@ pub fn generated_codes() -> &'static str {
         for (code, p) in super::codes::kernel_phases().iter().enumerate() {
             writeln!(out, "const P_{}: u32 = {code}u;", p.name).unwrap();
         }
+        // the driver's own phases (Phase::ALL) come first: the codes below this one
+        writeln!(
+            out,
+            "const P_FIRST_CONTINUATION: u32 = {}u;",
+            crate::simulate::phase::Phase::ALL.len()
+        )
+        .unwrap();
         out
     })
 }

@@ -28,7 +28,7 @@ use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
 
-use super::device::{GpuContext, GpuError};
+use super::device::{GpuContext, GpuError, Pipeline};
 use super::driver::driver_state_bytes;
 use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
 use super::layout::{reals_from_bytes, reals_to_bytes, DeploymentCoeffs, Dims, EvalInfo, GpuReal};
@@ -38,6 +38,8 @@ use crate::model::Model;
 use crate::output::summary::{Outcome, RunEnd, SampledMetrics, SummaryBuilder};
 use crate::output::{EnvelopeRow, EventRecord, LinkRecord, Run, Summary, TimeseriesRow};
 use crate::scenario::IntegratorChoice;
+use crate::simulate::phase::Phase;
+use crate::simulate::trace::PhaseRecord;
 use crate::state::{State, Y_HEAD, Y_PER_LINK};
 
 // the slots and codes shared with the WGSL (one definition, checked by tests/gpu_layout.rs)
@@ -120,6 +122,11 @@ pub struct SimConstants<R> {
     /// output grid and at the events alone (`RunOptions::sampled_extremes`). Also what
     /// makes the reals start 8-aligned with no implicit padding.
     pub locate_extremes: u32,
+    /// Phase records kept per deployment (`phase_trace`, [`GpuSimOptions::trace_capacity`]);
+    /// 0: no trace.
+    pub trace_capacity: u32,
+    /// explicit, so that the reals start 8-aligned with no implicit padding
+    pub pad: u32,
     pub rtol: R,
     pub atol: R,
     pub event_tol: R,
@@ -166,8 +173,8 @@ unsafe impl<R: GpuReal> Pod for SimParams<R> {}
 
 const _: () = {
     use std::mem::size_of;
-    assert!(size_of::<SimConstants<f64>>() == 48 + 8 * 10);
-    assert!(size_of::<SimConstants<f32>>() == 48 + 4 * 10);
+    assert!(size_of::<SimConstants<f64>>() == 56 + 8 * 10);
+    assert!(size_of::<SimConstants<f32>>() == 56 + 4 * 10);
     assert!(size_of::<SimParams<f64>>() == 16 + 8 * 32);
     assert!(size_of::<SimParams<f32>>() == 16 + 4 * 32);
 };
@@ -187,6 +194,8 @@ fn cast_constants<S: GpuReal>(c: &SimConstants<f64>) -> SimConstants<S> {
         integrator: c.integrator,
         guard_probe: c.guard_probe,
         locate_extremes: c.locate_extremes,
+        trace_capacity: c.trace_capacity,
+        pad: 0,
         rtol: r(c.rtol),
         atol: r(c.atol),
         event_tol: r(c.event_tol),
@@ -250,6 +259,10 @@ pub struct GpuSimOptions {
     /// `RunOptions::sampled_extremes` (tests: the kernel's driver without the probes); by
     /// default they are located on every step's interpolant, as the CPU locates them.
     pub sampled_extremes: bool,
+    /// Phase records kept per deployment (0: none): the driver's record at the entry of each
+    /// phase, as the CPU's `simulate_traced` gives it ([`GpuRun::phase_trace`]; tests: the
+    /// two drivers compared phase by phase).
+    pub trace_capacity: usize,
 }
 
 impl Default for GpuSimOptions {
@@ -265,6 +278,7 @@ impl Default for GpuSimOptions {
             progress: false,
             record_series: false,
             sampled_extremes: false,
+            trace_capacity: 0,
         }
     }
 }
@@ -297,6 +311,10 @@ pub struct GpuRun {
     /// Per link in chain order, its tension's range over the run and from the emptying on,
     /// as in `envelope.csv`.
     pub envelope: Vec<EnvelopeRow>,
+    /// With [`GpuSimOptions::trace_capacity`]: the first records of the phases entered, and
+    /// how many were entered (more than the records: the capacity was too small).
+    pub phase_trace: Vec<PhaseRecord>,
+    pub phases_entered: usize,
 }
 
 impl GpuRun {
@@ -434,6 +452,8 @@ pub(super) fn constants(
         integrator: integrator_code(s.integrator),
         guard_probe: GUARD_PROBE_ITERATIONS,
         locate_extremes: u32::from(!opts.sampled_extremes),
+        trace_capacity: opts.trace_capacity as u32,
+        pad: 0,
         rtol,
         atol,
         event_tol,
@@ -572,7 +592,7 @@ pub fn simulate_batch(
 
 fn run_chunk(
     ctx: &GpuContext,
-    pipeline: &wgpu::ComputePipeline,
+    pipeline: &Pipeline,
     models: &[&Model],
     capacity: usize,
     opts: &GpuSimOptions,
@@ -652,12 +672,7 @@ fn run_chunk(
     // the y store: bank 0 is the packed initial y (same SoA layout), the others zero
     let mut y_store = packed.y.clone();
     y_store.resize(N_YBANKS * ys * n, 0.0);
-    let pool_bytes = packed.pool.to_bytes(precision);
-    let pool: Vec<wgpu::Buffer> = pool_bytes
-        .iter()
-        .zip(["profiles", "splines", "paths", "tracks"])
-        .map(|(b, l)| ctx.storage_buffer(l, b, false))
-        .collect();
+    let pool = ctx.trajectory_buffers(&packed.pool, precision);
     let dims = Dims {
         n_deployments: n as u32,
         max_links: capacity as u32,
@@ -732,28 +747,38 @@ fn run_chunk(
     };
     let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
     let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
+    // NaN before the kernel writes: a field the kernel leaves unwritten fails a comparison
+    let trace_reals = (opts.trace_capacity * TRACE_FIELDS * n).max(1);
+    let trace_buf = ctx.storage_buffer(
+        "phase_trace",
+        &reals_to_bytes(precision, &vec![f64::NAN; trace_reals]),
+        true,
+    );
 
     let winds_buf = ctx.storage_buffer("winds", &packed.winds.to_bytes(precision), false);
-    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
-    let groups: [&[&wgpu::Buffer]; 3] = [
-        &pool_refs,
-        &[
-            &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
-        ],
-        &[
-            &consts_buf,
-            &params_buf,
-            &samples_buf,
-            &sreal_buf,
-            &suint_buf,
-            &events_buf,
-            &records_buf,
-            &series_buf,
-            &driver_buf,
-            &line_nodes_buf,
-        ],
-    ];
-    let bind_groups = ctx.bind_groups(pipeline, &groups, Some("simulate"));
+    let mut buffers: Vec<(&str, &wgpu::Buffer)> = pool.iter().map(|(n, b)| (*n, b)).collect();
+    buffers.extend([
+        ("dims", &dims_buf),
+        ("deployments", &dep_buf),
+        ("link_data", &link_buf),
+        ("y_in", &y_buf),
+        ("dy_out", &dy_buf),
+        ("ws", &ws_buf),
+        ("info_out", &info_buf),
+        ("winds", &winds_buf),
+        ("consts", &consts_buf),
+        ("params", &params_buf),
+        ("sample_times", &samples_buf),
+        ("sreal", &sreal_buf),
+        ("suint", &suint_buf),
+        ("event_log", &events_buf),
+        ("link_records", &records_buf),
+        ("series", &series_buf),
+        ("driver", &driver_buf),
+        ("line_nodes", &line_nodes_buf),
+        ("phase_trace", &trace_buf),
+    ]);
+    let bind_groups = ctx.bind_named(pipeline, &buffers)?;
     let workgroups = n.div_ceil(workgroup_size(ctx)) as u32;
     let progress = opts.progress.then(|| {
         let pb = indicatif::ProgressBar::new(n as u64);
@@ -777,10 +802,7 @@ fn run_chunk(
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(pipeline);
-            for (g, bg) in bind_groups.iter().enumerate() {
-                pass.set_bind_group(g as u32, bg, &[]);
-            }
+            pipeline.set_in(&mut pass, &bind_groups);
             pass.dispatch_workgroups(workgroups, 1, 1);
         }
         ctx.queue.submit([encoder.finish()]);
@@ -846,6 +868,11 @@ fn run_chunk(
     let link_data = reals_from_bytes(precision, &read_buffer(ctx, &link_buf, 0, link_buf.size())?);
     let link0 = &link_data[..n];
     let y0 = reals_from_bytes(precision, &read_buffer(ctx, &y_buf, 0, nn * real)?);
+    let trace = if opts.trace_capacity > 0 {
+        reals_from_bytes(precision, &read_buffer(ctx, &trace_buf, 0, trace_buf.size())?)
+    } else {
+        vec![]
+    };
     let wall = started.elapsed().as_secs_f64() / n as f64;
     let mut runs = Vec::with_capacity(n);
     for d in 0..n {
@@ -950,6 +977,13 @@ fn run_chunk(
         } else {
             vec![]
         };
+        let phases_entered = u(SU_TRACE_N) as usize;
+        let phase_trace = (0..phases_entered.min(opts.trace_capacity))
+            .map(|k| {
+                let base = (d * opts.trace_capacity + k) * TRACE_FIELDS;
+                phase_record(&trace[base..base + TRACE_FIELDS])
+            })
+            .collect::<Result<Vec<_>, GpuError>>()?;
         runs.push(GpuRun {
             summary: s,
             events,
@@ -957,9 +991,50 @@ fn run_chunk(
             timeseries,
             links,
             envelope,
+            phase_trace,
+            phases_entered,
         });
     }
     Ok(runs)
+}
+
+/// One record of `phase_trace` (TRACE_FIELDS reals, `TR_*`) as the CPU's [`PhaseRecord`];
+/// a phase or mode code the host does not know is an error.
+fn phase_record(r: &[f64]) -> Result<PhaseRecord, GpuError> {
+    let code = |slot: usize| r[slot] as u32;
+    // the driver's own phases come first among the kernel's codes (codes::kernel_phases)
+    let phase = Phase::ALL
+        .get(code(TR_PHASE) as usize)
+        .copied()
+        .ok_or_else(|| layout_err(format!("phase code {} is not a driver phase", r[TR_PHASE])))?;
+    let mut fired = [None; N_STATE_EVENTS as usize];
+    for (k, f) in fired.iter_mut().enumerate() {
+        let t = r[TR_FIRED_T + k];
+        *f = (t >= 0.0).then_some(t);
+    }
+    Ok(PhaseRecord {
+        phase,
+        t: r[TR_T],
+        h: r[TR_H],
+        steps: r[TR_STEPS] as u64,
+        rejected: r[TR_REJECTED] as u64,
+        n_links: r[TR_N_LINKS] as usize,
+        c_mode: c_mode_of(code(TR_C_MODE))?,
+        payout_committed_m: r[TR_PAYOUT_COMMITTED],
+        events: r[TR_EVENTS] as usize,
+        t1: r[TR_T1],
+        h_try: r[TR_H_TRY],
+        t_stop: r[TR_T_STOP],
+        landing: r[TR_LANDING] != 0.0,
+        en: r[TR_EN],
+        drift: r[TR_DRIFT],
+        kind: r[TR_KIND] as usize,
+        fired,
+        due: code(TR_DUE),
+        time_events: code(TR_TIME_EVENTS),
+        at_breakpoint: r[TR_AT_BREAKPOINT] != 0.0,
+        e1_tension_c_n: r[TR_E1_TENSION_C],
+    })
 }
 
 /// Where along the cable the largest tension was: its link's middle at the end, the links in
