@@ -1,7 +1,8 @@
 //! The event kinds are one definition on both backends: `EventKind`'s codes are the
 //! simulate kernel's (read by naga reflection from the composed kernel; no adapter needed).
 
-use cablesweep::backend::gpu::shader::{compose, validate, Precision, SIMULATE_KERNEL};
+use cablesweep::backend::gpu::shader::{compose, validate, SIMULATE_KERNEL};
+use cablesweep::backend::gpu::Precision;
 use cablesweep::events::{EventKind, StateEvent};
 
 /// The value of the WGSL `const NAME: u32` in the module.

@@ -1,9 +1,9 @@
 //! Issue 19: no constant, code or struct is written by hand in both Rust and WGSL. The shared
-//! ones are generated from Rust into the composed kernels (`shader::generated_codes`); this
+//! ones are generated from Rust into the composed kernels (`definitions::generated_codes`); this
 //! test lists every one that a hand-written `.wgsl` file (`shader::SOURCES`) declares anyway:
 //!
 //! - a `const` whose name a Rust `const` in `src/` also has, or that has a shared prefix
-//!   (`layout::SHARED_PREFIXES`) or the phase codes' `P_`;
+//!   (`definitions::SHARED_PREFIXES`) or the phase codes' `P_`;
 //! - a `struct` that crosses the boundary: the type (or array element type) of a binding of
 //!   any kernel, a struct one of those holds, or one named like a struct of the GPU backend's
 //!   host side (`src/backend/gpu/`).
@@ -13,10 +13,9 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use cablesweep::backend::gpu::layout::SHARED_PREFIXES;
-use cablesweep::backend::gpu::shader::{
-    compose, generated_codes, validate, Precision, ALL_KERNELS, SOURCES,
-};
+use cablesweep::backend::gpu::definitions::{generated_codes, SHARED_PREFIXES};
+use cablesweep::backend::gpu::shader::{compose, validate, ALL_KERNELS, SOURCES};
+use cablesweep::backend::gpu::Precision;
 
 /// The names after `keyword ` at the start of a line (after indentation) of `src`.
 fn declared(src: &str, keyword: &str) -> Vec<String> {
@@ -139,7 +138,7 @@ fn no_shared_constant_code_or_struct_is_written_by_hand_in_wgsl() {
     assert!(
         listed.is_empty(),
         "written by hand in WGSL as well as in Rust (generate them instead: \
-         shader::generated_codes):\n{}",
+         definitions::generated_codes):\n{}",
         listed.join("\n")
     );
 }
@@ -306,7 +305,11 @@ fn hand_written_bindings() -> Vec<String> {
 #[test]
 fn no_binding_is_written_by_hand_in_wgsl() {
     let listed = hand_written_bindings();
-    assert!(listed.is_empty(), "bindings written by hand:\n{}", listed.join("\n"));
+    assert!(
+        listed.is_empty(),
+        "bindings written by hand:\n{}",
+        listed.join("\n")
+    );
 }
 
 /// Every binding a composed kernel declares comes from one table, once, and the tables'
@@ -339,6 +342,8 @@ fn every_kernel_binds_each_name_once_from_its_tables() {
         }
     }
     // a clash is an error naming both bindings
-    let err = by_group(&[ALL_SETS[0], ALL_SETS[0]]).unwrap_err().to_string();
+    let err = by_group(&[ALL_SETS[0], ALL_SETS[0]])
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("clashes with"), "{err}");
 }

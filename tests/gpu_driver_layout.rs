@@ -5,7 +5,8 @@
 //! layout either matches or the kernel reads another member's bytes.
 
 use cablesweep::backend::gpu::driver::{DriverEval, DriverState, Member};
-use cablesweep::backend::gpu::shader::{compose, validate, Precision, SIMULATE_KERNEL};
+use cablesweep::backend::gpu::shader::{compose, validate, SIMULATE_KERNEL};
+use cablesweep::backend::gpu::Precision;
 
 /// The members (name, offset, size) and the size of WGSL struct `name` in the module.
 fn wgsl_struct(module: &naga::Module, name: &str) -> (Vec<(String, usize, usize)>, usize) {

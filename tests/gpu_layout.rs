@@ -1,11 +1,11 @@
 //! One definition of the data shared with the WGSL (issue 8 item 1), checked without an
 //! adapter: every kernel this crate builds is composed for both precisions and parsed with
 //! naga (the version wgpu uses), and
-//! - every constant of `layout::SHARED_CONSTANTS` (taken from the Rust items of the same name)
+//! - every constant of `definitions::SHARED_CONSTANTS` (taken from the Rust items of the same name)
 //!   has the Rust value in every kernel that declares it, and each is declared somewhere;
 //! - every WGSL constant whose name has a shared prefix (`SR_`, `SU_`, `FAIL_`, …) is in that
 //!   table (a constant added to the WGSL alone fails);
-//! - every struct of `layout::shared_structs` (from `offset_of!` on the `#[repr(C)]` Rust
+//! - every struct of `definitions::shared_structs` (from `offset_of!` on the `#[repr(C)]` Rust
 //!   structs) has in WGSL the same size and the same members at the same offsets and sizes;
 //! - every struct the kernels bind as a uniform or storage buffer is one of them.
 //!
@@ -14,10 +14,11 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use cablesweep::backend::gpu::layout::{
+use cablesweep::backend::gpu::definitions::{
     shared_structs, SharedMember, SharedStruct, SHARED_CONSTANTS, SHARED_PREFIXES,
 };
-use cablesweep::backend::gpu::shader::{compose, Precision, ALL_KERNELS};
+use cablesweep::backend::gpu::shader::{compose, ALL_KERNELS};
+use cablesweep::backend::gpu::Precision;
 
 fn modules(precision: Precision) -> Vec<(&'static str, naga::Module)> {
     ALL_KERNELS
@@ -66,7 +67,7 @@ fn check_constants(precision: Precision, modules: &[(&str, naga::Module)]) -> Ve
             let Some(rust) = table.get(name) else {
                 if is_shared_name(name) {
                     errors.push(format!(
-                        "{label} ({precision:?}): WGSL constant {name} has a shared prefix but no Rust definition in layout::SHARED_CONSTANTS"
+                        "{label} ({precision:?}): WGSL constant {name} has a shared prefix but no Rust definition in definitions::SHARED_CONSTANTS"
                     ));
                 }
                 continue;
@@ -90,7 +91,7 @@ fn check_constants(precision: Precision, modules: &[(&str, naga::Module)]) -> Ve
     for c in SHARED_CONSTANTS {
         if !seen.contains(c.name) {
             errors.push(format!(
-                "{} ({precision:?}): in layout::SHARED_CONSTANTS but in no kernel",
+                "{} ({precision:?}): in definitions::SHARED_CONSTANTS but in no kernel",
                 c.name
             ));
         }
@@ -180,7 +181,7 @@ fn check_structs(
         for name in bound_structs(module) {
             if !known.contains(name.as_str()) {
                 errors.push(format!(
-                    "{label} ({precision:?}): buffer struct {name} has no Rust twin in layout::shared_structs"
+                    "{label} ({precision:?}): buffer struct {name} has no Rust twin in definitions::shared_structs"
                 ));
             }
         }

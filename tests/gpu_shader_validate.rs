@@ -4,9 +4,10 @@
 //! a reader opens is what runs.
 
 use cablesweep::backend::gpu::shader::{
-    compose, compose_from, dump_all, validate, Kernel, Precision, ALL_KERNELS, DYNAMICS_KERNEL,
+    compose, compose_from, dump_all, validate, Kernel, ALL_KERNELS, DYNAMICS_KERNEL,
     SIMULATE_KERNEL,
 };
+use cablesweep::backend::gpu::Precision;
 
 #[test]
 fn every_kernel_validates_in_both_precisions() {

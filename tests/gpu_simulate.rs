@@ -3,11 +3,13 @@
 //!
 //! f64 tolerances: the kernel and the CPU run the same algorithm, but lavapipe computes
 //! `fma`-free and the math functions are our own (≤ 4 ulp), so accepted steps differ in the
-//! last bits and event times move within the event tolerance. Hence: the same event sequence
-//! and counts, event times within 100 × `event_time_tol_s`, summary metrics within 100 × rtol
-//! relative (with an absolute floor of 100 × atol for values near zero). The extremes are
-//! located on every step's interpolant on both sides (issue 17 item 3), each to its own
-//! tolerance, so they agree within the same bounds.
+//! last bits and event times move within the event tolerance. Hence (`METRIC_RTOL`, the
+//! README's figures): the same event sequence and counts, the same steps, event times within
+//! 100 × `event_time_tol_s` (1e−8 s), summary metrics within 1e−7 relative (1e−9 absolute
+//! near zero). The extremes are located on every step's interpolant on both sides (issue 17
+//! item 3), each to its own tolerance, so they agree within the same bounds. Beyond whole
+//! runs, the two drivers are compared phase by phase
+//! (`the_kernel_runs_the_cpu_phases_in_order_with_the_same_records`).
 
 use cablesweep::backend::gpu::simulate::{simulate_batch, GpuRun, GpuSimOptions};
 use cablesweep::backend::gpu::{gpu_or_skip, GpuContext, Precision, REQUIRE_GPU_ENV};
@@ -146,6 +148,15 @@ fn cpu(m: &Model) -> Run {
     simulate(m, &RunOptions::default())
 }
 
+/// The f64 agreement the README states (issue 19 item 3): every summary metric within 1e−7
+/// relative, measured against the larger of the two values or `METRIC_FLOOR` (values below
+/// 0.01 in their unit, e.g. a clearance or a least tension near zero, within 1e−9 absolute);
+/// event times within 100 × `event_time_tol_s` (1e−8 s at the default); the same accepted
+/// and rejected steps. The measured worst cases are printed by each test and listed in the
+/// README.
+const METRIC_RTOL: f64 = 1e-7;
+const METRIC_FLOOR: f64 = 1e-2;
+
 /// Compares one deployment; returns the worst relative metric error and event-time error.
 fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     let tol_t = 100.0 * m.sim.event_time_tol_s;
@@ -175,12 +186,11 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
             b.t_s
         );
     }
-    let rtol = 100.0 * m.sim.rtol;
-    let floor = 100.0 * m.sim.atol;
+    let rtol = METRIC_RTOL;
     let mut worst: f64 = 0.0;
     let mut worst_name = String::new();
     let mut check = |name: &str, a: f64, b: f64| {
-        let err = (a - b).abs() / a.abs().max(b.abs()).max(floor / rtol);
+        let err = (a - b).abs() / a.abs().max(b.abs()).max(METRIC_FLOOR);
         if err > worst {
             worst_name = name.to_string();
         }
@@ -329,18 +339,18 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
             assert!((a - b).abs() <= tol_t, "{label}: {name} {a} vs {b}");
         }
     }
-    // the step sequence is the same up to last-bit differences, and so the evaluations
-    // (Merson's five per attempt, plus the samples' and events')
-    let steps = (cs.steps as f64 - gs.steps as f64).abs() / cs.steps as f64;
-    assert!(
-        steps <= 0.05,
-        "{label}: steps cpu {} gpu {}",
-        cs.steps,
-        gs.steps
+    // the same step sequence (the README: "the same steps"); the evaluations less the
+    // located extremes' probes (which the kernel makes on its own points, docs/scenario.md
+    // "Extremes") within 0.5 %: an event location may take another path in its last bits
+    assert_eq!(
+        (cs.steps, cs.rejected_steps),
+        (gs.steps, gs.rejected_steps),
+        "{label}: (steps, rejected) cpu / gpu"
     );
-    let evals = (cs.rhs_evals as f64 - gs.rhs_evals as f64).abs() / cs.rhs_evals as f64;
+    let net = |s: &cablesweep::output::Summary| (s.rhs_evals - s.extreme_probe_evals) as f64;
+    let evals = (net(cs) - net(gs)).abs() / net(cs);
     assert!(
-        evals <= 0.05,
+        evals <= 5e-3,
         "{label}: rhs_evals cpu {} gpu {} (steps {}/{}, rejected {}/{}, three-pass {}/{}, stable {}/{})",
         cs.rhs_evals,
         gs.rhs_evals,
@@ -1391,7 +1401,13 @@ fn pass_fields_read(p: Phase) -> (bool, bool, bool) {
     let pass = !matches!(p, Start | TrialStep | Done);
     let breakpoint = matches!(
         p,
-        RecordSamples | LocateExtremes | Accept | ApplyEvents | DecidePayout | AfterEvents | NextStepSize
+        RecordSamples
+            | LocateExtremes
+            | Accept
+            | ApplyEvents
+            | DecidePayout
+            | AfterEvents
+            | NextStepSize
     );
     let due = matches!(p, DecidePayout | AfterEvents | NextStepSize);
     (pass, breakpoint, due)
@@ -1421,10 +1437,18 @@ fn compare_traces(
         let mut real = |what: &str, x: f64, y: f64| {
             let e = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
             worst_r = worst_r.max(if x == y { 0.0 } else { e });
-            assert!(x == y || e <= rtol, "{}: cpu {x} gpu {y} (rel {e:e})", at(what));
+            assert!(
+                x == y || e <= rtol,
+                "{}: cpu {x} gpu {y} (rel {e:e})",
+                at(what)
+            );
         };
         real("h", a.h, b.h);
-        real("payout_committed_m", a.payout_committed_m, b.payout_committed_m);
+        real(
+            "payout_committed_m",
+            a.payout_committed_m,
+            b.payout_committed_m,
+        );
         assert_eq!(
             (a.steps, a.rejected, a.n_links, a.c_mode, a.events),
             (b.steps, b.rejected, b.n_links, b.c_mode, b.events),
@@ -1450,7 +1474,11 @@ fn compare_traces(
             let mut real = |what: &str, x: f64, y: f64| {
                 let e = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
                 worst_r = worst_r.max(if x == y { 0.0 } else { e });
-                assert!(x == y || e <= rtol, "{}: cpu {x} gpu {y} (rel {e:e})", at(what));
+                assert!(
+                    x == y || e <= rtol,
+                    "{}: cpu {x} gpu {y} (rel {e:e})",
+                    at(what)
+                );
             };
             real("h_try", a.h_try, b.h_try);
             real("en", a.en, b.en);
@@ -1523,7 +1551,9 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
             ..Default::default()
         };
         let started = std::time::Instant::now();
-        let g = simulate_batch(ctx, &[&m], &opts).expect("simulate_batch").remove(0);
+        let g = simulate_batch(ctx, &[&m], &opts)
+            .expect("simulate_batch")
+            .remove(0);
         let label = if tsit5 { "tsit5" } else { "merson" };
         eprintln!(
             "{label}: {} phases entered on the CPU, {} on the GPU ({:.1} s)",
@@ -1531,7 +1561,11 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
             g.phases_entered,
             started.elapsed().as_secs_f64()
         );
-        assert_eq!(g.phases_entered, g.phase_trace.len(), "{label}: the trace was cut");
+        assert_eq!(
+            g.phases_entered,
+            g.phase_trace.len(),
+            "{label}: the trace was cut"
+        );
         let (wt, wr) = compare_traces(label, &trace, &g.phase_trace, 1e-9, 1e-6);
         eprintln!("{label}: worst time error {wt:.2e} s, worst relative error {wr:.2e}");
         worst_t = worst_t.max(wt);

@@ -28,10 +28,18 @@ fn the_trace_counts_what_the_run_counts() {
         assert_eq!(trace[0].phase, Phase::Start, "{integrator:?}");
         assert_eq!(count(Phase::Start), 1);
         // every attempt is a trial step; every accepted one is taken and sized once
-        assert_eq!(count(Phase::TrialStep), s.steps + s.rejected_steps, "{integrator:?}");
+        assert_eq!(
+            count(Phase::TrialStep),
+            s.steps + s.rejected_steps,
+            "{integrator:?}"
+        );
         assert_eq!(count(Phase::Accept), s.steps, "{integrator:?}");
         assert_eq!(count(Phase::NextStepSize), s.steps, "{integrator:?}");
-        assert_eq!(count(Phase::Done), 0, "Done is where the run stops, not a phase it runs");
+        assert_eq!(
+            count(Phase::Done),
+            0,
+            "Done is where the run stops, not a phase it runs"
+        );
         let located = match integrator {
             IntegratorChoice::Merson => count(Phase::Locate),
             IntegratorChoice::Tsit5 => count(Phase::LocateDense),

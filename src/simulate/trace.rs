@@ -95,7 +95,11 @@ impl Sim<'_> {
             drift: dr.drift,
             kind: dr.kind,
             fired,
-            due: dr.due.iter().map(|&e| 1 << event_index(e)).fold(0, |a, b| a | b),
+            due: dr
+                .due
+                .iter()
+                .map(|&e| 1 << event_index(e))
+                .fold(0, |a, b| a | b),
             time_events: time_event_bits(&dr.time_events),
             at_breakpoint: dr.at_breakpoint,
             e1_tension_c_n: dr.e1.tension_c,

@@ -134,12 +134,7 @@ pub fn eval_trajectories(
         ("query_args", &arg_buf),
         ("query_out", &output),
     ]);
-    let out = ctx.dispatch_and_read(
-        &pipeline,
-        &buffers,
-        groups_for(queries.len()),
-        &output,
-    )?;
+    let out = ctx.dispatch_and_read(&pipeline, &buffers, groups_for(queries.len()), &output)?;
     let out = reals_from_bytes(precision, &out);
     Ok((0..queries.len())
         .map(|i| {

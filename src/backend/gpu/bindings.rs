@@ -73,7 +73,14 @@ pub const DYNAMICS: BindingSet = BindingSet {
     name: "dynamics",
     bindings: &[
         b(1, 0, "dims", Uniform, "Dims", ""),
-        b(1, 1, "deployments", ReadUnlessSimulate, "array<DeploymentCoeffs>", ""),
+        b(
+            1,
+            1,
+            "deployments",
+            ReadUnlessSimulate,
+            "array<DeploymentCoeffs>",
+            "",
+        ),
         b(
             1,
             2,

@@ -1,6 +1,6 @@
 //! The codes and slot numbers the kernels share with the host: the single source of every
 //! WGSL `const` of these names, generated into every composed kernel through the table
-//! [`super::layout::SHARED_CONSTANTS`] (`shader::generated_codes`; no `.wgsl` file writes
+//! [`super::definitions::SHARED_CONSTANTS`] (`definitions::generated_codes`; no `.wgsl` file writes
 //! one, `tests/gpu_definitions.rs` lists any that does, `tests/gpu_layout.rs` reads the
 //! values back by naga reflection). Every enum that crosses the boundary maps to its codes
 //! here, and back with an error for a code that is none.

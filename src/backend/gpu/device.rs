@@ -7,26 +7,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 use super::bindings;
-use super::shader::{compose, Kernel, Precision};
-
-/// Everything that can go wrong on the GPU path. No GPU call in this crate panics.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GpuError {
-    #[error(
-        "no GPU adapter found ({0}); install mesa-vulkan-drivers libvulkan1 for a software one"
-    )]
-    NoAdapter(String),
-    #[error("the adapter refused the device: {0}")]
-    RequestDevice(String),
-    #[error("the adapter `{0}` has no SHADER_F64: f64 kernels cannot run on it")]
-    NoF64(String),
-    #[error("shader `{label}` is invalid: {message}")]
-    Shader { label: String, message: String },
-    #[error("GPU error in {stage}: {message}")]
-    Device { stage: String, message: String },
-    #[error("packing: {0}")]
-    Layout(String),
-}
+use super::error::GpuError;
+use super::layout::Precision;
+use super::shader::{compose, Kernel};
 
 /// What the adapter is.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,7 +50,11 @@ pub struct Pipeline {
 
 impl Pipeline {
     /// Sets this pipeline and its bind groups (from [`GpuContext::bind_named`]) on `pass`.
-    pub fn set_in(&self, pass: &mut wgpu::ComputePass<'_>, bind_groups: &[Option<wgpu::BindGroup>]) {
+    pub fn set_in(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind_groups: &[Option<wgpu::BindGroup>],
+    ) {
         pass.set_pipeline(&self.pipeline);
         for (g, bg) in bind_groups.iter().enumerate() {
             if let Some(bg) = bg {
@@ -467,20 +454,23 @@ impl GpuContext {
                 let entries = group
                     .iter()
                     .map(|b| {
-                        let (_, buf) = buffers.iter().find(|(n, _)| *n == b.name).ok_or_else(|| {
-                            err(format!("no buffer for the binding `{}`", b.name))
-                        })?;
+                        let (_, buf) =
+                            buffers.iter().find(|(n, _)| *n == b.name).ok_or_else(|| {
+                                err(format!("no buffer for the binding `{}`", b.name))
+                            })?;
                         Ok(wgpu::BindGroupEntry {
                             binding: b.index,
                             resource: buf.as_entire_binding(),
                         })
                     })
                     .collect::<Result<Vec<_>, GpuError>>()?;
-                Ok(Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&pipeline.label),
-                    layout: &pipeline.pipeline.get_bind_group_layout(g as u32),
-                    entries: &entries,
-                })))
+                Ok(Some(self.device.create_bind_group(
+                    &wgpu::BindGroupDescriptor {
+                        label: Some(&pipeline.label),
+                        layout: &pipeline.pipeline.get_bind_group_layout(g as u32),
+                        entries: &entries,
+                    },
+                )))
             })
             .collect()
     }

@@ -2,7 +2,7 @@
 //! once: everything the kernel's driver needs between two evaluations, saved whole in the
 //! `driver` buffer (group 2, binding 8) when a dispatch stops inside a pass and restored whole
 //! by the next. The host only sizes and zeroes that buffer; the WGSL declarations are
-//! generated from these ([`DriverState::fields`], `shader::generated_codes`), and
+//! generated from these ([`DriverState::fields`], `definitions::generated_codes`), and
 //! `tests/gpu_driver_layout.rs` compares [`DriverState::members`] and [`DriverEval::members`]
 //! with what naga makes of them (every member's name, offset and size, and the struct's size,
 //! in both precisions).
@@ -195,10 +195,10 @@ host_struct! {
 }
 
 /// Bytes of one deployment's `DriverState` in a precision.
-pub fn driver_state_bytes(precision: super::shader::Precision) -> usize {
+pub fn driver_state_bytes(precision: super::layout::Precision) -> usize {
     match precision {
-        super::shader::Precision::F64 => std::mem::size_of::<DriverState<f64>>(),
-        super::shader::Precision::F32 => std::mem::size_of::<DriverState<f32>>(),
+        super::layout::Precision::F64 => std::mem::size_of::<DriverState<f64>>(),
+        super::layout::Precision::F32 => std::mem::size_of::<DriverState<f32>>(),
     }
 }
 

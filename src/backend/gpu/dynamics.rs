@@ -7,7 +7,7 @@
 //! and the kernel's scratch (`WS_PER_LINK` per link).
 
 use super::codes::{SOLVER_AUTO, SOLVER_STABLE, SOLVER_THREE_PASS};
-use super::device::GpuError;
+use super::error::GpuError;
 use super::layout::{DeploymentCoeffs, TrajectoryPool, TIP_FIXED, TIP_FREE, TIP_PATH, TIP_TRACK};
 use crate::model::{Model, TipMode};
 use crate::scenario::SolverChoice;

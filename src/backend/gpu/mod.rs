@@ -5,9 +5,12 @@
 
 pub mod bindings;
 pub mod codes;
+pub mod definitions;
 pub mod device;
 pub mod driver;
 pub mod dynamics;
+pub mod error;
+pub mod kernel_params;
 pub mod layout;
 pub mod preprocess;
 pub mod shader;
@@ -15,16 +18,17 @@ pub mod simulate;
 pub mod wind;
 
 pub use device::{
-    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, GpuError, Pipeline,
-    REQUIRE_GPU_ENV,
+    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, Pipeline, REQUIRE_GPU_ENV,
 };
-pub use shader::{compose, validate, Kernel, Precision};
+pub use error::GpuError;
+pub use layout::Precision;
+pub use shader::{compose, validate, Kernel};
 
 /// The simulate kernel's parameters of deployment `d` (public for the host side of the stage
 /// test kernels, tests/common/stage_kernels.rs, which sets the buffers as `simulate` does).
 pub fn simulate_params(
     model: &crate::model::Model,
     d: usize,
-) -> Result<simulate::SimParams<f64>, GpuError> {
+) -> Result<kernel_params::SimParams<f64>, GpuError> {
     simulate::params(model, d)
 }

@@ -7,21 +7,7 @@
 //! where WGSL infers the type from a `Real` operand, so they become f64 literals in the f64
 //! build without an `lf` suffix.
 
-/// Floating-point precision of a kernel build.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Precision {
-    F32,
-    F64,
-}
-
-impl Precision {
-    pub fn bytes(self) -> usize {
-        match self {
-            Precision::F32 => 4,
-            Precision::F64 => 8,
-        }
-    }
-}
+use super::layout::Precision;
 
 /// Every WGSL file, by the name `#import` uses (`shaders/NAME.wgsl`, embedded).
 pub const SOURCES: &[(&str, &str)] = &[
@@ -151,56 +137,12 @@ pub const GENERATED: &str = "codes";
 
 fn source_named(name: &str) -> Option<&'static str> {
     if name == GENERATED {
-        return Some(generated_codes());
+        return Some(super::definitions::generated_codes());
     }
     if let Some(text) = super::bindings::generated(name) {
         return Some(text);
     }
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
-}
-
-/// The WGSL definitions generated from Rust, one module every kernel imports (through
-/// prelude.wgsl, after `Real`): every shared constant of [`super::layout::SHARED_CONSTANTS`]
-/// (`u32` codes, slots and sizes; `Real` tolerances and tableaux, written with the shortest
-/// decimal that reads back as the same f64), every shared struct of
-/// [`super::layout::shared_structs`] (members as Rust declares them) and the driver's phase codes
-/// ([`super::codes::kernel_phases`]). No `.wgsl` file declares one of these by hand
-/// (`tests/gpu_layout.rs` lists any that does).
-pub fn generated_codes() -> &'static str {
-    static CODES: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    CODES.get_or_init(|| {
-        use std::fmt::Write;
-        let mut out = String::from(
-            "// generated from Rust by src/backend/gpu/shader.rs generated_codes(): not a file\n",
-        );
-        for c in super::layout::SHARED_CONSTANTS {
-            if c.real {
-                // {:?} is the shortest decimal that parses back to the same f64
-                writeln!(out, "const {}: Real = {:?};", c.name, c.value).unwrap();
-            } else {
-                writeln!(out, "const {}: u32 = {}u;", c.name, c.value as u32).unwrap();
-            }
-        }
-        for st in super::layout::shared_structs::<f64>() {
-            writeln!(out, "struct {} {{", st.name).unwrap();
-            for (name, ty) in &st.fields {
-                writeln!(out, "    {name}: {ty},").unwrap();
-            }
-            out.push_str("}\n");
-        }
-        out.push_str("// the driver's phases (DriverState::pc): codes::kernel_phases\n");
-        for (code, p) in super::codes::kernel_phases().iter().enumerate() {
-            writeln!(out, "const P_{}: u32 = {code}u;", p.name).unwrap();
-        }
-        // the driver's own phases (Phase::ALL) come first: the codes below this one
-        writeln!(
-            out,
-            "const P_FIRST_CONTINUATION: u32 = {}u;",
-            crate::simulate::phase::Phase::ALL.len()
-        )
-        .unwrap();
-        out
-    })
 }
 
 fn precision_symbol(precision: Precision) -> &'static str {

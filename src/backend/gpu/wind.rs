@@ -5,7 +5,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::device::GpuError;
+use super::error::GpuError;
 use super::layout::GpuReal;
 use crate::model::{Model, TipMode};
 use crate::output::TimeseriesRow;
@@ -172,8 +172,8 @@ impl WindPool {
         Ok((self.fields.len() - 1) as u32)
     }
 
-    pub fn to_bytes(&self, precision: super::shader::Precision) -> Vec<u8> {
-        use super::shader::Precision;
+    pub fn to_bytes(&self, precision: super::layout::Precision) -> Vec<u8> {
+        use super::layout::Precision;
         match precision {
             Precision::F64 => bytemuck::cast_slice(&self.fields).to_vec(),
             Precision::F32 => {

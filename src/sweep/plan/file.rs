@@ -4,12 +4,77 @@
 //! after them. Every error names its dotted field path (`parameter.2.std`) and the reason, as
 //! the scenario loader's do (`crate::scenario::load`).
 
-use super::types::{Design, Mode};
 use crate::scenario::SolverChoice;
 use crate::sweep::error::SweepError;
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use std::collections::BTreeMap;
+
+/// How sample points are placed (`design = "…"`, in the order an unknown one's message lists
+/// them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Design {
+    Grid,
+    #[default]
+    MonteCarlo,
+    LatinHypercube,
+    Sobol,
+    /// Saltelli's design for Sobol indices (SALib's order; `estimate::sensitivity`).
+    Saltelli,
+    /// Subset simulation (`[subset]`, `estimate::subset`): levels of conditional samples.
+    Subset,
+    /// Importance sampling at the FORM design point (`[importance]`,
+    /// `crate::sweep::estimate::importance`).
+    Importance,
+}
+
+impl Design {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Design::Grid => "grid",
+            Design::MonteCarlo => "monte-carlo",
+            Design::LatinHypercube => "latin-hypercube",
+            Design::Sobol => "sobol",
+            Design::Subset => "subset",
+            Design::Saltelli => "saltelli",
+            Design::Importance => "importance",
+        }
+    }
+
+    /// A design whose rows are chosen in rounds from the rows before (subset simulation,
+    /// importance sampling): run by `crate::sweep::run::subset`, no prefix design, no sample
+    /// index to replay.
+    pub fn is_adaptive(&self) -> bool {
+        matches!(self, Design::Subset | Design::Importance)
+    }
+}
+
+/// How a sampled value is applied to the base scenario's value at the path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Replace it.
+    #[default]
+    Set,
+    /// Add the sample to it (perturbations: `distribution = "normal"`, `mean = 0`).
+    Add,
+    /// Multiply it by the sample.
+    Scale,
+}
+
+/// Looks up a dotted path in a TOML tree (numeric segments index arrays).
+pub fn lookup<'a>(tree: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    let mut node = tree;
+    for seg in path.split('.') {
+        node = match node {
+            toml::Value::Table(t) => t.get(seg)?,
+            toml::Value::Array(a) => a.get(seg.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(node)
+}
 
 /// The top level. Its arrays of tables stay TOML values, each read by [`read`] with its index
 /// in the prefix (`parameter.2`): toml's deserialiser names the keys on an error's path, not
@@ -388,7 +453,7 @@ fn field_error(
         _ => {}
     }
     // "invalid type: integer `5`, expected a string": the TOML type, from the value itself.
-    let found = super::parse::lookup(value, &path).filter(|_| !path.is_empty());
+    let found = lookup(value, &path).filter(|_| !path.is_empty());
     match (
         msg.split_once(", expected "),
         found.or(path.is_empty().then_some(value)),

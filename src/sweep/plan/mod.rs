@@ -10,6 +10,6 @@ pub mod sampler;
 pub mod shard;
 pub mod types;
 
-pub use parse::lookup;
+pub use file::lookup;
 pub use shard::Shard;
 pub use types::*;

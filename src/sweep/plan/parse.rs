@@ -19,9 +19,9 @@
 //! See `docs/sweeps.md` for the full reference.
 
 use super::file::{
-    join, read, tagged, BaseFile, CorrelationFile, Count, DesignSearchFile, DistributionFile,
-    ImportanceFile, Indexed, Number, ParameterHead, RangeFile, ReliabilityFile, ReportFile,
-    SensitivityFile, SubsetFile, SweepFile,
+    join, lookup, read, tagged, BaseFile, CorrelationFile, Count, DesignSearchFile,
+    DistributionFile, ImportanceFile, Indexed, Number, ParameterHead, RangeFile, ReliabilityFile,
+    ReportFile, SensitivityFile, SubsetFile, SweepFile,
 };
 use super::types::{
     apply_value, Design, DesignSearchSpec, Distribution, ImportanceSpec, Mode, ParamKind,
@@ -62,19 +62,6 @@ fn random_dims(parameters: &[Parameter]) -> usize {
         .iter()
         .filter(|p| matches!(&p.kind, ParamKind::Dist(d) if d.is_random()))
         .count()
-}
-
-/// Looks up a dotted path in a TOML tree (numeric segments index arrays).
-pub fn lookup<'a>(tree: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
-    let mut node = tree;
-    for seg in path.split('.') {
-        node = match node {
-            toml::Value::Table(t) => t.get(seg)?,
-            toml::Value::Array(a) => a.get(seg.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(node)
 }
 
 /// A grid axis's values: as written (an array), or a range's (a [`RangeFile`]).

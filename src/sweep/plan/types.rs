@@ -2,51 +2,12 @@
 //! axis, applied to the base scenario by [`apply_value`]) and the settings of its tables.
 //! Read from the sweep file (`super::file`) and checked by `super::parse`.
 
+pub use super::file::{Design, Mode};
 use crate::scenario::{apply_override, SolverChoice};
 use crate::sweep::estimate::reliability::WeibullStrength;
 use crate::sweep::estimate::{sensitivity, stats};
 use crate::sweep::random::copula::Copula;
 use sha2::{Digest, Sha256};
-
-/// How sample points are placed (`design = "…"`, in the order an unknown one's message lists
-/// them).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Design {
-    Grid,
-    #[default]
-    MonteCarlo,
-    LatinHypercube,
-    Sobol,
-    /// Saltelli's design for Sobol indices (SALib's order; `estimate::sensitivity`).
-    Saltelli,
-    /// Subset simulation (`[subset]`, `estimate::subset`): levels of conditional samples.
-    Subset,
-    /// Importance sampling at the FORM design point (`[importance]`,
-    /// `crate::sweep::estimate::importance`).
-    Importance,
-}
-
-impl Design {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Design::Grid => "grid",
-            Design::MonteCarlo => "monte-carlo",
-            Design::LatinHypercube => "latin-hypercube",
-            Design::Sobol => "sobol",
-            Design::Subset => "subset",
-            Design::Saltelli => "saltelli",
-            Design::Importance => "importance",
-        }
-    }
-
-    /// A design whose rows are chosen in rounds from the rows before (subset simulation,
-    /// importance sampling): run by `crate::sweep::run::subset`, no prefix design, no sample
-    /// index to replay.
-    pub fn is_adaptive(&self) -> bool {
-        matches!(self, Design::Subset | Design::Importance)
-    }
-}
 
 /// A probability distribution of one parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,19 +77,6 @@ impl Distribution {
     pub fn representative(&self) -> toml::Value {
         self.quantile(0.5)
     }
-}
-
-/// How a sampled value is applied to the base scenario's value at the path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// Replace it.
-    #[default]
-    Set,
-    /// Add the sample to it (perturbations: `distribution = "normal"`, `mean = 0`).
-    Add,
-    /// Multiply it by the sample.
-    Scale,
 }
 
 #[derive(Debug, Clone, PartialEq)]
