@@ -37,165 +37,90 @@ pub struct BindingSet {
     pub bindings: &'static [Binding],
 }
 
-const fn b(
-    group: u32,
-    index: u32,
-    name: &'static str,
-    access: Access,
-    ty: &'static str,
-    doc: &'static str,
-) -> Binding {
-    Binding {
-        group,
-        index,
-        name,
-        access,
-        ty,
-        doc,
-    }
+/// A table: `group index name Access "type" ["comment"];` per binding.
+macro_rules! set {
+    ($set:literal: $($g:literal $i:literal $name:ident $access:ident $ty:literal $($doc:literal)?;)*) => {
+        BindingSet {
+            name: $set,
+            bindings: &[$(Binding {
+                group: $g,
+                index: $i,
+                name: stringify!($name),
+                access: Access::$access,
+                ty: $ty,
+                doc: concat!("" $(, $doc)?),
+            },)*],
+        }
+    };
 }
 
-use Access::*;
-
 /// trajectory.wgsl: the coefficient pools (src/backend/gpu/layout.rs packs them).
-pub const TRAJECTORY: BindingSet = BindingSet {
-    name: "trajectory",
-    bindings: &[
-        b(0, 0, "profiles", Read, "array<ProfileCoeffs>", ""),
-        b(0, 1, "splines", Read, "array<SplineCoeffs>", ""),
-        b(0, 2, "paths", Read, "array<PathCoeffs>", ""),
-        b(0, 3, "tracks", Read, "array<TrackCoeffs>", ""),
-    ],
-};
+pub const TRAJECTORY: BindingSet = set!("trajectory":
+    0 0 profiles Read "array<ProfileCoeffs>";
+    0 1 splines Read "array<SplineCoeffs>";
+    0 2 paths Read "array<PathCoeffs>";
+    0 3 tracks Read "array<TrackCoeffs>";
+);
 
 /// dynamics.wgsl: the batch, its deployments, y in and dy out, the workspace.
-pub const DYNAMICS: BindingSet = BindingSet {
-    name: "dynamics",
-    bindings: &[
-        b(1, 0, "dims", Uniform, "Dims", ""),
-        b(
-            1,
-            1,
-            "deployments",
-            ReadUnlessSimulate,
-            "array<DeploymentCoeffs>",
-            "",
-        ),
-        b(
-            1,
-            2,
-            "link_data",
-            ReadUnlessSimulate,
-            "array<Real>",
-            "per link k: [(3k + 0) * n + d] length, (3k + 1) mass, (3k + 2) drag_length",
-        ),
-        b(1, 3, "y_in", ReadUnlessSimulate, "array<Real>", ""),
-        b(1, 4, "dy_out", ReadWrite, "array<Real>", ""),
-        b(1, 5, "ws", ReadWrite, "array<Real>", ""),
-        b(1, 6, "info_out", ReadWrite, "array<EvalInfo>", ""),
-        b(
-            1,
-            7,
-            "winds",
-            Read,
-            "array<WindCoeffs>",
-            "the wind fields (wind.wgsl, src/backend/gpu/wind.rs)",
-        ),
-    ],
-};
+pub const DYNAMICS: BindingSet = set!("dynamics":
+    1 0 dims Uniform "Dims";
+    1 1 deployments ReadUnlessSimulate "array<DeploymentCoeffs>";
+    1 2 link_data ReadUnlessSimulate "array<Real>"
+        "per link k: [(3k + 0) * n + d] length, (3k + 1) mass, (3k + 2) drag_length";
+    1 3 y_in ReadUnlessSimulate "array<Real>";
+    1 4 dy_out ReadWrite "array<Real>";
+    1 5 ws ReadWrite "array<Real>";
+    1 6 info_out ReadWrite "array<EvalInfo>";
+    1 7 winds Read "array<WindCoeffs>" "the wind fields (wind.wgsl, src/backend/gpu/wind.rs)";
+);
 
 /// simulate.wgsl: the driver's constants, parameters, state and outputs.
-pub const SIMULATE: BindingSet = BindingSet {
-    name: "simulate",
-    bindings: &[
-        b(2, 0, "consts", Uniform, "SimConstants", ""),
-        b(2, 1, "params", Read, "array<SimParams>", ""),
-        b(2, 2, "sample_times", Read, "array<Real>", ""),
-        b(2, 3, "sreal", ReadWrite, "array<Real>", ""),
-        b(2, 4, "suint", ReadWrite, "array<u32>", ""),
-        b(2, 5, "event_log", ReadWrite, "array<Real>", ""),
-        b(
-            2,
-            6,
-            "link_records",
-            ReadWrite,
-            "array<Real>",
-            "per link (moved with the links at a split): LR_* slots, as the CPU's `Link` fields",
-        ),
-        b(
-            2,
-            7,
-            "series",
-            ReadWrite,
-            "array<Real>",
-            "with consts.record_series: SERIES_FIELDS per output-grid sample",
-        ),
-        b(
-            2,
-            8,
-            "driver",
-            ReadWrite,
-            "array<DriverState>",
-            "the driver's state of an unfinished pass, saved when a dispatch stops inside it",
-        ),
-        b(
-            2,
-            9,
-            "line_nodes",
-            ReadWrite,
-            "array<Real>",
-            "the elastic line's per-node data (elastic_line.wgsl)",
-        ),
-        b(
-            2,
-            10,
-            "phase_trace",
-            ReadWrite,
-            "array<Real>",
-            "with consts.trace_capacity: TRACE_FIELDS per phase entered (`trace_phase`)",
-        ),
-    ],
-};
+pub const SIMULATE: BindingSet = set!("simulate":
+    2 0 consts Uniform "SimConstants";
+    2 1 params Read "array<SimParams>";
+    2 2 sample_times Read "array<Real>";
+    2 3 sreal ReadWrite "array<Real>";
+    2 4 suint ReadWrite "array<u32>";
+    2 5 event_log ReadWrite "array<Real>";
+    2 6 link_records ReadWrite "array<Real>"
+        "per link (moved with the links at a split): LR_* slots, as the CPU's `Link` fields";
+    2 7 series ReadWrite "array<Real>"
+        "with consts.record_series: SERIES_FIELDS per output-grid sample";
+    2 8 driver ReadWrite "array<DriverState>"
+        "the driver's state of an unfinished pass, saved when a dispatch stops inside it";
+    2 9 line_nodes ReadWrite "array<Real>" "the elastic line's per-node data (elastic_line.wgsl)";
+    2 10 phase_trace ReadWrite "array<Real>"
+        "with consts.trace_capacity: TRACE_FIELDS per phase entered (`trace_phase`)";
+);
 
 /// kernel_math.wgsl (tests/gpu_math.rs).
-pub const KERNEL_MATH: BindingSet = BindingSet {
-    name: "kernel_math",
-    bindings: &[
-        b(0, 0, "math_input", Read, "array<Real>", ""),
-        b(0, 1, "math_output", ReadWrite, "array<Real>", ""),
-    ],
-};
+pub const KERNEL_MATH: BindingSet = set!("kernel_math":
+    0 0 math_input Read "array<Real>";
+    0 1 math_output ReadWrite "array<Real>";
+);
 
 /// kernel_trajectory.wgsl (tests/gpu_trajectory.rs).
-pub const KERNEL_TRAJECTORY: BindingSet = BindingSet {
-    name: "kernel_trajectory",
-    bindings: &[
-        b(1, 0, "query_head", Read, "array<u32>", ""),
-        b(1, 1, "query_args", Read, "array<Real>", ""),
-        b(1, 2, "query_out", ReadWrite, "array<Real>", ""),
-    ],
-};
+pub const KERNEL_TRAJECTORY: BindingSet = set!("kernel_trajectory":
+    1 0 query_head Read "array<u32>";
+    1 1 query_args Read "array<Real>";
+    1 2 query_out ReadWrite "array<Real>";
+);
 
 /// kernel_wind.wgsl (tests/gpu_wind.rs).
-pub const KERNEL_WIND: BindingSet = BindingSet {
-    name: "kernel_wind",
-    bindings: &[
-        b(0, 0, "winds", Read, "array<WindCoeffs>", ""),
-        b(0, 1, "wind_query_field", Read, "array<u32>", ""),
-        b(0, 2, "wind_query_args", Read, "array<Real>", ""),
-        b(0, 3, "wind_query_out", ReadWrite, "array<Real>", ""),
-    ],
-};
+pub const KERNEL_WIND: BindingSet = set!("kernel_wind":
+    0 0 winds Read "array<WindCoeffs>";
+    0 1 wind_query_field Read "array<u32>";
+    0 2 wind_query_args Read "array<Real>";
+    0 3 wind_query_out ReadWrite "array<Real>";
+);
 
 /// kernel_integrate.wgsl and kernel_events.wgsl (tests/gpu_stages.rs).
-pub const KERNEL_STAGES: BindingSet = BindingSet {
-    name: "kernel_stages",
-    bindings: &[
-        b(3, 0, "stage_op", Read, "array<u32>", ""),
-        b(3, 1, "stage_args", Read, "array<Real>", ""),
-        b(3, 2, "stage_out", ReadWrite, "array<Real>", ""),
-    ],
-};
+pub const KERNEL_STAGES: BindingSet = set!("kernel_stages":
+    3 0 stage_op Read "array<u32>";
+    3 1 stage_args Read "array<Real>";
+    3 2 stage_out ReadWrite "array<Real>";
+);
 
 /// Every set, by the name its `#import bindings_NAME` uses.
 pub const ALL_SETS: &[&BindingSet] = &[
@@ -214,19 +139,19 @@ pub const IMPORT_PREFIX: &str = "bindings_";
 impl Access {
     fn wgsl(self) -> &'static str {
         match self {
-            Uniform => "uniform",
-            Read => "storage, read",
-            ReadWrite => "storage, read_write",
-            ReadUnlessSimulate => unreachable!("written as an #ifdef"),
+            Access::Uniform => "uniform",
+            Access::Read => "storage, read",
+            Access::ReadWrite => "storage, read_write",
+            Access::ReadUnlessSimulate => unreachable!("written as an #ifdef"),
         }
     }
 
     /// Whether a kernel with (`simulate`) or without `SIMULATE` may only read it.
     pub fn read_only(self, simulate: bool) -> bool {
         match self {
-            Uniform | Read => true,
-            ReadWrite => false,
-            ReadUnlessSimulate => !simulate,
+            Access::Uniform | Access::Read => true,
+            Access::ReadWrite => false,
+            Access::ReadUnlessSimulate => !simulate,
         }
     }
 }
@@ -253,11 +178,11 @@ impl BindingSet {
             if !b.doc.is_empty() {
                 out.push_str(&format!("// {}\n", b.doc));
             }
-            if b.access == ReadUnlessSimulate {
+            if b.access == Access::ReadUnlessSimulate {
                 out.push_str("#ifdef SIMULATE\n");
-                declaration(&mut out, b, ReadWrite);
+                declaration(&mut out, b, Access::ReadWrite);
                 out.push_str("#else\n");
-                declaration(&mut out, b, Read);
+                declaration(&mut out, b, Access::Read);
                 out.push_str("#endif\n");
             } else {
                 declaration(&mut out, b, b.access);
