@@ -65,6 +65,10 @@ pub const SOURCES: &[(&str, &str)] = &[
         "kernel_events",
         include_str!("../../../shaders/kernel_events.wgsl"),
     ),
+    (
+        "kernel_dynamics_parts",
+        include_str!("../../../shaders/kernel_dynamics_parts.wgsl"),
+    ),
 ];
 
 /// The symbols a conditional may test: `F32`/`F64` (set by the precision) and `SIMULATE`
@@ -134,6 +138,16 @@ pub const STAGE_EVENTS_KERNEL: &Kernel = &Kernel {
     entry: "events_main",
 };
 
+/// The dynamics.wgsl test kernel (`tests/gpu_dynamics_parts.rs`): the dynamics kernel's
+/// sources and bindings (its `main` unused) plus the test entry point `parts_main`, which
+/// calls one function per case. Its op codes are `override`s the test sets.
+pub const DYNAMICS_PARTS_KERNEL: &Kernel = &Kernel {
+    name: "dynamics_parts",
+    root: "kernel_dynamics_parts",
+    defines: &[],
+    entry: "parts_main",
+};
+
 /// Every kernel this crate builds (validated by `tests/gpu_shader_validate.rs`).
 pub const ALL_KERNELS: &[&Kernel] = &[
     MATH_KERNEL,
@@ -143,6 +157,7 @@ pub const ALL_KERNELS: &[&Kernel] = &[
     SIMULATE_KERNEL,
     STAGE_INTEGRATE_KERNEL,
     STAGE_EVENTS_KERNEL,
+    DYNAMICS_PARTS_KERNEL,
 ];
 
 /// The name under which the generated definitions are imported (`#import codes`, in
