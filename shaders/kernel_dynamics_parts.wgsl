@@ -35,7 +35,7 @@
 //     19..22, 22..25, 25, 26; into dy
 //   DP_OP_SAMPLE_TURBULENCE: Ĉ's position, t = args 18..21, 21; the turbulence at each link's
 //     end into the scratch's wind slots
-//   DP_OP_NEVER: never issued: the branch that names every group-1 binding (see part_touch)
+//   DP_OP_NEVER: never issued: the branch that names every binding (see part_touch)
 #import dynamics
 
 override DP_ARGS: u32;
@@ -196,12 +196,13 @@ fn part_read_scratch(d: u32, n: u32) {
     }
 }
 
-// Names the group-1 binding no function called here reads (info_out) in a branch never taken,
-// so this entry point's derived layout is the dynamics kernel's and the host binds the same
-// buffers.
+// Names the bindings no function called here reads (the tracks, info_out) in a branch never
+// taken, so this entry point's derived layout is the dynamics kernel's and the host binds the
+// same buffers.
 fn part_touch(d: u32, op: u32) {
     if op == DP_OP_NEVER {
-        part_put(d, 0u, info_out[0].tension_c);
+        let x = Real(profiles[0].n + splines[0].n + paths[0].kind + tracks[0].kind);
+        part_put(d, 0u, x + info_out[0].tension_c);
     }
 }
 

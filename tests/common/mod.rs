@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 pub mod chain_solve;
+pub mod dynamics_parts;
 pub mod gpu_kernels;
 pub mod reference_rhs;
 pub mod stage_kernels;
