@@ -300,7 +300,8 @@ fn setups() -> Vec<Setup> {
                 }
                 out.push(Setup {
                     label: format!(
-                        "n={n} c={c_mode:?} L_e/L={} tip={} p_connected={} EI={:.1e} drift={drift}",
+                        "n={n} c={:?} L_e/L={} tip={} p_connected={} EI={:.1e} drift={drift}",
+                        c_mode.0,
                         c_mode.1,
                         ["track", "free", "fixed", "path"][tip],
                         state.modes.p_connected,
@@ -1121,11 +1122,17 @@ fn solve_three_pass_matches_three_pass_arrays() {
         .collect();
     let got = run(ctx, &cases);
     let (mut worst, mut failed, mut beyond) = (0.0f64, 0, 0);
+    // (difference / its bound, difference, bound, case)
+    let mut worst_of_tol = (0.0f64, 0.0, 0.0, String::new());
     for ((s, p), r) in setups.iter().zip(&problems).zip(&got) {
         let cpu = cpu_solve(s, p, SolverChoice::ThreePass, 0.0);
         let what = format!("three-pass {}", s.label);
         let tol = three_pass_tol(&cpu.1);
-        worst = worst.max(check_solution(&what, s, p, r, &cpu, tol));
+        let e = check_solution(&what, s, p, r, &cpu, tol);
+        worst = worst.max(e);
+        if e / tol > worst_of_tol.0 {
+            worst_of_tol = (e / tol, e, tol, s.label.clone());
+        }
         let (res, sol, a) = &cpu;
         if res.is_err() {
             failed += 1;
@@ -1145,6 +1152,10 @@ fn solve_three_pass_matches_three_pass_arrays() {
         "{failed} singular, {beyond} beyond θ_max"
     );
     report("solve_three_pass", cases.len(), worst);
+    eprintln!(
+        "solve_three_pass: closest to its bound: {:.2e} of {:.2e} ({:.3} of it) at {}",
+        worst_of_tol.1, worst_of_tol.2, worst_of_tol.0, worst_of_tol.3
+    );
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Test fixtures shared by the integration tests (and benches/dynamics.rs), kept out of the
 //! library: the pre-rewrite right-hand side ([`reference_rhs`]), the host side of the math,
-//! trajectory, wind and dynamics test kernels ([`gpu_kernels`]) and of the stage test kernels
-//! ([`stage_kernels`]). A test binary uses what it needs.
+//! trajectory, wind and dynamics test kernels ([`gpu_kernels`]), of the stage test kernels
+//! ([`stage_kernels`]) and of the dynamics.wgsl test kernel ([`dynamics_parts`]). A test
+//! binary uses what it needs.
 #![allow(dead_code)]
 
 pub mod chain_solve;
