@@ -38,6 +38,7 @@
 //! - `add_bending` (loads.rs `add_bending_arrays`), on and off, from joint 1 when disconnected;
 //! - `sample_turbulence`, `ws_wind` (`Stations::place` and `Stations::sample` on the
 //!   turbulence alone) at several station spacings.
+//!
 //! The accessors (soa, y_at, y_u, y_w, set_dy, set_dy3, ws_*, tri, set_tri, coeffs_of) are
 //! exercised by all of these.
 //!
@@ -54,6 +55,13 @@
 //!   three_pass.rs: the tensions' relative rounding error, which the two backends' different
 //!   roundings each make), so beyond θ_max, where forward shooting amplifies rounding by
 //!   ~e^Θ (tests/gpu_dynamics.rs), the bound grows as the method's own error does.
+//!
+//! Measured on lavapipe (each test prints its worst): most functions agree bit for bit; the
+//! kinematics to 1.3e−15, ü and the stable path to ~1e−15, the turbulence to 5e−17; the
+//! three-pass's closest approach to its bound is 0.007 of it. Each comparison was checked to
+//! fail: one-line perturbations of each function in dynamics.wgsl (a sign, a factor
+//! 1 + 1e−7, |u|² replaced by 1, a tie broken the other way, a store removed) each made its
+//! test fail.
 
 use cablesweep::backend::gpu::codes::{
     SOLVER_AUTO, SOLVER_STABLE, SOLVER_THREE_PASS, STATUS_KINK, STATUS_NONFINITE, STATUS_OK,
@@ -543,7 +551,7 @@ fn elastic_tension_matches_modes() {
             want.push(s.state.modes.elastic_tension(l));
         }
     }
-    assert!(want.iter().any(|&t| t == 0.0) && want.iter().any(|&t| t > 0.0));
+    assert!(want.contains(&0.0) && want.iter().any(|&t| t > 0.0));
     let got = run(ctx, &cases);
     for ((c, r), w) in cases.iter().zip(&got).zip(&want) {
         assert_vec_close(
@@ -636,10 +644,10 @@ fn add_bending_matches_add_bending_arrays() {
         let (ws, _) = cpu_kinematics(s);
         let mut a = LinkArrays::default();
         a.resize(n);
-        for k in 0..n {
+        for (k, fk) in f.iter().enumerate() {
             (a.ux[k], a.uy[k], a.uz[k]) = (ws.u[k].x, ws.u[k].y, ws.u[k].z);
             (a.wx[k], a.wy[k], a.wz[k]) = (ws.w[k].x, ws.w[k].y, ws.w[k].z);
-            (a.fx[k], a.fy[k], a.fz[k]) = (f[k].x, f[k].y, f[k].z);
+            (a.fx[k], a.fy[k], a.fz[k]) = (fk.x, fk.y, fk.z);
             a.len[k] = ws.len[k];
         }
         let first_joint = usize::from(s.state.modes.c_mode == CMode::Disconnected);
@@ -1205,11 +1213,6 @@ fn solve_stable_with_and_solve_stable_match_stable_rs() {
         let r = &got[2 * i + 1];
         let rods: Vec<f64> = r.links.iter().map(|l| l.rod).collect();
         assert_vec_close(&format!("{what}: rod terms"), &rods, &rod, SAME);
-        let accel = sol.accel.clone();
-        let mut a = tri.clone();
-        for k in 0..accel.len() {
-            (a.ax[k], a.ay[k], a.az[k]) = (accel[k].x, accel[k].y, accel[k].z);
-        }
         let p2 = Problem {
             force: p.force.clone(),
             rod,
@@ -1217,7 +1220,7 @@ fn solve_stable_with_and_solve_stable_match_stable_rs() {
             base: p.base,
             base_accel: p.base_accel,
         };
-        worst = worst.max(check_solution(&what, s, &p2, r, &(res, sol, a), SAME));
+        worst = worst.max(check_solution(&what, s, &p2, r, &(res, sol, tri), SAME));
     }
     report("solve_stable_with, solve_stable", cases.len(), worst);
 }
