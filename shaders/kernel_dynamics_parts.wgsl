@@ -100,7 +100,7 @@ fn part_put3(d: u32, i: u32, v: Vec3) {
     part_put(d, i + 2u, v.z);
 }
 
-// The tip of the argument block; an unknown kind stays NaN-free but matches no case (free).
+// The tip of the argument block (an unknown host code leaves kind 99, a code of no tip).
 fn part_tip(d: u32, kind: u32) -> Tip {
     var tip: Tip;
     tip.kind = 99u;
