@@ -35,7 +35,6 @@
 //     19..22, 22..25, 25, 26; into dy
 //   DP_OP_SAMPLE_TURBULENCE: Ĉ's position, t = args 18..21, 21; the turbulence at each link's
 //     end into the scratch's wind slots
-//   DP_OP_NEVER: never issued: the branch that names every binding (see part_touch)
 #import dynamics
 
 override DP_ARGS: u32;
@@ -61,7 +60,6 @@ override DP_OP_KINEMATICS: u32;
 override DP_OP_ADD_BENDING: u32;
 override DP_OP_WRITE_LINK_UDD: u32;
 override DP_OP_SAMPLE_TURBULENCE: u32;
-override DP_OP_NEVER: u32;
 override DP_TIP_TRACK: u32;
 override DP_TIP_PRESCRIBED: u32;
 override DP_TIP_FREE: u32;
@@ -72,15 +70,7 @@ override DP_RES_TRACK_NORMAL1: u32;
 override DP_RES_TRACK_NORMAL2: u32;
 override DP_RES_ROD: u32;
 
-@group(2) @binding(0) var<storage, read> part_op: array<u32>;
-@group(2) @binding(1) var<storage, read> part_args: array<Real>;
-@group(2) @binding(2) var<storage, read_write> part_out: array<Real>;
-// per case d and link k < dims.max_links, at DP_LINK_IN (d max_links + k): force xyz and rod
-// term, loaded into the scratch before the call (NaN where the case gives none)
-@group(2) @binding(3) var<storage, read> part_links_in: array<Real>;
-// at DP_LINK_OUT (d max_links + k), read through dynamics.wgsl's accessors after the call:
-// force xyz, rod term, ws_t0, ws_ts, the tridiagonal rhs (the stable path's T_k), ws_wind xyz
-@group(2) @binding(4) var<storage, read_write> part_links_out: array<Real>;
+#import bindings_kernel_dynamics_parts
 
 fn part_arg(d: u32, i: u32) -> Real {
     return part_args[DP_ARGS * d + i];
@@ -196,16 +186,6 @@ fn part_read_scratch(d: u32, n: u32) {
     }
 }
 
-// Names the bindings no function called here reads (the tracks, info_out) in a branch never
-// taken, so this entry point's derived layout is the dynamics kernel's and the host binds the
-// same buffers.
-fn part_touch(d: u32, op: u32) {
-    if op == DP_OP_NEVER {
-        let x = Real(profiles[0].n + splines[0].n + paths[0].kind + tracks[0].kind);
-        part_put(d, 0u, x + info_out[0].tension_c);
-    }
-}
-
 @compute @workgroup_size(1)
 fn parts_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d = gid.x;
@@ -216,7 +196,6 @@ fn parts_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let a = part_op[4u * d + 1u];
     let b = part_op[4u * d + 2u];
     let c = part_op[4u * d + 3u];
-    part_touch(d, op);
     let dep = deployments[d];
     let co = coeffs_of(dep);
     let n = dep.n_links;

@@ -838,12 +838,14 @@ fn bracket_trial() -> Real {
     return tc;
 }
 
-fn start_samples(ta: Real, tb: Real, yb: u32, ret: u32) {
+// `entry`: P_RECORD_SAMPLES where the pass enters the phase, P_RECORD_SAMPLES_NEXT where
+// another phase records (Sim::start: the samples at t ≤ 0)
+fn start_samples(ta: Real, tb: Real, yb: u32, ret: u32, entry: u32) {
     dr.s_ta = ta;
     dr.s_tb = tb;
     dr.s_yb = yb;
     dr.s_ret = ret;
-    dr.pc = P_RECORD_SAMPLES;
+    dr.pc = entry;
 }
 
 fn log_payout_change(d: u32, change: u32, t: Real) {
@@ -937,7 +939,7 @@ fn sim_start_f0_got(d: u32) -> u32 {
     sset(d, SR_E0_TENSION_C, dr.ev.tension_c);
     note_values(d, dr.ev.tension_c, LR_V0, SR_X_V0);
     // record_samples(−1, y, f0, 0, y, f0): the samples at t ≤ 0 are y itself
-    start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE);
+    start_samples(Real(-1.0), Real(0.0), YB_Y, P_START_DONE, P_RECORD_SAMPLES_NEXT);
     return NEXT_PHASE;
 }
 
@@ -1221,7 +1223,7 @@ fn sim_locate_step_done(d: u32) -> u32 {
 
 fn sim_locate_got(d: u32) -> u32 {
     illinois_update(event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c));
-    dr.pc = P_LOCATE;
+    dr.pc = P_LOCATE_NEXT;
     return NEXT_PHASE;
 }
 
@@ -1254,7 +1256,7 @@ fn sim_locate_dense(d: u32) -> u32 {
 
 fn sim_locate_dense_got(d: u32) -> u32 {
     illinois_update(event_function(d, dr.kind, dr.l_tc, YB_TMP, dr.ev.tension_c));
-    dr.pc = P_LOCATE_DENSE;
+    dr.pc = P_LOCATE_DENSE_NEXT;
     return NEXT_PHASE;
 }
 
@@ -1285,7 +1287,7 @@ fn sim_locate_exact_got(d: u32) -> u32 {
             dr.l_gb = g.y;
             dr.l_side = 0;
             dr.l_iter = 0u;
-            dr.pc = P_LOCATE;
+            dr.pc = P_LOCATE_NEXT;
         } else {
             dr.l_tc = next;
             start_step(dr.l_tc - dr.t, YB_YC, P_LOCATE_EXACT_STEP_DONE, REAL_MAX);
@@ -1326,7 +1328,7 @@ fn sim_step_to_event(d: u32) -> u32 {
         }
         dr.sub_valid = 0u;
     } else {
-        start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+        start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES, P_RECORD_SAMPLES);
     }
     return NEXT_PHASE;
 }
@@ -1341,7 +1343,7 @@ fn sim_step_to_event_done(d: u32) -> u32 {
     keep_e1();
     note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
     dr.at_breakpoint = 0u;
-    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES, P_RECORD_SAMPLES);
     return NEXT_PHASE;
 }
 
@@ -1349,7 +1351,7 @@ fn sim_step_to_event_got(d: u32) -> u32 {
     keep_e1();
     note_values(d, dr.e1.tension_c, LR_V1, SR_X_V1);
     dr.at_breakpoint = 0u;
-    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES);
+    start_samples(dr.t, dr.t1, YB_Y1, P_LOCATE_EXTREMES, P_RECORD_SAMPLES);
     return NEXT_PHASE;
 }
 
@@ -1381,7 +1383,7 @@ fn sim_record_samples(d: u32) -> u32 {
 fn sim_record_samples_got(d: u32) -> u32 {
     // (recorded by observe_evaluation)
     su_inc(d, SU_NEXT_SAMPLE);
-    dr.pc = P_RECORD_SAMPLES;
+    dr.pc = P_RECORD_SAMPLES_NEXT;
     return NEXT_PHASE;
 }
 
@@ -1812,7 +1814,7 @@ fn advance(d: u32) -> bool {
             case P_SCAN_EVENTS: {
                 next = sim_scan_events(d);
             }
-            case P_LOCATE: {
+            case P_LOCATE, P_LOCATE_NEXT: {
                 next = sim_locate(d);
             }
             case P_LOCATE_STEP_DONE: {
@@ -1821,7 +1823,7 @@ fn advance(d: u32) -> bool {
             case P_LOCATE_GOT: {
                 next = sim_locate_got(d);
             }
-            case P_LOCATE_DENSE: {
+            case P_LOCATE_DENSE, P_LOCATE_DENSE_NEXT: {
                 next = sim_locate_dense(d);
             }
             case P_LOCATE_DENSE_GOT: {
@@ -1842,7 +1844,7 @@ fn advance(d: u32) -> bool {
             case P_STEP_TO_EVENT_GOT: {
                 next = sim_step_to_event_got(d);
             }
-            case P_RECORD_SAMPLES: {
+            case P_RECORD_SAMPLES, P_RECORD_SAMPLES_NEXT: {
                 next = sim_record_samples(d);
             }
             case P_RECORD_SAMPLES_GOT: {

@@ -1424,9 +1424,22 @@ fn compare_traces(
     rtol: f64,
 ) -> (f64, f64) {
     let (mut worst_t, mut worst_r) = (0.0f64, 0.0f64);
+    if let Some(i) = c.iter().zip(g).position(|(a, b)| a.phase != b.phase) {
+        let around = |t: &[PhaseRecord]| {
+            t[i.saturating_sub(12)..(i + 6).min(t.len())]
+                .iter()
+                .map(|r| format!("{:?}@{:.6}", r.phase, r.t))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        panic!(
+            "{label}: the phases part at record {i}:\n  cpu {}\n  gpu {}",
+            around(c),
+            around(g)
+        );
+    }
     for (i, (a, b)) in c.iter().zip(g).enumerate() {
         let at = |what: &str| format!("{label}: record {i} ({:?} at t = {}): {what}", a.phase, a.t);
-        assert_eq!(a.phase, b.phase, "{}", at("phase"));
         let mut time = |what: &str, x: f64, y: f64| {
             let e = (x - y).abs();
             worst_t = worst_t.max(e);
@@ -1547,7 +1560,7 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
         let (c, trace) = simulate_traced(&m, &RunOptions::default());
         let opts = GpuSimOptions {
             precision: Precision::F64,
-            trace_capacity: trace.len() + 64,
+            trace_capacity: 2 * trace.len() + 64,
             ..Default::default()
         };
         let started = std::time::Instant::now();

@@ -54,11 +54,9 @@ pub enum Op {
     AddBending,
     WriteLinkUdd,
     SampleTurbulence,
-    /// Never issued: the kernel's branch that names every binding.
-    Never = 1000,
 }
 
-const OPS: [(Op, &str); 19] = [
+const OPS: [(Op, &str); 18] = [
     (Op::Drag, "DP_OP_DRAG"),
     (Op::DragIn, "DP_OP_DRAG_IN"),
     (Op::ElasticTension, "DP_OP_ELASTIC_TENSION"),
@@ -77,7 +75,6 @@ const OPS: [(Op, &str); 19] = [
     (Op::AddBending, "DP_OP_ADD_BENDING"),
     (Op::WriteLinkUdd, "DP_OP_WRITE_LINK_UDD"),
     (Op::SampleTurbulence, "DP_OP_SAMPLE_TURBULENCE"),
-    (Op::Never, "DP_OP_NEVER"),
 ];
 
 /// The host's codes for the tip kinds, the base kinds and the open residuals (mapped to
@@ -291,13 +288,7 @@ pub fn run_parts(ctx: &GpuContext, cases: &[PartCase]) -> Result<Vec<PartResult>
             links_in[(d * capacity + k) * DP_LINK_IN + 3] = *r;
         }
     }
-    let pool: Vec<wgpu::Buffer> = packed
-        .pool
-        .to_bytes(precision)
-        .iter()
-        .zip(["profiles", "splines", "paths", "tracks"])
-        .map(|(b, l)| ctx.storage_buffer(l, b, false))
-        .collect();
+    let pool = ctx.trajectory_buffers(&packed.pool, precision);
     let dims = Dims {
         n_deployments: n as u32,
         max_links: capacity as u32,
@@ -323,16 +314,25 @@ pub fn run_parts(ctx: &GpuContext, cases: &[PartCase]) -> Result<Vec<PartResult>
     let links_in_buf = ctx.storage_buffer("part_links_in", &bytes(&links_in), false);
     let links_out_buf =
         ctx.storage_buffer("part_links_out", &nan(DP_LINK_OUT * capacity * n), true);
-    let pool_refs: Vec<&wgpu::Buffer> = pool.iter().collect();
+    let mut buffers: Vec<(&str, &wgpu::Buffer)> = pool.iter().map(|(n, b)| (*n, b)).collect();
+    buffers.extend([
+        ("dims", &dims_buf),
+        ("deployments", &dep_buf),
+        ("link_data", &link_buf),
+        ("y_in", &y_buf),
+        ("dy_out", &dy_buf),
+        ("ws", &ws_buf),
+        ("info_out", &info_buf),
+        ("winds", &winds_buf),
+        ("part_op", &op_buf),
+        ("part_args", &args_buf),
+        ("part_out", &out_buf),
+        ("part_links_in", &links_in_buf),
+        ("part_links_out", &links_out_buf),
+    ]);
     let back = ctx.dispatch_and_read_many(
         &pipeline,
-        &[
-            &pool_refs,
-            &[
-                &dims_buf, &dep_buf, &link_buf, &y_buf, &dy_buf, &ws_buf, &info_buf, &winds_buf,
-            ],
-            &[&op_buf, &args_buf, &out_buf, &links_in_buf, &links_out_buf],
-        ],
+        &buffers,
         n as u32,
         &[&out_buf, &dy_buf, &links_out_buf],
     )?;

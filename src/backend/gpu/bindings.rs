@@ -122,6 +122,17 @@ pub const KERNEL_STAGES: BindingSet = set!("kernel_stages":
     3 2 stage_out ReadWrite "array<Real>";
 );
 
+/// kernel_dynamics_parts.wgsl (tests/gpu_dynamics_parts.rs).
+pub const KERNEL_DYNAMICS_PARTS: BindingSet = set!("kernel_dynamics_parts":
+    2 0 part_op Read "array<u32>";
+    2 1 part_args Read "array<Real>";
+    2 2 part_out ReadWrite "array<Real>";
+    2 3 part_links_in Read "array<Real>"
+        "per case d and link k < max_links, at DP_LINK_IN (d max_links + k): force xyz, rod term";
+    2 4 part_links_out ReadWrite "array<Real>"
+        "at DP_LINK_OUT (d max_links + k): force, rod, ws_t0, ws_ts, tridiagonal rhs, ws_wind";
+);
+
 /// Every set, by the name its `#import bindings_NAME` uses.
 pub const ALL_SETS: &[&BindingSet] = &[
     &TRAJECTORY,
@@ -131,6 +142,7 @@ pub const ALL_SETS: &[&BindingSet] = &[
     &KERNEL_TRAJECTORY,
     &KERNEL_WIND,
     &KERNEL_STAGES,
+    &KERNEL_DYNAMICS_PARTS,
 ];
 
 /// The prefix of the generated modules' import names.

@@ -427,8 +427,10 @@ pub fn origin_of(code: u32) -> Result<Origin, GpuError> {
 /// The kernel driver's continuations of the CPU driver's phases, after [`Phase::ALL`] in
 /// code order. The kernel has one evaluate() call site, so a phase that needs an evaluation
 /// returns to it and goes on in a continuation named after it: `_GOT` (the evaluation came
-/// back), `_DONE` (an integrator step the phase started is over). `None`: the stages of such a
-/// step (`Sim::step`, `Sim::sub_step`), which several phases start.
+/// back), `_DONE` (an integrator step the phase started is over), `_NEXT` (the next round of
+/// the phase's own loop, so that the phase's code marks its entry alone: the phase trace,
+/// `crate::simulate::trace`). `None`: the stages of such a step (`Sim::step`,
+/// `Sim::sub_step`), which several phases start.
 pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
     ("START_HOLD_GOT", Some(Phase::Start)),
     ("START_F0_GOT", Some(Phase::Start)),
@@ -441,13 +443,16 @@ pub const KERNEL_CONTINUATIONS: &[(&str, Option<Phase>)] = &[
     ("TSIT5_STAGE_GOT", None),
     ("EXPLICIT_STAGE", None),
     ("EXPLICIT_STAGE_GOT", None),
+    ("LOCATE_NEXT", Some(Phase::Locate)),
     ("LOCATE_STEP_DONE", Some(Phase::Locate)),
     ("LOCATE_GOT", Some(Phase::Locate)),
+    ("LOCATE_DENSE_NEXT", Some(Phase::LocateDense)),
     ("LOCATE_DENSE_GOT", Some(Phase::LocateDense)),
     ("LOCATE_EXACT_STEP_DONE", Some(Phase::LocateDense)),
     ("LOCATE_EXACT_GOT", Some(Phase::LocateDense)),
     ("STEP_TO_EVENT_DONE", Some(Phase::StepToEvent)),
     ("STEP_TO_EVENT_GOT", Some(Phase::StepToEvent)),
+    ("RECORD_SAMPLES_NEXT", Some(Phase::RecordSamples)),
     ("RECORD_SAMPLES_GOT", Some(Phase::RecordSamples)),
     ("LOCATE_EXTREMES_NEXT", Some(Phase::LocateExtremes)),
     ("LOCATE_EXTREMES_GOT", Some(Phase::LocateExtremes)),
