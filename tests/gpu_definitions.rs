@@ -273,6 +273,20 @@ fn the_kernel_phases_are_the_cpu_phases() {
         if p.name == "DONE" {
             continue;
         }
+        // a loop's next round (`_NEXT`) without a function of its own runs its phase's, in
+        // the same case: `case P_X, P_X_NEXT: {`
+        let base = p.name.strip_suffix("_NEXT").filter(|b| {
+            !functions.contains(&format!("sim_{}", p.name.to_lowercase()))
+                && functions.contains(&format!("sim_{}", b.to_lowercase()))
+        });
+        if let Some(b) = base {
+            assert!(
+                simulate.contains(&format!("case P_{b}, P_{}: {{", p.name)),
+                "advance runs P_{} in no case with P_{b}",
+                p.name
+            );
+            continue;
+        }
         let f = format!("sim_{}", p.name.to_lowercase());
         assert!(
             functions.contains(&f),
@@ -280,8 +294,10 @@ fn the_kernel_phases_are_the_cpu_phases() {
             p.name
         );
         if p.name != "NEXT_STEP_SIZE" {
+            let alone = format!("case P_{}: {{", p.name);
+            let with_next = format!("case P_{0}, P_{0}_NEXT: {{", p.name);
             assert!(
-                simulate.contains(&format!("case P_{}: {{", p.name)),
+                simulate.contains(&alone) || simulate.contains(&with_next),
                 "advance runs no case P_{}",
                 p.name
             );

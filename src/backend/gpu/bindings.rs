@@ -168,6 +168,28 @@ impl Access {
     }
 }
 
+impl Binding {
+    /// Its entry in a bind group layout, for a kernel with (`simulate`) or without `SIMULATE`.
+    pub fn layout_entry(&self, simulate: bool) -> wgpu::BindGroupLayoutEntry {
+        let ty = match self.access {
+            Access::Uniform => wgpu::BufferBindingType::Uniform,
+            a => wgpu::BufferBindingType::Storage {
+                read_only: a.read_only(simulate),
+            },
+        };
+        wgpu::BindGroupLayoutEntry {
+            binding: self.index,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }
+    }
+}
+
 fn declaration(out: &mut String, b: &Binding, access: Access) {
     use std::fmt::Write;
     writeln!(

@@ -271,24 +271,8 @@ impl GpuContext {
             .iter()
             .map(|g| {
                 (!g.is_empty()).then(|| {
-                    let entries: Vec<wgpu::BindGroupLayoutEntry> = g
-                        .iter()
-                        .map(|b| wgpu::BindGroupLayoutEntry {
-                            binding: b.index,
-                            visibility: wgpu::ShaderStages::COMPUTE,
-                            ty: wgpu::BindingType::Buffer {
-                                ty: match b.access {
-                                    bindings::Access::Uniform => wgpu::BufferBindingType::Uniform,
-                                    a => wgpu::BufferBindingType::Storage {
-                                        read_only: a.read_only(simulate),
-                                    },
-                                },
-                                has_dynamic_offset: false,
-                                min_binding_size: None,
-                            },
-                            count: None,
-                        })
-                        .collect();
+                    let entries: Vec<wgpu::BindGroupLayoutEntry> =
+                        g.iter().map(|b| b.layout_entry(simulate)).collect();
                     self.device
                         .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                             label: Some(label),
