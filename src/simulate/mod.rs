@@ -274,7 +274,9 @@ impl<'m> Sim<'m> {
         while dr.phase != Phase::Done {
             if self.trace.is_some() {
                 let record = self.phase_record(&dr);
-                self.trace.as_mut().map(|t| t.push(record));
+                if let Some(t) = self.trace.as_mut() {
+                    t.push(record);
+                }
             }
             dr.phase = self.advance(&mut dr)?;
         }
