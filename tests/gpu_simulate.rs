@@ -157,8 +157,34 @@ fn cpu(m: &Model) -> Run {
 const METRIC_RTOL: f64 = 1e-7;
 const METRIC_FLOOR: f64 = 1e-2;
 
+/// The metrics that are extremes located on the dense output (issue 17) or taken over the
+/// points each backend observed (a link's peak: its samples, event rows and probes). The
+/// kernel brackets each candidate on its own points where the CPU lets a later candidate
+/// start from an earlier one's probes (docs/scenario.md, "Extremes"), so on a long Tsitouras
+/// run these two sets of points differ and so may the extremes, within what the location
+/// resolves: `compare_located` bounds them apart.
+const LOCATED: &[&str] = &[
+    "max_tension_c_n",
+    "max_tension_n",
+    "t_max_tension_s",
+    "max_tension_arc_m",
+    "min_tension_n",
+    "max_tension_before_empty_n",
+    "max_tension_after_empty_n",
+    "min_clearance_c_m",
+    "min_clearance_p_m",
+    "link peak_tension_n",
+    "envelope max_tension_n",
+    "envelope max_tension_after_empty_n",
+];
+
 /// Compares one deployment; returns the worst relative metric error and event-time error.
 fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
+    compare_located(label, m, c, g, METRIC_RTOL)
+}
+
+/// [`compare`] with the located extremes ([`LOCATED`]) within `located_rtol` relative.
+fn compare_located(label: &str, m: &Model, c: &Run, g: &GpuRun, located_rtol: f64) -> (f64, f64) {
     let tol_t = 100.0 * m.sim.event_time_tol_s;
     let (cs, gs) = (&c.summary, &g.summary);
     assert_eq!(
@@ -189,16 +215,24 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
     let rtol = METRIC_RTOL;
     let mut worst: f64 = 0.0;
     let mut worst_name = String::new();
+    // every metric over its bound is listed, not only the first
+    let mut over: Vec<String> = vec![];
     let mut check = |name: &str, a: f64, b: f64| {
         let err = (a - b).abs() / a.abs().max(b.abs()).max(METRIC_FLOOR);
         if err > worst {
             worst_name = name.to_string();
         }
         worst = worst.max(err);
-        assert!(
-            err <= rtol,
-            "{label}: {name}: cpu {a} gpu {b} (rel {err:e}, tol {rtol:e})"
-        );
+        let rtol = if LOCATED.contains(&name) {
+            located_rtol
+        } else {
+            rtol
+        };
+        if !(err <= rtol) {
+            over.push(format!(
+                "{name}: cpu {a} gpu {b} (rel {err:e}, tol {rtol:e})"
+            ));
+        }
     };
     check("t_end_s", cs.t_end_s, gs.t_end_s);
     check("payout_c_m", cs.payout_c_m, gs.payout_c_m);
@@ -326,6 +360,7 @@ fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
             }
         }
     }
+    assert!(over.is_empty(), "{label}:\n{}", over.join("\n"));
     for (name, a, b) in [
         ("payout_start_s", cs.payout_start_s, gs.payout_start_s),
         (
@@ -491,11 +526,16 @@ fn f64_kernel_matches_cpu_on_the_paper_example_through_its_emptying() {
 }
 
 /// The full paper example with Tsitouras (0–4 s: releases, 60 splits, the payout, the
-/// emptying coinciding with the 60th split), within `compare`'s tolerances and the accepted
-/// and rejected steps exact. Measured on lavapipe: 3 309 steps and 321 rejected on both,
-/// 24 464 evaluations on the CPU and 24 439 in the kernel (the location paths of a few of the
-/// 194 events differ in the last bits, see `compare_counts`), metrics within 5.9e−9, event
-/// times within 8.1e−10 s; ≈ 30 s.
+/// emptying coinciding with the 60th split): the accepted and rejected steps exact, every
+/// metric within `compare`'s 1e−7 but the located extremes, which are within 1e−4. Over
+/// these 4 s the two backends' probes of the dense output fall on different points (the
+/// kernel brackets each candidate on its own, docs/scenario.md "Extremes"), and a peak is
+/// the largest value found: measured on lavapipe (2026-12-24), the paper's peak at Ĉ
+/// (1 464.38 N) 2.9e−7 apart, the flat peak before the emptying (7.10 N) 1.8e−5, and a
+/// link's peak (links.csv, envelope.csv; the max over the points each backend observed)
+/// up to 6.3e−5 (a link released at P, 18.9 N); 3 214 steps and 318 rejected on both,
+/// 23 973 evaluations on the CPU and 23 935 in the kernel, event times within 6.5e−10 s;
+/// ≈ 170 s on lavapipe.
 #[test]
 fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
     let _turn = serial();
@@ -522,7 +562,7 @@ fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
         gs.rhs_evals,
         cs.events
     );
-    let (w, wt) = compare("paper example, tsit5", &m, &c, &g[0]);
+    let (w, wt) = compare_located("paper example, tsit5", &m, &c, &g[0], 1e-4);
     eprintln!("worst metric rel err {w:.2e}, worst event time err {wt:.2e} s");
     assert_eq!(
         (cs.steps, cs.rejected_steps),
