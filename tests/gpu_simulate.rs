@@ -228,7 +228,7 @@ fn compare_located(label: &str, m: &Model, c: &Run, g: &GpuRun, located_rtol: f6
         } else {
             rtol
         };
-        if !(err <= rtol) {
+        if err.is_nan() || err > rtol {
             over.push(format!(
                 "{name}: cpu {a} gpu {b} (rel {err:e}, tol {rtol:e})"
             ));
@@ -1543,7 +1543,8 @@ fn compare_traces(label: &str, c: &[PhaseRecord], g: &[PhaseRecord], worst: &mut
 }
 
 /// The bounds of `the_kernel_runs_the_cpu_phases_in_order_with_the_same_records` (see there).
-const TRACE_TIME_TOL: f64 = 1e-8;
+const TRACE_TIME_TOL: f64 = 1e-7;
+const TRACE_EVENT_TOL: f64 = 1e-8;
 const TRACE_RTOL: f64 = 1e-4;
 const TRACE_DRIFT_TOL: f64 = 1e-12;
 
@@ -1551,21 +1552,24 @@ const TRACE_DRIFT_TOL: f64 = 1e-12;
 /// `advance`, `trace_phase`), in the same order, and enters each with the same record
 /// (`cablesweep::simulate::trace`): the state's time, step size, counts and discrete state,
 /// and the pass the phase reads. Both integrators (Merson locates on exact sub-steps,
-/// Tsitouras on the dense output), paying out from the start, the container emptying, P
-/// disconnected at 0.2 s; every phase of the machine is entered (asserted), so each is
-/// compared. The kernel's trace starts NaN: a field it does not write fails.
+/// Tsitouras on the dense output), two short deployments each paying out from the start: one
+/// with releases at P, the payout frozen and started again and P disconnected at 0.2 s, one
+/// whose 0.2 m container empties (the arrest); every phase of the machine is entered and
+/// every one of these events happens (asserted), so each is compared. The kernel's trace
+/// starts NaN: a field it does not write fails.
 ///
 /// Tolerances: the two drivers take the same steps, and their states differ by the kernel's
 /// rounding (lavapipe splits fma, our own math functions ≤ 4 ulp) carried along the run.
-/// Times (the state's, t1, t_stop, the located events) within 1e−8 s, the whole-run bound
-/// (100 × the event tolerance; measured 6.3e−9 s, on a step just before P's disconnection,
-/// and 6.0e−10 s for the located events). The other reals within 1e−4 relative: the error
-/// norm is the size of a difference of two solutions, ~rtol·|y|, so the trajectories'
-/// relative difference (~1e−9 here) reaches it magnified by |y|/|err| ~ 1e5 (measured: en
-/// 6.0e−5, the trial step size it sets 1.5e−5, the carried step size 2.1e−6, the tension at
-/// Ĉ 9.3e−7, the committed payout 4.9e−7); the rod projection's size within 1e−12 absolute
-/// (measured 2.8e−15). Measured on lavapipe, 2026-12-24: 1 268 phases (Merson) and 543
-/// (Tsitouras), every one in the CPU's order.
+/// The reals within 1e−4 relative: the error norm is the size of a difference of two
+/// solutions, ~rtol·|y|, so the trajectories' relative difference (~1e−9 here) reaches it
+/// magnified by |y|/|err| ~ 1e5 (measured: en 6.0e−5, the trial step size it sets 1.5e−5,
+/// the carried step size 2.1e−6, the tension at Ĉ 1.1e−6, the committed payout 4.9e−7).
+/// Times: a step's end is t + h_try, and h_try carries that 1e−4 of a step of ≲ 1 ms, so
+/// the state's time, t1 and t_stop within 1e−7 s (measured 9.8e−9 s, after the arrest); the
+/// located events, which the event tolerance pins, within the whole runs' 1e−8 s (100 × the
+/// event tolerance; measured 6.0e−10 s). The rod projection's size within 1e−12 absolute
+/// (measured 3.6e−15). Measured on lavapipe, 2026-12-24: 1 268 and 1 550 phases (Merson), 543
+/// and 631 (Tsitouras), every one in the CPU's order.
 #[test]
 fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
     let _turn = serial();
@@ -1574,46 +1578,66 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
         return;
     }
     let mut seen = std::collections::HashSet::new();
+    let mut kinds = std::collections::BTreeSet::new();
     let mut worst = Worst::new();
     for tsit5 in [false, true] {
-        let m = model(Variant {
-            tension_limit: 0.3,
-            container: 2.0,
-            disconnect_p: Some(0.2),
-            tsit5,
-            ..BASE
-        });
-        let (c, trace) = simulate_traced(&m, &RunOptions::default());
+        let paying = |container: f64, disconnect_p: Option<f64>| {
+            model(Variant {
+                tension_limit: 0.3,
+                container,
+                disconnect_p,
+                tsit5,
+                ..BASE
+            })
+        };
+        let models = [paying(2.0, Some(0.2)), paying(0.2, None)];
+        let cpu: Vec<_> = models
+            .iter()
+            .map(|m| simulate_traced(m, &RunOptions::default()))
+            .collect();
         let opts = GpuSimOptions {
             precision: Precision::F64,
-            trace_capacity: 2 * trace.len() + 64,
+            trace_capacity: 2 * cpu.iter().map(|(_, t)| t.len()).max().unwrap() + 64,
             ..Default::default()
         };
         let started = std::time::Instant::now();
-        let g = simulate_batch(ctx, &[&m], &opts)
-            .expect("simulate_batch")
-            .remove(0);
-        let label = if tsit5 { "tsit5" } else { "merson" };
-        eprintln!(
-            "{label}: {} phases entered on the CPU, {} on the GPU ({:.1} s)",
-            trace.len(),
-            g.phases_entered,
-            started.elapsed().as_secs_f64()
-        );
-        assert_eq!(
-            g.phases_entered,
-            g.phase_trace.len(),
-            "{label}: the trace was cut"
-        );
-        compare_traces(label, &trace, &g.phase_trace, &mut worst);
-        compare(label, &m, &c, &g);
-        seen.extend(trace.iter().map(|r| r.phase));
+        let refs: Vec<&Model> = models.iter().collect();
+        let g = simulate_batch(ctx, &refs, &opts).expect("simulate_batch");
+        let integrator = if tsit5 { "tsit5" } else { "merson" };
+        for (d, ((c, trace), g)) in cpu.iter().zip(&g).enumerate() {
+            let label = format!("{integrator} {d}");
+            eprintln!(
+                "{label}: {} phases entered on the CPU, {} on the GPU ({:.1} s)",
+                trace.len(),
+                g.phases_entered,
+                started.elapsed().as_secs_f64()
+            );
+            assert_eq!(
+                g.phases_entered,
+                g.phase_trace.len(),
+                "{label}: the trace was cut"
+            );
+            compare_traces(&label, trace, &g.phase_trace, &mut worst);
+            compare(&label, &models[d], c, g);
+            seen.extend(trace.iter().map(|r| r.phase));
+            kinds.extend(c.events.iter().map(|e| e.kind.clone()));
+        }
+    }
+    for kind in [
+        "release_p",
+        "payout_start",
+        "payout_freeze",
+        "container_empty",
+        "disconnect_p",
+    ] {
+        assert!(kinds.contains(kind), "no {kind} event: {kinds:?}");
     }
     let mut over = vec![];
     for (what, (e, i, x, y)) in &worst {
         eprintln!("{what}: worst {e:.2e} (record {i}: cpu {x} gpu {y})");
         let bound = match *what {
-            "t (s)" | "t1 (s)" | "t_stop (s)" | "fired (s)" => TRACE_TIME_TOL,
+            "t (s)" | "t1 (s)" | "t_stop (s)" => TRACE_TIME_TOL,
+            "fired (s)" => TRACE_EVENT_TOL,
             "drift" => TRACE_DRIFT_TOL,
             _ => TRACE_RTOL,
         };
