@@ -180,11 +180,24 @@ const LOCATED: &[&str] = &[
 
 /// Compares one deployment; returns the worst relative metric error and event-time error.
 fn compare(label: &str, m: &Model, c: &Run, g: &GpuRun) -> (f64, f64) {
-    compare_located(label, m, c, g, METRIC_RTOL)
+    compare_within(label, m, c, g, METRIC_RTOL, METRIC_RTOL)
 }
 
 /// [`compare`] with the located extremes ([`LOCATED`]) within `located_rtol` relative.
 fn compare_located(label: &str, m: &Model, c: &Run, g: &GpuRun, located_rtol: f64) -> (f64, f64) {
+    compare_within(label, m, c, g, METRIC_RTOL, located_rtol)
+}
+
+/// [`compare`] with the metrics within `metric_rtol` and the located extremes within
+/// `located_rtol` relative.
+fn compare_within(
+    label: &str,
+    m: &Model,
+    c: &Run,
+    g: &GpuRun,
+    metric_rtol: f64,
+    located_rtol: f64,
+) -> (f64, f64) {
     let tol_t = 100.0 * m.sim.event_time_tol_s;
     let (cs, gs) = (&c.summary, &g.summary);
     assert_eq!(
@@ -212,7 +225,7 @@ fn compare_located(label: &str, m: &Model, c: &Run, g: &GpuRun, located_rtol: f6
             b.t_s
         );
     }
-    let rtol = METRIC_RTOL;
+    let rtol = metric_rtol;
     let mut worst: f64 = 0.0;
     let mut worst_name = String::new();
     // every metric over its bound is listed, not only the first
@@ -1545,7 +1558,8 @@ fn compare_traces(label: &str, c: &[PhaseRecord], g: &[PhaseRecord], worst: &mut
 /// The bounds of `the_kernel_runs_the_cpu_phases_in_order_with_the_same_records` (see there).
 const TRACE_TIME_TOL: f64 = 1e-7;
 const TRACE_EVENT_TOL: f64 = 1e-8;
-const TRACE_RTOL: f64 = 1e-4;
+const TRACE_STEP_RTOL: f64 = 1e-3;
+const TRACE_RTOL: f64 = 1e-5;
 const TRACE_DRIFT_TOL: f64 = 1e-12;
 
 /// Issue 19 item 2: the kernel's driver runs the CPU's phases (shaders/simulate.wgsl
@@ -1560,16 +1574,21 @@ const TRACE_DRIFT_TOL: f64 = 1e-12;
 ///
 /// Tolerances: the two drivers take the same steps, and their states differ by the kernel's
 /// rounding (lavapipe splits fma, our own math functions ≤ 4 ulp) carried along the run.
-/// The reals within 1e−4 relative: the error norm is the size of a difference of two
-/// solutions, ~rtol·|y|, so the trajectories' relative difference (~1e−9 here) reaches it
-/// magnified by |y|/|err| ~ 1e5 (measured: en 6.0e−5, the trial step size it sets 1.5e−5,
-/// the carried step size 2.1e−6, the tension at Ĉ 1.1e−6, the committed payout 4.9e−7).
-/// Times: a step's end is t + h_try, and h_try carries that 1e−4 of a step of ≲ 1 ms, so
-/// the state's time, t1 and t_stop within 1e−7 s (measured 9.8e−9 s, after the arrest); the
-/// located events, which the event tolerance pins, within the whole runs' 1e−8 s (100 × the
-/// event tolerance; measured 6.0e−10 s). The rod projection's size within 1e−12 absolute
-/// (measured 3.6e−15). Measured on lavapipe, 2026-12-24: 1 268 and 1 550 phases (Merson), 543
-/// and 631 (Tsitouras), every one in the CPU's order.
+/// The step control within 1e−3 relative: the error norm is the size of a difference of two
+/// solutions, ~rtol·|y|, so the trajectories' relative difference (~1e−9 here, and a
+/// compiler or CPU that rounds otherwise may make it 1e−8) reaches it magnified by
+/// |y|/|err| ~ 1e5 (measured: en 6.0e−5, the trial step size it sets 1.5e−5, the carried
+/// step size 2.1e−6). The state's reals within 1e−5 (measured: the tension at Ĉ 1.1e−6, the
+/// committed payout 4.9e−7). Times: a step's end is t + h_try, and h_try carries that
+/// rounding of a step of ≲ 1 ms, so the state's time, t1 and t_stop within 1e−7 s (measured
+/// 9.8e−9 s, after the arrest); the located events, which the event tolerance pins, within
+/// the whole runs' 1e−8 s (100 × the event tolerance; measured 6.0e−10 s). The rod
+/// projection's size within 1e−12 absolute (measured 3.6e−15). The runs' summaries within
+/// 1e−6 relative, not `compare`'s 1e−7: the arrest's dissipated energy ½ΔvᵀMΔv is
+/// quadratic in the velocity jump at the located instant, measured 7.5e−8 apart on the
+/// emptying deployment (the paper example's, through its emptying: within 1.3e−8).
+/// Measured on lavapipe, 2026-12-24: 1 268 and 1 550 phases (Merson), 543 and 631
+/// (Tsitouras), every one in the CPU's order.
 #[test]
 fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
     let _turn = serial();
@@ -1618,7 +1637,7 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
                 "{label}: the trace was cut"
             );
             compare_traces(&label, trace, &g.phase_trace, &mut worst);
-            compare(&label, &models[d], c, g);
+            compare_within(&label, &models[d], c, g, 1e-6, 1e-6);
             seen.extend(trace.iter().map(|r| r.phase));
             kinds.extend(c.events.iter().map(|e| e.kind.clone()));
         }
@@ -1639,6 +1658,7 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
             "t (s)" | "t1 (s)" | "t_stop (s)" => TRACE_TIME_TOL,
             "fired (s)" => TRACE_EVENT_TOL,
             "drift" => TRACE_DRIFT_TOL,
+            "en" | "h_try" | "h" => TRACE_STEP_RTOL,
             _ => TRACE_RTOL,
         };
         if *e > bound {
