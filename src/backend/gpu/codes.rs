@@ -8,7 +8,6 @@
 //! Slots index the per-deployment driver stores of the simulate kernel (`sreal`, `suint`,
 //! `link_records`), structure-of-arrays: slot s of deployment d at `[s * n + d]`.
 
-pub use super::dynamics::WS_PER_LINK;
 pub use super::layout::{
     MAX_PROFILE_POINTS, MAX_SINE_TERMS, MAX_SPLINE_KNOTS, PATH_FIXED, PATH_ORBIT, PATH_SPLINE,
     TIP_FIXED, TIP_FREE, TIP_PATH, TIP_TRACK, TRACK_SINES, TRACK_SPLINE,
@@ -18,6 +17,9 @@ pub use super::wind::{
     WIND_PROFILE_POWER,
 };
 use super::GpuError;
+
+/// Scratch reals per link (dynamics.wgsl's workspace `ws`; src/backend/gpu/dynamics.rs sizes it).
+pub const WS_PER_LINK: usize = 8;
 pub use crate::dynamics::elastic_line::{SEGMENT_LENGTH_SLACK, STABLE_STEP_SAFETY};
 pub use crate::dynamics::rhs::AUTO_MAX_RESIDUAL;
 pub use crate::events::CROSSING_MARGIN;

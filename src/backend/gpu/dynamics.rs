@@ -14,9 +14,6 @@ use crate::scenario::SolverChoice;
 use crate::state::{State, Y_HEAD, Y_PER_LINK};
 use crate::trajectory::PathCurve;
 
-/// Scratch reals per link (dynamics.wgsl `WS_PER_LINK`).
-pub const WS_PER_LINK: usize = 8;
-
 /// One deployment to evaluate: dy/dt at (t, y) in the discrete state `state` (its y unread).
 #[derive(Debug, Clone, Copy)]
 pub struct DeploymentInput<'a> {

@@ -1,7 +1,11 @@
-//! The GPU backend: device plumbing ([`device`]), shader composition ([`preprocess`]) and
-//! validation ([`shader`]), packed coefficient layouts mirrored in WGSL ([`layout`], one
-//! definition in [`codes`]), the simulate
-//! kernel's host side ([`simulate`]) and its saved driver state ([`driver`]).
+//! The GPU backend, in layers (each module imports only those before it in this list):
+//! [`error`]; the packed layouts ([`layout`], with [`Precision`]) and the wind's
+//! ([`wind`]); the codes and slots shared with the kernels ([`codes`], which also re-exports
+//! those two modules' codes, so that every code has one place to be found); the structs the
+//! kernels share ([`driver`], [`kernel_params`]); the tables of every shared definition and
+//! the WGSL generated from them ([`definitions`]) and of every binding ([`bindings`]); shader
+//! composition ([`preprocess`], [`shader`]); device plumbing ([`device`]); the host sides of
+//! the dynamics and simulate kernels ([`dynamics`], [`simulate`]).
 
 pub mod bindings;
 pub mod codes;

@@ -13,7 +13,10 @@
 //! - group 2 (simulate.wgsl): `SimConstants` (uniform, shared), `SimParams` (per deployment:
 //!   container, split length, disconnections, link schedule, breakpoints, link capacity), the
 //!   output grid, the real and u32 driver state (time, step, counters, summary maxima, status
-//!   and failure reason) and the event log.
+//!   and failure reason), the event log, the per-link records, the series, the saved
+//!   `DriverState`, the elastic line's nodes and the phase trace.
+//!
+//! Each buffer is bound by its name (`bindings.rs` `TRAJECTORY`, `DYNAMICS`, `SIMULATE`).
 //!
 //! The host loops: each dispatch advances every unfinished deployment by at most
 //! `steps_per_dispatch` step attempts; the driver's whole state stays in the buffers, so the
@@ -30,7 +33,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::device::{GpuContext, Pipeline};
 use super::driver::driver_state_bytes;
-use super::dynamics::{DeploymentInput, RhsBatch, WS_PER_LINK};
+use super::dynamics::{DeploymentInput, RhsBatch};
 use super::error::GpuError;
 use super::kernel_params::{cast_constants, cast_params, SimConstants, SimParams};
 use super::layout::Precision;
