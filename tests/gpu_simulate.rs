@@ -1466,8 +1466,9 @@ fn pass_fields_read(p: Phase) -> (bool, bool, bool) {
     (pass, breakpoint, due)
 }
 
-/// The worst difference of each compared real of a phase trace: (error, record, cpu, gpu).
-type Worst = std::collections::BTreeMap<&'static str, (f64, usize, f64, f64)>;
+/// The worst difference of each compared real of a phase trace: (error, where: the
+/// deployment's label and the record, cpu, gpu).
+type Worst = std::collections::BTreeMap<&'static str, (f64, String, f64, f64)>;
 
 /// Compares two phase traces record by record: the phases must be the same sequence and
 /// the counts, codes and flags equal; the reals' differences are collected in `worst`
@@ -1499,9 +1500,9 @@ fn compare_traces(label: &str, c: &[PhaseRecord], g: &[PhaseRecord], worst: &mut
             };
             let e = if x == y { 0.0 } else { (x - y).abs() / scale };
             let e = if e.is_nan() { f64::INFINITY } else { e };
-            let w = worst.entry(what).or_insert((0.0, i, x, y));
+            let w = worst.entry(what).or_insert((0.0, String::new(), x, y));
             if e > w.0 {
-                *w = (e, i, x, y);
+                *w = (e, format!("{label} record {i}"), x, y);
             }
         };
         note("t (s)", a.t, b.t, false);
@@ -1652,8 +1653,8 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
         assert!(kinds.contains(kind), "no {kind} event: {kinds:?}");
     }
     let mut over = vec![];
-    for (what, (e, i, x, y)) in &worst {
-        eprintln!("{what}: worst {e:.2e} (record {i}: cpu {x} gpu {y})");
+    for (what, (e, at, x, y)) in &worst {
+        eprintln!("{what}: worst {e:.2e} ({at}: cpu {x} gpu {y})");
         let bound = match *what {
             "t (s)" | "t1 (s)" | "t_stop (s)" => TRACE_TIME_TOL,
             "fired (s)" => TRACE_EVENT_TOL,
@@ -1663,7 +1664,7 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
         };
         if *e > bound {
             over.push(format!(
-                "{what}: {e:e} > {bound:e} at record {i} (cpu {x} gpu {y})"
+                "{what}: {e:e} > {bound:e} at {at} (cpu {x} gpu {y})"
             ));
         }
     }
@@ -1673,4 +1674,13 @@ fn the_kernel_runs_the_cpu_phases_in_order_with_the_same_records() {
         .filter(|p| **p != Phase::Done && !seen.contains(p))
         .collect();
     assert!(missing.is_empty(), "phases never entered: {missing:?}");
+    // a trace beyond what one binding (or the kernel's u32 index) holds is an error, not a
+    // wrapped index
+    let m = model(BASE);
+    let too_long = GpuSimOptions {
+        trace_capacity: 1 << 40,
+        ..Default::default()
+    };
+    let err = simulate_batch(ctx, &[&m], &too_long).expect_err("an oversized trace");
+    assert!(err.to_string().contains("phase trace"), "{err}");
 }

@@ -620,8 +620,21 @@ fn run_chunk(
     };
     let series_buf = ctx.output_buffer("series", series_reals as u64 * nn * real);
     let driver_buf = ctx.output_buffer("driver", driver_state_bytes(precision) as u64 * nn);
-    // NaN before the kernel writes: a field the kernel leaves unwritten fails a comparison
-    let trace_reals = (opts.trace_capacity * TRACE_FIELDS * n).max(1);
+    // NaN before the kernel writes: a field the kernel leaves unwritten fails a comparison.
+    // The kernel indexes it in u32 (trace_phase), and it is one binding.
+    let trace_reals = opts
+        .trace_capacity
+        .saturating_mul(TRACE_FIELDS)
+        .saturating_mul(n)
+        .max(1);
+    let trace_limit =
+        (ctx.device.limits().max_storage_buffer_binding_size / real).min(u32::MAX as u64) as usize;
+    if trace_reals > trace_limit {
+        return Err(layout_err(format!(
+            "a phase trace of {} records for each of {n} deployments needs {trace_reals} reals in one binding; the adapter allows {trace_limit}",
+            opts.trace_capacity
+        )));
+    }
     let trace_buf = ctx.storage_buffer(
         "phase_trace",
         &reals_to_bytes(precision, &vec![f64::NAN; trace_reals]),
