@@ -703,26 +703,26 @@ fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solut
 // rhs::solve: the requested algorithm; auto = three-pass while Θ ≤ θ_max and its residual is
 // small, else the stable path (keeping the three-pass residual when it was tried).
 fn solve(d: u32, co: Coeffs, choice: u32, theta_max: Real, n: u32, base: Base, base_accel: Vec3, tip: Tip, turning: Real) -> Solution {
-    if choice == SOLVER_THREE_PASS {
-        return solve_three_pass(d, co, n, base, base_accel, tip);
-    }
-    if choice == SOLVER_STABLE {
-        return solve_stable_with(d, co, n, base, base_accel, tip);
-    }
-    // Θ first: a long folded cable costs one (stable) solve
-    if turning > theta_max {
-        return solve_stable_with(d, co, n, base, base_accel, tip);
-    }
+    // each solver from one call site: lavapipe inlines every call, and a site is a copy of
+    // the solver in its compile. Auto: Θ first (a long folded cable costs one stable solve),
+    // else three-pass, and stable where it failed or left a residual above the limit.
+    let automatic = choice != SOLVER_THREE_PASS && choice != SOLVER_STABLE;
+    let stable_only = choice == SOLVER_STABLE || (automatic && turning > theta_max);
     var worst_residual = Real(0.0);
-    let s3 = solve_three_pass(d, co, n, base, base_accel, tip);
-    if s3.status == STATUS_OK {
-        if s3.residual <= AUTO_MAX_RESIDUAL {
+    if !stable_only {
+        let s3 = solve_three_pass(d, co, n, base, base_accel, tip);
+        if !automatic {
             return s3;
         }
-        worst_residual = s3.residual;
+        if s3.status == STATUS_OK {
+            if s3.residual <= AUTO_MAX_RESIDUAL {
+                return s3;
+            }
+            worst_residual = s3.residual;
+        }
     }
     var s = solve_stable_with(d, co, n, base, base_accel, tip);
-    if s.status == STATUS_OK {
+    if !stable_only && s.status == STATUS_OK {
         s.residual = worst_residual;
     }
     return s;

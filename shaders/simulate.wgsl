@@ -792,13 +792,6 @@ fn located(tk: Real) {
     dr.pc = P_SCAN_EVENTS;
 }
 
-// (g0, g1) of the state event being located at the pass's ends, as Sim::scan_events has them
-fn scan_g(d: u32) -> vec2<Real> {
-    let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
-    let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
-    return vec2<Real>(g0, g1);
-}
-
 // one Illinois update of the bracket [l_ta, l_tb] with g(l_tc) = gc (Sim::locate_on_steps' loop body)
 fn illinois_update(gc: Real) {
     if gc >= Real(0.0) {
@@ -1171,9 +1164,23 @@ fn sim_scan_events(d: u32) -> u32 {
             break;
         }
         if is_active(d, dr.kind) {
-            let g0 = event_function(d, dr.kind, dr.t, YB_Y, sget(d, SR_E0_TENSION_C));
-            let g1 = event_function(d, dr.kind, dr.t1, YB_Y1, dr.e1.tension_c);
+            // g at the pass's two ends from one call site: lavapipe inlines every call, and
+            // each site of event_function is another copy of the trajectories and the tip in
+            // its compile (whose time grows faster than the kernel's size)
+            var g0 = Real(0.0);
+            var g1 = Real(0.0);
+            for (var end = 0u; end < 2u; end += 1u) {
+                let at_t1 = end == 1u;
+                let g = event_function(d, dr.kind, select(dr.t, dr.t1, at_t1), select(YB_Y, YB_Y1, at_t1), select(sget(d, SR_E0_TENSION_C), dr.e1.tension_c, at_t1));
+                if at_t1 {
+                    g1 = g;
+                } else {
+                    g0 = g;
+                }
+            }
             if g0 < Real(0.0) && g1 >= Real(0.0) {
+                dr.g0 = g0;
+                dr.g1 = g1;
                 dr.l_ta = dr.t;
                 dr.l_ga = g0;
                 dr.l_tb = dr.t1;
@@ -1221,8 +1228,8 @@ fn sim_locate_step_done(d: u32) -> u32 {
     return NEXT_PHASE;
 }
 
-fn sim_locate_got(d: u32) -> u32 {
-    illinois_update(event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c));
+fn sim_locate_got(d: u32, gc: Real) -> u32 {
+    illinois_update(gc);
     dr.pc = P_LOCATE_NEXT;
     return NEXT_PHASE;
 }
@@ -1235,8 +1242,7 @@ fn sim_locate_dense(d: u32) -> u32 {
         if dr.l_gb > dr.l_ga && dr.l_tb > dr.l_ta {
             dr.l_slope = (dr.l_gb - dr.l_ga) / (dr.l_tb - dr.l_ta);
         } else {
-            let g = scan_g(d);
-            dr.l_slope = (g.y - g.x) / (dr.t1 - dr.t);
+            dr.l_slope = (dr.g1 - dr.g0) / (dr.t1 - dr.t);
         }
         dr.l_tc = dr.l_tb;
         dr.l_sub = 0u;
@@ -1254,8 +1260,8 @@ fn sim_locate_dense(d: u32) -> u32 {
     return NEXT_PHASE;
 }
 
-fn sim_locate_dense_got(d: u32) -> u32 {
-    illinois_update(event_function(d, dr.kind, dr.l_tc, YB_TMP, dr.ev.tension_c));
+fn sim_locate_dense_got(d: u32, gc: Real) -> u32 {
+    illinois_update(gc);
     dr.pc = P_LOCATE_DENSE_NEXT;
     return NEXT_PHASE;
 }
@@ -1272,19 +1278,17 @@ fn sim_locate_exact_step_done(d: u32) -> u32 {
 // the exact trajectory's g at l_tc: located when g ≥ 0 with its root within the
 // tolerance below, else the next sub-step aimed a quarter tolerance past the root
 // by the slope; after six, or when the aim stalls, Illinois on sub-steps
-fn sim_locate_exact_got(d: u32) -> u32 {
-    let gc = event_function(d, dr.kind, dr.l_tc, YB_YC, dr.ev.tension_c);
+fn sim_locate_exact_got(d: u32, gc: Real) -> u32 {
     if gc >= Real(0.0) && gc <= dr.l_slope * consts.event_tol {
         located(dr.l_tc);
     } else {
         let next = min(dr.l_tc - gc / dr.l_slope + Real(0.25) * consts.event_tol, dr.t1);
         dr.l_sub += 1u;
         if !(next > dr.t) || next == dr.l_tc || dr.l_sub >= 6u {
-            let g = scan_g(d);
             dr.l_ta = dr.t;
-            dr.l_ga = g.x;
+            dr.l_ga = dr.g0;
             dr.l_tb = dr.t1;
-            dr.l_gb = g.y;
+            dr.l_gb = dr.g1;
             dr.l_side = 0;
             dr.l_iter = 0u;
             dr.pc = P_LOCATE_NEXT;
@@ -1770,6 +1774,14 @@ fn advance(d: u32) -> bool {
         if consts.trace_capacity != 0u && dr.pc < P_FIRST_CONTINUATION {
             trace_phase(d, dr.pc);
         }
+        // g at the bracket's trial point for the three phases that read it, from one call site
+        // (see sim_scan_events): the exact sub-step's state (YB_YC), or the dense output's
+        // (YB_TMP), with the evaluation there
+        var gc = Real(0.0);
+        let dense = dr.pc == P_LOCATE_DENSE_GOT;
+        if dr.pc == P_LOCATE_GOT || dense || dr.pc == P_LOCATE_EXACT_GOT {
+            gc = event_function(d, dr.kind, dr.l_tc, select(YB_YC, YB_TMP, dense), dr.ev.tension_c);
+        }
         var next = END_PASS;
         switch dr.pc {
             case P_START: {
@@ -1821,19 +1833,19 @@ fn advance(d: u32) -> bool {
                 next = sim_locate_step_done(d);
             }
             case P_LOCATE_GOT: {
-                next = sim_locate_got(d);
+                next = sim_locate_got(d, gc);
             }
             case P_LOCATE_DENSE, P_LOCATE_DENSE_NEXT: {
                 next = sim_locate_dense(d);
             }
             case P_LOCATE_DENSE_GOT: {
-                next = sim_locate_dense_got(d);
+                next = sim_locate_dense_got(d, gc);
             }
             case P_LOCATE_EXACT_STEP_DONE: {
                 next = sim_locate_exact_step_done(d);
             }
             case P_LOCATE_EXACT_GOT: {
-                next = sim_locate_exact_got(d);
+                next = sim_locate_exact_got(d, gc);
             }
             case P_STEP_TO_EVENT: {
                 next = sim_step_to_event(d);

@@ -79,14 +79,19 @@ fn profile_integral(p: u32, t: Real) -> Real {
     let n = profiles[p].n;
     var a = lo;
     var acc = Real(0.0);
-    for (var i = 0u; i < n; i++) {
-        let k = profiles[p].t[i];
-        if k > lo && k < hi {
-            acc += (k - a) * profile_rate(p, Real(0.5) * (a + k)).x;
-            a = k;
+    // the knots inside (lo, hi), then the last piece to hi as the loop's last pass: one call
+    // site of profile_rate (lavapipe inlines every call, and each is a copy in its compile)
+    for (var i = 0u; i <= n; i++) {
+        var k = hi;
+        if i < n {
+            k = profiles[p].t[i];
+            if !(k > lo && k < hi) {
+                continue;
+            }
         }
+        acc += (k - a) * profile_rate(p, Real(0.5) * (a + k)).x;
+        a = k;
     }
-    acc += (hi - a) * profile_rate(p, Real(0.5) * (a + hi)).x;
     return sign * acc;
 }
 
@@ -137,12 +142,14 @@ fn spline_eval(sp: u32, x: Real) -> Jet {
     let n = splines[sp].n;
     let first = splines[sp].knot[0];
     let last = splines[sp].knot[n - 1u];
-    if x < first || x > last {
-        let end = select(last, first, x < first);
-        let j = spline_eval_inside(sp, end);
+    // one call site of spline_eval_inside, at x or at the end it is extrapolated from
+    let outside = x < first || x > last;
+    let end = select(last, first, x < first);
+    let j = spline_eval_inside(sp, select(x, end, outside));
+    if outside {
         return Jet(j.pos + j.d1 * (x - end), j.d1, v3_zero());
     }
-    return spline_eval_inside(sp, x);
+    return j;
 }
 
 // ---- PathCurve (point_path.rs) ----
@@ -202,29 +209,44 @@ fn track_eval(tr: u32, s: Real) -> Jet {
     if tracks[tr].kind == TRACK_SPLINE {
         return spline_eval(tracks[tr].spline, s);
     }
-    let y = track_sines(tr, false, s);
-    let z = track_sines(tr, true, s);
+    // y, then z, from one call site of track_sines (lavapipe inlines every call)
+    var y = v3_zero();
+    var z = v3_zero();
+    for (var axis = 0u; axis < 2u; axis++) {
+        let f = track_sines(tr, axis == 1u, s);
+        if axis == 1u {
+            z = f;
+        } else {
+            y = f;
+        }
+    }
     return Jet(Vec3(s, y.x, z.x), Vec3(Real(1.0), y.y, z.y), Vec3(Real(0.0), y.z, z.z));
 }
 
 // TrackCurve::project: (s, distance) of the TP point nearest p, Newton from hint
 fn track_project(tr: u32, p: Vec3, hint: Real) -> vec2<Real> {
+    // up to 20 Newton steps, then the distance at the last point: that evaluation is the
+    // loop's last pass, so that track_eval has one call site (lavapipe inlines every call)
     var s = hint;
-    for (var it = 0; it < 20; it++) {
+    var dist = Real(0.0);
+    var done = false;
+    for (var it = 0; it <= 20; it++) {
         let j = track_eval(tr, s);
         let d = j.pos - p;
+        if done || it == 20 {
+            dist = v3_norm(d);
+            break;
+        }
         let g = v3_dot(d, j.d1);
         let dg = v3_norm_squared(j.d1) + v3_dot(d, j.d2);
         if dg <= Real(0.0) {
-            break;
+            done = true;
+            continue;
         }
         let step = g / dg;
         s -= step;
-        if abs(step) <= PROJECT_TOL * (Real(1.0) + abs(s)) {
-            break;
-        }
+        done = abs(step) <= PROJECT_TOL * (Real(1.0) + abs(s));
     }
-    let dist = v3_norm(track_eval(tr, s).pos - p);
     return vec2<Real>(s, dist);
 }
 

@@ -164,6 +164,10 @@ host_struct! {
         pub m_drift: R,
         /// Sim::stage_cap: stages of a breakpoint-landing step are evaluated at most here
         pub m_cap: R,
+        /// Sim::scan_events' g of the event being located at t and t1 (the CPU's `dr.g0`,
+        /// `dr.g1`): locate_dense's fallback slope and locate_exact's fallback bracket
+        pub g0: R,
+        pub g1: R,
         pub l_ta: R,
         pub l_ga: R,
         pub l_tb: R,
@@ -202,13 +206,13 @@ pub fn driver_state_bytes(precision: super::layout::Precision) -> usize {
     }
 }
 
-// The sizes by hand as well (the u32 header of 26 words, 27 reals, two `Eval`s of two u32 and
-// 7 reals): no implicit padding in f64; in f32 the 284 bytes round up to the struct's 8-byte
-// alignment (its vec2<u32>), as WGSL rounds them.
+// The sizes by hand as well (the u32 header of 34 words, 34 reals, two `Eval`s of two u32 and
+// 7 reals): no implicit padding in f64; in f32 the sum is a multiple of the struct's 8-byte
+// alignment (its vec2<u32>), as WGSL rounds it.
 const _: () = {
     use std::mem::size_of;
     assert!(size_of::<DriverEval<f64>>() == 8 + 8 * 7);
     assert!(size_of::<DriverEval<f32>>() == 8 + 4 * 7);
-    assert!(size_of::<DriverState<f64>>() == 136 + 8 * 32 + 2 * 64);
-    assert!(size_of::<DriverState<f32>>() == 136 + 4 * 32 + 2 * 36);
+    assert!(size_of::<DriverState<f64>>() == 136 + 8 * 34 + 2 * 64);
+    assert!(size_of::<DriverState<f32>>() == 136 + 4 * 34 + 2 * 36);
 };
