@@ -5,7 +5,7 @@
 //! The GPU tests skip without an adapter (`CABLESWEEP_REQUIRE_GPU=1` makes that a failure);
 //! on lavapipe they are slow, so the deployment is 0.15 s of the paper example.
 
-use cablesweep::backend::gpu::gpu_or_skip;
+use cablesweep::backend::gpu::GpuContext;
 use cablesweep::output::RUN_FILES;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -18,6 +18,17 @@ static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+mod common;
+
+/// The shared context (`gpu_or_skip`), with both simulate variants compiled side by side
+/// first on a CPU adapter (`common::kernel_cache`: this is the suite's first binary to run
+/// the kernel).
+fn gpu() -> Option<&'static GpuContext> {
+    let ctx = cablesweep::backend::gpu::gpu_or_skip()?;
+    common::kernel_cache::warm_simulate_kernels(ctx, BIN);
+    Some(ctx)
 }
 
 const SHORT: &[&str] = &["--set", "simulation.t_end_s=0.15"];
@@ -45,7 +56,7 @@ fn summary(out: &Path) -> serde_json::Value {
 #[test]
 fn gpu_f64_run_matches_the_cpu() {
     let _turn = serial();
-    if gpu_or_skip().is_none() {
+    if gpu().is_none() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -98,7 +109,7 @@ fn gpu_f64_run_matches_the_cpu() {
 #[test]
 fn auto_says_what_it_chose() {
     let _turn = serial();
-    let Some(ctx) = gpu_or_skip() else { return };
+    let Some(ctx) = gpu() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = run(
@@ -159,7 +170,7 @@ fn a_run_does_not_probe_unless_asked() {
     // --quiet: nothing on stderr
     let o = probe(&["--quiet"]);
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
-    if gpu_or_skip().is_none() {
+    if gpu().is_none() {
         return;
     }
     // the control: asked (auto, or f32, a GPU-only option), the run opens Vulkan
@@ -262,7 +273,7 @@ fn f32_on_the_cpu() {
 #[test]
 fn a_kernel_compile_on_a_cpu_adapter_is_announced_once() {
     let _turn = serial();
-    let Some(ctx) = gpu_or_skip() else {
+    let Some(ctx) = gpu() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

@@ -21,61 +21,17 @@ use cablesweep::simulate::phase::Phase;
 use cablesweep::simulate::trace::PhaseRecord;
 use cablesweep::simulate::{simulate, simulate_traced, RunOptions};
 
+mod common;
+
 /// lavapipe runs one dispatch on all cores: the tests of this file take the adapter in turn
 /// (concurrently they are ~10× slower).
 static ADAPTER: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
-    start_f32_compile();
-    ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// lavapipe compiles a kernel on one thread when its pipeline is first made, minutes for each
-/// simulate variant on a fresh machine (then Mesa's disk cache has it). The f32 kernel is
-/// asked for on a thread of its own started with the first test (a run of one step's worth),
-/// and the f32 test waits for it (`f32_compiled`) without holding the adapter. Measured cold
-/// (2026-12-24, an empty MESA_SHADER_CACHE_DIR): the thread finished after 1 073 s with one
-/// compile thread busy throughout, so the two compiles did not run side by side (pipeline
-/// creation is serialized below the test); what it may still gain is the f32 compile beside
-/// the f64 tests' runs, not measured.
-type Compile = std::sync::Mutex<Option<std::thread::JoinHandle<()>>>;
-static F32_COMPILE: std::sync::OnceLock<Compile> = std::sync::OnceLock::new();
-
-fn start_f32_compile() {
-    F32_COMPILE.get_or_init(|| {
-        // (a developer running one f64 test skips it)
-        let wanted = std::env::var_os("CABLESWEEP_NO_F32_PREFETCH").is_none();
-        let handle = gpu_or_skip().filter(|_| wanted).map(|ctx| {
-            std::thread::spawn(move || {
-                let m = model(Variant {
-                    t_end: 1e-3,
-                    ..BASE
-                });
-                let opts = GpuSimOptions {
-                    precision: Precision::F32,
-                    ..Default::default()
-                };
-                let started = std::time::Instant::now();
-                let run = simulate_batch(ctx, &[&m], &opts);
-                eprintln!(
-                    "the f32 kernel made and run once: {:.1} s ({})",
-                    started.elapsed().as_secs_f64(),
-                    if run.is_ok() { "ok" } else { "failed" }
-                );
-            })
-        });
-        std::sync::Mutex::new(handle)
-    });
-}
-
-fn f32_compiled() {
-    start_f32_compile();
-    let handle = F32_COMPILE
-        .get()
-        .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
-    if let Some(h) = handle {
-        let _ = h.join();
+    if let Some(ctx) = gpu_or_skip() {
+        common::kernel_cache::warm_simulate_kernels(ctx, env!("CARGO_BIN_EXE_cablesweep"));
     }
+    ADAPTER.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 #[derive(Clone, Copy)]
@@ -801,7 +757,6 @@ fn an_elastic_line_beyond_the_kernel_capacity_fails_that_deployment() {
 /// are integrals/maxima of the solution, within ~100 × rtol = 1 % of the f64 values.
 #[test]
 fn f32_kernel_matches_cpu_within_the_issue_tolerances() {
-    f32_compiled();
     let _turn = serial();
     let Some(ctx) = gpu_or_skip() else { return };
     let mk = |tension_limit: f64| {
