@@ -454,7 +454,8 @@ fn f64_kernel_matches_cpu_on_32_varied_deployments() {
 /// split length; splits and exhaustion are compared on the full paper example).
 /// Deployment 13 here (wind (10, 0, 25) m/s, T̄ = 0.5 N) found a decision that rounded
 /// against the located crossing of T̄ (see `CROSSING_MARGIN` in src/events.rs): the CPU
-/// started paying out 1.3 ms late. ≈ 190 s on lavapipe.
+/// started paying out 1.3 ms late. ≈ 190 s on lavapipe when written (15 s at 128 bits,
+/// 2026-12-24).
 #[test]
 fn f64_kernel_matches_cpu_on_32_paying_deployments() {
     varied_deployments_agree(
@@ -504,7 +505,7 @@ fn f64_kernel_matches_cpu_on_the_paper_example_through_its_emptying() {
 /// link's peak (links.csv, envelope.csv; the max over the points each backend observed)
 /// up to 6.3e−5 (a link released at P, 18.9 N); 3 214 steps and 318 rejected on both,
 /// 23 973 evaluations on the CPU and 23 935 in the kernel, event times within 6.5e−10 s;
-/// ≈ 170 s on lavapipe.
+/// 111 s on lavapipe at 128 bits (`.cargo/config.toml`; ≈ 170 s at 256).
 #[test]
 fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
     let _turn = serial();
