@@ -818,9 +818,9 @@ fn evaluate(d: u32) {
     tip.kind = TIPC_FREE;
     let tip_k = n - 1u;
     if dep.tip_kind == TIP_TRACK && dep.p_connected != 0u {
-        let proj = track_project(dep.track, kin.tip_pos, dep.tip_hint);
-        let s = proj.x;
-        let jet = track_eval(dep.track, s);
+        let proj = track_project_jet(dep.track, kin.tip_pos, dep.tip_hint);
+        let s = proj.s;
+        let jet = proj.jet;
         let fr = track_frame(jet.d1);
         let v_tip = kin.tip_vel;
         let sdot = v3_dot(v_tip, jet.d1) / v3_norm_squared(jet.d1);
@@ -833,7 +833,7 @@ fn evaluate(d: u32) {
         let v = v3_dot(v_release - v_tip, fr.nt);
         set_ws_force(d, tip_k, ws_force(d, tip_k) + fr.nt * (dep.rho * v * v));
         info.release_speed = v;
-        info.tip_drift = proj.y;
+        info.tip_drift = proj.dist;
         info.tip_param = s;
         tip.kind = TIPC_TRACK;
         tip.nt = fr.nt;

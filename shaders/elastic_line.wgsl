@@ -239,9 +239,9 @@ fn elastic_line_evaluate(d: u32) {
     var held = false;
     var tip_force = v3_zero();
     if dep.tip_kind == TIP_TRACK && dep.p_connected != 0u {
-        let proj = track_project(dep.track, x_tip, dep.tip_hint);
-        let s = proj.x;
-        let jet = track_eval(dep.track, s);
+        let proj = track_project_jet(dep.track, x_tip, dep.tip_hint);
+        let s = proj.s;
+        let jet = proj.jet;
         let fr = track_frame(jet.d1);
         let sdot = v3_dot(v_tip, jet.d1) / v3_norm_squared(jet.d1);
         let s_rel = dep.release_s0 + profile_integral(dep.release_rate, t);
@@ -253,7 +253,7 @@ fn elastic_line_evaluate(d: u32) {
         // along n_t from the forces, the normal parts are the curvature's (Eqs. 24–25)
         tip_a = fr.nt * (v3_dot(f, fr.nt) / m_tip) + fr.np1 * (sdot * sdot * v3_dot(jet.d2, fr.np1)) + fr.np2 * (sdot * sdot * v3_dot(jet.d2, fr.np2));
         info.release_speed = v;
-        info.tip_drift = proj.y;
+        info.tip_drift = proj.dist;
         info.tip_param = s;
         tip_force = tip_a * m_tip - f;
         held = true;
@@ -414,19 +414,15 @@ fn hold_tip(d: u32, t: Real, b: u32) {
     var x = yget3(b, i, d);
     var v = yget3(b, i + 3u, d);
     if dep.tip_kind == TIP_TRACK && dep.p_connected != 0u {
-        let s = track_project(dep.track, x, dep.tip_hint).x;
-        let jet = track_eval(dep.track, s);
+        let jet = track_project_jet(dep.track, x, dep.tip_hint).jet;
         let nt = track_frame(jet.d1).nt;
         x = jet.pos;
         v = nt * v3_dot(v, nt);
-    } else if dep.tip_kind == TIP_PATH {
+    } else if dep.tip_kind == TIP_PATH || dep.tip_kind == TIP_FIXED {
+        // the fixed point is packed as a fixed path; one call site of path_eval for both
         let jet = path_eval(dep.tip_path, t);
         x = jet.pos;
-        v = jet.d1;
-    } else if dep.tip_kind == TIP_FIXED {
-        // the fixed point, packed as a fixed path
-        x = path_eval(dep.tip_path, t).pos;
-        v = v3_zero();
+        v = select(v3_zero(), jet.d1, dep.tip_kind == TIP_PATH);
     } else {
         return;
     }

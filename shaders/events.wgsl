@@ -277,8 +277,7 @@ fn arrest(d: u32) -> ArrestOut {
     var tip: Tip;
     tip.kind = TIPC_FREE;
     if dep.tip_kind == TIP_TRACK && dep.p_connected != 0u {
-        let proj = track_project(dep.track, kin.pos, dep.tip_hint);
-        let fr = track_frame(track_eval(dep.track, proj.x).d1);
+        let fr = track_frame(track_project_jet(dep.track, kin.pos, dep.tip_hint).jet.d1);
         tip.kind = TIPC_TRACK;
         tip.nt = fr.nt;
         tip.np1 = fr.np1;

@@ -223,18 +223,28 @@ fn track_eval(tr: u32, s: Real) -> Jet {
     return Jet(Vec3(s, y.x, z.x), Vec3(Real(1.0), y.y, z.y), Vec3(Real(0.0), y.z, z.z));
 }
 
-// TrackCurve::project: (s, distance) of the TP point nearest p, Newton from hint
-fn track_project(tr: u32, p: Vec3, hint: Real) -> vec2<Real> {
+// TrackCurve::project_jet: the TP point nearest p (Newton from hint), its distance, and the
+// curve's jet there (the evaluation the distance is measured from: a caller needing r, r',
+// r'' at s need not make it again)
+struct Projection {
+    s: Real,
+    dist: Real,
+    jet: Jet,
+}
+
+fn track_project_jet(tr: u32, p: Vec3, hint: Real) -> Projection {
     // up to 20 Newton steps, then the distance at the last point: that evaluation is the
     // loop's last pass, so that track_eval has one call site (lavapipe inlines every call)
     var s = hint;
     var dist = Real(0.0);
+    var jet: Jet;
     var done = false;
     for (var it = 0; it <= 20; it++) {
         let j = track_eval(tr, s);
         let d = j.pos - p;
         if done || it == 20 {
             dist = v3_norm(d);
+            jet = j;
             break;
         }
         let g = v3_dot(d, j.d1);
@@ -247,7 +257,13 @@ fn track_project(tr: u32, p: Vec3, hint: Real) -> vec2<Real> {
         s -= step;
         done = abs(step) <= PROJECT_TOL * (Real(1.0) + abs(s));
     }
-    return vec2<Real>(s, dist);
+    return Projection(s, dist, jet);
+}
+
+// TrackCurve::project: (s, distance) of the TP point nearest p, Newton from hint
+fn track_project(tr: u32, p: Vec3, hint: Real) -> vec2<Real> {
+    let pr = track_project_jet(tr, p, hint);
+    return vec2<Real>(pr.s, pr.dist);
 }
 
 // The tip frame on TP (Eq. 23): n_t, n_p1, n_p2

@@ -75,9 +75,11 @@ fn inlined(module: &Module, entry: &Function) -> (u64, Vec<(u64, u64, String)>) 
 /// 2026-12-24: 118 001 (f64) before one call site was made of each large function that had
 /// several (the event function from nine sites to two, the solvers, track_project's and
 /// spline_eval's second evaluations, profile_integral's last piece, track_eval's two axes),
-/// 76 327 after; llvmpipe's first compile of the f64 variant (at 128 bits) went from ≈ 15
-/// CPU-min to 4.9 on the 2-core VM. 13 % above today's leaves room for work, not for the old
-/// copies (41 674 expressions of them).
+/// 76 327 after, and llvmpipe's first compile of the f64 variant (at 128 bits) went from ≈ 15
+/// CPU-min to 4.9 on the 2-core VM; 73 591 once the projections' callers took the jet the
+/// projection ends on (`track_project_jet`, as the CPU's `project_jet`) and hold_tip's two
+/// paths shared one evaluation. 17 % above that leaves room for work, not for the old copies
+/// (44 410 expressions of them).
 const INLINED_BUDGET: u64 = 86_000;
 
 #[test]
