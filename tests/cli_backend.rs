@@ -266,6 +266,41 @@ fn f32_on_the_cpu() {
     assert!(!out.join("results.csv").exists());
 }
 
+/// On llvmpipe the binary asks for 128-bit vectors (`LLVMPIPE_WIDTH_ENV`: the kernel runs one
+/// lane there, and 8 were compiled), and a width the environment gives wins. The adapter's
+/// name says the width llvmpipe took; `--check` opens the adapter without compiling.
+#[test]
+fn llvmpipe_runs_at_128_bits_unless_the_environment_says_otherwise() {
+    use cablesweep::backend::gpu::{LLVMPIPE_WIDTH_BITS, LLVMPIPE_WIDTH_ENV};
+    let _turn = serial();
+    let Some(ctx) = gpu() else { return };
+    if !ctx.report.name.contains("llvmpipe") {
+        return;
+    }
+    let backend_line = |width: Option<&str>| {
+        let mut cmd = Command::new(BIN);
+        cmd.args(["run", "--check", "--backend", "gpu"]);
+        match width {
+            Some(w) => cmd.env(LLVMPIPE_WIDTH_ENV, w),
+            None => cmd.env_remove(LLVMPIPE_WIDTH_ENV),
+        };
+        let o = cmd.output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        err.lines()
+            .find(|l| l.starts_with("backend: gpu "))
+            .unwrap_or_else(|| panic!("no backend line: {err}"))
+            .to_owned()
+    };
+    let default = backend_line(None);
+    assert!(
+        default.contains(&format!("{LLVMPIPE_WIDTH_BITS} bits")),
+        "{default}"
+    );
+    let told = backend_line(Some("256"));
+    assert!(told.contains("256 bits"), "{told}");
+}
+
 /// Issue 22, defect 11: on a CPU adapter (lavapipe) the first compile of the kernel took
 /// minutes with nothing said. It is announced on stderr before the compile (and its time
 /// after); once this machine has compiled it (cablesweep's mark in `CABLESWEEP_CACHE_DIR`),

@@ -505,7 +505,7 @@ fn f64_kernel_matches_cpu_on_the_paper_example_through_its_emptying() {
 /// link's peak (links.csv, envelope.csv; the max over the points each backend observed)
 /// up to 6.3e−5 (a link released at P, 18.9 N); 3 214 steps and 318 rejected on both,
 /// 23 973 evaluations on the CPU and 23 935 in the kernel, event times within 6.5e−10 s;
-/// 111 s on lavapipe at 128 bits (`.cargo/config.toml`; ≈ 170 s at 256).
+/// 111 s on lavapipe at 128 bits (`ensure_llvmpipe_width`; ≈ 170 s at 256).
 #[test]
 fn f64_tsit5_kernel_matches_cpu_on_the_full_paper_example() {
     let _turn = serial();

@@ -94,6 +94,26 @@ pub fn ensure_xdg_runtime_dir() {
     });
 }
 
+/// llvmpipe's (lavapipe's) SIMD width: its compute kernels are compiled for its widest vectors
+/// (8 lanes of 32 bits with AVX2), but on a CPU adapter the simulate kernel runs one invocation
+/// per workgroup (`simulate::workgroup_size`), so one lane is live. At 128 bits (4 lanes, SSE)
+/// its runs took 0.62× the time and its compiles no longer (docs/performance.md, "The suite on
+/// lavapipe"). Mesa's disk cache keys llvmpipe's code by the CPU features it uses, which 128
+/// bits turns down, so the widths never share entries. A real GPU ignores it.
+pub const LLVMPIPE_WIDTH_ENV: &str = "LP_NATIVE_VECTOR_WIDTH";
+pub const LLVMPIPE_WIDTH_BITS: &str = "128";
+
+/// Sets [`LLVMPIPE_WIDTH_ENV`] to [`LLVMPIPE_WIDTH_BITS`] before Vulkan is loaded, only when
+/// unset (the environment's own value wins; once per process).
+pub fn ensure_llvmpipe_width() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os(LLVMPIPE_WIDTH_ENV).is_none() {
+            std::env::set_var(LLVMPIPE_WIDTH_ENV, LLVMPIPE_WIDTH_BITS);
+        }
+    });
+}
+
 /// Whether a pipeline compile on a CPU adapter is announced on stderr (the command line
 /// turns it on unless `--quiet`; the library is silent by default).
 static COMPILE_NOTES: AtomicBool = AtomicBool::new(false);
@@ -154,6 +174,7 @@ impl GpuContext {
 
     pub async fn new_async() -> Result<GpuContext, GpuError> {
         ensure_xdg_runtime_dir();
+        ensure_llvmpipe_width();
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = instance

@@ -22,7 +22,8 @@ pub mod simulate;
 pub mod wind;
 
 pub use device::{
-    ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext, Pipeline, REQUIRE_GPU_ENV,
+    ensure_llvmpipe_width, ensure_xdg_runtime_dir, gpu_or_skip, AdapterReport, GpuContext,
+    Pipeline, LLVMPIPE_WIDTH_BITS, LLVMPIPE_WIDTH_ENV, REQUIRE_GPU_ENV,
 };
 pub use error::GpuError;
 pub use layout::Precision;
