@@ -700,12 +700,13 @@ fn solve_stable(d: u32, n: u32, base: Base, base_accel: Vec3, tip: Tip) -> Solut
 
 // ---- rhs.rs ----
 
-// rhs::solve: the requested algorithm; auto = three-pass while Θ ≤ θ_max and its residual is
+// rhs::solve_shaped: the requested algorithm; auto = three-pass while Θ ≤ θ_max and its residual is
 // small, else the stable path (keeping the three-pass residual when it was tried).
 fn solve(d: u32, co: Coeffs, choice: u32, theta_max: Real, n: u32, base: Base, base_accel: Vec3, tip: Tip, turning: Real) -> Solution {
-    // each solver from one call site: lavapipe inlines every call, and a site is a copy of
-    // the solver in its compile. Auto: Θ first (a long folded cable costs one stable solve),
-    // else three-pass, and stable where it failed or left a residual above the limit.
+    // rhs.rs solve_shaped's decisions, with each solver at one call site (lavapipe inlines
+    // every call, and a site is a copy of the solver in its compile). Auto: Θ first (a long
+    // folded cable costs one stable solve), else three-pass, and stable where it failed or
+    // left a residual above the limit (reporting the three-pass's residual, 0 if it failed).
     let automatic = choice != SOLVER_THREE_PASS && choice != SOLVER_STABLE;
     let stable_only = choice == SOLVER_STABLE || (automatic && turning > theta_max);
     var worst_residual = Real(0.0);

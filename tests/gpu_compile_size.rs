@@ -45,9 +45,20 @@ fn inlined(module: &Module, entry: &Function) -> (u64, Vec<(u64, u64, String)>) 
     }
     let mut entry_calls = HashMap::new();
     calls_in(&entry.body, &mut entry_calls);
-    // copies: the entry's calls, then each callee's calls times its own copies (the call
-    // graph is acyclic in WGSL; functions are declared before use, so arena order is
-    // topological from the callees up: walk it backwards from the callers)
+    // copies: the entry's calls, then each callee's calls times its own copies. WGSL has no
+    // recursion and naga's arena holds every callee before its callers, so walking it
+    // backwards finishes a function's copies before it hands them on (checked here: the
+    // count would be wrong otherwise)
+    for (&caller, callees) in &calls {
+        for callee in callees.keys() {
+            assert!(
+                callee.index() < caller.index(),
+                "{:?} calls {:?}, later in naga's arena",
+                module.functions[caller].name,
+                module.functions[*callee].name
+            );
+        }
+    }
     let mut copies: HashMap<Handle<Function>, u64> = entry_calls.clone();
     let handles: Vec<_> = module.functions.iter().map(|(h, _)| h).collect();
     for &h in handles.iter().rev() {

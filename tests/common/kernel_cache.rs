@@ -18,6 +18,7 @@ use std::sync::OnceLock;
 /// variant themselves and fail with the real error if there is one.
 pub fn warm_simulate_kernels(ctx: &GpuContext, bin: &str) {
     static WARM: OnceLock<()> = OnceLock::new();
+    // (a CPU adapter without f64 has one variant to compile: the tests make it as before)
     if !ctx.report.is_cpu || !ctx.report.shader_f64 {
         return;
     }
